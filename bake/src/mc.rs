@@ -1,0 +1,489 @@
+//! The Monte Carlo reference: full multiple scattering by path tracing in
+//! the spherical shell, independent of any table.
+//!
+//! Paths start at the viewer and go backward against the light:
+//! - free flights by **delta tracking** (Woodcock) against piecewise-constant
+//!   majorants: the ray is cut into pieces of at most [`MAJORANT_PIECE_M`],
+//!   each bounded by the exact maximum extinction over its altitude range,
+//!   so collisions are sampled exactly (unbiased) in any density profile;
+//! - at each real collision the path weight is multiplied by the
+//!   single-scattering albedo σ_s/σ_t (absorption as a weight), a
+//!   constituent is chosen with probability σ_s,k/σ_s and its phase function
+//!   is importance-sampled exactly, so the weight needs no phase factor;
+//! - **next-event estimation** toward the sun at every scattering vertex and
+//!   every ground hit, with the sun's transmittance exp(−Σ_k β_k C_k) from
+//!   column densities converged to 1e-9 relative (deterministic, so the
+//!   estimator adds no variance from it) and zero in the planet's shadow;
+//! - the ground is Lambertian: cosine-weighted reflection, weight × albedo;
+//! - **Russian roulette** from the third interaction on, survival
+//!   probability min(weight, 0.95), weight divided by it (unbiased).
+//!
+//! An *order* is the number of interactions (atmospheric scatterings and
+//! ground reflections) on the light's way from the sun to the viewer; order
+//! 1 is what [`crate::single`] integrates.
+//!
+//! Each wavelength is traced independently; paths are grouped in chunks of
+//! [`CHUNK`] with a random stream keyed by (seed, wavelength, chunk), and
+//! chunk sums are added in a fixed order, so a result depends only on the
+//! seed and the sample count, never on the number of threads.
+
+use crate::atmosphere::{Atmosphere, MAX_SPECIES};
+use crate::geometry::{self, direction_about, shell_span};
+use crate::optics;
+use crate::phase::Phase;
+use crate::rng::Rng;
+use glam::DVec3;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Paths per independent random stream.
+pub const CHUNK: u64 = 2048;
+/// Longest piece of a ray with one majorant, m.
+pub const MAJORANT_PIECE_M: f64 = 20_000.0;
+/// Orders reported separately: 1, 2, 3 and "4 or more".
+pub const ORDER_BINS: usize = 4;
+
+/// Settings of a Monte Carlo estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct McSettings {
+    /// Paths per wavelength sample.
+    pub paths_per_wavelength: u64,
+    /// Seed of the random streams.
+    pub seed: u64,
+}
+
+impl Default for McSettings {
+    fn default() -> Self {
+        McSettings {
+            paths_per_wavelength: 1 << 16,
+            seed: 1,
+        }
+    }
+}
+
+/// A Monte Carlo estimate per wavelength sample, with standard errors of the
+/// mean. Radiance unit: W m⁻² sr⁻¹ nm⁻¹ (the sun's irradiance unit per sr).
+#[derive(Debug, Clone, PartialEq)]
+pub struct McEstimate {
+    /// Total (all orders).
+    pub mean: Vec<f64>,
+    /// Standard error of `mean`.
+    pub std_error: Vec<f64>,
+    /// Orders 1, 2, 3 and 4+.
+    pub orders: [Vec<f64>; ORDER_BINS],
+    /// Standard errors of `orders`.
+    pub orders_std_error: [Vec<f64>; ORDER_BINS],
+    /// Paths traced, all wavelengths.
+    pub paths: u64,
+    /// Interaction vertices (collisions and ground hits), all wavelengths.
+    pub vertices: u64,
+    /// Tentative (null and real) collisions tested during delta tracking.
+    pub tracking_steps: u64,
+    /// Wall time, s.
+    pub seconds: f64,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Tally {
+    n: u64,
+    sum: [f64; ORDER_BINS + 1],
+    sum_sq: [f64; ORDER_BINS + 1],
+    vertices: u64,
+    steps: u64,
+}
+
+impl Tally {
+    fn add(&mut self, o: &Tally) {
+        self.n += o.n;
+        for i in 0..=ORDER_BINS {
+            self.sum[i] += o.sum[i];
+            self.sum_sq[i] += o.sum_sq[i];
+        }
+        self.vertices += o.vertices;
+        self.steps += o.steps;
+    }
+    fn mean_and_error(&self, i: usize) -> (f64, f64) {
+        let n = self.n as f64;
+        let mean = self.sum[i] / n;
+        if self.n < 2 {
+            return (mean, f64::INFINITY);
+        }
+        let var = ((self.sum_sq[i] - self.sum[i] * mean) / (n - 1.0)).max(0.0);
+        (mean, (var / n).sqrt())
+    }
+}
+
+/// Where a path starts: position (planet-centred, m), unit direction
+/// (pointing away from the viewer), and a weight multiplying its
+/// contributions.
+pub trait PathStart: Sync {
+    /// Draws a start.
+    fn start(&self, rng: &mut Rng) -> (DVec3, DVec3, f64);
+}
+
+/// A fixed viewer and view direction (radiance in one direction).
+pub struct FixedRay {
+    /// Viewer position, planet-centred, m.
+    pub origin: DVec3,
+    /// Unit view direction.
+    pub dir: DVec3,
+}
+
+impl PathStart for FixedRay {
+    fn start(&self, _rng: &mut Rng) -> (DVec3, DVec3, f64) {
+        (self.origin, self.dir, 1.0)
+    }
+}
+
+struct Tracer<'a> {
+    atm: &'a Atmosphere,
+    to_sun: DVec3,
+    scattering: [f64; MAX_SPECIES],
+    extinction: [f64; MAX_SPECIES],
+    phases: [Phase; MAX_SPECIES],
+    k: usize,
+    sun: f64,
+    albedo: f64,
+}
+
+impl<'a> Tracer<'a> {
+    fn new(atm: &'a Atmosphere, w: usize, to_sun: DVec3) -> Self {
+        let mut t = Tracer {
+            atm,
+            to_sun,
+            scattering: [0.0; MAX_SPECIES],
+            extinction: [0.0; MAX_SPECIES],
+            phases: [Phase::None; MAX_SPECIES],
+            k: atm.species.len(),
+            sun: atm.sun_irradiance[w],
+            albedo: atm.ground_albedo[w],
+        };
+        for (j, s) in atm.species.iter().enumerate() {
+            t.scattering[j] = s.scattering_per_m[w];
+            t.extinction[j] = s.extinction_per_m(w);
+            t.phases[j] = s.phase;
+        }
+        t
+    }
+
+    #[inline]
+    fn sigma_t(&self, p: DVec3) -> f64 {
+        let h = p.length() - self.atm.planet_radius_m;
+        let mut s = 0.0;
+        for j in 0..self.k {
+            s += self.extinction[j] * self.atm.species[j].density.at(h);
+        }
+        s
+    }
+
+    /// Exact upper bound of the extinction on [a, b] along the ray.
+    fn majorant(&self, o: DVec3, d: DVec3, a: f64, b: f64) -> f64 {
+        let r_at = |t: f64| (o + d * t).length();
+        let (ra, rb) = (r_at(a), r_at(b));
+        let closest = -o.dot(d);
+        let r_min = if closest > a && closest < b {
+            (o.length_squared() - closest * closest).max(0.0).sqrt()
+        } else {
+            ra.min(rb)
+        };
+        let (lo, hi) = (
+            r_min - self.atm.planet_radius_m,
+            ra.max(rb) - self.atm.planet_radius_m,
+        );
+        let mut m = 0.0;
+        for j in 0..self.k {
+            m += self.extinction[j] * self.atm.species[j].density.max_in(lo, hi);
+        }
+        m * (1.0 + 1e-12)
+    }
+
+    /// Delta tracking on (t0, t1): the distance of the first real collision.
+    fn free_flight(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        t0: f64,
+        t1: f64,
+        rng: &mut Rng,
+        steps: &mut u64,
+    ) -> Option<f64> {
+        let mut a = t0;
+        while a < t1 {
+            let b = (a + MAJORANT_PIECE_M).min(t1);
+            let maj = self.majorant(o, d, a, b);
+            if maj > 0.0 {
+                let mut t = a;
+                loop {
+                    t -= (1.0 - rng.uniform()).ln() / maj;
+                    if t >= b {
+                        break;
+                    }
+                    *steps += 1;
+                    if rng.uniform() * maj < self.sigma_t(o + d * t) {
+                        return Some(t);
+                    }
+                }
+            }
+            a = b;
+        }
+        None
+    }
+
+    #[inline]
+    fn sun_transmittance(&self, p: DVec3) -> f64 {
+        match optics::sun_columns(self.atm, p, self.to_sun) {
+            None => 0.0,
+            Some(c) => {
+                let tau: f64 = (0..self.k).map(|j| self.extinction[j] * c[j]).sum();
+                (-tau).exp()
+            }
+        }
+    }
+
+    /// One path; adds its per-order contributions to `out`.
+    fn trace(
+        &self,
+        origin: DVec3,
+        dir: DVec3,
+        weight: f64,
+        max_first_m: Option<f64>,
+        rng: &mut Rng,
+        out: &mut [f64; ORDER_BINS],
+        tally: &mut Tally,
+    ) {
+        let (rg, rt) = (self.atm.planet_radius_m, self.atm.top_radius_m);
+        let mut o = origin;
+        let mut d = dir;
+        let mut beta = weight;
+        let mut order = 0usize;
+        let mut first = true;
+        loop {
+            let Some(span) = shell_span(o, d, rg, rt) else {
+                break;
+            };
+            if span.t_start == 0.0 && o.length() < rg {
+                o = o.try_normalize().unwrap_or(DVec3::Z) * rg;
+            }
+            let (mut t_end, mut ground) = (span.t_end, span.hits_ground);
+            if first && let Some(m) = max_first_m {
+                if m < t_end {
+                    t_end = m;
+                }
+                // A segment's far end is the target, not lit ground.
+                ground = false;
+            }
+            first = false;
+            let hit = if t_end > span.t_start {
+                self.free_flight(o, d, span.t_start, t_end, rng, &mut tally.steps)
+            } else {
+                None
+            };
+            if let Some(t) = hit {
+                let p = o + d * t;
+                order += 1;
+                tally.vertices += 1;
+                let h = p.length() - rg;
+                let mut sigma_s = [0.0; MAX_SPECIES];
+                let (mut ss, mut st) = (0.0, 0.0);
+                for j in 0..self.k {
+                    let rho = self.atm.species[j].density.at(h);
+                    sigma_s[j] = self.scattering[j] * rho;
+                    ss += sigma_s[j];
+                    st += self.extinction[j] * rho;
+                }
+                if !(ss > 0.0) {
+                    break;
+                }
+                beta *= ss / st;
+                let cos_sun = d.dot(self.to_sun);
+                let mut phase = 0.0;
+                for j in 0..self.k {
+                    phase += sigma_s[j] * self.phases[j].eval(cos_sun);
+                }
+                phase /= ss;
+                let t_sun = self.sun_transmittance(p);
+                out[order.min(ORDER_BINS) - 1] += beta * phase * t_sun * self.sun;
+                // Choose the scatterer, then sample its phase function.
+                let mut u = rng.uniform() * ss;
+                let mut pick = self.k - 1;
+                for (j, s) in sigma_s.iter().enumerate().take(self.k) {
+                    if u < *s {
+                        pick = j;
+                        break;
+                    }
+                    u -= s;
+                }
+                let u1 = rng.uniform();
+                let mu = self.phases[pick].sample_cos(u1, || rng.uniform());
+                let phi = std::f64::consts::TAU * rng.uniform();
+                d = direction_about(d, mu, phi);
+                o = p;
+            } else if ground {
+                let n = (o + d * t_end).normalize();
+                let p = n * rg;
+                order += 1;
+                tally.vertices += 1;
+                let cos_sun = n.dot(self.to_sun);
+                if cos_sun > 0.0 {
+                    let t_sun = self.sun_transmittance(p);
+                    out[order.min(ORDER_BINS) - 1] +=
+                        beta * self.albedo / std::f64::consts::PI * cos_sun * t_sun * self.sun;
+                }
+                beta *= self.albedo;
+                if !(beta > 0.0) {
+                    break;
+                }
+                // Cosine-weighted hemisphere about the normal.
+                let u1 = rng.uniform();
+                let phi = std::f64::consts::TAU * rng.uniform();
+                d = direction_about(n, u1.sqrt(), phi);
+                o = p;
+            } else {
+                break;
+            }
+            if order >= 3 {
+                let q = beta.min(0.95);
+                if !(q > 0.0) || rng.uniform() >= q {
+                    break;
+                }
+                beta /= q;
+            }
+        }
+    }
+}
+
+/// Monte Carlo estimate of the light reaching the path starts drawn from
+/// `starts`, sun in unit direction `to_sun` (planet-centred). With
+/// `max_first_m`, the first flight of every path stops at that distance and
+/// never reflects off the ground there (aerial-perspective segments).
+pub fn estimate(
+    atm: &Atmosphere,
+    to_sun: DVec3,
+    starts: &dyn PathStart,
+    max_first_m: Option<f64>,
+    settings: McSettings,
+) -> McEstimate {
+    let timer = Instant::now();
+    let nw = atm.wavelengths.len();
+    let n = settings.paths_per_wavelength.max(2);
+    let chunks = n.div_ceil(CHUNK);
+    let jobs: Vec<(usize, u64)> = (0..nw)
+        .flat_map(|w| (0..chunks).map(move |c| (w, c)))
+        .collect();
+    let tallies: Vec<Tally> = jobs
+        .par_iter()
+        .map(|&(w, c)| {
+            let tracer = Tracer::new(atm, w, to_sun);
+            let mut rng = Rng::new(settings.seed, w as u64, c);
+            let mut tally = Tally::default();
+            let count = CHUNK.min(n - c * CHUNK);
+            for _ in 0..count {
+                let (o, d, weight) = starts.start(&mut rng);
+                let mut out = [0.0; ORDER_BINS];
+                tracer.trace(o, d, weight, max_first_m, &mut rng, &mut out, &mut tally);
+                let total: f64 = out.iter().sum();
+                for i in 0..ORDER_BINS {
+                    tally.sum[i] += out[i];
+                    tally.sum_sq[i] += out[i] * out[i];
+                }
+                tally.sum[ORDER_BINS] += total;
+                tally.sum_sq[ORDER_BINS] += total * total;
+                tally.n += 1;
+            }
+            tally
+        })
+        .collect();
+    let mut est = McEstimate {
+        mean: vec![0.0; nw],
+        std_error: vec![0.0; nw],
+        orders: std::array::from_fn(|_| vec![0.0; nw]),
+        orders_std_error: std::array::from_fn(|_| vec![0.0; nw]),
+        paths: 0,
+        vertices: 0,
+        tracking_steps: 0,
+        seconds: 0.0,
+    };
+    for w in 0..nw {
+        let mut t = Tally::default();
+        for c in 0..chunks as usize {
+            t.add(&tallies[w * chunks as usize + c]);
+        }
+        (est.mean[w], est.std_error[w]) = t.mean_and_error(ORDER_BINS);
+        for i in 0..ORDER_BINS {
+            (est.orders[i][w], est.orders_std_error[i][w]) = t.mean_and_error(i);
+        }
+        est.paths += t.n;
+        est.vertices += t.vertices;
+        est.tracking_steps += t.steps;
+    }
+    est.seconds = timer.elapsed().as_secs_f64();
+    est
+}
+
+/// Reference radiance (all orders) seen from `viewer` (planet-centred, m)
+/// along unit `view`, sun along unit `to_sun`.
+pub fn reference_radiance(
+    atm: &Atmosphere,
+    viewer: DVec3,
+    view: DVec3,
+    to_sun: DVec3,
+    settings: McSettings,
+) -> McEstimate {
+    estimate(
+        atm,
+        to_sun,
+        &FixedRay {
+            origin: viewer,
+            dir: view,
+        },
+        None,
+        settings,
+    )
+}
+
+/// Reference aerial perspective: light scattered toward `camera` from the
+/// points of the segment camera → `target` (planet-centred, m), with full
+/// multiple scattering around it. The segment's transmittance is
+/// deterministic: see [`segment_transmittance`].
+pub fn reference_segment(
+    atm: &Atmosphere,
+    camera: DVec3,
+    target: DVec3,
+    to_sun: DVec3,
+    settings: McSettings,
+) -> McEstimate {
+    let delta = target - camera;
+    let length = delta.length();
+    let dir = delta.try_normalize().unwrap_or(DVec3::Z);
+    estimate(
+        atm,
+        to_sun,
+        &FixedRay {
+            origin: camera,
+            dir,
+        },
+        Some(length),
+        settings,
+    )
+}
+
+/// Transmittance of the straight segment camera → target (planet-centred,
+/// m) per wavelength sample, by converged quadrature of the column
+/// densities (inside the shell only).
+pub fn segment_transmittance(atm: &Atmosphere, camera: DVec3, target: DVec3) -> Vec<f64> {
+    let delta = target - camera;
+    let length = delta.length();
+    let nw = atm.wavelengths.len();
+    let Some(dir) = delta.try_normalize() else {
+        return vec![1.0; nw];
+    };
+    let Some(span) = geometry::shell_span(camera, dir, atm.planet_radius_m, atm.top_radius_m)
+    else {
+        return vec![1.0; nw];
+    };
+    let t1 = length.min(span.t_end);
+    let c = optics::column_densities(atm, camera, dir, span.t_start.min(t1), t1);
+    (0..nw)
+        .map(|w| (-optics::optical_depth(atm, &c, w)).exp())
+        .collect()
+}
