@@ -138,7 +138,12 @@ impl Atmosphere {
             IrradianceConfig::Named(name) => match name.as_str() {
                 "astm-g173" | "astm-g173-etr" => {
                     let data = spectrum::solar_astm_g173();
-                    v.inside_data("sun.irradiance", &wavelengths, data.range_nm(), "ASTM G-173")?;
+                    v.inside_data(
+                        "sun.irradiance",
+                        &wavelengths,
+                        data.range_nm(),
+                        "ASTM G-173",
+                    )?;
                     wavelengths.bin_average_linear(data)
                 }
                 other => {
@@ -211,7 +216,10 @@ impl Atmosphere {
                 &wavelengths,
                 Some(column_m),
             )?;
-            for (f, vals) in [("scattering_per_m", &scattering), ("absorption_per_m", &absorption)] {
+            for (f, vals) in [
+                ("scattering_per_m", &scattering),
+                ("absorption_per_m", &absorption),
+            ] {
                 if let Some(x) = vals.iter().find(|x| !(**x >= 0.0)) {
                     return Err(v.err(&p(f), format!("coefficients must be ≥ 0, got {x}")));
                 }
@@ -341,7 +349,10 @@ impl Validator<'_> {
         if let Some(w) = xs.windows(2).find(|w| !(w[1] > w[0])) {
             return Err(self.err(
                 field,
-                format!("must be strictly increasing, but {} is followed by {}", w[0], w[1]),
+                format!(
+                    "must be strictly increasing, but {} is followed by {}",
+                    w[0], w[1]
+                ),
             ));
         }
         Ok(())

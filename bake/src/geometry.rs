@@ -63,7 +63,12 @@ pub struct ShellSpan {
 /// inside the shell between `ground_radius` and `top_radius`. Origins below
 /// the ground are treated as on the ground, directly above. `None` when a
 /// ray from space misses the atmosphere.
-pub fn shell_span(origin: DVec3, dir: DVec3, ground_radius: f64, top_radius: f64) -> Option<ShellSpan> {
+pub fn shell_span(
+    origin: DVec3,
+    dir: DVec3,
+    ground_radius: f64,
+    top_radius: f64,
+) -> Option<ShellSpan> {
     let r0 = origin.length();
     let (r0, origin) = if r0 < ground_radius {
         let up = if r0 > 0.0 { origin / r0 } else { DVec3::Z };
@@ -141,7 +146,13 @@ pub fn shadow_crossings(
 
 /// Distances in (t0, t1) at which the ray crosses the sphere of radius
 /// `radius` (m), sorted.
-pub fn sphere_crossings(origin: DVec3, dir: DVec3, radius: f64, t0: f64, t1: f64) -> [Option<f64>; 2] {
+pub fn sphere_crossings(
+    origin: DVec3,
+    dir: DVec3,
+    radius: f64,
+    t0: f64,
+    t1: f64,
+) -> [Option<f64>; 2] {
     let b = origin.dot(dir);
     let r = origin.length();
     let c = (r - radius) * (r + radius);
@@ -194,7 +205,7 @@ mod tests {
         // Any downward ray from the ground hits it at distance 0.
         assert_eq!(distance_to_sphere_entry(R, -1e-9, R), Some(0.0));
         // Horizontal exit distance: sqrt(RT² − R²).
-        let want = ((RT * RT - R * R) as f64).sqrt();
+        let want = (RT * RT - R * R).sqrt();
         assert!((distance_to_sphere_exit(R, 0.0, RT) - want).abs() < 1e-6);
     }
 

@@ -2,6 +2,14 @@
 //! the spherical shell, independent of any table.
 //!
 //! Paths start at the viewer and go backward against the light:
+//! - the **first flight** of a path that would otherwise escape (or end at a
+//!   segment's target) is *forced* to collide: delta tracking is repeated
+//!   until it collides inside the span, which samples the conditional
+//!   distribution exactly, and the weight is multiplied by the collision
+//!   probability 1 − T from the converged column densities. Escaping paths
+//!   carry nothing, so this removes their zero samples (at 680 nm, 93 % of
+//!   a 45° view's paths) without bias; rays whose collision probability is
+//!   below 2 % are tracked analogously;
 //! - free flights by **delta tracking** (Woodcock) against piecewise-constant
 //!   majorants: the ray is cut into pieces of at most [`MAJORANT_PIECE_M`],
 //!   each bounded by the exact maximum extinction over its altitude range,
@@ -40,6 +48,13 @@ use std::time::Instant;
 pub const CHUNK: u64 = 2048;
 /// Longest piece of a ray with one majorant, m.
 pub const MAJORANT_PIECE_M: f64 = 20_000.0;
+/// Below this collision probability a primary ray is tracked analogously
+/// instead of being forced to collide (forcing by rejection would take
+/// more than 1/p tries).
+pub const FORCED_COLLISION_MIN_PROBABILITY: f64 = 0.02;
+/// Cap on forced-collision tries; failing all of them has probability
+/// below (1 − 0.02)^10000 ≈ 1e-88.
+pub const FORCED_COLLISION_MAX_TRIES: u32 = 10_000;
 /// Orders reported separately: 1, 2, 3 and "4 or more".
 pub const ORDER_BINS: usize = 4;
 
@@ -241,6 +256,7 @@ impl<'a> Tracer<'a> {
     }
 
     /// One path; adds its per-order contributions to `out`.
+    #[allow(clippy::too_many_arguments)]
     fn trace(
         &self,
         origin: DVec3,
@@ -257,10 +273,7 @@ impl<'a> Tracer<'a> {
         let mut beta = weight;
         let mut order = 0usize;
         let mut first = true;
-        loop {
-            let Some(span) = shell_span(o, d, rg, rt) else {
-                break;
-            };
+        while let Some(span) = shell_span(o, d, rg, rt) {
             if span.t_start == 0.0 && o.length() < rg {
                 o = o.try_normalize().unwrap_or(DVec3::Z) * rg;
             }
@@ -272,8 +285,29 @@ impl<'a> Tracer<'a> {
                 // A segment's far end is the target, not lit ground.
                 ground = false;
             }
+            let forced = first && !ground && t_end > span.t_start;
             first = false;
-            let hit = if t_end > span.t_start {
+            let hit = if forced {
+                // Forced first collision: escaping gives nothing, so sample
+                // the collision conditioned on happening before t_end and
+                // weight by its probability 1 − T (deterministic).
+                let c = optics::column_densities(self.atm, o, d, span.t_start, t_end);
+                let tau: f64 = (0..self.k).map(|j| self.extinction[j] * c[j]).sum();
+                let p_collide = -(-tau).exp_m1();
+                if p_collide >= FORCED_COLLISION_MIN_PROBABILITY {
+                    beta *= p_collide;
+                    let mut hit = None;
+                    for _ in 0..FORCED_COLLISION_MAX_TRIES {
+                        hit = self.free_flight(o, d, span.t_start, t_end, rng, &mut tally.steps);
+                        if hit.is_some() {
+                            break;
+                        }
+                    }
+                    hit
+                } else {
+                    self.free_flight(o, d, span.t_start, t_end, rng, &mut tally.steps)
+                }
+            } else if t_end > span.t_start {
                 self.free_flight(o, d, span.t_start, t_end, rng, &mut tally.steps)
             } else {
                 None

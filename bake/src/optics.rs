@@ -20,17 +20,28 @@ pub type Columns = [f64; MAX_SPECIES];
 /// Gauss–Legendre 8-point nodes on [−1, 1] (positive half) and weights.
 pub(crate) const GL8_X: [f64; 4] = [
     0.183_434_642_495_649_8,
-    0.525_532_409_916_329_0,
+    0.525_532_409_916_329,
     0.796_666_477_413_626_7,
     0.960_289_856_497_536_3,
 ];
 /// Weights matching [`GL8_X`].
 pub(crate) const GL8_W: [f64; 4] = [
-    0.362_683_783_362_362_0,
+    0.362_683_783_378_362,
     0.313_706_645_877_887_3,
     0.222_381_034_453_374_5,
     0.101_228_536_290_376_3,
 ];
+
+/// 8-point Gauss–Legendre estimate of ∫ f over [a, b] (exact for
+/// polynomials of degree ≤ 15).
+pub fn gauss_legendre_8(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+    let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+    let mut sum = 0.0;
+    for i in 0..4 {
+        sum += GL8_W[i] * (f(mid - half * GL8_X[i]) + f(mid + half * GL8_X[i]));
+    }
+    sum * half
+}
 
 /// Densities of every constituent at planet-centred position `p` (m).
 #[inline]
@@ -80,6 +91,7 @@ const REL_TOL: f64 = 1e-9;
 /// Absolute tolerance of [`column_densities`] per piece, m of column.
 const ABS_TOL_M: f64 = 1e-7;
 
+#[allow(clippy::too_many_arguments)]
 fn adaptive(
     atm: &Atmosphere,
     origin: DVec3,
@@ -172,5 +184,26 @@ pub fn sun_transmittance(atm: &Atmosphere, p: DVec3, to_sun: DVec3) -> Vec<f64> 
         Some(c) => (0..atm.wavelengths.len())
             .map(|w| (-optical_depth(atm, &c, w)).exp())
             .collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gauss_legendre_8_is_exact_to_degree_15() {
+        for degree in 0..=15 {
+            let got = gauss_legendre_8(|x| x.powi(degree), -1.0, 1.0);
+            let want = if degree % 2 == 1 {
+                0.0
+            } else {
+                2.0 / (degree as f64 + 1.0)
+            };
+            assert!(
+                (got - want).abs() < 1e-14,
+                "degree {degree}: {got} vs {want}"
+            );
+        }
     }
 }

@@ -189,9 +189,40 @@ pub fn compute_single_scattering(
     if ground {
         result.hits_ground = true;
     }
-    if !(t1 > t0) {
-        return result;
+    if t1 > t0 {
+        integrate_span(atm, origin, view, to_sun, t0, t1, &mut result);
     }
+    if ground {
+        let p = origin + view * t1;
+        let n = p.normalize();
+        let p = n * atm.planet_radius_m;
+        let cos_sun = n.dot(to_sun);
+        if cos_sun > 0.0 {
+            let t_sun = optics::sun_transmittance(atm, p, to_sun);
+            for w in 0..nw {
+                result.ground[w] = atm.sun_irradiance[w] * atm.ground_albedo[w]
+                    / std::f64::consts::PI
+                    * cos_sun
+                    * t_sun[w]
+                    * result.transmittance[w];
+            }
+        }
+    }
+    result
+}
+
+/// Integrates eq. (1) over [t0, t1] into `result` (in-scatter, error
+/// estimate, transmittance).
+fn integrate_span(
+    atm: &Atmosphere,
+    origin: DVec3,
+    view: DVec3,
+    to_sun: DVec3,
+    t0: f64,
+    t1: f64,
+    result: &mut SingleScattering,
+) {
+    let nw = atm.wavelengths.len();
     let cos_theta = view.dot(to_sun);
     let weight = (0..nw)
         .map(|w| {
@@ -211,7 +242,14 @@ pub fn compute_single_scattering(
     };
 
     let mut cuts = optics::smooth_pieces(atm, origin, view, t0, t1);
-    cuts.extend(shadow_crossings(origin, view, to_sun, atm.planet_radius_m, t0, t1));
+    cuts.extend(shadow_crossings(
+        origin,
+        view,
+        to_sun,
+        atm.planet_radius_m,
+        t0,
+        t1,
+    ));
     cuts.sort_by(f64::total_cmp);
     cuts.dedup();
 
@@ -256,22 +294,4 @@ pub fn compute_single_scattering(
     for w in 0..nw {
         result.transmittance[w] = (-optics::optical_depth(atm, &cv, w)).exp();
     }
-
-    if ground {
-        let p = origin + view * t1;
-        let n = p.normalize();
-        let p = n * atm.planet_radius_m;
-        let cos_sun = n.dot(to_sun);
-        if cos_sun > 0.0 {
-            let t_sun = optics::sun_transmittance(atm, p, to_sun);
-            for w in 0..nw {
-                result.ground[w] = atm.sun_irradiance[w] * atm.ground_albedo[w]
-                    / std::f64::consts::PI
-                    * cos_sun
-                    * t_sun[w]
-                    * result.transmittance[w];
-            }
-        }
-    }
-    result
 }

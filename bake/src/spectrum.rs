@@ -58,7 +58,11 @@ impl Curve {
         let mut x0 = a;
         let mut i = xs.partition_point(|&v| v <= a).saturating_sub(1);
         while x0 < b {
-            let x1 = if i + 1 < xs.len() { xs[i + 1].min(b) } else { b };
+            let x1 = if i + 1 < xs.len() {
+                xs[i + 1].min(b)
+            } else {
+                b
+            };
             if x1 > x0 {
                 sum += 0.5 * (self.at(x0) + self.at(x1)) * (x1 - x0);
             }
@@ -110,7 +114,12 @@ fn parse_csv(text: &str, columns: usize) -> Vec<Vec<f64>> {
         };
         cols[0].push(first);
         for (c, col) in cols.iter_mut().enumerate().skip(1) {
-            col.push(fields[c].trim().parse().expect("embedded data is well formed"));
+            col.push(
+                fields[c]
+                    .trim()
+                    .parse()
+                    .expect("embedded data is well formed"),
+            );
         }
     }
     cols

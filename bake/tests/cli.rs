@@ -1,0 +1,264 @@
+//! The `sky-bake` binary, run for real in temporary folders.
+
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sky-bake"))
+}
+
+fn example() -> String {
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/examples/example.toml").to_string()
+}
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("skytables-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("binary runs")
+}
+
+fn json(out: &Output) -> Value {
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
+}
+
+#[test]
+fn probe_json_has_the_documented_fields() {
+    let ex = example();
+    let v = json(&run(&[
+        "probe",
+        "--atmosphere",
+        &ex,
+        "--method",
+        "single",
+        "--json",
+    ]));
+    for key in [
+        "wavelengths_nm",
+        "radiance",
+        "std_error",
+        "orders",
+        "xyz",
+        "srgb_linear",
+        "luminance_cd_m2",
+        "units",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}: {v}");
+    }
+    assert_eq!(v["wavelengths_nm"].as_array().unwrap().len(), 3);
+    assert!(v["radiance"][0].as_f64().unwrap() > 0.0);
+    assert_eq!(v["units"]["per_unit_solar_irradiance"], Value::Bool(true));
+
+    let v = json(&run(&[
+        "probe",
+        "--atmosphere",
+        &ex,
+        "--json",
+        "--samples",
+        "4096",
+        "--seed",
+        "5",
+    ]));
+    let orders = v["orders"].as_object().unwrap();
+    assert_eq!(
+        orders.keys().cloned().collect::<Vec<_>>(),
+        ["1", "2", "3", "4+"]
+    );
+    let total: f64 = orders.values().map(|o| o[0].as_f64().unwrap()).sum();
+    assert!((total - v["radiance"][0].as_f64().unwrap()).abs() < 1e-12 * total);
+    assert!(v["std_error"][0].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn probe_below_the_horizon_sun_works() {
+    let ex = example();
+    let v = json(&run(&[
+        "probe",
+        "--atmosphere",
+        &ex,
+        "--method",
+        "single",
+        "--json",
+        "--sun-zenith-deg",
+        "95",
+        "--view-zenith-deg",
+        "80",
+        "--azimuth-deg",
+        "0",
+    ]));
+    let r = v["radiance"][2].as_f64().unwrap();
+    assert!(r > 0.0 && r < 1e-3, "twilight radiance {r}");
+}
+
+#[test]
+fn probe_fog_json_has_inscatter_and_transmittance() {
+    let ex = example();
+    let v = json(&run(&[
+        "probe-fog",
+        "--atmosphere",
+        &ex,
+        "--method",
+        "single",
+        "--json",
+        "--camera-altitude-m",
+        "1000",
+        "--distance-m",
+        "20000",
+    ]));
+    let t = v["transmittance"].as_array().unwrap();
+    let i = v["inscatter"].as_array().unwrap();
+    assert_eq!(t.len(), 3);
+    assert!(t.iter().all(|x| (0.0..1.0).contains(&x.as_f64().unwrap())));
+    assert!(i.iter().all(|x| x.as_f64().unwrap() > 0.0));
+    // Blue is scattered more: less blue transmittance than red.
+    assert!(t[0].as_f64().unwrap() < t[2].as_f64().unwrap());
+}
+
+#[test]
+fn batch_writes_one_line_per_row_in_order_equal_to_single_calls() {
+    let ex = example();
+    let dir = tmpdir("batch");
+    let csv = dir.join("probes.csv");
+    std::fs::write(
+        &csv,
+        "altitude_m,sun_zenith_deg,view_zenith_deg,azimuth_deg\n0,30,45,90\n1000,60,89.5,0\n10000,95,80,180\n",
+    )
+    .unwrap();
+    let out = run(&[
+        "probe",
+        "--atmosphere",
+        &ex,
+        "--method",
+        "single",
+        "--batch",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 3);
+    assert_eq!(lines[1]["geometry"]["altitude_m"], 1000.0);
+    let single = json(&run(&[
+        "probe",
+        "--atmosphere",
+        &ex,
+        "--method",
+        "single",
+        "--json",
+        "--altitude-m",
+        "1000",
+        "--sun-zenith-deg",
+        "60",
+        "--view-zenith-deg",
+        "89.5",
+        "--azimuth-deg",
+        "0",
+    ]));
+    assert_eq!(lines[1]["radiance"], single["radiance"]);
+
+    let fog = dir.join("fog.csv");
+    std::fs::write(&fog, "camera_altitude_m,distance_m,azimuth_deg,sun_zenith_deg,target_altitude_m\n1000,5000,0,30,0\n4000,100000,90,60,500\n").unwrap();
+    let out = run(&[
+        "probe-fog",
+        "--atmosphere",
+        &ex,
+        "--method",
+        "single",
+        "--batch",
+        fog.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    assert_eq!(String::from_utf8(out.stdout).unwrap().lines().count(), 2);
+}
+
+#[test]
+fn bad_batch_column_is_named() {
+    let ex = example();
+    let dir = tmpdir("badbatch");
+    let csv = dir.join("p.csv");
+    std::fs::write(&csv, "altitude,sun_zenith_deg\n0,30\n").unwrap();
+    let out = run(&[
+        "probe",
+        "--atmosphere",
+        &ex,
+        "--batch",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(out.stdout.is_empty());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown column `altitude`"));
+}
+
+#[test]
+fn bad_atmosphere_exits_nonzero_naming_the_field_and_writes_nothing() {
+    let dir = tmpdir("badatm");
+    let text = std::fs::read_to_string(example())
+        .unwrap()
+        .replace("scale_height_m = 8000.0", "scale_height_m = -1.0");
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, text).unwrap();
+    let out = bin()
+        .current_dir(&dir)
+        .args(["probe", "--atmosphere", bad.to_str().unwrap(), "--json"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(out.stdout.is_empty(), "nothing on stdout");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("species[0].density.scale_height_m") && err.contains("positive"),
+        "{err}"
+    );
+    let files: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+    assert_eq!(files.len(), 1, "only the input file is there");
+}
+
+#[test]
+fn help_lists_every_flag() {
+    let out = run(&["probe", "--help"]);
+    let h = String::from_utf8_lossy(&out.stdout);
+    for flag in [
+        "--atmosphere",
+        "--altitude-m",
+        "--sun-zenith-deg",
+        "--view-zenith-deg",
+        "--azimuth-deg",
+        "--method",
+        "--samples",
+        "--seed",
+        "--json",
+        "--batch",
+        "--threads",
+    ] {
+        assert!(h.contains(flag), "probe --help lacks {flag}");
+    }
+    let out = run(&["probe-fog", "--help"]);
+    let h = String::from_utf8_lossy(&out.stdout);
+    for flag in [
+        "--camera-altitude-m",
+        "--distance-m",
+        "--target-altitude-m",
+        "--batch",
+    ] {
+        assert!(h.contains(flag), "probe-fog --help lacks {flag}");
+    }
+    let out = run(&["--help"]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("Exit codes"));
+}
