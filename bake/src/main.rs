@@ -57,7 +57,7 @@ struct Common {
     #[arg(long, value_enum, default_value = "reference")]
     method: MethodArg,
     /// Monte Carlo paths per wavelength (reference only).
-    #[arg(long, default_value_t = 1 << 18)]
+    #[arg(long, default_value_t = 1 << 16)]
     samples: u64,
     /// Seed of the Monte Carlo streams (same seed, same result).
     #[arg(long, default_value_t = 1)]

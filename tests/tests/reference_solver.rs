@@ -62,6 +62,7 @@ fn optically_thin_limit_matches_closed_form() {
         let chord = skytables_bake::geometry::distance_to_sphere_exit(r, mu, 6_460_000.0);
         let want = sigma * skytables_formats::phase::rayleigh(view.dot(sun)) * chord;
         let rel = (s.inscatter[0] - want).abs() / want;
+        eprintln!("thin limit, constant density, {g:?}: relative error {rel:.2e}");
         assert!(
             rel < 1e-3,
             "constant, {g:?}: {} vs {want} ({rel:e})",
@@ -81,6 +82,7 @@ fn optically_thin_limit_matches_closed_form() {
     let column = 8000.0 * (1.0 - (-100_000.0f64 / 8000.0).exp());
     let want = sigma * skytables_formats::phase::henyey_greenstein(0.7, DVec3::Z.dot(sun)) * column;
     let rel = (s.inscatter[0] - want).abs() / want;
+    eprintln!("thin limit, exponential, vertical: relative error {rel:.2e}");
     assert!(
         rel < 1e-3,
         "exponential vertical: {} vs {want} ({rel:e})",
@@ -107,6 +109,7 @@ fn thick_backscatter_matches_closed_form() {
     let want =
         beta * skytables_formats::phase::rayleigh(-1.0) * h * (1.0 - (-x).exp()) / (2.0 * beta * h);
     let rel = (s.inscatter[0] - want).abs() / want;
+    eprintln!("thick backscatter from the top: relative error {rel:.2e}");
     assert!(rel < 1e-4, "{} vs {want} ({rel:e})", s.inscatter[0]);
     // And the view straight up from the ground with the sun overhead:
     // the total optical depth is the same for every sample point.
@@ -114,6 +117,7 @@ fn thick_backscatter_matches_closed_form() {
     let tau = beta * h * (1.0 - u_top);
     let want = beta * skytables_formats::phase::rayleigh(1.0) * (-tau).exp() * h * (1.0 - u_top);
     let rel = (s.inscatter[0] - want).abs() / want;
+    eprintln!("thick zenith view, sun overhead: relative error {rel:.2e}");
     assert!(rel < 1e-4, "{} vs {want} ({rel:e})", s.inscatter[0]);
 }
 
@@ -271,6 +275,11 @@ fn energy_is_conserved_without_absorption() {
         let want = sun.z;
         for w in 0..2 {
             let z = (e.mean[w] - want) / e.std_error[w];
+            eprintln!(
+                "energy θs {sun_zenith_deg}° λ{w}: flux/μsE0 = {:.5} ± {:.5} (z = {z:.2})",
+                e.mean[w] / want,
+                e.std_error[w] / want
+            );
             assert!(
                 z.abs() < 3.0,
                 "θs {sun_zenith_deg}: flux {} ± {} vs μs E0 = {want} (z = {z:.2})",
@@ -290,6 +299,10 @@ fn energy_is_conserved_without_absorption() {
     let top = DVec3::new(0.0, 0.0, atm.top_radius_m);
     let e = mc::estimate(&atm, sun, &TopFlux { top }, None, settings);
     let z = (e.mean[1] - sun.z) / e.std_error[1];
+    eprintln!(
+        "energy with albedo 0.5: flux/μsE0 = {:.4} (z = {z:.1})",
+        e.mean[1] / sun.z
+    );
     assert!(z < -10.0, "albedo 0.5 should lose energy: z = {z}");
 }
 
