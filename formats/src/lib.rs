@@ -1,9 +1,10 @@
 //! What the bake and the runtime of skytables must compute identically.
 //!
 //! Everything here is written once and used by both sides (see DESIGN.md,
-//! "Rules of the house"): the phase functions the runtime applies at query
-//! time, the colour folds (CIE 1931 XYZ → linear sRGB, luminance), and, with
-//! the bake issue, the file layout and the table parameterisations.
+//! "Rules of the house"): the `*.skytab` file layout ([`layout`]), the table
+//! parameterisations with their inverses ([`mapping`]), the interpolation
+//! the runtime applies ([`interp`]), the phase functions applied at query
+//! time ([`phase`]) and the colour folds ([`colour`]).
 //!
 //! `no_std`, no allocation, `forbid(unsafe_code)`. Functions are generic over
 //! [`Real`] (implemented for `f32` and `f64`) so the bake can work in `f64`
@@ -13,6 +14,9 @@
 #![deny(missing_docs)]
 
 pub mod colour;
+pub mod interp;
+pub mod layout;
+pub mod mapping;
 pub mod phase;
 pub mod real;
 
