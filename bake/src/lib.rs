@@ -15,6 +15,7 @@
 pub mod atmosphere;
 pub mod config;
 pub mod density;
+pub mod fastmath;
 pub mod geometry;
 pub mod mc;
 pub mod optics;
@@ -23,5 +24,6 @@ pub mod probe;
 pub mod rng;
 pub mod single;
 pub mod spectrum;
+pub mod tables;
 
 pub use atmosphere::Atmosphere;

@@ -208,17 +208,20 @@ pub fn transmittance_mu_value(n: u32, planet: f64, top: f64, r: f64, x: f64) -> 
 /// Node coordinate of the cylinder radius `rc` (distance from the axis
 /// through the planet centre parallel to the sun, m) on a
 /// [`ShadowRadius`](crate::layout::AxisMapping::ShadowRadius) axis with an
-/// odd node count: w ∈ [−1, 1] with rc = R(1 − w²) for w ≤ 0 and
-/// rc = R + (top − R) w² for w > 0, so the planet's limb rc = R is the
-/// middle node and nodes crowd toward it from both sides.
+/// odd node count: w ∈ [−1, 1] with rc = R(1 − |w|³) for w ≤ 0 (the day
+/// side: |w|^{3/2} is nearly proportional to the sun's elevation at the
+/// column's ground point, so nodes crowd toward the terminator where grazing
+/// columns change fastest) and rc = R + (top − R) w^{3/2} for w > 0 (chords
+/// passing above the planet, whose log-column is nearly linear in their
+/// lowest altitude). The planet's limb rc = R is the middle node.
 #[inline]
 pub fn shadow_radius_coord<T: Real>(n: u32, planet: T, top: T, rc: T) -> T {
     let one = T::from_f64(1.0);
     let rc = clamp(rc, T::from_f64(0.0), top);
     let w = if rc <= planet {
-        -max0(one - rc / planet).sqrt()
+        -max0(one - rc / planet).cbrt()
     } else {
-        max0((rc - planet) / (top - planet)).sqrt()
+        max0((rc - planet) / (top - planet))
     };
     clamp(
         (w + one) * T::from_f64(0.5 * (n - 1) as f64),
@@ -231,9 +234,9 @@ pub fn shadow_radius_coord<T: Real>(n: u32, planet: T, top: T, rc: T) -> T {
 pub fn shadow_radius_value(n: u32, planet: f64, top: f64, x: f64) -> f64 {
     let w = -1.0 + 2.0 * x / (n - 1) as f64;
     if w <= 0.0 {
-        planet * (1.0 - w * w)
+        planet * (1.0 - (-w) * (-w) * (-w))
     } else {
-        planet + (top - planet) * w * w
+        planet + (top - planet) * w
     }
 }
 
@@ -250,10 +253,17 @@ pub fn shadow_height_coord<T: Real>(n: u32, planet: T, top: T, rc: T, z: T) -> T
     let one = T::from_f64(1.0);
     let half = T::from_f64(0.5 * (n - 1) as f64);
     let h_top = top - planet;
-    let h_min = max0(rc - planet);
-    let h = clamp((rc * rc + z * z).sqrt() - planet, h_min, h_top);
-    let v = if h_top > h_min {
-        max0((h - h_min) / (h_top - h_min)).sqrt()
+    let r = (rc * rc + z * z).sqrt();
+    // Height above the chord's lowest point, without cancellation:
+    // r − rc = z²/(r + rc); r − R = (z² − (R − rc)(R + rc))/(r + R).
+    let (h_min, dh) = if rc >= planet {
+        (rc - planet, z * z / (r + rc))
+    } else {
+        (zero, (z * z - (planet - rc) * (planet + rc)) / (r + planet))
+    };
+    let span = h_top - h_min;
+    let v = if span > zero {
+        clamp(dh / span, zero, one).sqrt()
     } else {
         zero
     };

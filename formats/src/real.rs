@@ -20,6 +20,8 @@ pub trait Real:
     fn sqrt(self) -> Self;
     /// e^self.
     fn exp(self) -> Self;
+    /// Cube root.
+    fn cbrt(self) -> Self;
 }
 
 impl Real for f64 {
@@ -35,6 +37,10 @@ impl Real for f64 {
     fn exp(self) -> Self {
         libm::exp(self)
     }
+    #[inline]
+    fn cbrt(self) -> Self {
+        libm::cbrt(self)
+    }
 }
 
 impl Real for f32 {
@@ -49,5 +55,9 @@ impl Real for f32 {
     #[inline]
     fn exp(self) -> Self {
         libm::expf(self)
+    }
+    #[inline]
+    fn cbrt(self) -> Self {
+        libm::cbrtf(self)
     }
 }

@@ -1,0 +1,5 @@
+//! The bake: tables built from an atmosphere (see DESIGN.md, "The tables we
+//! emit"), each with `precompute_*` (fill) and `lookup_*` (read back the
+//! way the runtime will) parts.
+
+pub mod shadow;
