@@ -599,7 +599,7 @@ pub fn parse_entry(bytes: &[u8], header: &Header, index: u32) -> Result<SectionE
     if offset % SECTION_ALIGN as u64 != 0 {
         return Err(bad("offset (not 64-byte aligned)", offset));
     }
-    let end = offset.checked_add(length).unwrap_or(u64::MAX);
+    let end = offset.saturating_add(length);
     if end > bytes.len() as u64 {
         return Err(LayoutError::SectionOutOfRange {
             section: index,
