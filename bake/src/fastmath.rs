@@ -14,7 +14,7 @@ pub fn exp_neg(x: f64) -> f64 {
     let in_range = x >= -700.0;
     let x = if in_range { x } else { -700.0 };
     const LOG2E: f64 = std::f64::consts::LOG2_E;
-    const LN2_HI: f64 = 6.931_471_803_691_238_2e-1;
+    const LN2_HI: f64 = 6.931_471_803_691_238e-1;
     const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
     let n = (x * LOG2E).round();
     let f = x - n * LN2_HI - n * LN2_LO;

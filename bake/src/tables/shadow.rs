@@ -5,8 +5,8 @@
 //! the position along it (positive toward the sun).
 //!
 //! Built with the paper's cumulative eq. (3), T(r_i, z_j) = T(r_i, z_{j−1})
-//! + ∫ρ dz, down each column from the top, each step integrated adaptively
-//! (`optics::column_densities`). Nodes are adaptive in height (quadratic in
+//! plus ∫ρ dz, down each column from the top, each step integrated
+//! adaptively (`optics::column_densities`). Nodes are adaptive in height (quadratic in
 //! altitude along each chord from its lowest point) and crowd toward the
 //! planet's limb r_c = R, which is a node, so lit cells never blend with
 //! the shadow (r_c < R, z < 0, where the column is infinite and the table
