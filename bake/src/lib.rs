@@ -15,6 +15,7 @@
 pub mod atmosphere;
 pub mod config;
 pub mod density;
+pub mod exr_out;
 pub mod fastmath;
 pub mod geometry;
 pub mod mc;
@@ -23,6 +24,7 @@ pub mod phase;
 pub mod probe;
 pub mod rng;
 pub mod single;
+pub mod skytab;
 pub mod spectrum;
 pub mod tables;
 

@@ -23,21 +23,96 @@ const EXIT_IO: u8 = 3;
                   batch CSV); 2 command-line usage error; 3 I/O failure. Data goes to stdout, \
                   diagnostics to stderr."
 )]
+#[command(args_conflicts_with_subcommands = true)]
 struct Cli {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, global = true)]
     threads: Option<usize>,
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
+    #[command(flatten)]
+    bake: BakeArgs,
+}
+
+/// The main job: bake tables (used when no subcommand is given).
+#[derive(Args)]
+struct BakeArgs {
+    /// Output folder: writes NAME.skytab and one EXR per table there.
+    #[arg(long, value_name = "DIR", default_value = "tables")]
+    out: std::path::PathBuf,
+    /// Atmosphere: a built-in name (earth, earth-hazy, rayleigh) or a TOML file.
+    #[arg(long, default_value = "earth")]
+    atmosphere: String,
+    /// Highest viewer altitude the tables cover, m (viewers above it, in
+    /// space too, are moved to it along their ray).
+    #[arg(long, default_value_t = 100_000.0)]
+    max_altitude_m: f64,
+    /// Lowest sun elevation the tables cover, degrees.
+    #[arg(long, default_value_t = -10.0, allow_hyphen_values = true)]
+    min_sun_elevation_deg: f64,
+    /// Longest aerial-perspective distance, m.
+    #[arg(long, default_value_t = 100_000.0)]
+    fog_distance_m: f64,
+    /// Stop adding scattering orders when one adds less than this fraction of
+    /// the running total.
+    #[arg(long, default_value_t = 1e-3)]
+    tolerance: f64,
+    /// Highest scattering order computed.
+    #[arg(long, default_value_t = 12)]
+    max_order: u32,
+    /// Sampling ray directions M (8: the paper's; 14, 26: cube sets; other:
+    /// Fibonacci).
+    #[arg(long, default_value_t = 8)]
+    directions: u32,
+    /// Output channels.
+    #[arg(long, value_enum, default_value = "xyz")]
+    channels: ChannelsArg,
+    /// Keep the bake's wavelengths as the tables' channels (same as
+    /// --channels spectral).
+    #[arg(long)]
+    spectral: bool,
+    /// Do not write the EXR copies.
+    #[arg(long)]
+    no_exr: bool,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+    /// No progress bars and no summary.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ChannelsArg {
+    /// CIE 1931 XYZ.
+    Xyz,
+    /// Linear sRGB (Rec. 709 primaries, D65).
+    Srgb,
+    /// The bake's wavelengths.
+    Spectral,
 }
 
 #[derive(Subcommand)]
 enum Command {
+    /// Print a table file's header, sections, axes, checksums and bake description.
+    Inspect(InspectArgs),
     /// Sky radiance in one direction from the reference solvers (no tables).
     Probe(ProbeArgs),
     /// Aerial perspective (in-scatter and transmittance) between a camera and
     /// a terrain point, from the reference solvers.
     ProbeFog(FogArgs),
+}
+
+#[derive(Args)]
+struct InspectArgs {
+    /// The .skytab file.
+    file: std::path::PathBuf,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+    /// Also verify every section's checksum.
+    #[arg(long)]
+    verify: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -128,8 +203,10 @@ fn main() -> ExitCode {
             .build_global();
     }
     let result = match cli.command {
-        Command::Probe(a) => run_probe(a),
-        Command::ProbeFog(a) => run_fog(a),
+        None => run_bake(cli.bake),
+        Some(Command::Inspect(a)) => run_inspect(a),
+        Some(Command::Probe(a)) => run_probe(a),
+        Some(Command::ProbeFog(a)) => run_fog(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -327,4 +404,230 @@ fn run_fog(a: FogArgs) -> Result<(), Failure> {
     } else {
         emit(probe::text_report(&v).trim_end())
     }
+}
+
+fn run_bake(a: BakeArgs) -> Result<(), Failure> {
+    use skytables_bake::tables::bake::{self, BakeSettings, Resolution, Scene};
+    use skytables_bake::tables::fold::Channels;
+    let atm = Atmosphere::load(&a.atmosphere).map_err(|e| Failure::Input(e.to_string()))?;
+    let scene = Scene {
+        max_altitude_m: check_finite("max-altitude-m", a.max_altitude_m)?,
+        min_sun_elevation_deg: check_finite("min-sun-elevation-deg", a.min_sun_elevation_deg)?,
+        fog_distance_m: check_finite("fog-distance-m", a.fog_distance_m)?,
+        tolerance: check_finite("tolerance", a.tolerance)?,
+    };
+    if !(scene.max_altitude_m > 0.0) {
+        return Err(Failure::Input(format!(
+            "--max-altitude-m must be positive, got {}",
+            scene.max_altitude_m
+        )));
+    }
+    if !(-90.0..90.0).contains(&scene.min_sun_elevation_deg) {
+        return Err(Failure::Input(format!(
+            "--min-sun-elevation-deg must be in [-90, 90), got {}",
+            scene.min_sun_elevation_deg
+        )));
+    }
+    if !(a.directions >= 2 && a.directions <= 1024) {
+        return Err(Failure::Input(format!(
+            "--directions must be in 2..=1024, got {}",
+            a.directions
+        )));
+    }
+    let mut resolution = Resolution::default();
+    resolution.ms.directions = a.directions;
+    resolution.ms.max_order = a.max_order.max(1);
+    let channels = if a.spectral {
+        Channels::Spectral
+    } else {
+        match a.channels {
+            ChannelsArg::Xyz => Channels::Xyz,
+            ChannelsArg::Srgb => Channels::LinearSrgb,
+            ChannelsArg::Spectral => Channels::Spectral,
+        }
+    };
+    let settings = BakeSettings {
+        scene,
+        resolution,
+        channels,
+    };
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| Failure::Io(format!("cannot create {}: {e}", a.out.display())))?;
+    let bar = if a.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::new_spinner();
+        b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        b.enable_steady_tick(std::time::Duration::from_millis(120));
+        b
+    };
+    let start = std::time::Instant::now();
+    let baked = bake::bake(&atm, &settings, &mut |stage| {
+        bar.set_message(stage.to_string())
+    });
+    let bytes = skytables_bake::skytab::encode(&baked.sections, &baked.description);
+    let name = if atm.name.is_empty() {
+        "atmosphere".to_string()
+    } else {
+        atm.name.clone()
+    };
+    let path = a.out.join(format!("{name}.skytab"));
+    bar.set_message("writing");
+    skytables_bake::skytab::write_atomic(&path, &bytes)
+        .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))?;
+    let mut exr_files = Vec::new();
+    if !a.no_exr {
+        let species: Vec<String> = atm.species.iter().map(|s| s.name.clone()).collect();
+        for s in baked.sections.iter().filter(|s| !s.values.is_empty()) {
+            let file = a.out.join(format!("{name}.{}.exr", s.name));
+            let names =
+                skytables_bake::exr_out::channel_names(s, &atm.wavelengths.centers_nm, &species);
+            skytables_bake::exr_out::write_section(&file, s, &names)
+                .map_err(|e| Failure::Io(format!("cannot write {}: {e}", file.display())))?;
+            exr_files.push(file.display().to_string());
+        }
+    }
+    bar.finish_and_clear();
+    let total = start.elapsed().as_secs_f64();
+    if a.quiet {
+        return Ok(());
+    }
+    let summary = serde_json::json!({
+        "file": path.display().to_string(),
+        "bytes": bytes.len(),
+        "exr_files": exr_files,
+        "seconds_total": total,
+        "stages": baked.stage_seconds.iter().map(|(n, s)| serde_json::json!({"stage": n, "seconds": s})).collect::<Vec<_>>(),
+        "orders_used": baked.order_shares.len(),
+        "order_shares": baked.order_shares,
+        "description_hash": format!("{:016x}", skytables_formats::layout::fnv1a64(baked.description.as_bytes())),
+    });
+    if a.json {
+        return emit(&summary.to_string());
+    }
+    let mut text = format!(
+        "wrote {} ({} bytes, {:.2} MiB) in {total:.2} s\n",
+        path.display(),
+        bytes.len(),
+        bytes.len() as f64 / 1048576.0
+    );
+    for (n, s) in &baked.stage_seconds {
+        text.push_str(&format!("  {s:>7.3} s  {n}\n"));
+    }
+    text.push_str(&format!(
+        "orders used: {}; share by order:",
+        baked.order_shares.len()
+    ));
+    for (i, s) in baked.order_shares.iter().enumerate() {
+        text.push_str(&format!(" {}: {:.2}%", i + 1, 100.0 * s));
+    }
+    text.push_str(&format!("\n{} EXR files beside it\n", exr_files.len()));
+    emit(text.trim_end())
+}
+
+fn run_inspect(a: InspectArgs) -> Result<(), Failure> {
+    use skytables_formats::layout::{AxisMapping, ChannelLayout, ElementType, SectionKind};
+    let bytes = std::fs::read(&a.file)
+        .map_err(|e| Failure::Input(format!("cannot read {}: {e}", a.file.display())))?;
+    let parsed = skytables_bake::skytab::parse(&bytes)
+        .map_err(|e| Failure::Input(format!("{}: {e}", a.file.display())))?;
+    let h = &parsed.header;
+    let version = String::from_utf8_lossy(&h.bake_tool_version)
+        .trim_end_matches('\0')
+        .to_string();
+    let mut sections = Vec::new();
+    let mut description = serde_json::Value::Null;
+    for (i, e) in parsed.entries.iter().enumerate() {
+        let kind = SectionKind::from_code(e.kind);
+        let data = &bytes[e.offset as usize..(e.offset + e.length) as usize];
+        let ok = skytables_formats::layout::fnv1a64(data) == e.checksum;
+        if a.verify && !ok {
+            return Err(Failure::Input(format!("section {i}: checksum mismatch")));
+        }
+        if kind == Some(SectionKind::Metadata) {
+            description = serde_json::from_slice(data).unwrap_or(serde_json::Value::Null);
+        }
+        sections.push(serde_json::json!({
+            "index": i,
+            "kind": kind.map(|k| k.name()).unwrap_or("unknown"),
+            "kind_code": e.kind,
+            "tag": e.tag,
+            "element": ElementType::from_code(e.element).map(|t| format!("{t:?}")),
+            "channels": e.channel_count,
+            "channel_layout": ChannelLayout::from_code(e.channels_layout).map(|l| l.name()),
+            "axes": e.axes[..e.axis_count as usize].iter().map(|ax| serde_json::json!({
+                "count": ax.count,
+                "mapping": AxisMapping::name(ax.mapping),
+                "lo": ax.lo,
+                "hi": ax.hi,
+            })).collect::<Vec<_>>(),
+            "offset": e.offset,
+            "length": e.length,
+            "checksum": format!("{:016x}", e.checksum),
+            "checksum_ok": if a.verify { Some(ok) } else { None },
+        }));
+    }
+    let v = serde_json::json!({
+        "file": a.file.display().to_string(),
+        "format_version": format!("{}.{}", h.major, h.minor),
+        "bytes": bytes.len(),
+        "section_count": h.section_count,
+        "flags": h.flags,
+        "bake_tool_version": version,
+        "description_hash": format!("{:016x}", h.description_hash),
+        "sections": sections,
+        "description": description,
+    });
+    if a.json {
+        return emit(&v.to_string());
+    }
+    let mut t = format!(
+        "{}: skytab {} , {} bytes, {} sections, made by {}, description hash {}\n",
+        a.file.display(),
+        v["format_version"].as_str().unwrap_or(""),
+        bytes.len(),
+        h.section_count,
+        version,
+        v["description_hash"].as_str().unwrap_or("")
+    );
+    for s in v["sections"].as_array().unwrap() {
+        let axes: Vec<String> = s["axes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|ax| {
+                format!(
+                    "{} {} [{}, {}]",
+                    ax["count"],
+                    ax["mapping"].as_str().unwrap_or(""),
+                    ax["lo"],
+                    ax["hi"]
+                )
+            })
+            .collect();
+        t.push_str(&format!(
+            "  [{}] {} (tag {}) {} x {} ({}) at {} len {} checksum {}{}\n      axes: {}\n",
+            s["index"],
+            s["kind"].as_str().unwrap_or(""),
+            s["tag"],
+            s["element"].as_str().unwrap_or(""),
+            s["channels"],
+            s["channel_layout"].as_str().unwrap_or(""),
+            s["offset"],
+            s["length"],
+            s["checksum"].as_str().unwrap_or(""),
+            match s["checksum_ok"].as_bool() {
+                Some(true) => " ok",
+                Some(false) => " MISMATCH",
+                None => "",
+            },
+            if axes.is_empty() {
+                "none".to_string()
+            } else {
+                axes.join("; ")
+            }
+        ));
+    }
+    t.push_str(&format!("description: {}\n", v["description"]));
+    emit(t.trim_end())
 }

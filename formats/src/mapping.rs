@@ -133,6 +133,25 @@ pub fn view_split_value(n: u32, planet: f64, top: f64, r: f64, j: f64) -> f64 {
     }
 }
 
+/// The ray at node `j` of a horizon-split axis at radius `r`: its zenith
+/// cosine, its length to where it ends (m) and whether it ends on the
+/// ground. Ground nodes end on the ground even at the grazing node (where
+/// the length is the tangent distance).
+pub fn view_split_ray(n: u32, planet: f64, top: f64, r: f64, j: u32) -> (f64, f64, bool) {
+    let half = n / 2;
+    let h = (top * top - planet * planet).sqrt();
+    let r = r.clamp(planet, top);
+    let rho = (r * r - planet * planet).max(0.0).sqrt();
+    let mu = view_split_value(n, planet, top, r, j as f64);
+    if j < half {
+        let x = j as f64 / (half - 1) as f64;
+        (mu, (r - planet) + x * (rho - (r - planet)), true)
+    } else {
+        let x = 1.0 - (j - half) as f64 / (n - 1 - half) as f64;
+        (mu, (top - r) + x * (rho + h - (top - r)), false)
+    }
+}
+
 /// Distance from radius `r` along zenith cosine `mu` to the top sphere
 /// (m); `r ≤ top`.
 #[inline]

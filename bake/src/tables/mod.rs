@@ -2,4 +2,9 @@
 //! emit"), each with `precompute_*` (fill) and `lookup_*` (read back the
 //! way the runtime will) parts.
 
+pub mod bake;
+pub mod derived;
+pub mod fold;
+pub mod ms;
 pub mod shadow;
+pub mod sky;

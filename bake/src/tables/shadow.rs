@@ -162,7 +162,7 @@ impl ShadowTable {
             return None;
         }
         for o in out.iter_mut().take(k) {
-            *o = o.max(0.0).exp_m1();
+            *o = crate::fastmath::exp_m1_pos(o.max(0.0));
         }
         Some(out)
     }

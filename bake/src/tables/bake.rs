@@ -1,0 +1,419 @@
+//! The bake pipeline: scene → tables → sections, timed per stage.
+
+use super::derived;
+use super::fold::{Channels, Fold};
+use super::ms::{self, MsSizes};
+use super::shadow::ShadowTable;
+use super::sky::{self, SkyDomain, SkySizes};
+use crate::atmosphere::Atmosphere;
+use serde::Serialize;
+use serde_json::json;
+use skytables_formats::layout::{Axis, AxisMapping, ChannelLayout, SectionKind};
+use std::time::Instant;
+
+/// What the bake must cover (DESIGN.md: "a bake models no more than its
+/// scene needs").
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Scene {
+    /// Highest viewer altitude tabulated, m (viewers above it, including
+    /// space, are handled by moving them to it along their ray).
+    pub max_altitude_m: f64,
+    /// Lowest sun elevation tabulated, degrees (negative: below the horizon).
+    pub min_sun_elevation_deg: f64,
+    /// Longest aerial-perspective distance, m.
+    pub fog_distance_m: f64,
+    /// Stop adding scattering orders when one adds less than this fraction.
+    pub tolerance: f64,
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Scene {
+            max_altitude_m: 100_000.0,
+            min_sun_elevation_deg: -10.0,
+            fog_distance_m: 100_000.0,
+            tolerance: 1e-3,
+        }
+    }
+}
+
+/// Table resolutions.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Resolution {
+    /// Shadow table nodes per axis (odd).
+    pub shadow: u32,
+    /// Single-scattering sky tables.
+    pub sky: SkySizes,
+    /// Multiple-scattering sky table.
+    pub sky_multiple: SkySizes,
+    /// The multiple-scattering field.
+    pub ms: MsSizes,
+    /// Transmittance table (radius, μ).
+    pub transmittance: (u32, u32),
+}
+
+impl Default for Resolution {
+    fn default() -> Self {
+        Resolution {
+            shadow: 513,
+            sky: SkySizes {
+                sun: 32,
+                radius: 32,
+                view: 96,
+                azimuth: 8,
+                steps: 40,
+            },
+            sky_multiple: SkySizes {
+                sun: 16,
+                radius: 16,
+                view: 48,
+                azimuth: 8,
+                steps: 24,
+            },
+            ms: MsSizes {
+                radius: 24,
+                sun: 40,
+                source_mu: 16,
+                source_azimuth: 8,
+                steps: 24,
+                directions: 8,
+                max_order: 12,
+            },
+            transmittance: (64, 256),
+        }
+    }
+}
+
+/// All bake settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BakeSettings {
+    /// The scene.
+    pub scene: Scene,
+    /// Resolutions.
+    pub resolution: Resolution,
+    /// Output channels.
+    #[serde(serialize_with = "channels_name")]
+    pub channels: Channels,
+}
+
+fn channels_name<S: serde::Serializer>(c: &Channels, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(c.name())
+}
+
+/// One table ready to write.
+#[derive(Debug, Clone)]
+pub struct SectionData {
+    /// Kind.
+    pub kind: SectionKind,
+    /// Channel layout.
+    pub layout: ChannelLayout,
+    /// Channels per node.
+    pub channels: u32,
+    /// Kind-specific tag.
+    pub tag: u32,
+    /// Axes, slowest first.
+    pub axes: Vec<Axis>,
+    /// f32 values (empty for metadata).
+    pub values: Vec<f32>,
+    /// Bytes (metadata only).
+    pub bytes: Vec<u8>,
+    /// Short name (EXR file name).
+    pub name: String,
+}
+
+/// A finished bake.
+pub struct Baked {
+    /// Sections in file order (metadata first).
+    pub sections: Vec<SectionData>,
+    /// (stage, seconds).
+    pub stage_seconds: Vec<(String, f64)>,
+    /// Share of each scattering order in the voxels' radiance, by luminance.
+    pub order_shares: Vec<f64>,
+    /// The canonical description (the metadata JSON).
+    pub description: String,
+}
+
+/// The canonical, deterministic description of an atmosphere (its resolved
+/// values at the bake's wavelengths).
+pub fn describe_atmosphere(atm: &Atmosphere) -> serde_json::Value {
+    json!({
+        "name": atm.name,
+        "planet_radius_m": atm.planet_radius_m,
+        "top_radius_m": atm.top_radius_m,
+        "wavelengths_nm": atm.wavelengths.centers_nm,
+        "wavelength_bin_edges_nm": atm.wavelengths.edges_nm,
+        "ground_albedo": atm.ground_albedo,
+        "sun_irradiance_w_m2_nm": atm.sun_irradiance,
+        "sun_angular_radius_rad": atm.sun_angular_radius_rad,
+        "species": atm.species.iter().map(|s| json!({
+            "name": s.name,
+            "phase": format!("{:?}", s.phase),
+            "density": format!("{:?}", s.density),
+            "scattering_per_m": s.scattering_per_m,
+            "absorption_per_m": s.absorption_per_m,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// Phase function codes stored in the phases section.
+pub fn phase_code(p: &crate::phase::Phase) -> (f32, f32) {
+    use crate::phase::Phase::*;
+    match *p {
+        Rayleigh => (1.0, 0.0),
+        HenyeyGreenstein { g } => (2.0, g as f32),
+        CornetteShanks { g } => (3.0, g as f32),
+        Isotropic => (4.0, 0.0),
+        None => (0.0, 0.0),
+    }
+}
+
+fn index_axis(count: u32) -> Axis {
+    Axis {
+        count,
+        mapping: AxisMapping::Index,
+        lo: 0.0,
+        hi: (count.max(1) - 1) as f64,
+    }
+}
+
+/// Runs the bake. `progress(stage)` is called as each stage starts.
+pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(&str)) -> Baked {
+    let mut stages = Vec::new();
+    let mut timer = Instant::now();
+    let lap = |name: &str, stages: &mut Vec<(String, f64)>, timer: &mut Instant| {
+        stages.push((name.to_string(), timer.elapsed().as_secs_f64()));
+        *timer = Instant::now();
+    };
+    let res = settings.resolution;
+    let fold = Fold::new(atm, settings.channels);
+    let nc = fold.count() as u32;
+    let (rg, rt) = (atm.planet_radius_m, atm.top_radius_m);
+    let max_r = (rg + settings.scene.max_altitude_m).clamp(rg + 1.0, rt);
+    let mu_s_min = (90.0 - settings.scene.min_sun_elevation_deg)
+        .to_radians()
+        .cos()
+        .min(0.0);
+    let domain = SkyDomain {
+        planet_radius_m: rg,
+        top_radius_m: rt,
+        max_radius_m: max_r,
+        mu_s_min,
+    };
+
+    progress("summed shadow table");
+    let shadow = ShadowTable::build(atm, res.shadow, res.shadow);
+    lap("summed shadow table", &mut stages, &mut timer);
+
+    progress("single scattering");
+    let single = sky::precompute_single(atm, &shadow, &domain, &res.sky, &fold);
+    lap("single scattering (sky table)", &mut stages, &mut timer);
+
+    progress("multiple scattering");
+    let field = ms::precompute_multiple(atm, &shadow, res.ms, settings.scene.tolerance);
+    lap(
+        "multiple scattering (voxels, all orders)",
+        &mut stages,
+        &mut timer,
+    );
+
+    progress("multiple-scattering sky table");
+    let sky_ms =
+        derived::precompute_sky_multiple(atm, &shadow, &field, &domain, &res.sky_multiple, &fold);
+    lap(
+        "multiple scattering (sky table gather)",
+        &mut stages,
+        &mut timer,
+    );
+
+    progress("transmittance and irradiance");
+    let (tr_r, tr_mu) = res.transmittance;
+    let transmittance = derived::precompute_transmittance(atm, &shadow, tr_r, tr_mu, &fold);
+    let (direct, diffuse) = derived::precompute_irradiance(atm, &shadow, &field, &fold);
+    let (voxels, voxel_dirs) = derived::voxel_tables(atm, &field, &fold);
+    lap("transmittance, irradiance, voxels", &mut stages, &mut timer);
+
+    let order_shares = field.order_shares.clone();
+    let description = serde_json::to_string(&json!({
+        "format": "skytab",
+        "bake_tool": concat!("sky-bake ", env!("CARGO_PKG_VERSION")),
+        "atmosphere": describe_atmosphere(atm),
+        "settings": settings,
+        "channels": settings.channels.name(),
+        "orders_used": order_shares.len(),
+        "order_shares": order_shares,
+        "species_sections": single.iter().map(|(k, _)| atm.species[*k].name.clone()).collect::<Vec<_>>(),
+    }))
+    .expect("serialisable");
+
+    let ms_field_axes = |extra: Option<Axis>| {
+        let mut v = Vec::new();
+        if let Some(e) = extra {
+            v.push(e);
+        }
+        v.push(Axis {
+            count: res.ms.sun,
+            mapping: AxisMapping::Linear,
+            lo: ms::MS_MU_S_MIN,
+            hi: 1.0,
+        });
+        v.push(Axis {
+            count: res.ms.radius,
+            mapping: AxisMapping::Radius,
+            lo: rg,
+            hi: rt,
+        });
+        v
+    };
+    let layout = settings.channels.layout();
+    let mut sections = vec![SectionData {
+        kind: SectionKind::Metadata,
+        layout: ChannelLayout::None,
+        channels: 1,
+        tag: 0,
+        axes: Vec::new(),
+        values: Vec::new(),
+        bytes: description.clone().into_bytes(),
+        name: "metadata".into(),
+    }];
+    let sun: Vec<f32> = {
+        let mut out = vec![0f32; nc as usize];
+        Fold::apply(&fold.matrix, &atm.sun_irradiance, &mut out);
+        out
+    };
+    sections.push(SectionData {
+        kind: SectionKind::Sun,
+        layout,
+        channels: nc,
+        tag: 0,
+        axes: Vec::new(),
+        values: sun,
+        bytes: Vec::new(),
+        name: "sun".into(),
+    });
+    let mut phases = Vec::new();
+    for s in &atm.species {
+        let (code, g) = phase_code(&s.phase);
+        phases.extend_from_slice(&[code, g]);
+    }
+    sections.push(SectionData {
+        kind: SectionKind::Phases,
+        layout: ChannelLayout::Fields,
+        channels: 2,
+        tag: 0,
+        axes: vec![index_axis(atm.species.len() as u32)],
+        values: phases,
+        bytes: Vec::new(),
+        name: "phases".into(),
+    });
+    sections.push(SectionData {
+        kind: SectionKind::ShadowTable,
+        layout: ChannelLayout::LogColumnDensity,
+        channels: atm.species.len() as u32,
+        tag: 0,
+        axes: shadow.axes().to_vec(),
+        values: shadow.data.clone(),
+        bytes: Vec::new(),
+        name: "shadow".into(),
+    });
+    sections.push(SectionData {
+        kind: SectionKind::Transmittance,
+        layout,
+        channels: nc,
+        tag: 0,
+        axes: vec![
+            Axis {
+                count: tr_r,
+                mapping: AxisMapping::Radius,
+                lo: rg,
+                hi: rt,
+            },
+            Axis {
+                count: tr_mu,
+                mapping: AxisMapping::TransmittanceCosine,
+                lo: rg,
+                hi: rt,
+            },
+        ],
+        values: transmittance,
+        bytes: Vec::new(),
+        name: "transmittance".into(),
+    });
+    for (k, data) in single {
+        sections.push(SectionData {
+            kind: SectionKind::SkySingle,
+            layout,
+            channels: nc,
+            tag: k as u32,
+            axes: domain.axes(&res.sky).to_vec(),
+            values: data,
+            bytes: Vec::new(),
+            name: format!("sky_single_{}", atm.species[k].name),
+        });
+    }
+    sections.push(SectionData {
+        kind: SectionKind::SkyMultiple,
+        layout,
+        channels: nc,
+        tag: 0,
+        axes: domain.axes(&res.sky_multiple).to_vec(),
+        values: sky_ms,
+        bytes: Vec::new(),
+        name: "sky_multiple".into(),
+    });
+    sections.push(SectionData {
+        kind: SectionKind::IrradianceDirect,
+        layout,
+        channels: nc,
+        tag: 0,
+        axes: ms_field_axes(None),
+        values: direct,
+        bytes: Vec::new(),
+        name: "irradiance_direct".into(),
+    });
+    sections.push(SectionData {
+        kind: SectionKind::IrradianceDiffuse,
+        layout,
+        channels: nc,
+        tag: 0,
+        axes: ms_field_axes(None),
+        values: diffuse,
+        bytes: Vec::new(),
+        name: "irradiance_diffuse".into(),
+    });
+    let m = field.directions[0].len() as u32;
+    sections.push(SectionData {
+        kind: SectionKind::Voxels,
+        layout,
+        channels: nc,
+        tag: 0,
+        axes: ms_field_axes(Some(index_axis(m))),
+        values: voxels,
+        bytes: Vec::new(),
+        name: "voxels".into(),
+    });
+    sections.push(SectionData {
+        kind: SectionKind::VoxelDirections,
+        layout: ChannelLayout::Fields,
+        channels: 4,
+        tag: 0,
+        axes: vec![
+            Axis {
+                count: res.ms.sun,
+                mapping: AxisMapping::Linear,
+                lo: ms::MS_MU_S_MIN,
+                hi: 1.0,
+            },
+            index_axis(m),
+        ],
+        values: voxel_dirs,
+        bytes: Vec::new(),
+        name: "voxel_directions".into(),
+    });
+    lap("assemble", &mut stages, &mut timer);
+    Baked {
+        sections,
+        stage_seconds: stages,
+        order_shares,
+        description,
+    }
+}

@@ -1,0 +1,246 @@
+//! Tables derived from the shadow table and the multiple-scattering field:
+//! the sky's multiple-scattering part over (μ_s, r, μ, cos φ), the
+//! transmittance over (r, μ), horizontal irradiance (direct, diffuse) over
+//! (μ_s, r), and the directional transmittance voxels over (direction, μ_s,
+//! r). All folded to the bake's channels.
+
+use super::fold::Fold;
+use super::ms::{MS_MU_S_MIN, MsField, march};
+use super::shadow::ShadowTable;
+use super::sky::{SkyDomain, SkySizes};
+use crate::atmosphere::{Atmosphere, MAX_SPECIES};
+use glam::DVec3;
+use rayon::prelude::*;
+use skytables_formats::mapping;
+
+fn extinction(atm: &Atmosphere) -> Vec<[f64; MAX_SPECIES]> {
+    (0..atm.wavelengths.len())
+        .map(|w| {
+            let mut e = [0.0; MAX_SPECIES];
+            for (k, s) in atm.species.iter().enumerate() {
+                e[k] = s.extinction_per_m(w);
+            }
+            e
+        })
+        .collect()
+}
+
+/// Direct solar irradiance per wavelength on a surface facing the sun at
+/// `p` (planet-centred, sun along `to_sun`), W m⁻² nm⁻¹.
+pub fn sun_irradiance_at(
+    atm: &Atmosphere,
+    shadow: &ShadowTable,
+    p: DVec3,
+    to_sun: DVec3,
+    out: &mut [f64],
+) {
+    match shadow.columns(p, to_sun) {
+        None => out.iter_mut().for_each(|o| *o = 0.0),
+        Some(c) => {
+            for (w, o) in out.iter_mut().enumerate() {
+                let tau: f64 = atm
+                    .species
+                    .iter()
+                    .enumerate()
+                    .map(|(k, s)| s.extinction_per_m(w) * c[k])
+                    .sum();
+                *o = atm.sun_irradiance[w] * (-tau).exp();
+            }
+        }
+    }
+}
+
+/// The sky's multiple-scattering part: the gather of the order ≥ 2 source
+/// along each node's view ray, plus, for rays that end on the ground, the
+/// light the ground reflects (direct sun and sky), attenuated. Layout
+/// [μ_s][r][μ][cos φ][channel].
+pub fn precompute_sky_multiple(
+    atm: &Atmosphere,
+    shadow: &ShadowTable,
+    field: &MsField,
+    domain: &SkyDomain,
+    sizes: &SkySizes,
+    fold: &Fold,
+) -> Vec<f32> {
+    let nw = atm.wavelengths.len();
+    let nc = fold.count();
+    let ext = extinction(atm);
+    let per_slab = (sizes.view * sizes.azimuth) as usize * nc;
+    let slabs: Vec<Vec<f32>> = (0..sizes.sun * sizes.radius)
+        .into_par_iter()
+        .map(|ij| {
+            let (i, j) = (ij / sizes.radius, ij % sizes.radius);
+            let mu_s = domain.mu_s(sizes, i);
+            let r = domain.radius(sizes, j);
+            // Field frame: the sun along +Z, the viewer in the x–z plane.
+            let x = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * r;
+            let up = x / r;
+            let e_sun = (DVec3::Z - up * up.z)
+                .try_normalize()
+                .unwrap_or_else(|| (DVec3::X - up * up.x).normalize());
+            let e_y = up.cross(e_sun);
+            let mut slab = vec![0f32; per_slab];
+            let mut g = vec![0.0; nw];
+            let ground = |p: DVec3, out: &mut [f64]| {
+                let n = p.normalize();
+                let mut sky = vec![0.0; nw];
+                field.sky_irradiance_at(atm.planet_radius_m, n.z, &mut sky);
+                let mut sun = vec![0.0; nw];
+                if n.z > 0.0 {
+                    sun_irradiance_at(atm, shadow, n * atm.planet_radius_m, DVec3::Z, &mut sun);
+                }
+                for w in 0..nw {
+                    out[w] = atm.ground_albedo[w] / std::f64::consts::PI
+                        * (sun[w] * n.z.max(0.0) + sky[w]);
+                }
+            };
+            for m in 0..sizes.view {
+                let (mu, t_end, hits) = mapping::view_split_ray(
+                    sizes.view,
+                    domain.planet_radius_m,
+                    domain.top_radius_m,
+                    r,
+                    m,
+                );
+                let sin_v = (1.0 - mu * mu).max(0.0).sqrt();
+                for l in 0..sizes.azimuth {
+                    let cos_phi = domain.cos_phi(sizes, l);
+                    let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
+                    let v =
+                        (e_sun * (sin_v * cos_phi) + e_y * (sin_v * sin_phi) + up * mu).normalize();
+                    let src =
+                        |y: DVec3, scale: f64, out: &mut [f64]| field.add_source(y, v, scale, out);
+                    march(
+                        atm,
+                        shadow,
+                        &ext,
+                        x,
+                        v,
+                        t_end,
+                        hits,
+                        sizes.steps,
+                        &src,
+                        &ground,
+                        &mut g,
+                    );
+                    let at = ((m * sizes.azimuth + l) as usize) * nc;
+                    Fold::apply(&fold.matrix, &g, &mut slab[at..at + nc]);
+                }
+            }
+            slab
+        })
+        .collect();
+    slabs.concat()
+}
+
+/// Transmittance to the top along (r, μ) for rays that do not hit the
+/// ground, weighted by the solar spectrum per channel:
+/// T_c = Σ_w fold[c][w] E_w T_w / Σ_w fold[c][w] E_w. Layout [r][μ][channel].
+pub fn precompute_transmittance(
+    atm: &Atmosphere,
+    shadow: &ShadowTable,
+    n_radius: u32,
+    n_mu: u32,
+    fold: &Fold,
+) -> Vec<f32> {
+    let nw = atm.wavelengths.len();
+    let nc = fold.count();
+    let weights = fold.scaled(&atm.sun_irradiance);
+    let norms: Vec<f64> = weights.iter().map(|row| row.iter().sum::<f64>()).collect();
+    let (rg, rt) = (atm.planet_radius_m, atm.top_radius_m);
+    let mut data = vec![0f32; (n_radius * n_mu) as usize * nc];
+    let mut t = vec![0.0; nw];
+    for j in 0..n_radius {
+        let r = mapping::radius_value(n_radius, rg, rt, j as f64);
+        for m in 0..n_mu {
+            let mu = mapping::transmittance_mu_value(n_mu, rg, rt, r, m as f64);
+            let p = DVec3::new(0.0, 0.0, r);
+            let d = DVec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
+            // The horizon node grazes the ground: nudge it up to stay lit.
+            let d = if shadow.columns(p, d).is_none() {
+                DVec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu + 1e-9).normalize()
+            } else {
+                d
+            };
+            sun_irradiance_at(atm, shadow, p, d, &mut t);
+            for w in 0..nw {
+                t[w] /= atm.sun_irradiance[w].max(1e-300);
+            }
+            let at = ((j * n_mu + m) as usize) * nc;
+            for c in 0..nc {
+                let v: f64 = weights[c].iter().zip(&t).map(|(a, b)| a * b).sum();
+                data[at + c] = if norms[c] != 0.0 {
+                    (v / norms[c]) as f32
+                } else {
+                    0.0
+                };
+            }
+        }
+    }
+    data
+}
+
+/// Horizontal irradiance over (μ_s, r) on the field's grid: direct sun
+/// (E μ_s T) and sky (from the voxels), folded. Layout [μ_s][r][channel].
+pub fn precompute_irradiance(
+    atm: &Atmosphere,
+    shadow: &ShadowTable,
+    field: &MsField,
+    fold: &Fold,
+) -> (Vec<f32>, Vec<f32>) {
+    let s = field.sizes;
+    let nw = atm.wavelengths.len();
+    let nc = fold.count();
+    let mut direct = vec![0f32; (s.sun * s.radius) as usize * nc];
+    let mut diffuse = vec![0f32; (s.sun * s.radius) as usize * nc];
+    let mut e = vec![0.0; nw];
+    for i in 0..s.sun {
+        let mu_s = mapping::linear_value(s.sun, MS_MU_S_MIN, 1.0, i as f64);
+        for j in 0..s.radius {
+            let r =
+                mapping::radius_value(s.radius, atm.planet_radius_m, atm.top_radius_m, j as f64);
+            let node = (i * s.radius + j) as usize;
+            let p = DVec3::new(0.0, 0.0, r);
+            let sun = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s);
+            sun_irradiance_at(atm, shadow, p, sun, &mut e);
+            e.iter_mut().for_each(|x| *x *= mu_s.max(0.0));
+            Fold::apply(&fold.matrix, &e, &mut direct[node * nc..(node + 1) * nc]);
+            Fold::apply(
+                &fold.matrix,
+                &field.sky_irradiance[node * nw..(node + 1) * nw],
+                &mut diffuse[node * nc..(node + 1) * nc],
+            );
+        }
+    }
+    (direct, diffuse)
+}
+
+/// Directional transmittance voxels, layout [direction][μ_s][r][channel],
+/// and their directions, layout [μ_s][direction][x, y, z, solid angle].
+pub fn voxel_tables(atm: &Atmosphere, field: &MsField, fold: &Fold) -> (Vec<f32>, Vec<f32>) {
+    let s = field.sizes;
+    let nw = atm.wavelengths.len();
+    let nc = fold.count();
+    let m = field.directions[0].len();
+    let mut g = vec![0f32; m * (s.sun * s.radius) as usize * nc];
+    for l in 0..m {
+        for node in 0..(s.sun * s.radius) as usize {
+            let src = &field.g_total[(node * m + l) * nw..(node * m + l + 1) * nw];
+            let at = (l * (s.sun * s.radius) as usize + node) * nc;
+            Fold::apply(&fold.matrix, src, &mut g[at..at + nc]);
+        }
+    }
+    let mut dirs = Vec::with_capacity(s.sun as usize * m * 4);
+    for i in 0..s.sun as usize {
+        for l in 0..m {
+            let d = field.directions[i][l];
+            dirs.extend_from_slice(&[
+                d.x as f32,
+                d.y as f32,
+                d.z as f32,
+                field.solid_angles[i][l] as f32,
+            ]);
+        }
+    }
+    (g, dirs)
+}

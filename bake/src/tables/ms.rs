@@ -1,0 +1,676 @@
+//! Multiple scattering with directional transmittance voxels (paper §5,
+//! eqs. 5–8), generalised from one picture to every viewpoint and sun angle.
+//!
+//! **Frame.** For one sun direction the radiance field is axisymmetric about
+//! the axis through the planet centre parallel to the sun, so it depends on
+//! position only through (r, μ_s) and on direction only through its local
+//! zenith cosine and azimuth from the sun's. One field on a 2-D grid of
+//! positions therefore serves every sun angle at once.
+//!
+//! **Sampling ray directions.** M directions D_l in the local frame (x
+//! toward the sun's azimuth, y across, z up): the paper's 8 (toward and away
+//! from the sun, both ways perpendicular to it in its vertical plane, zenith
+//! and nadir, both ways horizontal across the sun plane; duplicates merge
+//! when the sun is at the zenith or horizon), the 14 and 26 directions of the
+//! cube's faces, corners and edges, or a Fibonacci set for other M. Each
+//! direction owns the Voronoi cell of the sphere nearest to it (integrated
+//! on 4096 Fibonacci samples).
+//!
+//! **Lines and eq. (8).** At every grid node and for every direction, the
+//! line from the node along D_l to the ground or the top is marched with the
+//! cumulative eq. (8), G_k = ΔG_k + G_{k−1} e^{−τ_k}, from its far end (the
+//! paper's P_w) toward the node: G_l is the radiance arriving at the node
+//! from direction D_l. Lines that begin on the ground start from the
+//! Lambert-reflected light there (attenuated sun plus sky of the previous
+//! order). Both senses of every line are directions of the set when it is
+//! antipodally symmetric (the paper's 8, 14, 26).
+//!
+//! **Orders.** Order 1 is single scattering (exact phase, sun through the
+//! shadow table). The source of order n+1 at a point toward a direction ω is
+//! J(ω) = Σ_k σ_s,k Σ_l F̄_k,l(ω) G_l^{(n)} (eq. 6), with F̄_k,l(ω) the phase
+//! function integrated over cell l, tabulated over (r, μ_s, μ, cos φ).
+//! Orders repeat until the newest adds less than the tolerance of the
+//! running total, or a fixed count.
+
+use super::shadow::ShadowTable;
+use super::sky::ray_nodes;
+use crate::atmosphere::{Atmosphere, MAX_SPECIES};
+use crate::fastmath::exp_neg;
+use crate::optics;
+use glam::DVec3;
+use rayon::prelude::*;
+use skytables_formats::mapping;
+
+/// Which sampling ray directions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DirectionSet {
+    /// The paper's 8, relative to the local sun.
+    Paper8,
+    /// Cube faces and corners (14).
+    Cube14,
+    /// Cube faces, corners and edges (26).
+    Cube26,
+    /// A Fibonacci set of this many directions.
+    Fibonacci(u32),
+}
+
+impl DirectionSet {
+    /// For a requested M: 8 → the paper's, 14, 26 → cube sets, else Fibonacci.
+    pub fn for_count(m: u32) -> Self {
+        match m {
+            8 => DirectionSet::Paper8,
+            14 => DirectionSet::Cube14,
+            26 => DirectionSet::Cube26,
+            m => DirectionSet::Fibonacci(m.max(2)),
+        }
+    }
+
+    /// Number of directions.
+    pub fn count(self) -> usize {
+        match self {
+            DirectionSet::Paper8 => 8,
+            DirectionSet::Cube14 => 14,
+            DirectionSet::Cube26 => 26,
+            DirectionSet::Fibonacci(m) => m as usize,
+        }
+    }
+
+    /// The directions in the local frame for local sun zenith cosine `mu_s`.
+    pub fn directions(self, mu_s: f64) -> Vec<DVec3> {
+        match self {
+            DirectionSet::Paper8 => {
+                let sin_s = (1.0 - mu_s * mu_s).max(0.0).sqrt();
+                let s = DVec3::new(sin_s, 0.0, mu_s);
+                let perp = DVec3::new(mu_s, 0.0, -sin_s);
+                vec![s, -s, perp, -perp, DVec3::Z, -DVec3::Z, DVec3::Y, -DVec3::Y]
+            }
+            DirectionSet::Cube14 | DirectionSet::Cube26 => {
+                let mut v = Vec::new();
+                for a in [-1.0, 0.0, 1.0] {
+                    for b in [-1.0, 0.0, 1.0] {
+                        for c in [-1.0, 0.0, 1.0] {
+                            let nz = [a, b, c].iter().filter(|x: &&f64| **x != 0.0).count();
+                            let keep = match self {
+                                DirectionSet::Cube14 => nz == 1 || nz == 3,
+                                _ => nz > 0,
+                            };
+                            if keep {
+                                v.push(DVec3::new(a, b, c).normalize());
+                            }
+                        }
+                    }
+                }
+                v
+            }
+            DirectionSet::Fibonacci(m) => fibonacci_sphere(m as usize),
+        }
+    }
+}
+
+/// `n` nearly uniform unit vectors (the spherical Fibonacci lattice).
+pub fn fibonacci_sphere(n: usize) -> Vec<DVec3> {
+    let golden = std::f64::consts::PI * (3.0 - 5.0f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let phi = golden * i as f64;
+            DVec3::new(r * phi.cos(), r * phi.sin(), z)
+        })
+        .collect()
+}
+
+/// Cells of a direction set: for each direction its solid angle, its
+/// cosine-weighted solid angle over the upper hemisphere (for horizontal
+/// irradiance), and the sample directions it owns.
+pub struct Cells {
+    /// The directions.
+    pub dirs: Vec<DVec3>,
+    /// Solid angle of each cell, sr.
+    pub solid_angle: Vec<f64>,
+    /// ∫_cell max(0, ω_z) dω, sr.
+    pub cos_up: Vec<f64>,
+    /// Sample directions of the sphere quadrature and their owner.
+    samples: Vec<(DVec3, usize)>,
+}
+
+/// Sphere samples used to integrate over cells.
+pub const CELL_SAMPLES: usize = 4096;
+
+impl Cells {
+    /// Voronoi cells of `dirs` (duplicates get empty cells).
+    pub fn new(dirs: Vec<DVec3>) -> Self {
+        let d_omega = 4.0 * std::f64::consts::PI / CELL_SAMPLES as f64;
+        let mut solid_angle = vec![0.0; dirs.len()];
+        let mut cos_up = vec![0.0; dirs.len()];
+        let samples: Vec<(DVec3, usize)> = fibonacci_sphere(CELL_SAMPLES)
+            .into_iter()
+            .map(|q| {
+                let mut best = 0;
+                for (l, d) in dirs.iter().enumerate() {
+                    if q.dot(*d) > q.dot(dirs[best]) + 1e-12 {
+                        best = l;
+                    }
+                }
+                solid_angle[best] += d_omega;
+                cos_up[best] += d_omega * q.z.max(0.0);
+                (q, best)
+            })
+            .collect();
+        Cells {
+            dirs,
+            solid_angle,
+            cos_up,
+            samples,
+        }
+    }
+
+    /// F̄_k,l(ω) = ∫_cell l p_k(ω'·ω) dω' for every cell, for phase `phase`
+    /// (eq. 6's F̄_l, here with the 1/(4π) inside p).
+    pub fn phase_integrals(&self, phase: &crate::phase::Phase, omega: DVec3, out: &mut [f64]) {
+        let d_omega = 4.0 * std::f64::consts::PI / CELL_SAMPLES as f64;
+        out.iter_mut().for_each(|o| *o = 0.0);
+        for (q, l) in &self.samples {
+            out[*l] += phase.eval(q.dot(omega)) * d_omega;
+        }
+    }
+}
+
+/// Sizes of the multiple-scattering computation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct MsSizes {
+    /// Radius nodes of the field.
+    pub radius: u32,
+    /// Sun-cosine nodes of the field (uniform in μ_s from `MS_MU_S_MIN` to 1).
+    pub sun: u32,
+    /// Direction nodes of the source table: zenith cosine.
+    pub source_mu: u32,
+    /// Direction nodes of the source table: cos φ.
+    pub source_azimuth: u32,
+    /// Steps per line.
+    pub steps: u32,
+    /// Sampling ray directions M.
+    pub directions: u32,
+    /// Highest order computed.
+    pub max_order: u32,
+}
+
+/// Lowest sun zenith cosine of the field grid (the sun 37° below the
+/// horizon); the field is taken as 0 further into the night.
+pub const MS_MU_S_MIN: f64 = -0.6;
+
+/// The converged multiple-scattering field and its by-products.
+pub struct MsField {
+    /// Sizes.
+    pub sizes: MsSizes,
+    /// Directions per sun node (the local frame), [sun][l].
+    pub directions: Vec<Vec<DVec3>>,
+    /// Cell solid angles per sun node, [sun][l].
+    pub solid_angles: Vec<Vec<f64>>,
+    /// Converged radiance G arriving along each direction (all orders),
+    /// per wavelength, [sun][radius][l][w], W m⁻² sr⁻¹ nm⁻¹.
+    pub g_total: Vec<f64>,
+    /// Sky irradiance on a horizontal surface, all orders, [sun][radius][w].
+    pub sky_irradiance: Vec<f64>,
+    /// Source of orders ≥ 2 (their sum), [radius][sun][μ][cos φ][w],
+    /// W m⁻³ sr⁻¹ nm⁻¹.
+    pub source_ms: Vec<f32>,
+    /// Source of the order being marched (same layout).
+    source_current: Vec<f32>,
+    /// Share of each order (1, 2, …) in the total G, by luminance.
+    pub order_shares: Vec<f64>,
+    /// Planet and top radii.
+    pub planet_radius_m: f64,
+    /// Top radius, m.
+    pub top_radius_m: f64,
+    nw: usize,
+}
+
+/// Local frame at planet-centred `p` for the sun along +Z: (toward the
+/// sun's azimuth, across, up).
+#[inline]
+fn local_frame(p: DVec3) -> (DVec3, DVec3, DVec3) {
+    let up = p.normalize();
+    let s_h = DVec3::Z - up * up.z;
+    let e_sun = s_h
+        .try_normalize()
+        .unwrap_or_else(|| (DVec3::X - up * up.x).normalize());
+    (e_sun, up.cross(e_sun), up)
+}
+
+impl MsField {
+    fn mu_s(&self, i: u32) -> f64 {
+        mapping::linear_value(self.sizes.sun, MS_MU_S_MIN, 1.0, i as f64)
+    }
+    fn radius(&self, j: u32) -> f64 {
+        mapping::radius_value(
+            self.sizes.radius,
+            self.planet_radius_m,
+            self.top_radius_m,
+            j as f64,
+        )
+    }
+    fn src_index(&self, j: u32, i: u32, a: u32, b: u32) -> usize {
+        let s = &self.sizes;
+        ((((j * s.sun + i) * s.source_mu + a) * s.source_azimuth + b) as usize) * self.nw
+    }
+
+    /// Adds `scale ×` the summed order ≥ 2 source at `y` toward look
+    /// direction `d` (both planet-centred, sun along +Z) to `out`, per
+    /// wavelength.
+    #[inline]
+    pub fn add_source(&self, y: DVec3, d: DVec3, scale: f64, out: &mut [f64]) {
+        self.add_source_in(&self.source_ms, y, d, scale, out);
+    }
+
+    #[inline]
+    fn add_source_in(&self, table: &[f32], y: DVec3, d: DVec3, scale: f64, out: &mut [f64]) {
+        let s = &self.sizes;
+        let r = y.length();
+        let (e_sun, e_y, up) = local_frame(y);
+        let mu_s = up.z;
+        let mu = d.dot(up);
+        let dh = DVec3::new(d.dot(e_sun), d.dot(e_y), 0.0);
+        let cos_phi = dh.x / dh.length().max(1e-12);
+        let cr = mapping::radius_coord(s.radius, self.planet_radius_m, self.top_radius_m, r);
+        let cs = mapping::linear_coord(s.sun, MS_MU_S_MIN, 1.0, mu_s);
+        let cm = mapping::linear_coord(s.source_mu, -1.0, 1.0, mu);
+        let cp = mapping::linear_coord(s.source_azimuth, 1.0, -1.0, cos_phi);
+        let split = |x: f64, n: u32| {
+            let i = (x.floor() as u32).min(n.saturating_sub(2));
+            (i, x - i as f64)
+        };
+        let (jr, fr) = split(cr, s.radius);
+        let (js, fs) = split(cs, s.sun);
+        let (jm, fm) = split(cm, s.source_mu);
+        let (jp, fp) = split(cp, s.source_azimuth);
+        for corner in 0..16u32 {
+            let pick = |bit: u32, f: f64| {
+                if corner >> bit & 1 == 1 {
+                    (1, f)
+                } else {
+                    (0, 1.0 - f)
+                }
+            };
+            let (dr, wr) = pick(0, fr);
+            let (ds, ws) = pick(1, fs);
+            let (dm, wm) = pick(2, fm);
+            let (dp, wp) = pick(3, fp);
+            let w = wr * ws * wm * wp * scale;
+            if w == 0.0 {
+                continue;
+            }
+            let at = self.src_index(jr + dr, js + ds, jm + dm, jp + dp);
+            for (o, v) in out.iter_mut().zip(&table[at..at + self.nw]) {
+                *o += w * *v as f64;
+            }
+        }
+    }
+
+    /// Converged G per wavelength at (r, μ_s) for direction index l
+    /// (bilinear), W m⁻² sr⁻¹ nm⁻¹.
+    pub fn sky_irradiance_at(&self, r: f64, mu_s: f64, out: &mut [f64]) {
+        let s = &self.sizes;
+        let cr = mapping::radius_coord(s.radius, self.planet_radius_m, self.top_radius_m, r);
+        let cs = mapping::linear_coord(s.sun, MS_MU_S_MIN, 1.0, mu_s);
+        let (jr, fr) = ((cr.floor() as u32).min(s.radius - 2), 0.0);
+        let fr = cr - jr as f64 + fr;
+        let js = (cs.floor() as u32).min(s.sun - 2);
+        let fs = cs - js as f64;
+        out.iter_mut().for_each(|o| *o = 0.0);
+        for (di, wi) in [(0, 1.0 - fs), (1, fs)] {
+            for (dj, wj) in [(0, 1.0 - fr), (1, fr)] {
+                let at = (((js + di) * s.radius + jr + dj) as usize) * self.nw;
+                for (o, v) in out.iter_mut().zip(&self.sky_irradiance[at..at + self.nw]) {
+                    *o += wi * wj * v;
+                }
+            }
+        }
+    }
+}
+
+/// Per-wavelength coefficients shared by the marches.
+struct Coefficients {
+    ext: Vec<[f64; MAX_SPECIES]>,
+    scat: Vec<[f64; MAX_SPECIES]>,
+    sun: Vec<f64>,
+    albedo: Vec<f64>,
+}
+
+impl Coefficients {
+    fn new(atm: &Atmosphere) -> Self {
+        let nw = atm.wavelengths.len();
+        let mut ext = vec![[0.0; MAX_SPECIES]; nw];
+        let mut scat = vec![[0.0; MAX_SPECIES]; nw];
+        for w in 0..nw {
+            for (k, s) in atm.species.iter().enumerate() {
+                ext[w][k] = s.extinction_per_m(w);
+                scat[w][k] = s.scattering_per_m[w];
+            }
+        }
+        Coefficients {
+            ext,
+            scat,
+            sun: atm.sun_irradiance.clone(),
+            albedo: atm.ground_albedo.clone(),
+        }
+    }
+}
+
+/// Marches one line from `x` along look direction `d` (sun along +Z):
+/// returns per wavelength ∫ J T ds + T_end · L_ground, where the source is
+/// single scattering (`order_one`) or the tabulated order-n source, and
+/// `ground_radiance` gives the Lambert-reflected radiance at a ground
+/// point (per wavelength).
+#[allow(clippy::too_many_arguments)]
+pub fn march(
+    atm: &Atmosphere,
+    shadow: &ShadowTable,
+    coef_ext: &[[f64; MAX_SPECIES]],
+    x: DVec3,
+    d: DVec3,
+    t_end: f64,
+    ground: bool,
+    steps: u32,
+    source: &dyn Fn(DVec3, f64, &mut [f64]),
+    ground_radiance: &dyn Fn(DVec3, &mut [f64]),
+    out: &mut [f64],
+) {
+    let nw = out.len();
+    let k = atm.species.len();
+    out.iter_mut().for_each(|o| *o = 0.0);
+    let r = x.length();
+    let mut nodes = Vec::new();
+    ray_nodes(r, x.dot(d) / r, t_end, steps, &mut nodes);
+    let dir = if ground { -d } else { d };
+    let Some(c_x) = shadow.columns(x, dir) else {
+        return;
+    };
+    let mut src = vec![0.0; nw];
+    let mut trans = vec![0.0; nw];
+    for &(t, weight) in &nodes {
+        let y = x + d * t;
+        let c_y = shadow.columns(y, dir).unwrap_or(c_x);
+        let mut c = [0.0; MAX_SPECIES];
+        for j in 0..k {
+            c[j] = if ground {
+                c_y[j] - c_x[j]
+            } else {
+                c_x[j] - c_y[j]
+            }
+            .max(0.0);
+        }
+        for w in 0..nw {
+            let mut tau = 0.0;
+            for j in 0..k {
+                tau += coef_ext[w][j] * c[j];
+            }
+            trans[w] = exp_neg(-tau);
+        }
+        if weight > 0.0 {
+            src.iter_mut().for_each(|s| *s = 0.0);
+            source(y, 1.0, &mut src);
+            for w in 0..nw {
+                out[w] += weight * src[w] * trans[w];
+            }
+        }
+    }
+    if ground {
+        let g = x + d * t_end;
+        let mut lg = vec![0.0; nw];
+        ground_radiance(g, &mut lg);
+        for w in 0..nw {
+            out[w] += trans[w] * lg[w];
+        }
+    }
+}
+
+/// Computes the converged field. `tolerance`: stop when an order adds less
+/// than this fraction of the running total (by luminance).
+pub fn precompute_multiple(
+    atm: &Atmosphere,
+    shadow: &ShadowTable,
+    sizes: MsSizes,
+    tolerance: f64,
+) -> MsField {
+    let nw = atm.wavelengths.len();
+    let k = atm.species.len();
+    let coef = Coefficients::new(atm);
+    let set = DirectionSet::for_count(sizes.directions);
+    let mut field = MsField {
+        sizes,
+        directions: Vec::new(),
+        solid_angles: Vec::new(),
+        g_total: Vec::new(),
+        sky_irradiance: vec![0.0; (sizes.sun * sizes.radius) as usize * nw],
+        source_ms: vec![
+            0.0;
+            (sizes.radius * sizes.sun * sizes.source_mu * sizes.source_azimuth) as usize
+                * nw
+        ],
+        source_current: Vec::new(),
+        order_shares: Vec::new(),
+        planet_radius_m: atm.planet_radius_m,
+        top_radius_m: atm.top_radius_m,
+        nw,
+    };
+    let cells: Vec<Cells> = (0..sizes.sun)
+        .map(|i| Cells::new(set.directions(field.mu_s(i))))
+        .collect();
+    let m = cells[0].dirs.len();
+    field.directions = cells.iter().map(|c| c.dirs.clone()).collect();
+    field.solid_angles = cells.iter().map(|c| c.solid_angle.clone()).collect();
+    let n_nodes = (sizes.sun * sizes.radius) as usize;
+    field.g_total = vec![0.0; n_nodes * m * nw];
+    let y_fold = crate::spectrum::ColourFold::new(&atm.wavelengths).weights[1].clone();
+
+    // Ground irradiance of the previous order, per sun node at r = R
+    // (order 0: the direct sun).
+    let mut prev_ground_irradiance: Vec<Vec<f64>> = (0..sizes.sun)
+        .map(|i| {
+            let mu_s = field.mu_s(i);
+            let p =
+                DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * atm.planet_radius_m;
+            match shadow.columns(p, DVec3::Z) {
+                Some(c) if mu_s > 0.0 => (0..nw)
+                    .map(|w| {
+                        let tau: f64 = (0..k).map(|j| coef.ext[w][j] * c[j]).sum();
+                        coef.sun[w] * mu_s * (-tau).exp()
+                    })
+                    .collect(),
+                _ => vec![0.0; nw],
+            }
+        })
+        .collect();
+    // F̄_k,l(ω) at every source direction, per sun node (it does not depend
+    // on the radius): [sun][(a, b)][species][l].
+    let scat_species: Vec<usize> = (0..k)
+        .filter(|&kk| atm.species[kk].scattering_per_m.iter().any(|&b| b > 0.0))
+        .collect();
+    let fbar_table: Vec<Vec<f64>> = (0..sizes.sun as usize)
+        .into_par_iter()
+        .map(|i| {
+            let mut t = Vec::new();
+            let mut fbar = vec![0.0; m];
+            for a in 0..sizes.source_mu {
+                let mu = mapping::linear_value(sizes.source_mu, -1.0, 1.0, a as f64);
+                let sin = (1.0 - mu * mu).max(0.0).sqrt();
+                for b in 0..sizes.source_azimuth {
+                    let cos_phi = mapping::linear_value(sizes.source_azimuth, 1.0, -1.0, b as f64);
+                    let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
+                    let omega = DVec3::new(sin * cos_phi, sin * sin_phi, mu);
+                    for &kk in &scat_species {
+                        cells[i].phase_integrals(&atm.species[kk].phase, omega, &mut fbar);
+                        t.extend_from_slice(&fbar);
+                    }
+                }
+            }
+            t
+        })
+        .collect();
+    let mut running = 0.0;
+    let mut g_order: Vec<f64> = vec![0.0; n_nodes * m * nw];
+    for order in 1..=sizes.max_order.max(1) {
+        // Ground radiance for lines starting on the ground: albedo/π times
+        // the previous order's irradiance, interpolated in μ_s.
+        let prev = &prev_ground_irradiance;
+        let ground_radiance = |g: DVec3, out: &mut [f64]| {
+            let mu_s = g.z / g.length();
+            let cs = mapping::linear_coord(sizes.sun, MS_MU_S_MIN, 1.0, mu_s);
+            let i = (cs.floor() as usize).min(sizes.sun as usize - 2);
+            let f = cs - i as f64;
+            for w in 0..nw {
+                out[w] = coef.albedo[w] / std::f64::consts::PI
+                    * ((1.0 - f) * prev[i][w] + f * prev[i + 1][w]);
+            }
+        };
+        let field_ref = &field;
+        let coef_ref = &coef;
+        let results: Vec<Vec<f64>> = (0..n_nodes)
+            .into_par_iter()
+            .map(|node| {
+                let (i, j) = ((node as u32) / sizes.radius, (node as u32) % sizes.radius);
+                let mu_s = field_ref.mu_s(i);
+                let r = field_ref.radius(j);
+                let x = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * r;
+                let (e_sun, e_y, up) = local_frame(x);
+                let mut out = vec![0.0; m * nw];
+                let mut g = vec![0.0; nw];
+                for (l, dl) in cells[i as usize].dirs.iter().enumerate() {
+                    let d = (e_sun * dl.x + e_y * dl.y + up * dl.z).normalize();
+                    let span =
+                        crate::geometry::shell_span(x, d, atm.planet_radius_m, atm.top_radius_m);
+                    let Some(span) = span else { continue };
+                    let single = |y: DVec3, scale: f64, out: &mut [f64]| {
+                        let Some(c) = shadow.columns(y, DVec3::Z) else {
+                            return;
+                        };
+                        let rho = optics::densities_at(atm, y);
+                        let cos = d.dot(DVec3::Z);
+                        let mut ph = [0.0; MAX_SPECIES];
+                        for (kk, s) in atm.species.iter().enumerate() {
+                            ph[kk] = s.phase.eval(cos) * rho[kk];
+                        }
+                        for w in 0..nw {
+                            let tau: f64 = (0..k).map(|jj| coef_ref.ext[w][jj] * c[jj]).sum();
+                            let sc: f64 = (0..k).map(|jj| coef_ref.scat[w][jj] * ph[jj]).sum();
+                            out[w] += scale * coef_ref.sun[w] * sc * exp_neg(-tau);
+                        }
+                    };
+                    let tabulated = |y: DVec3, scale: f64, out: &mut [f64]| {
+                        field_ref.add_source_in(&field_ref.source_current, y, d, scale, out);
+                    };
+                    let source: &dyn Fn(DVec3, f64, &mut [f64]) =
+                        if order == 1 { &single } else { &tabulated };
+                    march(
+                        atm,
+                        shadow,
+                        &coef_ref.ext,
+                        x,
+                        d,
+                        span.t_end,
+                        span.hits_ground,
+                        sizes.steps,
+                        source,
+                        &ground_radiance,
+                        &mut g,
+                    );
+                    out[l * nw..(l + 1) * nw].copy_from_slice(&g);
+                }
+                out
+            })
+            .collect();
+        for (node, r) in results.iter().enumerate() {
+            g_order[node * m * nw..(node + 1) * m * nw].copy_from_slice(r);
+        }
+        // Luminance share of this order.
+        let lum: f64 = g_order
+            .chunks(nw)
+            .map(|g| g.iter().zip(&y_fold).map(|(a, b)| a * b).sum::<f64>())
+            .sum();
+        running += lum;
+        field.order_shares.push(lum);
+        for (t, o) in field.g_total.iter_mut().zip(&g_order) {
+            *t += o;
+        }
+        // Irradiance of this order on horizontal surfaces (and at the ground
+        // for the next order's reflection).
+        let mut ground_irr = vec![vec![0.0; nw]; sizes.sun as usize];
+        for i in 0..sizes.sun as usize {
+            for j in 0..sizes.radius as usize {
+                let node = i * sizes.radius as usize + j;
+                for l in 0..m {
+                    let wgt = cells[i].cos_up[l];
+                    if wgt == 0.0 {
+                        continue;
+                    }
+                    for w in 0..nw {
+                        let e = wgt * g_order[(node * m + l) * nw + w];
+                        field.sky_irradiance[node * nw + w] += e;
+                        if j == 0 {
+                            ground_irr[i][w] += e;
+                        }
+                    }
+                }
+            }
+        }
+        prev_ground_irradiance = ground_irr;
+        let last = order == sizes.max_order.max(1);
+        let converged = order > 1 && lum < tolerance * running;
+        if last || converged {
+            break;
+        }
+        // Source of the next order: J = Σ_k σ_s,k Σ_l F̄_k,l(ω) G_l.
+        let s = sizes;
+        let field_ref = &field;
+        let g_ref = &g_order;
+        let slabs: Vec<Vec<f32>> = (0..s.radius * s.sun)
+            .into_par_iter()
+            .map(|ji| {
+                let (j, i) = (ji / s.sun, ji % s.sun);
+                let r = field_ref.radius(j);
+                let h = r - atm.planet_radius_m;
+                let node = (i * s.radius + j) as usize;
+                let mut slab = vec![0f32; (s.source_mu * s.source_azimuth) as usize * nw];
+                let per_dir =
+                    fbar_table[i as usize].len() / (s.source_mu * s.source_azimuth) as usize;
+                for ab in 0..(s.source_mu * s.source_azimuth) as usize {
+                    let at = ab * nw;
+                    for (si, &kk) in scat_species.iter().enumerate() {
+                        let rho = atm.species[kk].density.at(h);
+                        if rho == 0.0 {
+                            continue;
+                        }
+                        let fbar = &fbar_table[i as usize]
+                            [ab * per_dir + si * m..ab * per_dir + (si + 1) * m];
+                        for l in 0..m {
+                            if fbar[l] == 0.0 {
+                                continue;
+                            }
+                            let gl = &g_ref[(node * m + l) * nw..(node * m + l + 1) * nw];
+                            let f = rho * fbar[l];
+                            for w in 0..nw {
+                                slab[at + w] += (coef_ref.scat[w][kk] * f * gl[w]) as f32;
+                            }
+                        }
+                    }
+                }
+                slab
+            })
+            .collect();
+        // Marches of the next order read only its own source; the sky
+        // gather reads the sum of all orders ≥ 2.
+        let per = (s.source_mu * s.source_azimuth) as usize * nw;
+        let mut current = vec![0f32; field.source_ms.len()];
+        for (ji, slab) in slabs.iter().enumerate() {
+            current[ji * per..(ji + 1) * per].copy_from_slice(slab);
+        }
+        for (t, c) in field.source_ms.iter_mut().zip(&current) {
+            *t += c;
+        }
+        field.source_current = current;
+    }
+    let total = running.max(1e-300);
+    field.order_shares.iter_mut().for_each(|s| *s /= total);
+    field
+}

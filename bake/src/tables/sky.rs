@@ -1,0 +1,381 @@
+//! The sky radiance over sun angle (paper §4 made into a table): single
+//! scattering of each scattering constituent *without* its phase function,
+//! over (μ_s, r, μ, cos φ), integrated along each node's view ray with the
+//! summed shadow table for the sun's attenuation (paper §4.2); the view-side
+//! attenuation accumulates along the ray.
+//!
+//! Frame of a node: viewer at (0, 0, r), sun (√(1−μ_s²), 0, μ_s), view
+//! (√(1−μ²) cos φ, √(1−μ²) sin φ, μ); φ is the view azimuth from the sun's.
+
+use super::fold::Fold;
+use super::shadow::ShadowTable;
+use crate::atmosphere::{Atmosphere, MAX_SPECIES};
+use crate::fastmath::exp_neg_f32;
+use crate::optics;
+use glam::DVec3;
+use rayon::prelude::*;
+use skytables_formats::layout::{Axis, AxisMapping};
+use skytables_formats::mapping;
+
+/// Node counts of a 4-D sky table and the quadrature steps per ray.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct SkySizes {
+    /// Sun zenith cosine nodes (slowest axis).
+    pub sun: u32,
+    /// Radius nodes.
+    pub radius: u32,
+    /// View zenith cosine nodes (even; half ground, half sky).
+    pub view: u32,
+    /// cos φ nodes.
+    pub azimuth: u32,
+    /// Quadrature nodes per view ray.
+    pub steps: u32,
+}
+
+/// The domain of the sky tables.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SkyDomain {
+    /// Planet radius, m.
+    pub planet_radius_m: f64,
+    /// Top radius, m.
+    pub top_radius_m: f64,
+    /// Highest viewer radius tabulated, m (≤ top).
+    pub max_radius_m: f64,
+    /// Lowest sun zenith cosine tabulated.
+    pub mu_s_min: f64,
+}
+
+impl SkyDomain {
+    /// The four axes, slowest first.
+    pub fn axes(&self, s: &SkySizes) -> [Axis; 4] {
+        [
+            Axis {
+                count: s.sun,
+                mapping: AxisMapping::SunCosine,
+                lo: self.mu_s_min,
+                hi: 1.0,
+            },
+            Axis {
+                count: s.radius,
+                mapping: AxisMapping::Radius,
+                lo: self.planet_radius_m,
+                hi: self.max_radius_m,
+            },
+            Axis {
+                count: s.view,
+                mapping: AxisMapping::ViewCosineSplit,
+                lo: self.planet_radius_m,
+                hi: self.top_radius_m,
+            },
+            Axis {
+                count: s.azimuth,
+                mapping: AxisMapping::Linear,
+                lo: 1.0,
+                hi: -1.0,
+            },
+        ]
+    }
+
+    /// Sun zenith cosine at sun node i.
+    pub fn mu_s(&self, s: &SkySizes, i: u32) -> f64 {
+        mapping::sun_value(
+            s.sun,
+            self.planet_radius_m,
+            self.top_radius_m,
+            self.mu_s_min,
+            i as f64,
+        )
+    }
+
+    /// Radius at radius node j.
+    pub fn radius(&self, s: &SkySizes, j: u32) -> f64 {
+        mapping::radius_value(s.radius, self.planet_radius_m, self.max_radius_m, j as f64)
+    }
+
+    /// cos φ at azimuth node l.
+    pub fn cos_phi(&self, s: &SkySizes, l: u32) -> f64 {
+        mapping::linear_value(s.azimuth, 1.0, -1.0, l as f64)
+    }
+}
+
+/// Quadrature nodes on [0, t_end] for a ray from radius `r` with zenith
+/// cosine `mu`: crowded (quadratically) toward the ray's lowest point,
+/// where density is highest. Returns (t, trapezoid weight) pairs.
+pub fn ray_nodes(r: f64, mu: f64, t_end: f64, n: u32, out: &mut Vec<(f64, f64)>) {
+    out.clear();
+    if !(t_end > 0.0) {
+        out.push((0.0, 0.0));
+        return;
+    }
+    let n = n.max(4) as usize;
+    let t_low = (-r * mu).clamp(0.0, t_end);
+    let mut ts: Vec<f64> = Vec::with_capacity(n + 1);
+    let n_a = if t_low > 0.0 {
+        ((n as f64 * t_low / t_end).round() as usize).clamp(3, n - 3)
+    } else {
+        0
+    };
+    for i in 0..n_a {
+        let u = i as f64 / n_a as f64;
+        ts.push(t_low * (1.0 - (1.0 - u) * (1.0 - u)));
+    }
+    let n_b = n - n_a;
+    for i in 0..=n_b {
+        let u = i as f64 / n_b as f64;
+        ts.push(t_low + (t_end - t_low) * u * u);
+    }
+    for i in 0..ts.len() {
+        let left = if i > 0 { ts[i] - ts[i - 1] } else { 0.0 };
+        let right = if i + 1 < ts.len() {
+            ts[i + 1] - ts[i]
+        } else {
+            0.0
+        };
+        out.push((ts[i], 0.5 * (left + right)));
+    }
+}
+
+/// Per-wavelength integrals along one view ray: for each scattering
+/// constituent k, ∫ ρ_k T_view T_sun ds (m), and the view ray's columns.
+pub struct RayIntegrals {
+    /// `[species][wavelength]`.
+    pub per_species: Vec<Vec<f64>>,
+}
+
+/// Integrates single scattering (without phase, sun irradiance and β_s)
+/// along the ray from `x` in direction `v` of length `t_end`, ending on the
+/// ground or not.
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_single(
+    atm: &Atmosphere,
+    shadow: &ShadowTable,
+    x: DVec3,
+    v: DVec3,
+    to_sun: DVec3,
+    t_end: f64,
+    ground: bool,
+    steps: u32,
+    nodes: &mut Vec<(f64, f64)>,
+    acc: &mut [Vec<f64>],
+) {
+    let nw = atm.wavelengths.len();
+    let k = atm.species.len();
+    for a in acc.iter_mut() {
+        a.iter_mut().for_each(|v| *v = 0.0);
+    }
+    let r = x.length();
+    let mu = x.dot(v) / r;
+    ray_nodes(r, mu, t_end, steps, nodes);
+    // View-side columns accumulate by the trapezoid rule over the ray's own
+    // nodes (a second shadow-table lookup per node was 25 % slower for a
+    // median error of 0.11 % instead of 0.15 % against the quadrature).
+    let _ = ground;
+    // Extinction per species, contiguous over wavelengths, in f32: the
+    // wavelength loop below vectorises four lanes wide.
+    let ext: Vec<Vec<f32>> = atm
+        .species
+        .iter()
+        .map(|s| (0..nw).map(|w| s.extinction_per_m(w) as f32).collect())
+        .collect();
+    let mut tr = vec![0.0f32; nw];
+    let mut sums = vec![vec![0.0f32; nw]; k];
+    // View-side columns by the trapezoid rule over the ray's own nodes.
+    let mut cv = [0.0f64; MAX_SPECIES];
+    let mut prev: Option<(f64, [f64; MAX_SPECIES])> = None;
+    for &(t, weight) in nodes.iter() {
+        let y = x + v * t;
+        let rho_here = optics::densities_at(atm, y);
+        if let Some((tp, rp)) = prev {
+            for j in 0..k {
+                cv[j] += 0.5 * (rp[j] + rho_here[j]) * (t - tp);
+            }
+        }
+        prev = Some((t, rho_here));
+        if weight == 0.0 {
+            continue;
+        }
+        let Some(c_sun) = shadow.columns(y, to_sun) else {
+            continue;
+        };
+        let mut c = [0.0f32; MAX_SPECIES];
+        for j in 0..k {
+            c[j] = (cv[j] + c_sun[j]) as f32;
+        }
+        let rho = optics::densities_at(atm, y);
+        tr.iter_mut().for_each(|t| *t = 0.0);
+        for j in 0..k {
+            let cj = c[j];
+            for (t, e) in tr.iter_mut().zip(&ext[j]) {
+                *t -= e * cj;
+            }
+        }
+        let wf = weight as f32;
+        for t in tr.iter_mut() {
+            *t = exp_neg_f32(*t) * wf;
+        }
+        for (j, a) in sums.iter_mut().enumerate() {
+            let r = rho[j] as f32;
+            if r == 0.0 {
+                continue;
+            }
+            for (a, t) in a.iter_mut().zip(&tr) {
+                *a += r * t;
+            }
+        }
+    }
+    for (a, s) in acc.iter_mut().zip(&sums) {
+        for (a, s) in a.iter_mut().zip(s) {
+            *a = *s as f64;
+        }
+    }
+}
+
+/// Fills the single-scattering tables: one per scattering constituent,
+/// values Σ_w fold[c][w] · β_s,k(λ_w) · E(λ_w) · ∫ρ_k T T_sun ds, layout
+/// [μ_s][r][μ][cos φ][channel]. Returns (constituent index, data) pairs.
+pub fn precompute_single(
+    atm: &Atmosphere,
+    shadow: &ShadowTable,
+    domain: &SkyDomain,
+    sizes: &SkySizes,
+    fold: &Fold,
+) -> Vec<(usize, Vec<f32>)> {
+    let scatterers: Vec<usize> = (0..atm.species.len())
+        .filter(|&k| atm.species[k].scattering_per_m.iter().any(|&b| b > 0.0))
+        .collect();
+    let matrices: Vec<Vec<Vec<f64>>> = scatterers
+        .iter()
+        .map(|&k| {
+            let scale: Vec<f64> = (0..atm.wavelengths.len())
+                .map(|w| atm.species[k].scattering_per_m[w] * atm.sun_irradiance[w])
+                .collect();
+            fold.scaled(&scale)
+        })
+        .collect();
+    let nc = fold.count();
+    let per_slab = (sizes.view * sizes.azimuth) as usize * nc;
+    let slabs: Vec<Vec<Vec<f32>>> = (0..sizes.sun * sizes.radius)
+        .into_par_iter()
+        .map(|ij| {
+            let (i, j) = (ij / sizes.radius, ij % sizes.radius);
+            let mu_s = domain.mu_s(sizes, i);
+            let r = domain.radius(sizes, j);
+            let x = DVec3::new(0.0, 0.0, r);
+            let sun = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s);
+            let nw = atm.wavelengths.len();
+            let mut acc = vec![vec![0.0; nw]; atm.species.len()];
+            let mut nodes = Vec::new();
+            let mut out: Vec<Vec<f32>> = vec![vec![0.0; per_slab]; scatterers.len()];
+            for m in 0..sizes.view {
+                let (mu, t_end, ground) = mapping::view_split_ray(
+                    sizes.view,
+                    domain.planet_radius_m,
+                    domain.top_radius_m,
+                    r,
+                    m,
+                );
+                let sin_v = (1.0 - mu * mu).max(0.0).sqrt();
+                for l in 0..sizes.azimuth {
+                    let cos_phi = domain.cos_phi(sizes, l);
+                    let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
+                    let v = DVec3::new(sin_v * cos_phi, sin_v * sin_phi, mu);
+                    integrate_single(
+                        atm,
+                        shadow,
+                        x,
+                        v,
+                        sun,
+                        t_end,
+                        ground,
+                        sizes.steps,
+                        &mut nodes,
+                        &mut acc,
+                    );
+                    let at = ((m * sizes.azimuth + l) as usize) * nc;
+                    for (s, &k) in scatterers.iter().enumerate() {
+                        Fold::apply(&matrices[s], &acc[k], &mut out[s][at..at + nc]);
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    scatterers
+        .iter()
+        .enumerate()
+        .map(|(s, &k)| {
+            let mut data = Vec::with_capacity(slabs.len() * per_slab);
+            for slab in &slabs {
+                data.extend_from_slice(&slab[s]);
+            }
+            (k, data)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::single::compute_single_scattering;
+
+    /// The ray integral through the shadow table against the converged
+    /// quadrature of eq. (1), at table nodes (no interpolation).
+    #[test]
+    fn node_values_match_quadrature() {
+        let atm = Atmosphere::load("earth").unwrap();
+        let shadow = ShadowTable::build(&atm, 513, 513);
+        let nw = atm.wavelengths.len();
+        let mut acc = vec![vec![0.0; nw]; atm.species.len()];
+        let mut nodes = Vec::new();
+        let mut worst = 0.0f64;
+        let mut errs = Vec::new();
+        for &(h, mu_s, n_view, j, cos_phi) in &[
+            (0.0, 0.5, 128u32, 100u32, 0.0),
+            (0.0, 0.5, 128, 64, 1.0),
+            (0.0, 0.05, 128, 66, 1.0),
+            (0.0, 0.05, 128, 70, -1.0),
+            (1000.0, 0.8, 128, 30, 0.5),
+            (1000.0, -0.05, 128, 80, 1.0),
+            (10_000.0, 0.3, 128, 63, 0.7),
+            (10_000.0, 0.3, 128, 20, -0.3),
+            (40_000.0, 0.1, 128, 60, 1.0),
+            (40_000.0, 0.9, 128, 127, 0.0),
+        ] {
+            let r = atm.planet_radius_m + h;
+            let (mu, t_end, ground) =
+                mapping::view_split_ray(n_view, atm.planet_radius_m, atm.top_radius_m, r, j);
+            let x = DVec3::new(0.0, 0.0, r);
+            let sin_v = (1.0 - mu * mu).sqrt();
+            let sin_phi = (1.0f64 - cos_phi * cos_phi).sqrt();
+            let v = DVec3::new(sin_v * cos_phi, sin_v * sin_phi, mu);
+            let sun = DVec3::new((1.0f64 - mu_s * mu_s).sqrt(), 0.0, mu_s);
+            integrate_single(
+                &atm, &shadow, x, v, sun, t_end, ground, 48, &mut nodes, &mut acc,
+            );
+            let q = compute_single_scattering(&atm, x, v, sun, Some(t_end * (1.0 - 1e-12)));
+            for w in [0usize, 17, 40] {
+                let table: f64 = (0..atm.species.len())
+                    .map(|k| {
+                        acc[k][w]
+                            * atm.species[k].scattering_per_m[w]
+                            * atm.species[k].phase.eval(v.dot(sun))
+                            * atm.sun_irradiance[w]
+                    })
+                    .sum();
+                let rel = (table / q.inscatter[w] - 1.0).abs();
+                errs.push(rel);
+                worst = worst.max(rel);
+                assert!(
+                    rel < 0.02,
+                    "h {h} mu_s {mu_s} j {j}: {table} vs {} ({rel:e})",
+                    q.inscatter[w]
+                );
+            }
+        }
+        errs.sort_by(f64::total_cmp);
+        eprintln!(
+            "sky single node values vs quadrature: median {:.2e}, worst {worst:.2e}",
+            errs[errs.len() / 2]
+        );
+    }
+}
