@@ -12,6 +12,7 @@
 //! (`to_sun`); spectral radiance in W m⁻² sr⁻¹ nm⁻¹ (per unit solar
 //! irradiance when the sun's irradiance is 1).
 
+pub mod accuracy;
 pub mod atmosphere;
 pub mod config;
 pub mod density;

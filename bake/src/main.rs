@@ -96,6 +96,9 @@ enum ChannelsArg {
 enum Command {
     /// Print a table file's header, sections, axes, checksums and bake description.
     Inspect(InspectArgs),
+    /// Measure a baked file against the Monte Carlo reference on the fixed
+    /// probe set (520 geometries; median and 99th percentile errors).
+    Accuracy(AccuracyArgs),
     /// Sky radiance in one direction from the reference solvers (no tables).
     Probe(ProbeArgs),
     /// Aerial perspective (in-scatter and transmittance) between a camera and
@@ -113,6 +116,31 @@ struct InspectArgs {
     /// Also verify every section's checksum.
     #[arg(long)]
     verify: bool,
+}
+
+#[derive(Args)]
+struct AccuracyArgs {
+    /// The .skytab file (3 channels, XYZ).
+    #[arg(long)]
+    tables: std::path::PathBuf,
+    /// The atmosphere it was baked from.
+    #[arg(long, default_value = "earth")]
+    atmosphere: String,
+    /// Monte Carlo paths per wavelength per probe.
+    #[arg(long, default_value_t = 2048)]
+    samples: u64,
+    /// Seed of the reference.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Use only every k-th probe (quick checks).
+    #[arg(long, default_value_t = 1)]
+    stride: usize,
+    /// Write the per-probe results as CSV here.
+    #[arg(long)]
+    csv: Option<std::path::PathBuf>,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -205,6 +233,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         None => run_bake(cli.bake),
         Some(Command::Inspect(a)) => run_inspect(a),
+        Some(Command::Accuracy(a)) => run_accuracy(a),
         Some(Command::Probe(a)) => run_probe(a),
         Some(Command::ProbeFog(a)) => run_fog(a),
     };
@@ -629,5 +658,76 @@ fn run_inspect(a: InspectArgs) -> Result<(), Failure> {
         ));
     }
     t.push_str(&format!("description: {}\n", v["description"]));
+    emit(t.trim_end())
+}
+
+fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
+    use skytables_bake::accuracy;
+    let atm = Atmosphere::load(&a.atmosphere).map_err(|e| Failure::Input(e.to_string()))?;
+    let bytes = std::fs::read(&a.tables)
+        .map_err(|e| Failure::Input(format!("cannot read {}: {e}", a.tables.display())))?;
+    let tables = skytables_bake::tables::eval::TableSky::from_bytes(&bytes)
+        .map_err(|e| Failure::Input(format!("{}: {e}", a.tables.display())))?;
+    let probes: Vec<_> = accuracy::probe_set()
+        .into_iter()
+        .step_by(a.stride.max(1))
+        .collect();
+    let n = probes.len();
+    let settings = McSettings {
+        paths_per_wavelength: a.samples.max(2),
+        seed: a.seed,
+    };
+    let report = accuracy::evaluate(&atm, &tables, &probes, settings, &mut |i| {
+        if i % 20 == 0 {
+            eprintln!("sky-bake accuracy: probe {i}/{n}");
+        }
+    });
+    if let Some(path) = &a.csv {
+        let mut t = String::from(
+            "altitude_m,sun_zenith_deg,view_zenith_deg,azimuth_deg,ref_X,ref_Y,ref_Z,ref_Y_std_error,table_X,table_Y,table_Z,rel_err_X,rel_err_Y,rel_err_Z\n",
+        );
+        for p in &report.probes {
+            let g = &p.geometry;
+            t.push_str(&format!(
+                "{},{},{:.4},{:.4},{:.6e},{:.6e},{:.6e},{:.3e},{:.6e},{:.6e},{:.6e},{:.4e},{:.4e},{:.4e}\n",
+                g.altitude_m, g.sun_zenith_deg, g.view_zenith_deg, g.azimuth_deg,
+                p.reference_xyz[0], p.reference_xyz[1], p.reference_xyz[2], p.reference_xyz_std_error[1],
+                p.table_xyz[0], p.table_xyz[1], p.table_xyz[2],
+                p.relative_error[0], p.relative_error[1], p.relative_error[2]
+            ));
+        }
+        std::fs::write(path, t)
+            .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))?;
+    }
+    let summary = serde_json::json!({
+        "tables": a.tables.display().to_string(),
+        "probes": n,
+        "samples_per_wavelength": report.samples,
+        "reference_median_rel_std_error_Y": report.reference_median_rel_std_error,
+        "reference_seconds": report.reference_seconds,
+        "day": {"luminance": report.day[0], "X": report.day[1], "Z": report.day[2]},
+        "twilight": {"luminance": report.twilight[0], "X": report.twilight[1], "Z": report.twilight[2]},
+    });
+    if a.json {
+        return emit(&summary.to_string());
+    }
+    let line = |name: &str, s: &[skytables_bake::accuracy::Stats; 3]| {
+        format!(
+            "{name:<9} n={:<4} luminance median {:.2}% p99 {:.2}% | X median {:.2}% p99 {:.2}% | Z median {:.2}% p99 {:.2}%\n",
+            s[0].count,
+            100.0 * s[0].median,
+            100.0 * s[0].p99,
+            100.0 * s[1].median,
+            100.0 * s[1].p99,
+            100.0 * s[2].median,
+            100.0 * s[2].p99
+        )
+    };
+    let mut t = line("day", &report.day);
+    t.push_str(&line("twilight", &report.twilight));
+    t.push_str(&format!(
+        "reference: {} paths per wavelength per probe, median relative standard error of Y {:.2}%, {:.0} s\n",
+        report.samples, 100.0 * report.reference_median_rel_std_error, report.reference_seconds
+    ));
     emit(t.trim_end())
 }

@@ -35,7 +35,12 @@ pub fn encode(sections: &[SectionData], description: &str) -> Vec<u8> {
         } else {
             let mut b = Vec::with_capacity(s.values.len() * 4);
             for v in &s.values {
-                b.extend_from_slice(&v.to_le_bytes());
+                let stored = if s.log {
+                    (*v as f64).max(layout::LOG_FLOOR).ln() as f32
+                } else {
+                    *v
+                };
+                b.extend_from_slice(&stored.to_le_bytes());
             }
             (b, ElementType::F32)
         };
@@ -55,6 +60,11 @@ pub fn encode(sections: &[SectionData], description: &str) -> Vec<u8> {
             channel_count: s.channels,
             axis_count: s.axes.len() as u32,
             tag: s.tag,
+            encoding: if s.log {
+                layout::ValueEncoding::Log as u32
+            } else {
+                layout::ValueEncoding::Linear as u32
+            },
             offset: offset as u64,
             length: bytes.len() as u64,
             checksum: layout::fnv1a64(&bytes),

@@ -188,6 +188,34 @@ impl ChannelLayout {
     }
 }
 
+/// How stored values encode the quantity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum ValueEncoding {
+    /// The value itself.
+    Linear = 0,
+    /// The natural logarithm of the value (floored at [`LOG_FLOOR`] before
+    /// taking the log): decode with exp after interpolating, so tables whose
+    /// values fall off exponentially (twilight, altitude) interpolate
+    /// geometrically.
+    Log = 1,
+}
+
+/// Smallest value a log-encoded section represents (W m⁻² sr⁻¹ for
+/// radiance); smaller values were stored as its log.
+pub const LOG_FLOOR: f64 = 1e-12;
+
+impl ValueEncoding {
+    /// From the stored code.
+    pub fn from_code(code: u32) -> Option<Self> {
+        match code {
+            0 => Some(ValueEncoding::Linear),
+            1 => Some(ValueEncoding::Log),
+            _ => None,
+        }
+    }
+}
+
 /// How an axis's node index maps to a physical coordinate (each mapping and
 /// its inverse are in [`crate::mapping`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -302,6 +330,8 @@ pub struct SectionEntry {
     pub axis_count: u32,
     /// Kind-specific tag (constituent index for single scattering).
     pub tag: u32,
+    /// Value encoding code (see [`ValueEncoding`]).
+    pub encoding: u32,
     /// Byte offset of the data.
     pub offset: u64,
     /// Byte length of the data.
@@ -581,6 +611,10 @@ pub fn parse_entry(bytes: &[u8], header: &Header, index: u32) -> Result<SectionE
     let channel_count = u32_at(e, 8);
     let axis_count = u32_at(e, 12);
     let tag = u32_at(e, 16);
+    let encoding = u32_at(e, 20);
+    if ValueEncoding::from_code(encoding).is_none() {
+        return Err(bad("value_encoding", encoding as u64));
+    }
     let offset = u64_at(e, 24);
     let length = u64_at(e, 32);
     let checksum = u64_at(e, 40);
@@ -671,6 +705,7 @@ pub fn parse_entry(bytes: &[u8], header: &Header, index: u32) -> Result<SectionE
         channel_count,
         axis_count,
         tag,
+        encoding,
         offset,
         length,
         checksum,
@@ -741,6 +776,7 @@ pub fn encode_entry(e: &SectionEntry) -> [u8; ENTRY_SIZE] {
     b[8..12].copy_from_slice(&e.channel_count.to_le_bytes());
     b[12..16].copy_from_slice(&e.axis_count.to_le_bytes());
     b[16..20].copy_from_slice(&e.tag.to_le_bytes());
+    b[20..24].copy_from_slice(&e.encoding.to_le_bytes());
     b[24..32].copy_from_slice(&e.offset.to_le_bytes());
     b[32..40].copy_from_slice(&e.length.to_le_bytes());
     b[40..48].copy_from_slice(&e.checksum.to_le_bytes());

@@ -77,6 +77,7 @@ impl Default for Resolution {
                 source_azimuth: 8,
                 steps: 24,
                 directions: 8,
+                lines_per_direction: 8,
                 max_order: 12,
             },
             transmittance: (64, 256),
@@ -111,6 +112,8 @@ pub struct SectionData {
     pub channels: u32,
     /// Kind-specific tag.
     pub tag: u32,
+    /// Store ln(max(v, LOG_FLOOR)) instead of v (values stay linear here).
+    pub log: bool,
     /// Axes, slowest first.
     pub axes: Vec<Axis>,
     /// f32 values (empty for metadata).
@@ -252,7 +255,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         }
         v.push(Axis {
             count: res.ms.sun,
-            mapping: AxisMapping::Linear,
+            mapping: AxisMapping::SunCosine,
             lo: ms::MS_MU_S_MIN,
             hi: 1.0,
         });
@@ -265,11 +268,16 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         v
     };
     let layout = settings.channels.layout();
+    // Sky tables interpolate in log space (measured: twilight median error
+    // 10.9 % linear, 4.5 % log); sRGB channels can be negative, so they stay
+    // linear.
+    let log_sky = settings.channels != Channels::LinearSrgb;
     let mut sections = vec![SectionData {
         kind: SectionKind::Metadata,
         layout: ChannelLayout::None,
         channels: 1,
         tag: 0,
+        log: false,
         axes: Vec::new(),
         values: Vec::new(),
         bytes: description.clone().into_bytes(),
@@ -285,6 +293,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         layout,
         channels: nc,
         tag: 0,
+        log: false,
         axes: Vec::new(),
         values: sun,
         bytes: Vec::new(),
@@ -300,6 +309,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         layout: ChannelLayout::Fields,
         channels: 2,
         tag: 0,
+        log: false,
         axes: vec![index_axis(atm.species.len() as u32)],
         values: phases,
         bytes: Vec::new(),
@@ -310,6 +320,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         layout: ChannelLayout::LogColumnDensity,
         channels: atm.species.len() as u32,
         tag: 0,
+        log: false,
         axes: shadow.axes().to_vec(),
         values: shadow.data.clone(),
         bytes: Vec::new(),
@@ -320,6 +331,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         layout,
         channels: nc,
         tag: 0,
+        log: false,
         axes: vec![
             Axis {
                 count: tr_r,
@@ -344,6 +356,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
             layout,
             channels: nc,
             tag: k as u32,
+            log: log_sky,
             axes: domain.axes(&res.sky).to_vec(),
             values: data,
             bytes: Vec::new(),
@@ -355,6 +368,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         layout,
         channels: nc,
         tag: 0,
+        log: log_sky,
         axes: domain.axes(&res.sky_multiple).to_vec(),
         values: sky_ms,
         bytes: Vec::new(),
@@ -365,6 +379,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         layout,
         channels: nc,
         tag: 0,
+        log: false,
         axes: ms_field_axes(None),
         values: direct,
         bytes: Vec::new(),
@@ -375,6 +390,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         layout,
         channels: nc,
         tag: 0,
+        log: false,
         axes: ms_field_axes(None),
         values: diffuse,
         bytes: Vec::new(),
@@ -386,6 +402,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         layout,
         channels: nc,
         tag: 0,
+        log: false,
         axes: ms_field_axes(Some(index_axis(m))),
         values: voxels,
         bytes: Vec::new(),
@@ -396,10 +413,11 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         layout: ChannelLayout::Fields,
         channels: 4,
         tag: 0,
+        log: false,
         axes: vec![
             Axis {
                 count: res.ms.sun,
-                mapping: AxisMapping::Linear,
+                mapping: AxisMapping::SunCosine,
                 lo: ms::MS_MU_S_MIN,
                 hi: 1.0,
             },

@@ -195,7 +195,13 @@ pub fn precompute_irradiance(
     let mut diffuse = vec![0f32; (s.sun * s.radius) as usize * nc];
     let mut e = vec![0.0; nw];
     for i in 0..s.sun {
-        let mu_s = mapping::linear_value(s.sun, MS_MU_S_MIN, 1.0, i as f64);
+        let mu_s = mapping::sun_value(
+            s.sun,
+            atm.planet_radius_m,
+            atm.top_radius_m,
+            MS_MU_S_MIN,
+            i as f64,
+        );
         for j in 0..s.radius {
             let r =
                 mapping::radius_value(s.radius, atm.planet_radius_m, atm.top_radius_m, j as f64);

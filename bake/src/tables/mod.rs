@@ -4,6 +4,7 @@
 
 pub mod bake;
 pub mod derived;
+pub mod eval;
 pub mod fold;
 pub mod ms;
 pub mod shadow;

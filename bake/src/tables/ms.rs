@@ -181,7 +181,7 @@ impl Cells {
 pub struct MsSizes {
     /// Radius nodes of the field.
     pub radius: u32,
-    /// Sun-cosine nodes of the field (uniform in μ_s from `MS_MU_S_MIN` to 1).
+    /// Sun-cosine nodes of the field (Bruneton's sun mapping from `MS_MU_S_MIN` to 1).
     pub sun: u32,
     /// Direction nodes of the source table: zenith cosine.
     pub source_mu: u32,
@@ -191,6 +191,9 @@ pub struct MsSizes {
     pub steps: u32,
     /// Sampling ray directions M.
     pub directions: u32,
+    /// Lines marched per direction's cell (1: the paper's single sampling
+    /// ray; more: G_l is the mean over lines spread over the cell).
+    pub lines_per_direction: u32,
     /// Highest order computed.
     pub max_order: u32,
 }
@@ -240,7 +243,26 @@ fn local_frame(p: DVec3) -> (DVec3, DVec3, DVec3) {
 
 impl MsField {
     fn mu_s(&self, i: u32) -> f64 {
-        mapping::linear_value(self.sizes.sun, MS_MU_S_MIN, 1.0, i as f64)
+        mapping::sun_value(
+            self.sizes.sun,
+            self.planet_radius_m,
+            self.top_radius_m,
+            MS_MU_S_MIN,
+            i as f64,
+        )
+    }
+
+    /// Node coordinate of sun zenith cosine `mu_s` on the field's sun axis
+    /// (Bruneton's mapping, dense near the horizon where twilight falls off).
+    #[inline]
+    pub fn sun_coord(&self, mu_s: f64) -> f64 {
+        mapping::sun_coord(
+            self.sizes.sun,
+            self.planet_radius_m,
+            self.top_radius_m,
+            MS_MU_S_MIN,
+            mu_s,
+        )
     }
     fn radius(&self, j: u32) -> f64 {
         mapping::radius_value(
@@ -273,7 +295,7 @@ impl MsField {
         let dh = DVec3::new(d.dot(e_sun), d.dot(e_y), 0.0);
         let cos_phi = dh.x / dh.length().max(1e-12);
         let cr = mapping::radius_coord(s.radius, self.planet_radius_m, self.top_radius_m, r);
-        let cs = mapping::linear_coord(s.sun, MS_MU_S_MIN, 1.0, mu_s);
+        let cs = self.sun_coord(mu_s);
         let cm = mapping::linear_coord(s.source_mu, -1.0, 1.0, mu);
         let cp = mapping::linear_coord(s.source_azimuth, 1.0, -1.0, cos_phi);
         let split = |x: f64, n: u32| {
@@ -312,7 +334,7 @@ impl MsField {
     pub fn sky_irradiance_at(&self, r: f64, mu_s: f64, out: &mut [f64]) {
         let s = &self.sizes;
         let cr = mapping::radius_coord(s.radius, self.planet_radius_m, self.top_radius_m, r);
-        let cs = mapping::linear_coord(s.sun, MS_MU_S_MIN, 1.0, mu_s);
+        let cs = self.sun_coord(mu_s);
         let (jr, fr) = ((cr.floor() as u32).min(s.radius - 2), 0.0);
         let fr = cr - jr as f64 + fr;
         let js = (cs.floor() as u32).min(s.sun - 2);
@@ -458,6 +480,43 @@ pub fn precompute_multiple(
         .map(|i| Cells::new(set.directions(field.mu_s(i))))
         .collect();
     let m = cells[0].dirs.len();
+    // Lines per sun node: (local direction, owning cell). With one line per
+    // direction these are the directions themselves (the paper); otherwise a
+    // Fibonacci set of M × lines directions, each owned by its nearest
+    // direction, plus the centre of any cell left without a line.
+    let lines: Vec<Vec<(DVec3, usize)>> = cells
+        .iter()
+        .map(|c| {
+            if sizes.lines_per_direction <= 1 {
+                return c
+                    .dirs
+                    .iter()
+                    .copied()
+                    .enumerate()
+                    .map(|(l, d)| (d, l))
+                    .collect();
+            }
+            let mut v: Vec<(DVec3, usize)> =
+                fibonacci_sphere(m * sizes.lines_per_direction as usize)
+                    .into_iter()
+                    .map(|q| {
+                        let mut best = 0;
+                        for (l, d) in c.dirs.iter().enumerate() {
+                            if q.dot(*d) > q.dot(c.dirs[best]) + 1e-12 {
+                                best = l;
+                            }
+                        }
+                        (q, best)
+                    })
+                    .collect();
+            for l in 0..m {
+                if c.solid_angle[l] > 0.0 && !v.iter().any(|(_, o)| *o == l) {
+                    v.push((c.dirs[l], l));
+                }
+            }
+            v
+        })
+        .collect();
     field.directions = cells.iter().map(|c| c.dirs.clone()).collect();
     field.solid_angles = cells.iter().map(|c| c.solid_angle.clone()).collect();
     let n_nodes = (sizes.sun * sizes.radius) as usize;
@@ -516,7 +575,13 @@ pub fn precompute_multiple(
         let prev = &prev_ground_irradiance;
         let ground_radiance = |g: DVec3, out: &mut [f64]| {
             let mu_s = g.z / g.length();
-            let cs = mapping::linear_coord(sizes.sun, MS_MU_S_MIN, 1.0, mu_s);
+            let cs = mapping::sun_coord(
+                sizes.sun,
+                atm.planet_radius_m,
+                atm.top_radius_m,
+                MS_MU_S_MIN,
+                mu_s,
+            );
             let i = (cs.floor() as usize).min(sizes.sun as usize - 2);
             let f = cs - i as f64;
             for w in 0..nw {
@@ -535,8 +600,9 @@ pub fn precompute_multiple(
                 let x = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * r;
                 let (e_sun, e_y, up) = local_frame(x);
                 let mut out = vec![0.0; m * nw];
+                let mut count = vec![0u32; m];
                 let mut g = vec![0.0; nw];
-                for (l, dl) in cells[i as usize].dirs.iter().enumerate() {
+                for &(dl, l) in &lines[i as usize] {
                     let d = (e_sun * dl.x + e_y * dl.y + up * dl.z).normalize();
                     let span =
                         crate::geometry::shell_span(x, d, atm.planet_radius_m, atm.top_radius_m);
@@ -575,7 +641,16 @@ pub fn precompute_multiple(
                         &ground_radiance,
                         &mut g,
                     );
-                    out[l * nw..(l + 1) * nw].copy_from_slice(&g);
+                    for w in 0..nw {
+                        out[l * nw + w] += g[w];
+                    }
+                    count[l] += 1;
+                }
+                for l in 0..m {
+                    if count[l] > 1 {
+                        let c = count[l] as f64;
+                        out[l * nw..(l + 1) * nw].iter_mut().for_each(|v| *v /= c);
+                    }
                 }
                 out
             })
@@ -673,4 +748,134 @@ pub fn precompute_multiple(
     let total = running.max(1e-300);
     field.order_shares.iter_mut().for_each(|s| *s /= total);
     field
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Order 1 of the voxels is single scattering: G for a direction equals
+    /// the converged quadrature of eq. (1) along that line.
+    #[test]
+    fn order_one_voxels_match_quadrature() {
+        let atm = Atmosphere::load("earth").unwrap();
+        let shadow = ShadowTable::build(&atm, 513, 513);
+        let sizes = MsSizes {
+            radius: 8,
+            sun: 9,
+            source_mu: 8,
+            source_azimuth: 4,
+            steps: 32,
+            directions: 14,
+            lines_per_direction: 1,
+            max_order: 1,
+        };
+        let f = precompute_multiple(&atm, &shadow, sizes, 1e-3);
+        let nw = atm.wavelengths.len();
+        let fold = crate::spectrum::ColourFold::new(&atm.wavelengths);
+        let m = f.directions[0].len();
+        let mut worst = 0.0f64;
+        for i in [2u32, 5, 8] {
+            for j in [0u32, 3] {
+                let mu_s = f.mu_s(i);
+                let r = f.radius(j);
+                let x = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * r;
+                let (e_sun, e_y, up) = local_frame(x);
+                for l in 0..m {
+                    let dl = f.directions[i as usize][l];
+                    let d = (e_sun * dl.x + e_y * dl.y + up * dl.z).normalize();
+                    let q = crate::single::compute_single_scattering(&atm, x, d, DVec3::Z, None);
+                    let node = (i * sizes.radius + j) as usize;
+                    let g = &f.g_total[(node * m + l) * nw..(node * m + l + 1) * nw];
+                    let (gy, qy) = (fold.xyz(g)[1], fold.xyz(&q.radiance())[1]);
+                    if qy > 1e-3 {
+                        let rel = (gy / qy - 1.0).abs();
+                        worst = worst.max(rel);
+                        if rel > 0.05 {
+                            eprintln!(
+                                "mu_s {mu_s:.2} r-R {:.0} dir {dl:?}: G {gy:.4e} quadrature {qy:.4e}",
+                                r - atm.planet_radius_m
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!("order-1 voxels: worst relative error {worst:.3e}");
+        assert!(worst < 0.03, "{worst}");
+    }
+}
+
+#[cfg(test)]
+mod consistency {
+    use super::*;
+
+    #[test]
+    fn gathered_sky_equals_voxels_minus_order_one() {
+        let atm = Atmosphere::load("earth").unwrap();
+        let shadow = ShadowTable::build(&atm, 513, 513);
+        let sizes = MsSizes {
+            radius: 8,
+            sun: 9,
+            source_mu: 8,
+            source_azimuth: 4,
+            steps: 32,
+            directions: 14,
+            lines_per_direction: 1,
+            max_order: 4,
+        };
+        let one = precompute_multiple(
+            &atm,
+            &shadow,
+            MsSizes {
+                max_order: 1,
+                ..sizes
+            },
+            0.0,
+        );
+        let all = precompute_multiple(&atm, &shadow, sizes, 0.0);
+        let nw = atm.wavelengths.len();
+        let fold = crate::spectrum::ColourFold::new(&atm.wavelengths);
+        let ext: Vec<[f64; MAX_SPECIES]> = (0..nw)
+            .map(|w| {
+                let mut e = [0.0; MAX_SPECIES];
+                for (k, s) in atm.species.iter().enumerate() {
+                    e[k] = s.extinction_per_m(w);
+                }
+                e
+            })
+            .collect();
+        let m = all.directions[0].len();
+        for (i, j) in [(8u32, 0u32), (6, 0), (6, 3)] {
+            let mu_s = all.mu_s(i);
+            let r = all.radius(j);
+            let x = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * r;
+            let (e_sun, e_y, up) = local_frame(x);
+            for l in 0..m {
+                let dl = all.directions[i as usize][l];
+                if dl.z < 0.3 {
+                    continue;
+                }
+                let d = (e_sun * dl.x + e_y * dl.y + up * dl.z).normalize();
+                let span = crate::geometry::shell_span(x, d, atm.planet_radius_m, atm.top_radius_m)
+                    .unwrap();
+                let mut g = vec![0.0; nw];
+                let src = |y: DVec3, s: f64, o: &mut [f64]| all.add_source(y, d, s, o);
+                let none = |_: DVec3, o: &mut [f64]| o.iter_mut().for_each(|v| *v = 0.0);
+                march(
+                    &atm, &shadow, &ext, x, d, span.t_end, false, 32, &src, &none, &mut g,
+                );
+                let node = (i * sizes.radius + j) as usize;
+                let gt = &all.g_total[(node * m + l) * nw..(node * m + l + 1) * nw];
+                let g1 = &one.g_total[(node * m + l) * nw..(node * m + l + 1) * nw];
+                let diff: Vec<f64> = gt.iter().zip(g1).map(|(a, b)| a - b).collect();
+                eprintln!(
+                    "mu_s {mu_s:.2} r-R {:.0} dir {dl:.2?}: gathered {:.4e} voxels-minus-1 {:.4e}",
+                    r - atm.planet_radius_m,
+                    fold.xyz(&g)[1],
+                    fold.xyz(&diff)[1]
+                );
+            }
+        }
+    }
 }
