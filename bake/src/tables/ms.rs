@@ -404,36 +404,45 @@ pub fn march(
     let r = x.length();
     let mut nodes = Vec::new();
     ray_nodes(r, x.dot(d) / r, t_end, steps, &mut nodes);
+    let ext32: Vec<Vec<f32>> = (0..k)
+        .map(|j| (0..nw).map(|w| coef_ext[w][j] as f32).collect())
+        .collect();
+    let mut src = vec![0.0; nw];
+    let mut trans = vec![0.0f32; nw];
+    // View-side columns: differences of columns to the top along the line
+    // (the trapezoid over the line's nodes was 2 s faster in the default
+    // bake but raised the twilight median error from 4.5 % to 5.4 %).
     let dir = if ground { -d } else { d };
     let Some(c_x) = shadow.columns(x, dir) else {
         return;
     };
-    let mut src = vec![0.0; nw];
-    let mut trans = vec![0.0; nw];
+    let mut cv = [0.0f64; MAX_SPECIES];
     for &(t, weight) in &nodes {
         let y = x + d * t;
         let c_y = shadow.columns(y, dir).unwrap_or(c_x);
-        let mut c = [0.0; MAX_SPECIES];
         for j in 0..k {
-            c[j] = if ground {
+            cv[j] = if ground {
                 c_y[j] - c_x[j]
             } else {
                 c_x[j] - c_y[j]
             }
             .max(0.0);
         }
-        for w in 0..nw {
-            let mut tau = 0.0;
-            for j in 0..k {
-                tau += coef_ext[w][j] * c[j];
+        trans.iter_mut().for_each(|v| *v = 0.0);
+        for j in 0..k {
+            let c = cv[j] as f32;
+            for (v, e) in trans.iter_mut().zip(&ext32[j]) {
+                *v -= e * c;
             }
-            trans[w] = exp_neg(-tau);
+        }
+        for v in trans.iter_mut() {
+            *v = crate::fastmath::exp_neg_f32(*v);
         }
         if weight > 0.0 {
             src.iter_mut().for_each(|s| *s = 0.0);
             source(y, 1.0, &mut src);
             for w in 0..nw {
-                out[w] += weight * src[w] * trans[w];
+                out[w] += weight * src[w] * trans[w] as f64;
             }
         }
     }
@@ -442,7 +451,7 @@ pub fn march(
         let mut lg = vec![0.0; nw];
         ground_radiance(g, &mut lg);
         for w in 0..nw {
-            out[w] += trans[w] * lg[w];
+            out[w] += trans[w] as f64 * lg[w];
         }
     }
 }

@@ -139,23 +139,27 @@ impl ShadowTable {
         };
         let z_lo = if rc < rg { mid_z } else { 0 };
         let k = self.species;
-        let nz = self.n_height as i64;
+        let nz = self.n_height as usize;
         let mut out = [0.0; MAX_SPECIES];
         let (ix, wx) = catmull_rom(x, r_lo, r_hi);
-        let (iz, wz) = catmull_rom(y, z_lo, nz - 1);
+        let (iz, wz) = catmull_rom(y, z_lo, nz as i64 - 1);
+        // The four z nodes are consecutive except where clamped: read each
+        // row's span once.
         for a in 0..4 {
             if wx[a] == 0.0 {
                 continue;
             }
+            let row = &self.data[ix[a] as usize * nz * k..(ix[a] as usize + 1) * nz * k];
+            let mut acc = [0.0f64; MAX_SPECIES];
             for b in 0..4 {
-                let w = wx[a] * wz[b];
-                if w == 0.0 {
-                    continue;
-                }
-                let base = ((ix[a] * nz + iz[b]) as usize) * k;
+                let cell = &row[iz[b] as usize * k..iz[b] as usize * k + k];
+                let w = wz[b];
                 for s in 0..k {
-                    out[s] += w * self.data[base + s] as f64;
+                    acc[s] += w * cell[s] as f64;
                 }
+            }
+            for s in 0..k {
+                out[s] += wx[a] * acc[s];
             }
         }
         if out[..k].iter().any(|&l| l > 0.5 * SHADOW_LOG_COLUMN as f64) {
