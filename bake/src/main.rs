@@ -64,6 +64,13 @@ struct BakeArgs {
     /// Fibonacci).
     #[arg(long, default_value_t = 8)]
     directions: u32,
+    /// Lines marched per direction's cell (1: the paper's single sampling
+    /// ray; default: the resolution's).
+    #[arg(long)]
+    lines_per_direction: Option<u32>,
+    /// Table resolution.
+    #[arg(long, value_enum, default_value = "default")]
+    resolution: ResolutionArg,
     /// Output channels.
     #[arg(long, value_enum, default_value = "xyz")]
     channels: ChannelsArg,
@@ -80,6 +87,16 @@ struct BakeArgs {
     /// No progress bars and no summary.
     #[arg(long)]
     quiet: bool,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ResolutionArg {
+    /// Small tables (previews, tests): about a second.
+    Small,
+    /// The default tables.
+    Default,
+    /// Larger tables: slower and bigger.
+    Large,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -463,8 +480,15 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
             a.directions
         )));
     }
-    let mut resolution = Resolution::default();
+    let mut resolution = match a.resolution {
+        ResolutionArg::Small => Resolution::small(),
+        ResolutionArg::Default => Resolution::default(),
+        ResolutionArg::Large => Resolution::large(),
+    };
     resolution.ms.directions = a.directions;
+    if let Some(l) = a.lines_per_direction {
+        resolution.ms.lines_per_direction = l.clamp(1, 64);
+    }
     resolution.ms.max_order = a.max_order.max(1);
     let channels = if a.spectral {
         Channels::Spectral

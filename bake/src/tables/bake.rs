@@ -52,6 +52,56 @@ pub struct Resolution {
     pub transmittance: (u32, u32),
 }
 
+impl Resolution {
+    /// Small tables: previews and tests (about a second to bake).
+    pub fn small() -> Self {
+        Resolution {
+            shadow: 257,
+            sky: SkySizes {
+                sun: 16,
+                radius: 16,
+                view: 48,
+                azimuth: 6,
+                steps: 24,
+            },
+            sky_multiple: SkySizes {
+                sun: 8,
+                radius: 8,
+                view: 24,
+                azimuth: 4,
+                steps: 16,
+            },
+            ms: MsSizes {
+                radius: 12,
+                sun: 20,
+                source_mu: 8,
+                source_azimuth: 4,
+                steps: 16,
+                directions: 8,
+                lines_per_direction: 4,
+                max_order: 12,
+            },
+            transmittance: (32, 128),
+        }
+    }
+
+    /// Large tables: more nodes everywhere (slower, bigger, more accurate).
+    pub fn large() -> Self {
+        let mut r = Resolution::default();
+        r.sky.sun = 48;
+        r.sky.radius = 48;
+        r.sky.view = 128;
+        r.sky.steps = 56;
+        r.sky_multiple.sun = 24;
+        r.sky_multiple.radius = 24;
+        r.sky_multiple.view = 64;
+        r.ms.radius = 32;
+        r.ms.sun = 56;
+        r.ms.lines_per_direction = 12;
+        r
+    }
+}
+
 impl Default for Resolution {
     fn default() -> Self {
         Resolution {

@@ -1,0 +1,284 @@
+//! The main job end to end: `sky-bake --out DIR` writes the file and the
+//! EXRs, `inspect` reads them back, the bytes do not depend on the thread
+//! count, an independent EXR reader opens the atlases, and the tables stay
+//! close to the reference.
+
+use serde_json::Value;
+use skytables_bake::skytab;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sky-bake"))
+}
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("skytables-bake-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn bake_small(dir: &Path, threads: usize, extra: &[&str]) -> Vec<u8> {
+    let out = bin()
+        .args([
+            "--threads",
+            &threads.to_string(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--resolution",
+            "small",
+            "--json",
+        ])
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(summary["bytes"].as_u64().unwrap() > 1000);
+    assert!(summary["orders_used"].as_u64().unwrap() >= 2);
+    std::fs::read(dir.join("earth.skytab")).unwrap()
+}
+
+#[test]
+fn main_job_writes_a_file_that_inspect_reads_back() {
+    let dir = tmpdir("main");
+    let bytes = bake_small(&dir, 2, &[]);
+    let parsed = skytab::parse(&bytes).expect("valid structure");
+    let kinds: Vec<u32> = parsed.entries.iter().map(|e| e.kind).collect();
+    use skytables_formats::layout::SectionKind as K;
+    for k in [
+        K::Metadata,
+        K::ShadowTable,
+        K::Transmittance,
+        K::SkySingle,
+        K::SkyMultiple,
+        K::IrradianceDirect,
+        K::IrradianceDiffuse,
+        K::Voxels,
+        K::VoxelDirections,
+        K::Sun,
+        K::Phases,
+    ] {
+        assert!(kinds.contains(&(k as u32)), "missing {k:?}");
+    }
+    assert_eq!(
+        kinds.iter().filter(|&&k| k == K::SkySingle as u32).count(),
+        2,
+        "air and aerosol"
+    );
+    for e in &parsed.entries {
+        assert_eq!(e.offset % 64, 0);
+        let data = &bytes[e.offset as usize..(e.offset + e.length) as usize];
+        assert_eq!(skytables_formats::layout::fnv1a64(data), e.checksum);
+    }
+    // The header's hash is the metadata's.
+    let meta = &parsed.entries[0];
+    let json = &bytes[meta.offset as usize..(meta.offset + meta.length) as usize];
+    assert_eq!(
+        parsed.header.description_hash,
+        skytables_formats::layout::fnv1a64(json)
+    );
+    let desc: Value = serde_json::from_slice(json).unwrap();
+    assert_eq!(desc["atmosphere"]["name"], "earth");
+
+    let out = bin()
+        .args([
+            "inspect",
+            dir.join("earth.skytab").to_str().unwrap(),
+            "--json",
+            "--verify",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["format_version"], "1.0");
+    assert_eq!(
+        v["sections"].as_array().unwrap().len(),
+        parsed.entries.len()
+    );
+    assert!(
+        v["sections"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|s| s["checksum_ok"] == true)
+    );
+    let text = bin()
+        .args(["inspect", dir.join("earth.skytab").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&text.stdout).contains("summed shadow table"));
+    // One EXR per table.
+    let exrs = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "exr")
+        })
+        .count();
+    assert_eq!(
+        exrs,
+        parsed.entries.len() - 1,
+        "every table but the metadata"
+    );
+}
+
+#[test]
+fn same_inputs_give_identical_bytes_whatever_the_thread_count() {
+    let (a, b) = (tmpdir("t1"), tmpdir("t2"));
+    let one = bake_small(&a, 1, &["--no-exr"]);
+    let two = bake_small(&b, 2, &["--no-exr"]);
+    assert!(
+        one == two,
+        "bytes differ between --threads 1 and --threads 2"
+    );
+}
+
+#[test]
+fn exr_atlases_open_in_an_independent_reader() {
+    let python_has_openexr = Command::new("python3")
+        .args(["-c", "import OpenEXR"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    if !python_has_openexr {
+        eprintln!(
+            "SKIPPED: python3 with the OpenEXR package is not installed (.ci/run installs it)"
+        );
+        return;
+    }
+    let dir = tmpdir("exr");
+    let bytes = bake_small(&dir, 2, &[]);
+    let parsed = skytab::parse(&bytes).unwrap();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/scripts/read_exr.py");
+    // The transmittance table: 2-D (r, μ), XYZ; pixel (x = μ index, y = r index).
+    let e = parsed.entries.iter().find(|e| e.kind == 3).unwrap();
+    let values = skytab::section_f32(&bytes, e);
+    let (nr, nmu) = (e.axes[0].count as usize, e.axes[1].count as usize);
+    let (ix, iy) = (nmu / 3, nr / 2);
+    let out = Command::new("python3")
+        .args([
+            script,
+            dir.join("earth.transmittance.exr").to_str().unwrap(),
+            &ix.to_string(),
+            &iy.to_string(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["width"], nmu);
+    assert_eq!(v["height"], nr);
+    assert_eq!(v["channels"], serde_json::json!(["X", "Y", "Z"]));
+    let at = (iy * nmu + ix) * 3;
+    for (c, name) in ["X", "Y", "Z"].iter().enumerate() {
+        let got = v["pixel"][name].as_f64().unwrap();
+        assert!(
+            (got - values[at + c] as f64).abs() < 1e-6,
+            "{name}: {got} vs {}",
+            values[at + c]
+        );
+    }
+    // A 4-D sky table opens too (tiled atlas).
+    let out = Command::new("python3")
+        .args([
+            script,
+            dir.join("earth.sky_multiple.exr").to_str().unwrap(),
+            "0",
+            "0",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn newer_major_version_and_damage_are_refused() {
+    let dir = tmpdir("refuse");
+    let mut bytes = bake_small(&dir, 2, &["--no-exr"]);
+    let truncated = &bytes[..bytes.len() - 1];
+    let e = skytab::parse(truncated)
+        .err()
+        .expect("truncated file refused");
+    assert!(
+        e.to_string().contains("file_size") || e.to_string().contains("bytes"),
+        "{e}"
+    );
+    bytes[12] = 2; // major version 2
+    let e = skytab::parse(&bytes).err().expect("newer major refused");
+    assert_eq!(
+        e.to_string(),
+        "format 2.0 is newer than this reader (1.x): rebake or update"
+    );
+}
+
+#[test]
+fn atomic_write_replaces_or_leaves_the_target_alone() {
+    let dir = tmpdir("atomic");
+    let target = dir.join("t.skytab");
+    std::fs::write(&target, b"old").unwrap();
+    skytab::write_atomic(&target, b"new contents").unwrap();
+    assert_eq!(std::fs::read(&target).unwrap(), b"new contents");
+    let missing = dir.join("no-such-dir").join("t.skytab");
+    assert!(skytab::write_atomic(&missing, b"x").is_err());
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(leftovers.len(), 1, "{leftovers:?}");
+}
+
+/// A regression guard on the whole pipeline: the small bake, read back the
+/// runtime's way, against the Monte Carlo reference on every 13th probe of
+/// the fixed set with the sun above the horizon. The bound (median 4 %) is
+/// the small bake's measured median (1.7 %) plus twice the reference's
+/// 1-σ noise on the median at this sample count; the bug where multiple
+/// scattering came out 3× too high gave 23 %.
+#[test]
+fn small_bake_stays_close_to_the_reference() {
+    let dir = tmpdir("acc");
+    let bytes = bake_small(&dir, 2, &["--no-exr"]);
+    let atm = skytables_bake::Atmosphere::load("earth").unwrap();
+    let tables = skytables_bake::tables::eval::TableSky::from_bytes(&bytes).unwrap();
+    let probes: Vec<_> = skytables_bake::accuracy::probe_set()
+        .into_iter()
+        .filter(|g| g.sun_zenith_deg <= 85.0)
+        .step_by(13)
+        .collect();
+    let settings = skytables_bake::mc::McSettings {
+        paths_per_wavelength: 512,
+        seed: 9,
+    };
+    let report = skytables_bake::accuracy::evaluate(&atm, &tables, &probes, settings, &mut |_| {});
+    let day = report.day[0];
+    eprintln!(
+        "small bake, {} day probes: luminance median {:.2}% p99 {:.2}%, reference median σ {:.2}%",
+        day.count,
+        100.0 * day.median,
+        100.0 * day.p99,
+        100.0 * report.reference_median_rel_std_error
+    );
+    assert!(day.count >= 20);
+    assert!(day.median < 0.04, "median {}", day.median);
+}
