@@ -123,6 +123,7 @@ pub fn evaluate(
     tables: &TableSky,
     probes: &[ProbeGeometry],
     settings: McSettings,
+    refine: bool,
     progress: &mut dyn FnMut(usize),
 ) -> Report {
     let fold = ColourFold::new(&atm.wavelengths);
@@ -131,8 +132,20 @@ pub fn evaluate(
     for (i, g) in probes.iter().enumerate() {
         progress(i);
         let (viewer, view, sun) = g.vectors(atm);
-        let e = mc::reference_radiance(atm, viewer, view, sun, settings);
+        let mut e = mc::reference_radiance(atm, viewer, view, sun, settings);
         seconds += e.seconds;
+        // Where the reference is noisy (> 1 % on Y: high altitudes, deep
+        // twilight), sample 16 times more so the comparison measures the
+        // tables, not the reference.
+        let y = fold.xyz(&e.mean)[1];
+        if y > 0.0 && fold.xyz_std_error(&e.std_error)[1] > 0.01 * y && refine {
+            let more = McSettings {
+                paths_per_wavelength: settings.paths_per_wavelength * 16,
+                seed: settings.seed ^ 0x5151,
+            };
+            e = mc::reference_radiance(atm, viewer, view, sun, more);
+            seconds += e.seconds;
+        }
         let xyz = fold.xyz(&e.mean);
         let xyz_err = fold.xyz_std_error(&e.std_error);
         let t = tables.radiance(viewer, view, sun);
@@ -174,5 +187,116 @@ pub fn evaluate(
         samples: settings.paths_per_wavelength,
         probes: results,
         reference_seconds: seconds,
+    }
+}
+
+/// Speed and accuracy of single scattering through the summed shadow table
+/// (paper §4) against the same ray march with the sun's attenuation
+/// integrated directly at every sample (the "previous method"), both
+/// against the converged quadrature of eq. (1).
+#[derive(Debug, Clone, Serialize)]
+pub struct SingleSpeed {
+    /// Rays timed.
+    pub rays: usize,
+    /// Samples per ray.
+    pub steps: u32,
+    /// Microseconds per ray through the shadow table.
+    pub table_us_per_ray: f64,
+    /// Microseconds per ray with direct sun integration.
+    pub direct_us_per_ray: f64,
+    /// Speed-up (direct / table).
+    pub speedup: f64,
+    /// Median and 99th percentile relative error (luminance) vs quadrature.
+    pub table_error: Stats,
+    /// The same for the direct march.
+    pub direct_error: Stats,
+}
+
+/// Measures [`SingleSpeed`] on the probe set's daytime geometries.
+pub fn single_speed(atm: &Atmosphere, steps: u32) -> SingleSpeed {
+    use crate::tables::shadow::ShadowTable;
+    use crate::tables::sky::integrate_single_with;
+    use std::time::Instant;
+    let shadow = ShadowTable::build(atm, 513, 513);
+    let fold = ColourFold::new(&atm.wavelengths);
+    let probes: Vec<ProbeGeometry> = probe_set()
+        .into_iter()
+        .filter(|g| g.sun_zenith_deg < 90.0)
+        .collect();
+    let nw = atm.wavelengths.len();
+    let mut acc = vec![vec![0.0; nw]; atm.species.len()];
+    let mut nodes = Vec::new();
+    let radiance = |acc: &[Vec<f64>], nu: f64| -> f64 {
+        let spec: Vec<f64> = (0..nw)
+            .map(|w| {
+                atm.species
+                    .iter()
+                    .enumerate()
+                    .map(|(k, s)| {
+                        acc[k][w] * s.scattering_per_m[w] * s.phase.eval(nu) * atm.sun_irradiance[w]
+                    })
+                    .sum()
+            })
+            .collect();
+        fold.xyz(&spec)[1]
+    };
+    let mut errs = (Vec::new(), Vec::new());
+    let mut times = (0.0, 0.0);
+    for g in &probes {
+        let (x, v, s) = g.vectors(atm);
+        let Some(span) = crate::geometry::shell_span(x, v, atm.planet_radius_m, atm.top_radius_m)
+        else {
+            continue;
+        };
+        let q = crate::single::compute_single_scattering(
+            atm,
+            x,
+            v,
+            s,
+            Some(span.t_end * (1.0 - 1e-12)),
+        );
+        let qy = fold.xyz(&q.inscatter)[1];
+        let t0 = Instant::now();
+        integrate_single_with(
+            atm,
+            &|y| shadow.columns(y, s),
+            x,
+            v,
+            span.t_end,
+            span.hits_ground,
+            steps,
+            &mut nodes,
+            &mut acc,
+        );
+        times.0 += t0.elapsed().as_secs_f64();
+        let ty = radiance(&acc, v.dot(s));
+        let t1 = Instant::now();
+        integrate_single_with(
+            atm,
+            &|y| crate::optics::sun_columns(atm, y, s),
+            x,
+            v,
+            span.t_end,
+            span.hits_ground,
+            steps,
+            &mut nodes,
+            &mut acc,
+        );
+        times.1 += t1.elapsed().as_secs_f64();
+        let dy = radiance(&acc, v.dot(s));
+        if qy > 0.0 {
+            errs.0.push((ty - qy).abs() / qy);
+            errs.1.push((dy - qy).abs() / qy);
+        }
+    }
+    let n = probes.len();
+    SingleSpeed {
+        rays: n,
+        steps,
+        table_us_per_ray: 1e6 * times.0 / n as f64,
+        direct_us_per_ray: 1e6 * times.1 / n as f64,
+        speedup: times.1 / times.0,
+        table_error: stats(errs.0),
+        direct_error: stats(errs.1),
     }
 }

@@ -138,8 +138,8 @@ struct InspectArgs {
 #[derive(Args)]
 struct AccuracyArgs {
     /// The .skytab file (3 channels, XYZ).
-    #[arg(long)]
-    tables: std::path::PathBuf,
+    #[arg(long, required_unless_present = "single_speed")]
+    tables: Option<std::path::PathBuf>,
     /// The atmosphere it was baked from.
     #[arg(long, default_value = "earth")]
     atmosphere: String,
@@ -149,12 +149,20 @@ struct AccuracyArgs {
     /// Seed of the reference.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Recompute probes whose reference standard error exceeds 1 % of Y
+    /// with 16 times the paths.
+    #[arg(long)]
+    refine: bool,
     /// Use only every k-th probe (quick checks).
     #[arg(long, default_value_t = 1)]
     stride: usize,
     /// Write the per-probe results as CSV here.
     #[arg(long)]
     csv: Option<std::path::PathBuf>,
+    /// Instead: time single scattering through the shadow table against the
+    /// same march with direct sun integration (paper §4's speed-up).
+    #[arg(long)]
+    single_speed: bool,
     /// Print the report as JSON.
     #[arg(long)]
     json: bool,
@@ -688,10 +696,30 @@ fn run_inspect(a: InspectArgs) -> Result<(), Failure> {
 fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
     use skytables_bake::accuracy;
     let atm = Atmosphere::load(&a.atmosphere).map_err(|e| Failure::Input(e.to_string()))?;
-    let bytes = std::fs::read(&a.tables)
-        .map_err(|e| Failure::Input(format!("cannot read {}: {e}", a.tables.display())))?;
+    if a.single_speed {
+        let s = accuracy::single_speed(&atm, 40);
+        let v = serde_json::to_value(&s).expect("serialisable");
+        if a.json {
+            return emit(&v.to_string());
+        }
+        return emit(&format!(
+            "single scattering, {} daytime rays, {} samples each: shadow table {:.1} us/ray (median error {:.3}%, p99 {:.3}%), direct sun integration {:.1} us/ray (median error {:.3}%, p99 {:.3}%): speed-up {:.1}x",
+            s.rays,
+            s.steps,
+            s.table_us_per_ray,
+            100.0 * s.table_error.median,
+            100.0 * s.table_error.p99,
+            s.direct_us_per_ray,
+            100.0 * s.direct_error.median,
+            100.0 * s.direct_error.p99,
+            s.speedup
+        ));
+    }
+    let path = a.tables.clone().unwrap_or_default();
+    let bytes = std::fs::read(&path)
+        .map_err(|e| Failure::Input(format!("cannot read {}: {e}", path.display())))?;
     let tables = skytables_bake::tables::eval::TableSky::from_bytes(&bytes)
-        .map_err(|e| Failure::Input(format!("{}: {e}", a.tables.display())))?;
+        .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
     let probes: Vec<_> = accuracy::probe_set()
         .into_iter()
         .step_by(a.stride.max(1))
@@ -701,7 +729,7 @@ fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
         paths_per_wavelength: a.samples.max(2),
         seed: a.seed,
     };
-    let report = accuracy::evaluate(&atm, &tables, &probes, settings, &mut |i| {
+    let report = accuracy::evaluate(&atm, &tables, &probes, settings, a.refine, &mut |i| {
         if i % 20 == 0 {
             eprintln!("sky-bake accuracy: probe {i}/{n}");
         }
@@ -724,7 +752,7 @@ fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))?;
     }
     let summary = serde_json::json!({
-        "tables": a.tables.display().to_string(),
+        "tables": path.display().to_string(),
         "probes": n,
         "samples_per_wavelength": report.samples,
         "reference_median_rel_std_error_Y": report.reference_median_rel_std_error,

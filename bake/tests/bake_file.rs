@@ -270,7 +270,8 @@ fn small_bake_stays_close_to_the_reference() {
         paths_per_wavelength: 512,
         seed: 9,
     };
-    let report = skytables_bake::accuracy::evaluate(&atm, &tables, &probes, settings, &mut |_| {});
+    let report =
+        skytables_bake::accuracy::evaluate(&atm, &tables, &probes, settings, false, &mut |_| {});
     let day = report.day[0];
     eprintln!(
         "small bake, {} day probes: luminance median {:.2}% p99 {:.2}%, reference median σ {:.2}%",

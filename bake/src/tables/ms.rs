@@ -608,10 +608,15 @@ pub fn precompute_multiple(
                 let r = field_ref.radius(j);
                 let x = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * r;
                 let (e_sun, e_y, up) = local_frame(x);
-                let mut out = vec![0.0; m * nw];
+                // Cell means of G (m × nw), then the line-based horizontal
+                // irradiance (nw) when the lines are a uniform set.
+                let mut out = vec![0.0; (m + 1) * nw];
                 let mut count = vec![0u32; m];
                 let mut g = vec![0.0; nw];
-                for &(dl, l) in &lines[i as usize] {
+                let uniform_lines = sizes.lines_per_direction > 1;
+                let n_uniform = m * sizes.lines_per_direction as usize;
+                let d_omega = 4.0 * std::f64::consts::PI / n_uniform as f64;
+                for (q, &(dl, l)) in lines[i as usize].iter().enumerate() {
                     let d = (e_sun * dl.x + e_y * dl.y + up * dl.z).normalize();
                     let span =
                         crate::geometry::shell_span(x, d, atm.planet_radius_m, atm.top_radius_m);
@@ -654,6 +659,11 @@ pub fn precompute_multiple(
                         out[l * nw + w] += g[w];
                     }
                     count[l] += 1;
+                    if uniform_lines && q < n_uniform && dl.z > 0.0 {
+                        for w in 0..nw {
+                            out[m * nw + w] += g[w] * dl.z * d_omega;
+                        }
+                    }
                 }
                 for l in 0..m {
                     if count[l] > 1 {
@@ -664,8 +674,11 @@ pub fn precompute_multiple(
                 out
             })
             .collect();
+        let uniform_lines = sizes.lines_per_direction > 1;
+        let mut line_irradiance = vec![0.0; n_nodes * nw];
         for (node, r) in results.iter().enumerate() {
-            g_order[node * m * nw..(node + 1) * m * nw].copy_from_slice(r);
+            g_order[node * m * nw..(node + 1) * m * nw].copy_from_slice(&r[..m * nw]);
+            line_irradiance[node * nw..(node + 1) * nw].copy_from_slice(&r[m * nw..]);
         }
         // Luminance share of this order.
         let lum: f64 = g_order
@@ -683,17 +696,21 @@ pub fn precompute_multiple(
         for i in 0..sizes.sun as usize {
             for j in 0..sizes.radius as usize {
                 let node = i * sizes.radius as usize + j;
-                for l in 0..m {
-                    let wgt = cells[i].cos_up[l];
-                    if wgt == 0.0 {
-                        continue;
-                    }
-                    for w in 0..nw {
-                        let e = wgt * g_order[(node * m + l) * nw + w];
-                        field.sky_irradiance[node * nw + w] += e;
-                        if j == 0 {
-                            ground_irr[i][w] += e;
-                        }
+                for w in 0..nw {
+                    // With a uniform set of lines the irradiance comes from
+                    // the lines themselves (the bright horizon and aureole
+                    // of a low sun are too sharp for cell means); with one
+                    // line per direction (the paper), from the cells.
+                    let e = if uniform_lines {
+                        line_irradiance[node * nw + w]
+                    } else {
+                        (0..m)
+                            .map(|l| cells[i].cos_up[l] * g_order[(node * m + l) * nw + w])
+                            .sum()
+                    };
+                    field.sky_irradiance[node * nw + w] += e;
+                    if j == 0 {
+                        ground_irr[i][w] += e;
                     }
                 }
             }

@@ -158,6 +158,33 @@ pub fn integrate_single(
     nodes: &mut Vec<(f64, f64)>,
     acc: &mut [Vec<f64>],
 ) {
+    integrate_single_with(
+        atm,
+        &|y| shadow.columns(y, to_sun),
+        x,
+        v,
+        t_end,
+        ground,
+        steps,
+        nodes,
+        acc,
+    )
+}
+
+/// [`integrate_single`] with the sun's column densities from any source
+/// (the shadow table, or direct integration for comparison).
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_single_with(
+    atm: &Atmosphere,
+    sun_columns: &dyn Fn(DVec3) -> Option<crate::optics::Columns>,
+    x: DVec3,
+    v: DVec3,
+    t_end: f64,
+    ground: bool,
+    steps: u32,
+    nodes: &mut Vec<(f64, f64)>,
+    acc: &mut [Vec<f64>],
+) {
     let nw = atm.wavelengths.len();
     let k = atm.species.len();
     for a in acc.iter_mut() {
@@ -194,7 +221,7 @@ pub fn integrate_single(
         if weight == 0.0 {
             continue;
         }
-        let Some(c_sun) = shadow.columns(y, to_sun) else {
+        let Some(c_sun) = sun_columns(y) else {
             continue;
         };
         let mut c = [0.0f32; MAX_SPECIES];
