@@ -117,37 +117,64 @@ pub struct Report {
     pub reference_seconds: f64,
 }
 
-/// Compares the tables with the reference on `probes`.
-pub fn evaluate(
+/// The reference on a probe set: XYZ and its standard error per probe.
+pub struct Reference {
+    /// Probes.
+    pub probes: Vec<ProbeGeometry>,
+    /// XYZ per probe.
+    pub xyz: Vec<[f64; 3]>,
+    /// Standard error of XYZ per probe.
+    pub xyz_std_error: Vec<[f64; 3]>,
+    /// Paths per wavelength of the first pass.
+    pub samples: u64,
+    /// Seconds spent.
+    pub seconds: f64,
+}
+
+/// Computes the reference on `probes`. With `refine`, probes whose Y is
+/// noisier than 1 % (high altitudes, deep twilight) are recomputed with 16
+/// times the paths, so comparisons measure the tables, not the reference.
+pub fn reference(
     atm: &Atmosphere,
-    tables: &TableSky,
     probes: &[ProbeGeometry],
     settings: McSettings,
     refine: bool,
     progress: &mut dyn FnMut(usize),
-) -> Report {
+) -> Reference {
     let fold = ColourFold::new(&atm.wavelengths);
-    let mut results = Vec::new();
-    let mut seconds = 0.0;
+    let mut r = Reference {
+        probes: probes.to_vec(),
+        xyz: Vec::new(),
+        xyz_std_error: Vec::new(),
+        samples: settings.paths_per_wavelength,
+        seconds: 0.0,
+    };
     for (i, g) in probes.iter().enumerate() {
         progress(i);
         let (viewer, view, sun) = g.vectors(atm);
         let mut e = mc::reference_radiance(atm, viewer, view, sun, settings);
-        seconds += e.seconds;
-        // Where the reference is noisy (> 1 % on Y: high altitudes, deep
-        // twilight), sample 16 times more so the comparison measures the
-        // tables, not the reference.
+        r.seconds += e.seconds;
         let y = fold.xyz(&e.mean)[1];
-        if y > 0.0 && fold.xyz_std_error(&e.std_error)[1] > 0.01 * y && refine {
+        if refine && y > 0.0 && fold.xyz_std_error(&e.std_error)[1] > 0.01 * y {
             let more = McSettings {
                 paths_per_wavelength: settings.paths_per_wavelength * 16,
                 seed: settings.seed ^ 0x5151,
             };
             e = mc::reference_radiance(atm, viewer, view, sun, more);
-            seconds += e.seconds;
+            r.seconds += e.seconds;
         }
-        let xyz = fold.xyz(&e.mean);
-        let xyz_err = fold.xyz_std_error(&e.std_error);
+        r.xyz.push(fold.xyz(&e.mean));
+        r.xyz_std_error.push(fold.xyz_std_error(&e.std_error));
+    }
+    r
+}
+
+/// Compares tables with a computed reference.
+pub fn compare(atm: &Atmosphere, tables: &TableSky, reference: &Reference) -> Report {
+    let mut results = Vec::new();
+    for (i, g) in reference.probes.iter().enumerate() {
+        let (viewer, view, sun) = g.vectors(atm);
+        let xyz = reference.xyz[i];
         let t = tables.radiance(viewer, view, sun);
         let t = [t[0] as f64, t[1] as f64, t[2] as f64];
         let rel = std::array::from_fn(|c| {
@@ -160,7 +187,7 @@ pub fn evaluate(
         results.push(ProbeResult {
             geometry: *g,
             reference_xyz: xyz,
-            reference_xyz_std_error: xyz_err,
+            reference_xyz_std_error: reference.xyz_std_error[i],
             table_xyz: t,
             relative_error: rel,
         });
@@ -184,10 +211,26 @@ pub fn evaluate(
         day: group(true),
         twilight: group(false),
         reference_median_rel_std_error: rel_se,
-        samples: settings.paths_per_wavelength,
+        samples: reference.samples,
         probes: results,
-        reference_seconds: seconds,
+        reference_seconds: reference.seconds,
     }
+}
+
+/// Compares the tables with the reference on `probes`.
+pub fn evaluate(
+    atm: &Atmosphere,
+    tables: &TableSky,
+    probes: &[ProbeGeometry],
+    settings: McSettings,
+    refine: bool,
+    progress: &mut dyn FnMut(usize),
+) -> Report {
+    compare(
+        atm,
+        tables,
+        &reference(atm, probes, settings, refine, progress),
+    )
 }
 
 /// Speed and accuracy of single scattering through the summed shadow table

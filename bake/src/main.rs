@@ -137,9 +137,10 @@ struct InspectArgs {
 
 #[derive(Args)]
 struct AccuracyArgs {
-    /// The .skytab file (3 channels, XYZ).
+    /// The .skytab file(s) (3 channels, XYZ); several are compared against
+    /// one reference pass.
     #[arg(long, required_unless_present = "single_speed")]
-    tables: Option<std::path::PathBuf>,
+    tables: Vec<std::path::PathBuf>,
     /// The atmosphere it was baked from.
     #[arg(long, default_value = "earth")]
     atmosphere: String,
@@ -488,11 +489,13 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
             a.directions
         )));
     }
-    let mut resolution = match a.resolution {
+    let resolution = match a.resolution {
         ResolutionArg::Small => Resolution::small(),
         ResolutionArg::Default => Resolution::default(),
         ResolutionArg::Large => Resolution::large(),
     };
+    let resolution_full = resolution;
+    let mut resolution = resolution_full.fitted(&atm, &scene);
     resolution.ms.directions = a.directions;
     if let Some(l) = a.lines_per_direction {
         resolution.ms.lines_per_direction = l.clamp(1, 64);
@@ -715,11 +718,14 @@ fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
             s.speedup
         ));
     }
-    let path = a.tables.clone().unwrap_or_default();
-    let bytes = std::fs::read(&path)
-        .map_err(|e| Failure::Input(format!("cannot read {}: {e}", path.display())))?;
-    let tables = skytables_bake::tables::eval::TableSky::from_bytes(&bytes)
-        .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
+    let mut all_tables = Vec::new();
+    for path in &a.tables {
+        let bytes = std::fs::read(path)
+            .map_err(|e| Failure::Input(format!("cannot read {}: {e}", path.display())))?;
+        let t = skytables_bake::tables::eval::TableSky::from_bytes(&bytes)
+            .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
+        all_tables.push((path.clone(), t));
+    }
     let probes: Vec<_> = accuracy::probe_set()
         .into_iter()
         .step_by(a.stride.max(1))
@@ -729,57 +735,82 @@ fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
         paths_per_wavelength: a.samples.max(2),
         seed: a.seed,
     };
-    let report = accuracy::evaluate(&atm, &tables, &probes, settings, a.refine, &mut |i| {
+    let reference = accuracy::reference(&atm, &probes, settings, a.refine, &mut |i| {
         if i % 20 == 0 {
             eprintln!("sky-bake accuracy: probe {i}/{n}");
         }
     });
-    if let Some(path) = &a.csv {
-        let mut t = String::from(
-            "altitude_m,sun_zenith_deg,view_zenith_deg,azimuth_deg,ref_X,ref_Y,ref_Z,ref_Y_std_error,table_X,table_Y,table_Z,rel_err_X,rel_err_Y,rel_err_Z\n",
-        );
-        for p in &report.probes {
-            let g = &p.geometry;
-            t.push_str(&format!(
-                "{},{},{:.4},{:.4},{:.6e},{:.6e},{:.6e},{:.3e},{:.6e},{:.6e},{:.6e},{:.4e},{:.4e},{:.4e}\n",
-                g.altitude_m, g.sun_zenith_deg, g.view_zenith_deg, g.azimuth_deg,
-                p.reference_xyz[0], p.reference_xyz[1], p.reference_xyz[2], p.reference_xyz_std_error[1],
-                p.table_xyz[0], p.table_xyz[1], p.table_xyz[2],
-                p.relative_error[0], p.relative_error[1], p.relative_error[2]
-            ));
+    let mut summaries = Vec::new();
+    let mut text = String::new();
+    for (index, (path, tables)) in all_tables.iter().enumerate() {
+        let report = accuracy::compare(&atm, tables, &reference);
+        if let Some(csv) = &a.csv {
+            let csv = if all_tables.len() > 1 {
+                csv.with_extension(format!("{index}.csv"))
+            } else {
+                csv.clone()
+            };
+            let mut t = String::from(
+                "altitude_m,sun_zenith_deg,view_zenith_deg,azimuth_deg,ref_X,ref_Y,ref_Z,ref_Y_std_error,table_X,table_Y,table_Z,rel_err_X,rel_err_Y,rel_err_Z\n",
+            );
+            for p in &report.probes {
+                let g = &p.geometry;
+                t.push_str(&format!(
+                    "{},{},{:.4},{:.4},{:.6e},{:.6e},{:.6e},{:.3e},{:.6e},{:.6e},{:.6e},{:.4e},{:.4e},{:.4e}\n",
+                    g.altitude_m, g.sun_zenith_deg, g.view_zenith_deg, g.azimuth_deg,
+                    p.reference_xyz[0], p.reference_xyz[1], p.reference_xyz[2], p.reference_xyz_std_error[1],
+                    p.table_xyz[0], p.table_xyz[1], p.table_xyz[2],
+                    p.relative_error[0], p.relative_error[1], p.relative_error[2]
+                ));
+            }
+            std::fs::write(&csv, t)
+                .map_err(|e| Failure::Io(format!("cannot write {}: {e}", csv.display())))?;
         }
-        std::fs::write(path, t)
-            .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))?;
+        summaries.push(serde_json::json!({
+            "tables": path.display().to_string(),
+            "probes": n,
+            "samples_per_wavelength": report.samples,
+            "refined": a.refine,
+            "reference_median_rel_std_error_Y": report.reference_median_rel_std_error,
+            "reference_seconds": report.reference_seconds,
+            "day": {"luminance": report.day[0], "X": report.day[1], "Z": report.day[2]},
+            "twilight": {"luminance": report.twilight[0], "X": report.twilight[1], "Z": report.twilight[2]},
+        }));
+        let line = |name: &str, s: &[skytables_bake::accuracy::Stats; 3]| {
+            format!(
+                "  {name:<9} n={:<4} luminance median {:.2}% p99 {:.2}% | X median {:.2}% p99 {:.2}% | Z median {:.2}% p99 {:.2}%\n",
+                s[0].count,
+                100.0 * s[0].median,
+                100.0 * s[0].p99,
+                100.0 * s[1].median,
+                100.0 * s[1].p99,
+                100.0 * s[2].median,
+                100.0 * s[2].p99
+            )
+        };
+        text.push_str(&format!("{}\n", path.display()));
+        text.push_str(&line("day", &report.day));
+        text.push_str(&line("twilight", &report.twilight));
     }
-    let summary = serde_json::json!({
-        "tables": path.display().to_string(),
-        "probes": n,
-        "samples_per_wavelength": report.samples,
-        "reference_median_rel_std_error_Y": report.reference_median_rel_std_error,
-        "reference_seconds": report.reference_seconds,
-        "day": {"luminance": report.day[0], "X": report.day[1], "Z": report.day[2]},
-        "twilight": {"luminance": report.twilight[0], "X": report.twilight[1], "Z": report.twilight[2]},
-    });
-    if a.json {
-        return emit(&summary.to_string());
-    }
-    let line = |name: &str, s: &[skytables_bake::accuracy::Stats; 3]| {
-        format!(
-            "{name:<9} n={:<4} luminance median {:.2}% p99 {:.2}% | X median {:.2}% p99 {:.2}% | Z median {:.2}% p99 {:.2}%\n",
-            s[0].count,
-            100.0 * s[0].median,
-            100.0 * s[0].p99,
-            100.0 * s[1].median,
-            100.0 * s[1].p99,
-            100.0 * s[2].median,
-            100.0 * s[2].p99
-        )
-    };
-    let mut t = line("day", &report.day);
-    t.push_str(&line("twilight", &report.twilight));
-    t.push_str(&format!(
-        "reference: {} paths per wavelength per probe, median relative standard error of Y {:.2}%, {:.0} s\n",
-        report.samples, 100.0 * report.reference_median_rel_std_error, report.reference_seconds
+    text.push_str(&format!(
+        "reference: {} paths per wavelength per probe{}, median relative standard error of Y {:.2}%, {:.0} s\n",
+        settings.paths_per_wavelength,
+        if a.refine { " (16x where noisier than 1 %)" } else { "" },
+        100.0 * stats_median_se(&reference), reference.seconds
     ));
-    emit(t.trim_end())
+    if a.json {
+        return emit(&serde_json::Value::Array(summaries).to_string());
+    }
+    emit(text.trim_end())
+}
+
+fn stats_median_se(r: &skytables_bake::accuracy::Reference) -> f64 {
+    skytables_bake::accuracy::stats(
+        r.xyz
+            .iter()
+            .zip(&r.xyz_std_error)
+            .map(|(x, e)| e[1] / x[1])
+            .collect(),
+    )
+    .median
 }

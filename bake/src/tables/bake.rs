@@ -53,6 +53,20 @@ pub struct Resolution {
 }
 
 impl Resolution {
+    /// This resolution fitted to a scene: the sky tables' radius nodes
+    /// scale with the part of the radius axis the scene uses (uniform in
+    /// ρ = √(r² − R²)), so a 0–15 km flight scene keeps the node spacing of
+    /// the full bake with 40 % of the nodes.
+    pub fn fitted(mut self, atm: &Atmosphere, scene: &Scene) -> Self {
+        let (rg, rt) = (atm.planet_radius_m, atm.top_radius_m);
+        let r_max = (rg + scene.max_altitude_m).clamp(rg + 1.0, rt);
+        let frac = ((r_max * r_max - rg * rg) / (rt * rt - rg * rg)).sqrt();
+        let scale = |n: u32, min: u32| ((n as f64 * frac).ceil() as u32).clamp(min.min(n), n);
+        self.sky.radius = scale(self.sky.radius, 8);
+        self.sky_multiple.radius = scale(self.sky_multiple.radius, 6);
+        self
+    }
+
     /// Small tables: previews and tests (about a second to bake).
     pub fn small() -> Self {
         Resolution {
