@@ -58,6 +58,8 @@ pub struct Atmosphere {
     pub sun_angular_radius_rad: f64,
     /// Constituents (1 to [`MAX_SPECIES`]).
     pub species: Vec<Species>,
+    /// The file's `[scene]` table, validated (empty when absent).
+    pub scene: config::SceneConfig,
 }
 
 impl Atmosphere {
@@ -240,7 +242,52 @@ impl Atmosphere {
             });
         }
 
+        let scene = cfg.scene.clone().unwrap_or_default();
+        if let Some(h) = scene.max_altitude_m {
+            v.positive("scene.max_altitude_m", h)?;
+        }
+        if let Some(e) = scene.min_sun_elevation_deg {
+            v.finite("scene.min_sun_elevation_deg", e)?;
+            if !(-90.0..90.0).contains(&e) {
+                return Err(v.err(
+                    "scene.min_sun_elevation_deg",
+                    format!("must be in [-90, 90), got {e}"),
+                ));
+            }
+        }
+        if let Some(d) = scene.fog_distance_m {
+            v.positive("scene.fog_distance_m", d)?;
+        }
+        if let Some(t) = scene.tolerance {
+            v.positive("scene.tolerance", t)?;
+        }
+        if let Some(c) = &scene.channels {
+            if !["xyz", "srgb", "spectral"].contains(&c.as_str()) {
+                return Err(v.err(
+                    "scene.channels",
+                    format!("unknown channels \"{c}\": expected \"xyz\", \"srgb\" or \"spectral\""),
+                ));
+            }
+        }
+        if let Some(p) = &scene.precision {
+            match p.as_str() {
+                "f32" => {}
+                "f16" => {
+                    return Err(v.err(
+                        "scene.precision",
+                        "f16 storage is not implemented yet; use \"f32\"".into(),
+                    ));
+                }
+                other => {
+                    return Err(v.err(
+                        "scene.precision",
+                        format!("unknown precision \"{other}\": expected \"f32\""),
+                    ));
+                }
+            }
+        }
         Ok(Atmosphere {
+            scene,
             name: cfg.name.clone().unwrap_or_default(),
             planet_radius_m: cfg.planet_radius_m,
             top_radius_m: cfg.top_radius_m,

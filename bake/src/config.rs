@@ -58,6 +58,27 @@ pub struct AtmosphereConfig {
     pub sun: SunConfig,
     /// Constituents.
     pub species: Vec<SpeciesConfig>,
+    /// What a bake of this atmosphere covers (optional; flags override).
+    #[serde(default)]
+    pub scene: Option<SceneConfig>,
+}
+
+/// The `[scene]` table: what a bake covers. Every field is optional.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneConfig {
+    /// Highest viewer altitude tabulated, m.
+    pub max_altitude_m: Option<f64>,
+    /// Lowest sun elevation tabulated, degrees.
+    pub min_sun_elevation_deg: Option<f64>,
+    /// Longest aerial-perspective distance, m.
+    pub fog_distance_m: Option<f64>,
+    /// Stop adding orders when one adds less than this fraction.
+    pub tolerance: Option<f64>,
+    /// Output channels: "xyz", "srgb" or "spectral".
+    pub channels: Option<String>,
+    /// Storage precision: "f32" (f16 is not implemented yet).
+    pub precision: Option<String>,
 }
 
 /// Wavelength samples: an explicit list or a regular range (both ends

@@ -44,19 +44,20 @@ struct BakeArgs {
     #[arg(long, default_value = "earth")]
     atmosphere: String,
     /// Highest viewer altitude the tables cover, m (viewers above it, in
-    /// space too, are moved to it along their ray).
-    #[arg(long, default_value_t = 100_000.0)]
-    max_altitude_m: f64,
-    /// Lowest sun elevation the tables cover, degrees.
-    #[arg(long, default_value_t = -10.0, allow_hyphen_values = true)]
-    min_sun_elevation_deg: f64,
-    /// Longest aerial-perspective distance, m.
-    #[arg(long, default_value_t = 100_000.0)]
-    fog_distance_m: f64,
+    /// space too, are moved to it along their ray) [default: the file's
+    /// [scene] value, else 100000].
+    #[arg(long)]
+    max_altitude_m: Option<f64>,
+    /// Lowest sun elevation the tables cover, degrees [default: [scene], else -10].
+    #[arg(long, allow_hyphen_values = true)]
+    min_sun_elevation_deg: Option<f64>,
+    /// Longest aerial-perspective distance, m [default: [scene], else 100000].
+    #[arg(long)]
+    fog_distance_m: Option<f64>,
     /// Stop adding scattering orders when one adds less than this fraction of
-    /// the running total.
-    #[arg(long, default_value_t = 1e-3)]
-    tolerance: f64,
+    /// the running total [default: [scene], else 0.001].
+    #[arg(long)]
+    tolerance: Option<f64>,
     /// Highest scattering order computed.
     #[arg(long, default_value_t = 12)]
     max_order: u32,
@@ -71,9 +72,9 @@ struct BakeArgs {
     /// Table resolution.
     #[arg(long, value_enum, default_value = "default")]
     resolution: ResolutionArg,
-    /// Output channels.
-    #[arg(long, value_enum, default_value = "xyz")]
-    channels: ChannelsArg,
+    /// Output channels [default: [scene], else xyz].
+    #[arg(long, value_enum)]
+    channels: Option<ChannelsArg>,
     /// Keep the bake's wavelengths as the tables' channels (same as
     /// --channels spectral).
     #[arg(long)]
@@ -465,12 +466,38 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
     use skytables_bake::tables::bake::{self, BakeSettings, Resolution, Scene};
     use skytables_bake::tables::fold::Channels;
     let atm = Atmosphere::load(&a.atmosphere).map_err(|e| Failure::Input(e.to_string()))?;
+    let file = &atm.scene;
+    let d = Scene::default();
     let scene = Scene {
-        max_altitude_m: check_finite("max-altitude-m", a.max_altitude_m)?,
-        min_sun_elevation_deg: check_finite("min-sun-elevation-deg", a.min_sun_elevation_deg)?,
-        fog_distance_m: check_finite("fog-distance-m", a.fog_distance_m)?,
-        tolerance: check_finite("tolerance", a.tolerance)?,
+        max_altitude_m: check_finite(
+            "max-altitude-m",
+            a.max_altitude_m
+                .or(file.max_altitude_m)
+                .unwrap_or(d.max_altitude_m),
+        )?,
+        min_sun_elevation_deg: check_finite(
+            "min-sun-elevation-deg",
+            a.min_sun_elevation_deg
+                .or(file.min_sun_elevation_deg)
+                .unwrap_or(d.min_sun_elevation_deg),
+        )?,
+        fog_distance_m: check_finite(
+            "fog-distance-m",
+            a.fog_distance_m
+                .or(file.fog_distance_m)
+                .unwrap_or(d.fog_distance_m),
+        )?,
+        tolerance: check_finite(
+            "tolerance",
+            a.tolerance.or(file.tolerance).unwrap_or(d.tolerance),
+        )?,
     };
+    if !(scene.tolerance > 0.0) {
+        return Err(Failure::Input(format!(
+            "--tolerance must be positive, got {}",
+            scene.tolerance
+        )));
+    }
     if !(scene.max_altitude_m > 0.0) {
         return Err(Failure::Input(format!(
             "--max-altitude-m must be positive, got {}",
@@ -501,10 +528,15 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
         resolution.ms.lines_per_direction = l.clamp(1, 64);
     }
     resolution.ms.max_order = a.max_order.max(1);
+    let from_file = match file.channels.as_deref() {
+        Some("srgb") => ChannelsArg::Srgb,
+        Some("spectral") => ChannelsArg::Spectral,
+        _ => ChannelsArg::Xyz,
+    };
     let channels = if a.spectral {
         Channels::Spectral
     } else {
-        match a.channels {
+        match a.channels.unwrap_or(from_file) {
             ChannelsArg::Xyz => Channels::Xyz,
             ChannelsArg::Srgb => Channels::LinearSrgb,
             ChannelsArg::Spectral => Channels::Spectral,

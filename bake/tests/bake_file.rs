@@ -41,7 +41,12 @@ fn bake_small(dir: &Path, threads: usize, extra: &[&str]) -> Vec<u8> {
     let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(summary["bytes"].as_u64().unwrap() > 1000);
     assert!(summary["orders_used"].as_u64().unwrap() >= 2);
-    std::fs::read(dir.join("earth.skytab")).unwrap()
+    let name = if extra.iter().any(|a| a.ends_with("example.toml")) {
+        "example"
+    } else {
+        "earth"
+    };
+    std::fs::read(dir.join(format!("{name}.skytab"))).unwrap()
 }
 
 #[test]
@@ -282,4 +287,31 @@ fn small_bake_stays_close_to_the_reference() {
     );
     assert!(day.count >= 20);
     assert!(day.median < 0.04, "median {}", day.median);
+}
+
+#[test]
+fn spectral_and_srgb_bakes_carry_their_channels() {
+    let dir = tmpdir("spectral");
+    let ex = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/examples/example.toml");
+    let bytes = bake_small(&dir, 2, &["--no-exr", "--atmosphere", ex, "--spectral"]);
+    let parsed = skytab::parse(&bytes).unwrap();
+    let sky = parsed.entries.iter().find(|e| e.kind == 4).unwrap();
+    assert_eq!(sky.channel_count, 3, "the example's three wavelengths");
+    assert_eq!(
+        sky.channels_layout,
+        skytables_formats::layout::ChannelLayout::Spectral as u16
+    );
+    let dir = tmpdir("srgb");
+    let bytes = bake_small(&dir, 2, &["--no-exr", "--channels", "srgb"]);
+    let parsed = skytab::parse(&bytes).unwrap();
+    let sky = parsed.entries.iter().find(|e| e.kind == 4).unwrap();
+    assert_eq!(
+        sky.channels_layout,
+        skytables_formats::layout::ChannelLayout::LinearSrgb as u16
+    );
+    assert_eq!(
+        sky.encoding,
+        skytables_formats::layout::ValueEncoding::Linear as u32,
+        "sRGB can be negative: linear"
+    );
 }

@@ -313,3 +313,22 @@ fn unknown_preset_or_missing_file() {
     let e = Atmosphere::load("mars-but-not-a-file").unwrap_err();
     assert!(e.reason.contains("earth, earth-hazy, rayleigh"), "{e}");
 }
+
+#[test]
+fn scene_table_parses_and_is_validated() {
+    let text = format!(
+        "{EXAMPLE}\n[scene]\nmax_altitude_m = 15000.0\nmin_sun_elevation_deg = -6.0\nchannels = \"srgb\"\n"
+    );
+    let a = Atmosphere::from_toml("s", &text).unwrap();
+    assert_eq!(a.scene.max_altitude_m, Some(15000.0));
+    assert_eq!(a.scene.channels.as_deref(), Some("srgb"));
+    let e = Atmosphere::from_toml("s", &format!("{EXAMPLE}\n[scene]\naltitude = 1\n")).unwrap_err();
+    assert_eq!(e.field, "scene.altitude", "{e}");
+    let e = Atmosphere::from_toml("s", &format!("{EXAMPLE}\n[scene]\nprecision = \"f16\"\n"))
+        .unwrap_err();
+    assert_eq!(e.field, "scene.precision");
+    assert!(e.reason.contains("not implemented"), "{e}");
+    let e = Atmosphere::from_toml("s", &format!("{EXAMPLE}\n[scene]\nmax_altitude_m = -5.0\n"))
+        .unwrap_err();
+    assert_eq!(e.field, "scene.max_altitude_m");
+}
