@@ -94,38 +94,26 @@ pub fn precompute_sky_multiple(
                         * (sun[w] * n.z.max(0.0) + sky[w]);
                 }
             };
-            for m in 0..sizes.view {
-                let (mu, t_end, hits) = mapping::view_split_ray(
-                    sizes.view,
-                    domain.planet_radius_m,
-                    domain.top_radius_m,
-                    r,
-                    m,
+            for ray in super::sky::slab_rays(domain, sizes, r) {
+                let d = ray.local;
+                let v = (e_sun * d.x + e_y * d.y + up * d.z).normalize();
+                let src =
+                    |y: DVec3, scale: f64, out: &mut [f64]| field.add_source(y, v, scale, out);
+                march(
+                    atm,
+                    shadow,
+                    &ext,
+                    x,
+                    v,
+                    ray.length_m,
+                    ray.ground,
+                    sizes.steps,
+                    &src,
+                    &ground,
+                    &mut g,
                 );
-                let sin_v = (1.0 - mu * mu).max(0.0).sqrt();
-                for l in 0..sizes.azimuth {
-                    let cos_phi = domain.cos_phi(sizes, l);
-                    let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
-                    let v =
-                        (e_sun * (sin_v * cos_phi) + e_y * (sin_v * sin_phi) + up * mu).normalize();
-                    let src =
-                        |y: DVec3, scale: f64, out: &mut [f64]| field.add_source(y, v, scale, out);
-                    march(
-                        atm,
-                        shadow,
-                        &ext,
-                        x,
-                        v,
-                        t_end,
-                        hits,
-                        sizes.steps,
-                        &src,
-                        &ground,
-                        &mut g,
-                    );
-                    let at = ((m * sizes.azimuth + l) as usize) * nc;
-                    Fold::apply(&fold.matrix, &g, &mut slab[at..at + nc]);
-                }
+                let at = ray.index * nc;
+                Fold::apply(&fold.matrix, &g, &mut slab[at..at + nc]);
             }
             slab
         })

@@ -98,6 +98,46 @@ impl SkyDomain {
     }
 }
 
+/// One view ray of a (μ_s, r) slab of a sky table.
+#[derive(Debug, Clone, Copy)]
+pub struct SlabRay {
+    /// Index of the node within the slab (μ node × azimuth count + φ node).
+    pub index: usize,
+    /// Direction in the viewer's local frame (x toward the sun's azimuth,
+    /// y across, z up).
+    pub local: DVec3,
+    /// Length to where the ray ends, m.
+    pub length_m: f64,
+    /// True when it ends on the ground.
+    pub ground: bool,
+}
+
+/// The view rays of the slab at radius `r` (m), in table order.
+pub fn slab_rays(domain: &SkyDomain, sizes: &SkySizes, r: f64) -> Vec<SlabRay> {
+    let mut out = Vec::with_capacity((sizes.view * sizes.azimuth) as usize);
+    for m in 0..sizes.view {
+        let (mu, length_m, ground) = mapping::view_split_ray(
+            sizes.view,
+            domain.planet_radius_m,
+            domain.top_radius_m,
+            r,
+            m,
+        );
+        let sin_v = (1.0 - mu * mu).max(0.0).sqrt();
+        for l in 0..sizes.azimuth {
+            let cos_phi = domain.cos_phi(sizes, l);
+            let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
+            out.push(SlabRay {
+                index: (m * sizes.azimuth + l) as usize,
+                local: DVec3::new(sin_v * cos_phi, sin_v * sin_phi, mu),
+                length_m,
+                ground,
+            });
+        }
+    }
+    out
+}
+
 /// Quadrature nodes on [0, t_end] for a ray from radius `r` with zenith
 /// cosine `mu`: crowded (quadratically) toward the ray's lowest point,
 /// where density is highest. Returns (t, trapezoid weight) pairs.
@@ -293,35 +333,22 @@ pub fn precompute_single(
             let mut acc = vec![vec![0.0; nw]; atm.species.len()];
             let mut nodes = Vec::new();
             let mut out: Vec<Vec<f32>> = vec![vec![0.0; per_slab]; scatterers.len()];
-            for m in 0..sizes.view {
-                let (mu, t_end, ground) = mapping::view_split_ray(
-                    sizes.view,
-                    domain.planet_radius_m,
-                    domain.top_radius_m,
-                    r,
-                    m,
+            for ray in slab_rays(domain, sizes, r) {
+                integrate_single(
+                    atm,
+                    shadow,
+                    x,
+                    ray.local,
+                    sun,
+                    ray.length_m,
+                    ray.ground,
+                    sizes.steps,
+                    &mut nodes,
+                    &mut acc,
                 );
-                let sin_v = (1.0 - mu * mu).max(0.0).sqrt();
-                for l in 0..sizes.azimuth {
-                    let cos_phi = domain.cos_phi(sizes, l);
-                    let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
-                    let v = DVec3::new(sin_v * cos_phi, sin_v * sin_phi, mu);
-                    integrate_single(
-                        atm,
-                        shadow,
-                        x,
-                        v,
-                        sun,
-                        t_end,
-                        ground,
-                        sizes.steps,
-                        &mut nodes,
-                        &mut acc,
-                    );
-                    let at = ((m * sizes.azimuth + l) as usize) * nc;
-                    for (s, &k) in scatterers.iter().enumerate() {
-                        Fold::apply(&matrices[s], &acc[k], &mut out[s][at..at + nc]);
-                    }
+                let at = ray.index * nc;
+                for (s, &k) in scatterers.iter().enumerate() {
+                    Fold::apply(&matrices[s], &acc[k], &mut out[s][at..at + nc]);
                 }
             }
             out
