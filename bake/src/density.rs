@@ -41,7 +41,9 @@ impl DensityProfile {
     pub fn at(&self, altitude_m: f64) -> f64 {
         let h = if altitude_m > 0.0 { altitude_m } else { 0.0 };
         match self {
-            DensityProfile::Exponential { scale_height_m } => (-h / scale_height_m).exp(),
+            DensityProfile::Exponential { scale_height_m } => {
+                crate::fastmath::exp_neg(-h / scale_height_m)
+            }
             DensityProfile::Tent {
                 bottom_m,
                 peak_m,

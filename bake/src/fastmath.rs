@@ -10,15 +10,25 @@
 /// e^x for x ≤ 0 (positive inputs are clamped to 0, giving 1).
 #[inline(always)]
 pub fn exp_neg(x: f64) -> f64 {
-    let x = if x > 0.0 { 0.0 } else { x };
+    exp_clamped(if x > 0.0 { 0.0 } else { x })
+}
+
+/// e^x for x in [−700, 700] (outside: 0 below, e^700 above), same error.
+#[inline(always)]
+pub fn exp_fast(x: f64) -> f64 {
+    exp_clamped(if x > 700.0 { 700.0 } else { x })
+}
+
+#[inline(always)]
+fn exp_clamped(x: f64) -> f64 {
     let in_range = x >= -700.0;
     let x = if in_range { x } else { -700.0 };
     const LOG2E: f64 = std::f64::consts::LOG2_E;
     const LN2_HI: f64 = 6.931_471_803_691_238e-1;
     const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-    // Round to nearest for y = x·log2(e) ≤ 0 by truncating y − 0.5 through
-    // i32 (a packed SSE2 conversion; `round` would be a libm call).
-    let ni = (x * LOG2E - 0.5) as i32;
+    // Round to nearest by truncating y ∓ 0.5 toward zero through i32.
+    let y = x * LOG2E;
+    let ni = (if y < 0.0 { y - 0.5 } else { y + 0.5 }) as i32;
     let n = ni as f64;
     let f = x - n * LN2_HI - n * LN2_LO;
     // Horner, degree 11.
@@ -40,13 +50,13 @@ pub fn exp_neg(x: f64) -> f64 {
 }
 
 /// e^x − 1 for x ≥ 0 (decoding ln(1 + C)): the series x + x²/2 + x³/6
-/// below 1e-4, 1/e^{−x} − 1 above; relative error below 1e-11 (tested).
+/// below 1e-4, e^x − 1 above; relative error below 1e-11 (tested).
 #[inline(always)]
 pub fn exp_m1_pos(x: f64) -> f64 {
     if x < 1e-4 {
         x * (1.0 + x * (0.5 + x * (1.0 / 6.0)))
     } else {
-        1.0 / exp_neg(-x) - 1.0
+        exp_fast(x) - 1.0
     }
 }
 
@@ -92,6 +102,13 @@ mod tests {
         assert_eq!(exp_neg(0.0), 1.0);
         assert_eq!(exp_neg(-800.0), 0.0);
         assert_eq!(exp_neg(5.0), 1.0);
+        let mut worst = 0.0f64;
+        let mut x = 0.0;
+        while x < 700.0 {
+            worst = worst.max(((exp_fast(x) - x.exp()) / x.exp()).abs());
+            x += 0.0137;
+        }
+        assert!(worst < 1e-14, "positive worst {worst:e}");
     }
 
     #[test]
