@@ -117,6 +117,9 @@ enum Command {
     /// Measure a baked file against the Monte Carlo reference on the fixed
     /// probe set (520 geometries; median and 99th percentile errors).
     Accuracy(AccuracyArgs),
+    /// Sky radiance in one direction from baked tables, through the runtime
+    /// crate (what a simulator gets); same geometry and JSON as `probe`.
+    Query(QueryArgs),
     /// Sky radiance in one direction from the reference solvers (no tables).
     Probe(ProbeArgs),
     /// Aerial perspective (in-scatter and transmittance) between a camera and
@@ -221,6 +224,32 @@ struct ProbeArgs {
 }
 
 #[derive(Args)]
+struct QueryArgs {
+    /// The .skytab file.
+    #[arg(long)]
+    tables: std::path::PathBuf,
+    /// Viewer altitude above the ground, m.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    altitude_m: f64,
+    /// Sun zenith angle, degrees.
+    #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
+    sun_zenith_deg: f64,
+    /// View zenith angle, degrees.
+    #[arg(long, default_value_t = 45.0, allow_hyphen_values = true)]
+    view_zenith_deg: f64,
+    /// View azimuth relative to the sun's, degrees.
+    #[arg(long, default_value_t = 90.0, allow_hyphen_values = true)]
+    azimuth_deg: f64,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// Query every row of a CSV file (same columns as probe's); one JSON
+    /// line per row.
+    #[arg(long, value_name = "FILE.csv")]
+    batch: Option<std::path::PathBuf>,
+}
+
+#[derive(Args)]
 struct FogArgs {
     #[command(flatten)]
     common: Common,
@@ -261,6 +290,7 @@ fn main() -> ExitCode {
         None => run_bake(cli.bake),
         Some(Command::Inspect(a)) => run_inspect(a),
         Some(Command::Accuracy(a)) => run_accuracy(a),
+        Some(Command::Query(a)) => run_query(a),
         Some(Command::Probe(a)) => run_probe(a),
         Some(Command::ProbeFog(a)) => run_fog(a),
     };
@@ -845,4 +875,78 @@ fn stats_median_se(r: &skytables_bake::accuracy::Reference) -> f64 {
             .collect(),
     )
     .median
+}
+
+fn run_query(a: QueryArgs) -> Result<(), Failure> {
+    use skytables_runtime::Sky;
+    let bytes = std::fs::read(&a.tables)
+        .map_err(|e| Failure::Input(format!("cannot read {}: {e}", a.tables.display())))?;
+    // The runtime casts sections in place: give it 4-byte-aligned bytes
+    // (a u32 buffer viewed as bytes).
+    let mut words = vec![0u32; bytes.len().div_ceil(4)];
+    bytemuck::cast_slice_mut::<u32, u8>(&mut words)[..bytes.len()].copy_from_slice(&bytes);
+    let aligned: &[u8] = &bytemuck::cast_slice::<u32, u8>(&words)[..bytes.len()];
+    let sky = Sky::from_bytes(aligned)
+        .map_err(|e| Failure::Input(format!("{}: {e}", a.tables.display())))?;
+    let base = ProbeGeometry {
+        altitude_m: check_finite("altitude-m", a.altitude_m)?,
+        sun_zenith_deg: check_finite("sun-zenith-deg", a.sun_zenith_deg)?,
+        view_zenith_deg: check_finite("view-zenith-deg", a.view_zenith_deg)?,
+        azimuth_deg: check_finite("azimuth-deg", a.azimuth_deg)?,
+    };
+    let answer = |g: &ProbeGeometry| {
+        let v = skytables_bake::probe::view_direction(
+            g.view_zenith_deg.to_radians(),
+            g.azimuth_deg.to_radians(),
+        );
+        let s = skytables_bake::probe::sun_direction(g.sun_zenith_deg.to_radians());
+        let view = glam::Vec3::new(v.x as f32, v.y as f32, v.z as f32);
+        let sun = glam::Vec3::new(s.x as f32, s.y as f32, s.z as f32);
+        let xyz = sky.local_radiance_xyz(g.altitude_m as f32, view, sun);
+        let rgb = skytables_formats::colour::xyz_to_linear_srgb(xyz.to_array());
+        serde_json::json!({
+            "tables": a.tables.display().to_string(),
+            "method": "tables (runtime)",
+            "geometry": g,
+            "xyz": xyz.to_array(),
+            "srgb_linear": rgb,
+            "luminance_cd_m2": skytables_formats::colour::luminance_cd_m2(xyz.y),
+            "units": {"xyz": "W m^-2 sr^-1 (CIE 1931)", "srgb_linear": "W m^-2 sr^-1", "luminance_cd_m2": "cd m^-2"},
+        })
+    };
+    if let Some(path) = &a.batch {
+        let rows = read_batch(
+            path,
+            &[
+                "altitude_m",
+                "sun_zenith_deg",
+                "view_zenith_deg",
+                "azimuth_deg",
+            ],
+        )?;
+        for row in rows {
+            let mut g = base;
+            for (c, v) in row {
+                match c.as_str() {
+                    "altitude_m" => g.altitude_m = v,
+                    "sun_zenith_deg" => g.sun_zenith_deg = v,
+                    "view_zenith_deg" => g.view_zenith_deg = v,
+                    _ => g.azimuth_deg = v,
+                }
+            }
+            emit(&answer(&g).to_string())?;
+        }
+        return Ok(());
+    }
+    let v = answer(&base);
+    if a.json {
+        emit(&v.to_string())
+    } else {
+        emit(&format!(
+            "XYZ {}  linear sRGB {}  luminance {:.6e} cd/m^2",
+            v["xyz"],
+            v["srgb_linear"],
+            v["luminance_cd_m2"].as_f64().unwrap_or(f64::NAN)
+        ))
+    }
 }

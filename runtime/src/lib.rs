@@ -1,12 +1,33 @@
-//! skytables runtime: answers sky, sun, fog and skylight queries from baked
-//! `*.skytab` tables, `no_std`, without allocation.
+//! skytables runtime: answers sky, sun and skylight queries from baked
+//! `*.skytab` tables, `no_std`, without allocation, without panics.
 //!
-//! Status: the query API arrives with the runtime issue, after the file
-//! format (bake issue). Until then this crate only re-exports the shared
-//! formulas it will apply at query time, so the workspace already checks that
-//! they build for `no_std`.
+//! ```text
+//! let sky = Sky::from_bytes(&bytes)?;         // validates the structure once
+//! let xyz = sky.radiance_xyz(pos, view, sun); // then no query can fail
+//! ```
+//!
+//! **Frames and units.** Positions are planet-centred, in metres (f32);
+//! directions are vectors (normalised here) pointing away from the viewer
+//! (`view`) or toward the sun (`to_sun`). Radiance is in W m⁻² sr⁻¹ per
+//! channel (CIE XYZ as baked, or linear sRGB through the Rec. 709 matrix);
+//! luminance in cd m⁻². The `local_*` calls take the viewer's altitude (m)
+//! and directions in its east-north-up frame instead.
+//!
+//! **Inputs are never trusted.** NaN or infinite positions read as the
+//! ground below the origin's north pole; positions below the ground as on
+//! the ground; zero, NaN or unnormalised directions are normalised, a zero
+//! direction reads as straight up. Every output is finite.
+//!
+//! Status: sky radiance, transmittance and horizontal irradiance. Aerial
+//! perspective, tilted-surface irradiance from the voxels, the sun disk,
+//! batches, memory mapping and the C ABI are the rest of the runtime issue.
 #![no_std]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
 pub use skytables_formats::{colour, phase};
+
+mod load;
+mod query;
+
+pub use load::{LoadError, Sky};

@@ -1,0 +1,417 @@
+//! Opening a file: every structural check happens here, once.
+
+use core::fmt;
+use skytables_formats::layout::{
+    self, Axis, AxisMapping, ChannelLayout, ElementType, LayoutError, SectionEntry, SectionKind,
+    ValueEncoding,
+};
+
+/// Constituents whose single scattering the runtime can hold.
+pub const MAX_SCATTERERS: usize = 8;
+
+/// Why bytes cannot be opened. Allocation-free; `Display` names the cause.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum LoadError {
+    /// The header or directory is invalid (the section's kind, when known).
+    Layout {
+        /// What the layout check found.
+        error: LayoutError,
+        /// The kind of the section concerned, if it could be read.
+        kind: Option<SectionKind>,
+    },
+    /// This runtime reads little-endian tables on little-endian hosts only.
+    BigEndianHost,
+    /// A section's bytes are not 4-byte aligned in memory.
+    Misaligned {
+        /// Section index.
+        section: u32,
+    },
+    /// A section the runtime needs is absent.
+    MissingSection {
+        /// Its name.
+        kind: &'static str,
+    },
+    /// A section's shape is not what its kind requires.
+    BadShape {
+        /// Section index.
+        section: u32,
+        /// Its name.
+        kind: &'static str,
+        /// What is wrong.
+        reason: &'static str,
+    },
+}
+
+impl fmt::Display for LoadError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            LoadError::Layout { error, kind } => {
+                if let (Some(k), Some(i)) = (kind, section_of(&error)) {
+                    write!(f, "{} [section {i} is the {}]", error, k.name())
+                } else {
+                    write!(f, "{error}")
+                }
+            }
+            LoadError::BigEndianHost => {
+                f.write_str("this runtime reads skytab files on little-endian hosts only")
+            }
+            LoadError::Misaligned { section } => write!(
+                f,
+                "section {section} is not 4-byte aligned in memory: map the file or load it into an aligned buffer"
+            ),
+            LoadError::MissingSection { kind } => {
+                write!(
+                    f,
+                    "the file has no {kind} section: rebake with this version"
+                )
+            }
+            LoadError::BadShape {
+                section,
+                kind,
+                reason,
+            } => write!(f, "section {section} ({kind}): {reason}"),
+        }
+    }
+}
+
+fn section_of(e: &LayoutError) -> Option<u32> {
+    match *e {
+        LayoutError::BadEntryField { section, .. }
+        | LayoutError::BadAxis { section, .. }
+        | LayoutError::SectionOutOfRange { section, .. }
+        | LayoutError::SectionSizeMismatch { section, .. } => Some(section),
+        LayoutError::Overlap { a, .. } => Some(a),
+        _ => None,
+    }
+}
+
+/// A 4-D sky table.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Table4<'a> {
+    pub data: &'a [f32],
+    pub axes: [Axis; 4],
+    pub log: bool,
+}
+
+/// A 2-D table.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Table2<'a> {
+    pub data: &'a [f32],
+    pub axes: [Axis; 2],
+}
+
+/// An opened table file. Borrowed from the bytes; cheap to copy around.
+#[derive(Debug, Clone, Copy)]
+pub struct Sky<'a> {
+    pub(crate) single: [Option<(Table4<'a>, u32, f32)>; MAX_SCATTERERS],
+    pub(crate) multiple: Table4<'a>,
+    pub(crate) transmittance: Table2<'a>,
+    pub(crate) irradiance_direct: Table2<'a>,
+    pub(crate) irradiance_diffuse: Table2<'a>,
+    pub(crate) sun: [f32; 3],
+    pub(crate) layout: ChannelLayout,
+    pub(crate) planet_radius_m: f32,
+    pub(crate) top_radius_m: f32,
+    pub(crate) description_hash: u64,
+    bytes: &'a [u8],
+}
+
+fn f32s<'a>(bytes: &'a [u8], e: &SectionEntry, index: u32) -> Result<&'a [f32], LoadError> {
+    // parse_entry has checked offset + length against the file.
+    let slice = bytes
+        .get(e.offset as usize..(e.offset + e.length) as usize)
+        .ok_or(LoadError::Misaligned { section: index })?;
+    bytemuck::try_cast_slice(slice).map_err(|_| LoadError::Misaligned { section: index })
+}
+
+fn expect(
+    ok: bool,
+    section: u32,
+    kind: SectionKind,
+    reason: &'static str,
+) -> Result<(), LoadError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(LoadError::BadShape {
+            section,
+            kind: kind.name(),
+            reason,
+        })
+    }
+}
+
+fn sky_axes_ok(e: &SectionEntry) -> bool {
+    e.axis_count == 4
+        && e.axes[0].mapping == AxisMapping::SunCosine
+        && e.axes[1].mapping == AxisMapping::Radius
+        && e.axes[2].mapping == AxisMapping::ViewCosineSplit
+        && e.axes[2].count >= 4
+        && e.axes[2].count % 2 == 0
+        && e.axes[3].mapping == AxisMapping::Linear
+        && e.axes.iter().take(4).all(|a| a.count >= 2)
+        && e.axes[0].lo >= -1.0
+        && e.axes[0].lo < 1.0
+}
+
+impl<'a> Sky<'a> {
+    /// Validates the whole structure of `bytes` (magic, version, sizes,
+    /// alignment, axes, the sections the queries need) without reading the
+    /// tables' contents; checksums are checked by [`Sky::verify`]. After
+    /// this, no query can fail or read outside `bytes`.
+    pub fn from_bytes(bytes: &'a [u8]) -> Result<Self, LoadError> {
+        if cfg!(target_endian = "big") {
+            return Err(LoadError::BigEndianHost);
+        }
+        let layout_err = |error: LayoutError| {
+            let kind = section_of(&error).and_then(|i| {
+                let at = layout::HEADER_SIZE + i as usize * layout::ENTRY_SIZE;
+                bytes.get(at..at + 4).and_then(|b| {
+                    SectionKind::from_code(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                })
+            });
+            LoadError::Layout { error, kind }
+        };
+        let header = layout::parse_header(bytes).map_err(layout_err)?;
+        let entry = |i: u32| layout::parse_entry(bytes, &header, i);
+        for i in 0..header.section_count {
+            entry(i).map_err(layout_err)?;
+        }
+        layout::check_no_overlap(&header, |i| {
+            entry(i).unwrap_or(SectionEntry {
+                kind: 0,
+                element: 0,
+                channels_layout: 0,
+                channel_count: 1,
+                axis_count: 0,
+                tag: 0,
+                encoding: 0,
+                offset: 0,
+                length: 0,
+                checksum: 0,
+                axes: [Axis {
+                    count: 1,
+                    mapping: AxisMapping::Index,
+                    lo: 0.0,
+                    hi: 0.0,
+                }; 5],
+            })
+        })
+        .map_err(layout_err)?;
+
+        let mut single: [Option<(Table4<'a>, u32, f32)>; MAX_SCATTERERS] = [None; MAX_SCATTERERS];
+        let mut n_single = 0;
+        let mut multiple = None;
+        let mut transmittance = None;
+        let mut direct = None;
+        let mut diffuse = None;
+        let mut sun = None;
+        let mut phases: Option<&[f32]> = None;
+        let mut layout_kind = None;
+        for i in 0..header.section_count {
+            let e = entry(i).map_err(layout_err)?;
+            let Some(kind) = SectionKind::from_code(e.kind) else {
+                continue; // newer minor versions may add kinds
+            };
+            if kind == SectionKind::Metadata {
+                continue;
+            }
+            expect(
+                ElementType::from_code(e.element) == Some(ElementType::F32),
+                i,
+                kind,
+                "only f32 tables are supported",
+            )?;
+            let data = f32s(bytes, &e, i)?;
+            let log = e.encoding == ValueEncoding::Log as u32;
+            let colour = matches!(
+                ChannelLayout::from_code(e.channels_layout),
+                Some(ChannelLayout::Xyz) | Some(ChannelLayout::LinearSrgb)
+            );
+            match kind {
+                SectionKind::SkySingle | SectionKind::SkyMultiple => {
+                    expect(
+                        sky_axes_ok(&e),
+                        i,
+                        kind,
+                        "axes are not (sun cosine, radius, split view cosine, cos phi)",
+                    )?;
+                    expect(
+                        colour && e.channel_count == 3,
+                        i,
+                        kind,
+                        "the runtime reads 3-channel colour tables",
+                    )?;
+                    let t = Table4 {
+                        data,
+                        axes: [e.axes[0], e.axes[1], e.axes[2], e.axes[3]],
+                        log,
+                    };
+                    layout_kind = ChannelLayout::from_code(e.channels_layout);
+                    if kind == SectionKind::SkyMultiple {
+                        multiple = Some(t);
+                    } else {
+                        expect(
+                            n_single < MAX_SCATTERERS,
+                            i,
+                            kind,
+                            "more than 8 single-scattering tables",
+                        )?;
+                        single[n_single] = Some((t, e.tag, 0.0));
+                        n_single += 1;
+                    }
+                }
+                SectionKind::Transmittance => {
+                    expect(
+                        e.axis_count == 2
+                            && e.axes[0].mapping == AxisMapping::Radius
+                            && e.axes[1].mapping == AxisMapping::TransmittanceCosine
+                            && e.axes[0].count >= 2
+                            && e.axes[1].count >= 2
+                            && colour
+                            && e.channel_count == 3,
+                        i,
+                        kind,
+                        "expected (radius, transmittance cosine) × 3 channels",
+                    )?;
+                    transmittance = Some(Table2 {
+                        data,
+                        axes: [e.axes[0], e.axes[1]],
+                    });
+                }
+                SectionKind::IrradianceDirect | SectionKind::IrradianceDiffuse => {
+                    expect(
+                        e.axis_count == 2
+                            && e.axes[0].mapping == AxisMapping::SunCosine
+                            && e.axes[1].mapping == AxisMapping::Radius
+                            && e.axes[0].count >= 2
+                            && e.axes[1].count >= 2
+                            && colour
+                            && e.channel_count == 3,
+                        i,
+                        kind,
+                        "expected (sun cosine, radius) × 3 channels",
+                    )?;
+                    let t = Table2 {
+                        data,
+                        axes: [e.axes[0], e.axes[1]],
+                    };
+                    if kind == SectionKind::IrradianceDirect {
+                        direct = Some(t);
+                    } else {
+                        diffuse = Some(t);
+                    }
+                }
+                SectionKind::Sun => {
+                    expect(
+                        e.channel_count == 3 && data.len() == 3,
+                        i,
+                        kind,
+                        "expected 3 channels",
+                    )?;
+                    sun = Some([data[0], data[1], data[2]]);
+                }
+                SectionKind::Phases => {
+                    expect(
+                        e.channel_count == 2 && e.axis_count == 1,
+                        i,
+                        kind,
+                        "expected [kind, g] per constituent",
+                    )?;
+                    phases = Some(data);
+                }
+                _ => {}
+            }
+        }
+        let multiple = multiple.ok_or(LoadError::MissingSection {
+            kind: "sky multiple scattering",
+        })?;
+        let phases = phases.ok_or(LoadError::MissingSection {
+            kind: "phase functions",
+        })?;
+        for s in single.iter_mut().flatten() {
+            let at = s.1 as usize * 2;
+            let (code, g) = match phases.get(at..at + 2) {
+                Some(p) => (p[0], p[1]),
+                None => (0.0, 0.0),
+            };
+            // Phase codes are small integers; anything else reads as "none".
+            let code = if (0.0..=4.0).contains(&code) {
+                code as u32
+            } else {
+                0
+            };
+            let g = if g.is_finite() && g > -1.0 && g < 1.0 {
+                g
+            } else {
+                0.0
+            };
+            s.1 = code;
+            s.2 = g;
+        }
+        let (planet, top) = (multiple.axes[2].lo, multiple.axes[2].hi);
+        if !(planet > 0.0 && top > planet && top < 1e12) {
+            return Err(LoadError::BadShape {
+                section: 0,
+                kind: "sky multiple scattering",
+                reason: "planet and top radii are not 0 < R < R_top",
+            });
+        }
+        Ok(Sky {
+            single,
+            multiple,
+            transmittance: transmittance.ok_or(LoadError::MissingSection {
+                kind: "transmittance",
+            })?,
+            irradiance_direct: direct.ok_or(LoadError::MissingSection {
+                kind: "direct irradiance",
+            })?,
+            irradiance_diffuse: diffuse.ok_or(LoadError::MissingSection {
+                kind: "diffuse irradiance",
+            })?,
+            sun: sun.ok_or(LoadError::MissingSection { kind: "sun" })?,
+            layout: layout_kind.unwrap_or(ChannelLayout::Xyz),
+            planet_radius_m: planet as f32,
+            top_radius_m: top as f32,
+            description_hash: header.description_hash,
+            bytes,
+        })
+    }
+
+    /// Checks every section's checksum; `Err(section index)` for the first
+    /// mismatch.
+    pub fn verify(&self) -> Result<(), u32> {
+        let Ok(header) = layout::parse_header(self.bytes) else {
+            return Err(u32::MAX);
+        };
+        for i in 0..header.section_count {
+            let Ok(e) = layout::parse_entry(self.bytes, &header, i) else {
+                return Err(i);
+            };
+            let data = self
+                .bytes
+                .get(e.offset as usize..(e.offset + e.length) as usize)
+                .unwrap_or(&[]);
+            if layout::fnv1a64(data) != e.checksum {
+                return Err(i);
+            }
+        }
+        Ok(())
+    }
+
+    /// The hash of the bake description in the header (tells bakes apart).
+    pub fn description_hash(&self) -> u64 {
+        self.description_hash
+    }
+
+    /// Planet (ground) radius, m.
+    pub fn planet_radius_m(&self) -> f32 {
+        self.planet_radius_m
+    }
+
+    /// Top-of-atmosphere radius, m.
+    pub fn top_radius_m(&self) -> f32 {
+        self.top_radius_m
+    }
+}

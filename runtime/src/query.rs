@@ -1,0 +1,240 @@
+//! Queries. None can fail; see the crate docs for units and frames.
+
+use crate::load::{Sky, Table2, Table4};
+use glam::Vec3;
+use skytables_formats::colour;
+use skytables_formats::interp::{AxisCoord, lookup};
+use skytables_formats::layout::ChannelLayout;
+use skytables_formats::{Real, mapping, phase};
+
+/// A finite unit vector from any input (zero or non-finite: straight up
+/// `fallback`).
+#[inline]
+fn unit(v: Vec3, fallback: Vec3) -> Vec3 {
+    let l = v.length();
+    if l.is_finite() && l > 1e-30 {
+        v / l
+    } else {
+        fallback
+    }
+}
+
+impl Sky<'_> {
+    /// A finite position on or above the ground (see the crate docs).
+    #[inline]
+    fn position(&self, p: Vec3) -> Vec3 {
+        let r = p.length();
+        if !(r.is_finite()) {
+            return Vec3::new(0.0, 0.0, self.planet_radius_m);
+        }
+        if r < self.planet_radius_m {
+            return unit(p, Vec3::Z) * self.planet_radius_m;
+        }
+        p
+    }
+
+    /// Moves a viewer above the top to where its ray enters the atmosphere;
+    /// `None` if the ray misses it.
+    #[inline]
+    fn enter_atmosphere(&self, p: Vec3, v: Vec3) -> Option<Vec3> {
+        let r = p.length();
+        if r <= self.top_radius_m {
+            return Some(p);
+        }
+        let b = p.dot(v);
+        if b >= 0.0 {
+            return None;
+        }
+        let top = self.top_radius_m;
+        let c = (r - top) * (r + top);
+        let disc = b * b - c;
+        if !(disc > 0.0) {
+            return None;
+        }
+        let t = c / (-b + disc.sqrt());
+        let q = p + v * t;
+        // Land exactly on the top sphere.
+        Some(unit(q, Vec3::Z) * top)
+    }
+
+    /// Radiance (W m⁻² sr⁻¹) seen from `position` (planet-centred, m) along
+    /// `view` with the sun along `to_sun`, in the file's channels (CIE XYZ
+    /// unless baked as linear sRGB): the sky, and for views that hit the
+    /// ground the lit Lambertian ground, never the sun disk. Viewers above
+    /// the tables' highest radius read as at it; viewers in space see the
+    /// atmosphere from where their ray enters it (0 if it misses).
+    pub fn radiance(&self, position: Vec3, view: Vec3, to_sun: Vec3) -> [f32; 3] {
+        let p = self.position(position);
+        let v = unit(view, Vec3::Z);
+        let s = unit(to_sun, Vec3::Z);
+        let Some(p) = self.enter_atmosphere(p, v) else {
+            return [0.0; 3];
+        };
+        let r = p.length();
+        let up = p / r;
+        let mu = v.dot(up);
+        let mu_s = s.dot(up);
+        let vh = v - up * mu;
+        let sh = s - up * mu_s;
+        let (lv, ls) = (vh.length(), sh.length());
+        let cos_phi = if lv > 1e-6 && ls > 1e-6 {
+            (vh.dot(sh) / (lv * ls)).clamp(-1.0, 1.0)
+        } else {
+            1.0
+        };
+        let nu = v.dot(s).clamp(-1.0, 1.0);
+        let mut out = lookup_sky(&self.multiple, mu_s, r, mu, cos_phi);
+        for (table, code, g) in self.single.iter().flatten() {
+            let p = match code {
+                1 => phase::rayleigh(nu),
+                2 => phase::henyey_greenstein(*g, nu),
+                3 => phase::cornette_shanks(*g, nu),
+                4 => phase::isotropic(),
+                _ => 0.0,
+            };
+            let t = lookup_sky(table, mu_s, r, mu, cos_phi);
+            for c in 0..3 {
+                out[c] += p * t[c];
+            }
+        }
+        out.map(|x| if x.is_finite() && x > 0.0 { x } else { 0.0 })
+    }
+
+    /// [`Sky::radiance`] as CIE XYZ.
+    pub fn radiance_xyz(&self, position: Vec3, view: Vec3, to_sun: Vec3) -> Vec3 {
+        self.channels_to_xyz(self.radiance(position, view, to_sun))
+    }
+
+    /// [`Sky::radiance`] as linear sRGB (Rec. 709 primaries, D65).
+    pub fn radiance_srgb(&self, position: Vec3, view: Vec3, to_sun: Vec3) -> Vec3 {
+        let xyz = self.radiance_xyz(position, view, to_sun);
+        Vec3::from_array(colour::xyz_to_linear_srgb(xyz.to_array()))
+    }
+
+    /// Luminance of [`Sky::radiance`], cd m⁻².
+    pub fn luminance(&self, position: Vec3, view: Vec3, to_sun: Vec3) -> f32 {
+        colour::luminance_cd_m2(self.radiance_xyz(position, view, to_sun).y)
+    }
+
+    /// [`Sky::radiance_xyz`] for a viewer at `altitude_m` above the ground,
+    /// with `view` and `to_sun` in the viewer's east-north-up frame.
+    pub fn local_radiance_xyz(&self, altitude_m: f32, view: Vec3, to_sun: Vec3) -> Vec3 {
+        let h = if altitude_m.is_finite() {
+            altitude_m.max(0.0)
+        } else {
+            0.0
+        };
+        self.radiance_xyz(Vec3::new(0.0, 0.0, self.planet_radius_m + h), view, to_sun)
+    }
+
+    fn channels_to_xyz(&self, c: [f32; 3]) -> Vec3 {
+        match self.layout {
+            ChannelLayout::LinearSrgb => {
+                Vec3::from_array(colour::apply(&colour::LINEAR_SRGB_TO_XYZ, c))
+            }
+            _ => Vec3::from_array(c),
+        }
+    }
+
+    /// Transmittance (per channel, sunlight-weighted) from `position` along
+    /// `dir` to the top of the atmosphere; 0 if the ray meets the ground.
+    pub fn transmittance_to_top(&self, position: Vec3, dir: Vec3) -> Vec3 {
+        let p = self.position(position);
+        let d = unit(dir, Vec3::Z);
+        let r = p.length().min(self.top_radius_m);
+        let mu = d.dot(p / p.length());
+        // Below the geometric horizon the ray meets the ground.
+        let rg = self.planet_radius_m;
+        let horizon = -((r - rg) * (r + rg)).max(0.0).sqrt() / r;
+        if mu < horizon {
+            return Vec3::ZERO;
+        }
+        Vec3::from_array(lookup_transmittance(&self.transmittance, r, mu))
+    }
+
+    /// Solar irradiance at `position` on a surface facing the sun (W m⁻²
+    /// per channel, XYZ unless baked sRGB): the sun's colour there.
+    pub fn sun_irradiance(&self, position: Vec3, to_sun: Vec3) -> Vec3 {
+        Vec3::from_array(self.sun) * self.transmittance_to_top(position, to_sun)
+    }
+
+    /// Horizontal irradiance at `position` (W m⁻² per channel): (direct sun,
+    /// sky). Read from the irradiance tables.
+    pub fn irradiance_horizontal(&self, position: Vec3, to_sun: Vec3) -> (Vec3, Vec3) {
+        let p = self.position(position);
+        let s = unit(to_sun, Vec3::Z);
+        let r = p.length();
+        let mu_s = s.dot(p / r);
+        (
+            Vec3::from_array(lookup_sun_radius(&self.irradiance_direct, mu_s, r)),
+            Vec3::from_array(lookup_sun_radius(&self.irradiance_diffuse, mu_s, r)),
+        )
+    }
+}
+
+#[inline]
+fn lookup_sky(t: &Table4<'_>, mu_s: f32, r: f32, mu: f32, cos_phi: f32) -> [f32; 3] {
+    let a = &t.axes;
+    let (planet, top) = (a[2].lo as f32, a[2].hi as f32);
+    let cs = mapping::sun_coord(a[0].count, planet, top, a[0].lo as f32, mu_s);
+    let cr = mapping::radius_coord(a[1].count, a[1].lo as f32, a[1].hi as f32, r);
+    let (cm, ground) = mapping::view_split_coord(a[2].count, planet, top, r, mu);
+    let half = a[2].count / 2;
+    let view = if ground {
+        AxisCoord {
+            x: cm,
+            lo: 0,
+            hi: half - 1,
+        }
+    } else {
+        AxisCoord {
+            x: cm,
+            lo: half,
+            hi: a[2].count - 1,
+        }
+    };
+    let cp = mapping::linear_coord(a[3].count, 1.0f32, -1.0, cos_phi);
+    let v = lookup::<4, 3>(
+        t.data,
+        &[a[0].count, a[1].count, a[2].count, a[3].count],
+        &[
+            AxisCoord::full(cs, a[0].count),
+            AxisCoord::full(cr, a[1].count),
+            view,
+            AxisCoord::full(cp, a[3].count),
+        ],
+    );
+    if t.log { v.map(Real::exp) } else { v }
+}
+
+#[inline]
+fn lookup_transmittance(t: &Table2<'_>, r: f32, mu: f32) -> [f32; 3] {
+    let a = &t.axes;
+    let (planet, top) = (a[1].lo as f32, a[1].hi as f32);
+    let cr = mapping::radius_coord(a[0].count, a[0].lo as f32, a[0].hi as f32, r);
+    let cm = mapping::transmittance_mu_coord(a[1].count, planet, top, r, mu);
+    lookup::<2, 3>(
+        t.data,
+        &[a[0].count, a[1].count],
+        &[
+            AxisCoord::full(cr, a[0].count),
+            AxisCoord::full(cm, a[1].count),
+        ],
+    )
+}
+
+#[inline]
+fn lookup_sun_radius(t: &Table2<'_>, mu_s: f32, r: f32) -> [f32; 3] {
+    let a = &t.axes;
+    let (planet, top) = (a[1].lo as f32, a[1].hi as f32);
+    let cs = mapping::sun_coord(a[0].count, planet, top, a[0].lo as f32, mu_s);
+    let cr = mapping::radius_coord(a[1].count, planet, top, r);
+    lookup::<2, 3>(
+        t.data,
+        &[a[0].count, a[1].count],
+        &[
+            AxisCoord::full(cs, a[0].count),
+            AxisCoord::full(cr, a[1].count),
+        ],
+    )
+}

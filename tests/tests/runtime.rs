@@ -1,0 +1,198 @@
+//! The runtime crate on a real (small) bake: it agrees with the bake's own
+//! evaluation, refuses damaged files with typed errors, answers hostile
+//! inputs with finite values, and never allocates in a query.
+
+use glam::Vec3;
+use skytables_bake::Atmosphere;
+use skytables_bake::tables::bake::{BakeSettings, Resolution, Scene, bake};
+use skytables_bake::tables::fold::Channels;
+use skytables_runtime::{LoadError, Sky};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::OnceLock;
+
+struct Counting;
+
+thread_local! {
+    // Per thread, so tests running in parallel do not disturb the count.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
+}
+
+// SAFETY: forwards to the system allocator, only counting calls (the
+// thread-local is const-initialised, so counting never allocates).
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// The small bake's bytes in a 4-byte-aligned buffer (u32 words).
+fn words() -> &'static (Vec<u32>, usize) {
+    static W: OnceLock<(Vec<u32>, usize)> = OnceLock::new();
+    W.get_or_init(|| {
+        let atm = Atmosphere::load("earth").unwrap();
+        let settings = BakeSettings {
+            scene: Scene::default(),
+            resolution: Resolution::small(),
+            channels: Channels::Xyz,
+        };
+        let baked = bake(&atm, &settings, &mut |_| {});
+        let bytes = skytables_bake::skytab::encode(&baked.sections, &baked.description);
+        let mut w = vec![0u32; bytes.len().div_ceil(4)];
+        bytemuck::cast_slice_mut::<u32, u8>(&mut w)[..bytes.len()].copy_from_slice(&bytes);
+        (w, bytes.len())
+    })
+}
+
+fn bytes() -> &'static [u8] {
+    let (w, n) = words();
+    &bytemuck::cast_slice::<u32, u8>(w)[..*n]
+}
+
+#[test]
+fn opens_and_verifies() {
+    let sky = Sky::from_bytes(bytes()).expect("opens");
+    assert_eq!(sky.verify(), Ok(()));
+    assert_eq!(sky.planet_radius_m(), 6_360_000.0);
+    let mut damaged = bytes().to_vec();
+    let n = damaged.len();
+    damaged[n - 10] ^= 0x40;
+    // Structure is intact, contents are not: open succeeds, verify names it.
+    let w: Vec<u32> = damaged
+        .chunks(4)
+        .map(|c| {
+            let mut a = [0u8; 4];
+            a[..c.len()].copy_from_slice(c);
+            u32::from_le_bytes(a)
+        })
+        .collect();
+    let b = &bytemuck::cast_slice::<u32, u8>(&w)[..n];
+    let sky = Sky::from_bytes(b).unwrap();
+    assert!(sky.verify().is_err());
+}
+
+#[test]
+fn damaged_structure_gives_typed_errors_with_clear_messages() {
+    let good = bytes();
+    let e = Sky::from_bytes(&good[..100]).unwrap_err();
+    assert!(
+        e.to_string().contains("fewer than the 128-byte header"),
+        "{e}"
+    );
+    let e = Sky::from_bytes(&good[..good.len() - 64]).unwrap_err();
+    assert!(matches!(e, LoadError::Layout { .. }), "{e:?}");
+    let mut newer = good.to_vec();
+    newer[12] = 2;
+    let w: Vec<u32> = newer
+        .chunks(4)
+        .map(|c| {
+            let mut a = [0u8; 4];
+            a[..c.len()].copy_from_slice(c);
+            u32::from_le_bytes(a)
+        })
+        .collect();
+    let e = Sky::from_bytes(&bytemuck::cast_slice::<u32, u8>(&w)[..newer.len()]).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "format 2.0 is newer than this reader (1.x): rebake or update"
+    );
+    // Misaligned bytes are refused, not read.
+    let mut shifted = vec![0u8; good.len() + 1];
+    shifted[1..].copy_from_slice(good);
+    let e = Sky::from_bytes(&shifted[1..]);
+    if let Err(e) = e {
+        assert!(matches!(e, LoadError::Misaligned { .. }), "{e:?}");
+    }
+}
+
+#[test]
+fn agrees_with_the_bakes_own_evaluation() {
+    let sky = Sky::from_bytes(bytes()).unwrap();
+    let eval = skytables_bake::tables::eval::TableSky::from_bytes(bytes()).unwrap();
+    let atm = Atmosphere::load("earth").unwrap();
+    let mut worst = 0.0f64;
+    for g in skytables_bake::accuracy::probe_set().iter().step_by(3) {
+        let (x, v, s) = g.vectors(&atm);
+        let a = eval.radiance(x, v, s);
+        let b = sky.radiance(x.as_vec3(), v.as_vec3(), s.as_vec3());
+        for c in 0..3 {
+            let scale = a[c].abs().max(1e-6) as f64;
+            worst = worst.max(((a[c] - b[c]) as f64).abs() / scale);
+        }
+    }
+    eprintln!("runtime vs bake evaluation: worst relative difference {worst:.2e}");
+    assert!(worst < 2e-3, "{worst}");
+}
+
+#[test]
+fn hostile_inputs_give_finite_results() {
+    let sky = Sky::from_bytes(bytes()).unwrap();
+    let r = sky.planet_radius_m();
+    let bad = [
+        Vec3::NAN,
+        Vec3::INFINITY,
+        Vec3::NEG_INFINITY,
+        Vec3::ZERO,
+        Vec3::splat(f32::MIN_POSITIVE * 0.5),
+        Vec3::splat(1e30),
+        Vec3::new(0.0, 0.0, r * 0.5),
+        Vec3::new(3.0, -4.0, 1e-20),
+    ];
+    for &p in &bad {
+        for &d in &bad {
+            for &s in &bad {
+                let l = sky.radiance(p, d, s);
+                assert!(
+                    l.iter().all(|x| x.is_finite() && *x >= 0.0),
+                    "{p} {d} {s}: {l:?}"
+                );
+                let t = sky.transmittance_to_top(p, d);
+                assert!(
+                    t.is_finite() && t.max_element() <= 1.0 + 1e-6 && t.min_element() >= 0.0,
+                    "{t}"
+                );
+                let (a, b) = sky.irradiance_horizontal(p, s);
+                assert!(a.is_finite() && b.is_finite());
+                assert!(sky.luminance(p, d, s).is_finite());
+            }
+        }
+    }
+    // Transmittance decreases toward the horizon and vanishes below it.
+    let p = Vec3::new(0.0, 0.0, r + 1000.0);
+    let up = sky.transmittance_to_top(p, Vec3::Z);
+    let low = sky.transmittance_to_top(p, Vec3::new(1.0, 0.0, 0.01).normalize());
+    assert!(up.y > low.y && low.y > 0.0);
+    assert_eq!(sky.transmittance_to_top(p, -Vec3::Z), Vec3::ZERO);
+}
+
+#[test]
+fn queries_never_allocate() {
+    let sky = Sky::from_bytes(bytes()).unwrap();
+    let r = sky.planet_radius_m();
+    let before = allocations();
+    let mut acc = 0.0f32;
+    for i in 0..2000 {
+        let a = i as f32 * 0.013;
+        let p = Vec3::new(0.0, 0.0, r + (i % 50) as f32 * 400.0);
+        let v = Vec3::new(a.cos(), a.sin(), (a * 0.7).sin());
+        let s = Vec3::new((a * 0.3).cos(), 0.0, (a * 0.3).sin());
+        acc += sky.luminance(p, v, s);
+        acc += sky.transmittance_to_top(p, v).y;
+        acc += sky.irradiance_horizontal(p, s).1.y;
+        acc += sky.local_radiance_xyz(500.0, v, s).y;
+    }
+    let after = allocations();
+    assert!(acc.is_finite());
+    assert_eq!(after, before, "queries allocated {} times", after - before);
+}
