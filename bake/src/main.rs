@@ -120,6 +120,9 @@ enum Command {
     /// Sky radiance in one direction from baked tables, through the runtime
     /// crate (what a simulator gets); same geometry and JSON as `probe`.
     Query(QueryArgs),
+    /// Aerial perspective from baked tables through the runtime crate; same
+    /// geometry and JSON fields as `probe-fog`.
+    QueryFog(QueryFogArgs),
     /// Sky radiance in one direction from the reference solvers (no tables).
     Probe(ProbeArgs),
     /// Aerial perspective (in-scatter and transmittance) between a camera and
@@ -250,6 +253,34 @@ struct QueryArgs {
 }
 
 #[derive(Args)]
+struct QueryFogArgs {
+    /// The .skytab file.
+    #[arg(long)]
+    tables: std::path::PathBuf,
+    /// Camera altitude above the ground, m.
+    #[arg(long, default_value_t = 1000.0, allow_hyphen_values = true)]
+    camera_altitude_m: f64,
+    /// Great-circle distance along the ground to the target's ground point, m.
+    #[arg(long, default_value_t = 20000.0, allow_hyphen_values = true)]
+    distance_m: f64,
+    /// Direction of the target relative to the sun's azimuth, degrees.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    azimuth_deg: f64,
+    /// Sun zenith angle, degrees.
+    #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
+    sun_zenith_deg: f64,
+    /// Target altitude above the ground, m.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    target_altitude_m: f64,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// Query every row of a CSV file (probe-fog's columns); one JSON line per row.
+    #[arg(long, value_name = "FILE.csv")]
+    batch: Option<std::path::PathBuf>,
+}
+
+#[derive(Args)]
 struct FogArgs {
     #[command(flatten)]
     common: Common,
@@ -291,6 +322,7 @@ fn main() -> ExitCode {
         Some(Command::Inspect(a)) => run_inspect(a),
         Some(Command::Accuracy(a)) => run_accuracy(a),
         Some(Command::Query(a)) => run_query(a),
+        Some(Command::QueryFog(a)) => run_query_fog(a),
         Some(Command::Probe(a)) => run_probe(a),
         Some(Command::ProbeFog(a)) => run_fog(a),
     };
@@ -877,15 +909,20 @@ fn stats_median_se(r: &skytables_bake::accuracy::Reference) -> f64 {
     .median
 }
 
-fn run_query(a: QueryArgs) -> Result<(), Failure> {
-    use skytables_runtime::Sky;
-    let bytes = std::fs::read(&a.tables)
-        .map_err(|e| Failure::Input(format!("cannot read {}: {e}", a.tables.display())))?;
-    // The runtime casts sections in place: give it 4-byte-aligned bytes
-    // (a u32 buffer viewed as bytes).
+/// Reads a table file into a 4-byte-aligned buffer (the runtime casts
+/// sections in place): u32 words and the byte length.
+fn read_aligned(path: &std::path::Path) -> Result<(Vec<u32>, usize), Failure> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| Failure::Input(format!("cannot read {}: {e}", path.display())))?;
     let mut words = vec![0u32; bytes.len().div_ceil(4)];
     bytemuck::cast_slice_mut::<u32, u8>(&mut words)[..bytes.len()].copy_from_slice(&bytes);
-    let aligned: &[u8] = &bytemuck::cast_slice::<u32, u8>(&words)[..bytes.len()];
+    Ok((words, bytes.len()))
+}
+
+fn run_query(a: QueryArgs) -> Result<(), Failure> {
+    use skytables_runtime::Sky;
+    let (words, len) = read_aligned(&a.tables)?;
+    let aligned: &[u8] = &bytemuck::cast_slice::<u32, u8>(&words)[..len];
     let sky = Sky::from_bytes(aligned)
         .map_err(|e| Failure::Input(format!("{}: {e}", a.tables.display())))?;
     let base = ProbeGeometry {
@@ -947,6 +984,84 @@ fn run_query(a: QueryArgs) -> Result<(), Failure> {
             v["xyz"],
             v["srgb_linear"],
             v["luminance_cd_m2"].as_f64().unwrap_or(f64::NAN)
+        ))
+    }
+}
+
+fn run_query_fog(a: QueryFogArgs) -> Result<(), Failure> {
+    use skytables_runtime::Sky;
+    let (words, len) = read_aligned(&a.tables)?;
+    let aligned: &[u8] = &bytemuck::cast_slice::<u32, u8>(&words)[..len];
+    let sky = Sky::from_bytes(aligned)
+        .map_err(|e| Failure::Input(format!("{}: {e}", a.tables.display())))?;
+    let atm_radius = sky.planet_radius_m() as f64;
+    let base = FogGeometry {
+        camera_altitude_m: check_finite("camera-altitude-m", a.camera_altitude_m)?,
+        distance_m: check_finite("distance-m", a.distance_m)?,
+        azimuth_deg: check_finite("azimuth-deg", a.azimuth_deg)?,
+        sun_zenith_deg: check_finite("sun-zenith-deg", a.sun_zenith_deg)?,
+        target_altitude_m: check_finite("target-altitude-m", a.target_altitude_m)?,
+    };
+    let answer = |g: &FogGeometry| {
+        // The same geometry as probe-fog, on this file's planet.
+        let r = atm_radius;
+        let camera = glam::DVec3::new(0.0, 0.0, r + g.camera_altitude_m.max(0.0));
+        let angle = g.distance_m.max(0.0) / r;
+        let az = g.azimuth_deg.to_radians();
+        let target = glam::DVec3::new(angle.sin() * az.cos(), angle.sin() * az.sin(), angle.cos())
+            * (r + g.target_altitude_m.max(0.0));
+        let sun = skytables_bake::probe::sun_direction(g.sun_zenith_deg.to_radians());
+        let (l, t) = sky.fog(camera.as_vec3(), target.as_vec3(), sun.as_vec3());
+        let rgb = skytables_formats::colour::xyz_to_linear_srgb(l.to_array());
+        serde_json::json!({
+            "tables": a.tables.display().to_string(),
+            "method": "tables (runtime)",
+            "geometry": g,
+            "segment_length_m": (target - camera).length(),
+            "inscatter_xyz": l.to_array(),
+            "xyz": l.to_array(),
+            "srgb_linear": rgb,
+            "luminance_cd_m2": skytables_formats::colour::luminance_cd_m2(l.y),
+            "transmittance": t.to_array(),
+            "units": {"xyz": "W m^-2 sr^-1 (CIE 1931)", "transmittance": "per channel, sunlight-weighted"},
+        })
+    };
+    if let Some(path) = &a.batch {
+        let rows = read_batch(
+            path,
+            &[
+                "camera_altitude_m",
+                "distance_m",
+                "azimuth_deg",
+                "sun_zenith_deg",
+                "target_altitude_m",
+            ],
+        )?;
+        for row in rows {
+            let mut g = base;
+            for (c, v) in row {
+                match c.as_str() {
+                    "camera_altitude_m" => g.camera_altitude_m = v,
+                    "distance_m" => g.distance_m = v,
+                    "azimuth_deg" => g.azimuth_deg = v,
+                    "sun_zenith_deg" => g.sun_zenith_deg = v,
+                    _ => g.target_altitude_m = v,
+                }
+            }
+            emit(&answer(&g).to_string())?;
+        }
+        return Ok(());
+    }
+    let v = answer(&base);
+    if a.json {
+        emit(&v.to_string())
+    } else {
+        emit(&format!(
+            "in-scatter XYZ {}  linear sRGB {}  luminance {:.6e} cd/m^2  transmittance {}",
+            v["xyz"],
+            v["srgb_linear"],
+            v["luminance_cd_m2"].as_f64().unwrap_or(f64::NAN),
+            v["transmittance"]
         ))
     }
 }

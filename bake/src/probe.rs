@@ -317,6 +317,16 @@ pub fn fog_json(
     v["geometry"] = json!(g);
     v["inscatter"] = json!(r.radiance);
     v["transmittance"] = json!(transmittance);
+    // The same folded the way the tables store it: per XYZ channel,
+    // weighted by the solar spectrum.
+    let fold = ColourFold::new(&atm.wavelengths);
+    let et: Vec<f64> = transmittance
+        .iter()
+        .zip(&atm.sun_irradiance)
+        .map(|(t, e)| t * e)
+        .collect();
+    let (num, den) = (fold.xyz(&et), fold.xyz(&atm.sun_irradiance));
+    v["transmittance_xyz"] = json!([num[0] / den[0], num[1] / den[1], num[2] / den[2]]);
     let (camera, target, _) = g.vectors(atm);
     v["segment_length_m"] = json!((target - camera).length());
     let dir = (target - camera).try_normalize().unwrap_or(DVec3::Z);

@@ -245,6 +245,9 @@ pub enum AxisMapping {
     Index = 8,
     /// Distance along a ray, quadratic: d = hi · u² (`lo` = 0).
     DistanceQuadratic = 9,
+    /// A cosine crowded toward 0 (the horizontal): μ = sign(u)·u², u uniform
+    /// on [−1, 1] (`lo` = −1, `hi` = 1).
+    CosineQuadratic = 10,
 }
 
 impl AxisMapping {
@@ -261,6 +264,7 @@ impl AxisMapping {
             7 => ShadowHeight,
             8 => Index,
             9 => DistanceQuadratic,
+            10 => CosineQuadratic,
             _ => return None,
         })
     }
@@ -277,6 +281,7 @@ impl AxisMapping {
             ShadowHeight => "shadow height along the sun axis",
             Index => "index",
             DistanceQuadratic => "distance (quadratic)",
+            CosineQuadratic => "cosine, quadratic about the horizontal",
         }
     }
 }

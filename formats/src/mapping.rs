@@ -46,6 +46,27 @@ pub fn linear_value(n: u32, lo: f64, hi: f64, x: f64) -> f64 {
     lo + (hi - lo) * x / (n - 1) as f64
 }
 
+/// Node coordinate of cosine `mu` on a [`CosineQuadratic`](crate::layout::AxisMapping::CosineQuadratic)
+/// axis: μ = sign(u)·u² with u uniform on [−1, 1].
+#[inline]
+pub fn cosine_quadratic_coord<T: Real>(n: u32, mu: T) -> T {
+    let one = T::from_f64(1.0);
+    let zero = T::from_f64(0.0);
+    let mu = clamp(mu, -one, one);
+    let u = if mu < zero { -(-mu).sqrt() } else { mu.sqrt() };
+    clamp(
+        (u + one) * T::from_f64(0.5 * (n - 1) as f64),
+        zero,
+        T::from_f64((n - 1) as f64),
+    )
+}
+
+/// Cosine at node coordinate `x` of a cosine-quadratic axis.
+pub fn cosine_quadratic_value(n: u32, x: f64) -> f64 {
+    let u = -1.0 + 2.0 * x / (n - 1) as f64;
+    u * u.abs()
+}
+
 /// Node coordinate of radius `r` on a [`Radius`](crate::layout::AxisMapping::Radius)
 /// axis: uniform in ρ = √(r² − R²) from 0 to H = √(top² − R²).
 #[inline]
@@ -398,6 +419,15 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn cosine_quadratic_round_trip() {
+        for i in 0..17 {
+            let mu = cosine_quadratic_value(17, i as f64);
+            assert!((cosine_quadratic_coord(17, mu) - i as f64).abs() < 1e-9);
+        }
+        assert_eq!(cosine_quadratic_value(17, 8.0), 0.0);
     }
 
     #[test]

@@ -94,6 +94,14 @@ pub(crate) struct Table4<'a> {
     pub log: bool,
 }
 
+/// A 5-D aerial-perspective table.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Table5<'a> {
+    pub data: &'a [f32],
+    pub axes: [Axis; 5],
+    pub log: bool,
+}
+
 /// A 2-D table.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Table2<'a> {
@@ -110,6 +118,9 @@ pub struct Sky<'a> {
     pub(crate) irradiance_direct: Table2<'a>,
     pub(crate) irradiance_diffuse: Table2<'a>,
     pub(crate) sun: [f32; 3],
+    pub(crate) aerial_single: [Option<(Table5<'a>, u32, f32)>; MAX_SCATTERERS],
+    pub(crate) aerial_multiple: Table5<'a>,
+    pub(crate) aerial_depth: Table5<'a>,
     pub(crate) layout: ChannelLayout,
     pub(crate) planet_radius_m: f32,
     pub(crate) top_radius_m: f32,
@@ -208,6 +219,11 @@ impl<'a> Sky<'a> {
         let mut diffuse = None;
         let mut sun = None;
         let mut phases: Option<&[f32]> = None;
+        let mut aerial_single: [Option<(Table5<'a>, u32, f32)>; MAX_SCATTERERS] =
+            [None; MAX_SCATTERERS];
+        let mut n_aerial = 0;
+        let mut aerial_multiple = None;
+        let mut aerial_depth = None;
         let mut layout_kind = None;
         for i in 0..header.section_count {
             let e = entry(i).map_err(layout_err)?;
@@ -303,6 +319,42 @@ impl<'a> Sky<'a> {
                         diffuse = Some(t);
                     }
                 }
+                SectionKind::AerialPerspective => {
+                    expect(
+                        e.axis_count == 5
+                            && e.axes[0].mapping == AxisMapping::SunCosine
+                            && e.axes[1].mapping == AxisMapping::Radius
+                            && e.axes[2].mapping == AxisMapping::CosineQuadratic
+                            && e.axes[3].mapping == AxisMapping::Linear
+                            && e.axes[4].mapping == AxisMapping::DistanceQuadratic
+                            && e.axes.iter().all(|a| a.count >= 2)
+                            && e.axes[4].hi > 0.0
+                            && colour
+                            && e.channel_count == 3,
+                        i,
+                        kind,
+                        "axes are not (sun cosine, radius, view cosine, cos phi, distance) × 3 channels",
+                    )?;
+                    let t = Table5 {
+                        data,
+                        axes: e.axes,
+                        log,
+                    };
+                    match e.tag {
+                        1000 => aerial_multiple = Some(t),
+                        1001 => aerial_depth = Some(t),
+                        _ => {
+                            expect(
+                                n_aerial < MAX_SCATTERERS,
+                                i,
+                                kind,
+                                "more than 8 single-scattering tables",
+                            )?;
+                            aerial_single[n_aerial] = Some((t, e.tag, 0.0));
+                            n_aerial += 1;
+                        }
+                    }
+                }
                 SectionKind::Sun => {
                     expect(
                         e.channel_count == 3 && data.len() == 3,
@@ -330,6 +382,27 @@ impl<'a> Sky<'a> {
         let phases = phases.ok_or(LoadError::MissingSection {
             kind: "phase functions",
         })?;
+        let fill_phase = |tag: u32| -> (u32, f32) {
+            let at = tag as usize * 2;
+            let (code, g) = match phases.get(at..at + 2) {
+                Some(p) => (p[0], p[1]),
+                None => (0.0, 0.0),
+            };
+            let code = if (0.0..=4.0).contains(&code) {
+                code as u32
+            } else {
+                0
+            };
+            let g = if g.is_finite() && g > -1.0 && g < 1.0 {
+                g
+            } else {
+                0.0
+            };
+            (code, g)
+        };
+        for s in aerial_single.iter_mut().flatten() {
+            (s.1, s.2) = fill_phase(s.1);
+        }
         for s in single.iter_mut().flatten() {
             let at = s.1 as usize * 2;
             let (code, g) = match phases.get(at..at + 2) {
@@ -371,6 +444,13 @@ impl<'a> Sky<'a> {
                 kind: "diffuse irradiance",
             })?,
             sun: sun.ok_or(LoadError::MissingSection { kind: "sun" })?,
+            aerial_single,
+            aerial_multiple: aerial_multiple.ok_or(LoadError::MissingSection {
+                kind: "aerial perspective (multiple scattering)",
+            })?,
+            aerial_depth: aerial_depth.ok_or(LoadError::MissingSection {
+                kind: "aerial perspective (optical depth)",
+            })?,
             layout: layout_kind.unwrap_or(ChannelLayout::Xyz),
             planet_radius_m: planet as f32,
             top_radius_m: top as f32,

@@ -1,6 +1,6 @@
 //! Queries. None can fail; see the crate docs for units and frames.
 
-use crate::load::{Sky, Table2, Table4};
+use crate::load::{Sky, Table2, Table4, Table5};
 use glam::Vec3;
 use skytables_formats::colour;
 use skytables_formats::interp::{AxisCoord, lookup};
@@ -158,6 +158,76 @@ impl Sky<'_> {
         Vec3::from_array(self.sun) * self.transmittance_to_top(position, to_sun)
     }
 
+    /// Aerial perspective between a camera and a terrain point (both
+    /// planet-centred, m), sun along `to_sun`: (in-scattered radiance
+    /// W m⁻² sr⁻¹ per channel added in front of the point, transmittance
+    /// per channel by which the point's own radiance is multiplied).
+    /// Distances beyond the baked fog distance read as at it; cameras above
+    /// the tables' highest radius as at it.
+    pub fn fog(&self, camera: Vec3, target: Vec3, to_sun: Vec3) -> (Vec3, Vec3) {
+        let c = self.position(camera);
+        let t = if target.is_finite() { target } else { c };
+        let delta = t - c;
+        let d = delta.length();
+        if !(d > 0.0) || !d.is_finite() {
+            return (Vec3::ZERO, Vec3::ONE);
+        }
+        let v = delta / d;
+        let s = unit(to_sun, Vec3::Z);
+        let r = c.length();
+        let up = c / r;
+        let mu = v.dot(up);
+        let mu_s = s.dot(up);
+        let vh = v - up * mu;
+        let sh = s - up * mu_s;
+        let (lv, ls) = (vh.length(), sh.length());
+        let cos_phi = if lv > 1e-6 && ls > 1e-6 {
+            (vh.dot(sh) / (lv * ls)).clamp(-1.0, 1.0)
+        } else {
+            1.0
+        };
+        let nu = v.dot(s).clamp(-1.0, 1.0);
+        let d = d.min(self.aerial_depth.axes[4].hi as f32);
+        let mut per_m = lookup_aerial(
+            &self.aerial_multiple,
+            self.top_radius_m,
+            mu_s,
+            r,
+            mu,
+            cos_phi,
+            d,
+        );
+        for (table, code, g) in self.aerial_single.iter().flatten() {
+            let p = match code {
+                1 => phase::rayleigh(nu),
+                2 => phase::henyey_greenstein(*g, nu),
+                3 => phase::cornette_shanks(*g, nu),
+                4 => phase::isotropic(),
+                _ => 0.0,
+            };
+            let v = lookup_aerial(table, self.top_radius_m, mu_s, r, mu, cos_phi, d);
+            for ch in 0..3 {
+                per_m[ch] += p * v[ch];
+            }
+        }
+        let depth = lookup_aerial(
+            &self.aerial_depth,
+            self.top_radius_m,
+            mu_s,
+            r,
+            mu,
+            cos_phi,
+            d,
+        );
+        let inscatter =
+            Vec3::from_array(per_m.map(|x| if x.is_finite() && x > 0.0 { x * d } else { 0.0 }));
+        let transmittance = Vec3::from_array(depth.map(|x| {
+            let tau = if x.is_finite() && x > 0.0 { x * d } else { 0.0 };
+            (-tau).exp()
+        }));
+        (inscatter, transmittance)
+    }
+
     /// Horizontal irradiance at `position` (W m⁻² per channel): (direct sun,
     /// sky). Read from the irradiance tables.
     pub fn irradiance_horizontal(&self, position: Vec3, to_sun: Vec3) -> (Vec3, Vec3) {
@@ -237,4 +307,38 @@ fn lookup_sun_radius(t: &Table2<'_>, mu_s: f32, r: f32) -> [f32; 3] {
             AxisCoord::full(cr, a[1].count),
         ],
     )
+}
+
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn lookup_aerial(
+    t: &Table5<'_>,
+    top: f32,
+    mu_s: f32,
+    r: f32,
+    mu: f32,
+    cos_phi: f32,
+    d: f32,
+) -> [f32; 3] {
+    let a = &t.axes;
+    let (planet, r_max) = (a[1].lo as f32, a[1].hi as f32);
+    // The sun mapping uses the file's planet and top radii.
+    let cs = mapping::sun_coord(a[0].count, planet, top, a[0].lo as f32, mu_s);
+    let cr = mapping::radius_coord(a[1].count, planet, r_max, r);
+    let cm = mapping::cosine_quadratic_coord(a[2].count, mu);
+    let cp = mapping::linear_coord(a[3].count, 1.0f32, -1.0, cos_phi);
+    let d_max = a[4].hi as f32;
+    let cd = ((d / d_max).max(0.0)).sqrt() * (a[4].count - 1) as f32;
+    let v = lookup::<5, 3>(
+        t.data,
+        &[a[0].count, a[1].count, a[2].count, a[3].count, a[4].count],
+        &[
+            AxisCoord::full(cs, a[0].count),
+            AxisCoord::full(cr, a[1].count),
+            AxisCoord::full(cm, a[2].count),
+            AxisCoord::full(cp, a[3].count),
+            AxisCoord::full(cd, a[4].count),
+        ],
+    );
+    if t.log { v.map(Real::exp) } else { v }
 }

@@ -37,6 +37,9 @@ impl Default for Scene {
     }
 }
 
+/// Highest camera altitude the aerial-perspective tables cover, m.
+pub const FOG_MAX_ALTITUDE_M: f64 = 20_000.0;
+
 /// Table resolutions.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Resolution {
@@ -50,6 +53,8 @@ pub struct Resolution {
     pub ms: MsSizes,
     /// Transmittance table (radius, μ).
     pub transmittance: (u32, u32),
+    /// Aerial-perspective tables.
+    pub aerial: super::aerial::AerialSizes,
 }
 
 impl Resolution {
@@ -96,6 +101,14 @@ impl Resolution {
                 max_order: 12,
             },
             transmittance: (32, 128),
+            aerial: super::aerial::AerialSizes {
+                sun: 8,
+                radius: 4,
+                view: 16,
+                azimuth: 4,
+                distance: 8,
+                substeps: 2,
+            },
         }
     }
 
@@ -145,6 +158,14 @@ impl Default for Resolution {
                 max_order: 12,
             },
             transmittance: (64, 256),
+            aerial: super::aerial::AerialSizes {
+                sun: 12,
+                radius: 8,
+                view: 16,
+                azimuth: 6,
+                distance: 12,
+                substeps: 4,
+            },
         }
     }
 }
@@ -298,6 +319,22 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
     let (direct, diffuse) = derived::precompute_irradiance(atm, &shadow, &field, &fold);
     let (voxels, voxel_dirs) = derived::voxel_tables(atm, &field, &fold);
     lap("transmittance, irradiance, voxels", &mut stages, &mut timer);
+
+    progress("aerial perspective");
+    // Fog is for cameras looking at terrain: the aerial tables cover camera
+    // altitudes up to 20 km (or the scene's maximum if lower).
+    let fog_max_r = max_r.min(rg + FOG_MAX_ALTITUDE_M);
+    let aerial = super::aerial::precompute_aerial(
+        atm,
+        &shadow,
+        &field,
+        res.aerial,
+        mu_s_min,
+        fog_max_r,
+        settings.scene.fog_distance_m.max(1.0),
+        &fold,
+    );
+    lap("aerial perspective", &mut stages, &mut timer);
 
     let order_shares = field.order_shares.clone();
     let description = serde_json::to_string(&json!({
@@ -490,6 +527,41 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         values: voxel_dirs,
         bytes: Vec::new(),
         name: "voxel_directions".into(),
+    });
+    for (k, data) in aerial.single {
+        sections.push(SectionData {
+            kind: SectionKind::AerialPerspective,
+            layout,
+            channels: nc,
+            tag: k as u32,
+            log: log_sky,
+            axes: aerial.axes.to_vec(),
+            values: data,
+            bytes: Vec::new(),
+            name: format!("aerial_single_{}", atm.species[k].name),
+        });
+    }
+    sections.push(SectionData {
+        kind: SectionKind::AerialPerspective,
+        layout,
+        channels: nc,
+        tag: 1000,
+        log: log_sky,
+        axes: aerial.axes.to_vec(),
+        values: aerial.multiple,
+        bytes: Vec::new(),
+        name: "aerial_multiple".into(),
+    });
+    sections.push(SectionData {
+        kind: SectionKind::AerialPerspective,
+        layout,
+        channels: nc,
+        tag: 1001,
+        log: false,
+        axes: aerial.axes.to_vec(),
+        values: aerial.depth,
+        bytes: Vec::new(),
+        name: "aerial_optical_depth".into(),
     });
     lap("assemble", &mut stages, &mut timer);
     Baked {

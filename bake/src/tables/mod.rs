@@ -2,6 +2,7 @@
 //! emit"), each with `precompute_*` (fill) and `lookup_*` (read back the
 //! way the runtime will) parts.
 
+pub mod aerial;
 pub mod bake;
 pub mod derived;
 pub mod eval;

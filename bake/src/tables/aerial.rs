@@ -1,0 +1,348 @@
+//! Aerial perspective: for a camera at radius r looking along (μ, cos φ)
+//! with the sun at μ_s, the light scattered toward the camera from the first
+//! d metres of the ray, and their transmittance, for d from 0 to the scene's
+//! fog distance.
+//!
+//! Stored *per metre* — in-scatter / d and optical depth / d — so values stay
+//! finite and smooth as d → 0 (they tend to the local source and the local
+//! extinction): the runtime multiplies by d, and is exact at 1 m as at 100 km.
+//! Sections (kind 12, axes μ_s, r, μ, cos φ, distance):
+//! tag k < 1000: single scattering of constituent k without its phase
+//! function; tag 1000: multiple scattering (orders ≥ 2); tag 1001: optical
+//! depth per channel, −ln(T_c) with T_c the sunlight-weighted transmittance.
+//! Each ray is marched once with samples placed on every distance node.
+
+use super::fold::Fold;
+use super::ms::MsField;
+use super::shadow::ShadowTable;
+use crate::atmosphere::{Atmosphere, MAX_SPECIES};
+use crate::fastmath::exp_neg;
+use crate::optics;
+use glam::DVec3;
+use rayon::prelude::*;
+use serde::Serialize;
+use skytables_formats::layout::{Axis, AxisMapping};
+use skytables_formats::mapping;
+
+/// One slab's tables: (single per scatterer, multiple, optical depth).
+type Slab = (Vec<Vec<f32>>, Vec<f32>, Vec<f32>);
+/// The previous sample: (distance, densities, multiple integrand, single
+/// integrands).
+type Sample = (f64, [f64; MAX_SPECIES], Vec<f64>, Vec<Vec<f64>>);
+/// Per-metre values held beyond the ground: (single, multiple, depth).
+type Held = (Vec<Vec<f64>>, Vec<f64>, Vec<f64>);
+
+/// Node counts of the aerial-perspective table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct AerialSizes {
+    /// Sun cosine nodes.
+    pub sun: u32,
+    /// Camera radius nodes.
+    pub radius: u32,
+    /// View zenith cosine nodes (uniform in μ).
+    pub view: u32,
+    /// cos φ nodes.
+    pub azimuth: u32,
+    /// Distance nodes (quadratic).
+    pub distance: u32,
+    /// Samples between two distance nodes.
+    pub substeps: u32,
+}
+
+/// The tables: per constituent single (no phase), multiple, optical depth;
+/// layout [μ_s][r][μ][cos φ][d][channel], per metre.
+pub struct Aerial {
+    /// (constituent, data).
+    pub single: Vec<(usize, Vec<f32>)>,
+    /// Multiple scattering per metre.
+    pub multiple: Vec<f32>,
+    /// Optical depth per metre, per channel.
+    pub depth: Vec<f32>,
+    /// The five axes.
+    pub axes: [Axis; 5],
+}
+
+/// Builds the aerial-perspective tables.
+#[allow(clippy::too_many_arguments)]
+pub fn precompute_aerial(
+    atm: &Atmosphere,
+    shadow: &ShadowTable,
+    field: &MsField,
+    sizes: AerialSizes,
+    mu_s_min: f64,
+    max_radius_m: f64,
+    fog_distance_m: f64,
+    fold: &Fold,
+) -> Aerial {
+    let (rg, rt) = (atm.planet_radius_m, atm.top_radius_m);
+    let nw = atm.wavelengths.len();
+    let k = atm.species.len();
+    let nc = fold.count();
+    let scatterers: Vec<usize> = (0..k)
+        .filter(|&j| atm.species[j].scattering_per_m.iter().any(|&b| b > 0.0))
+        .collect();
+    let single_fold: Vec<Vec<Vec<f64>>> = scatterers
+        .iter()
+        .map(|&j| {
+            let scale: Vec<f64> = (0..nw)
+                .map(|w| atm.species[j].scattering_per_m[w] * atm.sun_irradiance[w])
+                .collect();
+            fold.scaled(&scale)
+        })
+        .collect();
+    let sun_fold = fold.scaled(&atm.sun_irradiance);
+    let sun_norm: Vec<f64> = sun_fold.iter().map(|r| r.iter().sum()).collect();
+    let axes = [
+        Axis {
+            count: sizes.sun,
+            mapping: AxisMapping::SunCosine,
+            lo: mu_s_min,
+            hi: 1.0,
+        },
+        Axis {
+            count: sizes.radius,
+            mapping: AxisMapping::Radius,
+            lo: rg,
+            hi: max_radius_m,
+        },
+        Axis {
+            count: sizes.view,
+            mapping: AxisMapping::CosineQuadratic,
+            lo: -1.0,
+            hi: 1.0,
+        },
+        Axis {
+            count: sizes.azimuth,
+            mapping: AxisMapping::Linear,
+            lo: 1.0,
+            hi: -1.0,
+        },
+        Axis {
+            count: sizes.distance,
+            mapping: AxisMapping::DistanceQuadratic,
+            lo: 0.0,
+            hi: fog_distance_m,
+        },
+    ];
+    let nd = sizes.distance as usize;
+    let per_ray = nd * nc;
+    let rays_per_slab = (sizes.view * sizes.azimuth) as usize;
+    let ext: Vec<Vec<f64>> = (0..k)
+        .map(|j| {
+            (0..nw)
+                .map(|w| atm.species[j].extinction_per_m(w))
+                .collect()
+        })
+        .collect();
+    let slabs: Vec<Slab> = (0..sizes.sun * sizes.radius)
+        .into_par_iter()
+        .map(|ij| {
+            let (i, j) = (ij / sizes.radius, ij % sizes.radius);
+            let mu_s = mapping::sun_value(sizes.sun, rg, rt, mu_s_min, i as f64);
+            let r = mapping::radius_value(sizes.radius, rg, max_radius_m, j as f64);
+            // Field frame: sun along +Z.
+            let x = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * r;
+            let up = x / r;
+            let e_sun = (DVec3::Z - up * up.z)
+                .try_normalize()
+                .unwrap_or_else(|| (DVec3::X - up * up.x).normalize());
+            let e_y = up.cross(e_sun);
+            let mut single = vec![vec![0f32; rays_per_slab * per_ray]; scatterers.len()];
+            let mut multiple = vec![0f32; rays_per_slab * per_ray];
+            let mut depth = vec![0f32; rays_per_slab * per_ray];
+            let mut acc_s = vec![vec![0.0f64; nw]; scatterers.len()];
+            let mut acc_m = vec![0.0f64; nw];
+            let mut src = vec![0.0f64; nw];
+            let mut tr = vec![0.0f64; nw];
+            for a in 0..sizes.view {
+                let mu = mapping::cosine_quadratic_value(sizes.view, a as f64);
+                let sin_v = (1.0 - mu * mu).max(0.0).sqrt();
+                for b in 0..sizes.azimuth {
+                    let cos_phi = mapping::linear_value(sizes.azimuth, 1.0, -1.0, b as f64);
+                    let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
+                    let v =
+                        (e_sun * (sin_v * cos_phi) + e_y * (sin_v * sin_phi) + up * mu).normalize();
+                    let ray = (a * sizes.azimuth + b) as usize;
+                    acc_s
+                        .iter_mut()
+                        .for_each(|s| s.iter_mut().for_each(|x| *x = 0.0));
+                    acc_m.iter_mut().for_each(|x| *x = 0.0);
+                    let mut cv = [0.0f64; MAX_SPECIES];
+                    let mut prev: Option<Sample> = None;
+                    let mut stopped = false;
+                    // Per-metre values where the ray met the ground, held
+                    // beyond it (the terrain cannot lie there; holding keeps
+                    // the table smooth for interpolation).
+                    let mut held: Option<Held> = None;
+                    let n_steps = (nd - 1) * sizes.substeps as usize;
+                    for step in 0..=n_steps {
+                        let u = step as f64 / n_steps as f64;
+                        let t = fog_distance_m * u * u;
+                        let y = x + v * t;
+                        if y.length() < rg && !stopped {
+                            stopped = true;
+                            if let Some((tp, _, pm, ps)) = &prev {
+                                let tp = *tp;
+                                let hold_s = (0..scatterers.len())
+                                    .map(|si| {
+                                        if tp > 0.0 {
+                                            acc_s[si].iter().map(|a| a / tp).collect()
+                                        } else {
+                                            ps[si].clone()
+                                        }
+                                    })
+                                    .collect();
+                                let hold_m = if tp > 0.0 {
+                                    acc_m.iter().map(|a| a / tp).collect()
+                                } else {
+                                    pm.clone()
+                                };
+                                let hold_t: Vec<f64> = (0..nc)
+                                    .map(|c| {
+                                        let tc: f64 = sun_fold[c]
+                                            .iter()
+                                            .zip(&tr)
+                                            .map(|(f, t)| f * t)
+                                            .sum::<f64>()
+                                            / sun_norm[c].max(1e-300);
+                                        -tc.max(1e-300).ln() / tp.max(1e-9)
+                                    })
+                                    .collect();
+                                held = Some((hold_s, hold_m, hold_t));
+                            }
+                        }
+                        if !stopped {
+                            let rho = optics::densities_at(atm, y);
+                            // Integrand at y per wavelength: single sources and multiple.
+                            let sun_c = shadow.columns(y, DVec3::Z);
+                            if let Some((tp, rp, _, _)) = &prev {
+                                for q in 0..k {
+                                    cv[q] += 0.5 * (rp[q] + rho[q]) * (t - tp);
+                                }
+                            }
+                            for w in 0..nw {
+                                let mut tau = 0.0;
+                                for q in 0..k {
+                                    tau += ext[q][w] * cv[q];
+                                }
+                                tr[w] = exp_neg(-tau);
+                            }
+                            let mut f_single = vec![vec![0.0; nw]; scatterers.len()];
+                            if let Some(c) = sun_c {
+                                for w in 0..nw {
+                                    let mut tau = 0.0;
+                                    for q in 0..k {
+                                        tau += ext[q][w] * c[q];
+                                    }
+                                    let ts = exp_neg(-tau) * tr[w];
+                                    for (si, &q) in scatterers.iter().enumerate() {
+                                        f_single[si][w] = rho[q] * ts;
+                                    }
+                                }
+                            }
+                            src.iter_mut().for_each(|s| *s = 0.0);
+                            field.add_source(y, v, 1.0, &mut src);
+                            let f_ms: Vec<f64> = (0..nw).map(|w| src[w] * tr[w]).collect();
+                            if let Some((tp, _, pm, ps)) = &prev {
+                                let h = 0.5 * (t - tp);
+                                for w in 0..nw {
+                                    acc_m[w] += h * (pm[w] + f_ms[w]);
+                                    for si in 0..scatterers.len() {
+                                        acc_s[si][w] += h * (ps[si][w] + f_single[si][w]);
+                                    }
+                                }
+                            }
+                            prev = Some((t, rho, f_ms, f_single));
+                        }
+                        if step % sizes.substeps as usize == 0 {
+                            let dk = step / sizes.substeps as usize;
+                            let at = (ray * nd + dk) * nc;
+                            if let (true, Some((hs, hm, ht))) = (stopped, &held) {
+                                for si in 0..scatterers.len() {
+                                    Fold::apply(
+                                        &single_fold[si],
+                                        &hs[si],
+                                        &mut single[si][at..at + nc],
+                                    );
+                                }
+                                Fold::apply(&fold.matrix, hm, &mut multiple[at..at + nc]);
+                                for c in 0..nc {
+                                    depth[at + c] = if ht[c] > 0.0
+                                        && prev.as_ref().is_some_and(|p| p.0 > 0.0)
+                                    {
+                                        ht[c] as f32
+                                    } else {
+                                        let rho = optics::densities_at(atm, x);
+                                        let e: f64 = sun_fold[c]
+                                            .iter()
+                                            .enumerate()
+                                            .map(|(w, f)| {
+                                                f * (0..k).map(|q| ext[q][w] * rho[q]).sum::<f64>()
+                                            })
+                                            .sum();
+                                        (e / sun_norm[c].max(1e-300)) as f32
+                                    };
+                                }
+                                continue;
+                            }
+                            // Per metre; at d = 0 the local source itself.
+                            let per_m = |acc: &[f64], local: &[f64]| -> Vec<f64> {
+                                if t > 0.0 {
+                                    acc.iter().map(|a| a / t).collect()
+                                } else {
+                                    local.to_vec()
+                                }
+                            };
+                            if let Some((_, _, pm, ps)) = &prev {
+                                for si in 0..scatterers.len() {
+                                    let v = per_m(&acc_s[si], &ps[si]);
+                                    Fold::apply(&single_fold[si], &v, &mut single[si][at..at + nc]);
+                                }
+                                let v = per_m(&acc_m, pm);
+                                Fold::apply(&fold.matrix, &v, &mut multiple[at..at + nc]);
+                            }
+                            // Optical depth per metre per channel.
+                            for c in 0..nc {
+                                let tc: f64 =
+                                    sun_fold[c].iter().zip(&tr).map(|(f, t)| f * t).sum::<f64>()
+                                        / sun_norm[c].max(1e-300);
+                                let tau_c = -tc.max(1e-300).ln();
+                                let local: f64 = {
+                                    let rho = optics::densities_at(atm, x);
+                                    let e: f64 = sun_fold[c]
+                                        .iter()
+                                        .enumerate()
+                                        .map(|(w, f)| {
+                                            f * (0..k).map(|q| ext[q][w] * rho[q]).sum::<f64>()
+                                        })
+                                        .sum();
+                                    e / sun_norm[c].max(1e-300)
+                                };
+                                depth[at + c] = if t > 0.0 {
+                                    (tau_c / t) as f32
+                                } else {
+                                    local as f32
+                                };
+                            }
+                        }
+                    }
+                }
+            }
+            (single, multiple, depth)
+        })
+        .collect();
+    let mut out = Aerial {
+        single: scatterers.iter().map(|&q| (q, Vec::new())).collect(),
+        multiple: Vec::new(),
+        depth: Vec::new(),
+        axes,
+    };
+    for (s, m, d) in slabs {
+        for (si, v) in s.into_iter().enumerate() {
+            out.single[si].1.extend_from_slice(&v);
+        }
+        out.multiple.extend_from_slice(&m);
+        out.depth.extend_from_slice(&d);
+    }
+    out
+}
