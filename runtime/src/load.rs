@@ -404,24 +404,7 @@ impl<'a> Sky<'a> {
             (s.1, s.2) = fill_phase(s.1);
         }
         for s in single.iter_mut().flatten() {
-            let at = s.1 as usize * 2;
-            let (code, g) = match phases.get(at..at + 2) {
-                Some(p) => (p[0], p[1]),
-                None => (0.0, 0.0),
-            };
-            // Phase codes are small integers; anything else reads as "none".
-            let code = if (0.0..=4.0).contains(&code) {
-                code as u32
-            } else {
-                0
-            };
-            let g = if g.is_finite() && g > -1.0 && g < 1.0 {
-                g
-            } else {
-                0.0
-            };
-            s.1 = code;
-            s.2 = g;
+            (s.1, s.2) = fill_phase(s.1);
         }
         let (planet, top) = (multiple.axes[2].lo, multiple.axes[2].hi);
         if !(planet > 0.0 && top > planet && top < 1e12) {

@@ -19,6 +19,39 @@ fn unit(v: Vec3, fallback: Vec3) -> Vec3 {
     }
 }
 
+/// The viewer-relative coordinates every table uses: radius, view zenith
+/// cosine, sun zenith cosine, cosine of the view azimuth from the sun's,
+/// and the scattering cosine ν = view · sun.
+#[inline]
+fn view_coords(p: Vec3, v: Vec3, s: Vec3) -> (f32, f32, f32, f32, f32) {
+    let r = p.length();
+    let up = p / r;
+    let mu = v.dot(up);
+    let mu_s = s.dot(up);
+    let vh = v - up * mu;
+    let sh = s - up * mu_s;
+    let (lv, ls) = (vh.length(), sh.length());
+    let cos_phi = if lv > 1e-6 && ls > 1e-6 {
+        (vh.dot(sh) / (lv * ls)).clamp(-1.0, 1.0)
+    } else {
+        1.0
+    };
+    (r, mu, mu_s, cos_phi, v.dot(s).clamp(-1.0, 1.0))
+}
+
+/// A constituent's phase function (code as stored in the phases section)
+/// at scattering cosine `nu`, sr⁻¹.
+#[inline]
+fn phase_value(code: u32, g: f32, nu: f32) -> f32 {
+    match code {
+        1 => phase::rayleigh(nu),
+        2 => phase::henyey_greenstein(g, nu),
+        3 => phase::cornette_shanks(g, nu),
+        4 => phase::isotropic(),
+        _ => 0.0,
+    }
+}
+
 impl Sky<'_> {
     /// A finite position on or above the ground (see the crate docs).
     #[inline]
@@ -70,28 +103,10 @@ impl Sky<'_> {
         let Some(p) = self.enter_atmosphere(p, v) else {
             return [0.0; 3];
         };
-        let r = p.length();
-        let up = p / r;
-        let mu = v.dot(up);
-        let mu_s = s.dot(up);
-        let vh = v - up * mu;
-        let sh = s - up * mu_s;
-        let (lv, ls) = (vh.length(), sh.length());
-        let cos_phi = if lv > 1e-6 && ls > 1e-6 {
-            (vh.dot(sh) / (lv * ls)).clamp(-1.0, 1.0)
-        } else {
-            1.0
-        };
-        let nu = v.dot(s).clamp(-1.0, 1.0);
+        let (r, mu, mu_s, cos_phi, nu) = view_coords(p, v, s);
         let mut out = lookup_sky(&self.multiple, mu_s, r, mu, cos_phi);
         for (table, code, g) in self.single.iter().flatten() {
-            let p = match code {
-                1 => phase::rayleigh(nu),
-                2 => phase::henyey_greenstein(*g, nu),
-                3 => phase::cornette_shanks(*g, nu),
-                4 => phase::isotropic(),
-                _ => 0.0,
-            };
+            let p = phase_value(*code, *g, nu);
             let t = lookup_sky(table, mu_s, r, mu, cos_phi);
             for c in 0..3 {
                 out[c] += p * t[c];
@@ -174,19 +189,7 @@ impl Sky<'_> {
         }
         let v = delta / d;
         let s = unit(to_sun, Vec3::Z);
-        let r = c.length();
-        let up = c / r;
-        let mu = v.dot(up);
-        let mu_s = s.dot(up);
-        let vh = v - up * mu;
-        let sh = s - up * mu_s;
-        let (lv, ls) = (vh.length(), sh.length());
-        let cos_phi = if lv > 1e-6 && ls > 1e-6 {
-            (vh.dot(sh) / (lv * ls)).clamp(-1.0, 1.0)
-        } else {
-            1.0
-        };
-        let nu = v.dot(s).clamp(-1.0, 1.0);
+        let (r, mu, mu_s, cos_phi, nu) = view_coords(c, v, s);
         let d = d.min(self.aerial_depth.axes[4].hi as f32);
         let mut per_m = lookup_aerial(
             &self.aerial_multiple,
@@ -198,13 +201,7 @@ impl Sky<'_> {
             d,
         );
         for (table, code, g) in self.aerial_single.iter().flatten() {
-            let p = match code {
-                1 => phase::rayleigh(nu),
-                2 => phase::henyey_greenstein(*g, nu),
-                3 => phase::cornette_shanks(*g, nu),
-                4 => phase::isotropic(),
-                _ => 0.0,
-            };
+            let p = phase_value(*code, *g, nu);
             let v = lookup_aerial(table, self.top_radius_m, mu_s, r, mu, cos_phi, d);
             for ch in 0..3 {
                 per_m[ch] += p * v[ch];

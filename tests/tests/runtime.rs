@@ -116,23 +116,48 @@ fn damaged_structure_gives_typed_errors_with_clear_messages() {
     }
 }
 
+/// End to end for single scattering: a bake with order 1 only holds pure
+/// single scattering for rays that do not meet the ground, so the runtime's
+/// answer there is the tables' interpolation of eq. (1), compared with its
+/// converged quadrature on the probe set's daytime sky rays. The bound is
+/// the small bake's measured median (1.41 %) with a margin of 1.5×; a
+/// wrong mapping, axis or fold gives tens of per cent.
 #[test]
-fn agrees_with_the_bakes_own_evaluation() {
-    let sky = Sky::from_bytes(bytes()).unwrap();
-    let eval = skytables_bake::tables::eval::TableSky::from_bytes(bytes()).unwrap();
+fn single_scattering_through_the_runtime_matches_the_quadrature() {
     let atm = Atmosphere::load("earth").unwrap();
-    let mut worst = 0.0f64;
-    for g in skytables_bake::accuracy::probe_set().iter().step_by(3) {
+    let mut resolution = Resolution::small();
+    resolution.ms.max_order = 1;
+    let settings = BakeSettings {
+        scene: Scene::default(),
+        resolution,
+        channels: Channels::Xyz,
+    };
+    let baked = bake(&atm, &settings, &mut |_| {});
+    let bytes = skytables_bake::skytab::encode(&baked.sections, &baked.description);
+    let mut w = vec![0u32; bytes.len().div_ceil(4)];
+    bytemuck::cast_slice_mut::<u32, u8>(&mut w)[..bytes.len()].copy_from_slice(&bytes);
+    let sky = Sky::from_bytes(&bytemuck::cast_slice::<u32, u8>(&w)[..bytes.len()]).unwrap();
+    let fold = skytables_bake::spectrum::ColourFold::new(&atm.wavelengths);
+    let mut errs = Vec::new();
+    for g in skytables_bake::accuracy::probe_set()
+        .iter()
+        .filter(|g| g.sun_zenith_deg < 85.0 && g.view_zenith_deg < 88.0)
+    {
         let (x, v, s) = g.vectors(&atm);
-        let a = eval.radiance(x, v, s);
-        let b = sky.radiance(x.as_vec3(), v.as_vec3(), s.as_vec3());
-        for c in 0..3 {
-            let scale = a[c].abs().max(1e-6) as f64;
-            worst = worst.max(((a[c] - b[c]) as f64).abs() / scale);
-        }
+        let q = skytables_bake::single::compute_single_scattering(&atm, x, v, s, None);
+        let want = fold.xyz(&q.inscatter)[1];
+        let got = sky.radiance_xyz(x.as_vec3(), v.as_vec3(), s.as_vec3()).y as f64;
+        errs.push((got - want).abs() / want);
     }
-    eprintln!("runtime vs bake evaluation: worst relative difference {worst:.2e}");
-    assert!(worst < 2e-3, "{worst}");
+    errs.sort_by(f64::total_cmp);
+    let median = errs[errs.len() / 2];
+    eprintln!(
+        "single scattering through the runtime, {} sky rays: median {:.3}%, worst {:.2}%",
+        errs.len(),
+        100.0 * median,
+        100.0 * errs[errs.len() - 1]
+    );
+    assert!(median < 0.021, "median {median}");
 }
 
 #[test]
