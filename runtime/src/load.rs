@@ -102,6 +102,19 @@ pub(crate) struct Table5<'a> {
     pub log: bool,
 }
 
+/// The directional transmittance voxels and their directions.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Voxels<'a> {
+    /// [direction][μ_s][r][3].
+    pub data: &'a [f32],
+    /// [μ_s][direction][x, y, z, Ω].
+    pub dirs: &'a [f32],
+    /// (direction count, sun axis, radius axis).
+    pub m: u32,
+    pub sun_axis: Axis,
+    pub radius_axis: Axis,
+}
+
 /// A 2-D table.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Table2<'a> {
@@ -121,6 +134,7 @@ pub struct Sky<'a> {
     pub(crate) aerial_single: [Option<(Table5<'a>, u32, f32)>; MAX_SCATTERERS],
     pub(crate) aerial_multiple: Table5<'a>,
     pub(crate) aerial_depth: Table5<'a>,
+    pub(crate) voxels: Voxels<'a>,
     pub(crate) layout: ChannelLayout,
     pub(crate) planet_radius_m: f32,
     pub(crate) top_radius_m: f32,
@@ -224,6 +238,8 @@ impl<'a> Sky<'a> {
         let mut n_aerial = 0;
         let mut aerial_multiple = None;
         let mut aerial_depth = None;
+        let mut voxels: Option<(&'a [f32], SectionEntry)> = None;
+        let mut voxel_dirs: Option<(&'a [f32], SectionEntry, u32)> = None;
         let mut layout_kind = None;
         for i in 0..header.section_count {
             let e = entry(i).map_err(layout_err)?;
@@ -355,6 +371,34 @@ impl<'a> Sky<'a> {
                         }
                     }
                 }
+                SectionKind::Voxels => {
+                    expect(
+                        e.axis_count == 3
+                            && e.axes[0].mapping == AxisMapping::Index
+                            && e.axes[1].mapping == AxisMapping::SunCosine
+                            && e.axes[2].mapping == AxisMapping::Radius
+                            && e.axes[1].count >= 2
+                            && e.axes[2].count >= 2
+                            && colour
+                            && e.channel_count == 3,
+                        i,
+                        kind,
+                        "expected (direction, sun cosine, radius) × 3 channels",
+                    )?;
+                    voxels = Some((data, e));
+                }
+                SectionKind::VoxelDirections => {
+                    expect(
+                        e.axis_count == 2
+                            && e.axes[0].mapping == AxisMapping::SunCosine
+                            && e.axes[1].mapping == AxisMapping::Index
+                            && e.channel_count == 4,
+                        i,
+                        kind,
+                        "expected (sun cosine, direction) × [x, y, z, solid angle]",
+                    )?;
+                    voxel_dirs = Some((data, e, i));
+                }
                 SectionKind::Sun => {
                     expect(
                         e.channel_count == 3 && data.len() == 3,
@@ -406,6 +450,28 @@ impl<'a> Sky<'a> {
         for s in single.iter_mut().flatten() {
             (s.1, s.2) = fill_phase(s.1);
         }
+        let (vox_data, vox_entry) = voxels.ok_or(LoadError::MissingSection {
+            kind: "directional transmittance voxels",
+        })?;
+        let (dir_data, dir_entry, dir_index) = voxel_dirs.ok_or(LoadError::MissingSection {
+            kind: "voxel directions",
+        })?;
+        if dir_entry.axes[1].count != vox_entry.axes[0].count
+            || dir_entry.axes[0].count != vox_entry.axes[1].count
+        {
+            return Err(LoadError::BadShape {
+                section: dir_index,
+                kind: "voxel directions",
+                reason: "direction and sun counts differ from the voxels'",
+            });
+        }
+        let voxels = Voxels {
+            data: vox_data,
+            dirs: dir_data,
+            m: vox_entry.axes[0].count,
+            sun_axis: vox_entry.axes[1],
+            radius_axis: vox_entry.axes[2],
+        };
         let (planet, top) = (multiple.axes[2].lo, multiple.axes[2].hi);
         if !(planet > 0.0 && top > planet && top < 1e12) {
             return Err(LoadError::BadShape {
@@ -428,6 +494,7 @@ impl<'a> Sky<'a> {
             })?,
             sun: sun.ok_or(LoadError::MissingSection { kind: "sun" })?,
             aerial_single,
+            voxels,
             aerial_multiple: aerial_multiple.ok_or(LoadError::MissingSection {
                 kind: "aerial perspective (multiple scattering)",
             })?,

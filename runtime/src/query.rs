@@ -225,6 +225,101 @@ impl Sky<'_> {
         (inscatter, transmittance)
     }
 
+    /// Sky irradiance (W m⁻² per channel) on a surface at `position` with
+    /// unit normal `normal` (planet-centred), sun along `to_sun`, from the
+    /// directional transmittance voxels: Σ_l G_l Ω_l max(0, n·D_l) over the
+    /// sampling directions (each cell's radiance placed at its direction).
+    /// Includes the light from the ground below the horizon for tilted
+    /// surfaces. Excludes the direct sun (see [`Sky::sun_irradiance`]).
+    ///
+    /// Known limit: with the paper's 8 large cells, placing each cell's
+    /// radiance at its direction is coarse — on horizontal surfaces this
+    /// differs from the line-integrated [`Sky::irradiance_horizontal`] by up
+    /// to 45 % (measured); prefer that call for horizontal surfaces.
+    pub fn sky_irradiance(&self, position: Vec3, normal: Vec3, to_sun: Vec3) -> Vec3 {
+        let p = self.position(position);
+        let s = unit(to_sun, Vec3::Z);
+        let r = p.length();
+        let up = p / r;
+        let n = unit(normal, up);
+        let mu_s = s.dot(up);
+        // The local frame of the voxels: x toward the sun's azimuth.
+        let sh = s - up * mu_s;
+        let e_sun = if sh.length() > 1e-6 {
+            sh.normalize()
+        } else {
+            unit(up.any_orthonormal_vector(), Vec3::X)
+        };
+        let e_y = up.cross(e_sun);
+        let nl = Vec3::new(n.dot(e_sun), n.dot(e_y), n.dot(up));
+        let v = &self.voxels;
+        let (planet, top) = (self.planet_radius_m, self.top_radius_m);
+        let cs = mapping::sun_coord(v.sun_axis.count, planet, top, v.sun_axis.lo as f32, mu_s);
+        let cr = mapping::radius_coord(v.radius_axis.count, planet, v.radius_axis.hi as f32, r);
+        let (ns, nr) = (v.sun_axis.count, v.radius_axis.count);
+        let (is, fs) = AxisCoord::full(cs, ns).split();
+        let (ir, fr) = AxisCoord::full(cr, nr).split();
+        let mut e = Vec3::ZERO;
+        for (di, wi) in [(0u32, 1.0 - fs), (1, fs)] {
+            if wi == 0.0 {
+                continue;
+            }
+            let sun_node = (is + di).min(ns - 1) as usize;
+            for l in 0..v.m as usize {
+                let at = (sun_node * v.m as usize + l) * 4;
+                let Some(d) = v.dirs.get(at..at + 4) else {
+                    continue;
+                };
+                let w = Vec3::new(d[0], d[1], d[2]).dot(nl).max(0.0) * d[3];
+                if !(w > 0.0) {
+                    continue;
+                }
+                for (dj, wj) in [(0u32, 1.0 - fr), (1, fr)] {
+                    let rad_node = (ir + dj).min(nr - 1) as usize;
+                    let g = ((l * ns as usize + sun_node) * nr as usize + rad_node) * 3;
+                    if let Some(c) = v.data.get(g..g + 3) {
+                        e += Vec3::new(c[0], c[1], c[2]) * (w * wi * wj);
+                    }
+                }
+            }
+        }
+        let e = self.channels_to_xyz(e.to_array());
+        if e.is_finite() {
+            e.max(Vec3::ZERO)
+        } else {
+            Vec3::ZERO
+        }
+    }
+
+    /// [`Sky::radiance_xyz`] for many views from one position and sun:
+    /// `out[i]` for `views[i]`; identical to the single calls. Writes
+    /// `min(views.len(), out.len())` results.
+    pub fn radiance_xyz_batch(
+        &self,
+        position: Vec3,
+        views: &[Vec3],
+        to_sun: Vec3,
+        out: &mut [Vec3],
+    ) {
+        for (o, v) in out.iter_mut().zip(views) {
+            *o = self.radiance_xyz(position, *v, to_sun);
+        }
+    }
+
+    /// [`Sky::fog`] for many targets from one camera and sun; identical to
+    /// the single calls.
+    pub fn fog_batch(
+        &self,
+        camera: Vec3,
+        targets: &[Vec3],
+        to_sun: Vec3,
+        out: &mut [(Vec3, Vec3)],
+    ) {
+        for (o, t) in out.iter_mut().zip(targets) {
+            *o = self.fog(camera, *t, to_sun);
+        }
+    }
+
     /// Horizontal irradiance at `position` (W m⁻² per channel): (direct sun,
     /// sky). Read from the irradiance tables.
     pub fn irradiance_horizontal(&self, position: Vec3, to_sun: Vec3) -> (Vec3, Vec3) {
