@@ -359,9 +359,13 @@ fn load(c: &Common) -> Result<Atmosphere, Failure> {
 
 fn emit(line: &str) -> Result<(), Failure> {
     let mut out = std::io::stdout().lock();
-    writeln!(out, "{line}")
-        .and_then(|_| out.flush())
-        .map_err(|e| Failure::Io(format!("cannot write to stdout: {e}")))
+    match writeln!(out, "{line}").and_then(|_| out.flush()) {
+        Ok(()) => Ok(()),
+        // The reader closed the pipe (`sky-bake … | head`): its choice,
+        // not an error; stop quietly.
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => std::process::exit(0),
+        Err(e) => Err(Failure::Io(format!("cannot write to stdout: {e}"))),
+    }
 }
 
 /// Reads a batch CSV: the header names columns; returns rows as maps from
