@@ -429,6 +429,47 @@ fn read_batch(
     Ok(rows)
 }
 
+/// Batch columns of `probe` and `query`.
+const PROBE_COLUMNS: [&str; 4] = [
+    "altitude_m",
+    "sun_zenith_deg",
+    "view_zenith_deg",
+    "azimuth_deg",
+];
+/// Batch columns of `probe-fog` and `query-fog`.
+const FOG_COLUMNS: [&str; 5] = [
+    "camera_altitude_m",
+    "distance_m",
+    "azimuth_deg",
+    "sun_zenith_deg",
+    "target_altitude_m",
+];
+
+/// Overrides a probe geometry with a batch row's columns.
+fn apply_probe_row(g: &mut ProbeGeometry, row: Vec<(String, f64)>) {
+    for (c, v) in row {
+        match c.as_str() {
+            "altitude_m" => g.altitude_m = v,
+            "sun_zenith_deg" => g.sun_zenith_deg = v,
+            "view_zenith_deg" => g.view_zenith_deg = v,
+            _ => g.azimuth_deg = v,
+        }
+    }
+}
+
+/// Overrides a fog geometry with a batch row's columns.
+fn apply_fog_row(g: &mut FogGeometry, row: Vec<(String, f64)>) {
+    for (c, v) in row {
+        match c.as_str() {
+            "camera_altitude_m" => g.camera_altitude_m = v,
+            "distance_m" => g.distance_m = v,
+            "azimuth_deg" => g.azimuth_deg = v,
+            "sun_zenith_deg" => g.sun_zenith_deg = v,
+            _ => g.target_altitude_m = v,
+        }
+    }
+}
+
 fn check_finite(name: &str, v: f64) -> Result<f64, Failure> {
     if v.is_finite() {
         Ok(v)
@@ -449,25 +490,10 @@ fn run_probe(a: ProbeArgs) -> Result<(), Failure> {
     };
     let (m, s) = (method(&a.common), settings(&a.common));
     if let Some(path) = &a.common.batch {
-        let rows = read_batch(
-            path,
-            &[
-                "altitude_m",
-                "sun_zenith_deg",
-                "view_zenith_deg",
-                "azimuth_deg",
-            ],
-        )?;
+        let rows = read_batch(path, &PROBE_COLUMNS)?;
         for row in rows {
             let mut g = base;
-            for (c, v) in row {
-                match c.as_str() {
-                    "altitude_m" => g.altitude_m = v,
-                    "sun_zenith_deg" => g.sun_zenith_deg = v,
-                    "view_zenith_deg" => g.view_zenith_deg = v,
-                    _ => g.azimuth_deg = v,
-                }
-            }
+            apply_probe_row(&mut g, row);
             let r = probe::probe_radiance(&atm, &g, m, s);
             emit(&probe::radiance_json(&atm, &g, m, &r, s).to_string())?;
         }
@@ -493,27 +519,10 @@ fn run_fog(a: FogArgs) -> Result<(), Failure> {
     };
     let (m, s) = (method(&a.common), settings(&a.common));
     if let Some(path) = &a.common.batch {
-        let rows = read_batch(
-            path,
-            &[
-                "camera_altitude_m",
-                "distance_m",
-                "azimuth_deg",
-                "sun_zenith_deg",
-                "target_altitude_m",
-            ],
-        )?;
+        let rows = read_batch(path, &FOG_COLUMNS)?;
         for row in rows {
             let mut g = base;
-            for (c, v) in row {
-                match c.as_str() {
-                    "camera_altitude_m" => g.camera_altitude_m = v,
-                    "distance_m" => g.distance_m = v,
-                    "azimuth_deg" => g.azimuth_deg = v,
-                    "sun_zenith_deg" => g.sun_zenith_deg = v,
-                    _ => g.target_altitude_m = v,
-                }
-            }
+            apply_fog_row(&mut g, row);
             let (r, t) = probe::probe_fog(&atm, &g, m, s);
             emit(&probe::fog_json(&atm, &g, m, &r, &t, s).to_string())?;
         }
@@ -918,15 +927,13 @@ fn stats_median_se(r: &skytables_bake::accuracy::Reference) -> f64 {
 fn read_aligned(path: &std::path::Path) -> Result<(Vec<u32>, usize), Failure> {
     let bytes = std::fs::read(path)
         .map_err(|e| Failure::Input(format!("cannot read {}: {e}", path.display())))?;
-    let mut words = vec![0u32; bytes.len().div_ceil(4)];
-    bytemuck::cast_slice_mut::<u32, u8>(&mut words)[..bytes.len()].copy_from_slice(&bytes);
-    Ok((words, bytes.len()))
+    Ok((skytables_bake::skytab::aligned_words(&bytes), bytes.len()))
 }
 
 fn run_query(a: QueryArgs) -> Result<(), Failure> {
     use skytables_runtime::Sky;
     let (words, len) = read_aligned(&a.tables)?;
-    let aligned: &[u8] = &bytemuck::cast_slice::<u32, u8>(&words)[..len];
+    let aligned = skytables_bake::skytab::aligned_bytes(&words, len);
     let sky = Sky::from_bytes(aligned)
         .map_err(|e| Failure::Input(format!("{}: {e}", a.tables.display())))?;
     let base = ProbeGeometry {
@@ -956,25 +963,10 @@ fn run_query(a: QueryArgs) -> Result<(), Failure> {
         })
     };
     if let Some(path) = &a.batch {
-        let rows = read_batch(
-            path,
-            &[
-                "altitude_m",
-                "sun_zenith_deg",
-                "view_zenith_deg",
-                "azimuth_deg",
-            ],
-        )?;
+        let rows = read_batch(path, &PROBE_COLUMNS)?;
         for row in rows {
             let mut g = base;
-            for (c, v) in row {
-                match c.as_str() {
-                    "altitude_m" => g.altitude_m = v,
-                    "sun_zenith_deg" => g.sun_zenith_deg = v,
-                    "view_zenith_deg" => g.view_zenith_deg = v,
-                    _ => g.azimuth_deg = v,
-                }
-            }
+            apply_probe_row(&mut g, row);
             emit(&answer(&g).to_string())?;
         }
         return Ok(());
@@ -995,7 +987,7 @@ fn run_query(a: QueryArgs) -> Result<(), Failure> {
 fn run_query_fog(a: QueryFogArgs) -> Result<(), Failure> {
     use skytables_runtime::Sky;
     let (words, len) = read_aligned(&a.tables)?;
-    let aligned: &[u8] = &bytemuck::cast_slice::<u32, u8>(&words)[..len];
+    let aligned = skytables_bake::skytab::aligned_bytes(&words, len);
     let sky = Sky::from_bytes(aligned)
         .map_err(|e| Failure::Input(format!("{}: {e}", a.tables.display())))?;
     let atm_radius = sky.planet_radius_m() as f64;
@@ -1031,27 +1023,10 @@ fn run_query_fog(a: QueryFogArgs) -> Result<(), Failure> {
         })
     };
     if let Some(path) = &a.batch {
-        let rows = read_batch(
-            path,
-            &[
-                "camera_altitude_m",
-                "distance_m",
-                "azimuth_deg",
-                "sun_zenith_deg",
-                "target_altitude_m",
-            ],
-        )?;
+        let rows = read_batch(path, &FOG_COLUMNS)?;
         for row in rows {
             let mut g = base;
-            for (c, v) in row {
-                match c.as_str() {
-                    "camera_altitude_m" => g.camera_altitude_m = v,
-                    "distance_m" => g.distance_m = v,
-                    "azimuth_deg" => g.azimuth_deg = v,
-                    "sun_zenith_deg" => g.sun_zenith_deg = v,
-                    _ => g.target_altitude_m = v,
-                }
-            }
+            apply_fog_row(&mut g, row);
             emit(&answer(&g).to_string())?;
         }
         return Ok(());

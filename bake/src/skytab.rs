@@ -149,3 +149,16 @@ pub fn section_f32(bytes: &[u8], e: &SectionEntry) -> Vec<f32> {
         .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
         .collect()
 }
+
+/// A copy of `bytes` in a 4-byte-aligned buffer (the runtime casts f32
+/// sections in place): view it with [`aligned_bytes`].
+pub fn aligned_words(bytes: &[u8]) -> Vec<u32> {
+    let mut words = vec![0u32; bytes.len().div_ceil(4)];
+    bytemuck::cast_slice_mut::<u32, u8>(&mut words)[..bytes.len()].copy_from_slice(bytes);
+    words
+}
+
+/// The first `len` bytes of a buffer made by [`aligned_words`].
+pub fn aligned_bytes(words: &[u32], len: usize) -> &[u8] {
+    &bytemuck::cast_slice::<u32, u8>(words)[..len]
+}

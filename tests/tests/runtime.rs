@@ -4,6 +4,7 @@
 
 use glam::Vec3;
 use skytables_bake::Atmosphere;
+use skytables_bake::skytab;
 use skytables_bake::tables::bake::{BakeSettings, Resolution, Scene, bake};
 use skytables_bake::tables::fold::Channels;
 use skytables_runtime::{LoadError, Sky};
@@ -49,15 +50,13 @@ fn words() -> &'static (Vec<u32>, usize) {
         };
         let baked = bake(&atm, &settings, &mut |_| {});
         let bytes = skytables_bake::skytab::encode(&baked.sections, &baked.description);
-        let mut w = vec![0u32; bytes.len().div_ceil(4)];
-        bytemuck::cast_slice_mut::<u32, u8>(&mut w)[..bytes.len()].copy_from_slice(&bytes);
-        (w, bytes.len())
+        (skytab::aligned_words(&bytes), bytes.len())
     })
 }
 
 fn bytes() -> &'static [u8] {
     let (w, n) = words();
-    &bytemuck::cast_slice::<u32, u8>(w)[..*n]
+    skytab::aligned_bytes(w, *n)
 }
 
 #[test]
@@ -69,15 +68,8 @@ fn opens_and_verifies() {
     let n = damaged.len();
     damaged[n - 10] ^= 0x40;
     // Structure is intact, contents are not: open succeeds, verify names it.
-    let w: Vec<u32> = damaged
-        .chunks(4)
-        .map(|c| {
-            let mut a = [0u8; 4];
-            a[..c.len()].copy_from_slice(c);
-            u32::from_le_bytes(a)
-        })
-        .collect();
-    let b = &bytemuck::cast_slice::<u32, u8>(&w)[..n];
+    let w = skytab::aligned_words(&damaged);
+    let b = skytab::aligned_bytes(&w, n);
     let sky = Sky::from_bytes(b).unwrap();
     assert!(sky.verify().is_err());
 }
@@ -94,15 +86,8 @@ fn damaged_structure_gives_typed_errors_with_clear_messages() {
     assert!(matches!(e, LoadError::Layout { .. }), "{e:?}");
     let mut newer = good.to_vec();
     newer[12] = 2;
-    let w: Vec<u32> = newer
-        .chunks(4)
-        .map(|c| {
-            let mut a = [0u8; 4];
-            a[..c.len()].copy_from_slice(c);
-            u32::from_le_bytes(a)
-        })
-        .collect();
-    let e = Sky::from_bytes(&bytemuck::cast_slice::<u32, u8>(&w)[..newer.len()]).unwrap_err();
+    let w = skytab::aligned_words(&newer);
+    let e = Sky::from_bytes(skytab::aligned_bytes(&w, newer.len())).unwrap_err();
     assert_eq!(
         e.to_string(),
         "format 2.0 is newer than this reader (1.x): rebake or update"
@@ -134,9 +119,8 @@ fn single_scattering_through_the_runtime_matches_the_quadrature() {
     };
     let baked = bake(&atm, &settings, &mut |_| {});
     let bytes = skytables_bake::skytab::encode(&baked.sections, &baked.description);
-    let mut w = vec![0u32; bytes.len().div_ceil(4)];
-    bytemuck::cast_slice_mut::<u32, u8>(&mut w)[..bytes.len()].copy_from_slice(&bytes);
-    let sky = Sky::from_bytes(&bytemuck::cast_slice::<u32, u8>(&w)[..bytes.len()]).unwrap();
+    let w = skytab::aligned_words(&bytes);
+    let sky = Sky::from_bytes(skytab::aligned_bytes(&w, bytes.len())).unwrap();
     let fold = skytables_bake::spectrum::ColourFold::new(&atm.wavelengths);
     let mut errs = Vec::new();
     for g in skytables_bake::accuracy::probe_set()

@@ -147,6 +147,19 @@ pub fn precompute_aerial(
                 .try_normalize()
                 .unwrap_or_else(|| (DVec3::X - up * up.x).normalize());
             let e_y = up.cross(e_sun);
+            // Extinction per metre at the camera, per channel (sunlight-
+            // weighted): the d = 0 value of the optical-depth table.
+            let rho_x = optics::densities_at(atm, x);
+            let local_depth: Vec<f32> = (0..nc)
+                .map(|c| {
+                    let e: f64 = sun_fold[c]
+                        .iter()
+                        .enumerate()
+                        .map(|(w, f)| f * (0..k).map(|q| ext[q][w] * rho_x[q]).sum::<f64>())
+                        .sum();
+                    (e / sun_norm[c].max(1e-300)) as f32
+                })
+                .collect();
             let mut single = vec![vec![0f32; rays_per_slab * per_ray]; scatterers.len()];
             let mut multiple = vec![0f32; rays_per_slab * per_ray];
             let mut depth = vec![0f32; rays_per_slab * per_ray];
@@ -272,15 +285,7 @@ pub fn precompute_aerial(
                                     {
                                         ht[c] as f32
                                     } else {
-                                        let rho = optics::densities_at(atm, x);
-                                        let e: f64 = sun_fold[c]
-                                            .iter()
-                                            .enumerate()
-                                            .map(|(w, f)| {
-                                                f * (0..k).map(|q| ext[q][w] * rho[q]).sum::<f64>()
-                                            })
-                                            .sum();
-                                        (e / sun_norm[c].max(1e-300)) as f32
+                                        local_depth[c]
                                     };
                                 }
                                 continue;
@@ -307,17 +312,7 @@ pub fn precompute_aerial(
                                     sun_fold[c].iter().zip(&tr).map(|(f, t)| f * t).sum::<f64>()
                                         / sun_norm[c].max(1e-300);
                                 let tau_c = -tc.max(1e-300).ln();
-                                let local: f64 = {
-                                    let rho = optics::densities_at(atm, x);
-                                    let e: f64 = sun_fold[c]
-                                        .iter()
-                                        .enumerate()
-                                        .map(|(w, f)| {
-                                            f * (0..k).map(|q| ext[q][w] * rho[q]).sum::<f64>()
-                                        })
-                                        .sum();
-                                    e / sun_norm[c].max(1e-300)
-                                };
+                                let local = local_depth[c] as f64;
                                 depth[at + c] = if t > 0.0 {
                                     (tau_c / t) as f32
                                 } else {

@@ -13,10 +13,8 @@ pub struct TableSky {
 impl TableSky {
     /// Copies and validates the bytes of a file.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, String> {
-        let mut words = vec![0u32; bytes.len().div_ceil(4)];
-        bytemuck::cast_slice_mut::<u32, u8>(&mut words)[..bytes.len()].copy_from_slice(bytes);
         let t = TableSky {
-            words,
+            words: crate::skytab::aligned_words(bytes),
             len: bytes.len(),
         };
         t.sky().map_err(|e| e.to_string())?;
@@ -24,7 +22,7 @@ impl TableSky {
     }
 
     fn sky(&self) -> Result<Sky<'_>, skytables_runtime::LoadError> {
-        Sky::from_bytes(&bytemuck::cast_slice::<u32, u8>(&self.words)[..self.len])
+        Sky::from_bytes(crate::skytab::aligned_bytes(&self.words, self.len))
     }
 
     /// Radiance in the file's channels seen from `viewer` (planet-centred,
