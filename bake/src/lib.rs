@@ -27,6 +27,7 @@ pub mod rng;
 pub mod single;
 pub mod skytab;
 pub mod spectrum;
+pub mod sun;
 pub mod tables;
 
 pub use atmosphere::Atmosphere;

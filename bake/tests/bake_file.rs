@@ -106,7 +106,7 @@ fn main_job_writes_a_file_that_inspect_reads_back() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["format_version"], "1.0");
+    assert_eq!(v["format_version"], "1.1");
     assert_eq!(
         v["sections"].as_array().unwrap().len(),
         parsed.entries.len()
@@ -231,6 +231,7 @@ fn newer_major_version_and_damage_are_refused() {
         "{e}"
     );
     bytes[12] = 2; // major version 2
+    bytes[14] = 0;
     let e = skytab::parse(&bytes).err().expect("newer major refused");
     assert_eq!(
         e.to_string(),

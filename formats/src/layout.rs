@@ -17,7 +17,7 @@ pub const ENDIAN_MARKER: u32 = 0x0102_0304;
 /// Major format version written by this code. A reader refuses newer majors.
 pub const FORMAT_MAJOR: u16 = 1;
 /// Minor format version written by this code. Minor versions only add.
-pub const FORMAT_MINOR: u16 = 0;
+pub const FORMAT_MINOR: u16 = 1;
 /// Size of the fixed header, bytes.
 pub const HEADER_SIZE: usize = 128;
 /// Size of one section directory entry, bytes.
@@ -67,6 +67,11 @@ pub enum SectionKind {
     /// Aerial perspective: in-scatter and transmittance from a camera
     /// altitude over (camera r, distance, view μ, μ_s, cos φ).
     AerialPerspective = 12,
+    /// The sun disk (format 1.1): row 0 the angular radius (rad) in every
+    /// channel, rows 1–6 the top-of-atmosphere disk radiance polynomial
+    /// Σ_k c_k μ^k (W m⁻² sr⁻¹ per channel; μ the cosine on the sun's
+    /// surface, 1 at the disk centre, 0 at the limb).
+    SunDisk = 13,
 }
 
 impl SectionKind {
@@ -86,6 +91,7 @@ impl SectionKind {
             10 => Sun,
             11 => Phases,
             12 => AerialPerspective,
+            13 => SunDisk,
             _ => return None,
         })
     }
@@ -106,6 +112,7 @@ impl SectionKind {
             Sun => "sun",
             Phases => "phase functions",
             AerialPerspective => "aerial perspective",
+            SunDisk => "sun disk",
         }
     }
 }

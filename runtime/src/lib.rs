@@ -18,11 +18,18 @@
 //! the ground; zero, NaN or unnormalised directions are normalised, a zero
 //! direction reads as straight up. Every output is finite.
 //!
-//! Status: sky radiance, transmittance and horizontal irradiance. Aerial
-//! perspective, tilted-surface irradiance from the voxels, the sun disk,
-//! batches, memory mapping and the C ABI are the rest of the runtime issue.
+//! **Calls.** Sky radiance ([`Sky::radiance`] and colour variants, batch),
+//! the sun disk with limb darkening ([`Sky::sun_disk`]), transmittance to
+//! the top or the ground ([`Sky::transmittance`]), sun colour
+//! ([`Sky::sun_irradiance`]), aerial perspective ([`Sky::fog`], batch),
+//! irradiance on horizontal and tilted surfaces. Feature `std`:
+//! [`MappedSky`] (memory-mapped files). Feature `capi`: the C ABI
+//! (`include/skytables.h`).
 #![no_std]
-#![forbid(unsafe_code)]
+// `unsafe` only in the memory mapping (feature `std`), each use with its
+// SAFETY argument; without `std` it is forbidden outright.
+#![cfg_attr(not(feature = "std"), forbid(unsafe_code))]
+#![cfg_attr(feature = "std", deny(unsafe_code))]
 #![deny(missing_docs)]
 
 pub use skytables_formats::{colour, phase};
@@ -31,3 +38,8 @@ mod load;
 mod query;
 
 pub use load::{LoadError, Sky};
+
+#[cfg(feature = "std")]
+mod mapped;
+#[cfg(feature = "std")]
+pub use mapped::{MappedSky, OpenError};

@@ -115,6 +115,15 @@ pub(crate) struct Voxels<'a> {
     pub radius_axis: Axis,
 }
 
+/// The sun disk: its size and radiance profile.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SunDisk {
+    pub cos_radius: f32,
+    pub sin_radius: f32,
+    /// W m⁻² sr⁻¹ per channel: coefficient of μ^k in row k.
+    pub coefficients: [[f32; 3]; 6],
+}
+
 /// A 2-D table.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Table2<'a> {
@@ -131,6 +140,9 @@ pub struct Sky<'a> {
     pub(crate) irradiance_direct: Table2<'a>,
     pub(crate) irradiance_diffuse: Table2<'a>,
     pub(crate) sun: [f32; 3],
+    /// (cos of the angular radius, sin of it, disk radiance polynomial
+    /// coefficients [μ^k][channel]).
+    pub(crate) sun_disk: SunDisk,
     pub(crate) aerial_single: [Option<(Table5<'a>, u32, f32)>; MAX_SCATTERERS],
     pub(crate) aerial_multiple: Table5<'a>,
     pub(crate) aerial_depth: Table5<'a>,
@@ -232,6 +244,7 @@ impl<'a> Sky<'a> {
         let mut direct = None;
         let mut diffuse = None;
         let mut sun = None;
+        let mut sun_disk = None;
         let mut phases: Option<&[f32]> = None;
         let mut aerial_single: [Option<(Table5<'a>, u32, f32)>; MAX_SCATTERERS] =
             [None; MAX_SCATTERERS];
@@ -408,6 +421,33 @@ impl<'a> Sky<'a> {
                     )?;
                     sun = Some([data[0], data[1], data[2]]);
                 }
+                SectionKind::SunDisk => {
+                    expect(
+                        e.channel_count == 3 && data.len() == 21,
+                        i,
+                        kind,
+                        "expected 7 rows (angular radius, 6 coefficients) × 3 channels",
+                    )?;
+                    let radius = data[0];
+                    expect(
+                        radius > 0.0 && radius < 0.2,
+                        i,
+                        kind,
+                        "the angular radius is not in (0, 0.2) rad",
+                    )?;
+                    let mut coefficients = [[0f32; 3]; 6];
+                    for (k, row) in coefficients.iter_mut().enumerate() {
+                        for (c, v) in row.iter_mut().enumerate() {
+                            let x = data[3 + 3 * k + c];
+                            *v = if x.is_finite() { x } else { 0.0 };
+                        }
+                    }
+                    sun_disk = Some(SunDisk {
+                        cos_radius: libm::cosf(radius),
+                        sin_radius: libm::sinf(radius),
+                        coefficients,
+                    });
+                }
                 SectionKind::Phases => {
                     expect(
                         e.channel_count == 2 && e.axis_count == 1,
@@ -493,6 +533,7 @@ impl<'a> Sky<'a> {
                 kind: "diffuse irradiance",
             })?,
             sun: sun.ok_or(LoadError::MissingSection { kind: "sun" })?,
+            sun_disk: sun_disk.ok_or(LoadError::MissingSection { kind: "sun disk" })?,
             aerial_single,
             voxels,
             aerial_multiple: aerial_multiple.ok_or(LoadError::MissingSection {

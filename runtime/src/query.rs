@@ -151,20 +151,106 @@ impl Sky<'_> {
         }
     }
 
-    /// Transmittance (per channel, sunlight-weighted) from `position` along
-    /// `dir` to the top of the atmosphere; 0 if the ray meets the ground.
+    /// Transmittance (per channel, sunlight-weighted) from `position`
+    /// (planet-centred, m) along `dir` to the top of the atmosphere; 0 if
+    /// the ray meets the ground. Viewers in space: from where the ray
+    /// enters the atmosphere (1 if it misses it).
     pub fn transmittance_to_top(&self, position: Vec3, dir: Vec3) -> Vec3 {
-        let p = self.position(position);
         let d = unit(dir, Vec3::Z);
+        let Some(p) = self.enter_atmosphere(self.position(position), d) else {
+            return Vec3::ONE;
+        };
         let r = p.length().min(self.top_radius_m);
         let mu = d.dot(p / p.length());
-        // Below the geometric horizon the ray meets the ground.
-        let rg = self.planet_radius_m;
-        let horizon = -((r - rg) * (r + rg)).max(0.0).sqrt() / r;
-        if mu < horizon {
+        if self.hits_ground(r, mu) {
             return Vec3::ZERO;
         }
         Vec3::from_array(lookup_transmittance(&self.transmittance, r, mu))
+    }
+
+    /// Transmittance (per channel) from `position` along `dir` to where
+    /// the ray ends: the ground if it meets it, else the top of the
+    /// atmosphere. For a ray to the ground, the ratio of the two upward
+    /// rays' transmittances, T(ground → top)/T(position → top) along the
+    /// reversed direction.
+    pub fn transmittance(&self, position: Vec3, dir: Vec3) -> Vec3 {
+        let d = unit(dir, Vec3::Z);
+        let Some(p) = self.enter_atmosphere(self.position(position), d) else {
+            return Vec3::ONE;
+        };
+        let r = p.length().min(self.top_radius_m);
+        let up = p / p.length();
+        let mu = d.dot(up);
+        if !self.hits_ground(r, mu) {
+            return Vec3::from_array(lookup_transmittance(&self.transmittance, r, mu));
+        }
+        // Distance to the ground along d (the near root), then the
+        // ground point's zenith cosine of the reversed ray.
+        let rg = self.planet_radius_m;
+        let b = r * mu;
+        let c = (r - rg) * (r + rg);
+        let disc = (b * b - c).max(0.0);
+        let t = if b < 0.0 { c / (-b + disc.sqrt()) } else { 0.0 };
+        let mu_ground = (-(r * mu + t) / rg).clamp(0.0, 1.0);
+        let from_ground = lookup_transmittance(&self.transmittance, rg, mu_ground);
+        let from_here = lookup_transmittance(&self.transmittance, r, (-mu).clamp(-1.0, 1.0));
+        Vec3::from_array(core::array::from_fn(|k| {
+            let x = from_ground[k] / from_here[k];
+            if x.is_finite() {
+                x.clamp(0.0, 1.0)
+            } else {
+                0.0
+            }
+        }))
+    }
+
+    /// Whether a ray at radius `r` with zenith cosine `mu` meets the ground.
+    #[inline]
+    fn hits_ground(&self, r: f32, mu: f32) -> bool {
+        let rg = self.planet_radius_m;
+        let horizon = -((r - rg) * (r + rg)).max(0.0).sqrt() / r;
+        mu < horizon
+    }
+
+    /// Radiance of the sun disk (W m⁻² sr⁻¹ per channel, the file's
+    /// channels) seen from `position` along `view`, sun along `to_sun`:
+    /// the top-of-atmosphere disk radiance with limb darkening (Neckel
+    /// 2005, baked per channel) times the transmittance along `view`; 0
+    /// outside the disk or when the ground hides it. Add it to
+    /// [`Sky::radiance`] for pixels that see the sun. Integrated over the
+    /// disk it gives [`Sky::sun_irradiance`] (to 1e-4 at the top).
+    pub fn sun_disk(&self, position: Vec3, view: Vec3, to_sun: Vec3) -> [f32; 3] {
+        let v = unit(view, Vec3::Z);
+        let s = unit(to_sun, Vec3::Z);
+        let disk = &self.sun_disk;
+        if !(v.dot(s) >= disk.cos_radius) {
+            return [0.0; 3];
+        }
+        // The point's fractional radius on the disk: sin θ / sin α (θ from
+        // the cross product, accurate for tiny angles).
+        let rho = (v.cross(s).length() / disk.sin_radius).min(1.0);
+        let surface_cos = (1.0 - rho * rho).max(0.0).sqrt();
+        let t = self.transmittance_to_top(position, v);
+        let mut out = [0f32; 3];
+        for c in 0..3 {
+            let mut l = 0.0;
+            for k in (0..6).rev() {
+                l = l * surface_cos + disk.coefficients[k][c];
+            }
+            let x = l.max(0.0) * t[c];
+            out[c] = if x.is_finite() { x } else { 0.0 };
+        }
+        out
+    }
+
+    /// [`Sky::sun_disk`] as CIE XYZ.
+    pub fn sun_disk_xyz(&self, position: Vec3, view: Vec3, to_sun: Vec3) -> Vec3 {
+        self.channels_to_xyz(self.sun_disk(position, view, to_sun))
+    }
+
+    /// The sun's angular radius, rad.
+    pub fn sun_angular_radius_rad(&self) -> f32 {
+        libm::atan2f(self.sun_disk.sin_radius, self.sun_disk.cos_radius)
     }
 
     /// Solar irradiance at `position` on a surface facing the sun (W m⁻²

@@ -86,6 +86,7 @@ fn damaged_structure_gives_typed_errors_with_clear_messages() {
     assert!(matches!(e, LoadError::Layout { .. }), "{e:?}");
     let mut newer = good.to_vec();
     newer[12] = 2;
+    newer[14] = 0;
     let w = skytab::aligned_words(&newer);
     let e = Sky::from_bytes(skytab::aligned_bytes(&w, newer.len())).unwrap_err();
     assert_eq!(
@@ -263,4 +264,148 @@ fn tilted_irradiance_from_the_voxels() {
         100.0 * worst
     );
     assert!(worst < 0.67, "{worst}");
+}
+
+/// Sunlight-weighted Y transmittance along a segment by direct integration.
+fn reference_y_transmittance(atm: &Atmosphere, p: glam::DVec3, d: glam::DVec3, t: f64) -> f64 {
+    let fold = skytables_bake::spectrum::ColourFold::new(&atm.wavelengths);
+    let c = skytables_bake::optics::column_densities(atm, p, d, 0.0, t);
+    let attenuated: Vec<f64> = (0..atm.wavelengths.len())
+        .map(|w| atm.sun_irradiance[w] * (-skytables_bake::optics::optical_depth(atm, &c, w)).exp())
+        .collect();
+    fold.xyz(&attenuated)[1] / fold.xyz(&atm.sun_irradiance)[1]
+}
+
+/// Transmittance along rays to the top and to the ground, against direct
+/// integration of the column densities. Bounds: the small bake's measured
+/// worst (printed) with margin; a wrong root or ratio is off by factors.
+#[test]
+fn transmittance_to_the_top_and_to_the_ground() {
+    let atm = Atmosphere::load("earth").unwrap();
+    let sky = Sky::from_bytes(bytes()).unwrap();
+    let rg = atm.planet_radius_m;
+    let mut worst: f64 = 0.0;
+    for h in [0.0, 1000.0, 10_000.0, 40_000.0] {
+        for zenith_deg in [0.0f64, 30.0, 60.0, 80.0, 88.0, 95.0, 120.0, 180.0] {
+            let p = glam::DVec3::new(0.0, 0.0, rg + h);
+            let z = zenith_deg.to_radians();
+            let d = glam::DVec3::new(z.sin(), 0.0, z.cos());
+            let (r, mu) = (rg + h, z.cos());
+            let ground = skytables_bake::geometry::ray_hits_sphere(r, mu, rg);
+            let t = if ground {
+                skytables_bake::geometry::distance_to_sphere_entry(r, mu, rg).unwrap()
+            } else {
+                skytables_bake::geometry::distance_to_sphere_exit(r, mu, atm.top_radius_m)
+            };
+            let want = reference_y_transmittance(&atm, p, d, t);
+            let got = sky.transmittance(p.as_vec3(), d.as_vec3()).y as f64;
+            let to_top = sky.transmittance_to_top(p.as_vec3(), d.as_vec3()).y as f64;
+            if ground {
+                assert_eq!(to_top, 0.0);
+            } else {
+                assert_eq!(to_top, got);
+            }
+            if want > 1e-3 {
+                let e = (got - want).abs() / want;
+                worst = worst.max(e);
+                assert!(e < 0.01, "h {h} zenith {zenith_deg}: {got} vs {want}");
+            }
+        }
+    }
+    eprintln!(
+        "transmittance to top or ground: worst {:.3} %",
+        100.0 * worst
+    );
+    // From space, a ray that misses the atmosphere is not attenuated.
+    let space = Vec3::new(0.0, 0.0, 2.0 * rg as f32);
+    assert_eq!(sky.transmittance(space, Vec3::X), Vec3::ONE);
+}
+
+/// The sun disk: radiance integrated over the disk gives back the sun's
+/// irradiance (at the top exactly, at the ground its attenuated value),
+/// limb darkening darkens the edge, more in the blue (Z) than the red (X).
+#[test]
+fn sun_disk_integrates_to_the_sun_irradiance() {
+    let sky = Sky::from_bytes(bytes()).unwrap();
+    let rg = sky.planet_radius_m();
+    let alpha = sky.sun_angular_radius_rad();
+    assert!((alpha - 0.2666f32.to_radians()).abs() < 1e-7);
+    let to_sun = Vec3::new(0.5f32.sin(), 0.0, 0.5f32.cos());
+    for (position, what) in [
+        (Vec3::new(0.0, 0.0, 3.0 * rg), "space"),
+        (Vec3::new(0.0, 0.0, rg), "ground"),
+    ] {
+        // Integrate over the disk in polar coordinates about the sun.
+        let (e1, e2) = {
+            let a = to_sun.any_orthonormal_vector();
+            (a, to_sun.cross(a))
+        };
+        let (n_r, n_phi) = (400, 32);
+        let mut e = Vec3::ZERO;
+        for i in 0..n_r {
+            let theta = (i as f64 + 0.5) / n_r as f64 * alpha as f64;
+            let d_theta = alpha as f64 / n_r as f64;
+            for j in 0..n_phi {
+                let phi = (j as f64 + 0.5) / n_phi as f64 * std::f64::consts::TAU;
+                let v = (to_sun.as_dvec3() * theta.cos()
+                    + (e1.as_dvec3() * phi.cos() + e2.as_dvec3() * phi.sin()) * theta.sin())
+                .as_vec3();
+                let l = Vec3::from_array(sky.sun_disk(position, v, to_sun));
+                let w = theta.sin() * theta.cos() * d_theta * std::f64::consts::TAU / n_phi as f64;
+                e += l * w as f32;
+            }
+        }
+        let want = sky.sun_irradiance(position, to_sun);
+        for c in 0..3 {
+            let rel = (e[c] - want[c]).abs() / want[c];
+            eprintln!(
+                "sun disk from {what}, channel {c}: ∫L dΩ / E = {:.5}",
+                e[c] / want[c]
+            );
+            assert!(rel < 2e-4, "{what} channel {c}: {} vs {}", e[c], want[c]);
+        }
+    }
+    let space = Vec3::new(0.0, 0.0, 3.0 * rg);
+    let centre = sky.sun_disk(space, to_sun, to_sun);
+    let tilt = glam::Quat::from_rotation_y(0.97 * alpha);
+    let edge = sky.sun_disk(space, tilt * to_sun, to_sun);
+    let outside = sky.sun_disk(
+        space,
+        glam::Quat::from_rotation_y(1.01 * alpha) * to_sun,
+        to_sun,
+    );
+    assert_eq!(outside, [0.0; 3]);
+    assert!(
+        edge[2] / centre[2] < edge[0] / centre[0],
+        "{edge:?} {centre:?}"
+    );
+    assert!(edge[1] < 0.7 * centre[1]);
+    // The ground hides a sun below the horizon.
+    let below = Vec3::new(1.0, 0.0, -0.1).normalize();
+    assert_eq!(
+        sky.sun_disk(Vec3::new(0.0, 0.0, rg), below, below),
+        [0.0; 3]
+    );
+}
+
+/// Mapping a baked file gives the same answers as reading its bytes.
+#[test]
+fn mapped_file_answers_like_the_bytes() {
+    let dir = std::env::temp_dir().join(format!("skytables-mapped-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("small.skytab");
+    std::fs::write(&path, bytes()).unwrap();
+    let mapped = skytables_runtime::MappedSky::open(&path).expect("maps");
+    assert_eq!(mapped.verify(), Ok(()));
+    assert_eq!(mapped.len(), bytes().len());
+    let sky = Sky::from_bytes(bytes()).unwrap();
+    let p = Vec3::new(0.0, 0.0, sky.planet_radius_m() + 500.0);
+    let (v, s) = (Vec3::new(0.3, 0.2, 0.5), Vec3::new(0.0, 0.6, 0.8));
+    assert_eq!(mapped.sky().radiance(p, v, s), sky.radiance(p, v, s));
+    let missing = skytables_runtime::MappedSky::open(dir.join("absent.skytab"));
+    assert!(matches!(missing, Err(skytables_runtime::OpenError::Io(_))));
+    std::fs::write(&path, b"not a table").unwrap();
+    let e = skytables_runtime::MappedSky::open(&path).err().unwrap();
+    assert!(e.to_string().contains("header"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -400,6 +400,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         bytes: Vec::new(),
         name: "sun".into(),
     });
+    sections.push(sun_disk_section(atm, &fold, layout, nc));
     let mut phases = Vec::new();
     for s in &atm.species {
         let (code, g) = phase_code(&s.phase);
@@ -569,5 +570,38 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         stage_seconds: stages,
         order_shares,
         description,
+    }
+}
+
+/// The sun disk section: the angular radius, then the disk radiance
+/// polynomial per channel (Neckel 2005 limb darkening, folded exactly:
+/// each wavelength's centre radiance E_λ/(Ω·mean_λ) times its coefficients).
+fn sun_disk_section(atm: &Atmosphere, fold: &Fold, layout: ChannelLayout, nc: u32) -> SectionData {
+    let alpha = atm.sun_angular_radius_rad;
+    let nw = atm.wavelengths.len();
+    let mut per_power = vec![vec![0f64; nw]; 6];
+    for w in 0..nw {
+        let a = crate::sun::limb_darkening_coefficients(atm.wavelengths.centers_nm[w]);
+        let centre = atm.sun_irradiance[w] * crate::sun::centre_radiance_per_irradiance(&a, alpha);
+        for k in 0..6 {
+            per_power[k][w] = centre * a[k];
+        }
+    }
+    let mut values = vec![alpha as f32; nc as usize];
+    for spectrum in &per_power {
+        let mut out = vec![0f32; nc as usize];
+        Fold::apply(&fold.matrix, spectrum, &mut out);
+        values.extend_from_slice(&out);
+    }
+    SectionData {
+        kind: SectionKind::SunDisk,
+        layout,
+        channels: nc,
+        tag: 0,
+        log: false,
+        axes: vec![index_axis(7)],
+        values,
+        bytes: Vec::new(),
+        name: "sun_disk".into(),
     }
 }
