@@ -43,3 +43,7 @@ pub use load::{LoadError, Sky};
 mod mapped;
 #[cfg(feature = "std")]
 pub use mapped::{MappedSky, OpenError};
+
+#[cfg(feature = "capi")]
+#[allow(unsafe_code)] // FFI: raw pointers from C, each use with its SAFETY argument.
+pub mod capi;

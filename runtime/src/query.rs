@@ -259,6 +259,30 @@ impl Sky<'_> {
         Vec3::from_array(self.sun) * self.transmittance_to_top(position, to_sun)
     }
 
+    /// [`Sky::sun_irradiance`] as CIE XYZ.
+    pub fn sun_irradiance_xyz(&self, position: Vec3, to_sun: Vec3) -> Vec3 {
+        self.channels_to_xyz(self.sun_irradiance(position, to_sun).to_array())
+    }
+
+    /// Irradiance (CIE XYZ, W m⁻²) on a surface at `position` with unit
+    /// `normal` (planet-centred), sun along `to_sun`: (sky, from the
+    /// voxels as [`Sky::sky_irradiance`]; direct sun, the sun's irradiance
+    /// times max(0, normal · to_sun)).
+    pub fn irradiance(&self, position: Vec3, normal: Vec3, to_sun: Vec3) -> (Vec3, Vec3) {
+        let s = unit(to_sun, Vec3::Z);
+        let p = self.position(position);
+        let n = unit(normal, p / p.length());
+        let direct = self.sun_irradiance_xyz(p, s) * n.dot(s).max(0.0);
+        (self.sky_irradiance(p, n, s), direct)
+    }
+
+    /// [`Sky::fog`] with the in-scattered radiance as CIE XYZ (the
+    /// transmittance stays per channel).
+    pub fn fog_xyz(&self, camera: Vec3, target: Vec3, to_sun: Vec3) -> (Vec3, Vec3) {
+        let (i, t) = self.fog(camera, target, to_sun);
+        (self.channels_to_xyz(i.to_array()), t)
+    }
+
     /// Aerial perspective between a camera and a terrain point (both
     /// planet-centred, m), sun along `to_sun`: (in-scattered radiance
     /// W m⁻² sr⁻¹ per channel added in front of the point, transmittance

@@ -2,6 +2,8 @@
 //! evaluation, refuses damaged files with typed errors, answers hostile
 //! inputs with finite values, and never allocates in a query.
 
+mod common;
+
 use glam::Vec3;
 use skytables_bake::Atmosphere;
 use skytables_bake::skytab;
@@ -10,7 +12,6 @@ use skytables_bake::tables::fold::Channels;
 use skytables_runtime::{LoadError, Sky};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::sync::OnceLock;
 
 struct Counting;
 
@@ -38,25 +39,8 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// The small bake's bytes in a 4-byte-aligned buffer (u32 words).
-fn words() -> &'static (Vec<u32>, usize) {
-    static W: OnceLock<(Vec<u32>, usize)> = OnceLock::new();
-    W.get_or_init(|| {
-        let atm = Atmosphere::load("earth").unwrap();
-        let settings = BakeSettings {
-            scene: Scene::default(),
-            resolution: Resolution::small(),
-            channels: Channels::Xyz,
-        };
-        let baked = bake(&atm, &settings, &mut |_| {});
-        let bytes = skytables_bake::skytab::encode(&baked.sections, &baked.description);
-        (skytab::aligned_words(&bytes), bytes.len())
-    })
-}
-
 fn bytes() -> &'static [u8] {
-    let (w, n) = words();
-    skytab::aligned_bytes(w, *n)
+    common::small_bake()
 }
 
 #[test]

@@ -1,0 +1,98 @@
+/* skytables C ABI: sky, sun, fog and skylight from baked *.skytab tables.
+ *
+ * Build the library with the `capi` feature:
+ *   cargo rustc -p skytables-runtime --release --features capi --crate-type staticlib
+ * (or --crate-type cdylib) and link target/release/libskytables_runtime.a
+ * together with -lpthread -ldl -lm.
+ *
+ * Frames and units: positions are planet-centred, metres; directions are
+ * 3-vectors (normalised by the library) pointing away from the viewer
+ * (views) or toward the sun (to_sun). Arrays are float[3]. Radiance is CIE
+ * XYZ (or linear sRGB where named) in W m^-2 sr^-1; irradiance W m^-2;
+ * luminance cd m^-2. A planet-centred position at altitude h straight
+ * above the origin is {0, 0, skytables_planet_radius_m(t) + h}.
+ *
+ * Errors: open calls return NULL and calls returning int return -1 on a
+ * bad argument (a NULL pointer); skytables_last_error() then tells why.
+ * After a successful open no query can fail on finite or non-finite
+ * inputs: NaN, infinite, zero or below-ground inputs give finite, clamped
+ * answers. Handles may be shared between threads for queries; the last
+ * error is per thread.
+ */
+#ifndef SKYTABLES_H
+#define SKYTABLES_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* An opened table file. */
+typedef struct SkyTables SkyTables;
+
+/* Memory-maps and validates a file; NULL on failure. */
+SkyTables *skytables_open(const char *path);
+/* Validates tables in memory (copied; free yours afterwards); NULL on failure. */
+SkyTables *skytables_open_memory(const uint8_t *bytes, size_t len);
+/* Closes a handle; NULL is ignored. */
+void skytables_close(SkyTables *tables);
+/* The last error on this thread as text ("" if none). */
+const char *skytables_last_error(void);
+/* Checks every section's checksum: 0 if intact, -1 otherwise. */
+int skytables_verify(const SkyTables *tables);
+
+/* Planet (ground) and top-of-atmosphere radii, m (0 for NULL). */
+float skytables_planet_radius_m(const SkyTables *tables);
+float skytables_top_radius_m(const SkyTables *tables);
+
+/* Sky radiance from `position` along `view`, sun along `to_sun`; views
+ * that meet the ground see the lit Lambertian ground. Not the sun disk. */
+int skytables_radiance_xyz(const SkyTables *tables, const float position[3],
+                           const float view[3], const float to_sun[3],
+                           float out_xyz[3]);
+int skytables_radiance_srgb(const SkyTables *tables, const float position[3],
+                            const float view[3], const float to_sun[3],
+                            float out_rgb[3]);
+/* `count` views (3*count floats) from one position: out_xyz 3*count floats.
+ * Identical to the single calls. */
+int skytables_radiance_xyz_batch(const SkyTables *tables,
+                                 const float position[3], const float *views,
+                                 size_t count, const float to_sun[3],
+                                 float *out_xyz);
+
+/* The sun disk with limb darkening, attenuated along `view` (0 outside it). */
+int skytables_sun_disk_xyz(const SkyTables *tables, const float position[3],
+                           const float view[3], const float to_sun[3],
+                           float out_xyz[3]);
+/* Solar irradiance on a surface facing the sun at `position` (sun colour). */
+int skytables_sun_irradiance(const SkyTables *tables, const float position[3],
+                             const float to_sun[3], float out_xyz[3]);
+/* Transmittance along `dir` to the ground or the top of the atmosphere. */
+int skytables_transmittance(const SkyTables *tables, const float position[3],
+                            const float dir[3], float out[3]);
+
+/* Aerial perspective between a camera and a target point: the light
+ * scattered in between (XYZ) and the transmittance that multiplies the
+ * target's own radiance. */
+int skytables_fog(const SkyTables *tables, const float camera[3],
+                  const float target[3], const float to_sun[3],
+                  float out_inscatter_xyz[3], float out_transmittance[3]);
+/* `count` targets (3*count floats); outputs 3*count floats each. */
+int skytables_fog_batch(const SkyTables *tables, const float camera[3],
+                        const float *targets, size_t count,
+                        const float to_sun[3], float *out_inscatter_xyz,
+                        float *out_transmittance);
+
+/* Irradiance on a surface with unit `normal`: from the sky (the directional
+ * transmittance voxels) and from the sun (direct, cosine-weighted). */
+int skytables_irradiance(const SkyTables *tables, const float position[3],
+                         const float normal[3], const float to_sun[3],
+                         float out_sky_xyz[3], float out_sun_xyz[3]);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* SKYTABLES_H */

@@ -1,0 +1,498 @@
+//! The C ABI (feature `capi`): `include/skytables.h` declares these.
+//!
+//! Every function checks its pointers (null gives an error return, never a
+//! crash) and never unwinds; arrays are `float[3]` (x, y, z or the
+//! channels). Frames and units as in the Rust API: planet-centred metres,
+//! directions away from the viewer or toward the sun, W m⁻² sr⁻¹ per
+//! channel (CIE XYZ), W m⁻², cd m⁻².
+
+extern crate std;
+
+use crate::load::Sky;
+use crate::mapped::{MappedSky, OpenError};
+use core::ffi::{CStr, c_char, c_int};
+use glam::Vec3;
+use std::boxed::Box;
+use std::cell::RefCell;
+use std::ffi::CString;
+use std::vec::Vec;
+
+/// Where an opened handle's bytes live.
+enum Backing {
+    Mapped(MappedSky),
+    /// A copy of caller memory, 4-byte aligned, and the byte length.
+    Owned {
+        sky: Sky<'static>,
+        _words: Vec<u32>,
+    },
+}
+
+/// An opened table file (opaque to C).
+pub struct SkyTables {
+    backing: Backing,
+}
+
+impl SkyTables {
+    fn sky(&self) -> Sky<'_> {
+        match &self.backing {
+            Backing::Mapped(m) => m.sky(),
+            Backing::Owned { sky, .. } => *sky,
+        }
+    }
+}
+
+std::thread_local! {
+    static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
+}
+
+fn set_error(message: &str) {
+    let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
+    LAST_ERROR.with(|e| *e.borrow_mut() = text);
+}
+
+/// Status codes.
+const OK: c_int = 0;
+const BAD_ARGUMENT: c_int = -1;
+
+/// The text of the last error on this thread ("" if none). Valid until
+/// the next failing call on this thread.
+#[unsafe(no_mangle)]
+pub extern "C" fn skytables_last_error() -> *const c_char {
+    LAST_ERROR.with(|e| e.borrow().as_ptr())
+}
+
+/// Opens (memory-maps) a table file; NULL on failure (see
+/// `skytables_last_error`).
+///
+/// # Safety
+/// `path` is NULL or a NUL-terminated string.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_open(path: *const c_char) -> *mut SkyTables {
+    if path.is_null() {
+        set_error("skytables_open: path is NULL");
+        return core::ptr::null_mut();
+    }
+    // SAFETY: non-null and NUL-terminated by the caller's contract.
+    let path = unsafe { CStr::from_ptr(path) };
+    let Ok(path) = path.to_str() else {
+        set_error("skytables_open: path is not UTF-8");
+        return core::ptr::null_mut();
+    };
+    match MappedSky::open(path) {
+        Ok(m) => Box::into_raw(Box::new(SkyTables {
+            backing: Backing::Mapped(m),
+        })),
+        Err(e) => {
+            let what = match &e {
+                OpenError::Io(_) => "cannot open",
+                _ => "cannot read",
+            };
+            set_error(&std::format!("{what} {path}: {e}"));
+            core::ptr::null_mut()
+        }
+    }
+}
+
+/// Opens tables from memory (the bytes are copied; the caller may free
+/// them afterwards); NULL on failure.
+///
+/// # Safety
+/// `bytes` is NULL or points to `len` readable bytes.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_open_memory(bytes: *const u8, len: usize) -> *mut SkyTables {
+    if bytes.is_null() {
+        set_error("skytables_open_memory: bytes is NULL");
+        return core::ptr::null_mut();
+    }
+    // SAFETY: the caller guarantees `len` readable bytes at `bytes`.
+    let src = unsafe { core::slice::from_raw_parts(bytes, len) };
+    let mut words = std::vec![0u32; len.div_ceil(4)];
+    bytemuck::cast_slice_mut::<u32, u8>(&mut words)[..len].copy_from_slice(src);
+    // SAFETY: the words' heap buffer never moves or changes while the
+    // handle lives (the Vec is never touched again), and `sky` is only
+    // handed out borrowed from the handle, so the 'static never escapes.
+    let view: &'static [u8] = unsafe { core::slice::from_raw_parts(words.as_ptr().cast(), len) };
+    match Sky::from_bytes(view) {
+        Ok(sky) => Box::into_raw(Box::new(SkyTables {
+            backing: Backing::Owned { sky, _words: words },
+        })),
+        Err(e) => {
+            set_error(&std::format!("cannot read the tables in memory: {e}"));
+            core::ptr::null_mut()
+        }
+    }
+}
+
+/// Closes a handle (NULL is ignored).
+///
+/// # Safety
+/// `tables` is NULL or a handle from `skytables_open*` not yet closed.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_close(tables: *mut SkyTables) {
+    if !tables.is_null() {
+        // SAFETY: created by Box::into_raw in an open call, closed once.
+        drop(unsafe { Box::from_raw(tables) });
+    }
+}
+
+/// Checks every section's checksum: 0 if all match, else -1 (the section
+/// is named by `skytables_last_error`).
+///
+/// # Safety
+/// `tables` is NULL or an open handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_verify(tables: *const SkyTables) -> c_int {
+    // SAFETY: per the contract.
+    let Some(t) = (unsafe { tables.as_ref() }) else {
+        set_error("skytables_verify: tables is NULL");
+        return BAD_ARGUMENT;
+    };
+    match t.sky().verify() {
+        Ok(()) => OK,
+        Err(i) => {
+            set_error(&std::format!("section {i}: checksum mismatch"));
+            BAD_ARGUMENT
+        }
+    }
+}
+
+/// Reads a `float[3]` argument.
+///
+/// # Safety
+/// `p` is NULL or points to 3 floats.
+unsafe fn read3(p: *const f32) -> Option<Vec3> {
+    if p.is_null() {
+        return None;
+    }
+    // SAFETY: 3 readable floats per the contract; read unaligned-safe.
+    let a = unsafe { core::ptr::read_unaligned(p.cast::<[f32; 3]>()) };
+    Some(Vec3::from_array(a))
+}
+
+/// Writes a `float[3]` result.
+///
+/// # Safety
+/// `p` is non-null and points to 3 writable floats.
+unsafe fn write3(p: *mut f32, v: Vec3) {
+    // SAFETY: per the contract.
+    unsafe { core::ptr::write_unaligned(p.cast::<[f32; 3]>(), v.to_array()) }
+}
+
+/// Common argument handling: the handle and three input vectors, one
+/// output; runs `f` and writes its result.
+///
+/// # Safety
+/// Pointers are NULL or valid as the header documents.
+unsafe fn call3(
+    name: &str,
+    tables: *const SkyTables,
+    inputs: [*const f32; 3],
+    out: *mut f32,
+    f: impl FnOnce(Sky<'_>, Vec3, Vec3, Vec3) -> Vec3,
+) -> c_int {
+    // SAFETY: per the contract.
+    let t = unsafe { tables.as_ref() };
+    let (Some(t), false) = (t, out.is_null()) else {
+        set_error(&std::format!("{name}: tables or out is NULL"));
+        return BAD_ARGUMENT;
+    };
+    // SAFETY: per the contract.
+    let v = unsafe { [read3(inputs[0]), read3(inputs[1]), read3(inputs[2])] };
+    let [Some(a), Some(b), Some(c)] = v else {
+        set_error(&std::format!("{name}: an input vector is NULL"));
+        return BAD_ARGUMENT;
+    };
+    // SAFETY: checked non-null above; 3 floats per the contract.
+    unsafe { write3(out, f(t.sky(), a, b, c)) };
+    OK
+}
+
+/// Sky radiance (CIE XYZ, W m⁻² sr⁻¹) from `position` along `view`, sun
+/// along `to_sun`. Returns 0, or -1 for a NULL argument.
+///
+/// # Safety
+/// `tables` NULL or open; vectors NULL or 3 floats each.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_radiance_xyz(
+    tables: *const SkyTables,
+    position: *const f32,
+    view: *const f32,
+    to_sun: *const f32,
+    out_xyz: *mut f32,
+) -> c_int {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call3(
+            "skytables_radiance_xyz",
+            tables,
+            [position, view, to_sun],
+            out_xyz,
+            |s, p, v, l| s.radiance_xyz(p, v, l),
+        )
+    }
+}
+
+/// As `skytables_radiance_xyz`, in linear sRGB.
+///
+/// # Safety
+/// As `skytables_radiance_xyz`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_radiance_srgb(
+    tables: *const SkyTables,
+    position: *const f32,
+    view: *const f32,
+    to_sun: *const f32,
+    out_rgb: *mut f32,
+) -> c_int {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call3(
+            "skytables_radiance_srgb",
+            tables,
+            [position, view, to_sun],
+            out_rgb,
+            |s, p, v, l| s.radiance_srgb(p, v, l),
+        )
+    }
+}
+
+/// Radiance of the sun disk (XYZ, W m⁻² sr⁻¹; 0 outside the disk).
+///
+/// # Safety
+/// As `skytables_radiance_xyz`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_sun_disk_xyz(
+    tables: *const SkyTables,
+    position: *const f32,
+    view: *const f32,
+    to_sun: *const f32,
+    out_xyz: *mut f32,
+) -> c_int {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call3(
+            "skytables_sun_disk_xyz",
+            tables,
+            [position, view, to_sun],
+            out_xyz,
+            |s, p, v, l| s.sun_disk_xyz(p, v, l),
+        )
+    }
+}
+
+/// Solar irradiance at `position` on a surface facing the sun (XYZ,
+/// W m⁻²): the sun's colour there.
+///
+/// # Safety
+/// As `skytables_radiance_xyz`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_sun_irradiance(
+    tables: *const SkyTables,
+    position: *const f32,
+    to_sun: *const f32,
+    out_xyz: *mut f32,
+) -> c_int {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call3(
+            "skytables_sun_irradiance",
+            tables,
+            [position, to_sun, to_sun],
+            out_xyz,
+            |s, p, l, _| s.sun_irradiance_xyz(p, l),
+        )
+    }
+}
+
+/// Transmittance from `position` along `dir` to the ground or the top.
+///
+/// # Safety
+/// As `skytables_radiance_xyz`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_transmittance(
+    tables: *const SkyTables,
+    position: *const f32,
+    dir: *const f32,
+    out: *mut f32,
+) -> c_int {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call3(
+            "skytables_transmittance",
+            tables,
+            [position, dir, dir],
+            out,
+            |s, p, d, _| s.transmittance(p, d),
+        )
+    }
+}
+
+/// Aerial perspective between `camera` and `target`: in-scattered
+/// radiance (XYZ, W m⁻² sr⁻¹) and transmittance.
+///
+/// # Safety
+/// As `skytables_radiance_xyz`; both outputs 3 floats.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_fog(
+    tables: *const SkyTables,
+    camera: *const f32,
+    target: *const f32,
+    to_sun: *const f32,
+    out_inscatter_xyz: *mut f32,
+    out_transmittance: *mut f32,
+) -> c_int {
+    if out_transmittance.is_null() {
+        set_error("skytables_fog: out_transmittance is NULL");
+        return BAD_ARGUMENT;
+    }
+    let mut t = Vec3::ZERO;
+    // SAFETY: forwarded contract; out_transmittance checked above.
+    unsafe {
+        let status = call3(
+            "skytables_fog",
+            tables,
+            [camera, target, to_sun],
+            out_inscatter_xyz,
+            |s, c, p, l| {
+                let (i, tr) = s.fog_xyz(c, p, l);
+                t = tr;
+                i
+            },
+        );
+        if status == OK {
+            write3(out_transmittance, t);
+        }
+        status
+    }
+}
+
+/// Irradiance on a surface at `position` with unit `normal`: from the sky
+/// (the voxels) and from the sun (direct, cosine-weighted), XYZ W m⁻².
+///
+/// # Safety
+/// As `skytables_radiance_xyz`; both outputs 3 floats.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_irradiance(
+    tables: *const SkyTables,
+    position: *const f32,
+    normal: *const f32,
+    to_sun: *const f32,
+    out_sky_xyz: *mut f32,
+    out_sun_xyz: *mut f32,
+) -> c_int {
+    if out_sun_xyz.is_null() {
+        set_error("skytables_irradiance: out_sun_xyz is NULL");
+        return BAD_ARGUMENT;
+    }
+    let mut sun = Vec3::ZERO;
+    // SAFETY: forwarded contract; out_sun_xyz checked above.
+    unsafe {
+        let status = call3(
+            "skytables_irradiance",
+            tables,
+            [position, normal, to_sun],
+            out_sky_xyz,
+            |s, p, n, l| {
+                let (sky, direct) = s.irradiance(p, n, l);
+                sun = direct;
+                sky
+            },
+        );
+        if status == OK {
+            write3(out_sun_xyz, sun);
+        }
+        status
+    }
+}
+
+/// Sky radiance for `count` views (`views`: 3·count floats) from one
+/// position and sun into `out_xyz` (3·count floats); identical to the
+/// single calls.
+///
+/// # Safety
+/// `views` and `out_xyz` NULL or 3·count floats; others as above.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_radiance_xyz_batch(
+    tables: *const SkyTables,
+    position: *const f32,
+    views: *const f32,
+    count: usize,
+    to_sun: *const f32,
+    out_xyz: *mut f32,
+) -> c_int {
+    // SAFETY: per the contract.
+    let t = unsafe { tables.as_ref() };
+    // SAFETY: per the contract.
+    let (p, s) = unsafe { (read3(position), read3(to_sun)) };
+    let (Some(t), Some(p), Some(s), false, false) = (t, p, s, views.is_null(), out_xyz.is_null())
+    else {
+        set_error("skytables_radiance_xyz_batch: a pointer is NULL");
+        return BAD_ARGUMENT;
+    };
+    let sky = t.sky();
+    for i in 0..count {
+        // SAFETY: i < count, 3 floats per element per the contract.
+        unsafe {
+            let v = read3(views.add(3 * i)).unwrap_or(Vec3::Z);
+            write3(out_xyz.add(3 * i), sky.radiance_xyz(p, v, s));
+        }
+    }
+    OK
+}
+
+/// Aerial perspective for `count` targets (3·count floats) from one camera
+/// and sun; outputs 3·count floats each; identical to the single calls.
+///
+/// # Safety
+/// As `skytables_radiance_xyz_batch`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_fog_batch(
+    tables: *const SkyTables,
+    camera: *const f32,
+    targets: *const f32,
+    count: usize,
+    to_sun: *const f32,
+    out_inscatter_xyz: *mut f32,
+    out_transmittance: *mut f32,
+) -> c_int {
+    // SAFETY: per the contract.
+    let t = unsafe { tables.as_ref() };
+    // SAFETY: per the contract.
+    let (c, s) = unsafe { (read3(camera), read3(to_sun)) };
+    let nulls = targets.is_null() || out_inscatter_xyz.is_null() || out_transmittance.is_null();
+    let (Some(t), Some(c), Some(s), false) = (t, c, s, nulls) else {
+        set_error("skytables_fog_batch: a pointer is NULL");
+        return BAD_ARGUMENT;
+    };
+    let sky = t.sky();
+    for i in 0..count {
+        // SAFETY: i < count, 3 floats per element per the contract.
+        unsafe {
+            let p = read3(targets.add(3 * i)).unwrap_or(c);
+            let (a, b) = sky.fog_xyz(c, p, s);
+            write3(out_inscatter_xyz.add(3 * i), a);
+            write3(out_transmittance.add(3 * i), b);
+        }
+    }
+    OK
+}
+
+/// Planet radius and top-of-atmosphere radius, m (0 for a NULL handle).
+///
+/// # Safety
+/// `tables` NULL or open.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_planet_radius_m(tables: *const SkyTables) -> f32 {
+    // SAFETY: per the contract.
+    unsafe { tables.as_ref() }.map_or(0.0, |t| t.sky().planet_radius_m())
+}
+
+/// Top-of-atmosphere radius, m (0 for a NULL handle).
+///
+/// # Safety
+/// `tables` NULL or open.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_top_radius_m(tables: *const SkyTables) -> f32 {
+    // SAFETY: per the contract.
+    unsafe { tables.as_ref() }.map_or(0.0, |t| t.sky().top_radius_m())
+}

@@ -1,0 +1,227 @@
+//! The C ABI from C: builds the runtime as a static library with the
+//! `capi` feature, compiles `tests/c/capi_check.c` against
+//! `runtime/include/skytables.h` with the system C compiler, runs it on a
+//! small bake and checks every answer equals the Rust call's, bit for bit.
+
+mod common;
+
+use glam::Vec3;
+use skytables_runtime::Sky;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
+/// Builds `libskytables_runtime.a` (its own target directory, so the
+/// outer cargo's lock is not contended) and returns its path.
+fn static_library() -> PathBuf {
+    let ws = workspace();
+    let target = ws.join("target").join("capi");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = Command::new(cargo)
+        .args(["rustc", "--release", "--quiet", "--features", "capi"])
+        .args(["--crate-type", "staticlib", "--manifest-path"])
+        .arg(ws.join("runtime").join("Cargo.toml"))
+        .arg("--target-dir")
+        .arg(&target)
+        .output()
+        .expect("run cargo");
+    assert!(
+        out.status.success(),
+        "building the C library failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    target.join("release").join("libskytables_runtime.a")
+}
+
+fn fmt3(tag: &str, v: Vec3) -> String {
+    // Rust's shortest round-trip form and C's %.9g parse to the same float;
+    // compare parsed values, not text.
+    format!("{tag} {} {} {}", v.x, v.y, v.z)
+}
+
+fn parse(line: &str) -> (String, Vec<f32>) {
+    let mut it = line.split_whitespace();
+    let tag = it.next().unwrap().to_string();
+    (tag, it.map(|x| x.parse().unwrap()).collect())
+}
+
+#[test]
+fn c_program_gets_the_rust_answers() {
+    let dir = std::env::temp_dir().join(format!("skytables-capi-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let tables = dir.join("small.skytab");
+    std::fs::write(&tables, common::small_bake()).unwrap();
+    let lib = static_library();
+    let exe = dir.join("capi_check");
+    let ws = workspace();
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let out = Command::new(&cc)
+        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-O1", "-I"])
+        .arg(ws.join("runtime").join("include"))
+        .arg(ws.join("tests").join("c").join("capi_check.c"))
+        .arg(&lib)
+        .args(["-lpthread", "-ldl", "-lm", "-o"])
+        .arg(&exe)
+        .output()
+        .unwrap_or_else(|e| panic!("the C compiler `{cc}` is needed for this test: {e}"));
+    assert!(
+        out.status.success(),
+        "compiling the C test failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+
+    // Queries: seeded positions, directions and suns, plus hostile ones.
+    let sky = Sky::from_bytes(common::small_bake()).unwrap();
+    let rg = sky.planet_radius_m();
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+    };
+    let mut input = String::new();
+    let mut want = vec![format!("radii {} {}", rg, sky.top_radius_m())];
+    let mut batch = Vec::new();
+    let mut fog_batch = Vec::new();
+    let mut first_radiance: Option<(Vec3, Vec3)> = None;
+    let mut first_fog: Option<(Vec3, Vec3)> = None;
+    for i in 0..200 {
+        let p = Vec3::new(0.0, 0.0, rg + 6000.0 * (next() + 1.0));
+        let a = Vec3::new(next(), next(), next());
+        let b = Vec3::new(next(), next(), next() + 0.5);
+        let (p, a) = match i {
+            0..=9 => (p, a),
+            // Hostile: NaN, zero, below ground, infinite.
+            10 => (Vec3::NAN, a),
+            11 => (p, Vec3::ZERO),
+            12 => (Vec3::new(0.0, 0.0, 10.0), a),
+            13 => (p, Vec3::INFINITY),
+            _ => (p, a),
+        };
+        let op = ["radiance", "srgb", "disk", "sun", "trans", "fog", "irr"][i % 7];
+        let target = p + a * 20_000.0;
+        let a_in = if op == "fog" { target } else { a };
+        input.push_str(&format!(
+            "{op} {} {} {} {} {} {} {} {} {}\n",
+            p.x, p.y, p.z, a_in.x, a_in.y, a_in.z, b.x, b.y, b.z
+        ));
+        match op {
+            "radiance" => {
+                want.push(fmt3("radiance", sky.radiance_xyz(p, a, b)));
+                let (p0, s0) = *first_radiance.get_or_insert((p, b));
+                batch.push(fmt3("batch", sky.radiance_xyz(p0, a, s0)));
+            }
+            "srgb" => want.push(fmt3("srgb", sky.radiance_srgb(p, a, b))),
+            "disk" => want.push(fmt3("disk", sky.sun_disk_xyz(p, a, b))),
+            "sun" => want.push(fmt3("sun", sky.sun_irradiance_xyz(p, b))),
+            "trans" => want.push(fmt3("trans", sky.transmittance(p, a))),
+            "fog" => {
+                let (f, t) = sky.fog_xyz(p, target, b);
+                want.push(fmt3("fog", f));
+                want.push(fmt3("fogt", t));
+                let (c0, s0) = *first_fog.get_or_insert((p, b));
+                let (f, t) = sky.fog_xyz(c0, target, s0);
+                fog_batch.push(fmt3("fogbatch", f));
+                fog_batch.push(fmt3("fogbatcht", t));
+            }
+            _ => {
+                let (s, d) = sky.irradiance(p, a, b);
+                want.push(fmt3("irr", s));
+                want.push(fmt3("irrsun", d));
+            }
+        }
+    }
+    want.extend(batch);
+    want.extend(fog_batch);
+    // The inputs pass through text: feed Rust the same parsed floats. f32
+    // Display round-trips, so the C side reads exactly these values.
+    let mut child = Command::new(&exe)
+        .arg(&tables)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "capi_check exited with {:?}: {}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let got: Vec<String> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(str::to_string)
+        .collect();
+    assert_eq!(got.len(), want.len(), "line count");
+    let mut nonzero = 0;
+    for (g, w) in got.iter().zip(&want) {
+        let (gt, gv) = parse(g);
+        let (wt, wv) = parse(w);
+        assert_eq!((gt, gv.len()), (wt, wv.len()));
+        for c in 0..gv.len() {
+            assert!(
+                gv[c].to_bits() == wv[c].to_bits() || (gv[c] == 0.0 && wv[c] == 0.0),
+                "C `{g}` vs Rust `{w}`"
+            );
+        }
+        nonzero += gv.iter().any(|x| *x != 0.0) as usize;
+    }
+    // The comparison is not vacuous: most answers are non-zero.
+    assert!(nonzero > want.len() / 2, "{nonzero} of {}", want.len());
+
+    // The shipped C example builds warning-free and agrees with Rust.
+    let example = dir.join("query");
+    let out = Command::new(&cc)
+        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(ws.join("runtime").join("include"))
+        .arg(ws.join("runtime").join("examples").join("query.c"))
+        .arg(&lib)
+        .args(["-lpthread", "-ldl", "-lm", "-o"])
+        .arg(&example)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = Command::new(&example).arg(&tables).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let luminance: f64 = text
+        .lines()
+        .find_map(|l| l.strip_prefix("luminance"))
+        .and_then(|l| l.split_whitespace().next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    let (d, z) = (std::f64::consts::PI / 180.0, Vec3::new(0.0, 0.0, rg));
+    let v = glam::DVec3::new(0.0, (45.0 * d).sin(), (45.0 * d).cos()).as_vec3();
+    let s = glam::DVec3::new((30.0 * d).sin(), 0.0, (30.0 * d).cos()).as_vec3();
+    let want = sky.luminance(z, v, s) as f64;
+    assert!(
+        (luminance - want).abs() < 1e-4 * want,
+        "{luminance} vs {want}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
