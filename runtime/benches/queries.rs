@@ -1,0 +1,350 @@
+//! Query speed on the default bake, beside the methods a user would
+//! otherwise use: the paper's direct computation (single scattering
+//! ray-marched through the summed shadow table), the reference solver's
+//! single scattering (adaptive quadrature), and the Hosek–Wilkie analytic
+//! sky (`hw-skymodel`, RGB).
+//!
+//! `cargo bench -p skytables-runtime --bench queries`, then
+//! `python3 runtime/benches/summary.py` for the medians and ratios
+//! (docs/performance.md). The tables: `$SKYTABLES_BENCH_FILE`, else
+//! `tables/earth.skytab`, else a default bake made once into
+//! `target/bench/earth.skytab`.
+//!
+//! Views: a 1920×1080 pinhole camera (90° horizontal field of view, 10° up)
+//! on the ground, in scan-line order (coherent), and the same count of
+//! seeded random directions, positions (0–15 km) and suns (random
+//! access). Throughput is per query.
+
+use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
+use glam::{DVec3, Vec3};
+use skytables_runtime::Sky;
+use std::hint::black_box;
+use std::path::PathBuf;
+
+const WIDTH: usize = 1920;
+const HEIGHT: usize = 1080;
+
+fn workspace() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+}
+
+/// The default tables' bytes in an aligned buffer.
+fn default_tables() -> (Vec<u32>, usize) {
+    let ws = workspace();
+    let candidates = [
+        std::env::var_os("SKYTABLES_BENCH_FILE").map(PathBuf::from),
+        Some(ws.join("tables").join("earth.skytab")),
+        Some(ws.join("target").join("bench").join("earth.skytab")),
+    ];
+    for path in candidates.iter().flatten() {
+        if let Ok(bytes) = std::fs::read(path) {
+            if Sky::from_bytes(skytables_bake::skytab::aligned_bytes(
+                &skytables_bake::skytab::aligned_words(&bytes),
+                bytes.len(),
+            ))
+            .is_ok()
+            {
+                eprintln!("bench tables: {}", path.display());
+                return (skytables_bake::skytab::aligned_words(&bytes), bytes.len());
+            }
+        }
+    }
+    use skytables_bake::tables::bake::{BakeSettings, Resolution, Scene, bake};
+    eprintln!("bench tables: baking the default atmosphere once (about 10 s)");
+    let atm = skytables_bake::Atmosphere::load("earth").unwrap();
+    let scene = Scene::default();
+    let settings = BakeSettings {
+        resolution: Resolution::default().fitted(&atm, &scene),
+        scene,
+        channels: skytables_bake::tables::fold::Channels::Xyz,
+    };
+    let baked = bake(&atm, &settings, &mut |_| {});
+    let bytes = skytables_bake::skytab::encode(&baked.sections, &baked.description);
+    let path = ws.join("target").join("bench").join("earth.skytab");
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    std::fs::write(&path, &bytes).unwrap();
+    (skytables_bake::skytab::aligned_words(&bytes), bytes.len())
+}
+
+/// xorshift64*, seeded: uniform in [0, 1).
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f32 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 40) as f32 / (1u64 << 24) as f32
+    }
+    fn direction(&mut self) -> Vec3 {
+        let z = 2.0 * self.next() - 1.0;
+        let phi = std::f32::consts::TAU * self.next();
+        let s = (1.0 - z * z).max(0.0).sqrt();
+        Vec3::new(s * phi.cos(), s * phi.sin(), z)
+    }
+}
+
+/// Scan-line view directions of a 1920×1080 camera looking north, 10° up,
+/// 90° horizontal field of view (east-north-up frame = planet frame at the
+/// north pole position used here).
+fn scanline_views() -> Vec<Vec3> {
+    let forward = Vec3::new(0.0, 10f32.to_radians().cos(), 10f32.to_radians().sin());
+    let right = Vec3::X;
+    let up = right.cross(forward) * -1.0;
+    let up = if up.z < 0.0 { -up } else { up };
+    let half_w = (45f32).to_radians().tan();
+    let half_h = half_w * HEIGHT as f32 / WIDTH as f32;
+    let mut v = Vec::with_capacity(WIDTH * HEIGHT);
+    for y in 0..HEIGHT {
+        let sy = (1.0 - 2.0 * (y as f32 + 0.5) / HEIGHT as f32) * half_h;
+        for x in 0..WIDTH {
+            let sx = (2.0 * (x as f32 + 0.5) / WIDTH as f32 - 1.0) * half_w;
+            v.push((forward + right * sx + up * sy).normalize());
+        }
+    }
+    v
+}
+
+struct Random {
+    positions: Vec<Vec3>,
+    views: Vec<Vec3>,
+    suns: Vec<Vec3>,
+}
+
+fn random_queries(planet: f32, n: usize) -> Random {
+    let mut rng = Rng(0x5eed_1234_abcd_ef01);
+    let mut r = Random {
+        positions: Vec::with_capacity(n),
+        views: Vec::with_capacity(n),
+        suns: Vec::with_capacity(n),
+    };
+    for _ in 0..n {
+        let h = 15_000.0 * rng.next();
+        r.positions.push(rng.direction() * (planet + h));
+        r.views.push(rng.direction());
+        r.suns.push(rng.direction());
+    }
+    r
+}
+
+fn bench(c: &mut Criterion) {
+    let (words, len) = default_tables();
+    let bytes = skytables_bake::skytab::aligned_bytes(&words, len);
+    let sky = Sky::from_bytes(bytes).unwrap();
+    let planet = sky.planet_radius_m();
+    let ground = Vec3::new(0.0, 0.0, planet + 2.0);
+    let sun = Vec3::new(0.0, 40f32.to_radians().sin(), 40f32.to_radians().cos()).normalize();
+    let views = scanline_views();
+    let random = random_queries(planet, views.len());
+    let n = views.len() as u64;
+
+    let mut g = c.benchmark_group("open");
+    g.bench_function("from_bytes_default_file", |b| {
+        b.iter(|| black_box(Sky::from_bytes(black_box(bytes)).is_ok()))
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("sky");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(n));
+    g.bench_function("radiance_scanline", |b| {
+        b.iter(|| {
+            for v in &views {
+                black_box(sky.radiance_xyz(ground, *v, sun));
+            }
+        })
+    });
+    g.bench_function("radiance_random", |b| {
+        b.iter(|| {
+            for i in 0..random.views.len() {
+                black_box(sky.radiance_xyz(random.positions[i], random.views[i], random.suns[i]));
+            }
+        })
+    });
+    let mut out = vec![Vec3::ZERO; WIDTH];
+    g.bench_function("radiance_batch_scanline", |b| {
+        b.iter(|| {
+            for row in views.chunks(WIDTH) {
+                sky.radiance_xyz_batch(ground, row, sun, &mut out);
+                black_box(&out);
+            }
+        })
+    });
+    // Hosek–Wilkie, RGB: three channel calls per query, the state built
+    // once per sun (its per-sun cost is measured separately below).
+    let hw = hw_skymodel::rgb::SkyState::new(&hw_skymodel::rgb::SkyParams {
+        elevation: 50f32.to_radians(),
+        turbidity: 3.0,
+        albedo: [0.1; 3],
+    })
+    .unwrap();
+    let sun_hw = sun;
+    g.bench_function("hosek_wilkie_rgb_scanline", |b| {
+        b.iter(|| {
+            for v in &views {
+                // Below the horizon the model is undefined: clamp like a
+                // renderer would.
+                let theta = v.z.clamp(0.0, 1.0).acos();
+                let gamma = v.dot(sun_hw).clamp(-1.0, 1.0).acos();
+                black_box([
+                    hw.radiance(theta, gamma, hw_skymodel::rgb::Channel::R),
+                    hw.radiance(theta, gamma, hw_skymodel::rgb::Channel::G),
+                    hw.radiance(theta, gamma, hw_skymodel::rgb::Channel::B),
+                ]);
+            }
+        })
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("hosek_wilkie");
+    g.bench_function("state_per_sun", |b| {
+        b.iter(|| {
+            black_box(
+                hw_skymodel::rgb::SkyState::new(&hw_skymodel::rgb::SkyParams {
+                    elevation: black_box(0.7),
+                    turbidity: 3.0,
+                    albedo: [0.1; 3],
+                })
+                .is_ok(),
+            )
+        })
+    });
+    g.finish();
+
+    // Fog: terrain points of the scan-line views that look down, 1 km up.
+    let camera = Vec3::new(0.0, 0.0, planet + 1000.0);
+    let targets: Vec<Vec3> = views
+        .iter()
+        .map(|v| {
+            let d = Vec3::new(v.x, v.y, v.z - 0.35).normalize();
+            camera + d * (1000.0 / (-d.z).max(0.01)).min(100_000.0)
+        })
+        .collect();
+    let mut g = c.benchmark_group("fog");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(n));
+    g.bench_function("fog_scanline", |b| {
+        b.iter(|| {
+            for t in &targets {
+                black_box(sky.fog(camera, *t, sun));
+            }
+        })
+    });
+    g.bench_function("fog_random", |b| {
+        b.iter(|| {
+            for i in 0..random.views.len() {
+                let p = random.positions[i];
+                black_box(sky.fog(p, p + random.views[i] * 30_000.0, random.suns[i]));
+            }
+        })
+    });
+    let mut fog_out = vec![(Vec3::ZERO, Vec3::ONE); WIDTH];
+    g.bench_function("fog_batch_scanline", |b| {
+        b.iter(|| {
+            for row in targets.chunks(WIDTH) {
+                sky.fog_batch(camera, row, sun, &mut fog_out);
+                black_box(&fog_out);
+            }
+        })
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("transmittance");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(n));
+    g.bench_function("transmittance_random", |b| {
+        b.iter(|| {
+            for i in 0..random.views.len() {
+                black_box(sky.transmittance_to_top(random.positions[i], random.suns[i]));
+            }
+        })
+    });
+    g.bench_function("sun_irradiance_scanline_positions", |b| {
+        b.iter(|| {
+            for t in &targets {
+                black_box(sky.sun_irradiance(*t, sun));
+            }
+        })
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("irradiance");
+    g.throughput(Throughput::Elements(4096));
+    g.bench_function("tilted_random", |b| {
+        b.iter(|| {
+            for i in 0..4096 {
+                black_box(sky.irradiance(random.positions[i], random.views[i], random.suns[i]));
+            }
+        })
+    });
+    g.finish();
+
+    // The paper's direct method and the reference single scattering, on
+    // 64 of the scan-line views (every 32 400th), per query.
+    let atm = skytables_bake::Atmosphere::load("earth").unwrap();
+    let shadow = skytables_bake::tables::shadow::ShadowTable::build(&atm, 513, 513);
+    let fold = skytables_bake::spectrum::ColourFold::new(&atm.wavelengths);
+    let few: Vec<DVec3> = views.iter().step_by(views.len() / 64).map(|v| v.as_dvec3()).collect();
+    let x = DVec3::new(0.0, 0.0, atm.planet_radius_m + 2.0);
+    let s = sun.as_dvec3();
+    let mut g = c.benchmark_group("direct");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(few.len() as u64));
+    let nw = atm.wavelengths.len();
+    g.bench_function("paper_single_through_shadow_table", |b| {
+        b.iter_batched_ref(
+            || (Vec::new(), vec![vec![0.0; nw]; atm.species.len()]),
+            |(nodes, acc)| {
+                for v in &few {
+                    let span = skytables_bake::geometry::shell_span(
+                        x,
+                        *v,
+                        atm.planet_radius_m,
+                        atm.top_radius_m,
+                    )
+                    .unwrap();
+                    skytables_bake::tables::sky::integrate_single_with(
+                        &atm,
+                        &|y| shadow.columns(y, s),
+                        x,
+                        *v,
+                        span.t_end,
+                        span.hits_ground,
+                        40,
+                        nodes,
+                        acc,
+                    );
+                    // Phase and fold, as a renderer would need.
+                    let nu = v.dot(s);
+                    let spec: Vec<f64> = (0..nw)
+                        .map(|w| {
+                            atm.species
+                                .iter()
+                                .enumerate()
+                                .map(|(k, sp)| {
+                                    acc[k][w]
+                                        * sp.scattering_per_m[w]
+                                        * sp.phase.eval(nu)
+                                        * atm.sun_irradiance[w]
+                                })
+                                .sum()
+                        })
+                        .collect();
+                    black_box(fold.xyz(&spec));
+                }
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    g.bench_function("reference_single_quadrature", |b| {
+        b.iter(|| {
+            for v in &few {
+                let q = skytables_bake::single::compute_single_scattering(&atm, x, *v, s, None);
+                black_box(fold.xyz(&q.inscatter));
+            }
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
