@@ -103,6 +103,91 @@ pub fn lookup<const N: usize, const C: usize>(
     out
 }
 
+/// A precomputed multilinear stencil over `N` axes: the `R = 2^(N−1)`
+/// rows of two adjacent nodes along the last (fastest) axis, with their
+/// weights. Built once per query and applied to every table of the same
+/// shape, it replaces [`lookup`]'s per-corner index arithmetic (the same
+/// result up to float rounding).
+#[derive(Debug, Clone, Copy)]
+pub struct Stencil<const R: usize> {
+    /// Offset (in floats) of each row's first node.
+    pub offsets: [usize; R],
+    /// Weight of each row.
+    pub weights: [f32; R],
+    /// Weight of the upper node along the last axis.
+    pub last: f32,
+    /// One past the highest float any row reads.
+    pub end: usize,
+}
+
+/// Builds the stencil for a table of `counts` nodes (slowest first) and
+/// `channels` floats per node at `coords`. `R` must be `2^(N−1)`.
+#[inline]
+pub fn stencil<const N: usize, const R: usize>(
+    counts: &[u32; N],
+    coords: &[AxisCoord; N],
+    channels: usize,
+) -> Stencil<R> {
+    let mut stride = [0usize; N];
+    let mut s = channels;
+    for a in (0..N).rev() {
+        stride[a] = s;
+        // Table sizes are validated at open (far below usize::MAX).
+        s = s.wrapping_mul(counts[a] as usize);
+    }
+    let mut base = 0usize;
+    let mut frac = [0f32; N];
+    for a in 0..N {
+        let (i, f) = coords[a].split();
+        base += i as usize * stride[a];
+        frac[a] = f;
+    }
+    let mut st = Stencil {
+        offsets: [base; R],
+        weights: [1.0; R],
+        last: frac[N - 1],
+        end: 0,
+    };
+    for r in 0..R {
+        for a in 0..N - 1 {
+            // Row bit for axis a: the slowest axis is the highest bit.
+            let up = (r >> (N - 2 - a)) & 1 == 1;
+            if up {
+                st.offsets[r] += stride[a];
+                st.weights[r] *= frac[a];
+            } else {
+                st.weights[r] *= 1.0 - frac[a];
+            }
+        }
+    }
+    // The last row (every axis at its upper node) reaches furthest.
+    st.end = st.offsets[R - 1] + 2 * channels;
+    st
+}
+
+/// Applies a stencil to one table with `C` channels per node (zeros if
+/// the table is shorter than the stencil reaches; never reads outside).
+#[inline]
+pub fn apply<const C: usize, const R: usize>(st: &Stencil<R>, data: &[f32]) -> [f32; C] {
+    let mut lo = [0f32; C];
+    let mut hi = [0f32; C];
+    if data.len() < st.end {
+        return lo;
+    }
+    for r in 0..R {
+        let w = st.weights[r];
+        let o = st.offsets[r];
+        if let Some(row) = data.get(o..o + 2 * C) {
+            for c in 0..C {
+                lo[c] += w * row[c];
+                hi[c] += w * row[C + c];
+            }
+        }
+    }
+    let f = st.last;
+    core::array::from_fn(|c| lo[c] + f * (hi[c] - lo[c]))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -140,6 +225,41 @@ mod tests {
             hi: 1,
         };
         assert_eq!(lookup::<1, 1>(&data, &[4], &[c])[0], 1.0);
+    }
+
+    #[test]
+    fn stencil_equals_lookup() {
+        // A 4-D table of pseudo-random values, 3 channels.
+        let counts = [3u32, 4, 6, 5];
+        let n: usize = counts.iter().map(|&c| c as usize).product::<usize>() * 3;
+        let mut state = 12345u32;
+        let data: [f32; 1080] = core::array::from_fn(|_| {
+            state = state.wrapping_mul(1664525).wrapping_add(1013904223);
+            (state >> 8) as f32 / (1 << 24) as f32
+        });
+        assert_eq!(n, data.len());
+        for k in 0..200 {
+            let t = k as f32 * 0.618;
+            let coords = [
+                AxisCoord::full((t * 1.3) % 2.5, 3),
+                AxisCoord::full((t * 0.7) % 3.9, 4),
+                AxisCoord {
+                    x: (t * 2.1) % 6.0,
+                    lo: 3,
+                    hi: 5,
+                },
+                AxisCoord::full((t * 3.3) % 4.0 - 0.2, 5),
+            ];
+            let a = lookup::<4, 3>(&data, &counts, &coords);
+            let st = stencil::<4, 8>(&counts, &coords, 3);
+            let b = apply::<3, 8>(&st, &data);
+            for c in 0..3 {
+                assert!((a[c] - b[c]).abs() < 1e-5, "{a:?} {b:?}");
+            }
+        }
+        // Short data reads nothing.
+        let st = stencil::<4, 8>(&counts, &[AxisCoord::full(9.0, 3); 4], 3);
+        assert_eq!(apply::<3, 8>(&st, &data[..10]), [0.0; 3]);
     }
 
     #[test]

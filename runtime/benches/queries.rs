@@ -25,7 +25,10 @@ const WIDTH: usize = 1920;
 const HEIGHT: usize = 1080;
 
 fn workspace() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
 }
 
 /// The default tables' bytes in an aligned buffer.
@@ -283,7 +286,11 @@ fn bench(c: &mut Criterion) {
     let atm = skytables_bake::Atmosphere::load("earth").unwrap();
     let shadow = skytables_bake::tables::shadow::ShadowTable::build(&atm, 513, 513);
     let fold = skytables_bake::spectrum::ColourFold::new(&atm.wavelengths);
-    let few: Vec<DVec3> = views.iter().step_by(views.len() / 64).map(|v| v.as_dvec3()).collect();
+    let few: Vec<DVec3> = views
+        .iter()
+        .step_by(views.len() / 64)
+        .map(|v| v.as_dvec3())
+        .collect();
     let x = DVec3::new(0.0, 0.0, atm.planet_radius_m + 2.0);
     let s = sun.as_dvec3();
     let mut g = c.benchmark_group("direct");

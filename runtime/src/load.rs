@@ -1,6 +1,10 @@
 //! Opening a file: every structural check happens here, once.
 
 use core::fmt;
+// `sqrt` through `Real` (libm) in no_std builds; with the `std` feature
+// std's inherent float methods shadow it and the import goes unused.
+#[allow(unused_imports)]
+use skytables_formats::Real;
 use skytables_formats::layout::{
     self, Axis, AxisMapping, ChannelLayout, ElementType, LayoutError, SectionEntry, SectionKind,
     ValueEncoding,
@@ -92,6 +96,8 @@ pub(crate) struct Table4<'a> {
     pub data: &'a [f32],
     pub axes: [Axis; 4],
     pub log: bool,
+    /// Query-time constants of the axes.
+    pub k: AxisConsts,
 }
 
 /// A 5-D aerial-perspective table.
@@ -100,7 +106,72 @@ pub(crate) struct Table5<'a> {
     pub data: &'a [f32],
     pub axes: [Axis; 5],
     pub log: bool,
+    /// Query-time constants of the axes.
+    pub k: AxisConsts,
 }
+
+/// Constants of a table's sun and radius axes, computed once at open (in
+/// f64) so a query only multiplies.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct AxisConsts {
+    /// 1/A of the sun axis (Bruneton 2017: A = a(μ_s,min)).
+    pub sun_inv_big_a: f32,
+    /// 1/√(r_max² − R²) of the radius axis.
+    pub radius_inv_h: f32,
+}
+
+/// The constants for a sun axis from `mu_s_min` and a radius axis up to
+/// `r_max`, for a planet of radius `planet` and atmosphere top `top` (m).
+pub(crate) fn axis_consts(planet: f64, top: f64, mu_s_min: f64, r_max: f64) -> AxisConsts {
+    let h = ((top - planet) * (top + planet)).max(0.0).sqrt();
+    let d_min = top - planet;
+    let big_d = {
+        let disc = planet * planet * (mu_s_min * mu_s_min - 1.0) + top * top;
+        (-planet * mu_s_min + disc.max(0.0).sqrt()).max(0.0)
+    };
+    let big_a = (big_d - d_min) / (h - d_min);
+    let h_r = ((r_max - planet) * (r_max + planet)).max(0.0).sqrt();
+    AxisConsts {
+        sun_inv_big_a: if big_a > 0.0 {
+            (1.0 / big_a) as f32
+        } else {
+            0.0
+        },
+        radius_inv_h: if h_r > 0.0 { (1.0 / h_r) as f32 } else { 0.0 },
+    }
+}
+
+/// Constants of the planet and atmosphere for the mappings (f32, from
+/// f64 at open).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PlanetConsts {
+    /// H = √(top² − R²), m.
+    pub h: f32,
+    /// H², m².
+    pub h2: f32,
+    /// top − R, m.
+    pub thickness: f32,
+    /// 1/(H − (top − R)): the sun axis' distance span.
+    pub inv_sun_span: f32,
+}
+
+impl PlanetConsts {
+    fn new(planet: f64, top: f64) -> Self {
+        let h2 = (top - planet) * (top + planet);
+        let h = h2.sqrt();
+        PlanetConsts {
+            h: h as f32,
+            h2: h2 as f32,
+            thickness: (top - planet) as f32,
+            inv_sun_span: (1.0 / (h - (top - planet))) as f32,
+        }
+    }
+}
+
+const NO_CONSTS: AxisConsts = AxisConsts {
+    sun_inv_big_a: 0.0,
+    radius_inv_h: 0.0,
+};
 
 /// The directional transmittance voxels and their directions.
 #[derive(Debug, Clone, Copy)]
@@ -150,6 +221,8 @@ pub struct Sky<'a> {
     pub(crate) layout: ChannelLayout,
     pub(crate) planet_radius_m: f32,
     pub(crate) top_radius_m: f32,
+    /// Planet constants for the query-time mappings.
+    pub(crate) geo: PlanetConsts,
     pub(crate) description_hash: u64,
     bytes: &'a [u8],
 }
@@ -292,6 +365,7 @@ impl<'a> Sky<'a> {
                         data,
                         axes: [e.axes[0], e.axes[1], e.axes[2], e.axes[3]],
                         log,
+                        k: NO_CONSTS,
                     };
                     layout_kind = ChannelLayout::from_code(e.channels_layout);
                     if kind == SectionKind::SkyMultiple {
@@ -368,6 +442,7 @@ impl<'a> Sky<'a> {
                         data,
                         axes: e.axes,
                         log,
+                        k: NO_CONSTS,
                     };
                     match e.tag {
                         1000 => aerial_multiple = Some(t),
@@ -520,6 +595,61 @@ impl<'a> Sky<'a> {
                 reason: "planet and top radii are not 0 < R < R_top",
             });
         }
+        // Query-time constants, and the shapes the shared stencils need:
+        // every sky table on this planet and atmosphere, the single-
+        // scattering tables alike, the aerial tables alike.
+        let consts = |axes: &[Axis]| axis_consts(planet, top, axes[0].lo, axes[1].hi);
+        let mut multiple = multiple;
+        let sky_ok = |a: &[Axis; 4]| {
+            a[2].lo == planet && a[2].hi == top && a[1].lo == planet && a[1].hi <= top
+        };
+        if !sky_ok(&multiple.axes) {
+            return Err(LoadError::BadShape {
+                section: 0,
+                kind: "sky multiple scattering",
+                reason: "the radius axis does not start at the planet or ends above the top",
+            });
+        }
+        multiple.k = consts(&multiple.axes);
+        let mut first_single: Option<[Axis; 4]> = None;
+        for s in single.iter_mut().flatten() {
+            let same = *first_single.get_or_insert(s.0.axes) == s.0.axes;
+            if !same || !sky_ok(&s.0.axes) {
+                return Err(LoadError::BadShape {
+                    section: 0,
+                    kind: "sky single scattering",
+                    reason: "the single-scattering tables differ in shape or do not span the planet to the top",
+                });
+            }
+            s.0.k = consts(&s.0.axes);
+        }
+        let mut aerial_multiple = aerial_multiple.ok_or(LoadError::MissingSection {
+            kind: "aerial perspective (multiple scattering)",
+        })?;
+        let mut aerial_depth = aerial_depth.ok_or(LoadError::MissingSection {
+            kind: "aerial perspective (optical depth)",
+        })?;
+        let aerial_axes = aerial_multiple.axes;
+        let aerial_same = aerial_depth.axes == aerial_axes
+            && aerial_single
+                .iter()
+                .flatten()
+                .all(|s| s.0.axes == aerial_axes)
+            && aerial_axes[1].lo == planet
+            && aerial_axes[1].hi <= top;
+        if !aerial_same {
+            return Err(LoadError::BadShape {
+                section: 0,
+                kind: "aerial perspective",
+                reason: "the aerial tables differ in shape or their radius axis leaves the atmosphere",
+            });
+        }
+        let k = consts(&aerial_axes);
+        aerial_multiple.k = k;
+        aerial_depth.k = k;
+        for s in aerial_single.iter_mut().flatten() {
+            s.0.k = k;
+        }
         Ok(Sky {
             single,
             multiple,
@@ -536,14 +666,11 @@ impl<'a> Sky<'a> {
             sun_disk: sun_disk.ok_or(LoadError::MissingSection { kind: "sun disk" })?,
             aerial_single,
             voxels,
-            aerial_multiple: aerial_multiple.ok_or(LoadError::MissingSection {
-                kind: "aerial perspective (multiple scattering)",
-            })?,
-            aerial_depth: aerial_depth.ok_or(LoadError::MissingSection {
-                kind: "aerial perspective (optical depth)",
-            })?,
+            aerial_multiple,
+            aerial_depth,
             layout: layout_kind.unwrap_or(ChannelLayout::Xyz),
             planet_radius_m: planet as f32,
+            geo: PlanetConsts::new(planet, top),
             top_radius_m: top as f32,
             description_hash: header.description_hash,
             bytes,

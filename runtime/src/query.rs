@@ -3,8 +3,12 @@
 use crate::load::{Sky, Table2, Table4, Table5};
 use glam::Vec3;
 use skytables_formats::colour;
-use skytables_formats::interp::{AxisCoord, lookup};
+use skytables_formats::interp::{AxisCoord, Stencil, apply, lookup, stencil};
 use skytables_formats::layout::ChannelLayout;
+use skytables_formats::real::exp_fast;
+// `sqrt` through `Real` (libm) in no_std builds; with the `std` feature
+// std's inherent float methods shadow it and the import goes unused.
+#[allow(unused_imports)]
 use skytables_formats::{Real, mapping, phase};
 
 /// A finite unit vector from any input (zero or non-finite: straight up
@@ -26,17 +30,18 @@ fn unit(v: Vec3, fallback: Vec3) -> Vec3 {
 fn view_coords(p: Vec3, v: Vec3, s: Vec3) -> (f32, f32, f32, f32, f32) {
     let r = p.length();
     let up = p / r;
-    let mu = v.dot(up);
-    let mu_s = s.dot(up);
-    let vh = v - up * mu;
-    let sh = s - up * mu_s;
-    let (lv, ls) = (vh.length(), sh.length());
-    let cos_phi = if lv > 1e-6 && ls > 1e-6 {
-        (vh.dot(sh) / (lv * ls)).clamp(-1.0, 1.0)
+    let mu = v.dot(up).clamp(-1.0, 1.0);
+    let mu_s = s.dot(up).clamp(-1.0, 1.0);
+    let nu = v.dot(s).clamp(-1.0, 1.0);
+    // cos φ of the horizontal projections, from the unit vectors' dot
+    // products: (ν − μ μ_s)/√((1 − μ²)(1 − μ_s²)).
+    let sines2 = (1.0 - mu * mu) * (1.0 - mu_s * mu_s);
+    let cos_phi = if sines2 > 1e-12 {
+        ((nu - mu * mu_s) / sines2.sqrt()).clamp(-1.0, 1.0)
     } else {
         1.0
     };
-    (r, mu, mu_s, cos_phi, v.dot(s).clamp(-1.0, 1.0))
+    (r, mu, mu_s, cos_phi, nu)
 }
 
 /// A constituent's phase function (code as stored in the phases section)
@@ -104,12 +109,17 @@ impl Sky<'_> {
             return [0.0; 3];
         };
         let (r, mu, mu_s, cos_phi, nu) = view_coords(p, v, s);
-        let mut out = lookup_sky(&self.multiple, mu_s, r, mu, cos_phi);
-        for (table, code, g) in self.single.iter().flatten() {
-            let p = phase_value(*code, *g, nu);
-            let t = lookup_sky(table, mu_s, r, mu, cos_phi);
-            for c in 0..3 {
-                out[c] += p * t[c];
+        let g = self.sky_geometry(r, mu, mu_s, cos_phi);
+        let mut out = lookup_sky(&self.multiple, &g);
+        // The single-scattering tables share one stencil.
+        if let Some((first, _, _)) = &self.single[0] {
+            let st = sky_stencil(first, &g);
+            for (table, code, gp) in self.single.iter().flatten() {
+                let p = phase_value(*code, *gp, nu);
+                let t = decode(apply::<3, 8>(&st, table.data), table.log);
+                for c in 0..3 {
+                    out[c] += p * t[c];
+                }
             }
         }
         out.map(|x| if x.is_finite() && x > 0.0 { x } else { 0.0 })
@@ -301,30 +311,21 @@ impl Sky<'_> {
         let s = unit(to_sun, Vec3::Z);
         let (r, mu, mu_s, cos_phi, nu) = view_coords(c, v, s);
         let d = d.min(self.aerial_depth.axes[4].hi as f32);
-        let mut per_m = lookup_aerial(
-            &self.aerial_multiple,
-            self.top_radius_m,
-            mu_s,
-            r,
-            mu,
-            cos_phi,
-            d,
+        let st = self.aerial_stencil(&self.aerial_depth, r, mu, mu_s, cos_phi, d);
+        let mut per_m = decode(
+            apply::<3, 16>(&st, self.aerial_multiple.data),
+            self.aerial_multiple.log,
         );
         for (table, code, g) in self.aerial_single.iter().flatten() {
             let p = phase_value(*code, *g, nu);
-            let v = lookup_aerial(table, self.top_radius_m, mu_s, r, mu, cos_phi, d);
+            let v = decode(apply::<3, 16>(&st, table.data), table.log);
             for ch in 0..3 {
                 per_m[ch] += p * v[ch];
             }
         }
-        let depth = lookup_aerial(
-            &self.aerial_depth,
-            self.top_radius_m,
-            mu_s,
-            r,
-            mu,
-            cos_phi,
-            d,
+        let depth = decode(
+            apply::<3, 16>(&st, self.aerial_depth.data),
+            self.aerial_depth.log,
         );
         let inscatter =
             Vec3::from_array(per_m.map(|x| if x.is_finite() && x > 0.0 { x * d } else { 0.0 }));
@@ -444,39 +445,172 @@ impl Sky<'_> {
     }
 }
 
+/// The per-query part of the sky tables' coordinates, shared by all of
+/// them (cancellation-free in f32: r² − R² as (r − R)(r + R), the near
+/// roots through their conjugates).
+#[derive(Debug, Clone, Copy)]
+struct SkyGeometry {
+    /// Bruneton's a(μ_s) on the sun axis, before the table's 1/A.
+    sun_a: f32,
+    /// ρ = √(r² − R²), m.
+    rho: f32,
+    /// Whether the view ray meets the ground.
+    ground: bool,
+    /// Position within the ray's half of the view axis, [0, 1].
+    view_x: f32,
+    cos_phi: f32,
+}
+
+impl Sky<'_> {
+    /// Bruneton's a(μ_s) = (d − d_min)/(d_max − d_min) of the ground
+    /// point's distance d to the top toward the sun.
+    #[inline]
+    fn sun_a(&self, mu_s: f32) -> f32 {
+        let g = &self.geo;
+        let rg = self.planet_radius_m;
+        let mu_s = mu_s.clamp(-1.0, 1.0);
+        let r_mu = rg * mu_s;
+        let root = (r_mu * r_mu + g.h2).sqrt();
+        let d = if mu_s > 0.0 {
+            g.h2 / (r_mu + root)
+        } else {
+            root - r_mu
+        };
+        (d - g.thickness) * g.inv_sun_span
+    }
+
+    #[inline]
+    fn sky_geometry(&self, r: f32, mu: f32, mu_s: f32, cos_phi: f32) -> SkyGeometry {
+        let g = &self.geo;
+        let (rg, top) = (self.planet_radius_m, self.top_radius_m);
+        let r = r.clamp(rg, top);
+        let mu = mu.clamp(-1.0, 1.0);
+        let rho2 = ((r - rg) * (r + rg)).max(0.0);
+        let rho = rho2.sqrt();
+        let r_mu = r * mu;
+        let disc = r_mu * r_mu - rho2;
+        let (ground, view_x) = if mu < 0.0 && disc > 0.0 {
+            // Near root of the ground sphere, through its conjugate.
+            let d = rho2 / (-r_mu + disc.sqrt());
+            let (d_min, d_max) = (r - rg, rho);
+            let x = if d_max > d_min {
+                ((d - d_min) / (d_max - d_min)).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (true, x)
+        } else {
+            let root = (disc + g.h2).max(0.0).sqrt();
+            let d = if mu > 0.0 {
+                (g.h2 - rho2).max(0.0) / (r_mu + root)
+            } else {
+                root - r_mu
+            };
+            let (d_min, d_max) = (top - r, rho + g.h);
+            (false, ((d - d_min) / (d_max - d_min)).clamp(0.0, 1.0))
+        };
+        SkyGeometry {
+            sun_a: self.sun_a(mu_s),
+            rho,
+            ground,
+            view_x,
+            cos_phi,
+        }
+    }
+
+    /// The aerial tables' stencil (they share one shape).
+    #[inline]
+    fn aerial_stencil(
+        &self,
+        t: &Table5<'_>,
+        r: f32,
+        mu: f32,
+        mu_s: f32,
+        cos_phi: f32,
+        d: f32,
+    ) -> Stencil<16> {
+        let a = &t.axes;
+        let rg = self.planet_radius_m;
+        let r = r.max(rg);
+        let rho = ((r - rg) * (r + rg)).max(0.0).sqrt();
+        let n = [a[0].count, a[1].count, a[2].count, a[3].count, a[4].count];
+        let cs = sun_x(self.sun_a(mu_s), t.k.sun_inv_big_a, n[0]);
+        let cr = (rho * t.k.radius_inv_h).min(1.0) * (n[1] - 1) as f32;
+        let cm = mapping::cosine_quadratic_coord(n[2], mu);
+        let cp = phi_x(cos_phi, n[3]);
+        let d_max = a[4].hi as f32;
+        let cd = (d / d_max).clamp(0.0, 1.0).sqrt() * (n[4] - 1) as f32;
+        stencil::<5, 16>(
+            &n,
+            &[
+                AxisCoord::full(cs, n[0]),
+                AxisCoord::full(cr, n[1]),
+                AxisCoord::full(cm, n[2]),
+                AxisCoord::full(cp, n[3]),
+                AxisCoord::full(cd, n[4]),
+            ],
+            3,
+        )
+    }
+}
+
+/// Sun-axis node coordinate from a(μ_s) (Bruneton 2017:
+/// u = max(1 − a/A, 0)/(1 + a)).
 #[inline]
-fn lookup_sky(t: &Table4<'_>, mu_s: f32, r: f32, mu: f32, cos_phi: f32) -> [f32; 3] {
+fn sun_x(a: f32, inv_big_a: f32, n: u32) -> f32 {
+    let u = (1.0 - a * inv_big_a).max(0.0) / (1.0 + a);
+    u.clamp(0.0, 1.0) * (n - 1) as f32
+}
+
+/// Node coordinate on the linear cos φ axis running from 1 to −1.
+#[inline]
+fn phi_x(cos_phi: f32, n: u32) -> f32 {
+    ((1.0 - cos_phi) * 0.5).clamp(0.0, 1.0) * (n - 1) as f32
+}
+
+/// Decodes log-encoded values.
+#[inline]
+fn decode(v: [f32; 3], log: bool) -> [f32; 3] {
+    if log { v.map(exp_fast) } else { v }
+}
+
+/// The stencil of a 4-D sky table at a query's geometry.
+#[inline]
+fn sky_stencil(t: &Table4<'_>, g: &SkyGeometry) -> Stencil<8> {
     let a = &t.axes;
-    let (planet, top) = (a[2].lo as f32, a[2].hi as f32);
-    let cs = mapping::sun_coord(a[0].count, planet, top, a[0].lo as f32, mu_s);
-    let cr = mapping::radius_coord(a[1].count, a[1].lo as f32, a[1].hi as f32, r);
-    let (cm, ground) = mapping::view_split_coord(a[2].count, planet, top, r, mu);
-    let half = a[2].count / 2;
-    let view = if ground {
+    let n = [a[0].count, a[1].count, a[2].count, a[3].count];
+    let cs = sun_x(g.sun_a, t.k.sun_inv_big_a, n[0]);
+    let cr = (g.rho * t.k.radius_inv_h).min(1.0) * (n[1] - 1) as f32;
+    let half = n[2] / 2;
+    let view = if g.ground {
         AxisCoord {
-            x: cm,
+            x: g.view_x * (half - 1) as f32,
             lo: 0,
             hi: half - 1,
         }
     } else {
         AxisCoord {
-            x: cm,
+            x: half as f32 + (1.0 - g.view_x) * (n[2] - 1 - half) as f32,
             lo: half,
-            hi: a[2].count - 1,
+            hi: n[2] - 1,
         }
     };
-    let cp = mapping::linear_coord(a[3].count, 1.0f32, -1.0, cos_phi);
-    let v = lookup::<4, 3>(
-        t.data,
-        &[a[0].count, a[1].count, a[2].count, a[3].count],
+    let cp = phi_x(g.cos_phi, n[3]);
+    stencil::<4, 8>(
+        &n,
         &[
-            AxisCoord::full(cs, a[0].count),
-            AxisCoord::full(cr, a[1].count),
+            AxisCoord::full(cs, n[0]),
+            AxisCoord::full(cr, n[1]),
             view,
-            AxisCoord::full(cp, a[3].count),
+            AxisCoord::full(cp, n[3]),
         ],
-    );
-    if t.log { v.map(Real::exp) } else { v }
+        3,
+    )
+}
+
+#[inline]
+fn lookup_sky(t: &Table4<'_>, g: &SkyGeometry) -> [f32; 3] {
+    decode(apply::<3, 8>(&sky_stencil(t, g), t.data), t.log)
 }
 
 #[inline]
@@ -509,38 +643,4 @@ fn lookup_sun_radius(t: &Table2<'_>, mu_s: f32, r: f32) -> [f32; 3] {
             AxisCoord::full(cr, a[1].count),
         ],
     )
-}
-
-#[inline]
-#[allow(clippy::too_many_arguments)]
-fn lookup_aerial(
-    t: &Table5<'_>,
-    top: f32,
-    mu_s: f32,
-    r: f32,
-    mu: f32,
-    cos_phi: f32,
-    d: f32,
-) -> [f32; 3] {
-    let a = &t.axes;
-    let (planet, r_max) = (a[1].lo as f32, a[1].hi as f32);
-    // The sun mapping uses the file's planet and top radii.
-    let cs = mapping::sun_coord(a[0].count, planet, top, a[0].lo as f32, mu_s);
-    let cr = mapping::radius_coord(a[1].count, planet, r_max, r);
-    let cm = mapping::cosine_quadratic_coord(a[2].count, mu);
-    let cp = mapping::linear_coord(a[3].count, 1.0f32, -1.0, cos_phi);
-    let d_max = a[4].hi as f32;
-    let cd = ((d / d_max).max(0.0)).sqrt() * (a[4].count - 1) as f32;
-    let v = lookup::<5, 3>(
-        t.data,
-        &[a[0].count, a[1].count, a[2].count, a[3].count, a[4].count],
-        &[
-            AxisCoord::full(cs, a[0].count),
-            AxisCoord::full(cr, a[1].count),
-            AxisCoord::full(cm, a[2].count),
-            AxisCoord::full(cp, a[3].count),
-            AxisCoord::full(cd, a[4].count),
-        ],
-    );
-    if t.log { v.map(Real::exp) } else { v }
 }

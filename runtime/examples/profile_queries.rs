@@ -1,0 +1,46 @@
+//! A fixed query loop for instruction counting:
+//! `valgrind --tool=callgrind target/release/examples/profile_queries FILE`.
+//! Runs 200 000 sky radiance queries (then fog, if asked with `fog`) over
+//! seeded directions from the ground.
+
+use glam::Vec3;
+use skytables_runtime::Sky;
+use std::hint::black_box;
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let path = args
+        .next()
+        .expect("usage: profile_queries FILE [sky|fog|transmittance]");
+    let what = args.next().unwrap_or_else(|| "sky".into());
+    let bytes = std::fs::read(&path).expect("read the file");
+    let words: Vec<u32> = bytes
+        .chunks(4)
+        .map(|c| {
+            let mut b = [0u8; 4];
+            b[..c.len()].copy_from_slice(c);
+            u32::from_le_bytes(b)
+        })
+        .collect();
+    let aligned: &[u8] = &bytemuck::cast_slice(&words)[..bytes.len()];
+    let sky = Sky::from_bytes(aligned).expect("open");
+    let p = Vec3::new(0.0, 0.0, sky.planet_radius_m() + 2.0);
+    let sun = Vec3::new(0.0, 0.64, 0.77).normalize();
+    let mut state = 0x1234_5678_9abc_def1u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+    };
+    let mut acc = Vec3::ZERO;
+    for _ in 0..200_000 {
+        let v = Vec3::new(next(), next(), next());
+        acc += match what.as_str() {
+            "fog" => sky.fog(p, p + v * 20_000.0, sun).0,
+            "transmittance" => sky.transmittance_to_top(p, v),
+            _ => sky.radiance_xyz(p, v, sun),
+        };
+    }
+    println!("{}", black_box(acc));
+}
