@@ -72,6 +72,14 @@ pub enum SectionKind {
     /// Σ_k c_k μ^k (W m⁻² sr⁻¹ per channel; μ the cosine on the sun's
     /// surface, 1 at the disk centre, 0 at the limb).
     SunDisk = 13,
+    /// Optical depth of straight segments (format 1.1) over (camera r, end
+    /// of the segment, distance): −ln(T_c)/d per channel, T_c the
+    /// sunlight-weighted transmittance (at d = 0 the local extinction).
+    /// The end axis is stored as linear u in [0, 1] (so 1.0 readers, which
+    /// check every axis, accept the file and skip the kind); its meaning,
+    /// the end altitude h_lo + (h_hi − h_lo)u², is this kind's
+    /// (`mapping::segment_end_bounds`).
+    SegmentDepth = 14,
 }
 
 impl SectionKind {
@@ -92,6 +100,7 @@ impl SectionKind {
             11 => Phases,
             12 => AerialPerspective,
             13 => SunDisk,
+            14 => SegmentDepth,
             _ => return None,
         })
     }
@@ -113,6 +122,7 @@ impl SectionKind {
             Phases => "phase functions",
             AerialPerspective => "aerial perspective",
             SunDisk => "sun disk",
+            SegmentDepth => "segment optical depth",
         }
     }
 }

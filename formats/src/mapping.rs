@@ -438,3 +438,91 @@ mod tests {
         assert!((a as f64 - b).abs() < 1e-2);
     }
 }
+
+/// The end-altitude bounds (h_lo, h_hi), m, of a
+/// segment-end axis (of a
+/// [`SegmentDepth`](crate::layout::SectionKind::SegmentDepth) section) for a camera
+/// at altitude `h` (m) above a planet of radius `planet` and a segment of
+/// length `d` (m). Altitude differences only: exact enough in f32.
+#[inline]
+pub fn segment_end_bounds<T: Real>(planet: T, h: T, d: T) -> (T, T) {
+    let zero = T::from_f64(0.0);
+    let h = max0(h);
+    let d = max0(d);
+    // ρ = √(r² − R²) = √(h (2R + h)): the distance to the horizon.
+    let rho = (h * (T::from_f64(2.0) * planet + h)).sqrt();
+    let lo = if d > rho {
+        let e = d - rho;
+        // √(R² + e²) − R through its conjugate.
+        e * e / ((planet * planet + e * e).sqrt() + planet)
+    } else {
+        zero
+    };
+    (lo, h + d)
+}
+
+/// Node coordinate of a segment's end altitude `h_end` (m) on a
+/// segment-end axis (of a
+/// [`SegmentDepth`](crate::layout::SectionKind::SegmentDepth) section) with `n`
+/// nodes, camera altitude `h`, length `d`.
+#[inline]
+pub fn segment_end_coord<T: Real>(n: u32, planet: T, h: T, d: T, h_end: T) -> T {
+    let zero = T::from_f64(0.0);
+    let one = T::from_f64(1.0);
+    let (lo, hi) = segment_end_bounds(planet, h, d);
+    let u2 = if hi > lo {
+        clamp((h_end - lo) / (hi - lo), zero, one)
+    } else {
+        zero
+    };
+    u2.sqrt() * T::from_f64((n.max(2) - 1) as f64)
+}
+
+/// End altitude (m) at node coordinate `x` of a segment-end axis.
+pub fn segment_end_value(n: u32, planet: f64, h: f64, d: f64, x: f64) -> f64 {
+    let (lo, hi) = segment_end_bounds(planet, h, d);
+    let u = x / (n.max(2) - 1) as f64;
+    lo + (hi - lo) * u * u
+}
+
+/// The zenith cosine at the camera (altitude `h`) of the segment of length
+/// `d` > 0 that ends at altitude `h_end`: from r_q² = r² + d² + 2 r d μ.
+pub fn segment_mu(planet: f64, h: f64, d: f64, h_end: f64) -> f64 {
+    let r = planet + h;
+    // r_q² − r² = (h_end − h)(2R + h_end + h).
+    let dr2 = (h_end - h) * (2.0 * planet + h_end + h);
+    ((dr2 - d * d) / (2.0 * r * d)).clamp(-1.0, 1.0)
+}
+
+#[cfg(test)]
+mod segment_tests {
+    use super::*;
+
+    #[test]
+    fn segment_end_axis_round_trips_and_reaches_the_ground() {
+        let planet = 6_360_000.0f64;
+        for &(h, d) in &[
+            (1000.0, 5000.0),
+            (1000.0, 200_000.0),
+            (4000.0, 60_000.0),
+            (10.0, 1.0),
+        ] {
+            for i in 0..16 {
+                let x = i as f64;
+                let he = segment_end_value(16, planet, h, d, x);
+                let back = segment_end_coord(16, planet, h, d, he);
+                assert!((back - x).abs() < 1e-6, "{h} {d} {x}: {back}");
+                // The end altitude is what the segment's direction gives.
+                let mu = segment_mu(planet, h, d, he);
+                let r = planet + h;
+                let rq = (r * r + d * d + 2.0 * r * d * mu).sqrt();
+                if mu > -1.0 && mu < 1.0 {
+                    assert!((rq - planet - he).abs() < 1e-3 * (1.0 + he), "{rq} {he}");
+                }
+            }
+            let (lo, _) = segment_end_bounds(planet, h, d);
+            let rho = (h * (2.0 * planet + h)).sqrt();
+            assert_eq!(lo == 0.0, d <= rho);
+        }
+    }
+}

@@ -195,6 +195,15 @@ pub(crate) struct SunDisk {
     pub coefficients: [[f32; 3]; 6],
 }
 
+/// A 3-D table (segment optical depth).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Table3<'a> {
+    pub data: &'a [f32],
+    pub axes: [Axis; 3],
+    /// 1/√(r_max² − R²) of the radius axis.
+    pub radius_inv_h: f32,
+}
+
 /// A 2-D table.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Table2<'a> {
@@ -216,7 +225,7 @@ pub struct Sky<'a> {
     pub(crate) sun_disk: SunDisk,
     pub(crate) aerial_single: [Option<(Table5<'a>, u32, f32)>; MAX_SCATTERERS],
     pub(crate) aerial_multiple: Table5<'a>,
-    pub(crate) aerial_depth: Table5<'a>,
+    pub(crate) segment_depth: Table3<'a>,
     pub(crate) voxels: Voxels<'a>,
     pub(crate) layout: ChannelLayout,
     pub(crate) planet_radius_m: f32,
@@ -323,7 +332,7 @@ impl<'a> Sky<'a> {
             [None; MAX_SCATTERERS];
         let mut n_aerial = 0;
         let mut aerial_multiple = None;
-        let mut aerial_depth = None;
+        let mut segment_depth = None;
         let mut voxels: Option<(&'a [f32], SectionEntry)> = None;
         let mut voxel_dirs: Option<(&'a [f32], SectionEntry, u32)> = None;
         let mut layout_kind = None;
@@ -446,7 +455,9 @@ impl<'a> Sky<'a> {
                     };
                     match e.tag {
                         1000 => aerial_multiple = Some(t),
-                        1001 => aerial_depth = Some(t),
+                        // Development files of 1.1 had the optical depth
+                        // here; the segment table replaces it.
+                        1001 => {}
                         _ => {
                             expect(
                                 n_aerial < MAX_SCATTERERS,
@@ -495,6 +506,28 @@ impl<'a> Sky<'a> {
                         "expected 3 channels",
                     )?;
                     sun = Some([data[0], data[1], data[2]]);
+                }
+                SectionKind::SegmentDepth => {
+                    expect(
+                        e.axis_count == 3
+                            && e.axes[0].mapping == AxisMapping::Radius
+                            && e.axes[1].mapping == AxisMapping::Linear
+                            && e.axes[1].lo == 0.0
+                            && e.axes[1].hi == 1.0
+                            && e.axes[2].mapping == AxisMapping::DistanceQuadratic
+                            && e.axes.iter().take(3).all(|a| a.count >= 2)
+                            && e.axes[2].hi > 0.0
+                            && colour
+                            && e.channel_count == 3,
+                        i,
+                        kind,
+                        "axes are not (radius, segment end, distance) × 3 channels",
+                    )?;
+                    segment_depth = Some(Table3 {
+                        data,
+                        axes: [e.axes[0], e.axes[1], e.axes[2]],
+                        radius_inv_h: 0.0,
+                    });
                 }
                 SectionKind::SunDisk => {
                     expect(
@@ -626,15 +659,23 @@ impl<'a> Sky<'a> {
         let mut aerial_multiple = aerial_multiple.ok_or(LoadError::MissingSection {
             kind: "aerial perspective (multiple scattering)",
         })?;
-        let mut aerial_depth = aerial_depth.ok_or(LoadError::MissingSection {
-            kind: "aerial perspective (optical depth)",
+        let mut segment_depth = segment_depth.ok_or(LoadError::MissingSection {
+            kind: "segment optical depth",
         })?;
+        let sa = segment_depth.axes;
+        if !(sa[0].lo == planet && sa[0].hi <= top && sa[0].hi > planet) {
+            return Err(LoadError::BadShape {
+                section: 0,
+                kind: "segment optical depth",
+                reason: "the radius axis does not start at the planet or leaves the atmosphere",
+            });
+        }
+        segment_depth.radius_inv_h = axis_consts(planet, top, 0.0, sa[0].hi).radius_inv_h;
         let aerial_axes = aerial_multiple.axes;
-        let aerial_same = aerial_depth.axes == aerial_axes
-            && aerial_single
-                .iter()
-                .flatten()
-                .all(|s| s.0.axes == aerial_axes)
+        let aerial_same = aerial_single
+            .iter()
+            .flatten()
+            .all(|s| s.0.axes == aerial_axes)
             && aerial_axes[1].lo == planet
             && aerial_axes[1].hi <= top;
         if !aerial_same {
@@ -646,7 +687,6 @@ impl<'a> Sky<'a> {
         }
         let k = consts(&aerial_axes);
         aerial_multiple.k = k;
-        aerial_depth.k = k;
         for s in aerial_single.iter_mut().flatten() {
             s.0.k = k;
         }
@@ -667,7 +707,7 @@ impl<'a> Sky<'a> {
             aerial_single,
             voxels,
             aerial_multiple,
-            aerial_depth,
+            segment_depth,
             layout: layout_kind.unwrap_or(ChannelLayout::Xyz),
             planet_radius_m: planet as f32,
             geo: PlanetConsts::new(planet, top),

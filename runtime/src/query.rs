@@ -3,7 +3,7 @@
 use crate::load::{Sky, Table2, Table4, Table5};
 use glam::Vec3;
 use skytables_formats::colour;
-use skytables_formats::interp::{AxisCoord, Stencil, apply, lookup, stencil};
+use skytables_formats::interp::{AxisCoord, Stencil, apply, stencil};
 use skytables_formats::layout::ChannelLayout;
 use skytables_formats::real::exp_fast;
 // `sqrt` through `Real` (libm) in no_std builds; with the `std` feature
@@ -310,8 +310,9 @@ impl Sky<'_> {
         let v = delta / d;
         let s = unit(to_sun, Vec3::Z);
         let (r, mu, mu_s, cos_phi, nu) = view_coords(c, v, s);
-        let d = d.min(self.aerial_depth.axes[4].hi as f32);
-        let st = self.aerial_stencil(&self.aerial_depth, r, mu, mu_s, cos_phi, d);
+        let full_d = d;
+        let d = d.min(self.aerial_multiple.axes[4].hi as f32);
+        let st = self.aerial_stencil(&self.aerial_multiple, r, mu, mu_s, cos_phi, d);
         let mut per_m = decode(
             apply::<3, 16>(&st, self.aerial_multiple.data),
             self.aerial_multiple.log,
@@ -323,17 +324,48 @@ impl Sky<'_> {
                 per_m[ch] += p * v[ch];
             }
         }
-        let depth = decode(
-            apply::<3, 16>(&st, self.aerial_depth.data),
-            self.aerial_depth.log,
-        );
         let inscatter =
             Vec3::from_array(per_m.map(|x| if x.is_finite() && x > 0.0 { x * d } else { 0.0 }));
-        let transmittance = Vec3::from_array(depth.map(|x| {
+        (inscatter, self.segment_transmittance(r, mu, full_d))
+    }
+
+    /// Transmittance of the straight segment of length `d` (m) from
+    /// radius `r` along zenith cosine `mu`, from the segment optical-depth
+    /// table (per metre, over camera radius, where the segment ends and its
+    /// length). Segments longer than the table's distance extrapolate its
+    /// last per-metre depth.
+    #[inline]
+    fn segment_transmittance(&self, r: f32, mu: f32, d: f32) -> Vec3 {
+        let t = &self.segment_depth;
+        let a = &t.axes;
+        let rg = self.planet_radius_m;
+        let r = r.max(rg);
+        let rho2 = ((r - rg) * (r + rg)).max(0.0);
+        let h = (r - rg).min(a[0].hi as f32 - rg);
+        // End altitude from r_q² − R² = ρ² + d(d + 2rμ), through the
+        // conjugate so it keeps its precision near the ground.
+        let e2 = (rho2 + d * (d + 2.0 * r * mu)).max(0.0);
+        let h_end = e2 / ((e2 + rg * rg).sqrt() + rg);
+        let n = [a[0].count, a[1].count, a[2].count];
+        let cr = ((rho2.sqrt() * t.radius_inv_h).min(1.0)) * (n[0] - 1) as f32;
+        let d_max = a[2].hi as f32;
+        let dt = d.min(d_max);
+        let ce = mapping::segment_end_coord(n[1], rg, h, dt, h_end);
+        let cd = (dt / d_max).clamp(0.0, 1.0).sqrt() * (n[2] - 1) as f32;
+        let st = stencil::<3, 4>(
+            &n,
+            &[
+                AxisCoord::full(cr, n[0]),
+                AxisCoord::full(ce, n[1]),
+                AxisCoord::full(cd, n[2]),
+            ],
+            3,
+        );
+        let per_m = apply::<3, 4>(&st, t.data);
+        Vec3::from_array(per_m.map(|x| {
             let tau = if x.is_finite() && x > 0.0 { x * d } else { 0.0 };
-            (-tau).exp()
-        }));
-        (inscatter, transmittance)
+            exp_fast(-tau)
+        }))
     }
 
     /// Sky irradiance (W m⁻² per channel) on a surface at `position` with
@@ -613,34 +645,50 @@ fn lookup_sky(t: &Table4<'_>, g: &SkyGeometry) -> [f32; 3] {
     decode(apply::<3, 8>(&sky_stencil(t, g), t.data), t.log)
 }
 
+/// The transmittance table (radius, Bruneton's transmittance cosine) at
+/// `r`, `mu`: distances in cancellation-free f32 forms.
 #[inline]
 fn lookup_transmittance(t: &Table2<'_>, r: f32, mu: f32) -> [f32; 3] {
     let a = &t.axes;
     let (planet, top) = (a[1].lo as f32, a[1].hi as f32);
-    let cr = mapping::radius_coord(a[0].count, a[0].lo as f32, a[0].hi as f32, r);
-    let cm = mapping::transmittance_mu_coord(a[1].count, planet, top, r, mu);
-    lookup::<2, 3>(
-        t.data,
-        &[a[0].count, a[1].count],
-        &[
-            AxisCoord::full(cr, a[0].count),
-            AxisCoord::full(cm, a[1].count),
-        ],
-    )
+    let n = [a[0].count, a[1].count];
+    let r = r.clamp(planet, top);
+    let mu = mu.clamp(-1.0, 1.0);
+    let rho2 = ((r - planet) * (r + planet)).max(0.0);
+    let h2 = (top - planet) * (top + planet);
+    let (rho, h) = (rho2.sqrt(), h2.sqrt());
+    let r_max = a[0].hi as f32;
+    let h_r2 = ((r_max - planet) * (r_max + planet)).max(1.0);
+    let cr = (rho2 / h_r2).min(1.0).sqrt() * (n[0] - 1) as f32;
+    let r_mu = r * mu;
+    let root = (r_mu * r_mu + h2 - rho2).max(0.0).sqrt();
+    let d = if mu > 0.0 {
+        (h2 - rho2).max(0.0) / (r_mu + root)
+    } else {
+        root - r_mu
+    };
+    let (d_min, d_max) = (top - r, rho + h);
+    let cm = ((d - d_min) / (d_max - d_min)).clamp(0.0, 1.0) * (n[1] - 1) as f32;
+    let st = stencil::<2, 2>(
+        &n,
+        &[AxisCoord::full(cr, n[0]), AxisCoord::full(cm, n[1])],
+        3,
+    );
+    apply::<3, 2>(&st, t.data)
 }
 
+/// A (sun cosine, radius) irradiance table at `mu_s`, `r`.
 #[inline]
 fn lookup_sun_radius(t: &Table2<'_>, mu_s: f32, r: f32) -> [f32; 3] {
     let a = &t.axes;
     let (planet, top) = (a[1].lo as f32, a[1].hi as f32);
-    let cs = mapping::sun_coord(a[0].count, planet, top, a[0].lo as f32, mu_s);
-    let cr = mapping::radius_coord(a[1].count, planet, top, r);
-    lookup::<2, 3>(
-        t.data,
-        &[a[0].count, a[1].count],
-        &[
-            AxisCoord::full(cs, a[0].count),
-            AxisCoord::full(cr, a[1].count),
-        ],
-    )
+    let n = [a[0].count, a[1].count];
+    let cs = mapping::sun_coord(n[0], planet, top, a[0].lo as f32, mu_s);
+    let cr = mapping::radius_coord(n[1], planet, top, r);
+    let st = stencil::<2, 2>(
+        &n,
+        &[AxisCoord::full(cs, n[0]), AxisCoord::full(cr, n[1])],
+        3,
+    );
+    apply::<3, 2>(&st, t.data)
 }

@@ -393,3 +393,85 @@ fn mapped_file_answers_like_the_bytes() {
     assert!(e.to_string().contains("header"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Fog transmittance against direct integration on the fog segment set
+/// (docs/data/fog-segments.csv: cameras at 1 and 4 km, ground targets 5 to
+/// 100 km away), the sunlight-weighted Y transmittance. The bound is the
+/// small bake's measured median with margin (printed); the default bake's
+/// figures are in docs/accuracy.md.
+#[test]
+fn fog_transmittance_matches_direct_integration() {
+    let atm = Atmosphere::load("earth").unwrap();
+    let sky = Sky::from_bytes(bytes()).unwrap();
+    let fold = skytables_bake::spectrum::ColourFold::new(&atm.wavelengths);
+    let csv = include_str!("../../docs/data/fog-segments.csv");
+    let mut errs = Vec::new();
+    for line in csv.lines().skip(1) {
+        let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let g = skytables_bake::probe::FogGeometry {
+            camera_altitude_m: f[0],
+            distance_m: f[1],
+            azimuth_deg: f[2],
+            sun_zenith_deg: f[3],
+            target_altitude_m: f[4],
+        };
+        let (camera, target, sun) = g.vectors(&atm);
+        let t = skytables_bake::mc::segment_transmittance(&atm, camera, target);
+        let weighted: Vec<f64> = (0..t.len()).map(|w| t[w] * atm.sun_irradiance[w]).collect();
+        let want = fold.xyz(&weighted)[1] / fold.xyz(&atm.sun_irradiance)[1];
+        let got = sky
+            .fog(camera.as_vec3(), target.as_vec3(), sun.as_vec3())
+            .1
+            .y as f64;
+        errs.push((got - want).abs() / want);
+    }
+    let s = skytables_bake::accuracy::stats(errs);
+    eprintln!(
+        "fog transmittance (Y), {} segments: median {:.3} %, p99 {:.3} %, worst {:.3} %",
+        s.count,
+        100.0 * s.median,
+        100.0 * s.p99,
+        100.0 * s.max
+    );
+    assert!(
+        s.median < 0.002 && s.max < 0.03,
+        "median {} worst {}",
+        s.median,
+        s.max
+    );
+}
+
+/// The segment transmittance switches formula at the horizontal (rays
+/// that stay above the ground against rays that go on to meet it): the
+/// jump across the switch, for cameras at 1 and 4 km and segments of 5 to
+/// 100 km, stays below the bound (printed; a seam of the kind the
+/// table-difference trick is known for would show here).
+#[test]
+fn fog_has_no_seam_at_the_horizon() {
+    let sky = Sky::from_bytes(bytes()).unwrap();
+    let rg = sky.planet_radius_m();
+    let sun = Vec3::new(0.5, 0.0, 0.8).normalize();
+    let mut worst = (0f32, 0f32);
+    for h in [1000.0f32, 4000.0] {
+        let r = rg + h;
+        // The horizon's zenith cosine from this altitude.
+        let mu_h = -((r - rg) * (r + rg)).sqrt() / r;
+        for d in [5_000.0f32, 20_000.0, 50_000.0, 100_000.0] {
+            let at = |mu: f32| {
+                let v = Vec3::new((1.0 - mu * mu).sqrt(), 0.0, mu);
+                let c = Vec3::new(0.0, 0.0, r);
+                sky.fog(c, c + v * d, sun)
+            };
+            let (above, below) = (at(mu_h + 2e-5), at(mu_h - 2e-5));
+            let jump_t = ((above.1.y - below.1.y) / above.1.y).abs();
+            let jump_i = ((above.0.y - below.0.y) / above.0.y.max(1e-30)).abs();
+            worst = (worst.0.max(jump_t), worst.1.max(jump_i));
+        }
+    }
+    eprintln!(
+        "fog across the horizon: transmittance jump {:.3} %, in-scatter jump {:.3} %",
+        100.0 * worst.0,
+        100.0 * worst.1
+    );
+    assert!(worst.0 < 0.01, "transmittance seam {}", worst.0);
+}

@@ -341,3 +341,108 @@ pub fn precompute_aerial(
     }
     out
 }
+
+/// Node counts of the segment optical-depth table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct SegmentSizes {
+    /// Camera radius nodes (up to the aerial tables' highest camera).
+    pub radius: u32,
+    /// Segment-end nodes (end altitude, quadratic from the lowest
+    /// reachable point to straight up).
+    pub end: u32,
+    /// Distance nodes (quadratic up to the fog distance).
+    pub distance: u32,
+}
+
+/// The optical depth of straight segments, per metre and per channel,
+/// over (camera radius, segment end, distance): −ln(T_c)/d with T_c the
+/// sunlight-weighted transmittance of the segment (column densities by
+/// adaptive quadrature), the local extinction at d = 0. Parameterised by
+/// where the segment ends rather than by its direction, so terrain targets
+/// (end altitudes near the ground) fall on nodes, and the grazing rays that
+/// a view-cosine axis crowds into one cell spread over the whole axis.
+pub fn precompute_segment_depth(
+    atm: &Atmosphere,
+    sizes: SegmentSizes,
+    max_radius_m: f64,
+    fog_distance_m: f64,
+    fold: &Fold,
+) -> (Vec<f32>, [Axis; 3]) {
+    let rg = atm.planet_radius_m;
+    let nw = atm.wavelengths.len();
+    let nc = fold.count();
+    let sun_fold = fold.scaled(&atm.sun_irradiance);
+    let sun_norm: Vec<f64> = sun_fold.iter().map(|r| r.iter().sum()).collect();
+    let axes = [
+        Axis {
+            count: sizes.radius,
+            mapping: AxisMapping::Radius,
+            lo: rg,
+            hi: max_radius_m,
+        },
+        Axis {
+            count: sizes.end,
+            mapping: AxisMapping::Linear,
+            lo: 0.0,
+            hi: 1.0,
+        },
+        Axis {
+            count: sizes.distance,
+            mapping: AxisMapping::DistanceQuadratic,
+            lo: 0.0,
+            hi: fog_distance_m,
+        },
+    ];
+    let nd = sizes.distance as usize;
+    let ne = sizes.end as usize;
+    let rows: Vec<Vec<f32>> = (0..sizes.radius)
+        .into_par_iter()
+        .map(|i| {
+            let r = mapping::radius_value(sizes.radius, rg, max_radius_m, i as f64);
+            let h = r - rg;
+            let x = DVec3::new(0.0, 0.0, r);
+            let mut out = vec![0f32; ne * nd * nc];
+            let rho = optics::densities_at(atm, x);
+            for e in 0..ne {
+                for k in 0..nd {
+                    let u = k as f64 / (nd - 1).max(1) as f64;
+                    let d = fog_distance_m * u * u;
+                    let at = (e * nd + k) * nc;
+                    let tau: Vec<f64> = if d > 0.0 {
+                        let h_end =
+                            mapping::segment_end_value(sizes.end, rg, h, d, e as f64).max(0.0);
+                        let mu = mapping::segment_mu(rg, h, d, h_end);
+                        let v = DVec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
+                        let c = optics::column_densities(atm, x, v, 0.0, d);
+                        (0..nw).map(|w| optics::optical_depth(atm, &c, w)).collect()
+                    } else {
+                        (0..nw)
+                            .map(|w| optics::optical_depth(atm, &rho, w))
+                            .collect()
+                    };
+                    for c in 0..nc {
+                        out[at + c] = if d > 0.0 {
+                            let tc: f64 = sun_fold[c]
+                                .iter()
+                                .zip(&tau)
+                                .map(|(f, t)| f * exp_neg(-t))
+                                .sum::<f64>()
+                                / sun_norm[c].max(1e-300);
+                            (-tc.max(1e-300).ln() / d) as f32
+                        } else {
+                            // Local extinction, sunlight-weighted.
+                            (sun_fold[c]
+                                .iter()
+                                .zip(&tau)
+                                .map(|(f, t)| f * t)
+                                .sum::<f64>()
+                                / sun_norm[c].max(1e-300)) as f32
+                        };
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    (rows.concat(), axes)
+}

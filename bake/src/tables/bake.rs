@@ -55,6 +55,8 @@ pub struct Resolution {
     pub transmittance: (u32, u32),
     /// Aerial-perspective tables.
     pub aerial: super::aerial::AerialSizes,
+    /// Segment optical-depth table (fog transmittance).
+    pub segment: super::aerial::SegmentSizes,
 }
 
 impl Resolution {
@@ -108,6 +110,11 @@ impl Resolution {
                 azimuth: 4,
                 distance: 8,
                 substeps: 2,
+            },
+            segment: super::aerial::SegmentSizes {
+                radius: 8,
+                end: 16,
+                distance: 16,
             },
         }
     }
@@ -165,6 +172,11 @@ impl Default for Resolution {
                 azimuth: 6,
                 distance: 12,
                 substeps: 4,
+            },
+            segment: super::aerial::SegmentSizes {
+                radius: 12,
+                end: 48,
+                distance: 48,
             },
         }
     }
@@ -330,6 +342,13 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         &field,
         res.aerial,
         mu_s_min,
+        fog_max_r,
+        settings.scene.fog_distance_m.max(1.0),
+        &fold,
+    );
+    let (segment_depth, segment_axes) = super::aerial::precompute_segment_depth(
+        atm,
+        res.segment,
         fog_max_r,
         settings.scene.fog_distance_m.max(1.0),
         &fold,
@@ -553,6 +572,8 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         bytes: Vec::new(),
         name: "aerial_multiple".into(),
     });
+    // Kept for 1.0 readers (minor versions only add); 1.1 readers use the
+    // segment table below for the transmittance.
     sections.push(SectionData {
         kind: SectionKind::AerialPerspective,
         layout,
@@ -563,6 +584,17 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         values: aerial.depth,
         bytes: Vec::new(),
         name: "aerial_optical_depth".into(),
+    });
+    sections.push(SectionData {
+        kind: SectionKind::SegmentDepth,
+        layout,
+        channels: nc,
+        tag: 0,
+        log: false,
+        axes: segment_axes.to_vec(),
+        values: segment_depth,
+        bytes: Vec::new(),
+        name: "segment_optical_depth".into(),
     });
     lap("assemble", &mut stages, &mut timer);
     Baked {
