@@ -80,6 +80,12 @@ pub enum SectionKind {
     /// the end altitude h_lo + (h_hi − h_lo)u², is this kind's
     /// (`mapping::segment_end_bounds`).
     SegmentDepth = 14,
+    /// Irradiance on a surface of any orientation (format 1.1): real
+    /// spherical-harmonic coefficients of the normal (index k = l(l+1)+m,
+    /// degree ≤ 4, local frame x toward the sun's azimuth, z up), over
+    /// (μ_s, r, k), W m⁻² per channel; from the voxel field's lines (sky
+    /// and ground light, all orders, without the direct sun).
+    IrradianceSh = 15,
 }
 
 impl SectionKind {
@@ -101,6 +107,7 @@ impl SectionKind {
             12 => AerialPerspective,
             13 => SunDisk,
             14 => SegmentDepth,
+            15 => IrradianceSh,
             _ => return None,
         })
     }
@@ -123,6 +130,7 @@ impl SectionKind {
             AerialPerspective => "aerial perspective",
             SunDisk => "sun disk",
             SegmentDepth => "segment optical depth",
+            IrradianceSh => "irradiance harmonics",
         }
     }
 }

@@ -19,5 +19,6 @@ pub mod layout;
 pub mod mapping;
 pub mod phase;
 pub mod real;
+pub mod sh;
 
 pub use real::Real;

@@ -226,6 +226,8 @@ pub struct Sky<'a> {
     pub(crate) aerial_single: [Option<(Table5<'a>, u32, f32)>; MAX_SCATTERERS],
     pub(crate) aerial_multiple: Table5<'a>,
     pub(crate) segment_depth: Table3<'a>,
+    /// Irradiance harmonics: [μ_s][r][k][3], with the coefficient count.
+    pub(crate) irradiance_sh: (Table2<'a>, u32),
     pub(crate) voxels: Voxels<'a>,
     pub(crate) layout: ChannelLayout,
     pub(crate) planet_radius_m: f32,
@@ -333,6 +335,7 @@ impl<'a> Sky<'a> {
         let mut n_aerial = 0;
         let mut aerial_multiple = None;
         let mut segment_depth = None;
+        let mut irradiance_sh = None;
         let mut voxels: Option<(&'a [f32], SectionEntry)> = None;
         let mut voxel_dirs: Option<(&'a [f32], SectionEntry, u32)> = None;
         let mut layout_kind = None;
@@ -529,6 +532,29 @@ impl<'a> Sky<'a> {
                         radius_inv_h: 0.0,
                     });
                 }
+                SectionKind::IrradianceSh => {
+                    expect(
+                        e.axis_count == 3
+                            && e.axes[0].mapping == AxisMapping::SunCosine
+                            && e.axes[1].mapping == AxisMapping::Radius
+                            && e.axes[2].mapping == AxisMapping::Index
+                            && e.axes[0].count >= 2
+                            && e.axes[1].count >= 2
+                            && matches!(e.axes[2].count, 9 | 25)
+                            && colour
+                            && e.channel_count == 3,
+                        i,
+                        kind,
+                        "expected (sun cosine, radius, 9 or 25 coefficients) × 3 channels",
+                    )?;
+                    irradiance_sh = Some((
+                        Table2 {
+                            data,
+                            axes: [e.axes[0], e.axes[1]],
+                        },
+                        e.axes[2].count,
+                    ));
+                }
                 SectionKind::SunDisk => {
                     expect(
                         e.channel_count == 3 && data.len() == 21,
@@ -708,6 +734,9 @@ impl<'a> Sky<'a> {
             voxels,
             aerial_multiple,
             segment_depth,
+            irradiance_sh: irradiance_sh.ok_or(LoadError::MissingSection {
+                kind: "irradiance harmonics",
+            })?,
             layout: layout_kind.unwrap_or(ChannelLayout::Xyz),
             planet_radius_m: planet as f32,
             geo: PlanetConsts::new(planet, top),

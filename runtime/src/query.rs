@@ -369,17 +369,51 @@ impl Sky<'_> {
     }
 
     /// Sky irradiance (W m⁻² per channel) on a surface at `position` with
-    /// unit normal `normal` (planet-centred), sun along `to_sun`, from the
-    /// directional transmittance voxels: Σ_l G_l Ω_l max(0, n·D_l) over the
-    /// sampling directions (each cell's radiance placed at its direction).
-    /// Includes the light from the ground below the horizon for tilted
-    /// surfaces. Excludes the direct sun (see [`Sky::sun_irradiance`]).
-    ///
-    /// Known limit: with the paper's 8 large cells, placing each cell's
-    /// radiance at its direction is coarse — on horizontal surfaces this
-    /// differs from the line-integrated [`Sky::irradiance_horizontal`] by up
-    /// to 45 % (measured); prefer that call for horizontal surfaces.
+    /// unit normal `normal` (planet-centred), sun along `to_sun`: the light
+    /// of the sky and of the ground below the horizon (all scattering
+    /// orders, not the direct sun, see [`Sky::sun_irradiance`]), from the
+    /// irradiance harmonics the bake projects from the voxel field's lines
+    /// (degree 4 in the normal, interpolated over μ_s and r). For a
+    /// horizontal surface it agrees with [`Sky::irradiance_horizontal`]
+    /// (measured in the tests).
     pub fn sky_irradiance(&self, position: Vec3, normal: Vec3, to_sun: Vec3) -> Vec3 {
+        let p = self.position(position);
+        let s = unit(to_sun, Vec3::Z);
+        let r = p.length();
+        let up = p / r;
+        let n = unit(normal, up);
+        let mu_s = s.dot(up).clamp(-1.0, 1.0);
+        let (e_sun, e_y) = sun_frame(up, s, mu_s);
+        let nl = Vec3::new(n.dot(e_sun), n.dot(e_y), n.dot(up));
+        let (t, count) = &self.irradiance_sh;
+        let a = &t.axes;
+        let planet = self.planet_radius_m;
+        let nn = [a[0].count, a[1].count];
+        let cs = sun_x(self.sun_a(mu_s), sh_inv_big_a(a[0].lo as f32, self), nn[0]);
+        let cr = mapping::radius_coord(nn[1], planet, a[1].hi as f32, r);
+        let coords = [AxisCoord::full(cs, nn[0]), AxisCoord::full(cr, nn[1])];
+        let y = skytables_formats::sh::basis(nl.x, nl.y, nl.z);
+        let e = if *count == 25 {
+            let st = stencil::<2, 2>(&nn, &coords, 75);
+            sh_eval(&apply::<75, 2>(&st, t.data), &y)
+        } else {
+            let st = stencil::<2, 2>(&nn, &coords, 27);
+            sh_eval(&apply::<27, 2>(&st, t.data), &y)
+        };
+        let e = self.channels_to_xyz(e);
+        if e.is_finite() {
+            e.max(Vec3::ZERO)
+        } else {
+            Vec3::ZERO
+        }
+    }
+
+    /// The paper's estimate of [`Sky::sky_irradiance`] straight from the
+    /// directional transmittance voxels: Σ_l G_l Ω_l max(0, n·D_l) over
+    /// the sampling directions, each cell's radiance placed at its
+    /// direction. Coarse with the paper's 8 cells (up to 45 % off on
+    /// horizontal surfaces, measured); kept for comparison.
+    pub fn sky_irradiance_cells(&self, position: Vec3, normal: Vec3, to_sun: Vec3) -> Vec3 {
         let p = self.position(position);
         let s = unit(to_sun, Vec3::Z);
         let r = p.length();
@@ -691,4 +725,37 @@ fn lookup_sun_radius(t: &Table2<'_>, mu_s: f32, r: f32) -> [f32; 3] {
         3,
     );
     apply::<3, 2>(&st, t.data)
+}
+
+/// The local frame of the voxels and harmonics: (toward the sun's azimuth,
+/// across), with `up` the third axis.
+#[inline]
+fn sun_frame(up: Vec3, s: Vec3, mu_s: f32) -> (Vec3, Vec3) {
+    let sh = s - up * mu_s;
+    let e_sun = if sh.length() > 1e-6 {
+        sh.normalize()
+    } else {
+        unit(up.any_orthonormal_vector(), Vec3::X)
+    };
+    (e_sun, up.cross(e_sun))
+}
+
+/// 1/A for a sun axis starting at `mu_s_min` on this planet (a few flops;
+/// the harmonics table is not on the hot path of a pixel loop).
+#[inline]
+fn sh_inv_big_a(mu_s_min: f32, sky: &Sky<'_>) -> f32 {
+    let a = sky.sun_a(mu_s_min);
+    if a > 0.0 { 1.0 / a } else { 0.0 }
+}
+
+/// Σ_k c[k][channel] Y_k.
+#[inline]
+fn sh_eval<const C: usize>(c: &[f32; C], y: &[f32; 25]) -> [f32; 3] {
+    let mut e = [0f32; 3];
+    for k in 0..C / 3 {
+        for ch in 0..3 {
+            e[ch] += c[3 * k + ch] * y[k];
+        }
+    }
+    e
 }

@@ -216,38 +216,80 @@ fn batches_equal_single_calls() {
     }
 }
 
-/// Skylight on tilted surfaces from the voxels: a horizontal surface gets
-/// what the diffuse-irradiance table (integrated over the lines) says,
-/// within 1.5× the cell approximation's measured error (44.5 % with the
-/// paper's 8 big cells: a known limit, to be fixed by storing each cell's
-/// cosine moments); a surface facing
-/// the sun gets more than one facing away.
+/// Irradiance on tilted surfaces from the harmonics (projected in the bake
+/// from the voxel field's lines) against an independent route: the
+/// runtime's own sky radiance (the 4-D tables, ground views included)
+/// integrated over each surface's hemisphere. Horizontal surfaces also
+/// against the diffuse table. Bounds: the small bake's measured worst
+/// (printed) with margin; the paper's cell estimate is printed beside it.
 #[test]
 fn tilted_irradiance_from_the_voxels() {
     let sky = Sky::from_bytes(bytes()).unwrap();
     let r = sky.planet_radius_m();
-    let mut worst = 0.0f32;
+    // ∫ L(ω) max(0, n·ω) dω over a fine grid about n.
+    let integrate = |p: Vec3, n: Vec3, sun: Vec3| -> f64 {
+        let (t1, t2) = n.any_orthonormal_pair();
+        let (n_t, n_p) = (90, 180);
+        let mut e = 0.0f64;
+        for i in 0..n_t {
+            let th = (i as f64 + 0.5) / n_t as f64 * std::f64::consts::FRAC_PI_2;
+            for j in 0..n_p {
+                let ph = (j as f64 + 0.5) / n_p as f64 * std::f64::consts::TAU;
+                let w = (n.as_dvec3() * th.cos()
+                    + (t1.as_dvec3() * ph.cos() + t2.as_dvec3() * ph.sin()) * th.sin())
+                .as_vec3();
+                let l = sky.radiance_xyz(p, w, sun).y as f64;
+                e += l
+                    * th.cos()
+                    * th.sin()
+                    * (std::f64::consts::FRAC_PI_2 / n_t as f64)
+                    * (std::f64::consts::TAU / n_p as f64);
+            }
+        }
+        e
+    };
+    let (mut worst_h, mut worst_t, mut worst_cells) = (0.0f64, 0.0f64, 0.0f64);
     for (alt, sun) in [
         (0.0f32, Vec3::new(0.5, 0.0, 0.866)),
         (2000.0, Vec3::new(0.9, 0.0, 0.436)),
         (500.0, Vec3::Z),
+        (0.0, Vec3::new(0.995, 0.0, 0.0998)),
     ] {
         let p = Vec3::new(0.0, 0.0, r + alt);
-        let voxel = sky.sky_irradiance(p, Vec3::Z, sun);
         let (_, table) = sky.irradiance_horizontal(p, sun);
-        let rel = (voxel.y / table.y - 1.0).abs();
-        worst = worst.max(rel);
-        let toward = sky.sky_irradiance(p, Vec3::new(sun.x, 0.0, 0.0).normalize_or(Vec3::X), sun);
-        let away = sky.sky_irradiance(p, Vec3::new(-sun.x, 0.0, 0.0).normalize_or(-Vec3::X), sun);
+        let h = sky.sky_irradiance(p, Vec3::Z, sun);
+        worst_h = worst_h.max((h.y / table.y - 1.0).abs() as f64);
+        let cells = sky.sky_irradiance_cells(p, Vec3::Z, sun);
+        worst_cells = worst_cells.max((cells.y / table.y - 1.0).abs() as f64);
+        for n in [
+            Vec3::Z,
+            Vec3::X,
+            -Vec3::X,
+            Vec3::Y,
+            Vec3::new(1.0, 0.0, 1.0).normalize(),
+            Vec3::new(-1.0, 1.0, 1.0).normalize(),
+            Vec3::new(0.3, -0.2, -0.93).normalize(),
+        ] {
+            let want = integrate(p, n, sun);
+            let got = sky.sky_irradiance(p, n, sun).y as f64;
+            worst_t = worst_t.max((got - want).abs() / want);
+        }
+        let toward = sky.sky_irradiance(p, Vec3::X, sun);
+        let away = sky.sky_irradiance(p, -Vec3::X, sun);
         if sun.x > 0.1 {
             assert!(toward.y > away.y, "{toward} vs {away}");
         }
     }
     eprintln!(
-        "voxel irradiance vs the diffuse table on horizontal surfaces: worst {:.1}%",
-        100.0 * worst
+        "irradiance harmonics: horizontal vs the diffuse table worst {:.2} %, tilted vs the integrated sky worst {:.2} % (the paper's cells: {:.1} % on horizontal)",
+        100.0 * worst_h,
+        100.0 * worst_t,
+        100.0 * worst_cells
     );
-    assert!(worst < 0.67, "{worst}");
+    // Measured 1.7 % and 4.8 % (the worst: walls facing a sun 30° from the
+    // zenith, where degree 4 rounds off the aureole by about 3 %).
+    assert!(worst_h < 0.03, "{worst_h}");
+    assert!(worst_t < 0.07, "{worst_t}");
 }
 
 /// Sunlight-weighted Y transmittance along a segment by direct integration.

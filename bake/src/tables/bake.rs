@@ -517,6 +517,27 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         bytes: Vec::new(),
         name: "irradiance_diffuse".into(),
     });
+    // Irradiance harmonics: [μ_s][r][k][channel], folded per coefficient.
+    let n_sh = ms::IRRADIANCE_SH_COUNT;
+    let nw = atm.wavelengths.len();
+    let mut sh_values = vec![0f32; field.irradiance_sh.len() / nw * nc as usize];
+    for (q, chunk) in field.irradiance_sh.chunks(nw).enumerate() {
+        let at = q * nc as usize;
+        Fold::apply(&fold.matrix, chunk, &mut sh_values[at..at + nc as usize]);
+    }
+    let mut sh_axes = ms_field_axes(None);
+    sh_axes.push(index_axis(n_sh as u32));
+    sections.push(SectionData {
+        kind: SectionKind::IrradianceSh,
+        layout,
+        channels: nc,
+        tag: 0,
+        log: false,
+        axes: sh_axes,
+        values: sh_values,
+        bytes: Vec::new(),
+        name: "irradiance_harmonics".into(),
+    });
     let m = field.directions[0].len() as u32;
     sections.push(SectionData {
         kind: SectionKind::Voxels,
@@ -596,6 +617,25 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         bytes: Vec::new(),
         name: "segment_optical_depth".into(),
     });
+    // Irradiance harmonics from the sky tables themselves (the voxel
+    // field's 64 lines undersample the aureole: measured 13 % off on
+    // sun-facing walls), for colour bakes the runtime can open; spectral
+    // bakes keep the line projection.
+    if nc == 3 {
+        progress("irradiance harmonics");
+        let bytes = crate::skytab::encode(&sections, &description);
+        let sun_axis = ms_field_axes(None)[0];
+        let radius_axis = ms_field_axes(None)[1];
+        if let Some(v) = derived::irradiance_harmonics_from_tables(&bytes, sun_axis, radius_axis) {
+            if let Some(s) = sections
+                .iter_mut()
+                .find(|s| s.kind == SectionKind::IrradianceSh)
+            {
+                s.values = v;
+            }
+        }
+        lap("irradiance harmonics", &mut stages, &mut timer);
+    }
     lap("assemble", &mut stages, &mut timer);
     Baked {
         sections,

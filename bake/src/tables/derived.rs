@@ -238,3 +238,116 @@ pub fn voxel_tables(atm: &Atmosphere, field: &MsField, fold: &Fold) -> (Vec<f32>
     }
     (g, dirs)
 }
+
+/// Irradiance harmonics (degree 4 in the surface normal, three channels)
+/// from the sky tables of an encoded file: at every (μ_s, r) node of the
+/// sun and radius axes, the runtime's sky radiance (single scattering with
+/// its aureole, multiple scattering, the lit ground below the horizon) is
+/// projected on the real spherical harmonics with a quadrature split at
+/// the horizon (Gauss–Legendre in μ on each side, uniform in azimuth), and
+/// convolved with the clamped cosine. `None` if the bytes do not open (a
+/// spectral bake: the runtime reads colour tables only).
+/// Layout [μ_s][r][k][channel], W m⁻² per channel.
+pub fn irradiance_harmonics_from_tables(
+    bytes: &[u8],
+    sun_axis: skytables_formats::layout::Axis,
+    radius_axis: skytables_formats::layout::Axis,
+) -> Option<Vec<f32>> {
+    use skytables_formats::sh;
+    let words = crate::skytab::aligned_words(bytes);
+    let sky = skytables_runtime::Sky::from_bytes(crate::skytab::aligned_bytes(&words, bytes.len()))
+        .ok()?;
+    let (planet, top) = (sky.planet_radius_m() as f64, sky.top_radius_m() as f64);
+    let n_sh = super::ms::IRRADIANCE_SH_COUNT;
+    let weights: Vec<f64> = (0..n_sh)
+        .map(|k| sh::cosine_lobe_weight(sh::degree(k)))
+        .collect();
+    // Gauss–Legendre nodes on [−1, 1] (16), mapped to each side.
+    let gl = gauss_legendre_16();
+    let n_az = 64;
+    let nodes: Vec<(u32, u32)> = (0..sun_axis.count)
+        .flat_map(|i| (0..radius_axis.count).map(move |j| (i, j)))
+        .collect();
+    let per_node: Vec<Vec<f32>> = nodes
+        .par_iter()
+        .map(|&(i, j)| {
+            let mu_s = mapping::sun_value(sun_axis.count, planet, top, sun_axis.lo, i as f64);
+            let r = mapping::radius_value(radius_axis.count, planet, radius_axis.hi, j as f64);
+            let p = glam::Vec3::new(0.0, 0.0, r as f32);
+            let sun = glam::Vec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt() as f32, 0.0, mu_s as f32);
+            let mu_h = -((r - planet) * (r + planet)).max(0.0).sqrt() / r;
+            let mut c = vec![[0f64; 3]; n_sh];
+            for (lo, hi) in [(-1.0, mu_h), (mu_h, 1.0)] {
+                let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+                for &(x, w) in &gl {
+                    let mu = mid + half * x;
+                    let s = (1.0 - mu * mu).max(0.0).sqrt();
+                    for a in 0..n_az {
+                        let phi = (a as f64 + 0.5) / n_az as f64 * std::f64::consts::TAU;
+                        let dir = glam::DVec3::new(s * phi.cos(), s * phi.sin(), mu);
+                        let l = sky.radiance(p, dir.as_vec3(), sun);
+                        let y = sh::basis(dir.x as f32, dir.y as f32, dir.z as f32);
+                        let dw = w * half * std::f64::consts::TAU / n_az as f64;
+                        for k in 0..n_sh {
+                            for ch in 0..3 {
+                                c[k][ch] += l[ch] as f64 * y[k] as f64 * dw;
+                            }
+                        }
+                    }
+                }
+            }
+            c.iter()
+                .enumerate()
+                .flat_map(|(k, v)| v.map(|x| (weights[k] * x) as f32))
+                .collect()
+        })
+        .collect();
+    Some(per_node.concat())
+}
+
+/// 16-point Gauss–Legendre nodes and weights on [−1, 1].
+fn gauss_legendre_16() -> Vec<(f64, f64)> {
+    // Newton iteration on P_16 from the Chebyshev guesses.
+    let n = 16;
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+        let mut dp = 1.0;
+        for _ in 0..100 {
+            let (mut p0, mut p1) = (1.0, x);
+            for k in 2..=n {
+                let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
+                p0 = p1;
+                p1 = p2;
+            }
+            dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
+            let dx = p1 / dp;
+            x -= dx;
+            if dx.abs() < 1e-15 {
+                break;
+            }
+        }
+        out.push((x, 2.0 / ((1.0 - x * x) * dp * dp)));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn gauss_legendre_16_is_exact_to_degree_31() {
+        let gl = super::gauss_legendre_16();
+        for degree in 0..=31 {
+            let got: f64 = gl.iter().map(|(x, w)| w * x.powi(degree)).sum();
+            let want = if degree % 2 == 1 {
+                0.0
+            } else {
+                2.0 / (degree as f64 + 1.0)
+            };
+            assert!(
+                (got - want).abs() < 1e-13,
+                "degree {degree}: {got} vs {want}"
+            );
+        }
+    }
+}

@@ -198,6 +198,12 @@ pub struct MsSizes {
     pub max_order: u32,
 }
 
+/// Degree of the irradiance spherical harmonics (L4: the clamped cosine's
+/// next weight, at degree 6, is 3 % of its first).
+pub const IRRADIANCE_SH_DEGREE: usize = 4;
+/// Their coefficient count, (degree + 1)².
+pub const IRRADIANCE_SH_COUNT: usize = (IRRADIANCE_SH_DEGREE + 1) * (IRRADIANCE_SH_DEGREE + 1);
+
 /// Lowest sun zenith cosine of the field grid (the sun 37° below the
 /// horizon); the field is taken as 0 further into the night.
 pub const MS_MU_S_MIN: f64 = -0.6;
@@ -215,6 +221,12 @@ pub struct MsField {
     pub g_total: Vec<f64>,
     /// Sky irradiance on a horizontal surface, all orders, [sun][radius][w].
     pub sky_irradiance: Vec<f64>,
+    /// Irradiance on a surface of any orientation as real spherical
+    /// harmonics of the normal (degree ≤ [`IRRADIANCE_SH_DEGREE`], local
+    /// frame x toward the sun's azimuth, z up), all orders, from the lines'
+    /// radiance convolved with the clamped cosine, [sun][radius][k][w],
+    /// W m⁻² nm⁻¹.
+    pub irradiance_sh: Vec<f64>,
     /// Source of orders ≥ 2 (their sum), [radius][sun][μ][cos φ][w],
     /// W m⁻³ sr⁻¹ nm⁻¹.
     pub source_ms: Vec<f32>,
@@ -474,6 +486,7 @@ pub fn precompute_multiple(
         solid_angles: Vec::new(),
         g_total: Vec::new(),
         sky_irradiance: vec![0.0; (sizes.sun * sizes.radius) as usize * nw],
+        irradiance_sh: Vec::new(),
         source_ms: vec![
             0.0;
             (sizes.radius * sizes.sun * sizes.source_mu * sizes.source_azimuth) as usize
@@ -530,6 +543,7 @@ pub fn precompute_multiple(
     field.solid_angles = cells.iter().map(|c| c.solid_angle.clone()).collect();
     let n_nodes = (sizes.sun * sizes.radius) as usize;
     field.g_total = vec![0.0; n_nodes * m * nw];
+    field.irradiance_sh = vec![0.0; n_nodes * IRRADIANCE_SH_COUNT * nw];
     let y_fold = crate::spectrum::ColourFold::new(&atm.wavelengths).weights[1].clone();
 
     // Ground irradiance of the previous order, per sun node at r = R
@@ -610,7 +624,10 @@ pub fn precompute_multiple(
                 let (e_sun, e_y, up) = local_frame(x);
                 // Cell means of G (m × nw), then the line-based horizontal
                 // irradiance (nw) when the lines are a uniform set.
-                let mut out = vec![0.0; (m + 1) * nw];
+                // Then the radiance's spherical-harmonic projection
+                // (IRRADIANCE_SH_COUNT × nw).
+                let sh_at = (m + 1) * nw;
+                let mut out = vec![0.0; (m + 1 + IRRADIANCE_SH_COUNT) * nw];
                 let mut count = vec![0u32; m];
                 let mut g = vec![0.0; nw];
                 let uniform_lines = sizes.lines_per_direction > 1;
@@ -664,6 +681,23 @@ pub fn precompute_multiple(
                             out[m * nw + w] += g[w] * dl.z * d_omega;
                         }
                     }
+                    // The projection: the uniform lines as a quadrature of
+                    // the sphere, or (one line per cell, the paper's) the
+                    // cells' solid angles.
+                    let weight = if uniform_lines {
+                        if q < n_uniform { d_omega } else { 0.0 }
+                    } else {
+                        cells[i as usize].solid_angle[l]
+                    };
+                    if weight > 0.0 {
+                        let y = skytables_formats::sh::basis(dl.x as f32, dl.y as f32, dl.z as f32);
+                        for kq in 0..IRRADIANCE_SH_COUNT {
+                            let f = y[kq] as f64 * weight;
+                            for w in 0..nw {
+                                out[sh_at + kq * nw + w] += g[w] * f;
+                            }
+                        }
+                    }
                 }
                 for l in 0..m {
                     if count[l] > 1 {
@@ -676,9 +710,19 @@ pub fn precompute_multiple(
             .collect();
         let uniform_lines = sizes.lines_per_direction > 1;
         let mut line_irradiance = vec![0.0; n_nodes * nw];
+        let n_sh = IRRADIANCE_SH_COUNT * nw;
         for (node, r) in results.iter().enumerate() {
             g_order[node * m * nw..(node + 1) * m * nw].copy_from_slice(&r[..m * nw]);
-            line_irradiance[node * nw..(node + 1) * nw].copy_from_slice(&r[m * nw..]);
+            line_irradiance[node * nw..(node + 1) * nw].copy_from_slice(&r[m * nw..(m + 1) * nw]);
+            // Radiance coefficients times the clamped-cosine weights.
+            for kq in 0..IRRADIANCE_SH_COUNT {
+                let a =
+                    skytables_formats::sh::cosine_lobe_weight(skytables_formats::sh::degree(kq));
+                for w in 0..nw {
+                    field.irradiance_sh[node * n_sh + kq * nw + w] +=
+                        a * r[(m + 1) * nw + kq * nw + w];
+                }
+            }
         }
         // Luminance share of this order.
         let lum: f64 = g_order
