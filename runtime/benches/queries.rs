@@ -172,6 +172,16 @@ fn bench(c: &mut Criterion) {
             }
         })
     });
+    let mut planes = vec![0f32; skytables_runtime::sky_view_len(&sky)];
+    let frame = skytables_runtime::SkyView::new(&sky, ground, sun, &mut planes);
+    g.bench_function("sky_view_scanline", |b| {
+        b.iter(|| {
+            for row in views.chunks(WIDTH) {
+                frame.radiance_xyz_batch(row, &mut out);
+                black_box(&out);
+            }
+        })
+    });
     // Hosek–Wilkie, RGB: three channel calls per query, the state built
     // once per sun (its per-sun cost is measured separately below).
     let hw = hw_skymodel::rgb::SkyState::new(&hw_skymodel::rgb::SkyParams {
@@ -194,6 +204,16 @@ fn bench(c: &mut Criterion) {
                     hw.radiance(theta, gamma, hw_skymodel::rgb::Channel::B),
                 ]);
             }
+        })
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("sky_view");
+    g.bench_function("prepare_per_frame", |b| {
+        let mut planes = vec![0f32; skytables_runtime::sky_view_len(&sky)];
+        b.iter(|| {
+            let v = skytables_runtime::SkyView::new(&sky, black_box(ground), sun, &mut planes);
+            black_box(v.radiance_xyz(Vec3::Z));
         })
     });
     g.finish();

@@ -11,7 +11,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let path = args
         .next()
-        .expect("usage: profile_queries FILE [sky|fog|transmittance]");
+        .expect("usage: profile_queries FILE [sky|view|fog|transmittance]");
     let what = args.next().unwrap_or_else(|| "sky".into());
     let bytes = std::fs::read(&path).expect("read the file");
     let words: Vec<u32> = bytes
@@ -33,14 +33,27 @@ fn main() {
         state ^= state << 17;
         (state >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
     };
+    let mut buffer = vec![0f32; skytables_runtime::sky_view_len(&sky)];
+    let view = skytables_runtime::SkyView::new(&sky, p, sun, &mut buffer);
     let mut acc = Vec3::ZERO;
-    for _ in 0..200_000 {
+    let n: usize = std::env::var("PROFILE_N")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(200_000);
+    let t0 = std::time::Instant::now();
+    for _ in 0..n {
         let v = Vec3::new(next(), next(), next());
         acc += match what.as_str() {
             "fog" => sky.fog(p, p + v * 20_000.0, sun).0,
             "transmittance" => sky.transmittance_to_top(p, v),
+            "view" => view.radiance_xyz(v),
+            "none" => v,
             _ => sky.radiance_xyz(p, v, sun),
         };
     }
-    println!("{}", black_box(acc));
+    let ns = t0.elapsed().as_secs_f64() * 1e9 / n as f64;
+    println!(
+        "{} ({what}: {ns:.1} ns per query including the input generator)",
+        black_box(acc)
+    );
 }

@@ -36,6 +36,9 @@ pub use skytables_formats::{colour, phase};
 
 mod load;
 mod query;
+mod view;
+
+pub use view::{SkyView, sky_view_len};
 
 pub use load::{LoadError, Sky};
 

@@ -1,6 +1,7 @@
 //! Queries. None can fail; see the crate docs for units and frames.
 
-use crate::load::{Sky, Table2, Table4, Table5};
+use crate::load::{Sky, Table2, Table5};
+use crate::view::{sky_value, sun_radius, view_phi};
 use glam::Vec3;
 use skytables_formats::colour;
 use skytables_formats::interp::{AxisCoord, Stencil, apply, stencil};
@@ -14,7 +15,7 @@ use skytables_formats::{Real, mapping, phase};
 /// A finite unit vector from any input (zero or non-finite: straight up
 /// `fallback`).
 #[inline]
-fn unit(v: Vec3, fallback: Vec3) -> Vec3 {
+pub(crate) fn unit(v: Vec3, fallback: Vec3) -> Vec3 {
     let l = v.length();
     if l.is_finite() && l > 1e-30 {
         v / l
@@ -27,7 +28,7 @@ fn unit(v: Vec3, fallback: Vec3) -> Vec3 {
 /// cosine, sun zenith cosine, cosine of the view azimuth from the sun's,
 /// and the scattering cosine ν = view · sun.
 #[inline]
-fn view_coords(p: Vec3, v: Vec3, s: Vec3) -> (f32, f32, f32, f32, f32) {
+pub(crate) fn view_coords(p: Vec3, v: Vec3, s: Vec3) -> (f32, f32, f32, f32, f32) {
     let r = p.length();
     let up = p / r;
     let mu = v.dot(up).clamp(-1.0, 1.0);
@@ -47,7 +48,7 @@ fn view_coords(p: Vec3, v: Vec3, s: Vec3) -> (f32, f32, f32, f32, f32) {
 /// A constituent's phase function (code as stored in the phases section)
 /// at scattering cosine `nu`, sr⁻¹.
 #[inline]
-fn phase_value(code: u32, g: f32, nu: f32) -> f32 {
+pub(crate) fn phase_value(code: u32, g: f32, nu: f32) -> f32 {
     match code {
         1 => phase::rayleigh(nu),
         2 => phase::henyey_greenstein(g, nu),
@@ -60,7 +61,7 @@ fn phase_value(code: u32, g: f32, nu: f32) -> f32 {
 impl Sky<'_> {
     /// A finite position on or above the ground (see the crate docs).
     #[inline]
-    fn position(&self, p: Vec3) -> Vec3 {
+    pub(crate) fn position(&self, p: Vec3) -> Vec3 {
         let r = p.length();
         if !(r.is_finite()) {
             return Vec3::new(0.0, 0.0, self.planet_radius_m);
@@ -110,13 +111,14 @@ impl Sky<'_> {
         };
         let (r, mu, mu_s, cos_phi, nu) = view_coords(p, v, s);
         let g = self.sky_geometry(r, mu, mu_s, cos_phi);
-        let mut out = lookup_sky(&self.multiple, &g);
-        // The single-scattering tables share one stencil.
+        let m = &self.multiple;
+        let mut out = sky_value(m, &sun_radius(m, &g), &view_phi(m, &g));
+        // The single-scattering tables share their corners.
         if let Some((first, _, _)) = &self.single[0] {
-            let st = sky_stencil(first, &g);
+            let (sr, vp) = (sun_radius(first, &g), view_phi(first, &g));
             for (table, code, gp) in self.single.iter().flatten() {
                 let p = phase_value(*code, *gp, nu);
-                let t = decode(apply::<3, 8>(&st, table.data), table.log);
+                let t = sky_value(table, &sr, &vp);
                 for c in 0..3 {
                     out[c] += p * t[c];
                 }
@@ -152,7 +154,7 @@ impl Sky<'_> {
         self.radiance_xyz(Vec3::new(0.0, 0.0, self.planet_radius_m + h), view, to_sun)
     }
 
-    fn channels_to_xyz(&self, c: [f32; 3]) -> Vec3 {
+    pub(crate) fn channels_to_xyz(&self, c: [f32; 3]) -> Vec3 {
         match self.layout {
             ChannelLayout::LinearSrgb => {
                 Vec3::from_array(colour::apply(&colour::LINEAR_SRGB_TO_XYZ, c))
@@ -314,12 +316,12 @@ impl Sky<'_> {
         let d = d.min(self.aerial_multiple.axes[4].hi as f32);
         let st = self.aerial_stencil(&self.aerial_multiple, r, mu, mu_s, cos_phi, d);
         let mut per_m = decode(
-            apply::<3, 16>(&st, self.aerial_multiple.data),
+            apply3::<16>(&st, self.aerial_multiple.data),
             self.aerial_multiple.log,
         );
         for (table, code, g) in self.aerial_single.iter().flatten() {
             let p = phase_value(*code, *g, nu);
-            let v = decode(apply::<3, 16>(&st, table.data), table.log);
+            let v = decode(apply3::<16>(&st, table.data), table.log);
             for ch in 0..3 {
                 per_m[ch] += p * v[ch];
             }
@@ -361,7 +363,7 @@ impl Sky<'_> {
             ],
             3,
         );
-        let per_m = apply::<3, 4>(&st, t.data);
+        let per_m = apply3::<4>(&st, t.data);
         Vec3::from_array(per_m.map(|x| {
             let tau = if x.is_finite() && x > 0.0 { x * d } else { 0.0 };
             exp_fast(-tau)
@@ -515,16 +517,16 @@ impl Sky<'_> {
 /// them (cancellation-free in f32: r² − R² as (r − R)(r + R), the near
 /// roots through their conjugates).
 #[derive(Debug, Clone, Copy)]
-struct SkyGeometry {
+pub(crate) struct SkyGeometry {
     /// Bruneton's a(μ_s) on the sun axis, before the table's 1/A.
-    sun_a: f32,
+    pub(crate) sun_a: f32,
     /// ρ = √(r² − R²), m.
-    rho: f32,
+    pub(crate) rho: f32,
     /// Whether the view ray meets the ground.
-    ground: bool,
+    pub(crate) ground: bool,
     /// Position within the ray's half of the view axis, [0, 1].
-    view_x: f32,
-    cos_phi: f32,
+    pub(crate) view_x: f32,
+    pub(crate) cos_phi: f32,
 }
 
 impl Sky<'_> {
@@ -546,16 +548,32 @@ impl Sky<'_> {
     }
 
     #[inline]
-    fn sky_geometry(&self, r: f32, mu: f32, mu_s: f32, cos_phi: f32) -> SkyGeometry {
-        let g = &self.geo;
+    pub(crate) fn sky_geometry(&self, r: f32, mu: f32, mu_s: f32, cos_phi: f32) -> SkyGeometry {
         let (rg, top) = (self.planet_radius_m, self.top_radius_m);
         let r = r.clamp(rg, top);
-        let mu = mu.clamp(-1.0, 1.0);
         let rho2 = ((r - rg) * (r + rg)).max(0.0);
         let rho = rho2.sqrt();
+        let (ground, view_x) = self.view_split(r, rho2, rho, mu);
+        SkyGeometry {
+            sun_a: self.sun_a(mu_s),
+            rho,
+            ground,
+            view_x,
+            cos_phi,
+        }
+    }
+
+    /// Where a view ray of zenith cosine `mu` from radius `r` (clamped to
+    /// the atmosphere; ρ² = r² − R², ρ) falls on the split view axis:
+    /// (meets the ground, position within its half in [0, 1]).
+    #[inline]
+    pub(crate) fn view_split(&self, r: f32, rho2: f32, rho: f32, mu: f32) -> (bool, f32) {
+        let g = &self.geo;
+        let (rg, top) = (self.planet_radius_m, self.top_radius_m);
+        let mu = mu.clamp(-1.0, 1.0);
         let r_mu = r * mu;
         let disc = r_mu * r_mu - rho2;
-        let (ground, view_x) = if mu < 0.0 && disc > 0.0 {
+        if mu < 0.0 && disc > 0.0 {
             // Near root of the ground sphere, through its conjugate.
             let d = rho2 / (-r_mu + disc.sqrt());
             let (d_min, d_max) = (r - rg, rho);
@@ -574,13 +592,6 @@ impl Sky<'_> {
             };
             let (d_min, d_max) = (top - r, rho + g.h);
             (false, ((d - d_min) / (d_max - d_min)).clamp(0.0, 1.0))
-        };
-        SkyGeometry {
-            sun_a: self.sun_a(mu_s),
-            rho,
-            ground,
-            view_x,
-            cos_phi,
         }
     }
 
@@ -623,60 +634,21 @@ impl Sky<'_> {
 /// Sun-axis node coordinate from a(μ_s) (Bruneton 2017:
 /// u = max(1 − a/A, 0)/(1 + a)).
 #[inline]
-fn sun_x(a: f32, inv_big_a: f32, n: u32) -> f32 {
+pub(crate) fn sun_x(a: f32, inv_big_a: f32, n: u32) -> f32 {
     let u = (1.0 - a * inv_big_a).max(0.0) / (1.0 + a);
     u.clamp(0.0, 1.0) * (n - 1) as f32
 }
 
 /// Node coordinate on the linear cos φ axis running from 1 to −1.
 #[inline]
-fn phi_x(cos_phi: f32, n: u32) -> f32 {
+pub(crate) fn phi_x(cos_phi: f32, n: u32) -> f32 {
     ((1.0 - cos_phi) * 0.5).clamp(0.0, 1.0) * (n - 1) as f32
 }
 
 /// Decodes log-encoded values.
 #[inline]
-fn decode(v: [f32; 3], log: bool) -> [f32; 3] {
+pub(crate) fn decode(v: [f32; 3], log: bool) -> [f32; 3] {
     if log { v.map(exp_fast) } else { v }
-}
-
-/// The stencil of a 4-D sky table at a query's geometry.
-#[inline]
-fn sky_stencil(t: &Table4<'_>, g: &SkyGeometry) -> Stencil<8> {
-    let a = &t.axes;
-    let n = [a[0].count, a[1].count, a[2].count, a[3].count];
-    let cs = sun_x(g.sun_a, t.k.sun_inv_big_a, n[0]);
-    let cr = (g.rho * t.k.radius_inv_h).min(1.0) * (n[1] - 1) as f32;
-    let half = n[2] / 2;
-    let view = if g.ground {
-        AxisCoord {
-            x: g.view_x * (half - 1) as f32,
-            lo: 0,
-            hi: half - 1,
-        }
-    } else {
-        AxisCoord {
-            x: half as f32 + (1.0 - g.view_x) * (n[2] - 1 - half) as f32,
-            lo: half,
-            hi: n[2] - 1,
-        }
-    };
-    let cp = phi_x(g.cos_phi, n[3]);
-    stencil::<4, 8>(
-        &n,
-        &[
-            AxisCoord::full(cs, n[0]),
-            AxisCoord::full(cr, n[1]),
-            view,
-            AxisCoord::full(cp, n[3]),
-        ],
-        3,
-    )
-}
-
-#[inline]
-fn lookup_sky(t: &Table4<'_>, g: &SkyGeometry) -> [f32; 3] {
-    decode(apply::<3, 8>(&sky_stencil(t, g), t.data), t.log)
 }
 
 /// The transmittance table (radius, Bruneton's transmittance cosine) at
@@ -708,7 +680,7 @@ fn lookup_transmittance(t: &Table2<'_>, r: f32, mu: f32) -> [f32; 3] {
         &[AxisCoord::full(cr, n[0]), AxisCoord::full(cm, n[1])],
         3,
     );
-    apply::<3, 2>(&st, t.data)
+    apply3::<2>(&st, t.data)
 }
 
 /// A (sun cosine, radius) irradiance table at `mu_s`, `r`.
@@ -724,7 +696,7 @@ fn lookup_sun_radius(t: &Table2<'_>, mu_s: f32, r: f32) -> [f32; 3] {
         &[AxisCoord::full(cs, n[0]), AxisCoord::full(cr, n[1])],
         3,
     );
-    apply::<3, 2>(&st, t.data)
+    apply3::<2>(&st, t.data)
 }
 
 /// The local frame of the voxels and harmonics: (toward the sun's azimuth,
@@ -758,4 +730,34 @@ fn sh_eval<const C: usize>(c: &[f32; C], y: &[f32; 25]) -> [f32; 3] {
         }
     }
     e
+}
+
+/// [`apply`] for three channels with 4-wide vector arithmetic: each row's
+/// two nodes (6 floats) are read as two overlapping 4-lane loads, the lower
+/// node in lanes 0–2 of the first and the upper in lanes 1–3 of the second.
+/// The same products and sums in the same order as the scalar form, so
+/// the same results.
+#[inline]
+fn apply3<const R: usize>(st: &Stencil<R>, data: &[f32]) -> [f32; 3] {
+    use glam::Vec4;
+    if data.len() < st.end {
+        return [0.0; 3];
+    }
+    let mut lo = Vec4::ZERO;
+    let mut hi = Vec4::ZERO;
+    for r in 0..R {
+        let o = st.offsets[r];
+        let Some(row) = data.get(o..o + 6) else {
+            continue;
+        };
+        let w = Vec4::splat(st.weights[r]);
+        lo += w * Vec4::new(row[0], row[1], row[2], row[3]);
+        hi += w * Vec4::new(row[2], row[3], row[4], row[5]);
+    }
+    let f = st.last;
+    [
+        lo.x + f * (hi.y - lo.x),
+        lo.y + f * (hi.z - lo.y),
+        lo.z + f * (hi.w - lo.z),
+    ]
 }

@@ -517,3 +517,52 @@ fn fog_has_no_seam_at_the_horizon() {
     );
     assert!(worst.0 < 0.01, "transmittance seam {}", worst.0);
 }
+
+/// A SkyView (the per-frame first stage) answers exactly as the single
+/// calls, for viewers on the ground, in the air, above the tables and in
+/// space, and with a buffer too small (then it falls back).
+#[test]
+fn sky_view_equals_single_calls() {
+    let sky = Sky::from_bytes(bytes()).unwrap();
+    let rg = sky.planet_radius_m();
+    let need = skytables_runtime::sky_view_len(&sky);
+    let mut buffer = vec![0f32; need];
+    let mut small = vec![0f32; need / 2];
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+    };
+    let mut compared = 0;
+    for (h, sun) in [
+        (0.0f32, Vec3::new(0.3, 0.1, 0.9)),
+        (1500.0, Vec3::new(0.99, 0.0, -0.05)),
+        (30_000.0, Vec3::new(-0.2, 0.6, 0.5)),
+        (5.0e6, Vec3::new(0.0, 0.0, 1.0)),
+    ] {
+        let p = Vec3::new(0.0, 0.3, 1.0).normalize() * (rg + h);
+        let view = skytables_runtime::SkyView::new(&sky, p, sun, &mut buffer);
+        let views: Vec<Vec3> = (0..500)
+            .map(|_| Vec3::new(next(), next(), next()))
+            .collect();
+        let mut out = vec![Vec3::ZERO; views.len()];
+        view.radiance_xyz_batch(&views, &mut out);
+        for (v, o) in views.iter().zip(&out) {
+            let want = sky.radiance_xyz(p, *v, sun);
+            assert_eq!(
+                o.to_array().map(f32::to_bits),
+                want.to_array().map(f32::to_bits),
+                "h {h} v {v}"
+            );
+            compared += (want.y > 0.0) as usize;
+        }
+        let fallback = skytables_runtime::SkyView::new(&sky, p, sun, &mut small);
+        assert_eq!(
+            fallback.radiance_xyz(views[0]),
+            sky.radiance_xyz(p, views[0], sun)
+        );
+    }
+    assert!(compared > 1000, "{compared}");
+}
