@@ -94,6 +94,7 @@ pub fn encode(sections: &[SectionData], description: &str) -> Vec<u8> {
         out[at..at + layout::ENTRY_SIZE].copy_from_slice(&layout::encode_entry(e));
         out[e.offset as usize..(e.offset + e.length) as usize].copy_from_slice(&payloads[i]);
     }
+    layout::seal(&mut out, dir_offset, entries.len());
     out
 }
 

@@ -797,6 +797,48 @@ pub fn encode_header(h: &Header) -> [u8; HEADER_SIZE] {
     b
 }
 
+/// Offset of the directory checksum in the header (format 1.1): FNV-1a 64
+/// of the directory's bytes (0 in 1.0 files: not checked).
+pub const DIRECTORY_CHECKSUM_AT: usize = 72;
+/// Offset of the header checksum (format 1.1): FNV-1a 64 of header bytes
+/// 0..80, which include the directory checksum (0 in 1.0 files).
+pub const HEADER_CHECKSUM_AT: usize = 80;
+
+/// Writes the directory and header checksums of a complete file (the last
+/// step of encoding). Does nothing to bytes too short to hold a header.
+pub fn seal(bytes: &mut [u8], directory_offset: usize, section_count: usize) {
+    let end = directory_offset + section_count * ENTRY_SIZE;
+    if bytes.len() < HEADER_SIZE || end > bytes.len() {
+        return;
+    }
+    let d = fnv1a64(&bytes[directory_offset..end]);
+    bytes[DIRECTORY_CHECKSUM_AT..DIRECTORY_CHECKSUM_AT + 8].copy_from_slice(&d.to_le_bytes());
+    let h = fnv1a64(&bytes[0..HEADER_CHECKSUM_AT]);
+    bytes[HEADER_CHECKSUM_AT..HEADER_CHECKSUM_AT + 8].copy_from_slice(&h.to_le_bytes());
+}
+
+/// Checks the header and directory checksums written by [`seal`]; files
+/// without them (format 1.0, both zero) pass. `Err` names which failed.
+pub fn check_seal(bytes: &[u8], header: &Header) -> Result<(), &'static str> {
+    if bytes.len() < HEADER_SIZE {
+        return Err("header");
+    }
+    let stored_h = u64_at(bytes, HEADER_CHECKSUM_AT);
+    let stored_d = u64_at(bytes, DIRECTORY_CHECKSUM_AT);
+    if stored_h == 0 && stored_d == 0 && header.minor == 0 {
+        return Ok(());
+    }
+    if fnv1a64(&bytes[0..HEADER_CHECKSUM_AT]) != stored_h {
+        return Err("header");
+    }
+    let start = header.directory_offset as usize;
+    let end = start.saturating_add(header.section_count as usize * ENTRY_SIZE);
+    match bytes.get(start..end) {
+        Some(d) if fnv1a64(d) == stored_d => Ok(()),
+        _ => Err("directory"),
+    }
+}
+
 /// Encodes a directory entry.
 pub fn encode_entry(e: &SectionEntry) -> [u8; ENTRY_SIZE] {
     let mut b = [0u8; ENTRY_SIZE];

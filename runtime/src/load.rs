@@ -508,7 +508,8 @@ impl<'a> Sky<'a> {
                         kind,
                         "expected 3 channels",
                     )?;
-                    sun = Some([data[0], data[1], data[2]]);
+                    let clean = |x: f32| if x.is_finite() && x > 0.0 { x } else { 0.0 };
+                    sun = Some([clean(data[0]), clean(data[1]), clean(data[2])]);
                 }
                 SectionKind::SegmentDepth => {
                     expect(
@@ -746,12 +747,16 @@ impl<'a> Sky<'a> {
         })
     }
 
-    /// Checks every section's checksum; `Err(section index)` for the first
-    /// mismatch.
+    /// Checks the header's and the directory's checksums (format 1.1), then
+    /// every section's: `Err(section index)` for the first mismatch,
+    /// `Err(u32::MAX)` for the header or the directory.
     pub fn verify(&self) -> Result<(), u32> {
         let Ok(header) = layout::parse_header(self.bytes) else {
             return Err(u32::MAX);
         };
+        if layout::check_seal(self.bytes, &header).is_err() {
+            return Err(u32::MAX);
+        }
         for i in 0..header.section_count {
             let Ok(e) = layout::parse_entry(self.bytes, &header, i) else {
                 return Err(i);

@@ -155,12 +155,12 @@ impl Sky<'_> {
     }
 
     pub(crate) fn channels_to_xyz(&self, c: [f32; 3]) -> Vec3 {
-        match self.layout {
-            ChannelLayout::LinearSrgb => {
-                Vec3::from_array(colour::apply(&colour::LINEAR_SRGB_TO_XYZ, c))
-            }
-            _ => Vec3::from_array(c),
-        }
+        let v = match self.layout {
+            ChannelLayout::LinearSrgb => colour::apply(&colour::LINEAR_SRGB_TO_XYZ, c),
+            _ => c,
+        };
+        // Finite whatever a damaged table holds.
+        Vec3::from_array(v.map(|x| if x.is_finite() { x } else { 0.0 }))
     }
 
     /// Transmittance (per channel, sunlight-weighted) from `position`
@@ -177,7 +177,7 @@ impl Sky<'_> {
         if self.hits_ground(r, mu) {
             return Vec3::ZERO;
         }
-        Vec3::from_array(lookup_transmittance(&self.transmittance, r, mu))
+        in_unit_interval(lookup_transmittance(&self.transmittance, r, mu))
     }
 
     /// Transmittance (per channel) from `position` along `dir` to where
@@ -194,7 +194,7 @@ impl Sky<'_> {
         let up = p / p.length();
         let mu = d.dot(up);
         if !self.hits_ground(r, mu) {
-            return Vec3::from_array(lookup_transmittance(&self.transmittance, r, mu));
+            return in_unit_interval(lookup_transmittance(&self.transmittance, r, mu));
         }
         // Distance to the ground along d (the near root), then the
         // ground point's zenith cosine of the reversed ray.
@@ -326,8 +326,10 @@ impl Sky<'_> {
                 per_m[ch] += p * v[ch];
             }
         }
-        let inscatter =
-            Vec3::from_array(per_m.map(|x| if x.is_finite() && x > 0.0 { x * d } else { 0.0 }));
+        let inscatter = Vec3::from_array(per_m.map(|x| {
+            let v = x * d;
+            if v.is_finite() && v > 0.0 { v } else { 0.0 }
+        }));
         (inscatter, self.segment_transmittance(r, mu, full_d))
     }
 
@@ -506,9 +508,12 @@ impl Sky<'_> {
         let s = unit(to_sun, Vec3::Z);
         let r = p.length();
         let mu_s = s.dot(p / r);
+        let clean = |v: [f32; 3]| {
+            Vec3::from_array(v.map(|x| if x.is_finite() && x > 0.0 { x } else { 0.0 }))
+        };
         (
-            Vec3::from_array(lookup_sun_radius(&self.irradiance_direct, mu_s, r)),
-            Vec3::from_array(lookup_sun_radius(&self.irradiance_diffuse, mu_s, r)),
+            clean(lookup_sun_radius(&self.irradiance_direct, mu_s, r)),
+            clean(lookup_sun_radius(&self.irradiance_diffuse, mu_s, r)),
         )
     }
 }
@@ -760,4 +765,17 @@ fn apply3<const R: usize>(st: &Stencil<R>, data: &[f32]) -> [f32; 3] {
         lo.y + f * (hi.z - lo.y),
         lo.z + f * (hi.w - lo.z),
     ]
+}
+
+/// A transmittance from table values: in [0, 1], 0 for non-finite values
+/// (a damaged table still answers physically possible values).
+#[inline]
+fn in_unit_interval(v: [f32; 3]) -> Vec3 {
+    Vec3::from_array(v.map(|x| {
+        if x.is_finite() {
+            x.clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }))
 }

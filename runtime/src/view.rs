@@ -8,6 +8,10 @@ use crate::load::{Sky, Table4};
 use crate::query::{SkyGeometry, decode, phase_value, phi_x, sun_x, unit, view_coords};
 use glam::Vec3;
 use skytables_formats::interp::AxisCoord;
+// `sqrt` through `Real` (libm) in no_std builds; with the `std` feature
+// std's inherent float methods shadow it.
+#[allow(unused_imports)]
+use skytables_formats::Real;
 
 /// The (sun, radius) corners of a 4-D sky table: the four node offsets
 /// (floats, to the start of the (view 0, azimuth 0) node) and weights.

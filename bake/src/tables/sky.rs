@@ -147,7 +147,8 @@ pub fn ray_nodes(r: f64, mu: f64, t_end: f64, n: u32, out: &mut Vec<(f64, f64)>)
         out.push((0.0, 0.0));
         return;
     }
-    let n = n.max(4) as usize;
+    // At least 6 nodes: 3 on each side of the lowest point.
+    let n = n.max(6) as usize;
     let t_low = (-r * mu).clamp(0.0, t_end);
     let mut ts: Vec<f64> = Vec::with_capacity(n + 1);
     let n_a = if t_low > 0.0 {

@@ -1,0 +1,453 @@
+//! Untrusted table files never hurt: truncation at every byte, a bit flip
+//! at every byte, seeded random mutations and hand-made hostile headers all
+//! end in a typed `LoadError` or in a `Sky` whose every query answers with
+//! finite values; checksums catch what the structure cannot. Counts are
+//! printed (`-- --nocapture`) and reported in docs/robustness.md.
+
+use glam::Vec3;
+use skytables_bake::Atmosphere;
+use skytables_bake::skytab;
+use skytables_bake::tables::bake::{BakeSettings, Resolution, Scene, bake};
+use skytables_bake::tables::fold::Channels;
+use skytables_formats::layout::{self, LayoutError};
+use skytables_runtime::{LoadError, Sky};
+use std::sync::OnceLock;
+
+/// A tiny but complete bake (every section, few nodes): about 100 KB, so
+/// every byte can be truncated and flipped.
+fn tiny() -> &'static (Vec<u32>, usize) {
+    static T: OnceLock<(Vec<u32>, usize)> = OnceLock::new();
+    T.get_or_init(|| {
+        let atm = Atmosphere::load("earth").unwrap();
+        let mut r = Resolution::small();
+        r.shadow = 33;
+        r.sky.sun = 4;
+        r.sky.radius = 3;
+        r.sky.view = 8;
+        r.sky.azimuth = 2;
+        r.sky.steps = 6;
+        r.sky_multiple.sun = 3;
+        r.sky_multiple.radius = 2;
+        r.sky_multiple.view = 4;
+        r.sky_multiple.azimuth = 2;
+        r.sky_multiple.steps = 4;
+        r.ms.radius = 3;
+        r.ms.sun = 4;
+        r.ms.source_mu = 4;
+        r.ms.source_azimuth = 2;
+        r.ms.steps = 4;
+        r.ms.lines_per_direction = 2;
+        r.ms.max_order = 3;
+        r.transmittance = (4, 8);
+        r.aerial.sun = 2;
+        r.aerial.radius = 2;
+        r.aerial.view = 4;
+        r.aerial.azimuth = 2;
+        r.aerial.distance = 3;
+        r.aerial.substeps = 1;
+        r.segment.radius = 2;
+        r.segment.end = 3;
+        r.segment.distance = 3;
+        let settings = BakeSettings {
+            scene: Scene::default(),
+            resolution: r,
+            channels: Channels::Xyz,
+        };
+        let baked = bake(&atm, &settings, &mut |_| {});
+        let bytes = skytab::encode(&baked.sections, &baked.description);
+        (skytab::aligned_words(&bytes), bytes.len())
+    })
+}
+
+fn tiny_bytes() -> &'static [u8] {
+    let (w, n) = tiny();
+    skytab::aligned_bytes(w, *n)
+}
+
+/// Queries over hostile and ordinary inputs; every output must be finite,
+/// transmittances in [0, 1]. Returns a checksum of the outputs so the work
+/// cannot be optimised away.
+fn exercise(sky: &Sky<'_>) -> f64 {
+    let r = sky.planet_radius_m();
+    let points = [
+        Vec3::new(0.0, 0.0, r + 10.0),
+        Vec3::new(0.0, 0.0, r + 30_000.0),
+        Vec3::new(3.0 * r, 0.0, 0.0),
+        Vec3::new(0.0, 0.0, 0.0),
+        Vec3::new(f32::NAN, 0.0, r),
+        Vec3::new(f32::INFINITY, f32::NEG_INFINITY, 1e-45),
+        Vec3::splat(f32::MAX),
+    ];
+    let dirs = [
+        Vec3::Z,
+        Vec3::new(1.0, 0.0, -0.01),
+        -Vec3::Z,
+        Vec3::ZERO,
+        Vec3::NAN,
+        Vec3::new(1e-40, -1e-40, 1e-44),
+        Vec3::new(1e30, 1e30, -1e30),
+    ];
+    let mut sum = 0.0f64;
+    let mut check = |v: Vec3, what: &str| {
+        assert!(v.is_finite(), "{what}: {v}");
+        sum += (v.x + v.y + v.z) as f64;
+    };
+    let mut planes = vec![0f32; skytables_runtime::sky_view_len(sky)];
+    for p in points {
+        let frame = skytables_runtime::SkyView::new(sky, p, Vec3::new(0.3, 0.0, 0.95), &mut planes);
+        for d in dirs {
+            check(frame.radiance_xyz(d), "sky view");
+        }
+        for d in dirs {
+            for s in [Vec3::new(0.3, 0.0, 0.95), d] {
+                check(sky.radiance_xyz(p, d, s), "radiance");
+                check(Vec3::from_array(sky.sun_disk(p, d, s)), "sun disk");
+                let t = sky.transmittance(p, d);
+                check(t, "transmittance");
+                assert!(t.cmple(Vec3::ONE).all() && t.cmpge(Vec3::ZERO).all(), "{t}");
+                let (f, ft) = sky.fog(p, p + d * 5000.0, s);
+                check(f, "fog");
+                check(ft, "fog transmittance");
+                assert!(
+                    ft.cmple(Vec3::ONE).all() && ft.cmpge(Vec3::ZERO).all(),
+                    "{ft}"
+                );
+                let (a, b) = sky.irradiance(p, d, s);
+                check(a, "sky irradiance");
+                check(b, "sun irradiance");
+                check(sky.sky_irradiance_cells(p, d, s), "cells");
+                let (h1, h2) = sky.irradiance_horizontal(p, s);
+                check(h1, "horizontal direct");
+                check(h2, "horizontal diffuse");
+            }
+        }
+    }
+    sum
+}
+
+#[test]
+fn the_tiny_bake_is_complete_and_small() {
+    let b = tiny_bytes();
+    let sky = Sky::from_bytes(b).expect("opens");
+    assert_eq!(sky.verify(), Ok(()));
+    eprintln!("tiny bake: {} bytes", b.len());
+    assert!(b.len() < 200_000, "{}", b.len());
+    exercise(&sky);
+}
+
+#[test]
+fn truncation_at_every_byte_is_refused() {
+    let b = tiny_bytes();
+    for n in 0..b.len() {
+        // A prefix of an aligned buffer is aligned.
+        let e = Sky::from_bytes(&b[..n]).expect_err("a truncated file must not open");
+        let text = e.to_string();
+        assert!(!text.is_empty());
+        if n >= layout::HEADER_SIZE {
+            // The header's file size no longer matches: said with both numbers.
+            assert!(matches!(e, LoadError::Layout { .. }), "{n}: {e:?}");
+        }
+    }
+    eprintln!("truncation: {} prefixes, all refused", b.len());
+}
+
+#[test]
+fn a_bit_flip_at_every_byte_is_refused_or_harmless() {
+    let (words, n) = tiny();
+    let mut w = words.clone();
+    let (mut refused, mut opened, mut caught_by_checksum, mut harmless) = (0, 0, 0, 0);
+    for i in 0..*n {
+        let bit = (i % 8) as u32;
+        let flip = |w: &mut Vec<u32>| w[i / 4] ^= 1 << (8 * (i % 4) as u32 + bit);
+        flip(&mut w);
+        match Sky::from_bytes(skytab::aligned_bytes(&w, *n)) {
+            Err(e) => {
+                assert!(!e.to_string().is_empty());
+                refused += 1;
+            }
+            Ok(sky) => {
+                opened += 1;
+                exercise(&sky);
+                if sky.verify().is_err() {
+                    caught_by_checksum += 1;
+                } else {
+                    harmless += 1;
+                }
+            }
+        }
+        flip(&mut w);
+    }
+    eprintln!(
+        "bit flips: {n} (refused by the structure check {refused}, opened {opened}: checksum mismatch {caught_by_checksum}, undetected {harmless})"
+    );
+    // Undetected flips can only be in bytes no checksum covers: the
+    // header's reserved tail and the alignment padding between sections.
+    let parsed = skytab::parse(skytab::aligned_bytes(words, *n)).unwrap();
+    let dir = (
+        parsed.header.directory_offset,
+        parsed.header.directory_offset + (layout::ENTRY_SIZE * parsed.entries.len()) as u64,
+    );
+    let covered = |i: u64| {
+        i < layout::HEADER_CHECKSUM_AT as u64 + 8
+            || (dir.0..dir.1).contains(&i)
+            || parsed
+                .entries
+                .iter()
+                .any(|e| (e.offset..e.offset + e.length).contains(&i))
+    };
+    let uncovered = (0..*n as u64).filter(|&i| !covered(i)).count();
+    eprintln!("bytes no checksum covers (reserved, padding): {uncovered}");
+    assert!(
+        harmless <= uncovered,
+        "{harmless} undetected > {uncovered} uncovered"
+    );
+}
+
+/// xorshift64*, seeded.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+}
+
+#[test]
+fn random_mutations_are_refused_or_harmless() {
+    let (words, n) = tiny();
+    let mut rng = Rng(0x5eed_0000_0000_0006);
+    let (mut refused, mut opened) = (0usize, 0usize);
+    let cases = 100_000;
+    // Mutations aimed where the structure lives (header and directory)
+    // two times in three, anywhere otherwise; 1 to 8 bytes each, random
+    // values or boundary values.
+    let parsed = skytab::parse(skytab::aligned_bytes(words, *n)).unwrap();
+    let dir_end =
+        parsed.header.directory_offset as usize + layout::ENTRY_SIZE * parsed.entries.len();
+    let boundary = [0u8, 0xff, 0x7f, 0x80, 0x01];
+    for _ in 0..cases {
+        let mut w = words.clone();
+        let bytes: &mut [u8] = bytemuck::cast_slice_mut(&mut w);
+        let count = 1 + (rng.next() % 8) as usize;
+        for _ in 0..count {
+            let at = if rng.next() % 3 < 2 {
+                (rng.next() as usize) % dir_end
+            } else {
+                (rng.next() as usize) % *n
+            };
+            bytes[at] = if rng.next() % 2 == 0 {
+                rng.next() as u8
+            } else {
+                boundary[(rng.next() % 5) as usize]
+            };
+        }
+        match Sky::from_bytes(skytab::aligned_bytes(&w, *n)) {
+            Err(_) => refused += 1,
+            Ok(sky) => {
+                opened += 1;
+                // Full query sweeps on every tenth opened case keep the
+                // test fast; every opened case gets a few queries.
+                if opened % 10 == 0 {
+                    exercise(&sky);
+                } else {
+                    let p = Vec3::new(0.0, 0.0, sky.planet_radius_m() + 100.0);
+                    assert!(sky.radiance_xyz(p, Vec3::X, Vec3::Z).is_finite());
+                    assert!(sky.fog(p, p + Vec3::Y * 9000.0, Vec3::Z).1.is_finite());
+                }
+            }
+        }
+    }
+    eprintln!(
+        "random mutations: {cases} (refused {refused}, opened and answered finitely {opened})"
+    );
+}
+
+/// Builds a header-level variant of the tiny file with `edit` applied.
+fn edited(edit: impl FnOnce(&mut [u8])) -> (Vec<u32>, usize) {
+    let (words, n) = tiny();
+    let mut w = words.clone();
+    edit(&mut bytemuck::cast_slice_mut::<u32, u8>(&mut w)[..*n]);
+    (w, *n)
+}
+
+fn open_edited(edit: impl FnOnce(&mut [u8])) -> Result<(), LoadError> {
+    let (w, n) = edited(edit);
+    Sky::from_bytes(skytab::aligned_bytes(&w, n)).map(|_| ())
+}
+
+fn put_u32(b: &mut [u8], at: usize, v: u32) {
+    b[at..at + 4].copy_from_slice(&v.to_le_bytes());
+}
+fn put_u64(b: &mut [u8], at: usize, v: u64) {
+    b[at..at + 8].copy_from_slice(&v.to_le_bytes());
+}
+fn put_f64(b: &mut [u8], at: usize, v: f64) {
+    b[at..at + 8].copy_from_slice(&v.to_le_bytes());
+}
+
+#[test]
+fn hand_made_hostile_headers_give_typed_errors() {
+    let parsed = skytab::parse(tiny_bytes()).unwrap();
+    let dir = parsed.header.directory_offset as usize;
+    let entry = move |i: usize| dir + i * layout::ENTRY_SIZE;
+    // A sky table's entry (its axes matter to the runtime).
+    let sky_i = parsed
+        .entries
+        .iter()
+        .position(|e| e.kind == layout::SectionKind::SkySingle as u32)
+        .unwrap();
+    let second = entry(sky_i);
+    let n = tiny().1;
+    type Case = (&'static str, Box<dyn Fn(&mut [u8])>, &'static str);
+    let cases: Vec<Case> = vec![
+        ("bad magic", Box::new(|b: &mut [u8]| b[0] ^= 1), "magic"),
+        (
+            "wrong endianness marker",
+            Box::new(|b: &mut [u8]| b[8..12].reverse()),
+            "endian",
+        ),
+        (
+            "future major version",
+            Box::new(|b: &mut [u8]| b[12] = 9),
+            "newer",
+        ),
+        (
+            "major version 0",
+            Box::new(|b: &mut [u8]| {
+                b[12] = 0;
+                b[13] = 0
+            }),
+            "format_major",
+        ),
+        (
+            "header size",
+            Box::new(|b: &mut [u8]| put_u32(b, 16, 64)),
+            "header_size",
+        ),
+        (
+            "huge section count",
+            Box::new(|b: &mut [u8]| put_u32(b, 20, u32::MAX)),
+            "section_count",
+        ),
+        (
+            "directory past the end",
+            Box::new(|b: &mut [u8]| put_u64(b, 24, u64::MAX - 8)),
+            "directory",
+        ),
+        (
+            "directory inside the header",
+            Box::new(|b: &mut [u8]| put_u64(b, 24, 8)),
+            "directory",
+        ),
+        (
+            "file size",
+            Box::new(move |b: &mut [u8]| put_u64(b, 32, n as u64 + 64)),
+            "file_size",
+        ),
+        (
+            "unknown flags",
+            Box::new(|b: &mut [u8]| put_u64(b, 40, 1 << 63)),
+            "flag",
+        ),
+        (
+            "section offset out of range",
+            Box::new(move |b: &mut [u8]| put_u64(b, second + 24, (u64::MAX / 2) & !63)),
+            "section",
+        ),
+        (
+            "misaligned section offset",
+            Box::new(move |b: &mut [u8]| {
+                let o = u64::from_le_bytes(b[second + 24..second + 32].try_into().unwrap());
+                put_u64(b, second + 24, o + 4)
+            }),
+            "section",
+        ),
+        (
+            "overlapping sections",
+            Box::new(move |b: &mut [u8]| {
+                let prev = entry(sky_i - 1);
+                let o = b[prev + 24..prev + 32].to_vec();
+                b[second + 24..second + 32].copy_from_slice(&o);
+            }),
+            "section",
+        ),
+        (
+            "zero-sized axis",
+            Box::new(move |b: &mut [u8]| put_u32(b, second + 48, 0)),
+            "axis",
+        ),
+        (
+            "axis counts whose product overflows",
+            Box::new(move |b: &mut [u8]| {
+                for a in 0..4 {
+                    put_u32(b, second + 48 + 24 * a, 65_536);
+                }
+            }),
+            "axis",
+        ),
+        (
+            "NaN axis range",
+            Box::new(move |b: &mut [u8]| put_f64(b, second + 48 + 24 + 8, f64::NAN)),
+            "axis",
+        ),
+        (
+            "reversed axis range",
+            Box::new(move |b: &mut [u8]| {
+                let (lo, hi) = (second + 48 + 24 + 8, second + 48 + 24 + 16);
+                let (a, c) = (b[lo..lo + 8].to_vec(), b[hi..hi + 8].to_vec());
+                b[lo..lo + 8].copy_from_slice(&c);
+                b[hi..hi + 8].copy_from_slice(&a);
+            }),
+            "axis",
+        ),
+        (
+            "unknown mapping kind",
+            Box::new(move |b: &mut [u8]| put_u32(b, second + 52, 999)),
+            "mapping",
+        ),
+        (
+            "unknown element type",
+            Box::new(move |b: &mut [u8]| {
+                b[second + 4] = 77;
+                b[second + 5] = 0
+            }),
+            "element",
+        ),
+        (
+            "f16 tables (not read by this runtime)",
+            Box::new(move |b: &mut [u8]| {
+                b[second + 4] = 2;
+                b[second + 5] = 0
+            }),
+            "",
+        ),
+    ];
+    let mut count = 0;
+    for (name, edit, needle) in &cases {
+        let e = open_edited(|b| edit(b)).expect_err(name);
+        let text = e.to_string().to_lowercase();
+        assert!(
+            text.contains(needle),
+            "{name}: `{text}` does not say `{needle}`"
+        );
+        count += 1;
+    }
+    // An unknown section kind is skipped (newer minor versions add kinds).
+    let unknown = open_edited(|b| put_u32(b, entry(0), 200));
+    assert!(unknown.is_ok(), "{unknown:?}");
+    // The layout errors name the section and the byte offsets.
+    match open_edited(|b| put_u64(b, second + 24, (u64::MAX / 2) & !63)) {
+        Err(LoadError::Layout {
+            error: LayoutError::SectionOutOfRange { section, .. },
+            ..
+        }) => {
+            assert_eq!(section as usize, sky_i)
+        }
+        other => panic!("{other:?}"),
+    }
+    eprintln!(
+        "hostile headers: {count} cases, all typed errors naming the cause; unknown kinds skipped"
+    );
+}
