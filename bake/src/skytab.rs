@@ -110,18 +110,57 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "out".into());
+    remove_stale_temporaries(dir, &name);
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    // Test hook (crash-safety tests): write in 64 KiB pieces 2 ms apart so
+    // a test can kill the process mid-write.
+    let slow = std::env::var_os("SKYTABLES_TEST_SLOW_WRITE").is_some();
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
+        if slow {
+            for chunk in bytes.chunks(64 * 1024) {
+                f.write_all(chunk)?;
+                std::thread::sleep(std::time::Duration::from_millis(2));
+            }
+        } else {
+            f.write_all(bytes)?;
+        }
         f.sync_all()?;
         drop(f);
-        std::fs::rename(&tmp, path)
+        std::fs::rename(&tmp, path)?;
+        // Make the rename itself durable.
+        if let Ok(d) = std::fs::File::open(dir) {
+            let _ = d.sync_all();
+        }
+        Ok(())
     })();
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+/// Removes `.NAME.tmpPID` files left in `dir` by bakes that were killed
+/// (their process no longer exists; Linux `/proc` check, elsewhere none
+/// are removed).
+fn remove_stale_temporaries(dir: &Path, name: &str) {
+    let prefix = format!(".{name}.tmp");
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let file = e.file_name().to_string_lossy().into_owned();
+        let Some(pid) = file
+            .strip_prefix(&prefix)
+            .and_then(|p| p.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        let proc_dir = Path::new("/proc");
+        if proc_dir.exists() && !proc_dir.join(pid.to_string()).exists() {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
 }
 
 /// A parsed file (for inspect and tests): header and entries.

@@ -365,9 +365,31 @@ impl Sky<'_> {
             ],
             3,
         );
-        let per_m = apply3::<4>(&st, t.data);
-        Vec3::from_array(per_m.map(|x| {
-            let tau = if x.is_finite() && x > 0.0 { x * d } else { 0.0 };
+        // Per-metre depth at the two distance nodes around d (radius and
+        // end interpolated). Between nodes i ≥ 1 the optical depth τ = x·d
+        // itself is interpolated linearly in d, so it grows with d whenever
+        // the nodes' depths do (physics: it cannot fall along a ray); in
+        // the first interval, from d = 0, the per-metre value is, so 1 m
+        // reads the local extinction.
+        let (lo, hi) = apply3_pair::<4>(&st, t.data);
+        let (i, f) = AxisCoord::full(cd, n[2]).split();
+        let node_d = |k: u32| {
+            let u = k as f32 / (n[2] - 1) as f32;
+            d_max * u * u
+        };
+        let (d0, d1) = (node_d(i), node_d(i + 1));
+        Vec3::from_array(core::array::from_fn(|c| {
+            let tau = if i == 0 || d > d_max {
+                (lo[c] + f * (hi[c] - lo[c])) * d
+            } else {
+                let (t0, t1) = (lo[c] * d0, hi[c] * d1);
+                t0 + (dt - d0) / (d1 - d0) * (t1 - t0)
+            };
+            let tau = if tau.is_finite() && tau > 0.0 {
+                tau
+            } else {
+                0.0
+            };
             exp_fast(-tau)
         }))
     }
@@ -778,4 +800,27 @@ fn in_unit_interval(v: [f32; 3]) -> Vec3 {
             0.0
         }
     }))
+}
+
+/// [`apply3`] without the last axis' lerp: the values at its lower and
+/// upper node.
+#[inline]
+fn apply3_pair<const R: usize>(st: &Stencil<R>, data: &[f32]) -> ([f32; 3], [f32; 3]) {
+    let mut lo = [0f32; 3];
+    let mut hi = [0f32; 3];
+    if data.len() < st.end {
+        return (lo, hi);
+    }
+    for r in 0..R {
+        let o = st.offsets[r];
+        let Some(row) = data.get(o..o + 6) else {
+            continue;
+        };
+        let w = st.weights[r];
+        for c in 0..3 {
+            lo[c] += w * row[c];
+            hi[c] += w * row[3 + c];
+        }
+    }
+    (lo, hi)
 }

@@ -451,3 +451,178 @@ fn hand_made_hostile_headers_give_typed_errors() {
         "hostile headers: {count} cases, all typed errors naming the cause; unknown kinds skipped"
     );
 }
+
+mod hostile_floats {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Any f32 bit pattern: NaN, ±∞, subnormals, huge and tiny magnitudes.
+    fn any_f32() -> impl Strategy<Value = f32> {
+        any::<u32>().prop_map(f32::from_bits)
+    }
+
+    fn any_vec3() -> impl Strategy<Value = Vec3> {
+        (any_f32(), any_f32(), any_f32()).prop_map(|(x, y, z)| Vec3::new(x, y, z))
+    }
+
+    /// Ordinary geometry near the planet: positions within 50 km of the
+    /// ground (some inside it), arbitrary directions.
+    fn near_planet() -> impl Strategy<Value = (Vec3, Vec3, Vec3)> {
+        (
+            -1.0f32..1.0,
+            -1.0f32..1.0,
+            -1.0f32..1.0,
+            -2000.0f32..50_000.0,
+            any_vec3(),
+            any_vec3(),
+        )
+            .prop_map(|(x, y, z, h, v, s)| {
+                let n = Vec3::new(x, y, z).normalize_or(Vec3::Z);
+                (n * (6_360_000.0 + h), v, s)
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 4000, ..ProptestConfig::default() })]
+
+        #[test]
+        fn every_query_is_finite_for_any_floats(p in any_vec3(), v in any_vec3(), s in any_vec3()) {
+            let sky = Sky::from_bytes(tiny_bytes()).unwrap();
+            check_all(&sky, p, v, s);
+        }
+
+        #[test]
+        fn every_query_is_finite_near_the_planet((p, v, s) in near_planet()) {
+            let sky = Sky::from_bytes(tiny_bytes()).unwrap();
+            check_all(&sky, p, v, s);
+        }
+
+    }
+
+    fn check_all(sky: &Sky<'_>, p: Vec3, v: Vec3, s: Vec3) {
+        let finite = |x: Vec3| x.is_finite() && x.cmpge(Vec3::ZERO).all();
+        assert!(finite(sky.radiance_xyz(p, v, s)));
+        assert!(sky.radiance_srgb(p, v, s).is_finite());
+        assert!(sky.luminance(p, v, s).is_finite());
+        assert!(finite(sky.sun_disk_xyz(p, v, s)));
+        for t in [sky.transmittance(p, v), sky.transmittance_to_top(p, v)] {
+            assert!(finite(t) && t.cmple(Vec3::ONE).all(), "{t}");
+        }
+        let (f, t) = sky.fog(p, v, s);
+        assert!(finite(f) && finite(t) && t.cmple(Vec3::ONE).all());
+        let (a, b) = sky.irradiance(p, v, s);
+        assert!(finite(a) && finite(b));
+        assert!(finite(sky.sun_irradiance(p, s)));
+        assert!(finite(sky.local_radiance_xyz(p.x, v, s)));
+    }
+}
+
+/// The same inputs give the same bytes (two bakes in one process); the
+/// header tells two bakes apart (description hash) and names the tool.
+#[test]
+fn bakes_are_reproducible_and_distinguishable() {
+    let make = |name: &str| {
+        let atm = Atmosphere::load(name).unwrap();
+        let settings = BakeSettings {
+            scene: Scene::default(),
+            resolution: {
+                let mut r = Resolution::small();
+                r.ms.max_order = 2;
+                r
+            },
+            channels: Channels::Xyz,
+        };
+        let b = bake(&atm, &settings, &mut |_| {});
+        skytab::encode(&b.sections, &b.description)
+    };
+    let (a, b, hazy) = (make("earth"), make("earth"), make("earth-hazy"));
+    assert!(a == b, "two bakes of the same inputs differ");
+    let (wa, wh) = (skytab::aligned_words(&a), skytab::aligned_words(&hazy));
+    let sa = Sky::from_bytes(skytab::aligned_bytes(&wa, a.len())).unwrap();
+    let sh = Sky::from_bytes(skytab::aligned_bytes(&wh, hazy.len())).unwrap();
+    assert_ne!(sa.description_hash(), sh.description_hash());
+    let header = layout::parse_header(&a).unwrap();
+    let tool = String::from_utf8_lossy(&header.bake_tool_version);
+    assert!(tool.starts_with("sky-bake 0."), "{tool}");
+    eprintln!(
+        "reproducible: {} bytes twice identical; hashes earth {:016x}, earth-hazy {:016x}",
+        a.len(),
+        sa.description_hash(),
+        sh.description_hash()
+    );
+}
+
+/// Random and mutated atmosphere descriptions never panic the loader, and
+/// every rejection names the field (or the TOML line) and the reason.
+#[test]
+fn mutated_configs_never_panic_and_name_the_field() {
+    let base = include_str!("../../docs/examples/example.toml");
+    let mut rng = Rng(0x000c_0f16_0000_0003);
+    let replacements = [
+        "nan",
+        "inf",
+        "-inf",
+        "-1.0",
+        "0",
+        "1e308",
+        "-1e308",
+        "1e-320",
+        "\"x\"",
+        "[]",
+        "{}",
+        "999999999999999999999",
+        "true",
+        "[1.0, \"a\"]",
+        "",
+    ];
+    let (mut rejected, mut accepted) = (0usize, 0usize);
+    let cases = 3000;
+    for _ in 0..cases {
+        let mut text = base.to_string();
+        for _ in 0..1 + rng.next() % 3 {
+            let bytes = text.as_bytes();
+            let at = (rng.next() as usize) % bytes.len();
+            match rng.next() % 4 {
+                // Replace the value after a random '=' on its line.
+                0 | 1 => {
+                    let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+                    let line_end = text[at..].find('\n').map_or(text.len(), |i| at + i);
+                    if let Some(eq) = text[line_start..line_end].find('=') {
+                        let r = replacements[(rng.next() as usize) % replacements.len()];
+                        text.replace_range(line_start + eq + 1..line_end, &format!(" {r}"));
+                    }
+                }
+                // Delete a line.
+                2 => {
+                    let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+                    let line_end = text[at..].find('\n').map_or(text.len(), |i| at + i + 1);
+                    text.replace_range(line_start..line_end, "");
+                }
+                // Insert a random printable byte.
+                _ => {
+                    let c = (b' ' + (rng.next() % 95) as u8) as char;
+                    if text.is_char_boundary(at) {
+                        text.insert(at, c);
+                    }
+                }
+            }
+        }
+        let result = std::panic::catch_unwind(|| Atmosphere::from_toml("mutated.toml", &text));
+        match result {
+            Err(_) => panic!("the loader panicked on:\n{text}"),
+            Ok(Ok(_)) => accepted += 1,
+            Ok(Err(e)) => {
+                rejected += 1;
+                let msg = e.to_string();
+                assert!(!e.reason.is_empty(), "no reason: {msg}");
+                assert!(
+                    !e.field.is_empty() || msg.contains("line") || msg.contains("TOML"),
+                    "neither a field nor a line: {msg}\n{text}"
+                );
+            }
+        }
+    }
+    eprintln!(
+        "mutated configs: {cases} (rejected with field and reason {rejected}, still valid {accepted})"
+    );
+}

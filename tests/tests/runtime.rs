@@ -566,3 +566,39 @@ fn sky_view_equals_single_calls() {
     }
     assert!(compared > 1000, "{compared}");
 }
+
+/// Along one ray the fog transmittance does not increase with distance
+/// (the optical depth only grows), on 20 000 seeded rays from 0–20 km,
+/// to the bound printed (interpolation across the segment-end axis can
+/// let a channel rise slightly where the end altitude moves between
+/// nodes).
+#[test]
+fn fog_transmittance_falls_with_distance() {
+    let sky = Sky::from_bytes(bytes()).unwrap();
+    let rg = sky.planet_radius_m();
+    let mut state = 0x1357_9bdf_2468_ace0u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let mut worst = 0f32;
+    for _ in 0..20_000 {
+        let p = Vec3::new(0.0, 0.0, rg + 20_000.0 * next());
+        let v = Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize_or(Vec3::X);
+        let d1 = 1.0 + 99_000.0 * next();
+        let d2 = d1 * (1.0 + next());
+        let s = Vec3::Z;
+        let (near, far) = (sky.fog(p, p + v * d1, s).1, sky.fog(p, p + v * d2, s).1);
+        let rise = (far - near).max_element() / near.max_element().max(1e-6);
+        worst = worst.max(rise);
+    }
+    eprintln!(
+        "fog transmittance along a ray: largest relative rise {:.4} %",
+        100.0 * worst
+    );
+    // Measured 0.52 % on this small bake (16 end nodes), within the
+    // segment table's own accuracy.
+    assert!(worst < 0.01, "{worst}");
+}
