@@ -706,6 +706,15 @@ fn run_inspect(a: InspectArgs) -> Result<(), Failure> {
     let version = String::from_utf8_lossy(&h.bake_tool_version)
         .trim_end_matches('\0')
         .to_string();
+    let seal_ok = skytables_formats::layout::check_seal(&bytes, h);
+    if a.verify {
+        if let Err(what) = seal_ok {
+            return Err(Failure::Input(format!(
+                "{}: the {what} checksum does not match",
+                a.file.display()
+            )));
+        }
+    }
     let mut sections = Vec::new();
     let mut description = serde_json::Value::Null;
     for (i, e) in parsed.entries.iter().enumerate() {
@@ -746,6 +755,7 @@ fn run_inspect(a: InspectArgs) -> Result<(), Failure> {
         "flags": h.flags,
         "bake_tool_version": version,
         "description_hash": format!("{:016x}", h.description_hash),
+        "header_checksums_ok": if a.verify { Some(seal_ok.is_ok()) } else { None },
         "sections": sections,
         "description": description,
     });

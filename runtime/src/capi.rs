@@ -149,6 +149,10 @@ pub unsafe extern "C" fn skytables_verify(tables: *const SkyTables) -> c_int {
     };
     match t.sky().verify() {
         Ok(()) => OK,
+        Err(u32::MAX) => {
+            set_error("the header or directory checksum does not match");
+            BAD_ARGUMENT
+        }
         Err(i) => {
             set_error(&std::format!("section {i}: checksum mismatch"));
             BAD_ARGUMENT
