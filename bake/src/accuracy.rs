@@ -169,6 +169,84 @@ pub fn reference(
     r
 }
 
+/// A reference read back from an earlier run's per-probe CSV (columns
+/// altitude_m, sun_zenith_deg, view_zenith_deg, azimuth_deg, ref_X, ref_Y,
+/// ref_Z, ref_Y_std_error, …), checked row by row against `probes` (the
+/// geometry to the CSV's printed precision). X and Z standard errors take
+/// Y's relative one.
+pub fn reference_from_csv(
+    probes: &[ProbeGeometry],
+    text: &str,
+    samples: u64,
+) -> Result<Reference, String> {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().ok_or("empty file")?.split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or(format!("no `{name}` column"))
+    };
+    let cols = [
+        col("altitude_m")?,
+        col("sun_zenith_deg")?,
+        col("view_zenith_deg")?,
+        col("azimuth_deg")?,
+        col("ref_X")?,
+        col("ref_Y")?,
+        col("ref_Z")?,
+        col("ref_Y_std_error")?,
+    ];
+    let mut r = Reference {
+        probes: probes.to_vec(),
+        xyz: Vec::new(),
+        xyz_std_error: Vec::new(),
+        samples,
+        seconds: 0.0,
+    };
+    let rows: Vec<&str> = lines.filter(|l| !l.trim().is_empty()).collect();
+    if rows.len() != probes.len() {
+        return Err(format!(
+            "{} rows for {} probes (use the run's --stride)",
+            rows.len(),
+            probes.len()
+        ));
+    }
+    for (i, (line, g)) in rows.iter().zip(probes).enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |c: usize| -> Result<f64, String> {
+            f.get(cols[c])
+                .and_then(|v| v.parse::<f64>().ok())
+                .ok_or(format!(
+                    "row {}: column {} is not a number",
+                    i + 2,
+                    header[cols[c]]
+                ))
+        };
+        let geometry = [
+            g.altitude_m,
+            g.sun_zenith_deg,
+            g.view_zenith_deg,
+            g.azimuth_deg,
+        ];
+        for (k, want) in geometry.iter().enumerate() {
+            if (num(k)? - want).abs() > 1e-3 {
+                return Err(format!(
+                    "row {}: {} is {}, the probe set has {want}",
+                    i + 2,
+                    header[cols[k]],
+                    num(k)?
+                ));
+            }
+        }
+        let xyz = [num(4)?, num(5)?, num(6)?];
+        let rel = if xyz[1] > 0.0 { num(7)? / xyz[1] } else { 0.0 };
+        r.xyz.push(xyz);
+        r.xyz_std_error.push(xyz.map(|v| v * rel));
+    }
+    Ok(r)
+}
+
 /// Compares tables with a computed reference.
 pub fn compare(atm: &Atmosphere, tables: &TableSky, reference: &Reference) -> Report {
     let mut results = Vec::new();

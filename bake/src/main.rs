@@ -167,6 +167,13 @@ struct AccuracyArgs {
     /// Write the per-probe results as CSV here.
     #[arg(long)]
     csv: Option<std::path::PathBuf>,
+    /// Take the reference from an earlier run's CSV (its ref_* columns;
+    /// its probes must be this run's, e.g. the same --stride) instead of
+    /// computing it: comparing new tables then takes a second.
+    /// docs/data/accuracy-probes-default.csv is one (--stride 2, 2048
+    /// paths, --refine).
+    #[arg(long)]
+    reference_csv: Option<std::path::PathBuf>,
     /// Instead: time single scattering through the shadow table against the
     /// same march with direct sun integration (paper §4's speed-up).
     #[arg(long)]
@@ -852,11 +859,19 @@ fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
         paths_per_wavelength: a.samples.max(2),
         seed: a.seed,
     };
-    let reference = accuracy::reference(&atm, &probes, settings, a.refine, &mut |i| {
-        if i % 20 == 0 {
-            eprintln!("sky-bake accuracy: probe {i}/{n}");
+    let reference = match &a.reference_csv {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| Failure::Input(format!("cannot read {}: {e}", path.display())))?;
+            accuracy::reference_from_csv(&probes, &text, settings.paths_per_wavelength)
+                .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?
         }
-    });
+        None => accuracy::reference(&atm, &probes, settings, a.refine, &mut |i| {
+            if i % 20 == 0 {
+                eprintln!("sky-bake accuracy: probe {i}/{n}");
+            }
+        }),
+    };
     let mut summaries = Vec::new();
     let mut text = String::new();
     for (index, (path, tables)) in all_tables.iter().enumerate() {

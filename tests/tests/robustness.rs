@@ -131,6 +131,10 @@ fn the_tiny_bake_is_complete_and_small() {
     let sky = Sky::from_bytes(b).expect("opens");
     assert_eq!(sky.verify(), Ok(()));
     eprintln!("tiny bake: {} bytes", b.len());
+    // A seed for the fuzz target (docs/robustness.md).
+    if let Some(path) = std::env::var_os("SKYTABLES_WRITE_TINY") {
+        std::fs::write(path, b).unwrap();
+    }
     assert!(b.len() < 200_000, "{}", b.len());
     exercise(&sky);
 }
