@@ -93,3 +93,18 @@ pub fn write_section(
     let image = Image::from_channels((w, h), AnyChannels::sort(list.into()));
     image.write().to_file(path).map_err(|e| e.to_string())
 }
+
+/// Writes linear RGB pixels (row-major, top row first) as an uncompressed
+/// f32 OpenEXR image with channels R, G, B.
+pub fn write_rgb(
+    path: &Path,
+    width: usize,
+    height: usize,
+    pixels: &[glam::Vec3],
+) -> std::result::Result<(), String> {
+    write_rgb_file(path, width, height, |x, y| {
+        let p = pixels[y * width + x];
+        (p.x, p.y, p.z)
+    })
+    .map_err(|e| e.to_string())
+}

@@ -23,6 +23,7 @@ pub mod mc;
 pub mod optics;
 pub mod phase;
 pub mod probe;
+pub mod render;
 pub mod rng;
 pub mod single;
 pub mod skytab;

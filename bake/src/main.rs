@@ -128,6 +128,66 @@ enum Command {
     /// Aerial perspective (in-scatter and transmittance) between a camera and
     /// a terrain point, from the reference solvers.
     ProbeFog(FogArgs),
+    /// Render the sky (and optionally a synthetic terrain) to a PNG through
+    /// the runtime crate: fisheye, panorama or camera view, sun disk, Hable
+    /// filmic tone mapping.
+    Render(RenderArgs),
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ViewArg {
+    /// The upper hemisphere, zenith at the centre, north up.
+    Fisheye,
+    /// All directions, equirectangular (azimuth across, elevation down).
+    Panorama,
+    /// A pinhole camera (--fov-deg, --yaw-deg, --pitch-deg).
+    Camera,
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// The .skytab file (colour channels).
+    #[arg(long)]
+    tables: std::path::PathBuf,
+    /// Viewer altitude above the ground (or the terrain under it), m.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    altitude_m: f64,
+    /// Sun elevation above the horizon, degrees (negative: below).
+    #[arg(long, default_value_t = 50.0, allow_negative_numbers = true)]
+    sun_elevation_deg: f64,
+    /// Sun azimuth, degrees from north toward east.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    sun_azimuth_deg: f64,
+    /// Projection.
+    #[arg(long, value_enum, default_value_t = ViewArg::Fisheye)]
+    view: ViewArg,
+    /// Camera: horizontal field of view, degrees.
+    #[arg(long, default_value_t = 60.0)]
+    fov_deg: f64,
+    /// Camera: azimuth of the view's centre, degrees from north.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    yaw_deg: f64,
+    /// Camera: elevation of the view's centre, degrees.
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
+    pitch_deg: f64,
+    /// Image size, WIDTHxHEIGHT pixels.
+    #[arg(long, default_value = "1024x512")]
+    size: String,
+    /// Exposure multiplier applied to linear radiance (W m⁻² sr⁻¹) before
+    /// the tone curve; default: automatic (0.4 over the median pixel
+    /// luminance).
+    #[arg(long)]
+    exposure: Option<f64>,
+    /// Draw the synthetic terrain (ridged noise, lit and fogged from the
+    /// tables).
+    #[arg(long)]
+    terrain: bool,
+    /// The PNG to write.
+    #[arg(long)]
+    out: std::path::PathBuf,
+    /// Also write the linear sRGB radiance (before exposure) as OpenEXR.
+    #[arg(long)]
+    exr: Option<std::path::PathBuf>,
 }
 
 #[derive(Args)]
@@ -332,6 +392,7 @@ fn main() -> ExitCode {
         Some(Command::QueryFog(a)) => run_query_fog(a),
         Some(Command::Probe(a)) => run_probe(a),
         Some(Command::ProbeFog(a)) => run_fog(a),
+        Some(Command::Render(a)) => run_render(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -1068,4 +1129,87 @@ fn run_query_fog(a: QueryFogArgs) -> Result<(), Failure> {
             v["transmittance"]
         ))
     }
+}
+
+fn run_render(a: RenderArgs) -> Result<(), Failure> {
+    use skytables_bake::render::{self, Projection, Scene};
+    let (words, len) = read_aligned(&a.tables)?;
+    let sky =
+        skytables_runtime::Sky::from_bytes(skytables_bake::skytab::aligned_bytes(&words, len))
+            .map_err(|e| Failure::Input(format!("{}: {e}", a.tables.display())))?;
+    let size = a
+        .size
+        .split_once('x')
+        .and_then(|(w, h)| Some((w.parse::<usize>().ok()?, h.parse::<usize>().ok()?)))
+        .filter(|&(w, h)| (1..=16384).contains(&w) && (1..=16384).contains(&h))
+        .ok_or_else(|| {
+            Failure::Input(format!(
+                "--size must be WIDTHxHEIGHT with each 1 to 16384, got `{}`",
+                a.size
+            ))
+        })?;
+    for (name, v) in [
+        ("altitude-m", a.altitude_m),
+        ("sun-elevation-deg", a.sun_elevation_deg),
+        ("sun-azimuth-deg", a.sun_azimuth_deg),
+        ("fov-deg", a.fov_deg),
+        ("yaw-deg", a.yaw_deg),
+        ("pitch-deg", a.pitch_deg),
+    ] {
+        check_finite(name, v)?;
+    }
+    if !(a.fov_deg > 0.0 && a.fov_deg < 180.0) {
+        return Err(Failure::Input(format!(
+            "--fov-deg must be in (0, 180), got {}",
+            a.fov_deg
+        )));
+    }
+    let projection = match a.view {
+        ViewArg::Fisheye => Projection::Fisheye,
+        ViewArg::Panorama => Projection::Panorama,
+        ViewArg::Camera => Projection::Camera {
+            fov_deg: a.fov_deg as f32,
+            yaw_deg: a.yaw_deg as f32,
+            pitch_deg: a.pitch_deg as f32,
+        },
+    };
+    let scene = Scene {
+        altitude_m: a.altitude_m as f32,
+        sun_elevation_deg: a.sun_elevation_deg as f32,
+        sun_azimuth_deg: a.sun_azimuth_deg as f32,
+        projection,
+        size,
+        terrain: a.terrain,
+    };
+    let hdr = render::render(&sky, &scene);
+    let exposure = match a.exposure {
+        Some(e) if e.is_finite() && e > 0.0 => e as f32,
+        Some(e) => {
+            return Err(Failure::Input(format!(
+                "--exposure must be positive, got {e}"
+            )));
+        }
+        None => render::auto_exposure(&hdr),
+    };
+    let pixels = render::tone_map(&hdr, exposure);
+    image::save_buffer(
+        &a.out,
+        &pixels,
+        size.0 as u32,
+        size.1 as u32,
+        image::ExtendedColorType::Rgb8,
+    )
+    .map_err(|e| Failure::Io(format!("cannot write {}: {e}", a.out.display())))?;
+    if let Some(path) = &a.exr {
+        skytables_bake::exr_out::write_rgb(path, size.0, size.1, &hdr)
+            .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))?;
+    }
+    eprintln!(
+        "sky-bake render: wrote {} ({}x{}, exposure {:.4})",
+        a.out.display(),
+        size.0,
+        size.1,
+        exposure
+    );
+    Ok(())
 }

@@ -316,3 +316,68 @@ fn spectral_and_srgb_bakes_carry_their_channels() {
         "sRGB can be negative: linear"
     );
 }
+
+/// `sky-bake render` writes PNGs of the asked size for every projection
+/// (and the terrain), an EXR beside on request, and refuses bad sizes
+/// naming the flag.
+#[test]
+fn render_writes_pictures_and_refuses_bad_sizes() {
+    let dir = tmpdir("render");
+    bake_small(&dir, 2, &["--no-exr"]);
+    let tables = dir.join("earth.skytab");
+    let png_size = |p: &Path| {
+        let b = std::fs::read(p).unwrap();
+        assert_eq!(&b[1..4], b"PNG");
+        let w = u32::from_be_bytes(b[16..20].try_into().unwrap());
+        let h = u32::from_be_bytes(b[20..24].try_into().unwrap());
+        (w, h)
+    };
+    for (view, extra) in [
+        ("fisheye", vec![]),
+        ("panorama", vec!["--exr", "sky.exr"]),
+        (
+            "camera",
+            vec!["--terrain", "--altitude-m", "1000", "--pitch-deg", "-5"],
+        ),
+    ] {
+        let png = dir.join(format!("{view}.png"));
+        let out = bin()
+            .current_dir(&dir)
+            .args([
+                "render",
+                "--tables",
+                tables.to_str().unwrap(),
+                "--view",
+                view,
+            ])
+            .args(["--size", "48x24", "--out", png.to_str().unwrap()])
+            .args(&extra)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(png_size(&png), (48, 24));
+        // Not a blank picture.
+        let img = std::fs::read(&png).unwrap();
+        assert!(img.len() > 200);
+    }
+    assert!(dir.join("sky.exr").exists());
+    let out = bin()
+        .args([
+            "render",
+            "--tables",
+            tables.to_str().unwrap(),
+            "--size",
+            "48by24",
+            "--out",
+            "x.png",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--size"));
+    std::fs::remove_dir_all(&dir).ok();
+}
