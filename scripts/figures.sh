@@ -42,4 +42,14 @@ for alt in 0 10000 100000; do
   "$bin" render --tables $t --view panorama --altitude-m $alt --sun-elevation-deg 20 \
     --size 512x256 --out "$out/altitude-${alt}m.png"
 done
+
+
+# The same fisheye from the Monte Carlo reference and from the tables, and
+# the tables' relative luminance error in false colour (blue −10 %, white 0,
+# red +10 %; legend strip at the bottom). 40 × 40 pixels, 128 paths per
+# wavelength per pixel (about a minute; the reference's own noise is a few
+# per cent per pixel at this count).
+"$bin" render --tables $t --view fisheye --sun-elevation-deg 30 --size 40x40 --exposure 0.06 \
+  --out "$out/compare-tables.png" --reference-out "$out/compare-reference.png" \
+  --error-out "$out/compare-error.png" --samples 128
 ls -l "$out"

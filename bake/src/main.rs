@@ -188,6 +188,21 @@ struct RenderArgs {
     /// Also write the linear sRGB radiance (before exposure) as OpenEXR.
     #[arg(long)]
     exr: Option<std::path::PathBuf>,
+    /// Also render the same view with the Monte Carlo reference (sky only,
+    /// no sun disk, no terrain) to this PNG, at the same exposure.
+    #[arg(long)]
+    reference_out: Option<std::path::PathBuf>,
+    /// With --reference-out: the false-colour relative error of the tables'
+    /// luminance against the reference (blue −10 %, white 0, red +10 %; a
+    /// legend strip at the bottom) to this PNG.
+    #[arg(long)]
+    error_out: Option<std::path::PathBuf>,
+    /// The atmosphere the tables were baked from (for the reference).
+    #[arg(long, default_value = "earth")]
+    atmosphere: String,
+    /// Reference paths per wavelength per pixel.
+    #[arg(long, default_value_t = 1024)]
+    samples: u64,
 }
 
 #[derive(Args)]
@@ -1203,6 +1218,41 @@ fn run_render(a: RenderArgs) -> Result<(), Failure> {
     if let Some(path) = &a.exr {
         skytables_bake::exr_out::write_rgb(path, size.0, size.1, &hdr)
             .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))?;
+    }
+    if let Some(ref_path) = &a.reference_out {
+        let atm = skytables_bake::Atmosphere::load(&a.atmosphere)
+            .map_err(|e| Failure::Input(e.to_string()))?;
+        let sky_only = Scene {
+            terrain: false,
+            ..scene
+        };
+        let reference = render::reference_picture(&atm, &sky_only, a.samples.max(1), 1);
+        let tables = render::tables_picture(&sky, &sky_only);
+        image::save_buffer(
+            ref_path,
+            &render::tone_map(&reference, exposure),
+            size.0 as u32,
+            size.1 as u32,
+            image::ExtendedColorType::Rgb8,
+        )
+        .map_err(|e| Failure::Io(format!("cannot write {}: {e}", ref_path.display())))?;
+        if let Some(err_path) = &a.error_out {
+            let (pixels, median, p99) = render::error_picture(&tables, &reference, size, 0.10);
+            image::save_buffer(
+                err_path,
+                &pixels,
+                size.0 as u32,
+                size.1 as u32 + 6,
+                image::ExtendedColorType::Rgb8,
+            )
+            .map_err(|e| Failure::Io(format!("cannot write {}: {e}", err_path.display())))?;
+            eprintln!(
+                "sky-bake render: tables against the reference ({} paths per wavelength per pixel): luminance error median {:.2} %, p99 {:.2} %",
+                a.samples,
+                100.0 * median,
+                100.0 * p99
+            );
+        }
     }
     eprintln!(
         "sky-bake render: wrote {} ({}x{}, exposure {:.4})",

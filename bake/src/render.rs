@@ -314,3 +314,116 @@ pub mod terrain {
         srgb(e) * albedo / std::f32::consts::PI * transmittance + srgb(inscatter)
     }
 }
+
+/// The reference solver's picture of a sky-only scene (no terrain, no sun
+/// disk; Monte Carlo, `samples` paths per wavelength per pixel, seeded):
+/// linear sRGB per pixel, black outside the projection.
+pub fn reference_picture(
+    atm: &crate::Atmosphere,
+    scene: &Scene,
+    samples: u64,
+    seed: u64,
+) -> Vec<Vec3> {
+    use rayon::prelude::*;
+    let fold = crate::spectrum::ColourFold::new(&atm.wavelengths);
+    let rg = atm.planet_radius_m;
+    let viewer = glam::DVec3::new(0.0, 0.0, rg + scene.altitude_m.max(0.0) as f64);
+    let to_sun = direction(
+        scene.sun_azimuth_deg.to_radians(),
+        scene.sun_elevation_deg.to_radians(),
+    )
+    .as_dvec3()
+    .normalize();
+    let (w, h) = scene.size;
+    (0..w * h)
+        .into_par_iter()
+        .map(|k| {
+            let Some(dir) = pixel_direction(scene.projection, scene.size, k % w, k / w) else {
+                return Vec3::ZERO;
+            };
+            let settings = crate::mc::McSettings {
+                paths_per_wavelength: samples,
+                seed: seed ^ (k as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15),
+            };
+            let e = crate::mc::reference_radiance(
+                atm,
+                viewer,
+                dir.as_dvec3().normalize(),
+                to_sun,
+                settings,
+            );
+            let xyz = fold.xyz(&e.mean).map(|v| v as f32);
+            Vec3::from_array(xyz_to_linear_srgb(xyz))
+        })
+        .collect()
+}
+
+/// The tables' picture of the same scene without the sun disk (what the
+/// reference computes), linear sRGB.
+pub fn tables_picture(sky: &Sky<'_>, scene: &Scene) -> Vec<Vec3> {
+    let rg = sky.planet_radius_m();
+    let camera = Vec3::new(0.0, 0.0, rg + scene.altitude_m.max(0.0));
+    let to_sun = direction(
+        scene.sun_azimuth_deg.to_radians(),
+        scene.sun_elevation_deg.to_radians(),
+    );
+    let (w, h) = scene.size;
+    (0..w * h)
+        .map(
+            |k| match pixel_direction(scene.projection, scene.size, k % w, k / w) {
+                None => Vec3::ZERO,
+                Some(dir) => Vec3::from_array(xyz_to_linear_srgb(
+                    sky.radiance_xyz(camera, dir, to_sun).to_array(),
+                )),
+            },
+        )
+        .collect()
+}
+
+/// False colour of the relative luminance error (tables − reference) /
+/// reference: blue at −`range`, white at 0, red at +`range` (clamped),
+/// grey outside the projection; a legend strip of 6 rows at the bottom
+/// runs from −range (left) to +range (right). Returns 8-bit RGB with
+/// `height + 6` rows, and the median and 99th-percentile absolute error.
+pub fn error_picture(
+    tables: &[Vec3],
+    reference: &[Vec3],
+    size: (usize, usize),
+    range: f32,
+) -> (Vec<u8>, f32, f32) {
+    let lum = |c: &Vec3| 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z;
+    let colour = |e: f32| -> [u8; 3] {
+        let t = (e / range).clamp(-1.0, 1.0);
+        let (r, g, b) = if t < 0.0 {
+            (1.0 + t, 1.0 + t, 1.0)
+        } else {
+            (1.0, 1.0 - t, 1.0 - t)
+        };
+        [(r * 255.0) as u8, (g * 255.0) as u8, (b * 255.0) as u8]
+    };
+    let (w, h) = size;
+    let mut out = Vec::with_capacity(w * (h + 6) * 3);
+    let mut errs = Vec::new();
+    for k in 0..w * h {
+        let (t, r) = (lum(&tables[k]), lum(&reference[k]));
+        if r > 0.0 && t.is_finite() {
+            let e = (t - r) / r;
+            errs.push(e.abs());
+            out.extend_from_slice(&colour(e));
+        } else {
+            out.extend_from_slice(&[128, 128, 128]);
+        }
+    }
+    for _ in 0..6 {
+        for i in 0..w {
+            out.extend_from_slice(&colour(range * (2.0 * (i as f32 + 0.5) / w as f32 - 1.0)));
+        }
+    }
+    errs.sort_by(f32::total_cmp);
+    let pick = |q: f32| {
+        errs.get(((errs.len() as f32 - 1.0) * q) as usize)
+            .copied()
+            .unwrap_or(f32::NAN)
+    };
+    (out, pick(0.5), pick(0.99))
+}
