@@ -16,6 +16,7 @@ pub mod accuracy;
 pub mod atmosphere;
 pub mod config;
 pub mod density;
+pub mod evaluate;
 pub mod exr_out;
 pub mod fastmath;
 pub mod geometry;

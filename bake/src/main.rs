@@ -128,10 +128,31 @@ enum Command {
     /// Aerial perspective (in-scatter and transmittance) between a camera and
     /// a terrain point, from the reference solvers.
     ProbeFog(FogArgs),
+    /// Speed against accuracy over bake settings (directions, orders,
+    /// resolutions, wavelengths): bake seconds, bytes, query ns and error
+    /// against the stored reference; CSV and SVG chart with the Pareto front.
+    Evaluate(EvaluateArgs),
     /// Render the sky (and optionally a synthetic terrain) to a PNG through
     /// the runtime crate: fisheye, panorama or camera view, sun disk, Hable
     /// filmic tone mapping.
     Render(RenderArgs),
+}
+
+#[derive(Args)]
+struct EvaluateArgs {
+    /// The reference: an accuracy run's per-probe CSV (its probes are the
+    /// probe set taken with --stride).
+    #[arg(long, default_value = "docs/data/accuracy-probes-default.csv")]
+    reference_csv: std::path::PathBuf,
+    /// The stride of the reference CSV's probes.
+    #[arg(long, default_value_t = 2)]
+    stride: usize,
+    /// Folder for evaluation.csv and evaluation.svg.
+    #[arg(long)]
+    out: std::path::PathBuf,
+    /// Only the first N settings (quick checks).
+    #[arg(long)]
+    limit: Option<usize>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -408,6 +429,7 @@ fn main() -> ExitCode {
         Some(Command::Probe(a)) => run_probe(a),
         Some(Command::ProbeFog(a)) => run_fog(a),
         Some(Command::Render(a)) => run_render(a),
+        Some(Command::Evaluate(a)) => run_evaluate(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -1262,4 +1284,53 @@ fn run_render(a: RenderArgs) -> Result<(), Failure> {
         exposure
     );
     Ok(())
+}
+
+fn run_evaluate(a: EvaluateArgs) -> Result<(), Failure> {
+    use skytables_bake::{accuracy, evaluate};
+    let probes: Vec<_> = accuracy::probe_set()
+        .into_iter()
+        .step_by(a.stride.max(1))
+        .collect();
+    let text = std::fs::read_to_string(&a.reference_csv)
+        .map_err(|e| Failure::Input(format!("cannot read {}: {e}", a.reference_csv.display())))?;
+    let reference = accuracy::reference_from_csv(&probes, &text, 0)
+        .map_err(|e| Failure::Input(format!("{}: {e}", a.reference_csv.display())))?;
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| Failure::Io(format!("cannot create {}: {e}", a.out.display())))?;
+    let mut settings = evaluate::settings();
+    if let Some(n) = a.limit {
+        settings.truncate(n);
+    }
+    let mut points = Vec::new();
+    for (i, s) in settings.iter().enumerate() {
+        eprintln!("sky-bake evaluate: {}/{}: {}", i + 1, settings.len(), s.name);
+        points.push(evaluate::measure(s, &reference).map_err(Failure::Input)?);
+    }
+    evaluate::mark_fronts(&mut points);
+    let write = |name: &str, body: String| {
+        let path = a.out.join(name);
+        std::fs::write(&path, body)
+            .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))
+    };
+    write("evaluation.csv", evaluate::csv(&points))?;
+    write("evaluation.svg", evaluate::svg(&points))?;
+    let mut t = String::from(
+        "setting            bake s    MiB  query ns  day median  day p99  twilight median  front(query, bake)\n",
+    );
+    for p in &points {
+        t.push_str(&format!(
+            "{:<18} {:>6.1} {:>6.1} {:>9.0} {:>10.2}% {:>7.2}% {:>15.2}%  {} {}\n",
+            p.name,
+            p.bake_seconds,
+            p.bytes as f64 / 1048576.0,
+            p.query_ns,
+            100.0 * p.day_median,
+            100.0 * p.day_p99,
+            100.0 * p.twilight_median,
+            if p.front_query { "yes" } else { "no" },
+            if p.front_bake { "yes" } else { "no" }
+        ));
+    }
+    emit(&t)
 }

@@ -1,0 +1,349 @@
+//! Speed against accuracy over bake settings (issue "speed against
+//! accuracy"): for each setting, the bake's seconds, the file's bytes, the
+//! runtime's nanoseconds per sky query and the error against the stored
+//! Monte Carlo reference on the fixed probe set; the Pareto front of error
+//! against query time and against bake time.
+
+use crate::Atmosphere;
+use crate::accuracy::{self, Reference};
+use crate::tables::bake::{BakeSettings, Resolution, Scene, bake};
+use crate::tables::fold::Channels;
+use glam::Vec3;
+use serde::Serialize;
+
+/// One bake setting.
+#[derive(Debug, Clone)]
+pub struct Setting {
+    /// Short name (the chart's label).
+    pub name: String,
+    /// What is varied.
+    pub family: &'static str,
+    /// The atmosphere's TOML (the wavelength variants change it).
+    pub atmosphere_toml: String,
+    /// The resolution.
+    pub resolution: Resolution,
+}
+
+/// One measured point.
+#[derive(Debug, Clone, Serialize)]
+pub struct Point {
+    /// Setting name.
+    pub name: String,
+    /// Family.
+    pub family: String,
+    /// Wall seconds of the bake (this machine, all cores).
+    pub bake_seconds: f64,
+    /// File bytes.
+    pub bytes: usize,
+    /// Fastest of 9 timings of 100 000 sky queries, ns per query.
+    pub query_ns: f64,
+    /// Day luminance error: median and p99.
+    pub day_median: f64,
+    /// Day p99.
+    pub day_p99: f64,
+    /// Twilight luminance median error.
+    pub twilight_median: f64,
+    /// On the Pareto front of (day median error, query time).
+    pub front_query: bool,
+    /// On the Pareto front of (day median error, bake time).
+    pub front_bake: bool,
+}
+
+/// The settings: sampling directions M = 8, 14, 26, 64; orders 1, 2, 3 and
+/// converged; small, default and large tables; 3 wavelengths (as RGB), 15
+/// and 41 folded to colour.
+pub fn settings() -> Vec<Setting> {
+    let earth = crate::config::preset_toml("earth").unwrap_or_default().to_string();
+    let d = Resolution::default();
+    let mut v = vec![Setting {
+        name: "default".into(),
+        family: "default",
+        atmosphere_toml: earth.clone(),
+        resolution: d,
+    }];
+    for m in [14u32, 26, 64] {
+        let mut r = d;
+        r.ms.directions = m;
+        v.push(Setting {
+            name: format!("M={m}"),
+            family: "directions",
+            atmosphere_toml: earth.clone(),
+            resolution: r,
+        });
+    }
+    for o in [1u32, 2, 3] {
+        let mut r = d;
+        r.ms.max_order = o;
+        v.push(Setting {
+            name: format!("orders<={o}"),
+            family: "orders",
+            atmosphere_toml: earth.clone(),
+            resolution: r,
+        });
+    }
+    for (name, r) in [("small", Resolution::small()), ("large", Resolution::large())] {
+        v.push(Setting {
+            name: name.into(),
+            family: "resolution",
+            atmosphere_toml: earth.clone(),
+            resolution: r,
+        });
+    }
+    for (name, w) in [
+        ("3 wavelengths", "wavelengths_nm = [440.0, 550.0, 680.0]"),
+        ("15 wavelengths", "wavelengths_nm = { start = 380.0, end = 772.0, step = 28.0 }"),
+    ] {
+        v.push(Setting {
+            name: name.into(),
+            family: "wavelengths",
+            atmosphere_toml: earth.replace(
+                "wavelengths_nm = { start = 380.0, end = 780.0, step = 10.0 }",
+                w,
+            ),
+            resolution: d,
+        });
+    }
+    v
+}
+
+/// Nanoseconds per sky radiance query: the fastest of 9 runs of 100 000
+/// seeded queries from 0–15 km, random directions and suns (the minimum is
+/// the least disturbed by the machine's other tenants).
+pub fn query_ns(sky: &skytables_runtime::Sky<'_>) -> f64 {
+    let rg = sky.planet_radius_m();
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+    };
+    let n = 100_000;
+    let q: Vec<(Vec3, Vec3, Vec3)> = (0..n)
+        .map(|_| {
+            let p = Vec3::new(0.0, 0.0, rg + 7500.0 * (next() + 1.0));
+            let v = Vec3::new(next(), next(), next());
+            let s = Vec3::new(next(), next(), next() + 0.3);
+            (p, v, s)
+        })
+        .collect();
+    let mut times: Vec<f64> = (0..9)
+        .map(|_| {
+            let t = std::time::Instant::now();
+            let mut acc = 0.0f32;
+            for (p, v, s) in &q {
+                acc += sky.radiance_xyz(*p, *v, *s).y;
+            }
+            std::hint::black_box(acc);
+            t.elapsed().as_secs_f64() * 1e9 / n as f64
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[0]
+}
+
+/// Bakes and measures one setting against `reference`.
+pub fn measure(s: &Setting, reference: &Reference) -> Result<Point, String> {
+    let atm = Atmosphere::from_toml(&s.name, &s.atmosphere_toml).map_err(|e| e.to_string())?;
+    // Errors are against the default atmosphere's physics (41 wavelengths):
+    // the reference does not change with the setting.
+    let truth = Atmosphere::load("earth").map_err(|e| e.to_string())?;
+    let settings = BakeSettings {
+        scene: Scene::default(),
+        resolution: s.resolution.fitted(&atm, &Scene::default()),
+        channels: Channels::Xyz,
+    };
+    let t = std::time::Instant::now();
+    let baked = bake(&atm, &settings, &mut |_| {});
+    let bytes = crate::skytab::encode(&baked.sections, &baked.description);
+    let bake_seconds = t.elapsed().as_secs_f64();
+    let tables = crate::tables::eval::TableSky::from_bytes(&bytes).map_err(|e| e.to_string())?;
+    let report = accuracy::compare(&truth, &tables, reference);
+    let words = crate::skytab::aligned_words(&bytes);
+    let sky = skytables_runtime::Sky::from_bytes(crate::skytab::aligned_bytes(&words, bytes.len()))
+        .map_err(|e| e.to_string())?;
+    Ok(Point {
+        name: s.name.clone(),
+        family: s.family.to_string(),
+        bake_seconds,
+        bytes: bytes.len(),
+        query_ns: query_ns(&sky),
+        day_median: report.day[0].median,
+        day_p99: report.day[0].p99,
+        twilight_median: report.twilight[0].median,
+        front_query: false,
+        front_bake: false,
+    })
+}
+
+/// Marks the Pareto fronts: a point is on a front when no other point has
+/// both a lower (or equal) error and a lower (or equal) cost, one strictly.
+pub fn mark_fronts(points: &mut [Point]) {
+    let n = points.len();
+    for i in 0..n {
+        let dominated = |cost: &dyn Fn(&Point) -> f64| {
+            (0..n).any(|j| {
+                j != i
+                    && points[j].day_median <= points[i].day_median
+                    && cost(&points[j]) <= cost(&points[i])
+                    && (points[j].day_median < points[i].day_median
+                        || cost(&points[j]) < cost(&points[i]))
+            })
+        };
+        let q = !dominated(&|p: &Point| p.query_ns);
+        let b = !dominated(&|p: &Point| p.bake_seconds);
+        points[i].front_query = q;
+        points[i].front_bake = b;
+    }
+}
+
+/// The CSV of the points.
+pub fn csv(points: &[Point]) -> String {
+    let mut t = String::from(
+        "name,family,bake_seconds,bytes,query_ns,day_median_error,day_p99_error,twilight_median_error,front_query,front_bake\n",
+    );
+    for p in points {
+        t.push_str(&format!(
+            "{},{},{:.2},{},{:.1},{:.5},{:.5},{:.5},{},{}\n",
+            p.name,
+            p.family,
+            p.bake_seconds,
+            p.bytes,
+            p.query_ns,
+            p.day_median,
+            p.day_p99,
+            p.twilight_median,
+            p.front_query,
+            p.front_bake
+        ));
+    }
+    t
+}
+
+/// The chart as SVG: day median error (log) against query time (left) and
+/// against bake time (right), one labelled point per setting, the Pareto
+/// front drawn. Written by hand (a few lines of SVG) rather than through a
+/// plotting crate.
+pub fn svg(points: &[Point]) -> String {
+    let (w, h, pad) = (1000.0, 460.0, 60.0);
+    let panel_w = (w - 3.0 * pad) / 2.0;
+    let panel_h = h - 2.0 * pad;
+    let err: Vec<f64> = points.iter().map(|p| p.day_median.max(1e-4)).collect();
+    let (emin, emax) = (
+        err.iter().cloned().fold(f64::INFINITY, f64::min).log10().floor(),
+        err.iter().cloned().fold(0.0, f64::max).log10().ceil(),
+    );
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+    );
+    for (k, (label, cost)) in [
+        ("sky query, ns (this machine)", Box::new(|p: &Point| p.query_ns) as Box<dyn Fn(&Point) -> f64>),
+        ("bake, s (2 cores)", Box::new(|p: &Point| p.bake_seconds)),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let x0 = pad + k as f64 * (panel_w + pad);
+        let costs: Vec<f64> = points.iter().map(|p| cost(p)).collect();
+        let cmax = costs.iter().cloned().fold(0.0, f64::max) * 1.1;
+        let px = |c: f64| x0 + c / cmax * panel_w;
+        let py = |e: f64| pad + (emax - e.max(1e-4).log10()) / (emax - emin) * panel_h;
+        s.push_str(&format!(
+            "<rect x=\"{x0}\" y=\"{pad}\" width=\"{panel_w}\" height=\"{panel_h}\" fill=\"none\" stroke=\"black\"/>\n<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{label}</text>\n",
+            x0 + panel_w / 2.0,
+            h - pad / 3.0
+        ));
+        let mut decade = emin;
+        while decade <= emax {
+            let y = py(10f64.powf(decade));
+            s.push_str(&format!(
+                "<line x1=\"{x0}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\" stroke=\"#ddd\"/><text x=\"{}\" y=\"{}\" text-anchor=\"end\">{}%</text>\n",
+                x0 + panel_w,
+                x0 - 4.0,
+                y + 4.0,
+                100.0 * 10f64.powf(decade)
+            ));
+            decade += 1.0;
+        }
+        // The front: sorted by cost, through the non-dominated points.
+        let mut front: Vec<&Point> = points
+            .iter()
+            .filter(|p| if k == 0 { p.front_query } else { p.front_bake })
+            .collect();
+        front.sort_by(|a, b| cost(a).total_cmp(&cost(b)));
+        let path: Vec<String> = front
+            .iter()
+            .map(|p| format!("{:.1},{:.1}", px(cost(p)), py(p.day_median)))
+            .collect();
+        s.push_str(&format!(
+            "<polyline points=\"{}\" fill=\"none\" stroke=\"#c33\" stroke-width=\"1.5\"/>\n",
+            path.join(" ")
+        ));
+        for p in points {
+            let (x, y) = (px(cost(p)), py(p.day_median));
+            let fill = if p.name == "default" { "#c33" } else { "#36c" };
+            s.push_str(&format!(
+                "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"4\" fill=\"{fill}\"/><text x=\"{:.1}\" y=\"{:.1}\">{}</text>\n",
+                x + 6.0,
+                y - 4.0,
+                p.name
+            ));
+        }
+    }
+    s.push_str(&format!(
+        "<text x=\"{}\" y=\"20\" text-anchor=\"middle\" font-size=\"13\">daytime luminance error (median, log) against query time and bake time; red line: Pareto front</text>\n</svg>\n",
+        w / 2.0
+    ));
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(name: &str, err: f64, q: f64, b: f64) -> Point {
+        Point {
+            name: name.into(),
+            family: "t".into(),
+            bake_seconds: b,
+            bytes: 1,
+            query_ns: q,
+            day_median: err,
+            day_p99: err,
+            twilight_median: err,
+            front_query: false,
+            front_bake: false,
+        }
+    }
+
+    #[test]
+    fn pareto_fronts_keep_exactly_the_non_dominated_points() {
+        let mut pts = vec![
+            p("fast-rough", 0.10, 10.0, 1.0),
+            p("slow-exact", 0.01, 100.0, 50.0),
+            p("dominated", 0.10, 100.0, 50.0),
+            p("middle", 0.05, 50.0, 60.0),
+        ];
+        mark_fronts(&mut pts);
+        let q: Vec<bool> = pts.iter().map(|p| p.front_query).collect();
+        let b: Vec<bool> = pts.iter().map(|p| p.front_bake).collect();
+        assert_eq!(q, [true, true, false, true]);
+        // "middle" bakes slower than "slow-exact" and is less exact.
+        assert_eq!(b, [true, true, false, false]);
+        let text = csv(&pts);
+        assert_eq!(text.lines().count(), 5);
+        assert!(svg(&pts).contains("<polyline"));
+    }
+
+    #[test]
+    fn the_settings_cover_the_families() {
+        let s = settings();
+        for fam in ["default", "directions", "orders", "resolution", "wavelengths"] {
+            assert!(s.iter().any(|x| x.family == fam), "{fam}");
+        }
+        // The wavelength variants really change the atmosphere.
+        let three = s.iter().find(|x| x.name == "3 wavelengths").unwrap();
+        let atm = Atmosphere::from_toml("t", &three.atmosphere_toml).unwrap();
+        assert_eq!(atm.wavelengths.len(), 3);
+    }
+}
