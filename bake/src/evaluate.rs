@@ -53,7 +53,9 @@ pub struct Point {
 /// converged; small, default and large tables; 3 wavelengths (as RGB), 15
 /// and 41 folded to colour.
 pub fn settings() -> Vec<Setting> {
-    let earth = crate::config::preset_toml("earth").unwrap_or_default().to_string();
+    let earth = crate::config::preset_toml("earth")
+        .unwrap_or_default()
+        .to_string();
     let d = Resolution::default();
     let mut v = vec![Setting {
         name: "default".into(),
@@ -81,7 +83,10 @@ pub fn settings() -> Vec<Setting> {
             resolution: r,
         });
     }
-    for (name, r) in [("small", Resolution::small()), ("large", Resolution::large())] {
+    for (name, r) in [
+        ("small", Resolution::small()),
+        ("large", Resolution::large()),
+    ] {
         v.push(Setting {
             name: name.into(),
             family: "resolution",
@@ -91,7 +96,10 @@ pub fn settings() -> Vec<Setting> {
     }
     for (name, w) in [
         ("3 wavelengths", "wavelengths_nm = [440.0, 550.0, 680.0]"),
-        ("15 wavelengths", "wavelengths_nm = { start = 380.0, end = 772.0, step = 28.0 }"),
+        (
+            "15 wavelengths",
+            "wavelengths_nm = { start = 380.0, end = 772.0, step = 28.0 }",
+        ),
     ] {
         v.push(Setting {
             name: name.into(),
@@ -197,6 +205,13 @@ pub fn mark_fronts(points: &mut [Point]) {
     }
 }
 
+/// Escapes text for SVG.
+fn xml_escape(t: &str) -> String {
+    t.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
 /// The CSV of the points.
 pub fn csv(points: &[Point]) -> String {
     let mut t = String::from(
@@ -230,21 +245,28 @@ pub fn svg(points: &[Point]) -> String {
     let panel_h = h - 2.0 * pad;
     let err: Vec<f64> = points.iter().map(|p| p.day_median.max(1e-4)).collect();
     let (emin, emax) = (
-        err.iter().cloned().fold(f64::INFINITY, f64::min).log10().floor(),
+        err.iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min)
+            .log10()
+            .floor(),
         err.iter().cloned().fold(0.0, f64::max).log10().ceil(),
     );
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
     );
     for (k, (label, cost)) in [
-        ("sky query, ns (this machine)", Box::new(|p: &Point| p.query_ns) as Box<dyn Fn(&Point) -> f64>),
+        (
+            "sky query, ns (this machine)",
+            Box::new(|p: &Point| p.query_ns) as Box<dyn Fn(&Point) -> f64>,
+        ),
         ("bake, s (2 cores)", Box::new(|p: &Point| p.bake_seconds)),
     ]
     .into_iter()
     .enumerate()
     {
         let x0 = pad + k as f64 * (panel_w + pad);
-        let costs: Vec<f64> = points.iter().map(|p| cost(p)).collect();
+        let costs: Vec<f64> = points.iter().map(&cost).collect();
         let cmax = costs.iter().cloned().fold(0.0, f64::max) * 1.1;
         let px = |c: f64| x0 + c / cmax * panel_w;
         let py = |e: f64| pad + (emax - e.max(1e-4).log10()) / (emax - emin) * panel_h;
@@ -286,7 +308,7 @@ pub fn svg(points: &[Point]) -> String {
                 "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"4\" fill=\"{fill}\"/><text x=\"{:.1}\" y=\"{:.1}\">{}</text>\n",
                 x + 6.0,
                 y - 4.0,
-                p.name
+                xml_escape(&p.name)
             ));
         }
     }
@@ -333,12 +355,20 @@ mod tests {
         let text = csv(&pts);
         assert_eq!(text.lines().count(), 5);
         assert!(svg(&pts).contains("<polyline"));
+        pts[0].name = "orders<=1".into();
+        assert!(svg(&pts).contains("orders&lt;=1") && !svg(&pts).contains("orders<=1"));
     }
 
     #[test]
     fn the_settings_cover_the_families() {
         let s = settings();
-        for fam in ["default", "directions", "orders", "resolution", "wavelengths"] {
+        for fam in [
+            "default",
+            "directions",
+            "orders",
+            "resolution",
+            "wavelengths",
+        ] {
             assert!(s.iter().any(|x| x.family == fam), "{fam}");
         }
         // The wavelength variants really change the atmosphere.

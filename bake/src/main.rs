@@ -1304,7 +1304,12 @@ fn run_evaluate(a: EvaluateArgs) -> Result<(), Failure> {
     }
     let mut points = Vec::new();
     for (i, s) in settings.iter().enumerate() {
-        eprintln!("sky-bake evaluate: {}/{}: {}", i + 1, settings.len(), s.name);
+        eprintln!(
+            "sky-bake evaluate: {}/{}: {}",
+            i + 1,
+            settings.len(),
+            s.name
+        );
         points.push(evaluate::measure(s, &reference).map_err(Failure::Input)?);
     }
     evaluate::mark_fronts(&mut points);
