@@ -1,0 +1,265 @@
+//! The stability suite: the places where sky methods are known to fail,
+//! each with assertions that can fail — finite, non-negative, continuous
+//! between neighbouring queries within a stated slack, monotone where
+//! physics is — on small bakes of the default and of stressed atmospheres.
+//! Errors against the reference at the horizon band and in twilight are
+//! the probe set's (docs/accuracy.md).
+
+mod common;
+
+use glam::Vec3;
+use skytables_bake::Atmosphere;
+use skytables_bake::skytab;
+use skytables_bake::tables::bake::{BakeSettings, Resolution, Scene, bake};
+use skytables_bake::tables::fold::Channels;
+use skytables_runtime::Sky;
+
+fn sky() -> Sky<'static> {
+    Sky::from_bytes(common::small_bake()).unwrap()
+}
+
+/// A small bake of `toml` (an edited preset): (bytes as words, length,
+/// order shares).
+fn bake_toml(toml: &str) -> (Vec<u32>, usize, Vec<f64>) {
+    let atm = Atmosphere::from_toml("stressed", toml).unwrap();
+    let settings = BakeSettings {
+        scene: Scene::default(),
+        resolution: Resolution::small(),
+        channels: Channels::Xyz,
+    };
+    let b = bake(&atm, &settings, &mut |_| {});
+    let bytes = skytab::encode(&b.sections, &b.description);
+    (skytab::aligned_words(&bytes), bytes.len(), b.order_shares)
+}
+
+fn earth_toml() -> String {
+    skytables_bake::config::preset_toml("earth")
+        .unwrap()
+        .to_string()
+}
+
+fn dir(zenith_deg: f32, azimuth_deg: f32) -> Vec3 {
+    let (z, a) = (zenith_deg.to_radians(), azimuth_deg.to_radians());
+    Vec3::new(z.sin() * a.cos(), z.sin() * a.sin(), z.cos())
+}
+
+fn at(sky: &Sky<'_>, h: f32) -> Vec3 {
+    Vec3::new(0.0, 0.0, sky.planet_radius_m() + h)
+}
+
+fn ok(v: Vec3) -> bool {
+    v.is_finite() && v.cmpge(Vec3::ZERO).all()
+}
+
+/// View zenith 89.5°–90.5° in 0.01° steps at 0, 1 and 10 km: finite and
+/// non-negative; neighbouring views differ by less than 3 % except across
+/// the horizon itself, where sky meets ground (a physical edge; its size
+/// is printed).
+#[test]
+fn horizon_band() {
+    let sky = sky();
+    let mut worst_smooth = 0f32;
+    let mut worst_edge = 0f32;
+    for h in [0.0f32, 1000.0, 10_000.0] {
+        let p = at(&sky, h);
+        let r = sky.planet_radius_m();
+        let horizon = 90.0 + (((p.z - r) * (p.z + r)).sqrt() / p.z).asin().to_degrees();
+        for sun_zenith in [30.0f32, 80.0] {
+            let s = dir(sun_zenith, 0.0);
+            let mut prev: Option<(f32, f32)> = None;
+            for k in 0..=100 {
+                let z = 89.5 + 0.01 * k as f32;
+                let l = sky.radiance_xyz(p, dir(z, 60.0), s);
+                assert!(ok(l), "h {h} zenith {z}: {l}");
+                if let Some((pz, py)) = prev {
+                    let jump = (l.y - py).abs() / py.max(l.y).max(1e-9);
+                    if (pz - horizon) * (z - horizon) <= 0.0 {
+                        worst_edge = worst_edge.max(jump);
+                    } else {
+                        worst_smooth = worst_smooth.max(jump);
+                    }
+                }
+                prev = Some((z, l.y));
+            }
+        }
+    }
+    eprintln!(
+        "horizon band: largest step between 0.01° neighbours {:.2} % (at the horizon edge {:.1} %)",
+        100.0 * worst_smooth,
+        100.0 * worst_edge
+    );
+    assert!(worst_smooth < 0.03, "{worst_smooth}");
+}
+
+/// The sun at and below the horizon (−0.5°, −3°, −6°, −10°), including the
+/// planet's shadow: finite, non-negative, and the zenith dims as the sun
+/// sinks.
+#[test]
+fn sun_at_and_below_the_horizon() {
+    let sky = sky();
+    for h in [0.0f32, 10_000.0] {
+        let p = at(&sky, h);
+        let mut prev = f32::INFINITY;
+        for el in [0.5f32, -0.5, -3.0, -6.0, -10.0] {
+            let s = dir(90.0 - el, 0.0);
+            let zenith = sky.radiance_xyz(p, Vec3::Z, s);
+            assert!(ok(zenith));
+            assert!(zenith.y < prev, "h {h} sun {el}: {} after {prev}", zenith.y);
+            prev = zenith.y;
+            for z in [0.0f32, 45.0, 89.0, 91.0, 120.0] {
+                for az in [0.0f32, 90.0, 180.0] {
+                    assert!(ok(sky.radiance_xyz(p, dir(z, az), s)));
+                }
+            }
+            assert!(ok(sky.sun_irradiance(p, s)));
+            if el < -1.0 {
+                assert_eq!(sky.sun_irradiance(at(&sky, 0.0), s), Vec3::ZERO);
+            }
+        }
+    }
+}
+
+/// Viewers at and above the top looking at the limb: finite; the limb is
+/// lit, space above it is dark.
+#[test]
+fn viewers_at_and_above_the_top() {
+    let sky = sky();
+    let top = sky.top_radius_m() - sky.planet_radius_m();
+    let s = dir(60.0, 0.0);
+    for h in [top, top + 1.0, 4.0 * top, 300.0 * top] {
+        let p = at(&sky, h);
+        let r = p.z;
+        // The limb: the ray tangent to 20 km above the ground.
+        let tangent = sky.planet_radius_m() + 20_000.0;
+        let zen = 180.0 - (tangent / r).asin().to_degrees();
+        let limb = sky.radiance_xyz(p, dir(zen, 0.0), s);
+        let space = sky.radiance_xyz(p, dir(zen - 20.0, 0.0), s);
+        assert!(ok(limb) && ok(space));
+        assert!(limb.y > 0.0, "h {h}: limb dark");
+        assert!(
+            space.y <= 1e-6 * limb.y.max(1e-30) || h <= top + 1.0,
+            "h {h}: {space} vs {limb}"
+        );
+    }
+}
+
+/// Exactly at the zenith, the sun has no azimuth: the sky must not depend
+/// on the view's azimuth.
+#[test]
+fn sun_exactly_at_the_zenith() {
+    let sky = sky();
+    let p = at(&sky, 500.0);
+    let base = sky.radiance_xyz(p, dir(50.0, 0.0), Vec3::Z);
+    for az in [30.0f32, 95.0, 180.0, 271.0] {
+        let l = sky.radiance_xyz(p, dir(50.0, az), Vec3::Z);
+        assert!(
+            ((l - base).abs().max_element()) <= 1e-4 * base.max_element(),
+            "{l} vs {base}"
+        );
+    }
+}
+
+/// Looking exactly along the sun: finite, and the limit of the views
+/// around it (within 2 % at 0.05°); with g = 0.99 (a near-delta forward
+/// peak) still finite and positive.
+#[test]
+fn view_along_the_sun_and_a_sharp_forward_peak() {
+    let sky = sky();
+    let p = at(&sky, 0.0);
+    let s = dir(40.0, 10.0);
+    let exact = sky.radiance_xyz(p, s, s);
+    let near = sky.radiance_xyz(p, dir(40.05, 10.0), s);
+    assert!(ok(exact) && ok(near));
+    assert!(
+        (exact.y - near.y).abs() < 0.02 * exact.y,
+        "{exact} vs {near}"
+    );
+    let toml = earth_toml().replace(
+        "phase = { kind = \"cornette-shanks\", g = 0.8 }",
+        "phase = { kind = \"henyey-greenstein\", g = 0.99 }",
+    );
+    let (w, n, _) = bake_toml(&toml);
+    let sharp = Sky::from_bytes(skytab::aligned_bytes(&w, n)).unwrap();
+    let l = sharp.radiance_xyz(p, s, s);
+    let away = sharp.radiance_xyz(p, dir(60.0, 10.0), s);
+    assert!(ok(l) && l.y > 0.0 && l.y > away.y, "{l} vs {away}");
+    assert!(ok(sharp.sun_disk_xyz(p, s, s)));
+}
+
+/// Aerosol ten times the default (where low orders fail) and snow (ground
+/// albedo 0.9): finite, and the orders beyond two carry a share the paper's
+/// "second order is enough" misses (printed; in haze well above the clear
+/// sky's).
+#[test]
+fn thick_haze_and_snow() {
+    let clear = bake_toml(&earth_toml()).2;
+    let hazy_toml =
+        earth_toml().replace("scattering_per_m = 3.996e-6", "scattering_per_m = 3.996e-5");
+    let (w, n, hazy) = bake_toml(&hazy_toml);
+    let high = |s: &[f64]| s.iter().skip(2).sum::<f64>() / s.iter().sum::<f64>();
+    eprintln!(
+        "share of orders ≥ 3: clear {:.1} %, aerosol ×10 {:.1} %",
+        100.0 * high(&clear),
+        100.0 * high(&hazy)
+    );
+    // Measured 4.8 % clear, 7.6 % with aerosol ×10.
+    assert!(high(&hazy) > 1.3 * high(&clear) && high(&hazy) > 0.05);
+    let sky = Sky::from_bytes(skytab::aligned_bytes(&w, n)).unwrap();
+    for z in [0.0f32, 60.0, 89.0, 95.0, 150.0] {
+        assert!(ok(sky.radiance_xyz(
+            at(&sky, 0.0),
+            dir(z, 45.0),
+            dir(70.0, 0.0)
+        )));
+    }
+    let snow_toml = earth_toml().replace("ground_albedo = 0.1", "ground_albedo = 0.9");
+    let (w, n, _) = bake_toml(&snow_toml);
+    let snow = Sky::from_bytes(skytab::aligned_bytes(&w, n)).unwrap();
+    let base = sky_of_default();
+    let down = dir(150.0, 0.0);
+    let (a, b) = (
+        snow.radiance_xyz(at(&snow, 1000.0), down, dir(40.0, 0.0)),
+        base.radiance_xyz(at(&base, 1000.0), down, dir(40.0, 0.0)),
+    );
+    assert!(ok(a) && a.y > 3.0 * b.y, "snow {a} vs grass {b}");
+    // Brighter ground brightens the sky too (more light scattered back up).
+    let up = dir(30.0, 90.0);
+    assert!(
+        snow.radiance_xyz(at(&snow, 0.0), up, dir(40.0, 0.0)).y
+            > base.radiance_xyz(at(&base, 0.0), up, dir(40.0, 0.0)).y
+    );
+}
+
+fn sky_of_default() -> Sky<'static> {
+    sky()
+}
+
+/// Fog segments of zero length and of 1 000 km; points below the ground
+/// and beyond the baked range.
+#[test]
+fn fog_extremes_and_out_of_range_points() {
+    let sky = sky();
+    let p = at(&sky, 1000.0);
+    let s = dir(40.0, 0.0);
+    assert_eq!(sky.fog(p, p, s), (Vec3::ZERO, Vec3::ONE));
+    let v = dir(91.0, 20.0);
+    let (i100, t100) = sky.fog(p, p + v * 100_000.0, s);
+    let (i1000, t1000) = sky.fog(p, p + v * 1_000_000.0, s);
+    assert!(ok(i1000) && ok(t1000) && t1000.cmple(Vec3::ONE).all());
+    assert!(t1000.cmple(t100 + 1e-6).all(), "{t1000} vs {t100}");
+    assert!(ok(i100));
+    // Below the ground reads as on it; beyond the baked altitude range
+    // reads as at its edge: finite, and equal to the clamped position.
+    let r = sky.planet_radius_m();
+    let below = Vec3::new(0.0, 0.0, r - 500.0);
+    assert_eq!(
+        sky.radiance_xyz(below, Vec3::Z, s),
+        sky.radiance_xyz(Vec3::new(0.0, 0.0, r), Vec3::Z, s)
+    );
+    let far = sky.fog(
+        Vec3::new(0.0, 0.0, r + 80_000.0),
+        Vec3::new(0.0, 5000.0, r + 79_000.0),
+        s,
+    );
+    assert!(ok(far.0) && ok(far.1));
+}
