@@ -1168,6 +1168,23 @@ fn run_query_fog(a: QueryFogArgs) -> Result<(), Failure> {
     }
 }
 
+/// Writes 8-bit RGB pixels (row-major) as a PNG.
+fn save_png(
+    path: &std::path::Path,
+    rgb: &[u8],
+    width: usize,
+    height: usize,
+) -> Result<(), Failure> {
+    image::save_buffer(
+        path,
+        rgb,
+        width as u32,
+        height as u32,
+        image::ExtendedColorType::Rgb8,
+    )
+    .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))
+}
+
 fn run_render(a: RenderArgs) -> Result<(), Failure> {
     use skytables_bake::render::{self, Projection, Scene};
     let (words, len) = read_aligned(&a.tables)?;
@@ -1229,14 +1246,7 @@ fn run_render(a: RenderArgs) -> Result<(), Failure> {
         None => render::auto_exposure(&hdr),
     };
     let pixels = render::tone_map(&hdr, exposure);
-    image::save_buffer(
-        &a.out,
-        &pixels,
-        size.0 as u32,
-        size.1 as u32,
-        image::ExtendedColorType::Rgb8,
-    )
-    .map_err(|e| Failure::Io(format!("cannot write {}: {e}", a.out.display())))?;
+    save_png(&a.out, &pixels, size.0, size.1)?;
     if let Some(path) = &a.exr {
         skytables_bake::exr_out::write_rgb(path, size.0, size.1, &hdr)
             .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))?;
@@ -1250,24 +1260,15 @@ fn run_render(a: RenderArgs) -> Result<(), Failure> {
         };
         let reference = render::reference_picture(&atm, &sky_only, a.samples.max(1), 1);
         let tables = render::tables_picture(&sky, &sky_only);
-        image::save_buffer(
+        save_png(
             ref_path,
             &render::tone_map(&reference, exposure),
-            size.0 as u32,
-            size.1 as u32,
-            image::ExtendedColorType::Rgb8,
-        )
-        .map_err(|e| Failure::Io(format!("cannot write {}: {e}", ref_path.display())))?;
+            size.0,
+            size.1,
+        )?;
         if let Some(err_path) = &a.error_out {
             let (pixels, median, p99) = render::error_picture(&tables, &reference, size, 0.10);
-            image::save_buffer(
-                err_path,
-                &pixels,
-                size.0 as u32,
-                size.1 as u32 + 6,
-                image::ExtendedColorType::Rgb8,
-            )
-            .map_err(|e| Failure::Io(format!("cannot write {}: {e}", err_path.display())))?;
+            save_png(err_path, &pixels, size.0, size.1 + 6)?;
             eprintln!(
                 "sky-bake render: tables against the reference ({} paths per wavelength per pixel): luminance error median {:.2} %, p99 {:.2} %",
                 a.samples,

@@ -165,44 +165,26 @@ pub fn stencil<const N: usize, const R: usize>(
     st
 }
 
-/// [`stencil`] for four axes, unrolled (the sky tables' hot path): the
-/// same offsets and the same weight products in the same order.
-#[inline]
-pub fn stencil4(counts: &[u32; 4], coords: &[AxisCoord; 4], channels: usize) -> Stencil<8> {
-    let s2 = channels.wrapping_mul(counts[3] as usize);
-    let s1 = s2.wrapping_mul(counts[2] as usize);
-    let s0 = s1.wrapping_mul(counts[1] as usize);
-    let (i0, f0) = coords[0].split();
-    let (i1, f1) = coords[1].split();
-    let (i2, f2) = coords[2].split();
-    let (i3, f3) = coords[3].split();
-    let base = i0 as usize * s0 + i1 as usize * s1 + i2 as usize * s2 + i3 as usize * channels;
-    let g0 = [1.0 - f0, f0];
-    let g1 = [1.0 - f1, f1];
-    let g2 = [1.0 - f2, f2];
-    let mut offsets = [0usize; 8];
-    let mut weights = [0f32; 8];
-    for r in 0..8 {
-        let (a, b, c) = (r >> 2, (r >> 1) & 1, r & 1);
-        offsets[r] = base + a * s0 + b * s1 + c * s2;
-        weights[r] = g0[a] * g1[b] * g2[c];
-    }
-    Stencil {
-        offsets,
-        weights,
-        last: f3,
-        end: offsets[7] + 2 * channels,
-    }
-}
-
 /// Applies a stencil to one table with `C` channels per node (zeros if
 /// the table is shorter than the stencil reaches; never reads outside).
 #[inline]
 pub fn apply<const C: usize, const R: usize>(st: &Stencil<R>, data: &[f32]) -> [f32; C] {
+    let (lo, hi) = apply_pair::<C, R>(st, data);
+    let f = st.last;
+    core::array::from_fn(|c| lo[c] + f * (hi[c] - lo[c]))
+}
+
+/// [`apply`] without the last axis' lerp: the values at its lower and
+/// upper node (zeros if the table is shorter than the stencil reaches).
+#[inline]
+pub fn apply_pair<const C: usize, const R: usize>(
+    st: &Stencil<R>,
+    data: &[f32],
+) -> ([f32; C], [f32; C]) {
     let mut lo = [0f32; C];
     let mut hi = [0f32; C];
     if data.len() < st.end {
-        return lo;
+        return (lo, hi);
     }
     for r in 0..R {
         let w = st.weights[r];
@@ -214,8 +196,7 @@ pub fn apply<const C: usize, const R: usize>(st: &Stencil<R>, data: &[f32]) -> [
             }
         }
     }
-    let f = st.last;
-    core::array::from_fn(|c| lo[c] + f * (hi[c] - lo[c]))
+    (lo, hi)
 }
 
 #[cfg(test)]
@@ -283,11 +264,6 @@ mod tests {
             let a = lookup::<4, 3>(&data, &counts, &coords);
             let st = stencil::<4, 8>(&counts, &coords, 3);
             let b = apply::<3, 8>(&st, &data);
-            let st4 = stencil4(&counts, &coords, 3);
-            assert_eq!(
-                (st4.offsets, st4.weights, st4.last, st4.end),
-                (st.offsets, st.weights, st.last, st.end)
-            );
             for c in 0..3 {
                 assert!((a[c] - b[c]).abs() < 1e-5, "{a:?} {b:?}");
             }

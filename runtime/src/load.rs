@@ -204,6 +204,28 @@ pub(crate) struct Table3<'a> {
     pub radius_inv_h: f32,
 }
 
+/// Constants of the transmittance table's axes (f32, as a query would
+/// compute them): H² and H of the atmosphere, r_max² − R² of the radius axis.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TransmittanceConsts {
+    pub h2: f32,
+    pub h: f32,
+    pub h_r2: f32,
+}
+
+impl TransmittanceConsts {
+    fn new(t: &Table2<'_>) -> Self {
+        let (planet, top) = (t.axes[1].lo as f32, t.axes[1].hi as f32);
+        let h2 = (top - planet) * (top + planet);
+        let r_max = t.axes[0].hi as f32;
+        TransmittanceConsts {
+            h2,
+            h: h2.sqrt(),
+            h_r2: ((r_max - planet) * (r_max + planet)).max(1.0),
+        }
+    }
+}
+
 /// A 2-D table.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Table2<'a> {
@@ -228,6 +250,10 @@ pub struct Sky<'a> {
     pub(crate) segment_depth: Table3<'a>,
     /// Irradiance harmonics: [μ_s][r][k][3], with the coefficient count.
     pub(crate) irradiance_sh: (Table2<'a>, u32),
+    /// 1/A of the harmonics' sun axis (Bruneton 2017).
+    pub(crate) irradiance_sh_inv_big_a: f32,
+    /// The transmittance lookup's constants.
+    pub(crate) transmittance_k: TransmittanceConsts,
     pub(crate) voxels: Voxels<'a>,
     pub(crate) layout: ChannelLayout,
     pub(crate) planet_radius_m: f32,
@@ -717,12 +743,15 @@ impl<'a> Sky<'a> {
         for s in aerial_single.iter_mut().flatten() {
             s.0.k = k;
         }
-        Ok(Sky {
+        let transmittance = transmittance.ok_or(LoadError::MissingSection {
+            kind: "transmittance",
+        })?;
+        let mut sky = Sky {
             single,
             multiple,
-            transmittance: transmittance.ok_or(LoadError::MissingSection {
-                kind: "transmittance",
-            })?,
+            transmittance_k: TransmittanceConsts::new(&transmittance),
+            irradiance_sh_inv_big_a: 0.0,
+            transmittance,
             irradiance_direct: direct.ok_or(LoadError::MissingSection {
                 kind: "direct irradiance",
             })?,
@@ -744,7 +773,11 @@ impl<'a> Sky<'a> {
             top_radius_m: top as f32,
             description_hash: header.description_hash,
             bytes,
-        })
+        };
+        // The harmonics' sun-axis 1/A, with the query's own a(μ_s).
+        let a = sky.sun_a(sky.irradiance_sh.0.axes[0].lo as f32);
+        sky.irradiance_sh_inv_big_a = if a > 0.0 { 1.0 / a } else { 0.0 };
+        Ok(sky)
     }
 
     /// Checks the header's and the directory's checksums (format 1.1), then

@@ -1,10 +1,10 @@
 //! Queries. None can fail; see the crate docs for units and frames.
 
-use crate::load::{Sky, Table2, Table5};
+use crate::load::{Sky, Table2, Table5, TransmittanceConsts};
 use crate::view::{sky_value, sun_radius, view_phi};
 use glam::Vec3;
 use skytables_formats::colour;
-use skytables_formats::interp::{AxisCoord, Stencil, apply, stencil};
+use skytables_formats::interp::{AxisCoord, Stencil, apply, apply_pair, stencil};
 use skytables_formats::layout::ChannelLayout;
 use skytables_formats::real::exp_fast;
 // `sqrt` through `Real` (libm) in no_std builds; with the `std` feature
@@ -177,7 +177,12 @@ impl Sky<'_> {
         if self.hits_ground(r, mu) {
             return Vec3::ZERO;
         }
-        in_unit_interval(lookup_transmittance(&self.transmittance, r, mu))
+        in_unit_interval(lookup_transmittance(
+            &self.transmittance,
+            &self.transmittance_k,
+            r,
+            mu,
+        ))
     }
 
     /// Transmittance (per channel) from `position` along `dir` to where
@@ -194,7 +199,12 @@ impl Sky<'_> {
         let up = p / p.length();
         let mu = d.dot(up);
         if !self.hits_ground(r, mu) {
-            return in_unit_interval(lookup_transmittance(&self.transmittance, r, mu));
+            return in_unit_interval(lookup_transmittance(
+                &self.transmittance,
+                &self.transmittance_k,
+                r,
+                mu,
+            ));
         }
         // Distance to the ground along d (the near root), then the
         // ground point's zenith cosine of the reversed ray.
@@ -204,8 +214,14 @@ impl Sky<'_> {
         let disc = (b * b - c).max(0.0);
         let t = if b < 0.0 { c / (-b + disc.sqrt()) } else { 0.0 };
         let mu_ground = (-(r * mu + t) / rg).clamp(0.0, 1.0);
-        let from_ground = lookup_transmittance(&self.transmittance, rg, mu_ground);
-        let from_here = lookup_transmittance(&self.transmittance, r, (-mu).clamp(-1.0, 1.0));
+        let from_ground =
+            lookup_transmittance(&self.transmittance, &self.transmittance_k, rg, mu_ground);
+        let from_here = lookup_transmittance(
+            &self.transmittance,
+            &self.transmittance_k,
+            r,
+            (-mu).clamp(-1.0, 1.0),
+        );
         Vec3::from_array(core::array::from_fn(|k| {
             let x = from_ground[k] / from_here[k];
             if x.is_finite() {
@@ -316,12 +332,12 @@ impl Sky<'_> {
         let d = d.min(self.aerial_multiple.axes[4].hi as f32);
         let st = self.aerial_stencil(&self.aerial_multiple, r, mu, mu_s, cos_phi, d);
         let mut per_m = decode(
-            apply3::<16>(&st, self.aerial_multiple.data),
+            apply::<3, 16>(&st, self.aerial_multiple.data),
             self.aerial_multiple.log,
         );
         for (table, code, g) in self.aerial_single.iter().flatten() {
             let p = phase_value(*code, *g, nu);
-            let v = decode(apply3::<16>(&st, table.data), table.log);
+            let v = decode(apply::<3, 16>(&st, table.data), table.log);
             for ch in 0..3 {
                 per_m[ch] += p * v[ch];
             }
@@ -371,7 +387,7 @@ impl Sky<'_> {
         // the nodes' depths do (physics: it cannot fall along a ray); in
         // the first interval, from d = 0, the per-metre value is, so 1 m
         // reads the local extinction.
-        let (lo, hi) = apply3_pair::<4>(&st, t.data);
+        let (lo, hi) = apply_pair::<3, 4>(&st, t.data);
         let (i, f) = AxisCoord::full(cd, n[2]).split();
         let node_d = |k: u32| {
             let u = k as f32 / (n[2] - 1) as f32;
@@ -415,7 +431,7 @@ impl Sky<'_> {
         let a = &t.axes;
         let planet = self.planet_radius_m;
         let nn = [a[0].count, a[1].count];
-        let cs = sun_x(self.sun_a(mu_s), sh_inv_big_a(a[0].lo as f32, self), nn[0]);
+        let cs = sun_x(self.sun_a(mu_s), self.irradiance_sh_inv_big_a, nn[0]);
         let cr = mapping::radius_coord(nn[1], planet, a[1].hi as f32, r);
         let coords = [AxisCoord::full(cs, nn[0]), AxisCoord::full(cr, nn[1])];
         let y = skytables_formats::sh::basis(nl.x, nl.y, nl.z);
@@ -560,7 +576,7 @@ impl Sky<'_> {
     /// Bruneton's a(μ_s) = (d − d_min)/(d_max − d_min) of the ground
     /// point's distance d to the top toward the sun.
     #[inline]
-    fn sun_a(&self, mu_s: f32) -> f32 {
+    pub(crate) fn sun_a(&self, mu_s: f32) -> f32 {
         let g = &self.geo;
         let rg = self.planet_radius_m;
         let mu_s = mu_s.clamp(-1.0, 1.0);
@@ -679,19 +695,18 @@ pub(crate) fn decode(v: [f32; 3], log: bool) -> [f32; 3] {
 }
 
 /// The transmittance table (radius, Bruneton's transmittance cosine) at
-/// `r`, `mu`: distances in cancellation-free f32 forms.
+/// `r`, `mu`: distances in cancellation-free f32 forms; `k` its constants
+/// (computed once at open).
 #[inline]
-fn lookup_transmittance(t: &Table2<'_>, r: f32, mu: f32) -> [f32; 3] {
+fn lookup_transmittance(t: &Table2<'_>, k: &TransmittanceConsts, r: f32, mu: f32) -> [f32; 3] {
     let a = &t.axes;
     let (planet, top) = (a[1].lo as f32, a[1].hi as f32);
     let n = [a[0].count, a[1].count];
     let r = r.clamp(planet, top);
     let mu = mu.clamp(-1.0, 1.0);
     let rho2 = ((r - planet) * (r + planet)).max(0.0);
-    let h2 = (top - planet) * (top + planet);
-    let (rho, h) = (rho2.sqrt(), h2.sqrt());
-    let r_max = a[0].hi as f32;
-    let h_r2 = ((r_max - planet) * (r_max + planet)).max(1.0);
+    let (h2, h, h_r2) = (k.h2, k.h, k.h_r2);
+    let rho = rho2.sqrt();
     let cr = (rho2 / h_r2).min(1.0).sqrt() * (n[0] - 1) as f32;
     let r_mu = r * mu;
     let root = (r_mu * r_mu + h2 - rho2).max(0.0).sqrt();
@@ -707,7 +722,7 @@ fn lookup_transmittance(t: &Table2<'_>, r: f32, mu: f32) -> [f32; 3] {
         &[AxisCoord::full(cr, n[0]), AxisCoord::full(cm, n[1])],
         3,
     );
-    apply3::<2>(&st, t.data)
+    apply::<3, 2>(&st, t.data)
 }
 
 /// A (sun cosine, radius) irradiance table at `mu_s`, `r`.
@@ -723,7 +738,7 @@ fn lookup_sun_radius(t: &Table2<'_>, mu_s: f32, r: f32) -> [f32; 3] {
         &[AxisCoord::full(cs, n[0]), AxisCoord::full(cr, n[1])],
         3,
     );
-    apply3::<2>(&st, t.data)
+    apply::<3, 2>(&st, t.data)
 }
 
 /// The local frame of the voxels and harmonics: (toward the sun's azimuth,
@@ -739,14 +754,6 @@ fn sun_frame(up: Vec3, s: Vec3, mu_s: f32) -> (Vec3, Vec3) {
     (e_sun, up.cross(e_sun))
 }
 
-/// 1/A for a sun axis starting at `mu_s_min` on this planet (a few flops;
-/// the harmonics table is not on the hot path of a pixel loop).
-#[inline]
-fn sh_inv_big_a(mu_s_min: f32, sky: &Sky<'_>) -> f32 {
-    let a = sky.sun_a(mu_s_min);
-    if a > 0.0 { 1.0 / a } else { 0.0 }
-}
-
 /// Σ_k c[k][channel] Y_k.
 #[inline]
 fn sh_eval<const C: usize>(c: &[f32; C], y: &[f32; 25]) -> [f32; 3] {
@@ -757,36 +764,6 @@ fn sh_eval<const C: usize>(c: &[f32; C], y: &[f32; 25]) -> [f32; 3] {
         }
     }
     e
-}
-
-/// [`apply`] for three channels with 4-wide vector arithmetic: each row's
-/// two nodes (6 floats) are read as two overlapping 4-lane loads, the lower
-/// node in lanes 0–2 of the first and the upper in lanes 1–3 of the second.
-/// The same products and sums in the same order as the scalar form, so
-/// the same results.
-#[inline]
-fn apply3<const R: usize>(st: &Stencil<R>, data: &[f32]) -> [f32; 3] {
-    use glam::Vec4;
-    if data.len() < st.end {
-        return [0.0; 3];
-    }
-    let mut lo = Vec4::ZERO;
-    let mut hi = Vec4::ZERO;
-    for r in 0..R {
-        let o = st.offsets[r];
-        let Some(row) = data.get(o..o + 6) else {
-            continue;
-        };
-        let w = Vec4::splat(st.weights[r]);
-        lo += w * Vec4::new(row[0], row[1], row[2], row[3]);
-        hi += w * Vec4::new(row[2], row[3], row[4], row[5]);
-    }
-    let f = st.last;
-    [
-        lo.x + f * (hi.y - lo.x),
-        lo.y + f * (hi.z - lo.y),
-        lo.z + f * (hi.w - lo.z),
-    ]
 }
 
 /// A transmittance from table values: in [0, 1], 0 for non-finite values
@@ -800,27 +777,4 @@ fn in_unit_interval(v: [f32; 3]) -> Vec3 {
             0.0
         }
     }))
-}
-
-/// [`apply3`] without the last axis' lerp: the values at its lower and
-/// upper node.
-#[inline]
-fn apply3_pair<const R: usize>(st: &Stencil<R>, data: &[f32]) -> ([f32; 3], [f32; 3]) {
-    let mut lo = [0f32; 3];
-    let mut hi = [0f32; 3];
-    if data.len() < st.end {
-        return (lo, hi);
-    }
-    for r in 0..R {
-        let o = st.offsets[r];
-        let Some(row) = data.get(o..o + 6) else {
-            continue;
-        };
-        let w = st.weights[r];
-        for c in 0..3 {
-            lo[c] += w * row[c];
-            hi[c] += w * row[3 + c];
-        }
-    }
-    (lo, hi)
 }
