@@ -69,6 +69,10 @@ struct BakeArgs {
     /// ray; default: the resolution's).
     #[arg(long)]
     lines_per_direction: Option<u32>,
+    /// Lines per direction's cell from scattering order 3 on (smoother
+    /// light; at most --lines-per-direction) [default: the resolution's].
+    #[arg(long)]
+    late_lines_per_direction: Option<u32>,
     /// Table resolution.
     #[arg(long, value_enum, default_value = "default")]
     resolution: ResolutionArg,
@@ -706,6 +710,9 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
     resolution.ms.directions = a.directions;
     if let Some(l) = a.lines_per_direction {
         resolution.ms.lines_per_direction = l.clamp(1, 64);
+    }
+    if let Some(l) = a.late_lines_per_direction {
+        resolution.ms.late_lines_per_direction = l.clamp(1, 64);
     }
     resolution.ms.max_order = a.max_order.max(1);
     let from_file = match file.channels.as_deref() {

@@ -46,7 +46,14 @@ pub fn gauss_legendre_8(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
 /// Densities of every constituent at planet-centred position `p` (m).
 #[inline]
 pub fn densities_at(atm: &Atmosphere, p: DVec3) -> Columns {
-    let h = p.length() - atm.planet_radius_m;
+    densities_at_radius(atm, p.length())
+}
+
+/// Densities of every constituent at distance `radius_m` (m) from the
+/// planet's centre.
+#[inline]
+pub fn densities_at_radius(atm: &Atmosphere, radius_m: f64) -> Columns {
+    let h = radius_m - atm.planet_radius_m;
     let mut out = [0.0; MAX_SPECIES];
     for (o, s) in out.iter_mut().zip(&atm.species) {
         *o = s.density.at(h);

@@ -100,6 +100,7 @@ impl Resolution {
                 steps: 16,
                 directions: 8,
                 lines_per_direction: 4,
+                late_lines_per_direction: 2,
                 max_order: 12,
             },
             transmittance: (32, 128),
@@ -132,6 +133,7 @@ impl Resolution {
         r.ms.radius = 32;
         r.ms.sun = 56;
         r.ms.lines_per_direction = 12;
+        r.ms.late_lines_per_direction = 4;
         r
     }
 }
@@ -145,7 +147,7 @@ impl Default for Resolution {
                 radius: 32,
                 view: 96,
                 azimuth: 8,
-                steps: 40,
+                steps: 32,
             },
             sky_multiple: SkySizes {
                 sun: 16,
@@ -156,12 +158,13 @@ impl Default for Resolution {
             },
             ms: MsSizes {
                 radius: 24,
-                sun: 40,
+                sun: 30,
                 source_mu: 16,
                 source_azimuth: 8,
                 steps: 24,
                 directions: 8,
                 lines_per_direction: 8,
+                late_lines_per_direction: 2,
                 max_order: 12,
             },
             transmittance: (64, 256),

@@ -282,15 +282,19 @@ pub fn irradiance_harmonics_from_tables(
                 for &(x, w) in &gl {
                     let mu = mid + half * x;
                     let s = (1.0 - mu * mu).max(0.0).sqrt();
-                    for a in 0..n_az {
+                    // The sky is symmetric about the sun's vertical plane
+                    // (y → −y): azimuths φ and 2π − φ share one query.
+                    for a in 0..n_az / 2 {
                         let phi = (a as f64 + 0.5) / n_az as f64 * std::f64::consts::TAU;
                         let dir = glam::DVec3::new(s * phi.cos(), s * phi.sin(), mu);
                         let l = sky.radiance(p, dir.as_vec3(), sun);
                         let y = sh::basis(dir.x as f32, dir.y as f32, dir.z as f32);
+                        let y_mirror = sh::basis(dir.x as f32, -dir.y as f32, dir.z as f32);
                         let dw = w * half * std::f64::consts::TAU / n_az as f64;
                         for k in 0..n_sh {
+                            let yk = (y[k] + y_mirror[k]) as f64 * dw;
                             for ch in 0..3 {
-                                c[k][ch] += l[ch] as f64 * y[k] as f64 * dw;
+                                c[k][ch] += l[ch] as f64 * yk;
                             }
                         }
                     }

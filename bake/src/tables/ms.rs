@@ -35,7 +35,6 @@
 use super::shadow::ShadowTable;
 use super::sky::ray_nodes;
 use crate::atmosphere::{Atmosphere, MAX_SPECIES};
-use crate::fastmath::exp_neg;
 use crate::optics;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -194,6 +193,10 @@ pub struct MsSizes {
     /// Lines marched per direction's cell (1: the paper's single sampling
     /// ray; more: G_l is the mean over lines spread over the cell).
     pub lines_per_direction: u32,
+    /// Lines per direction's cell from order 3 on (their radiance is
+    /// smoother than the first two orders': the sun's aureole and the
+    /// bright horizon are gone), at most `lines_per_direction`.
+    pub late_lines_per_direction: u32,
     /// Highest order computed.
     pub max_order: u32,
 }
@@ -410,6 +413,68 @@ pub fn march(
     ground_radiance: &dyn Fn(DVec3, &mut [f64]),
     out: &mut [f64],
 ) {
+    march_with(
+        atm,
+        shadow,
+        coef_ext,
+        x,
+        d,
+        t_end,
+        ground,
+        steps,
+        source,
+        ground_radiance,
+        None,
+        out,
+    )
+}
+
+/// The view-side column densities of a node's lines, kept from the first
+/// order's marches for the later orders (the lines, their nodes and so
+/// their columns are the same in every order; only the source changes).
+#[derive(Default)]
+pub struct LineColumns {
+    /// Per line: whether it has columns (false: it starts in the shadow
+    /// table's night side and contributes nothing).
+    valid: Vec<bool>,
+    /// Columns per line node and species, in march order, m.
+    columns: Vec<f32>,
+    /// Reading position: line and column index.
+    line: usize,
+    at: usize,
+    /// True once filled (the marches read instead of computing).
+    filled: bool,
+}
+
+impl LineColumns {
+    /// Starts a new pass over the node's lines (after the first pass,
+    /// reads back what it recorded).
+    pub fn rewind(&mut self) {
+        if !self.valid.is_empty() {
+            self.filled = true;
+        }
+        self.line = 0;
+        self.at = 0;
+    }
+}
+
+/// [`march`] with the view-side columns recorded into or read from
+/// `cache` (identical results either way).
+#[allow(clippy::too_many_arguments)]
+fn march_with(
+    atm: &Atmosphere,
+    shadow: &ShadowTable,
+    coef_ext: &[[f64; MAX_SPECIES]],
+    x: DVec3,
+    d: DVec3,
+    t_end: f64,
+    ground: bool,
+    steps: u32,
+    source: &dyn Fn(DVec3, f64, &mut [f64]),
+    ground_radiance: &dyn Fn(DVec3, &mut [f64]),
+    mut cache: Option<&mut LineColumns>,
+    out: &mut [f64],
+) {
     let nw = out.len();
     let k = atm.species.len();
     out.iter_mut().for_each(|o| *o = 0.0);
@@ -425,24 +490,49 @@ pub fn march(
     // (the trapezoid over the line's nodes was 2 s faster in the default
     // bake but raised the twilight median error from 4.5 % to 5.4 %).
     let dir = if ground { -d } else { d };
-    let Some(c_x) = shadow.columns(x, dir) else {
-        return;
+    let reading = cache.as_ref().is_some_and(|c| c.filled);
+    let c_x = if reading {
+        let c = cache.as_mut().expect("reading implies a cache");
+        let valid = c.valid[c.line];
+        c.line += 1;
+        if !valid {
+            return;
+        }
+        [0.0; MAX_SPECIES]
+    } else {
+        let c_x = shadow.columns(x, dir);
+        if let Some(c) = cache.as_mut() {
+            c.valid.push(c_x.is_some());
+        }
+        let Some(c_x) = c_x else {
+            return;
+        };
+        c_x
     };
-    let mut cv = [0.0f64; MAX_SPECIES];
     for &(t, weight) in &nodes {
         let y = x + d * t;
-        let c_y = shadow.columns(y, dir).unwrap_or(c_x);
-        for j in 0..k {
-            cv[j] = if ground {
-                c_y[j] - c_x[j]
-            } else {
-                c_x[j] - c_y[j]
+        let mut cv = [0.0f32; MAX_SPECIES];
+        if reading {
+            let c = cache.as_mut().expect("reading implies a cache");
+            cv[..k].copy_from_slice(&c.columns[c.at..c.at + k]);
+            c.at += k;
+        } else {
+            let c_y = shadow.columns(y, dir).unwrap_or(c_x);
+            for j in 0..k {
+                cv[j] = if ground {
+                    c_y[j] - c_x[j]
+                } else {
+                    c_x[j] - c_y[j]
+                }
+                .max(0.0) as f32;
             }
-            .max(0.0);
+            if let Some(c) = cache.as_mut() {
+                c.columns.extend_from_slice(&cv[..k]);
+            }
         }
         trans.iter_mut().for_each(|v| *v = 0.0);
         for j in 0..k {
-            let c = cv[j] as f32;
+            let c = cv[j];
             for (v, e) in trans.iter_mut().zip(&ext32[j]) {
                 *v -= e * c;
             }
@@ -466,6 +556,45 @@ pub fn march(
             out[w] += trans[w] as f64 * lg[w];
         }
     }
+}
+
+/// Lines per sun node: (local direction, owning cell). With one line per
+/// direction these are the directions themselves (the paper); otherwise a
+/// Fibonacci set of M × lines directions, each owned by its nearest
+/// direction, plus the centre of any cell left without a line.
+fn line_sets(cells: &[Cells], m: usize, lines_per_direction: u32) -> Vec<Vec<(DVec3, usize)>> {
+    cells
+        .iter()
+        .map(|c| {
+            if lines_per_direction <= 1 {
+                return c
+                    .dirs
+                    .iter()
+                    .copied()
+                    .enumerate()
+                    .map(|(l, d)| (d, l))
+                    .collect();
+            }
+            let mut v: Vec<(DVec3, usize)> = fibonacci_sphere(m * lines_per_direction as usize)
+                .into_iter()
+                .map(|q| {
+                    let mut best = 0;
+                    for (l, d) in c.dirs.iter().enumerate() {
+                        if q.dot(*d) > q.dot(c.dirs[best]) + 1e-12 {
+                            best = l;
+                        }
+                    }
+                    (q, best)
+                })
+                .collect();
+            for l in 0..m {
+                if c.solid_angle[l] > 0.0 && !v.iter().any(|(_, o)| *o == l) {
+                    v.push((c.dirs[l], l));
+                }
+            }
+            v
+        })
+        .collect()
 }
 
 /// Computes the converged field. `tolerance`: stop when an order adds less
@@ -502,43 +631,13 @@ pub fn precompute_multiple(
         .map(|i| Cells::new(set.directions(field.mu_s(i))))
         .collect();
     let m = cells[0].dirs.len();
-    // Lines per sun node: (local direction, owning cell). With one line per
-    // direction these are the directions themselves (the paper); otherwise a
-    // Fibonacci set of M × lines directions, each owned by its nearest
-    // direction, plus the centre of any cell left without a line.
-    let lines: Vec<Vec<(DVec3, usize)>> = cells
-        .iter()
-        .map(|c| {
-            if sizes.lines_per_direction <= 1 {
-                return c
-                    .dirs
-                    .iter()
-                    .copied()
-                    .enumerate()
-                    .map(|(l, d)| (d, l))
-                    .collect();
-            }
-            let mut v: Vec<(DVec3, usize)> =
-                fibonacci_sphere(m * sizes.lines_per_direction as usize)
-                    .into_iter()
-                    .map(|q| {
-                        let mut best = 0;
-                        for (l, d) in c.dirs.iter().enumerate() {
-                            if q.dot(*d) > q.dot(c.dirs[best]) + 1e-12 {
-                                best = l;
-                            }
-                        }
-                        (q, best)
-                    })
-                    .collect();
-            for l in 0..m {
-                if c.solid_angle[l] > 0.0 && !v.iter().any(|(_, o)| *o == l) {
-                    v.push((c.dirs[l], l));
-                }
-            }
-            v
-        })
-        .collect();
+    // Lines per sun node: (local direction, owning cell), for the first
+    // two orders and (fewer) for the later ones.
+    let lines = line_sets(&cells, m, sizes.lines_per_direction);
+    let late_lpd = sizes
+        .late_lines_per_direction
+        .clamp(1, sizes.lines_per_direction.max(1));
+    let lines_late = line_sets(&cells, m, late_lpd);
     field.directions = cells.iter().map(|c| c.dirs.clone()).collect();
     field.solid_angles = cells.iter().map(|c| c.solid_angle.clone()).collect();
     let n_nodes = (sizes.sun * sizes.radius) as usize;
@@ -592,6 +691,9 @@ pub fn precompute_multiple(
         .collect();
     let mut running = 0.0;
     let mut g_order: Vec<f64> = vec![0.0; n_nodes * m * nw];
+    let mut line_columns: Vec<LineColumns> = (0..n_nodes).map(|_| LineColumns::default()).collect();
+    let mut line_columns_late: Vec<LineColumns> =
+        (0..n_nodes).map(|_| LineColumns::default()).collect();
     for order in 1..=sizes.max_order.max(1) {
         // Ground radiance for lines starting on the ground: albedo/π times
         // the previous order's irradiance, interpolated in μ_s.
@@ -614,9 +716,21 @@ pub fn precompute_multiple(
         };
         let field_ref = &field;
         let coef_ref = &coef;
-        let results: Vec<Vec<f64>> = (0..n_nodes)
-            .into_par_iter()
-            .map(|node| {
+        let ext32: Vec<Vec<f32>> = (0..k)
+            .map(|j| (0..nw).map(|w| coef.ext[w][j] as f32).collect())
+            .collect();
+        let ext32 = &ext32;
+        let late = order >= 3;
+        let (order_lines, order_lpd, caches) = if late {
+            (&lines_late, late_lpd, &mut line_columns_late)
+        } else {
+            (&lines, sizes.lines_per_direction, &mut line_columns)
+        };
+        let results: Vec<Vec<f64>> = caches
+            .par_iter_mut()
+            .enumerate()
+            .map(|(node, cache)| {
+                cache.rewind();
                 let (i, j) = ((node as u32) / sizes.radius, (node as u32) % sizes.radius);
                 let mu_s = field_ref.mu_s(i);
                 let r = field_ref.radius(j);
@@ -630,28 +744,49 @@ pub fn precompute_multiple(
                 let mut out = vec![0.0; (m + 1 + IRRADIANCE_SH_COUNT) * nw];
                 let mut count = vec![0u32; m];
                 let mut g = vec![0.0; nw];
-                let uniform_lines = sizes.lines_per_direction > 1;
-                let n_uniform = m * sizes.lines_per_direction as usize;
+                let uniform_lines = order_lpd > 1;
+                let n_uniform = m * order_lpd as usize;
                 let d_omega = 4.0 * std::f64::consts::PI / n_uniform as f64;
-                for (q, &(dl, l)) in lines[i as usize].iter().enumerate() {
+                for (q, &(dl, l)) in order_lines[i as usize].iter().enumerate() {
                     let d = (e_sun * dl.x + e_y * dl.y + up * dl.z).normalize();
                     let span =
                         crate::geometry::shell_span(x, d, atm.planet_radius_m, atm.top_radius_m);
                     let Some(span) = span else { continue };
+                    // Order 1: the sun's light scattered once toward -d. The
+                    // phase functions depend only on the line (the sun is
+                    // +Z), so β_s,k p_k E is folded per line; the
+                    // wavelength loops run in f32 over contiguous arrays.
+                    let cos = d.dot(DVec3::Z);
+                    let mut scat_sun = vec![vec![0.0f32; nw]; k];
+                    for (kk, s) in atm.species.iter().enumerate() {
+                        let ph = s.phase.eval(cos);
+                        for w in 0..nw {
+                            scat_sun[kk][w] = (coef_ref.scat[w][kk] * ph * coef_ref.sun[w]) as f32;
+                        }
+                    }
+                    let scratch = std::cell::RefCell::new((vec![0.0f32; nw], vec![0.0f32; nw]));
                     let single = |y: DVec3, scale: f64, out: &mut [f64]| {
                         let Some(c) = shadow.columns(y, DVec3::Z) else {
                             return;
                         };
                         let rho = optics::densities_at(atm, y);
-                        let cos = d.dot(DVec3::Z);
-                        let mut ph = [0.0; MAX_SPECIES];
-                        for (kk, s) in atm.species.iter().enumerate() {
-                            ph[kk] = s.phase.eval(cos) * rho[kk];
+                        let mut guard = scratch.borrow_mut();
+                        let (tr, val) = &mut *guard;
+                        tr.iter_mut().for_each(|v| *v = 0.0);
+                        val.iter_mut().for_each(|v| *v = 0.0);
+                        for j in 0..k {
+                            let (cj, rj) = (c[j] as f32, rho[j] as f32);
+                            for ((t, v), (e, sc)) in tr
+                                .iter_mut()
+                                .zip(val.iter_mut())
+                                .zip(ext32[j].iter().zip(&scat_sun[j]))
+                            {
+                                *t -= e * cj;
+                                *v += sc * rj;
+                            }
                         }
-                        for w in 0..nw {
-                            let tau: f64 = (0..k).map(|jj| coef_ref.ext[w][jj] * c[jj]).sum();
-                            let sc: f64 = (0..k).map(|jj| coef_ref.scat[w][jj] * ph[jj]).sum();
-                            out[w] += scale * coef_ref.sun[w] * sc * exp_neg(-tau);
+                        for ((o, t), v) in out.iter_mut().zip(tr.iter()).zip(val.iter()) {
+                            *o += scale * (v * crate::fastmath::exp_neg_f32(*t)) as f64;
                         }
                     };
                     let tabulated = |y: DVec3, scale: f64, out: &mut [f64]| {
@@ -659,7 +794,7 @@ pub fn precompute_multiple(
                     };
                     let source: &dyn Fn(DVec3, f64, &mut [f64]) =
                         if order == 1 { &single } else { &tabulated };
-                    march(
+                    march_with(
                         atm,
                         shadow,
                         &coef_ref.ext,
@@ -670,6 +805,7 @@ pub fn precompute_multiple(
                         sizes.steps,
                         source,
                         &ground_radiance,
+                        Some(&mut *cache),
                         &mut g,
                     );
                     for w in 0..nw {
@@ -708,7 +844,7 @@ pub fn precompute_multiple(
                 out
             })
             .collect();
-        let uniform_lines = sizes.lines_per_direction > 1;
+        let uniform_lines = order_lpd > 1;
         let mut line_irradiance = vec![0.0; n_nodes * nw];
         let n_sh = IRRADIANCE_SH_COUNT * nw;
         for (node, r) in results.iter().enumerate() {
@@ -838,6 +974,7 @@ mod tests {
             steps: 32,
             directions: 14,
             lines_per_direction: 1,
+            late_lines_per_direction: 1,
             max_order: 1,
         };
         let f = precompute_multiple(&atm, &shadow, sizes, 1e-3);
@@ -892,6 +1029,7 @@ mod consistency {
             steps: 32,
             directions: 14,
             lines_per_direction: 1,
+            late_lines_per_direction: 1,
             max_order: 4,
         };
         let one = precompute_multiple(

@@ -226,74 +226,131 @@ pub fn integrate_single_with(
     nodes: &mut Vec<(f64, f64)>,
     acc: &mut [Vec<f64>],
 ) {
-    let nw = atm.wavelengths.len();
-    let k = atm.species.len();
-    for a in acc.iter_mut() {
-        a.iter_mut().for_each(|v| *v = 0.0);
-    }
-    let r = x.length();
-    let mu = x.dot(v) / r;
-    ray_nodes(r, mu, t_end, steps, nodes);
-    // View-side columns accumulate by the trapezoid rule over the ray's own
-    // nodes (a second shadow-table lookup per node was 25 % slower for a
-    // median error of 0.11 % instead of 0.15 % against the quadrature).
     let _ = ground;
-    // Extinction per species, contiguous over wavelengths, in f32: the
-    // wavelength loop below vectorises four lanes wide.
-    let ext: Vec<Vec<f32>> = atm
-        .species
-        .iter()
-        .map(|s| (0..nw).map(|w| s.extinction_per_m(w) as f32).collect())
-        .collect();
-    let mut tr = vec![0.0f32; nw];
-    let mut sums = vec![vec![0.0f32; nw]; k];
-    // View-side columns by the trapezoid rule over the ray's own nodes.
-    let mut cv = [0.0f64; MAX_SPECIES];
-    let mut prev: Option<(f64, [f64; MAX_SPECIES])> = None;
-    for &(t, weight) in nodes.iter() {
-        let y = x + v * t;
-        let rho_here = optics::densities_at(atm, y);
-        if let Some((tp, rp)) = prev {
-            for j in 0..k {
-                cv[j] += 0.5 * (rp[j] + rho_here[j]) * (t - tp);
+    let mut ray = ViewRay::default();
+    let r = x.length();
+    ray.prepare(atm, r, x.dot(v) / r, t_end, steps);
+    nodes.clear();
+    nodes.extend_from_slice(&ray.nodes);
+    let ext = SpeciesExtinction::new(atm);
+    ray.accumulate(atm, &ext, sun_columns, x, v, acc);
+}
+
+/// Extinction per species, contiguous over wavelengths, in f32 (the
+/// wavelength loops vectorise over it), m⁻¹ at density 1.
+pub struct SpeciesExtinction(Vec<Vec<f32>>);
+
+impl SpeciesExtinction {
+    /// From the atmosphere's coefficients.
+    pub fn new(atm: &Atmosphere) -> Self {
+        let nw = atm.wavelengths.len();
+        SpeciesExtinction(
+            atm.species
+                .iter()
+                .map(|s| (0..nw).map(|w| s.extinction_per_m(w) as f32).collect())
+                .collect(),
+        )
+    }
+}
+
+/// What the rays of one (r, μ) share whatever their azimuth: quadrature
+/// nodes, densities and the view-side columns from the viewer (all depend
+/// on the altitude along the ray only, which does not depend on azimuth).
+#[derive(Default)]
+pub struct ViewRay {
+    /// (t, trapezoid weight) pairs, m.
+    pub nodes: Vec<(f64, f64)>,
+    /// Densities at each node.
+    rho: Vec<[f64; MAX_SPECIES]>,
+    /// Column densities from the viewer to each node (trapezoid rule over
+    /// the nodes), m.
+    columns: Vec<[f64; MAX_SPECIES]>,
+    /// Scratch: per-wavelength transmittance times weight.
+    tr: Vec<f32>,
+    /// Scratch: per-species sums over wavelengths.
+    sums: Vec<Vec<f32>>,
+}
+
+impl ViewRay {
+    /// Prepares the ray from radius `r` (m) with zenith cosine `mu`, length
+    /// `t_end` (m), with about `steps` nodes.
+    pub fn prepare(&mut self, atm: &Atmosphere, r: f64, mu: f64, t_end: f64, steps: u32) {
+        let k = atm.species.len();
+        ray_nodes(r, mu, t_end, steps, &mut self.nodes);
+        self.rho.clear();
+        self.columns.clear();
+        let mut cv = [0.0f64; MAX_SPECIES];
+        let mut prev: Option<(f64, [f64; MAX_SPECIES])> = None;
+        for &(t, _) in &self.nodes {
+            // |x + v t| from (r, μ, t): the same for every azimuth.
+            let radius = (r * r + t * (2.0 * r * mu + t)).max(0.0).sqrt();
+            let rho_here = optics::densities_at_radius(atm, radius);
+            if let Some((tp, rp)) = prev {
+                for j in 0..k {
+                    cv[j] += 0.5 * (rp[j] + rho_here[j]) * (t - tp);
+                }
             }
+            prev = Some((t, rho_here));
+            self.rho.push(rho_here);
+            self.columns.push(cv);
         }
-        prev = Some((t, rho_here));
-        if weight == 0.0 {
-            continue;
+    }
+
+    /// Per-species integrals ∫ ρ_k T_view T_sun ds (m) along this ray from
+    /// `x` in direction `v`, into `acc[species][wavelength]`.
+    pub fn accumulate(
+        &mut self,
+        atm: &Atmosphere,
+        ext: &SpeciesExtinction,
+        sun_columns: &dyn Fn(DVec3) -> Option<crate::optics::Columns>,
+        x: DVec3,
+        v: DVec3,
+        acc: &mut [Vec<f64>],
+    ) {
+        let nw = atm.wavelengths.len();
+        let k = atm.species.len();
+        self.tr.resize(nw, 0.0);
+        self.sums.resize(k, Vec::new());
+        for s in self.sums.iter_mut() {
+            s.clear();
+            s.resize(nw, 0.0);
         }
-        let Some(c_sun) = sun_columns(y) else {
-            continue;
-        };
-        let mut c = [0.0f32; MAX_SPECIES];
-        for j in 0..k {
-            c[j] = (cv[j] + c_sun[j]) as f32;
-        }
-        let rho = optics::densities_at(atm, y);
-        tr.iter_mut().for_each(|t| *t = 0.0);
-        for j in 0..k {
-            let cj = c[j];
-            for (t, e) in tr.iter_mut().zip(&ext[j]) {
-                *t -= e * cj;
-            }
-        }
-        let wf = weight as f32;
-        for t in tr.iter_mut() {
-            *t = exp_neg_f32(*t) * wf;
-        }
-        for (j, a) in sums.iter_mut().enumerate() {
-            let r = rho[j] as f32;
-            if r == 0.0 {
+        let (tr, sums) = (&mut self.tr, &mut self.sums);
+        for (q, &(t, weight)) in self.nodes.iter().enumerate() {
+            if weight == 0.0 {
                 continue;
             }
-            for (a, t) in a.iter_mut().zip(&tr) {
-                *a += r * t;
+            let y = x + v * t;
+            let Some(c_sun) = sun_columns(y) else {
+                continue;
+            };
+            let cv = &self.columns[q];
+            tr.iter_mut().for_each(|t| *t = 0.0);
+            for j in 0..k {
+                let cj = (cv[j] + c_sun[j]) as f32;
+                for (t, e) in tr.iter_mut().zip(&ext.0[j]) {
+                    *t -= e * cj;
+                }
+            }
+            let wf = weight as f32;
+            for t in tr.iter_mut() {
+                *t = exp_neg_f32(*t) * wf;
+            }
+            let rho = &self.rho[q];
+            for (j, a) in sums.iter_mut().enumerate() {
+                let r = rho[j] as f32;
+                if r == 0.0 {
+                    continue;
+                }
+                for (a, t) in a.iter_mut().zip(tr.iter()) {
+                    *a += r * t;
+                }
             }
         }
-    }
-    for (a, s) in acc.iter_mut().zip(&sums) {
-        for (a, s) in a.iter_mut().zip(s) {
-            *a = *s as f64;
+        for (a, s) in acc.iter_mut().zip(sums.iter()) {
+            for (a, s) in a.iter_mut().zip(s) {
+                *a = *s as f64;
+            }
         }
     }
 }
@@ -332,21 +389,16 @@ pub fn precompute_single(
             let sun = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s);
             let nw = atm.wavelengths.len();
             let mut acc = vec![vec![0.0; nw]; atm.species.len()];
-            let mut nodes = Vec::new();
             let mut out: Vec<Vec<f32>> = vec![vec![0.0; per_slab]; scatterers.len()];
-            for ray in slab_rays(domain, sizes, r) {
-                integrate_single(
-                    atm,
-                    shadow,
-                    x,
-                    ray.local,
-                    sun,
-                    ray.length_m,
-                    ray.ground,
-                    sizes.steps,
-                    &mut nodes,
-                    &mut acc,
-                );
+            let ext = SpeciesExtinction::new(atm);
+            let mut view_ray = ViewRay::default();
+            let sun_columns = |y: DVec3| shadow.columns(y, sun);
+            for (q, ray) in slab_rays(domain, sizes, r).into_iter().enumerate() {
+                // Rays come μ-major: the first of each μ prepares the shared part.
+                if q % sizes.azimuth as usize == 0 {
+                    view_ray.prepare(atm, r, ray.local.z, ray.length_m, sizes.steps);
+                }
+                view_ray.accumulate(atm, &ext, &sun_columns, x, ray.local, &mut acc);
                 let at = ray.index * nc;
                 for (s, &k) in scatterers.iter().enumerate() {
                     Fold::apply(&matrices[s], &acc[k], &mut out[s][at..at + nc]);
