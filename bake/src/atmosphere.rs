@@ -271,17 +271,11 @@ impl Atmosphere {
         }
         if let Some(p) = &scene.precision {
             match p.as_str() {
-                "f32" => {}
-                "f16" => {
-                    return Err(v.err(
-                        "scene.precision",
-                        "f16 storage is not implemented yet; use \"f32\"".into(),
-                    ));
-                }
+                "f32" | "f16" => {}
                 other => {
                     return Err(v.err(
                         "scene.precision",
-                        format!("unknown precision \"{other}\": expected \"f32\""),
+                        format!("unknown precision \"{other}\": expected \"f32\" or \"f16\""),
                     ));
                 }
             }

@@ -77,7 +77,8 @@ pub struct SceneConfig {
     pub tolerance: Option<f64>,
     /// Output channels: "xyz", "srgb" or "spectral".
     pub channels: Option<String>,
-    /// Storage precision: "f32" (f16 is not implemented yet).
+    /// Storage precision of the grid tables: "f32" or "f16" (half the
+    /// bytes; see data-schema.md for which sections qualify).
     pub precision: Option<String>,
 }
 

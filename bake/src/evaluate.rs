@@ -160,6 +160,7 @@ pub fn measure(s: &Setting, reference: &Reference) -> Result<Point, String> {
         scene: Scene::default(),
         resolution: s.resolution.fitted(&atm, &Scene::default()),
         channels: Channels::Xyz,
+        storage: Default::default(),
     };
     let t = std::time::Instant::now();
     let baked = bake(&atm, &settings, &mut |_| {});
@@ -167,9 +168,8 @@ pub fn measure(s: &Setting, reference: &Reference) -> Result<Point, String> {
     let bake_seconds = t.elapsed().as_secs_f64();
     let tables = crate::tables::eval::TableSky::from_bytes(&bytes).map_err(|e| e.to_string())?;
     let report = accuracy::compare(&truth, &tables, reference);
-    let words = crate::skytab::aligned_words(&bytes);
-    let sky = skytables_runtime::Sky::from_bytes(crate::skytab::aligned_bytes(&words, bytes.len()))
-        .map_err(|e| e.to_string())?;
+    let mut loaded = crate::skytab::Loaded::new(&bytes);
+    let sky = loaded.sky().map_err(|e| e.to_string())?;
     Ok(Point {
         name: s.name.clone(),
         family: s.family.to_string(),

@@ -83,6 +83,11 @@ struct BakeArgs {
     /// --channels spectral).
     #[arg(long)]
     spectral: bool,
+    /// Storage precision of the grid tables: f16 halves the file (values
+    /// rounded to 11 significant bits; see data-schema.md) [default:
+    /// [scene] precision, else f32].
+    #[arg(long, value_enum)]
+    precision: Option<PrecisionArg>,
     /// Do not write the EXR copies.
     #[arg(long)]
     no_exr: bool,
@@ -102,6 +107,14 @@ enum ResolutionArg {
     Default,
     /// Larger tables: slower and bigger.
     Large,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum PrecisionArg {
+    /// Every table in f32.
+    F32,
+    /// Grid tables in f16 where their values fit its normal range.
+    F16,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -729,10 +742,17 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
             ChannelsArg::Spectral => Channels::Spectral,
         }
     };
+    let storage = match a.precision {
+        Some(PrecisionArg::F16) => bake::Storage::F16,
+        Some(PrecisionArg::F32) => bake::Storage::F32,
+        None if file.precision.as_deref() == Some("f16") => bake::Storage::F16,
+        None => bake::Storage::F32,
+    };
     let settings = BakeSettings {
         scene,
         resolution,
         channels,
+        storage,
     };
     std::fs::create_dir_all(&a.out)
         .map_err(|e| Failure::Io(format!("cannot create {}: {e}", a.out.display())))?;
@@ -748,7 +768,7 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
     let baked = bake::bake(&atm, &settings, &mut |stage| {
         bar.set_message(stage.to_string())
     });
-    let bytes = skytables_bake::skytab::encode(&baked.sections, &baked.description);
+    let bytes = skytables_bake::skytab::encode_baked(&baked);
     let name = if atm.name.is_empty() {
         "atmosphere".to_string()
     } else {
@@ -1052,19 +1072,18 @@ fn stats_median_se(r: &skytables_bake::accuracy::Reference) -> f64 {
     .median
 }
 
-/// Reads a table file into a 4-byte-aligned buffer (the runtime casts
-/// sections in place): u32 words and the byte length.
-fn read_aligned(path: &std::path::Path) -> Result<(Vec<u32>, usize), Failure> {
+/// Reads a table file for the runtime: a 4-byte-aligned copy (the runtime
+/// casts f32 sections in place) and the buffer f16 tables widen into.
+fn read_aligned(path: &std::path::Path) -> Result<skytables_bake::skytab::Loaded, Failure> {
     let bytes = std::fs::read(path)
         .map_err(|e| Failure::Input(format!("cannot read {}: {e}", path.display())))?;
-    Ok((skytables_bake::skytab::aligned_words(&bytes), bytes.len()))
+    Ok(skytables_bake::skytab::Loaded::new(&bytes))
 }
 
 fn run_query(a: QueryArgs) -> Result<(), Failure> {
-    use skytables_runtime::Sky;
-    let (words, len) = read_aligned(&a.tables)?;
-    let aligned = skytables_bake::skytab::aligned_bytes(&words, len);
-    let sky = Sky::from_bytes(aligned)
+    let mut loaded = read_aligned(&a.tables)?;
+    let sky = loaded
+        .sky()
         .map_err(|e| Failure::Input(format!("{}: {e}", a.tables.display())))?;
     let base = ProbeGeometry {
         altitude_m: check_finite("altitude-m", a.altitude_m)?,
@@ -1115,10 +1134,9 @@ fn run_query(a: QueryArgs) -> Result<(), Failure> {
 }
 
 fn run_query_fog(a: QueryFogArgs) -> Result<(), Failure> {
-    use skytables_runtime::Sky;
-    let (words, len) = read_aligned(&a.tables)?;
-    let aligned = skytables_bake::skytab::aligned_bytes(&words, len);
-    let sky = Sky::from_bytes(aligned)
+    let mut loaded = read_aligned(&a.tables)?;
+    let sky = loaded
+        .sky()
         .map_err(|e| Failure::Input(format!("{}: {e}", a.tables.display())))?;
     let atm_radius = sky.planet_radius_m() as f64;
     let base = FogGeometry {
@@ -1194,10 +1212,10 @@ fn save_png(
 
 fn run_render(a: RenderArgs) -> Result<(), Failure> {
     use skytables_bake::render::{self, Projection, Scene};
-    let (words, len) = read_aligned(&a.tables)?;
-    let sky =
-        skytables_runtime::Sky::from_bytes(skytables_bake::skytab::aligned_bytes(&words, len))
-            .map_err(|e| Failure::Input(format!("{}: {e}", a.tables.display())))?;
+    let mut loaded = read_aligned(&a.tables)?;
+    let sky = loaded
+        .sky()
+        .map_err(|e| Failure::Input(format!("{}: {e}", a.tables.display())))?;
     let size = a
         .size
         .split_once('x')

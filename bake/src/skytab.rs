@@ -1,7 +1,7 @@
 //! Writing `*.skytab` files (layout in `skytables_formats::layout` and
 //! `data-schema.md`) atomically, and reading them back for `inspect`.
 
-use crate::tables::bake::SectionData;
+use crate::tables::bake::{SectionData, Storage};
 use skytables_formats::layout::{
     self, ElementType, FORMAT_MAJOR, FORMAT_MINOR, HEADER_SIZE, Header, MAX_AXES, SECTION_ALIGN,
     SectionEntry,
@@ -22,9 +22,52 @@ fn align(x: usize) -> usize {
     x.div_ceil(SECTION_ALIGN) * SECTION_ALIGN
 }
 
-/// Serialises sections into the bytes of a file. Deterministic: the same
-/// sections give the same bytes.
+/// Serialises a finished bake with the storage precision it asked for.
+pub fn encode_baked(baked: &crate::tables::bake::Baked) -> Vec<u8> {
+    encode_with(&baked.sections, &baked.description, baked.storage)
+}
+
+/// Serialises sections into the bytes of a file, every table in f32.
+/// Deterministic: the same sections give the same bytes.
 pub fn encode(sections: &[SectionData], description: &str) -> Vec<u8> {
+    encode_with(sections, description, Storage::F32)
+}
+
+/// Whether a section is stored in f16 under [`Storage::F16`]: grid tables
+/// (not the constants: sun, phases, sun disk, voxel directions) that are
+/// log-encoded (any |ln v| ≤ 65504: the absolute rounding of the logarithm,
+/// at most 2⁻¹¹|ln v|, is the relative error of v) or whose linear values
+/// are all zero or in binary16's normal range (|v| in [2⁻¹⁴, 65504]: 0.05 %
+/// relative rounding everywhere; smaller values would become subnormals
+/// and lose their relative precision, so such tables stay f32).
+fn stored_f16(kind: layout::SectionKind, log: bool, stored: &[f32]) -> bool {
+    use layout::SectionKind::*;
+    let grid = matches!(
+        kind,
+        ShadowTable
+            | Transmittance
+            | SkySingle
+            | SkyMultiple
+            | IrradianceDirect
+            | IrradianceDiffuse
+            | Voxels
+            | AerialPerspective
+            | SegmentDepth
+            | IrradianceSh
+    );
+    if !grid {
+        return false;
+    }
+    if log {
+        return stored.iter().all(|v| v.abs() <= 65_504.0);
+    }
+    stored
+        .iter()
+        .all(|v| *v == 0.0 || (v.abs() >= 1.0 / 16_384.0 && v.abs() <= 65_504.0))
+}
+
+/// [`encode`] with the grid tables' precision chosen by `storage`.
+pub fn encode_with(sections: &[SectionData], description: &str, storage: Storage) -> Vec<u8> {
     let dir_offset = HEADER_SIZE;
     let mut offset = align(dir_offset + sections.len() * layout::ENTRY_SIZE);
     let mut entries = Vec::new();
@@ -33,16 +76,30 @@ pub fn encode(sections: &[SectionData], description: &str) -> Vec<u8> {
         let (bytes, element) = if s.kind == layout::SectionKind::Metadata {
             (s.bytes.clone(), ElementType::Bytes)
         } else {
-            let mut b = Vec::with_capacity(s.values.len() * 4);
-            for v in &s.values {
-                let stored = if s.log {
-                    (*v as f64).max(layout::LOG_FLOOR).ln() as f32
-                } else {
-                    *v
-                };
-                b.extend_from_slice(&stored.to_le_bytes());
+            let stored: Vec<f32> = s
+                .values
+                .iter()
+                .map(|v| {
+                    if s.log {
+                        (*v as f64).max(layout::LOG_FLOOR).ln() as f32
+                    } else {
+                        *v
+                    }
+                })
+                .collect();
+            if storage == Storage::F16 && stored_f16(s.kind, s.log, &stored) {
+                let mut b = Vec::with_capacity(stored.len() * 2);
+                for v in &stored {
+                    b.extend_from_slice(&skytables_formats::half::f32_to_f16(*v).to_le_bytes());
+                }
+                (b, ElementType::F16)
+            } else {
+                let mut b = Vec::with_capacity(stored.len() * 4);
+                for v in &stored {
+                    b.extend_from_slice(&v.to_le_bytes());
+                }
+                (b, ElementType::F32)
             }
-            (b, ElementType::F32)
         };
         let mut axes = [layout::Axis {
             count: 1,
@@ -182,12 +239,99 @@ pub fn parse(bytes: &[u8]) -> Result<Parsed, layout::LayoutError> {
     Ok(Parsed { header, entries })
 }
 
-/// The f32 values of a section.
+/// The values of a section as f32 (f16 sections widened).
 pub fn section_f32(bytes: &[u8], e: &SectionEntry) -> Vec<f32> {
-    bytes[e.offset as usize..(e.offset + e.length) as usize]
-        .chunks_exact(4)
+    let data = &bytes[e.offset as usize..(e.offset + e.length) as usize];
+    if ElementType::from_code(e.element) == Some(ElementType::F16) {
+        return data
+            .chunks_exact(2)
+            .map(|c| skytables_formats::half::f16_to_f32(u16::from_le_bytes([c[0], c[1]])))
+            .collect();
+    }
+    data.chunks_exact(4)
         .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
         .collect()
+}
+
+/// The same file with every f16 section widened to f32 (exactly; offsets,
+/// lengths and checksums rewritten), for tools that evaluate a file many
+/// times through [`skytables_runtime::Sky::from_bytes`]. Files without f16
+/// sections come back unchanged.
+pub fn widen_f16(bytes: &[u8]) -> Result<Vec<u8>, layout::LayoutError> {
+    let parsed = parse(bytes)?;
+    if !parsed
+        .entries
+        .iter()
+        .any(|e| ElementType::from_code(e.element) == Some(ElementType::F16))
+    {
+        return Ok(bytes.to_vec());
+    }
+    let dir_offset = parsed.header.directory_offset as usize;
+    let mut offset = align(dir_offset + parsed.entries.len() * layout::ENTRY_SIZE);
+    let mut entries = Vec::new();
+    let mut payloads = Vec::new();
+    for e in &parsed.entries {
+        let data = &bytes[e.offset as usize..(e.offset + e.length) as usize];
+        let mut e = *e;
+        let payload = if ElementType::from_code(e.element) == Some(ElementType::F16) {
+            let mut b = Vec::with_capacity(data.len() * 2);
+            for v in section_f32(bytes, &e) {
+                b.extend_from_slice(&v.to_le_bytes());
+            }
+            e.element = ElementType::F32 as u16;
+            e.checksum = layout::fnv1a64(&b);
+            b
+        } else {
+            data.to_vec()
+        };
+        e.offset = offset as u64;
+        e.length = payload.len() as u64;
+        offset = align(offset + payload.len());
+        entries.push(e);
+        payloads.push(payload);
+    }
+    let file_size = entries
+        .last()
+        .map(|e| (e.offset + e.length) as usize)
+        .unwrap_or(dir_offset);
+    let mut header = parsed.header;
+    header.file_size = file_size as u64;
+    let mut out = vec![0u8; file_size];
+    out[..HEADER_SIZE].copy_from_slice(&layout::encode_header(&header));
+    for (i, e) in entries.iter().enumerate() {
+        let at = dir_offset + i * layout::ENTRY_SIZE;
+        out[at..at + layout::ENTRY_SIZE].copy_from_slice(&layout::encode_entry(e));
+        out[e.offset as usize..(e.offset + e.length) as usize].copy_from_slice(&payloads[i]);
+    }
+    layout::seal(&mut out, dir_offset, entries.len());
+    Ok(out)
+}
+
+/// A file read for the runtime: 4-byte-aligned bytes and the buffer its
+/// f16 tables widen into ([`skytables_runtime::Sky::from_bytes_expanded`]).
+pub struct Loaded {
+    words: Vec<u32>,
+    len: usize,
+    expanded: Vec<f32>,
+}
+
+impl Loaded {
+    /// Copies `bytes` into an aligned buffer and sizes the expansion buffer.
+    pub fn new(bytes: &[u8]) -> Self {
+        let words = aligned_words(bytes);
+        let n = skytables_runtime::Sky::expanded_len(bytes).unwrap_or(0);
+        Loaded {
+            words,
+            len: bytes.len(),
+            expanded: vec![0.0; n],
+        }
+    }
+
+    /// Opens the tables through the runtime (widening f16 tables).
+    pub fn sky(&mut self) -> Result<skytables_runtime::Sky<'_>, skytables_runtime::LoadError> {
+        let bytes = aligned_bytes(&self.words, self.len);
+        skytables_runtime::Sky::from_bytes_expanded(bytes, &mut self.expanded)
+    }
 }
 
 /// A copy of `bytes` in a 4-byte-aligned buffer (the runtime casts f32

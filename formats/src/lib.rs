@@ -14,6 +14,7 @@
 #![deny(missing_docs)]
 
 pub mod colour;
+pub mod half;
 pub mod interp;
 pub mod layout;
 pub mod mapping;

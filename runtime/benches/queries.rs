@@ -60,6 +60,7 @@ fn default_tables() -> (Vec<u32>, usize) {
         resolution: Resolution::default().fitted(&atm, &scene),
         scene,
         channels: skytables_bake::tables::fold::Channels::Xyz,
+        storage: Default::default(),
     };
     let baked = bake(&atm, &settings, &mut |_| {});
     let bytes = skytables_bake::skytab::encode(&baked.sections, &baked.description);

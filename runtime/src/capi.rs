@@ -24,6 +24,8 @@ enum Backing {
     Owned {
         sky: Sky<'static>,
         _words: Vec<u32>,
+        /// f16 tables widened to f32 (empty for an f32 file).
+        _expanded: Vec<f32>,
     },
 }
 
@@ -112,9 +114,25 @@ pub unsafe extern "C" fn skytables_open_memory(bytes: *const u8, len: usize) -> 
     // handle lives (the Vec is never touched again), and `sky` is only
     // handed out borrowed from the handle, so the 'static never escapes.
     let view: &'static [u8] = unsafe { core::slice::from_raw_parts(words.as_ptr().cast(), len) };
-    match Sky::from_bytes(view) {
+    let n = match Sky::expanded_len(view) {
+        Ok(n) => n,
+        Err(e) => {
+            set_error(&std::format!("cannot read the tables in memory: {e}"));
+            return core::ptr::null_mut();
+        }
+    };
+    let mut expanded = std::vec![0.0f32; n];
+    // SAFETY: as for `words`: the buffer never moves, is written only by
+    // the loader below, and lives as long as the handle.
+    let buffer: &'static mut [f32] =
+        unsafe { core::slice::from_raw_parts_mut(expanded.as_mut_ptr(), n) };
+    match Sky::from_bytes_expanded(view, buffer) {
         Ok(sky) => Box::into_raw(Box::new(SkyTables {
-            backing: Backing::Owned { sky, _words: words },
+            backing: Backing::Owned {
+                sky,
+                _words: words,
+                _expanded: expanded,
+            },
         })),
         Err(e) => {
             set_error(&std::format!("cannot read the tables in memory: {e}"));

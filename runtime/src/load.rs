@@ -45,6 +45,18 @@ pub enum LoadError {
         /// What is wrong.
         reason: &'static str,
     },
+    /// The file stores f16 tables and no (or too small an) expansion
+    /// buffer was given: see [`Sky::from_bytes_expanded`].
+    NeedsExpansion {
+        /// The first f16 section that did not fit.
+        section: u32,
+        /// Its name.
+        kind: &'static str,
+        /// f32 values the whole file needs ([`Sky::expanded_len`]).
+        needed: usize,
+        /// f32 values the buffer holds.
+        available: usize,
+    },
 }
 
 impl fmt::Display for LoadError {
@@ -75,6 +87,15 @@ impl fmt::Display for LoadError {
                 kind,
                 reason,
             } => write!(f, "section {section} ({kind}): {reason}"),
+            LoadError::NeedsExpansion {
+                section,
+                kind,
+                needed,
+                available,
+            } => write!(
+                f,
+                "section {section} ({kind}) stores f16 values: open the file with Sky::from_bytes_expanded and a buffer of {needed} f32 (Sky::expanded_len; this one holds {available}), or with MappedSky::open"
+            ),
         }
     }
 }
@@ -307,7 +328,41 @@ impl<'a> Sky<'a> {
     /// alignment, axes, the sections the queries need) without reading the
     /// tables' contents; checksums are checked by [`Sky::verify`]. After
     /// this, no query can fail or read outside `bytes`.
+    ///
+    /// Files with f16 tables need an expansion buffer: this refuses them
+    /// with [`LoadError::NeedsExpansion`]; use [`Sky::from_bytes_expanded`].
     pub fn from_bytes(bytes: &'a [u8]) -> Result<Self, LoadError> {
+        Self::from_bytes_expanded(bytes, &mut [])
+    }
+
+    /// The number of f32 values [`Sky::from_bytes_expanded`] needs to
+    /// expand this file's f16 tables (0 for an all-f32 file). Checks the
+    /// header and directory only.
+    pub fn expanded_len(bytes: &[u8]) -> Result<usize, LoadError> {
+        let header =
+            layout::parse_header(bytes).map_err(|error| LoadError::Layout { error, kind: None })?;
+        let mut n = 0usize;
+        for i in 0..header.section_count {
+            let e = layout::parse_entry(bytes, &header, i)
+                .map_err(|error| LoadError::Layout { error, kind: None })?;
+            if ElementType::from_code(e.element) == Some(ElementType::F16)
+                && SectionKind::from_code(e.kind).is_some()
+            {
+                n = n.saturating_add((e.length / 2) as usize);
+            }
+        }
+        Ok(n)
+    }
+
+    /// [`Sky::from_bytes`] for files that store tables in f16: each f16
+    /// section is widened once (exactly) into the next part of `expanded`,
+    /// which must hold at least [`Sky::expanded_len`] values; f32 sections
+    /// are still read in place. Queries then cost what they cost on an f32
+    /// file. No allocation: the caller owns the buffer.
+    pub fn from_bytes_expanded(
+        bytes: &'a [u8],
+        expanded: &'a mut [f32],
+    ) -> Result<Self, LoadError> {
         if cfg!(target_endian = "big") {
             return Err(LoadError::BigEndianHost);
         }
@@ -347,6 +402,8 @@ impl<'a> Sky<'a> {
         })
         .map_err(layout_err)?;
 
+        let available_len = expanded.len();
+        let mut spare: &'a mut [f32] = expanded;
         let mut single: [Option<(Table4<'a>, u32, f32)>; MAX_SCATTERERS] = [None; MAX_SCATTERERS];
         let mut n_single = 0;
         let mut multiple = None;
@@ -373,13 +430,37 @@ impl<'a> Sky<'a> {
             if kind == SectionKind::Metadata {
                 continue;
             }
-            expect(
-                ElementType::from_code(e.element) == Some(ElementType::F32),
-                i,
-                kind,
-                "only f32 tables are supported",
-            )?;
-            let data = f32s(bytes, &e, i)?;
+            let data: &'a [f32] = match ElementType::from_code(e.element) {
+                Some(ElementType::F32) => f32s(bytes, &e, i)?,
+                Some(ElementType::F16) => {
+                    let n = (e.length / 2) as usize;
+                    if spare.len() < n {
+                        return Err(LoadError::NeedsExpansion {
+                            section: i,
+                            kind: kind.name(),
+                            needed: Self::expanded_len(bytes)?,
+                            available: available_len,
+                        });
+                    }
+                    let (head, tail) = core::mem::take(&mut spare).split_at_mut(n);
+                    spare = tail;
+                    // parse_entry has checked offset + length against the file.
+                    let raw = bytes
+                        .get(e.offset as usize..(e.offset + e.length) as usize)
+                        .unwrap_or(&[]);
+                    for (v, h) in head.iter_mut().zip(raw.chunks_exact(2)) {
+                        *v = skytables_formats::half::f16_to_f32(u16::from_le_bytes([h[0], h[1]]));
+                    }
+                    head
+                }
+                _ => {
+                    return Err(LoadError::BadShape {
+                        section: i,
+                        kind: kind.name(),
+                        reason: "tables must be f32 or f16",
+                    });
+                }
+            };
             let log = e.encoding == ValueEncoding::Log as u32;
             let colour = matches!(
                 ChannelLayout::from_code(e.channels_layout),

@@ -35,10 +35,14 @@ impl std::error::Error for OpenError {}
 /// (`sky-bake` writes a new file and renames it over the old one, which
 /// leaves existing mappings intact).
 pub struct MappedSky {
-    // Declared before `map`: dropped first, so it never outlives the pages
-    // it borrows.
+    // Declared before `map` and `expanded`: dropped first, so it never
+    // outlives the pages or the buffer it borrows.
     sky: Sky<'static>,
     map: memmap2::Mmap,
+    /// The f16 tables widened to f32 (empty for an all-f32 file). A `Vec`
+    /// (not a `Box`): moving it does not assert uniqueness of its buffer,
+    /// which `sky` borrows.
+    expanded: std::vec::Vec<f32>,
 }
 
 impl MappedSky {
@@ -57,8 +61,17 @@ impl MappedSky {
         // The 'static lifetime never leaves this struct.
         #[allow(unsafe_code)]
         let bytes: &'static [u8] = unsafe { core::slice::from_raw_parts(map.as_ptr(), map.len()) };
-        let sky = Sky::from_bytes(bytes).map_err(OpenError::Load)?;
-        Ok(MappedSky { sky, map })
+        let n = Sky::expanded_len(bytes).map_err(OpenError::Load)?;
+        let mut expanded: std::vec::Vec<f32> = std::vec![0.0f32; n];
+        // SAFETY: the vector's heap buffer does not move when the vector
+        // moves into the struct (it is never resized), is never written after this point, and is
+        // dropped after `sky` (field order); as for `bytes`, the 'static
+        // lifetime never leaves this struct.
+        #[allow(unsafe_code)]
+        let buffer: &'static mut [f32] =
+            unsafe { core::slice::from_raw_parts_mut(expanded.as_mut_ptr(), expanded.len()) };
+        let sky = Sky::from_bytes_expanded(bytes, buffer).map_err(OpenError::Load)?;
+        Ok(MappedSky { sky, map, expanded })
     }
 
     /// The opened tables, borrowed from the mapping.
@@ -74,6 +87,12 @@ impl MappedSky {
     /// Whether the mapped file is empty (never, once opened).
     pub fn is_empty(&self) -> bool {
         self.map.is_empty()
+    }
+
+    /// f32 values held in memory for the file's f16 tables (0 for an f32
+    /// file, whose tables are read from the mapping in place).
+    pub fn expanded_len(&self) -> usize {
+        self.expanded.len()
     }
 
     /// Checks every section's checksum (reads the whole file).

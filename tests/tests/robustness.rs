@@ -17,7 +17,17 @@ use std::sync::OnceLock;
 /// every byte can be truncated and flipped.
 fn tiny() -> &'static (Vec<u32>, usize) {
     static T: OnceLock<(Vec<u32>, usize)> = OnceLock::new();
-    T.get_or_init(|| {
+    T.get_or_init(|| tiny_with(Default::default()))
+}
+
+/// The tiny bake with its grid tables in f16.
+fn tiny_f16() -> &'static (Vec<u32>, usize) {
+    static T: OnceLock<(Vec<u32>, usize)> = OnceLock::new();
+    T.get_or_init(|| tiny_with(skytables_bake::tables::bake::Storage::F16))
+}
+
+fn tiny_with(storage: skytables_bake::tables::bake::Storage) -> (Vec<u32>, usize) {
+    {
         let atm = Atmosphere::load("earth").unwrap();
         let mut r = Resolution::small();
         r.shadow = 33;
@@ -52,11 +62,12 @@ fn tiny() -> &'static (Vec<u32>, usize) {
             scene: Scene::default(),
             resolution: r,
             channels: Channels::Xyz,
+            storage,
         };
         let baked = bake(&atm, &settings, &mut |_| {});
-        let bytes = skytab::encode(&baked.sections, &baked.description);
+        let bytes = skytab::encode_baked(&baked);
         (skytab::aligned_words(&bytes), bytes.len())
-    })
+    }
 }
 
 fn tiny_bytes() -> &'static [u8] {
@@ -204,6 +215,57 @@ fn a_bit_flip_at_every_byte_is_refused_or_harmless() {
     assert!(
         harmless <= uncovered,
         "{harmless} undetected > {uncovered} uncovered"
+    );
+}
+
+/// The f16 variant: truncation and a bit flip at every byte through the
+/// expanding loader, which widens f16 tables into a caller buffer: refused
+/// or harmless, never a panic or a non-finite answer.
+#[test]
+fn f16_files_truncated_or_flipped_are_refused_or_harmless() {
+    let (words, n) = tiny_f16();
+    let bytes = skytab::aligned_bytes(words, *n);
+    let need = Sky::expanded_len(bytes).unwrap();
+    assert!(need > 0, "the f16 tiny bake has f16 sections");
+    let parsed = skytab::parse(bytes).unwrap();
+    assert!(
+        parsed
+            .entries
+            .iter()
+            .any(|e| layout::ElementType::from_code(e.element) == Some(layout::ElementType::F16))
+    );
+    let mut buffer = vec![0f32; need];
+    let (mut refused, mut opened) = (0, 0);
+    for len in 0..*n {
+        match Sky::from_bytes_expanded(&bytes[..len], &mut buffer) {
+            Err(e) => {
+                assert!(!e.to_string().is_empty());
+                refused += 1;
+            }
+            Ok(_) => panic!("a file truncated to {len} of {n} bytes opened"),
+        }
+    }
+    let mut w = words.clone();
+    for i in 0..*n {
+        let flip = |w: &mut Vec<u32>| w[i / 4] ^= 1 << (8 * (i % 4) as u32 + (i % 8) as u32);
+        flip(&mut w);
+        let b = skytab::aligned_bytes(&w, *n);
+        // A flip may change the needed length: size the buffer per file.
+        let mut buf = vec![0f32; Sky::expanded_len(b).unwrap_or(0)];
+        match Sky::from_bytes_expanded(b, &mut buf) {
+            Err(e) => {
+                assert!(!e.to_string().is_empty());
+                refused += 1;
+            }
+            Ok(sky) => {
+                opened += 1;
+                exercise(&sky);
+            }
+        }
+        flip(&mut w);
+    }
+    eprintln!(
+        "f16 tiny bake ({n} bytes, {need} widened values): truncations and flips refused {refused}, flips opened and answered finitely {opened}"
     );
 }
 
@@ -535,6 +597,7 @@ fn bakes_are_reproducible_and_distinguishable() {
                 r
             },
             channels: Channels::Xyz,
+            storage: Default::default(),
         };
         let b = bake(&atm, &settings, &mut |_| {});
         skytab::encode(&b.sections, &b.description)

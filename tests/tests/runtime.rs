@@ -101,6 +101,7 @@ fn single_scattering_through_the_runtime_matches_the_quadrature() {
         scene: Scene::default(),
         resolution,
         channels: Channels::Xyz,
+        storage: Default::default(),
     };
     let baked = bake(&atm, &settings, &mut |_| {});
     let bytes = skytables_bake::skytab::encode(&baked.sections, &baked.description);
@@ -601,4 +602,89 @@ fn fog_transmittance_falls_with_distance() {
     // Measured 0.52 % on this small bake (16 end nodes), within the
     // segment table's own accuracy.
     assert!(worst < 0.01, "{worst}");
+}
+
+/// The small bake with its grid tables in f16.
+fn small_f16() -> &'static (Vec<u32>, usize) {
+    static W: std::sync::OnceLock<(Vec<u32>, usize)> = std::sync::OnceLock::new();
+    W.get_or_init(|| {
+        let atm = Atmosphere::load("earth").unwrap();
+        let settings = BakeSettings {
+            scene: Scene::default(),
+            resolution: Resolution::small(),
+            channels: Channels::Xyz,
+            storage: skytables_bake::tables::bake::Storage::F16,
+        };
+        let bytes = skytab::encode_baked(&bake(&atm, &settings, &mut |_| {}));
+        (skytab::aligned_words(&bytes), bytes.len())
+    })
+}
+
+/// f16 files: `from_bytes` refuses them naming the way to open them; the
+/// expanding loader opens them without allocating, into a buffer of
+/// exactly `expanded_len` values (one fewer is refused), and answers
+/// bit for bit like the same file widened to f32; against the f32 bake
+/// the answers differ by the f16 rounding only; `MappedSky` opens them.
+#[test]
+fn f16_files_open_through_the_expansion_buffer() {
+    let (w, n) = small_f16();
+    let f16_bytes = skytab::aligned_bytes(w, *n);
+    assert!(
+        f16_bytes.len() < bytes().len() * 3 / 4,
+        "f16 file is smaller"
+    );
+    let e = Sky::from_bytes(f16_bytes).expect_err("needs a buffer");
+    assert!(matches!(e, LoadError::NeedsExpansion { .. }), "{e}");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("f16") && msg.contains("from_bytes_expanded"),
+        "{msg}"
+    );
+    let need = Sky::expanded_len(f16_bytes).unwrap();
+    assert_eq!(Sky::expanded_len(bytes()).unwrap(), 0);
+    let mut short = vec![0f32; need - 1];
+    assert!(matches!(
+        Sky::from_bytes_expanded(f16_bytes, &mut short),
+        Err(LoadError::NeedsExpansion { needed, available, .. }) if needed == need && available == need - 1
+    ));
+    let mut buffer = vec![0f32; need];
+    let before = allocations();
+    let sky = Sky::from_bytes_expanded(f16_bytes, &mut buffer).expect("opens");
+    assert_eq!(allocations(), before, "opening allocated");
+    assert_eq!(sky.verify(), Ok(()));
+    let widened = skytab::widen_f16(f16_bytes).unwrap();
+    let ww = skytab::aligned_words(&widened);
+    let wide = Sky::from_bytes(skytab::aligned_bytes(&ww, widened.len())).unwrap();
+    assert_eq!(wide.verify(), Ok(()));
+    let f32_sky = Sky::from_bytes(bytes()).unwrap();
+    let r = sky.planet_radius_m();
+    let mut errs = Vec::new();
+    for i in 0..400 {
+        let a = i as f32 * 0.37;
+        let p = Vec3::new(0.0, 0.0, r + (i % 20) as f32 * 500.0);
+        let v = Vec3::new(a.cos(), a.sin(), 0.1 + 0.9 * (a * 0.7).sin().abs());
+        let s = Vec3::new((a * 0.3).cos(), 0.0, 0.2 + (a * 0.3).sin().abs());
+        let got = sky.radiance_xyz(p, v, s);
+        assert_eq!(got, wide.radiance_xyz(p, v, s));
+        let (fog, ft) = sky.fog(p, p + v * 20_000.0, s);
+        assert_eq!((fog, ft), wide.fog(p, p + v * 20_000.0, s));
+        let want = f32_sky.radiance_xyz(p, v, s);
+        errs.push(((got.y - want.y) / want.y).abs());
+    }
+    errs.sort_by(f32::total_cmp);
+    let (median, worst) = (errs[errs.len() / 2], errs[errs.len() - 1]);
+    eprintln!("f16 against f32, day sky Y: median {median:.2e}, worst {worst:.2e}");
+    // Logs of day radiances (|ln L| < 8) round to 2^-9 at worst: 0.2 %.
+    assert!(worst < 2e-3 && median < 5e-4, "{median} {worst}");
+
+    let dir = std::env::temp_dir().join(format!("skytables-f16-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("small-f16.skytab");
+    std::fs::write(&path, f16_bytes).unwrap();
+    let mapped = skytables_runtime::MappedSky::open(&path).expect("maps an f16 file");
+    assert_eq!(mapped.expanded_len(), need);
+    let p = Vec3::new(0.0, 0.0, r + 500.0);
+    let (v, s) = (Vec3::new(0.3, 0.2, 0.5), Vec3::new(0.0, 0.6, 0.8));
+    assert_eq!(mapped.sky().radiance(p, v, s), sky.radiance(p, v, s));
+    std::fs::remove_dir_all(&dir).ok();
 }

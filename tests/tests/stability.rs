@@ -26,6 +26,7 @@ fn bake_toml(toml: &str) -> (Vec<u32>, usize, Vec<f64>) {
         scene: Scene::default(),
         resolution: Resolution::small(),
         channels: Channels::Xyz,
+        storage: Default::default(),
     };
     let b = bake(&atm, &settings, &mut |_| {});
     let bytes = skytab::encode(&b.sections, &b.description);

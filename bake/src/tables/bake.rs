@@ -195,6 +195,21 @@ pub struct BakeSettings {
     /// Output channels.
     #[serde(serialize_with = "channels_name")]
     pub channels: Channels,
+    /// Storage precision of the grid tables.
+    pub storage: Storage,
+}
+
+/// Storage precision of a file's grid tables.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Storage {
+    /// Every table in f32.
+    #[default]
+    F32,
+    /// Grid tables whose stored values fit binary16's normal range (or are
+    /// zero) in f16, half the bytes; the rest (constants, directions, and
+    /// grids with values f16 would flush to subnormals) stay f32.
+    F16,
 }
 
 fn channels_name<S: serde::Serializer>(c: &Channels, s: S) -> Result<S::Ok, S::Error> {
@@ -234,6 +249,8 @@ pub struct Baked {
     pub order_shares: Vec<f64>,
     /// The canonical description (the metadata JSON).
     pub description: String,
+    /// Storage precision requested.
+    pub storage: Storage,
 }
 
 /// The canonical, deterministic description of an atmosphere (its resolved
@@ -645,6 +662,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         stage_seconds: stages,
         order_shares,
         description,
+        storage: settings.storage,
     }
 }
 

@@ -11,10 +11,12 @@ pub struct TableSky {
 }
 
 impl TableSky {
-    /// Copies and validates the bytes of a file.
+    /// Copies and validates the bytes of a file (f16 tables widened to
+    /// f32 once, exactly: the runtime does the same at open).
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, String> {
+        let bytes = crate::skytab::widen_f16(bytes).map_err(|e| e.to_string())?;
         let t = TableSky {
-            words: crate::skytab::aligned_words(bytes),
+            words: crate::skytab::aligned_words(&bytes),
             len: bytes.len(),
         };
         t.sky().map_err(|e| e.to_string())?;

@@ -16,6 +16,7 @@ fn words() -> &'static (Vec<u32>, usize) {
             scene: Scene::default(),
             resolution: Resolution::small(),
             channels: Channels::Xyz,
+            storage: Default::default(),
         };
         let baked = bake(&atm, &settings, &mut |_| {});
         let bytes = skytab::encode(&baked.sections, &baked.description);
