@@ -9,7 +9,9 @@
 //!   probability 1 − T from the converged column densities. Escaping paths
 //!   carry nothing, so this removes their zero samples (at 680 nm, 93 % of
 //!   a 45° view's paths) without bias; rays whose collision probability is
-//!   below 2 % are tracked analogously;
+//!   below 2 % (thin air: a viewer at 40 km looking up) collide instead in
+//!   the medium scaled to collide with probability ½, weighted by the ratio
+//!   of the true to the sampled collision density (see `trace`);
 //! - free flights by **delta tracking** (Woodcock) against piecewise-constant
 //!   majorants: the ray is cut into pieces of at most [`MAJORANT_PIECE_M`],
 //!   each bounded by the exact maximum extinction over its altitude range,
@@ -48,8 +50,8 @@ use std::time::Instant;
 pub const CHUNK: u64 = 2048;
 /// Longest piece of a ray with one majorant, m.
 pub const MAJORANT_PIECE_M: f64 = 20_000.0;
-/// Below this collision probability a primary ray is tracked analogously
-/// instead of being forced to collide (forcing by rejection would take
+/// Below this collision probability a primary ray's forced collision is
+/// sampled in a scaled medium instead of by rejection (which would take
 /// more than 1/p tries).
 pub const FORCED_COLLISION_MIN_PROBABILITY: f64 = 0.02;
 /// Cap on forced-collision tries; failing all of them has probability
@@ -213,19 +215,21 @@ impl<'a> Tracer<'a> {
     }
 
     /// Delta tracking on (t0, t1): the distance of the first real collision.
+    #[allow(clippy::too_many_arguments)]
     fn free_flight(
         &self,
         o: DVec3,
         d: DVec3,
         t0: f64,
         t1: f64,
+        scale: f64,
         rng: &mut Rng,
         steps: &mut u64,
     ) -> Option<f64> {
         let mut a = t0;
         while a < t1 {
             let b = (a + MAJORANT_PIECE_M).min(t1);
-            let maj = self.majorant(o, d, a, b);
+            let maj = self.majorant(o, d, a, b) * scale;
             if maj > 0.0 {
                 let mut t = a;
                 loop {
@@ -234,7 +238,7 @@ impl<'a> Tracer<'a> {
                         break;
                     }
                     *steps += 1;
-                    if rng.uniform() * maj < self.sigma_t(o + d * t) {
+                    if rng.uniform() * maj < self.sigma_t(o + d * t) * scale {
                         return Some(t);
                     }
                 }
@@ -298,17 +302,40 @@ impl<'a> Tracer<'a> {
                     beta *= p_collide;
                     let mut hit = None;
                     for _ in 0..FORCED_COLLISION_MAX_TRIES {
-                        hit = self.free_flight(o, d, span.t_start, t_end, rng, &mut tally.steps);
+                        hit =
+                            self.free_flight(o, d, span.t_start, t_end, 1.0, rng, &mut tally.steps);
                         if hit.is_some() {
                             break;
                         }
                     }
                     hit
+                } else if tau > 0.0 {
+                    // Thin rays (a viewer high up looking up): collide in a
+                    // medium scaled by k so that it collides with
+                    // probability 1/2, conditioned on colliding, and weight
+                    // by the ratio of the true collision density
+                    // σ(t) e^{−τ(t)} to the sampled one
+                    // kσ(t) e^{−kτ(t)} / (1 − e^{−kτ}): unbiased, and the
+                    // weight stays within a factor 2 of its mean.
+                    let k = std::f64::consts::LN_2 / tau;
+                    let mut hit = None;
+                    for _ in 0..FORCED_COLLISION_MAX_TRIES {
+                        hit = self.free_flight(o, d, span.t_start, t_end, k, rng, &mut tally.steps);
+                        if hit.is_some() {
+                            break;
+                        }
+                    }
+                    if let Some(t) = hit {
+                        let c = optics::column_densities(self.atm, o, d, span.t_start, t);
+                        let tau_t: f64 = (0..self.k).map(|j| self.extinction[j] * c[j]).sum();
+                        beta *= (-tau_t * (1.0 - k)).exp() * 0.5 / k;
+                    }
+                    hit
                 } else {
-                    self.free_flight(o, d, span.t_start, t_end, rng, &mut tally.steps)
+                    None
                 }
             } else if t_end > span.t_start {
-                self.free_flight(o, d, span.t_start, t_end, rng, &mut tally.steps)
+                self.free_flight(o, d, span.t_start, t_end, 1.0, rng, &mut tally.steps)
             } else {
                 None
             };

@@ -142,9 +142,10 @@ fn geometries() -> Vec<ProbeGeometry> {
         (10_000.0, 94.0, 92.0, 0.0), // twilight from 10 km, below horizon
         (40_000.0, 50.0, 95.0, 0.0),
         (40_000.0, 97.0, 96.0, 10.0),
+        (40_000.0, 30.0, 10.0, 20.0), // looking up from 40 km: a thin ray (forced collision in a scaled medium)
         (100_000.0, 40.0, 100.0, 60.0), // at the top looking down
-        (300_000.0, 60.0, 107.0, 0.0),  // from space at the limb
-        (0.0, 10.0, 170.0, 20.0),       // looking down from the ground
+        (300_000.0, 60.0, 107.0, 0.0), // from space at the limb
+        (0.0, 10.0, 170.0, 20.0),     // looking down from the ground
         (5000.0, 80.0, 85.0, 5.0),
     ] {
         v.push(ProbeGeometry {
