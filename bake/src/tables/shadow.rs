@@ -121,6 +121,16 @@ impl ShadowTable {
     pub fn columns(&self, p: DVec3, dir: DVec3) -> Option<Columns> {
         let z = p.dot(dir);
         let rc = (p.length_squared() - z * z).max(0.0).sqrt();
+        // A ray tangent to the ground (the sky tables' grazing view node)
+        // has rc = R up to rounding: within 1e-9 R (6 mm) it is the limb,
+        // not the shadow (measured: without this the multiple-scattering
+        // gather of a grazing node came out 0 at some radii, 37 % low
+        // just above the horizon at 500 m in a 0-2 km bake).
+        let rc = if rc < self.planet_radius_m && rc > self.planet_radius_m * (1.0 - 1e-9) {
+            self.planet_radius_m
+        } else {
+            rc
+        };
         if z < 0.0 && rc < self.planet_radius_m {
             return None;
         }
