@@ -15,6 +15,7 @@
 pub mod accuracy;
 pub mod atmosphere;
 pub mod config;
+pub mod delta_e;
 pub mod density;
 pub mod evaluate;
 pub mod exr_out;
@@ -26,6 +27,7 @@ pub mod phase;
 pub mod probe;
 pub mod render;
 pub mod rng;
+pub mod scenes;
 pub mod single;
 pub mod skytab;
 pub mod spectrum;

@@ -58,9 +58,16 @@ struct BakeArgs {
     /// the running total [default: [scene], else 0.001].
     #[arg(long)]
     tolerance: Option<f64>,
-    /// Highest scattering order computed.
-    #[arg(long, default_value_t = 12)]
-    max_order: u32,
+    /// Highest scattering order computed [default: 12, or what --scene
+    /// keeps].
+    #[arg(long)]
+    max_order: Option<u32>,
+    /// Bake for a scene (ground-day, ground-twilight, flight, high, space):
+    /// its altitude and sun range and the features docs/scenes.md shows it
+    /// needs (flags still override the coverage, --max-order and
+    /// --precision).
+    #[arg(long)]
+    scene: Option<String>,
     /// Sampling ray directions M (8: the paper's; 14, 26: cube sets; other:
     /// Fibonacci).
     #[arg(long, default_value_t = 8)]
@@ -149,6 +156,12 @@ enum Command {
     /// resolutions, wavelengths): bake seconds, bytes, query ns and error
     /// against the stored reference; CSV and SVG chart with the Pareto front.
     Evaluate(EvaluateArgs),
+    /// What each scene needs: for the scenes ground-day, ground-twilight,
+    /// flight, high and space, the error of leaving out each feature
+    /// (ozone, orders > 2, ground albedo, multiple scattering, spectral
+    /// folding, f32 storage): relative luminance and CIEDE2000 of the
+    /// tone-mapped pixel; writes scenes.csv and scenes.md.
+    Scenes(ScenesArgs),
     /// Render the sky (and optionally a synthetic terrain) to a PNG through
     /// the runtime crate: fisheye, panorama or camera view, sun disk, Hable
     /// filmic tone mapping.
@@ -170,6 +183,13 @@ struct EvaluateArgs {
     /// Only the first N settings (quick checks).
     #[arg(long)]
     limit: Option<usize>,
+}
+
+#[derive(Args)]
+struct ScenesArgs {
+    /// Folder for scenes.csv and scenes.md.
+    #[arg(long)]
+    out: std::path::PathBuf,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -447,6 +467,7 @@ fn main() -> ExitCode {
         Some(Command::ProbeFog(a)) => run_fog(a),
         Some(Command::Render(a)) => run_render(a),
         Some(Command::Evaluate(a)) => run_evaluate(a),
+        Some(Command::Scenes(a)) => run_scenes(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -660,22 +681,53 @@ fn run_fog(a: FogArgs) -> Result<(), Failure> {
 }
 
 fn run_bake(a: BakeArgs) -> Result<(), Failure> {
+    use skytables_bake::scenes::{self, Feature};
     use skytables_bake::tables::bake::{self, BakeSettings, Resolution, Scene};
     use skytables_bake::tables::fold::Channels;
-    let atm = Atmosphere::load(&a.atmosphere).map_err(|e| Failure::Input(e.to_string()))?;
+    let scene_defaults = match &a.scene {
+        None => None,
+        Some(name) => Some(scenes::defaults(name).ok_or_else(|| {
+            Failure::Input(format!(
+                "--scene: unknown scene \"{name}\" (scenes: {})",
+                scenes::specs()
+                    .iter()
+                    .map(|s| s.name)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))
+        })?),
+    };
+    let atm = match &scene_defaults {
+        None => Atmosphere::load(&a.atmosphere).map_err(|e| Failure::Input(e.to_string()))?,
+        Some(sd) => {
+            let text = match skytables_bake::config::preset_toml(&a.atmosphere) {
+                Some(t) => t.to_string(),
+                None => std::fs::read_to_string(&a.atmosphere)
+                    .map_err(|e| Failure::Input(format!("cannot read {}: {e}", a.atmosphere)))?,
+            };
+            let mut atm = scenes::configure_atmosphere(&a.atmosphere, &text, sd.keep)
+                .map_err(Failure::Input)?;
+            if atm.name.is_empty() {
+                atm.name = "atmosphere".into();
+            }
+            atm
+        }
+    };
     let file = &atm.scene;
-    let d = Scene::default();
+    let d = scene_defaults.map(|s| s.scene).unwrap_or_default();
     let scene = Scene {
         max_altitude_m: check_finite(
             "max-altitude-m",
             a.max_altitude_m
-                .or(file.max_altitude_m)
+                .or(file.max_altitude_m.filter(|_| scene_defaults.is_none()))
                 .unwrap_or(d.max_altitude_m),
         )?,
         min_sun_elevation_deg: check_finite(
             "min-sun-elevation-deg",
             a.min_sun_elevation_deg
-                .or(file.min_sun_elevation_deg)
+                .or(file
+                    .min_sun_elevation_deg
+                    .filter(|_| scene_defaults.is_none()))
                 .unwrap_or(d.min_sun_elevation_deg),
         )?,
         fog_distance_m: check_finite(
@@ -727,7 +779,16 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
     if let Some(l) = a.late_lines_per_direction {
         resolution.ms.late_lines_per_direction = l.clamp(1, 64);
     }
-    resolution.ms.max_order = a.max_order.max(1);
+    let scene_order = scene_defaults.map(|sd| {
+        if !sd.keeps(Feature::MultipleScattering) {
+            1
+        } else if !sd.keeps(Feature::OrdersBeyondTwo) {
+            2
+        } else {
+            12
+        }
+    });
+    resolution.ms.max_order = a.max_order.or(scene_order).unwrap_or(12).max(1);
     let from_file = match file.channels.as_deref() {
         Some("srgb") => ChannelsArg::Srgb,
         Some("spectral") => ChannelsArg::Spectral,
@@ -746,6 +807,9 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
         Some(PrecisionArg::F16) => bake::Storage::F16,
         Some(PrecisionArg::F32) => bake::Storage::F32,
         None if file.precision.as_deref() == Some("f16") => bake::Storage::F16,
+        None if scene_defaults.is_some_and(|sd| !sd.keeps(Feature::F32Storage)) => {
+            bake::Storage::F16
+        }
         None => bake::Storage::F32,
     };
     let settings = BakeSettings {
@@ -1309,6 +1373,47 @@ fn run_render(a: RenderArgs) -> Result<(), Failure> {
         size.1,
         exposure
     );
+    Ok(())
+}
+
+fn run_scenes(a: ScenesArgs) -> Result<(), Failure> {
+    use skytables_bake::scenes;
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| Failure::Io(format!("cannot create {}: {e}", a.out.display())))?;
+    let start = std::time::Instant::now();
+    let table = scenes::measure(&mut |stage| {
+        eprintln!(
+            "sky-bake scenes: {stage} ({:.0} s)",
+            start.elapsed().as_secs_f64()
+        )
+    })
+    .map_err(Failure::Input)?;
+    let write = |name: &str, body: String| {
+        let path = a.out.join(name);
+        std::fs::write(&path, body)
+            .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))
+    };
+    write("scenes.csv", scenes::csv(&table))?;
+    let md = scenes::markdown(&table);
+    write("scenes.md", md.clone())?;
+    println!("{md}");
+    let differs: Vec<String> = table
+        .cells
+        .iter()
+        .filter(|c| c.keep != c.default_keeps)
+        .map(|c| format!("{} / {}", c.scene, c.feature.name()))
+        .collect();
+    if differs.is_empty() {
+        println!(
+            "every --scene default agrees with this measurement ({:.0} s)",
+            start.elapsed().as_secs_f64()
+        );
+    } else {
+        println!(
+            "the --scene defaults (skytables_bake::scenes::defaults) differ from this measurement for: {}",
+            differs.join(", ")
+        );
+    }
     Ok(())
 }
 

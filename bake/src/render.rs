@@ -168,24 +168,28 @@ pub fn auto_exposure(hdr: &[Vec3]) -> f32 {
 
 /// Hable's filmic curve and the sRGB transfer, to 8-bit RGB.
 pub fn tone_map(hdr: &[Vec3], exposure: f32) -> Vec<u8> {
+    hdr.iter()
+        .flat_map(|rgb| tone_map_pixel(rgb.to_array(), exposure).map(|s| (s * 255.0 + 0.5) as u8))
+        .collect()
+}
+
+/// One linear sRGB pixel through exposure, Hable's filmic curve (white at
+/// 11.2) and the sRGB transfer: display values in [0, 1], unquantised.
+pub fn tone_map_pixel(rgb: [f32; 3], exposure: f32) -> [f32; 3] {
     let curve = |x: f32| {
         let (a, b, c, d, e, f) = (0.15, 0.50, 0.10, 0.20, 0.02, 0.30);
         ((x * (a * x + c * b) + d * e) / (x * (a * x + b) + d * f)) - e / f
     };
     let white = curve(11.2);
-    hdr.iter()
-        .flat_map(|rgb| {
-            rgb.to_array().map(|v| {
-                let x = (curve((v * exposure).max(0.0)) / white).clamp(0.0, 1.0);
-                let s = if x <= 0.003_130_8 {
-                    12.92 * x
-                } else {
-                    1.055 * x.powf(1.0 / 2.4) - 0.055
-                };
-                (s.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
-            })
-        })
-        .collect()
+    rgb.map(|v| {
+        let x = (curve((v * exposure).max(0.0)) / white).clamp(0.0, 1.0);
+        let s = if x <= 0.003_130_8 {
+            12.92 * x
+        } else {
+            1.055 * x.powf(1.0 / 2.4) - 0.055
+        };
+        s.clamp(0.0, 1.0)
+    })
 }
 
 /// A synthetic terrain: ridged value noise, deterministic.
