@@ -324,10 +324,13 @@ fn scene_table_parses_and_is_validated() {
     assert_eq!(a.scene.channels.as_deref(), Some("srgb"));
     let e = Atmosphere::from_toml("s", &format!("{EXAMPLE}\n[scene]\naltitude = 1\n")).unwrap_err();
     assert_eq!(e.field, "scene.altitude", "{e}");
-    let e = Atmosphere::from_toml("s", &format!("{EXAMPLE}\n[scene]\nprecision = \"f16\"\n"))
+    let a = Atmosphere::from_toml("s", &format!("{EXAMPLE}\n[scene]\nprecision = \"f16\"\n"))
+        .unwrap();
+    assert_eq!(a.scene.precision.as_deref(), Some("f16"));
+    let e = Atmosphere::from_toml("s", &format!("{EXAMPLE}\n[scene]\nprecision = \"f8\"\n"))
         .unwrap_err();
     assert_eq!(e.field, "scene.precision");
-    assert!(e.reason.contains("not implemented"), "{e}");
+    assert!(e.reason.contains("\"f8\""), "{e}");
     let e = Atmosphere::from_toml("s", &format!("{EXAMPLE}\n[scene]\nmax_altitude_m = -5.0\n"))
         .unwrap_err();
     assert_eq!(e.field, "scene.max_altitude_m");
