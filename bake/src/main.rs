@@ -69,9 +69,9 @@ struct BakeArgs {
     #[arg(long)]
     scene: Option<String>,
     /// Sampling ray directions M (8: the paper's; 14, 26: cube sets; other:
-    /// Fibonacci).
-    #[arg(long, default_value_t = 8)]
-    directions: u32,
+    /// Fibonacci) [default: the resolution's: 26 (default, large), 8 (small)].
+    #[arg(long)]
+    directions: Option<u32>,
     /// Lines marched per direction's cell (1: the paper's single sampling
     /// ray; default: the resolution's).
     #[arg(long)]
@@ -177,7 +177,7 @@ struct EvaluateArgs {
     /// The stride of the reference CSV's probes.
     #[arg(long, default_value_t = 2)]
     stride: usize,
-    /// Folder for evaluation.csv and evaluation.svg.
+    /// Folder for evaluation.csv, evaluation.svg and evaluation.png.
     #[arg(long)]
     out: std::path::PathBuf,
     /// Only the first N settings (quick checks).
@@ -759,10 +759,11 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
             scene.min_sun_elevation_deg
         )));
     }
-    if !(a.directions >= 2 && a.directions <= 1024) {
+    if let Some(m) = a.directions
+        && !(2..=1024).contains(&m)
+    {
         return Err(Failure::Input(format!(
-            "--directions must be in 2..=1024, got {}",
-            a.directions
+            "--directions must be in 2..=1024, got {m}"
         )));
     }
     let resolution = match a.resolution {
@@ -772,7 +773,9 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
     };
     let resolution_full = resolution;
     let mut resolution = resolution_full.fitted(&atm, &scene);
-    resolution.ms.directions = a.directions;
+    if let Some(m) = a.directions {
+        resolution.ms.directions = m;
+    }
     if let Some(l) = a.lines_per_direction {
         resolution.ms.lines_per_direction = l.clamp(1, 64);
     }
@@ -1433,6 +1436,8 @@ fn run_evaluate(a: EvaluateArgs) -> Result<(), Failure> {
     if let Some(n) = a.limit {
         settings.truncate(n);
     }
+    eprintln!("sky-bake evaluate: the fog reference (90 segments, Monte Carlo)");
+    let fog = evaluate::FogReference::compute().map_err(Failure::Input)?;
     let mut points = Vec::new();
     for (i, s) in settings.iter().enumerate() {
         eprintln!(
@@ -1441,7 +1446,7 @@ fn run_evaluate(a: EvaluateArgs) -> Result<(), Failure> {
             settings.len(),
             s.name
         );
-        points.push(evaluate::measure(s, &reference).map_err(Failure::Input)?);
+        points.push(evaluate::measure(s, &reference, &fog).map_err(Failure::Input)?);
     }
     evaluate::mark_fronts(&mut points);
     let write = |name: &str, body: String| {
@@ -1451,12 +1456,20 @@ fn run_evaluate(a: EvaluateArgs) -> Result<(), Failure> {
     };
     write("evaluation.csv", evaluate::csv(&points))?;
     write("evaluation.svg", evaluate::svg(&points))?;
+    match evaluate::png(&points) {
+        Ok(png) => {
+            let path = a.out.join("evaluation.png");
+            std::fs::write(&path, png)
+                .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))?;
+        }
+        Err(e) => eprintln!("sky-bake evaluate: evaluation.png not written: {e}"),
+    }
     let mut t = String::from(
-        "setting            bake s    MiB  query ns  day median  day p99  twilight median  front(query, bake)\n",
+        "setting            bake s    MiB  query ns  day median  day p99  twilight median  fog in-scatter  fog transmittance  front(query, bake)\n",
     );
     for p in &points {
         t.push_str(&format!(
-            "{:<18} {:>6.1} {:>6.1} {:>9.0} {:>10.2}% {:>7.2}% {:>15.2}%  {} {}\n",
+            "{:<18} {:>6.1} {:>6.1} {:>9.0} {:>10.2}% {:>7.2}% {:>15.2}% {:>14.2}% {:>17.3}%  {} {}\n",
             p.name,
             p.bake_seconds,
             p.bytes as f64 / 1048576.0,
@@ -1464,6 +1477,8 @@ fn run_evaluate(a: EvaluateArgs) -> Result<(), Failure> {
             100.0 * p.day_median,
             100.0 * p.day_p99,
             100.0 * p.twilight_median,
+            100.0 * p.fog_inscatter_median,
+            100.0 * p.fog_transmittance_median,
             if p.front_query { "yes" } else { "no" },
             if p.front_bake { "yes" } else { "no" }
         ));

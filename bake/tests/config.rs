@@ -324,8 +324,8 @@ fn scene_table_parses_and_is_validated() {
     assert_eq!(a.scene.channels.as_deref(), Some("srgb"));
     let e = Atmosphere::from_toml("s", &format!("{EXAMPLE}\n[scene]\naltitude = 1\n")).unwrap_err();
     assert_eq!(e.field, "scene.altitude", "{e}");
-    let a = Atmosphere::from_toml("s", &format!("{EXAMPLE}\n[scene]\nprecision = \"f16\"\n"))
-        .unwrap();
+    let a =
+        Atmosphere::from_toml("s", &format!("{EXAMPLE}\n[scene]\nprecision = \"f16\"\n")).unwrap();
     assert_eq!(a.scene.precision.as_deref(), Some("f16"));
     let e = Atmosphere::from_toml("s", &format!("{EXAMPLE}\n[scene]\nprecision = \"f8\"\n"))
         .unwrap_err();

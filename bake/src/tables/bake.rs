@@ -132,7 +132,7 @@ impl Resolution {
         r.sky_multiple.view = 64;
         r.ms.radius = 32;
         r.ms.sun = 56;
-        r.ms.lines_per_direction = 12;
+        r.ms.lines_per_direction = 8;
         r.ms.late_lines_per_direction = 4;
         r
     }
@@ -150,7 +150,7 @@ impl Default for Resolution {
                 steps: 32,
             },
             sky_multiple: SkySizes {
-                sun: 16,
+                sun: 32,
                 radius: 16,
                 view: 48,
                 azimuth: 8,
@@ -162,8 +162,8 @@ impl Default for Resolution {
                 source_mu: 16,
                 source_azimuth: 8,
                 steps: 24,
-                directions: 8,
-                lines_per_direction: 8,
+                directions: 26,
+                lines_per_direction: 4,
                 late_lines_per_direction: 2,
                 max_order: 12,
             },
