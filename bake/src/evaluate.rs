@@ -22,6 +22,8 @@ pub struct Setting {
     pub atmosphere_toml: String,
     /// The resolution.
     pub resolution: Resolution,
+    /// Storage precision.
+    pub storage: crate::tables::bake::Storage,
 }
 
 /// One measured point.
@@ -43,6 +45,10 @@ pub struct Point {
     pub day_p99: f64,
     /// Twilight luminance median error.
     pub twilight_median: f64,
+    /// Fog in-scatter (Y) median error on the 90 fog segments.
+    pub fog_inscatter_median: f64,
+    /// Fog transmittance (Y) median error on the same segments.
+    pub fog_transmittance_median: f64,
     /// On the Pareto front of (day median error, query time).
     pub front_query: bool,
     /// On the Pareto front of (day median error, bake time).
@@ -62,15 +68,25 @@ pub fn settings() -> Vec<Setting> {
         family: "default",
         atmosphere_toml: earth.clone(),
         resolution: d,
+        storage: Default::default(),
     }];
-    for m in [14u32, 26, 64] {
+    for m in [8u32, 14, 64] {
         let mut r = d;
         r.ms.directions = m;
+        if m == 8 {
+            // The paper's directions with the same number of lines (64).
+            r.ms.lines_per_direction = 8;
+        }
         v.push(Setting {
-            name: format!("M={m}"),
+            name: if m == 8 {
+                "M=8 (paper)".into()
+            } else {
+                format!("M={m}")
+            },
             family: "directions",
             atmosphere_toml: earth.clone(),
             resolution: r,
+            storage: Default::default(),
         });
     }
     for o in [1u32, 2, 3] {
@@ -81,6 +97,7 @@ pub fn settings() -> Vec<Setting> {
             family: "orders",
             atmosphere_toml: earth.clone(),
             resolution: r,
+            storage: Default::default(),
         });
     }
     for (name, r) in [
@@ -92,6 +109,7 @@ pub fn settings() -> Vec<Setting> {
             family: "resolution",
             atmosphere_toml: earth.clone(),
             resolution: r,
+            storage: Default::default(),
         });
     }
     for (name, w) in [
@@ -109,8 +127,16 @@ pub fn settings() -> Vec<Setting> {
                 w,
             ),
             resolution: d,
+            storage: Default::default(),
         });
     }
+    v.push(Setting {
+        name: "f16".into(),
+        family: "storage",
+        atmosphere_toml: earth.clone(),
+        resolution: d,
+        storage: crate::tables::bake::Storage::F16,
+    });
     v
 }
 
@@ -150,8 +176,77 @@ pub fn query_ns(sky: &skytables_runtime::Sky<'_>) -> f64 {
     times[0]
 }
 
-/// Bakes and measures one setting against `reference`.
-pub fn measure(s: &Setting, reference: &Reference) -> Result<Point, String> {
+/// The fog reference: the 90 segments of `docs/data/fog-segments.csv`
+/// (cameras at 1 and 4 km, ground targets 5 to 100 km away) with their
+/// Monte Carlo in-scatter (Y, 1024 paths per wavelength, seed 1) and
+/// directly integrated sunlight-weighted transmittance (Y).
+pub struct FogReference {
+    /// (camera, target, to_sun), planet-centred, m.
+    pub segments: Vec<(Vec3, Vec3, Vec3)>,
+    /// In-scattered Y, W m⁻² sr⁻¹.
+    pub inscatter_y: Vec<f64>,
+    /// Transmittance, Y-weighted by the solar spectrum.
+    pub transmittance_y: Vec<f64>,
+}
+
+impl FogReference {
+    /// Computes it for the default atmosphere (about 35 s on 2 cores).
+    pub fn compute() -> Result<Self, String> {
+        let atm = Atmosphere::load("earth").map_err(|e| e.to_string())?;
+        let fold = crate::spectrum::ColourFold::new(&atm.wavelengths);
+        let sun_y = fold.xyz(&atm.sun_irradiance)[1];
+        let text = include_str!("../../docs/data/fog-segments.csv");
+        let settings = crate::mc::McSettings {
+            paths_per_wavelength: 1024,
+            seed: 1,
+        };
+        let mut out = FogReference {
+            segments: Vec::new(),
+            inscatter_y: Vec::new(),
+            transmittance_y: Vec::new(),
+        };
+        for line in text.lines().skip(1) {
+            let f: Vec<f64> = line
+                .split(',')
+                .map(|x| {
+                    x.trim()
+                        .parse::<f64>()
+                        .map_err(|e| format!("fog-segments.csv: {e}"))
+                })
+                .collect::<Result<_, _>>()?;
+            let g = crate::probe::FogGeometry {
+                camera_altitude_m: f[0],
+                distance_m: f[1],
+                azimuth_deg: f[2],
+                sun_zenith_deg: f[3],
+                target_altitude_m: f[4],
+            };
+            let (r, t) =
+                crate::probe::probe_fog(&atm, &g, crate::probe::Method::Reference, settings);
+            let weighted: Vec<f64> = (0..t.len()).map(|w| t[w] * atm.sun_irradiance[w]).collect();
+            let (c, tg, s) = g.vectors(&atm);
+            out.segments.push((c.as_vec3(), tg.as_vec3(), s.as_vec3()));
+            out.inscatter_y.push(fold.xyz(&r.radiance)[1]);
+            out.transmittance_y.push(fold.xyz(&weighted)[1] / sun_y);
+        }
+        Ok(out)
+    }
+
+    /// (in-scatter median, transmittance median) relative errors of `sky`.
+    pub fn errors(&self, sky: &skytables_runtime::Sky<'_>) -> (f64, f64) {
+        let mut ei = Vec::new();
+        let mut et = Vec::new();
+        for (k, &(c, t, s)) in self.segments.iter().enumerate() {
+            let (i, tr) = sky.fog_xyz(c, t, s);
+            ei.push((i.y as f64 / self.inscatter_y[k] - 1.0).abs());
+            et.push((tr.y as f64 / self.transmittance_y[k] - 1.0).abs());
+        }
+        (accuracy::stats(ei).median, accuracy::stats(et).median)
+    }
+}
+
+/// Bakes and measures one setting against `reference` and `fog`.
+pub fn measure(s: &Setting, reference: &Reference, fog: &FogReference) -> Result<Point, String> {
     let atm = Atmosphere::from_toml(&s.name, &s.atmosphere_toml).map_err(|e| e.to_string())?;
     // Errors are against the default atmosphere's physics (41 wavelengths):
     // the reference does not change with the setting.
@@ -160,16 +255,17 @@ pub fn measure(s: &Setting, reference: &Reference) -> Result<Point, String> {
         scene: Scene::default(),
         resolution: s.resolution.fitted(&atm, &Scene::default()),
         channels: Channels::Xyz,
-        storage: Default::default(),
+        storage: s.storage,
     };
     let t = std::time::Instant::now();
     let baked = bake(&atm, &settings, &mut |_| {});
-    let bytes = crate::skytab::encode(&baked.sections, &baked.description);
+    let bytes = crate::skytab::encode_baked(&baked);
     let bake_seconds = t.elapsed().as_secs_f64();
     let tables = crate::tables::eval::TableSky::from_bytes(&bytes).map_err(|e| e.to_string())?;
     let report = accuracy::compare(&truth, &tables, reference);
     let mut loaded = crate::skytab::Loaded::new(&bytes);
     let sky = loaded.sky().map_err(|e| e.to_string())?;
+    let (fog_inscatter_median, fog_transmittance_median) = fog.errors(&sky);
     Ok(Point {
         name: s.name.clone(),
         family: s.family.to_string(),
@@ -179,6 +275,8 @@ pub fn measure(s: &Setting, reference: &Reference) -> Result<Point, String> {
         day_median: report.day[0].median,
         day_p99: report.day[0].p99,
         twilight_median: report.twilight[0].median,
+        fog_inscatter_median,
+        fog_transmittance_median,
         front_query: false,
         front_bake: false,
     })
@@ -215,11 +313,11 @@ fn xml_escape(t: &str) -> String {
 /// The CSV of the points.
 pub fn csv(points: &[Point]) -> String {
     let mut t = String::from(
-        "name,family,bake_seconds,bytes,query_ns,day_median_error,day_p99_error,twilight_median_error,front_query,front_bake\n",
+        "name,family,bake_seconds,bytes,query_ns,day_median_error,day_p99_error,twilight_median_error,fog_inscatter_median_error,fog_transmittance_median_error,front_query,front_bake\n",
     );
     for p in points {
         t.push_str(&format!(
-            "{},{},{:.2},{},{:.1},{:.5},{:.5},{:.5},{},{}\n",
+            "{},{},{:.2},{},{:.1},{:.5},{:.5},{:.5},{:.5},{:.5},{},{}\n",
             p.name,
             p.family,
             p.bake_seconds,
@@ -228,6 +326,8 @@ pub fn csv(points: &[Point]) -> String {
             p.day_median,
             p.day_p99,
             p.twilight_median,
+            p.fog_inscatter_median,
+            p.fog_transmittance_median,
             p.front_query,
             p.front_bake
         ));
@@ -237,8 +337,8 @@ pub fn csv(points: &[Point]) -> String {
 
 /// The chart as SVG: day median error (log) against query time (left) and
 /// against bake time (right), one labelled point per setting, the Pareto
-/// front drawn. Written by hand (a few lines of SVG) rather than through a
-/// plotting crate.
+/// front drawn. Written by hand (a few lines of SVG, no font needed); the
+/// PNG copy ([`png`]) is drawn with plotters.
 pub fn svg(points: &[Point]) -> String {
     let (w, h, pad) = (1000.0, 460.0, 60.0);
     let panel_w = (w - 3.0 * pad) / 2.0;
@@ -319,6 +419,152 @@ pub fn svg(points: &[Point]) -> String {
     s
 }
 
+/// TrueType fonts tried for the PNG chart's text, in order (the
+/// `SKYTABLES_CHART_FONT` variable names another).
+pub const CHART_FONTS: [&str; 4] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+];
+
+/// Registers a system TrueType font as plotters' "sans-serif" (once per
+/// process); the path used, or why none could be.
+fn chart_font() -> Result<&'static str, String> {
+    static FONT: std::sync::OnceLock<Result<String, String>> = std::sync::OnceLock::new();
+    FONT.get_or_init(|| {
+        let env = std::env::var("SKYTABLES_CHART_FONT").ok();
+        let candidates: Vec<String> = env
+            .into_iter()
+            .chain(CHART_FONTS.iter().map(|s| s.to_string()))
+            .collect();
+        for path in &candidates {
+            if let Ok(bytes) = std::fs::read(path) {
+                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+                if plotters::style::register_font(
+                    "sans-serif",
+                    plotters::style::FontStyle::Normal,
+                    bytes,
+                )
+                .is_ok()
+                {
+                    return Ok(path.clone());
+                }
+            }
+        }
+        Err(format!(
+            "no TrueType font for the chart's text (tried {}; set SKYTABLES_CHART_FONT or install fonts-dejavu-core)",
+            candidates.join(", ")
+        ))
+    })
+    .as_ref()
+    .map(|s| s.as_str())
+    .map_err(|e| e.clone())
+}
+
+/// The chart as PNG (plotters, 1200 × 520): the same two panels as
+/// [`svg`], day median error (log) against query time and against bake
+/// time, points labelled, the default in red, the Pareto front drawn.
+pub fn png(points: &[Point]) -> Result<Vec<u8>, String> {
+    use plotters::prelude::*;
+    chart_font()?;
+    let (w, h) = (1200u32, 520u32);
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    let err = |e: &dyn std::fmt::Debug| format!("drawing the chart: {e:?}");
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let root = root
+            .titled(
+                "daytime luminance error (median) against query time and bake time; red line: Pareto front",
+                ("sans-serif", 17),
+            )
+            .map_err(|e| err(&e))?;
+        let (left, right) = root.split_horizontally(w / 2);
+        let emin = points
+            .iter()
+            .map(|p| p.day_median)
+            .fold(f64::INFINITY, f64::min)
+            .max(1e-4);
+        let emax = points.iter().map(|p| p.day_median).fold(0.0, f64::max);
+        type Cost = Box<dyn Fn(&Point) -> f64>;
+        let panels: [(&str, Cost, bool); 2] = [
+            (
+                "sky query, ns (this machine)",
+                Box::new(|p: &Point| p.query_ns),
+                true,
+            ),
+            (
+                "bake, s (2 cores)",
+                Box::new(|p: &Point| p.bake_seconds),
+                false,
+            ),
+        ];
+        for (area, (label, cost, by_query)) in [left, right].into_iter().zip(panels) {
+            let cmax = points.iter().map(&cost).fold(0.0, f64::max) * 1.15;
+            let mut chart = ChartBuilder::on(&area)
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(60)
+                .build_cartesian_2d(0.0..cmax, (emin * 0.8..emax * 1.25).log_scale())
+                .map_err(|e| err(&e))?;
+            chart
+                .configure_mesh()
+                .x_desc(label)
+                .y_desc("day median error")
+                .y_label_formatter(&|v| format!("{:.2} %", 100.0 * v))
+                .light_line_style(WHITE)
+                .label_style(("sans-serif", 13))
+                .draw()
+                .map_err(|e| err(&e))?;
+            let mut front: Vec<&Point> = points
+                .iter()
+                .filter(|p| {
+                    if by_query {
+                        p.front_query
+                    } else {
+                        p.front_bake
+                    }
+                })
+                .collect();
+            front.sort_by(|a, b| cost(a).total_cmp(&cost(b)));
+            chart
+                .draw_series(LineSeries::new(
+                    front.iter().map(|p| (cost(p), p.day_median)),
+                    RGBColor(204, 51, 51).stroke_width(2),
+                ))
+                .map_err(|e| err(&e))?;
+            for p in points {
+                let colour = if p.name == "default" {
+                    RGBColor(204, 51, 51)
+                } else {
+                    RGBColor(51, 102, 204)
+                };
+                let at = (cost(p), p.day_median);
+                chart
+                    .draw_series(std::iter::once(Circle::new(at, 5, colour.filled())))
+                    .map_err(|e| err(&e))?;
+                chart
+                    .draw_series(std::iter::once(
+                        Text::new(p.name.clone(), at, ("sans-serif", 13)).into_dyn(),
+                    ))
+                    .map_err(|e| err(&e))?;
+            }
+        }
+        root.present().map_err(|e| err(&e))?;
+    }
+    let mut out = Vec::new();
+    image::ImageEncoder::write_image(
+        image::codecs::png::PngEncoder::new(&mut out),
+        &rgb,
+        w,
+        h,
+        image::ExtendedColorType::Rgb8,
+    )
+    .map_err(|e| format!("encoding the chart: {e}"))?;
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -333,6 +579,8 @@ mod tests {
             day_median: err,
             day_p99: err,
             twilight_median: err,
+            fog_inscatter_median: err,
+            fog_transmittance_median: err,
             front_query: false,
             front_bake: false,
         }
@@ -355,6 +603,11 @@ mod tests {
         let text = csv(&pts);
         assert_eq!(text.lines().count(), 5);
         assert!(svg(&pts).contains("<polyline"));
+        // The PNG needs a system font (like the EXR test needs its reader).
+        match png(&pts) {
+            Ok(bytes) => assert_eq!(&bytes[1..4], b"PNG"),
+            Err(e) => eprintln!("PNG chart not tested: {e}"),
+        }
         pts[0].name = "orders<=1".into();
         assert!(svg(&pts).contains("orders&lt;=1") && !svg(&pts).contains("orders<=1"));
     }
@@ -368,6 +621,7 @@ mod tests {
             "orders",
             "resolution",
             "wavelengths",
+            "storage",
         ] {
             assert!(s.iter().any(|x| x.family == fam), "{fam}");
         }
