@@ -130,6 +130,17 @@ pub fn settings() -> Vec<Setting> {
             storage: Default::default(),
         });
     }
+    for (radius, mu) in [(64u32, 256u32), (256, 1024)] {
+        let mut r = d;
+        r.sun_columns = crate::tables::bake::SunColumns::RMu { radius, mu };
+        v.push(Setting {
+            name: format!("(r, mu) sun {radius}x{mu}"),
+            family: "sun transmittance",
+            atmosphere_toml: earth.clone(),
+            resolution: r,
+            storage: Default::default(),
+        });
+    }
     v.push(Setting {
         name: "f16".into(),
         family: "storage",
@@ -257,10 +268,16 @@ pub fn measure(s: &Setting, reference: &Reference, fog: &FogReference) -> Result
         channels: Channels::Xyz,
         storage: s.storage,
     };
-    let t = std::time::Instant::now();
-    let baked = bake(&atm, &settings, &mut |_| {});
-    let bytes = crate::skytab::encode_baked(&baked);
-    let bake_seconds = t.elapsed().as_secs_f64();
+    // Bake seconds: the fastest of 2 bakes (the machine is shared; the
+    // bytes are identical, so the second is only a timing).
+    let mut bake_seconds = f64::INFINITY;
+    let mut bytes = Vec::new();
+    for _ in 0..2 {
+        let t = std::time::Instant::now();
+        let baked = bake(&atm, &settings, &mut |_| {});
+        bytes = crate::skytab::encode_baked(&baked);
+        bake_seconds = bake_seconds.min(t.elapsed().as_secs_f64());
+    }
     let tables = crate::tables::eval::TableSky::from_bytes(&bytes).map_err(|e| e.to_string())?;
     let report = accuracy::compare(&truth, &tables, reference);
     let mut loaded = crate::skytab::Loaded::new(&bytes);
@@ -283,21 +300,27 @@ pub fn measure(s: &Setting, reference: &Reference, fog: &FogReference) -> Result
 }
 
 /// Marks the Pareto fronts: a point is on a front when no other point has
-/// both a lower (or equal) error and a lower (or equal) cost, one strictly.
+/// both a lower (or equal) error and a lower (or equal) cost, one strictly,
+/// beyond the measurement's resolution (below).
 pub fn mark_fronts(points: &mut [Point]) {
     let n = points.len();
     for i in 0..n {
-        let dominated = |cost: &dyn Fn(&Point) -> f64| {
+        // Differences within the measurement's resolution are ties: errors
+        // within 3 % of each other (the same reference, so paired), query
+        // times within 5 % (fastest of 9 runs), bake times within 10 %
+        // (fastest of 2 bakes on a shared machine).
+        let dominated = |cost: &dyn Fn(&Point) -> f64, slack: f64| {
+            let (ei, ci) = (points[i].day_median, cost(&points[i]));
             (0..n).any(|j| {
+                let (ej, cj) = (points[j].day_median, cost(&points[j]));
                 j != i
-                    && points[j].day_median <= points[i].day_median
-                    && cost(&points[j]) <= cost(&points[i])
-                    && (points[j].day_median < points[i].day_median
-                        || cost(&points[j]) < cost(&points[i]))
+                    && ej <= ei * 1.03
+                    && cj <= ci * (1.0 + slack)
+                    && (ej < ei / 1.03 || cj < ci / (1.0 + slack))
             })
         };
-        let q = !dominated(&|p: &Point| p.query_ns);
-        let b = !dominated(&|p: &Point| p.bake_seconds);
+        let q = !dominated(&|p: &Point| p.query_ns, 0.05);
+        let b = !dominated(&|p: &Point| p.bake_seconds, 0.10);
         points[i].front_query = q;
         points[i].front_bake = b;
     }
@@ -622,6 +645,7 @@ mod tests {
             "resolution",
             "wavelengths",
             "storage",
+            "sun transmittance",
         ] {
             assert!(s.iter().any(|x| x.family == fam), "{fam}");
         }

@@ -57,6 +57,26 @@ pub struct Resolution {
     pub aerial: super::aerial::AerialSizes,
     /// Segment optical-depth table (fog transmittance).
     pub segment: super::aerial::SegmentSizes,
+    /// Where single scattering takes the sun's attenuation from.
+    pub sun_columns: SunColumns,
+}
+
+/// The source of the sun's column densities in the single-scattering sky
+/// tables (issue 5's ablation; everything else uses the shadow table).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SunColumns {
+    /// The paper's summed shadow table over (r_c, z) (§4.2).
+    #[default]
+    ShadowTable,
+    /// A table over the ray's (r, μ) (Bruneton and Neyret 2008) with
+    /// these node counts, read bilinearly.
+    RMu {
+        /// Radius nodes.
+        radius: u32,
+        /// Zenith cosine nodes.
+        mu: u32,
+    },
 }
 
 impl Resolution {
@@ -117,6 +137,7 @@ impl Resolution {
                 end: 16,
                 distance: 16,
             },
+            sun_columns: SunColumns::ShadowTable,
         }
     }
 
@@ -181,6 +202,7 @@ impl Default for Resolution {
                 end: 48,
                 distance: 48,
             },
+            sun_columns: SunColumns::ShadowTable,
         }
     }
 }
@@ -324,8 +346,19 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
     let shadow = ShadowTable::build(atm, res.shadow, res.shadow);
     lap("summed shadow table", &mut stages, &mut timer);
 
-    progress("single scattering");
-    let single = sky::precompute_single(atm, &shadow, &domain, &res.sky, &fold);
+    let single = match res.sun_columns {
+        SunColumns::ShadowTable => {
+            progress("single scattering");
+            sky::precompute_single(atm, &shadow, &domain, &res.sky, &fold)
+        }
+        SunColumns::RMu { radius, mu } => {
+            progress("(r, mu) column table");
+            let t = super::rmu::RMuColumns::build(atm, radius.max(2), mu.max(2));
+            lap("(r, mu) column table", &mut stages, &mut timer);
+            progress("single scattering");
+            sky::precompute_single_with(atm, &|y, s| t.columns(y, s), &domain, &res.sky, &fold)
+        }
+    };
     lap("single scattering (sky table)", &mut stages, &mut timer);
 
     progress("multiple scattering");

@@ -8,5 +8,6 @@ pub mod derived;
 pub mod eval;
 pub mod fold;
 pub mod ms;
+pub mod rmu;
 pub mod shadow;
 pub mod sky;

@@ -365,6 +365,19 @@ pub fn precompute_single(
     sizes: &SkySizes,
     fold: &Fold,
 ) -> Vec<(usize, Vec<f32>)> {
+    precompute_single_with(atm, &|y, s| shadow.columns(y, s), domain, sizes, fold)
+}
+
+/// [`precompute_single`] with the sun's column densities at a point
+/// (planet-centred, m) toward the sun (unit) from any source: the summed
+/// shadow table (the paper's) or the (r, μ) table of the ablation.
+pub fn precompute_single_with(
+    atm: &Atmosphere,
+    sun_columns_at: &(dyn Fn(DVec3, DVec3) -> Option<crate::optics::Columns> + Sync),
+    domain: &SkyDomain,
+    sizes: &SkySizes,
+    fold: &Fold,
+) -> Vec<(usize, Vec<f32>)> {
     let scatterers: Vec<usize> = (0..atm.species.len())
         .filter(|&k| atm.species[k].scattering_per_m.iter().any(|&b| b > 0.0))
         .collect();
@@ -392,7 +405,7 @@ pub fn precompute_single(
             let mut out: Vec<Vec<f32>> = vec![vec![0.0; per_slab]; scatterers.len()];
             let ext = SpeciesExtinction::new(atm);
             let mut view_ray = ViewRay::default();
-            let sun_columns = |y: DVec3| shadow.columns(y, sun);
+            let sun_columns = |y: DVec3| sun_columns_at(y, sun);
             for (q, ray) in slab_rays(domain, sizes, r).into_iter().enumerate() {
                 // Rays come μ-major: the first of each μ prepares the shared part.
                 if q % sizes.azimuth as usize == 0 {
