@@ -558,38 +558,92 @@ fn march_with(
     }
 }
 
-/// Lines per sun node: (local direction, owning cell). With one line per
-/// direction these are the directions themselves (the paper); otherwise a
-/// Fibonacci set of M × lines directions, each owned by its nearest
-/// direction, plus the centre of any cell left without a line.
-fn line_sets(cells: &[Cells], m: usize, lines_per_direction: u32) -> Vec<Vec<(DVec3, usize)>> {
+/// Half-angle of the cap around the sun sampled densely by the first two
+/// orders' lines (the aureole: single-scattered light peaks there, and a
+/// few uniform lines per cell under- or over-sample the peak).
+pub const SUN_CAP_HALF_ANGLE_DEG: f64 = 8.0;
+/// Lines in that cap.
+pub const SUN_CAP_LINES: usize = 16;
+
+/// Lines per sun node: (local direction, owning cell, quadrature solid
+/// angle, sr). With one line per direction these are the directions
+/// themselves (the paper; weight: the cell's solid angle). Otherwise a
+/// Fibonacci set of M × lines directions (weight 4π/n), each owned by its
+/// nearest direction, plus the centre of any cell left without a line
+/// (weight 0: it only keeps the cell's mean defined). With `sun_cap` (the
+/// local sun direction per sun node), the cap of
+/// [`SUN_CAP_HALF_ANGLE_DEG`] around the sun gets [`SUN_CAP_LINES`] lines of
+/// its own (weight Ω_cap/n) and the uniform lines inside it weight 0: a
+/// stratified quadrature, denser where the light peaks.
+fn line_sets(
+    cells: &[Cells],
+    m: usize,
+    lines_per_direction: u32,
+    sun_cap: Option<&[DVec3]>,
+) -> Vec<Vec<(DVec3, usize, f64)>> {
+    let owner = |c: &Cells, q: DVec3| {
+        let mut best = 0;
+        for (l, d) in c.dirs.iter().enumerate() {
+            if q.dot(*d) > q.dot(c.dirs[best]) + 1e-12 {
+                best = l;
+            }
+        }
+        best
+    };
     cells
         .iter()
-        .map(|c| {
+        .enumerate()
+        .map(|(i, c)| {
             if lines_per_direction <= 1 {
                 return c
                     .dirs
                     .iter()
                     .copied()
                     .enumerate()
-                    .map(|(l, d)| (d, l))
+                    .map(|(l, d)| (d, l, c.solid_angle[l]))
                     .collect();
             }
-            let mut v: Vec<(DVec3, usize)> = fibonacci_sphere(m * lines_per_direction as usize)
+            let n = m * lines_per_direction as usize;
+            let d_omega = 4.0 * std::f64::consts::PI / n as f64;
+            let cos_cap = SUN_CAP_HALF_ANGLE_DEG.to_radians().cos();
+            // Only for a sun above the horizon (measured: with the sun below
+            // it the cap made twilight worse).
+            let sun = sun_cap.map(|s| s[i]).filter(|s| s.z > 0.0);
+            let mut v: Vec<(DVec3, usize, f64)> = fibonacci_sphere(n)
                 .into_iter()
                 .map(|q| {
-                    let mut best = 0;
-                    for (l, d) in c.dirs.iter().enumerate() {
-                        if q.dot(*d) > q.dot(c.dirs[best]) + 1e-12 {
-                            best = l;
-                        }
-                    }
-                    (q, best)
+                    let inside = sun.is_some_and(|s| q.dot(s) > cos_cap);
+                    (q, owner(c, q), if inside { 0.0 } else { d_omega })
                 })
                 .collect();
+            if let Some(s) = sun {
+                // The uniform lines outside the cap share the rest of the
+                // sphere, so the weights sum to 4π exactly.
+                let cap = 2.0 * std::f64::consts::PI * (1.0 - cos_cap);
+                let outside = v.iter().filter(|(_, _, w)| *w > 0.0).count().max(1);
+                let w_out = (4.0 * std::f64::consts::PI - cap) / outside as f64;
+                for (_, _, w) in v.iter_mut() {
+                    if *w > 0.0 {
+                        *w = w_out;
+                    }
+                }
+                // A Fibonacci set on the cap about the sun, rotated there.
+                let helper = if s.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+                let e1 = s.cross(helper).normalize();
+                let e2 = s.cross(e1);
+                let golden = std::f64::consts::PI * (3.0 - 5.0f64.sqrt());
+                let w = 2.0 * std::f64::consts::PI * (1.0 - cos_cap) / SUN_CAP_LINES as f64;
+                for k in 0..SUN_CAP_LINES {
+                    let z = 1.0 - (1.0 - cos_cap) * (k as f64 + 0.5) / SUN_CAP_LINES as f64;
+                    let r = (1.0 - z * z).max(0.0).sqrt();
+                    let phi = golden * k as f64;
+                    let q = (s * z + e1 * (r * phi.cos()) + e2 * (r * phi.sin())).normalize();
+                    v.push((q, owner(c, q), w));
+                }
+            }
             for l in 0..m {
-                if c.solid_angle[l] > 0.0 && !v.iter().any(|(_, o)| *o == l) {
-                    v.push((c.dirs[l], l));
+                if c.solid_angle[l] > 0.0 && !v.iter().any(|(_, o, _)| *o == l) {
+                    v.push((c.dirs[l], l, 0.0));
                 }
             }
             v
@@ -633,11 +687,17 @@ pub fn precompute_multiple(
     let m = cells[0].dirs.len();
     // Lines per sun node: (local direction, owning cell), for the first
     // two orders and (fewer) for the later ones.
-    let lines = line_sets(&cells, m, sizes.lines_per_direction);
+    let sun_local: Vec<DVec3> = (0..sizes.sun)
+        .map(|i| {
+            let mu_s = field.mu_s(i);
+            DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s)
+        })
+        .collect();
+    let lines = line_sets(&cells, m, sizes.lines_per_direction, Some(&sun_local));
     let late_lpd = sizes
         .late_lines_per_direction
         .clamp(1, sizes.lines_per_direction.max(1));
-    let lines_late = line_sets(&cells, m, late_lpd);
+    let lines_late = line_sets(&cells, m, late_lpd, None);
     field.directions = cells.iter().map(|c| c.dirs.clone()).collect();
     field.solid_angles = cells.iter().map(|c| c.solid_angle.clone()).collect();
     let n_nodes = (sizes.sun * sizes.radius) as usize;
@@ -743,11 +803,14 @@ pub fn precompute_multiple(
                 let sh_at = (m + 1) * nw;
                 let mut out = vec![0.0; (m + 1 + IRRADIANCE_SH_COUNT) * nw];
                 let mut count = vec![0u32; m];
+                // Weighted cell means (weights: the lines' solid angles), with
+                // the plain mean as the fallback for cells whose only line
+                // has weight 0.
+                let mut weight_sum = vec![0.0f64; m];
+                let mut plain = vec![0.0f64; m * nw];
                 let mut g = vec![0.0; nw];
                 let uniform_lines = order_lpd > 1;
-                let n_uniform = m * order_lpd as usize;
-                let d_omega = 4.0 * std::f64::consts::PI / n_uniform as f64;
-                for (q, &(dl, l)) in order_lines[i as usize].iter().enumerate() {
+                for &(dl, l, line_weight) in order_lines[i as usize].iter() {
                     let d = (e_sun * dl.x + e_y * dl.y + up * dl.z).normalize();
                     let span =
                         crate::geometry::shell_span(x, d, atm.planet_radius_m, atm.top_radius_m);
@@ -809,22 +872,20 @@ pub fn precompute_multiple(
                         &mut g,
                     );
                     for w in 0..nw {
-                        out[l * nw + w] += g[w];
+                        out[l * nw + w] += g[w] * line_weight;
+                        plain[l * nw + w] += g[w];
                     }
+                    weight_sum[l] += line_weight;
                     count[l] += 1;
-                    if uniform_lines && q < n_uniform && dl.z > 0.0 {
+                    if uniform_lines && dl.z > 0.0 {
                         for w in 0..nw {
-                            out[m * nw + w] += g[w] * dl.z * d_omega;
+                            out[m * nw + w] += g[w] * dl.z * line_weight;
                         }
                     }
-                    // The projection: the uniform lines as a quadrature of
-                    // the sphere, or (one line per cell, the paper's) the
-                    // cells' solid angles.
-                    let weight = if uniform_lines {
-                        if q < n_uniform { d_omega } else { 0.0 }
-                    } else {
-                        cells[i as usize].solid_angle[l]
-                    };
+                    // The projection: the lines as a quadrature of the
+                    // sphere, or (one line per cell, the paper's) the cells'
+                    // solid angles (the line weight then).
+                    let weight = line_weight;
                     if weight > 0.0 {
                         let y = skytables_formats::sh::basis(dl.x as f32, dl.y as f32, dl.z as f32);
                         for kq in 0..IRRADIANCE_SH_COUNT {
@@ -836,9 +897,15 @@ pub fn precompute_multiple(
                     }
                 }
                 for l in 0..m {
-                    if count[l] > 1 {
+                    let cell = l * nw..(l + 1) * nw;
+                    if weight_sum[l] > 0.0 {
+                        let ws = weight_sum[l];
+                        out[cell].iter_mut().for_each(|v| *v /= ws);
+                    } else if count[l] > 0 {
                         let c = count[l] as f64;
-                        out[l * nw..(l + 1) * nw].iter_mut().for_each(|v| *v /= c);
+                        for (o, p) in out[cell.clone()].iter_mut().zip(&plain[cell]) {
+                            *o = p / c;
+                        }
                     }
                 }
                 out
