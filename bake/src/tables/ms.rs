@@ -565,22 +565,27 @@ pub const SUN_CAP_HALF_ANGLE_DEG: f64 = 8.0;
 /// Lines in that cap.
 pub const SUN_CAP_LINES: usize = 16;
 
-/// Lines per sun node: (local direction, owning cell, quadrature solid
-/// angle, sr). With one line per direction these are the directions
-/// themselves (the paper; weight: the cell's solid angle). Otherwise a
-/// Fibonacci set of M × lines directions (weight 4π/n), each owned by its
-/// nearest direction, plus the centre of any cell left without a line
-/// (weight 0: it only keeps the cell's mean defined). With `sun_cap` (the
-/// local sun direction per sun node), the cap of
-/// [`SUN_CAP_HALF_ANGLE_DEG`] around the sun gets [`SUN_CAP_LINES`] lines of
-/// its own (weight Ω_cap/n) and the uniform lines inside it weight 0: a
-/// stratified quadrature, denser where the light peaks.
+/// Lines per sun node: (local direction, owning cell, weight in its cell's
+/// mean, weight in the sphere quadrature of the irradiance and harmonics;
+/// both solid angles, sr). With one line per direction these are the
+/// directions themselves (the paper; both weights: the cell's solid
+/// angle). Otherwise a Fibonacci set of M × lines directions (4π/n), each
+/// owned by its nearest direction, plus the centre of any cell left without
+/// a line (weights 0: it only keeps the cell's mean defined). With
+/// `sun_cap` (the local sun direction per sun node), the cap of
+/// [`SUN_CAP_HALF_ANGLE_DEG`] about a sun above the horizon gets
+/// [`SUN_CAP_LINES`] lines of its own: in the cell means they weigh
+/// Ω_cap/n and the uniform lines inside the cap 0 (a stratified
+/// quadrature, denser where the single-scattered light peaks); the
+/// irradiance quadrature keeps the uniform lines (measured: with the cap
+/// there the horizontal harmonics and the diffuse table drifted apart,
+/// 1.7 % → 3.4 %).
 fn line_sets(
     cells: &[Cells],
     m: usize,
     lines_per_direction: u32,
     sun_cap: Option<&[DVec3]>,
-) -> Vec<Vec<(DVec3, usize, f64)>> {
+) -> Vec<Vec<(DVec3, usize, f64, f64)>> {
     let owner = |c: &Cells, q: DVec3| {
         let mut best = 0;
         for (l, d) in c.dirs.iter().enumerate() {
@@ -600,7 +605,7 @@ fn line_sets(
                     .iter()
                     .copied()
                     .enumerate()
-                    .map(|(l, d)| (d, l, c.solid_angle[l]))
+                    .map(|(l, d)| (d, l, c.solid_angle[l], c.solid_angle[l]))
                     .collect();
             }
             let n = m * lines_per_direction as usize;
@@ -609,20 +614,20 @@ fn line_sets(
             // Only for a sun above the horizon (measured: with the sun below
             // it the cap made twilight worse).
             let sun = sun_cap.map(|s| s[i]).filter(|s| s.z > 0.0);
-            let mut v: Vec<(DVec3, usize, f64)> = fibonacci_sphere(n)
+            let mut v: Vec<(DVec3, usize, f64, f64)> = fibonacci_sphere(n)
                 .into_iter()
                 .map(|q| {
                     let inside = sun.is_some_and(|s| q.dot(s) > cos_cap);
-                    (q, owner(c, q), if inside { 0.0 } else { d_omega })
+                    (q, owner(c, q), if inside { 0.0 } else { d_omega }, d_omega)
                 })
                 .collect();
             if let Some(s) = sun {
                 // The uniform lines outside the cap share the rest of the
                 // sphere, so the weights sum to 4π exactly.
                 let cap = 2.0 * std::f64::consts::PI * (1.0 - cos_cap);
-                let outside = v.iter().filter(|(_, _, w)| *w > 0.0).count().max(1);
+                let outside = v.iter().filter(|(_, _, w, _)| *w > 0.0).count().max(1);
                 let w_out = (4.0 * std::f64::consts::PI - cap) / outside as f64;
-                for (_, _, w) in v.iter_mut() {
+                for (_, _, w, _) in v.iter_mut() {
                     if *w > 0.0 {
                         *w = w_out;
                     }
@@ -638,12 +643,12 @@ fn line_sets(
                     let r = (1.0 - z * z).max(0.0).sqrt();
                     let phi = golden * k as f64;
                     let q = (s * z + e1 * (r * phi.cos()) + e2 * (r * phi.sin())).normalize();
-                    v.push((q, owner(c, q), w));
+                    v.push((q, owner(c, q), w, 0.0));
                 }
             }
             for l in 0..m {
-                if c.solid_angle[l] > 0.0 && !v.iter().any(|(_, o, _)| *o == l) {
-                    v.push((c.dirs[l], l, 0.0));
+                if c.solid_angle[l] > 0.0 && !v.iter().any(|(_, o, _, _)| *o == l) {
+                    v.push((c.dirs[l], l, 0.0, 0.0));
                 }
             }
             v
@@ -810,7 +815,7 @@ pub fn precompute_multiple(
                 let mut plain = vec![0.0f64; m * nw];
                 let mut g = vec![0.0; nw];
                 let uniform_lines = order_lpd > 1;
-                for &(dl, l, line_weight) in order_lines[i as usize].iter() {
+                for &(dl, l, line_weight, quad_weight) in order_lines[i as usize].iter() {
                     let d = (e_sun * dl.x + e_y * dl.y + up * dl.z).normalize();
                     let span =
                         crate::geometry::shell_span(x, d, atm.planet_radius_m, atm.top_radius_m);
@@ -879,13 +884,14 @@ pub fn precompute_multiple(
                     count[l] += 1;
                     if uniform_lines && dl.z > 0.0 {
                         for w in 0..nw {
-                            out[m * nw + w] += g[w] * dl.z * line_weight;
+                            out[m * nw + w] += g[w] * dl.z * quad_weight;
                         }
                     }
-                    // The projection: the lines as a quadrature of the
-                    // sphere, or (one line per cell, the paper's) the cells'
-                    // solid angles (the line weight then).
-                    let weight = line_weight;
+                    // The projection: the uniform lines as a quadrature of
+                    // the sphere (the cap's lines only refine the cell
+                    // means), or (one line per cell, the paper's) the cells'
+                    // solid angles.
+                    let weight = quad_weight;
                     if weight > 0.0 {
                         let y = skytables_formats::sh::basis(dl.x as f32, dl.y as f32, dl.z as f32);
                         for kq in 0..IRRADIANCE_SH_COUNT {
