@@ -130,11 +130,23 @@ pub fn settings() -> Vec<Setting> {
             storage: Default::default(),
         });
     }
-    for (radius, mu) in [(64u32, 256u32), (256, 1024)] {
+    for (name, columns) in [
+        (
+            "(r, z) shadow table (paper)",
+            crate::tables::bake::SunColumns::ShadowTable,
+        ),
+        (
+            "(r, mu) 256x1024",
+            crate::tables::bake::SunColumns::RMu {
+                radius: 256,
+                mu: 1024,
+            },
+        ),
+    ] {
         let mut r = d;
-        r.sun_columns = crate::tables::bake::SunColumns::RMu { radius, mu };
+        r.sun_columns = columns;
         v.push(Setting {
-            name: format!("(r, mu) sun {radius}x{mu}"),
+            name: name.into(),
             family: "sun transmittance",
             atmosphere_toml: earth.clone(),
             resolution: r,

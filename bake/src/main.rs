@@ -83,6 +83,12 @@ struct BakeArgs {
     /// Table resolution.
     #[arg(long, value_enum, default_value = "default")]
     resolution: ResolutionArg,
+    /// Where single scattering takes the sun's attenuation from: the
+    /// paper's summed shadow table, or an (r, mu) column table of 64 x 256
+    /// [default: the resolution's: r-mu for default and large (as accurate,
+    /// 10 % faster), shadow-table for small].
+    #[arg(long, value_enum)]
+    sun_columns: Option<SunColumnsArg>,
     /// Output channels [default: [scene], else xyz].
     #[arg(long, value_enum)]
     channels: Option<ChannelsArg>,
@@ -114,6 +120,14 @@ enum ResolutionArg {
     Default,
     /// Larger tables: slower and bigger.
     Large,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum SunColumnsArg {
+    /// The paper's summed shadow table over (r_c, z).
+    ShadowTable,
+    /// A 64 x 256 table over the ray's (r, mu), bilinear.
+    RMu,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -778,6 +792,16 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
     }
     if let Some(l) = a.lines_per_direction {
         resolution.ms.lines_per_direction = l.clamp(1, 64);
+    }
+    match a.sun_columns {
+        Some(SunColumnsArg::ShadowTable) => resolution.sun_columns = bake::SunColumns::ShadowTable,
+        Some(SunColumnsArg::RMu) => {
+            resolution.sun_columns = bake::SunColumns::RMu {
+                radius: 64,
+                mu: 256,
+            }
+        }
+        None => {}
     }
     if let Some(l) = a.late_lines_per_direction {
         resolution.ms.late_lines_per_direction = l.clamp(1, 64);

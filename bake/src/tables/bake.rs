@@ -202,7 +202,12 @@ impl Default for Resolution {
                 end: 48,
                 distance: 48,
             },
-            sun_columns: SunColumns::ShadowTable,
+            // Measured (docs/evaluation.md): as accurate as the paper's
+            // shadow table for single scattering, 10 % faster to bake.
+            sun_columns: SunColumns::RMu {
+                radius: 64,
+                mu: 256,
+            },
         }
     }
 }
