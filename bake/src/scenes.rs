@@ -127,6 +127,11 @@ impl Feature {
         Feature::F32Storage,
     ];
 
+    /// Position in [`Feature::ALL`] (and in a `keep` array).
+    pub fn index(self) -> usize {
+        Feature::ALL.iter().position(|x| *x == self).unwrap_or(0)
+    }
+
     /// Column name.
     pub fn name(self) -> &'static str {
         match self {
@@ -153,7 +158,7 @@ pub struct SceneDefaults {
 impl SceneDefaults {
     /// Whether the scene keeps `f`.
     pub fn keeps(&self, f: Feature) -> bool {
-        self.keep[Feature::ALL.iter().position(|x| *x == f).unwrap_or(0)]
+        self.keep[f.index()]
     }
 }
 
@@ -188,7 +193,7 @@ pub fn configure(
     keep: [bool; 6],
 ) -> Result<(Atmosphere, BakeSettings), String> {
     let atm = configure_atmosphere("earth", atmosphere_toml, keep)?;
-    let has = |f: Feature| keep[Feature::ALL.iter().position(|x| *x == f).unwrap_or(0)];
+    let has = |f: Feature| keep[f.index()];
     let mut resolution = Resolution::default().fitted(&atm, &scene);
     if !has(Feature::MultipleScattering) {
         resolution.ms.max_order = 1;
@@ -221,7 +226,7 @@ pub fn configure_atmosphere(
     keep: [bool; 6],
 ) -> Result<Atmosphere, String> {
     let mut cfg = crate::config::parse_toml(source, atmosphere_toml).map_err(|e| e.to_string())?;
-    let has = |f: Feature| keep[Feature::ALL.iter().position(|x| *x == f).unwrap_or(0)];
+    let has = |f: Feature| keep[f.index()];
     if !has(Feature::Ozone) {
         cfg.species.retain(|s| s.name != "ozone");
     }
@@ -398,11 +403,6 @@ fn compare(probes: &[Probe], want: &[[f32; 3]], got: &[[f32; 3]]) -> (f64, f64, 
             let (yw, yg) = (lum(&want[k]), lum(&got[k]));
             if yw > 1e-3 * median && median > 0.0 {
                 rel.push((yg / yw - 1.0).abs());
-                if std::env::var_os("SKYTABLES_SCENES_DEBUG").is_some()
-                    && (yg / yw - 1.0).abs() > 0.05
-                {
-                    eprintln!("{:?}: want {yw:.4e} got {yg:.4e}", probes[k]);
-                }
             }
             let a = tone_map_pixel(want[k], exposure as f32);
             let b = tone_map_pixel(got[k], exposure as f32);

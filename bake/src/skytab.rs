@@ -144,8 +144,16 @@ pub fn encode_with(sections: &[SectionData], description: &str, storage: Storage
         bake_tool_version: tool_version(),
         description_hash: layout::fnv1a64(description.as_bytes()),
     };
-    let mut out = vec![0u8; file_size];
-    out[..HEADER_SIZE].copy_from_slice(&layout::encode_header(&header));
+    assemble(&header, &entries, &payloads)
+}
+
+/// The bytes of a file: `header` (its `file_size` and `directory_offset`
+/// set), the directory of `entries` and each entry's payload at its offset,
+/// sealed with the directory and header checksums.
+fn assemble(header: &Header, entries: &[SectionEntry], payloads: &[Vec<u8>]) -> Vec<u8> {
+    let dir_offset = header.directory_offset as usize;
+    let mut out = vec![0u8; header.file_size as usize];
+    out[..HEADER_SIZE].copy_from_slice(&layout::encode_header(header));
     for (i, e) in entries.iter().enumerate() {
         let at = dir_offset + i * layout::ENTRY_SIZE;
         out[at..at + layout::ENTRY_SIZE].copy_from_slice(&layout::encode_entry(e));
@@ -256,15 +264,15 @@ pub fn section_f32(bytes: &[u8], e: &SectionEntry) -> Vec<f32> {
 /// The same file with every f16 section widened to f32 (exactly; offsets,
 /// lengths and checksums rewritten), for tools that evaluate a file many
 /// times through [`skytables_runtime::Sky::from_bytes`]. Files without f16
-/// sections come back unchanged.
-pub fn widen_f16(bytes: &[u8]) -> Result<Vec<u8>, layout::LayoutError> {
+/// sections come back borrowed, unchanged.
+pub fn widen_f16(bytes: &[u8]) -> Result<std::borrow::Cow<'_, [u8]>, layout::LayoutError> {
     let parsed = parse(bytes)?;
     if !parsed
         .entries
         .iter()
         .any(|e| ElementType::from_code(e.element) == Some(ElementType::F16))
     {
-        return Ok(bytes.to_vec());
+        return Ok(std::borrow::Cow::Borrowed(bytes));
     }
     let dir_offset = parsed.header.directory_offset as usize;
     let mut offset = align(dir_offset + parsed.entries.len() * layout::ENTRY_SIZE);
@@ -296,15 +304,9 @@ pub fn widen_f16(bytes: &[u8]) -> Result<Vec<u8>, layout::LayoutError> {
         .unwrap_or(dir_offset);
     let mut header = parsed.header;
     header.file_size = file_size as u64;
-    let mut out = vec![0u8; file_size];
-    out[..HEADER_SIZE].copy_from_slice(&layout::encode_header(&header));
-    for (i, e) in entries.iter().enumerate() {
-        let at = dir_offset + i * layout::ENTRY_SIZE;
-        out[at..at + layout::ENTRY_SIZE].copy_from_slice(&layout::encode_entry(e));
-        out[e.offset as usize..(e.offset + e.length) as usize].copy_from_slice(&payloads[i]);
-    }
-    layout::seal(&mut out, dir_offset, entries.len());
-    Ok(out)
+    Ok(std::borrow::Cow::Owned(assemble(
+        &header, &entries, &payloads,
+    )))
 }
 
 /// A file read for the runtime: 4-byte-aligned bytes and the buffer its

@@ -110,6 +110,7 @@ pub fn precompute_sky_multiple(
                     sizes.steps,
                     &src,
                     &ground,
+                    None,
                     &mut g,
                 );
                 let at = ray.index * nc;

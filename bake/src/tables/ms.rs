@@ -394,41 +394,6 @@ impl Coefficients {
     }
 }
 
-/// Marches one line from `x` along look direction `d` (sun along +Z):
-/// returns per wavelength ∫ J T ds + T_end · L_ground, where the source is
-/// single scattering (`order_one`) or the tabulated order-n source, and
-/// `ground_radiance` gives the Lambert-reflected radiance at a ground
-/// point (per wavelength).
-#[allow(clippy::too_many_arguments)]
-pub fn march(
-    atm: &Atmosphere,
-    shadow: &ShadowTable,
-    coef_ext: &[[f64; MAX_SPECIES]],
-    x: DVec3,
-    d: DVec3,
-    t_end: f64,
-    ground: bool,
-    steps: u32,
-    source: &dyn Fn(DVec3, f64, &mut [f64]),
-    ground_radiance: &dyn Fn(DVec3, &mut [f64]),
-    out: &mut [f64],
-) {
-    march_with(
-        atm,
-        shadow,
-        coef_ext,
-        x,
-        d,
-        t_end,
-        ground,
-        steps,
-        source,
-        ground_radiance,
-        None,
-        out,
-    )
-}
-
 /// The view-side column densities of a node's lines, kept from the first
 /// order's marches for the later orders (the lines, their nodes and so
 /// their columns are the same in every order; only the source changes).
@@ -458,10 +423,14 @@ impl LineColumns {
     }
 }
 
-/// [`march`] with the view-side columns recorded into or read from
-/// `cache` (identical results either way).
+/// Marches one line from `x` along look direction `d` (sun along +Z):
+/// returns per wavelength ∫ J T ds + T_end · L_ground, where the source is
+/// single scattering or the tabulated order-n source, and
+/// `ground_radiance` gives the Lambert-reflected radiance at a ground
+/// point (per wavelength). With `cache`, the view-side columns are
+/// recorded into it or read back from it (identical results either way).
 #[allow(clippy::too_many_arguments)]
-fn march_with(
+pub fn march(
     atm: &Atmosphere,
     shadow: &ShadowTable,
     coef_ext: &[[f64; MAX_SPECIES]],
@@ -824,15 +793,20 @@ pub fn precompute_multiple(
                     // phase functions depend only on the line (the sun is
                     // +Z), so β_s,k p_k E is folded per line; the
                     // wavelength loops run in f32 over contiguous arrays.
+                    // (Built for order 1 only: later orders read the table.)
                     let cos = d.dot(DVec3::Z);
-                    let mut scat_sun = vec![vec![0.0f32; nw]; k];
+                    let n1 = if order == 1 { nw } else { 0 };
+                    let mut scat_sun = vec![vec![0.0f32; n1]; k];
                     for (kk, s) in atm.species.iter().enumerate() {
+                        if n1 == 0 {
+                            break;
+                        }
                         let ph = s.phase.eval(cos);
                         for w in 0..nw {
                             scat_sun[kk][w] = (coef_ref.scat[w][kk] * ph * coef_ref.sun[w]) as f32;
                         }
                     }
-                    let scratch = std::cell::RefCell::new((vec![0.0f32; nw], vec![0.0f32; nw]));
+                    let scratch = std::cell::RefCell::new((vec![0.0f32; n1], vec![0.0f32; n1]));
                     let single = |y: DVec3, scale: f64, out: &mut [f64]| {
                         let Some(c) = shadow.columns(y, DVec3::Z) else {
                             return;
@@ -862,7 +836,7 @@ pub fn precompute_multiple(
                     };
                     let source: &dyn Fn(DVec3, f64, &mut [f64]) =
                         if order == 1 { &single } else { &tabulated };
-                    march_with(
+                    march(
                         atm,
                         shadow,
                         &coef_ref.ext,
@@ -1144,7 +1118,7 @@ mod consistency {
                 let src = |y: DVec3, s: f64, o: &mut [f64]| all.add_source(y, d, s, o);
                 let none = |_: DVec3, o: &mut [f64]| o.iter_mut().for_each(|v| *v = 0.0);
                 march(
-                    &atm, &shadow, &ext, x, d, span.t_end, false, 32, &src, &none, &mut g,
+                    &atm, &shadow, &ext, x, d, span.t_end, false, 32, &src, &none, None, &mut g,
                 );
                 let node = (i * sizes.radius + j) as usize;
                 let gt = &all.g_total[(node * m + l) * nw..(node * m + l + 1) * nw];
