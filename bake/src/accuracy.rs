@@ -247,10 +247,61 @@ pub fn reference_from_csv(
     Ok(r)
 }
 
-/// Compares tables with a computed reference.
+/// The viewers and suns a bake covers (its scene): probes outside are not
+/// the tables' to answer (a flight bake reads a 40 km viewer as at 15 km).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coverage {
+    /// Highest viewer altitude, m.
+    pub max_altitude_m: f64,
+    /// Lowest sun elevation, degrees.
+    pub min_sun_elevation_deg: f64,
+}
+
+impl Coverage {
+    /// Every probe.
+    pub const ALL: Coverage = Coverage {
+        max_altitude_m: f64::INFINITY,
+        min_sun_elevation_deg: f64::NEG_INFINITY,
+    };
+
+    /// The scene stored in a file's bake description (`settings.scene`);
+    /// [`Coverage::ALL`] when it has none.
+    pub fn of_file(bytes: &[u8]) -> Coverage {
+        let scene = crate::skytab::description(bytes)
+            .map(|d| d["settings"]["scene"].clone())
+            .unwrap_or_default();
+        Coverage {
+            max_altitude_m: scene["max_altitude_m"].as_f64().unwrap_or(f64::INFINITY),
+            min_sun_elevation_deg: scene["min_sun_elevation_deg"]
+                .as_f64()
+                .unwrap_or(f64::NEG_INFINITY),
+        }
+    }
+
+    /// Whether the probe's viewer and sun are inside.
+    pub fn contains(&self, g: &ProbeGeometry) -> bool {
+        g.altitude_m <= self.max_altitude_m && 90.0 - g.sun_zenith_deg >= self.min_sun_elevation_deg
+    }
+}
+
+/// Compares tables with a computed reference on every probe.
 pub fn compare(atm: &Atmosphere, tables: &TableSky, reference: &Reference) -> Report {
+    compare_within(atm, tables, reference, Coverage::ALL)
+}
+
+/// Compares tables with a computed reference on the probes inside
+/// `coverage` (the others are left out of the report).
+pub fn compare_within(
+    atm: &Atmosphere,
+    tables: &TableSky,
+    reference: &Reference,
+    coverage: Coverage,
+) -> Report {
     let mut results = Vec::new();
     for (i, g) in reference.probes.iter().enumerate() {
+        if !coverage.contains(g) {
+            continue;
+        }
         let (viewer, view, sun) = g.vectors(atm);
         let xyz = reference.xyz[i];
         let t = tables.radiance(viewer, view, sun);

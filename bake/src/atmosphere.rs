@@ -317,6 +317,50 @@ impl Atmosphere {
         a
     }
 
+    /// This atmosphere sampled in `bins` equal wavelength bins over the same
+    /// span (the first bin's lower edge to the last one's upper edge, nm):
+    /// every spectral quantity (coefficients, solar irradiance, albedo) is
+    /// the average of the original bins' values weighted by their overlap,
+    /// so the sun's energy in any span of whole bins is kept exactly. The
+    /// bake's spectral sampling (`Resolution::spectral_bins`); with `bins`
+    /// 0 or at least the original count, an unchanged copy.
+    pub fn resampled(&self, bins: usize) -> Self {
+        let old = &self.wavelengths;
+        if bins == 0 || bins >= old.len() {
+            return self.clone();
+        }
+        let (lo, hi) = (old.edges_nm[0], old.edges_nm[old.len()]);
+        let width = (hi - lo) / bins as f64;
+        let edges: Vec<f64> = (0..=bins).map(|i| lo + width * i as f64).collect();
+        let centers: Vec<f64> = edges.windows(2).map(|e| 0.5 * (e[0] + e[1])).collect();
+        let average = |v: &[f64]| -> Vec<f64> {
+            edges
+                .windows(2)
+                .map(|e| {
+                    let mut sum = 0.0;
+                    for i in 0..old.len() {
+                        let (a, b) = old.bin(i);
+                        let overlap = (b.min(e[1]) - a.max(e[0])).max(0.0);
+                        sum += v[i] * overlap;
+                    }
+                    sum / (e[1] - e[0])
+                })
+                .collect()
+        };
+        let mut a = self.clone();
+        a.ground_albedo = average(&self.ground_albedo);
+        a.sun_irradiance = average(&self.sun_irradiance);
+        for (s, o) in a.species.iter_mut().zip(&self.species) {
+            s.scattering_per_m = average(&o.scattering_per_m);
+            s.absorption_per_m = average(&o.absorption_per_m);
+        }
+        a.wavelengths = Wavelengths {
+            centers_nm: centers,
+            edges_nm: edges,
+        };
+        a
+    }
+
     /// True when the sun irradiance is 1 at every sample (results are then
     /// per unit solar irradiance).
     pub fn unit_sun(&self) -> bool {

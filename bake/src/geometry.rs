@@ -99,6 +99,25 @@ pub fn shell_span(
     })
 }
 
+/// The local frame's horizontal axes at a point with unit `up`
+/// (planet-centred) for the sun along +Z: (toward the sun's azimuth,
+/// across it, so that (e_sun, e_y, up) is right-handed). With the sun
+/// within 1e-6 rad of the zenith the azimuth is undefined (the field is
+/// symmetric there) and e_sun is the horizontal part of +X: a rounding
+/// residue of Z − up (up · Z) must not be normalised into a "horizontal"
+/// axis along up (it was, at the sun-at-zenith nodes of the voxel field,
+/// and collapsed every line of those nodes onto the vertical).
+#[inline]
+pub fn sun_azimuth_frame(up: DVec3) -> (DVec3, DVec3) {
+    let s_h = DVec3::Z - up * up.z;
+    let e_sun = if s_h.length() > 1e-6 {
+        s_h.normalize()
+    } else {
+        (DVec3::X - up * up.x).normalize()
+    };
+    (e_sun, up.cross(e_sun))
+}
+
 /// True when the planet (radius `ground_radius`, m) hides the sun (unit
 /// vector `to_sun`) from the point `p` (planet-centred, m, outside the planet).
 #[inline]

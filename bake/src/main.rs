@@ -89,6 +89,12 @@ struct BakeArgs {
     /// 10 % faster), shadow-table for small].
     #[arg(long, value_enum)]
     sun_columns: Option<SunColumnsArg>,
+    /// Spectral sampling: the bake works in this many equal wavelength
+    /// bins over the atmosphere's span (0: the atmosphere's own samples)
+    /// [default: the resolution's: 15 (default), the atmosphere's (small,
+    /// large, and spectral channels)].
+    #[arg(long)]
+    spectral_bins: Option<u32>,
     /// Output channels [default: [scene], else xyz].
     #[arg(long, value_enum)]
     channels: Option<ChannelsArg>,
@@ -325,6 +331,13 @@ struct AccuracyArgs {
     /// same march with direct sun integration (paper §4's speed-up).
     #[arg(long)]
     single_speed: bool,
+    /// Only probes with the viewer at or below this altitude, m (each
+    /// file's own scene also limits its probes).
+    #[arg(long)]
+    max_altitude_m: Option<f64>,
+    /// Only probes with the sun at or above this elevation, degrees.
+    #[arg(long)]
+    min_sun_elevation_deg: Option<f64>,
     /// Print the report as JSON.
     #[arg(long)]
     json: bool,
@@ -830,6 +843,13 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
             ChannelsArg::Spectral => Channels::Spectral,
         }
     };
+    // Spectral tables keep the atmosphere's own wavelengths unless asked:
+    // their channels are the samples.
+    resolution.spectral_bins = match (a.spectral_bins, channels) {
+        (Some(n), _) => n,
+        (None, Channels::Spectral) => 0,
+        (None, _) => resolution.spectral_bins,
+    };
     let storage = match a.precision {
         Some(PrecisionArg::F16) => bake::Storage::F16,
         Some(PrecisionArg::F32) => bake::Storage::F32,
@@ -894,6 +914,7 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
         "stages": baked.stage_seconds.iter().map(|(n, s)| serde_json::json!({"stage": n, "seconds": s})).collect::<Vec<_>>(),
         "orders_used": baked.order_shares.len(),
         "order_shares": baked.order_shares,
+        "order_seconds": baked.order_seconds,
         "description_hash": format!("{:016x}", skytables_formats::layout::fnv1a64(baked.description.as_bytes())),
     });
     if a.json {
@@ -914,6 +935,10 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
     ));
     for (i, s) in baked.order_shares.iter().enumerate() {
         text.push_str(&format!(" {}: {:.2}%", i + 1, 100.0 * s));
+    }
+    text.push_str("; seconds by order:");
+    for (i, s) in baked.order_seconds.iter().enumerate() {
+        text.push_str(&format!(" {}: {s:.3}", i + 1));
     }
     text.push_str(&format!("\n{} EXR files beside it\n", exr_files.len()));
     emit(text.trim_end())
@@ -1064,7 +1089,16 @@ fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::Input(format!("cannot read {}: {e}", path.display())))?;
         let t = skytables_bake::tables::eval::TableSky::from_bytes(&bytes)
             .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
-        all_tables.push((path.clone(), t));
+        let file = accuracy::Coverage::of_file(&bytes);
+        let coverage = accuracy::Coverage {
+            max_altitude_m: file
+                .max_altitude_m
+                .min(a.max_altitude_m.unwrap_or(f64::INFINITY)),
+            min_sun_elevation_deg: file
+                .min_sun_elevation_deg
+                .max(a.min_sun_elevation_deg.unwrap_or(f64::NEG_INFINITY)),
+        };
+        all_tables.push((path.clone(), t, coverage));
     }
     let probes: Vec<_> = accuracy::probe_set()
         .into_iter()
@@ -1090,8 +1124,11 @@ fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
     };
     let mut summaries = Vec::new();
     let mut text = String::new();
-    for (index, (path, tables)) in all_tables.iter().enumerate() {
-        let report = accuracy::compare(&atm, tables, &reference);
+    for (index, (path, tables, coverage)) in all_tables.iter().enumerate() {
+        // Only the probes inside the bake's scene (a flight bake's tables
+        // do not answer for a 40 km viewer).
+        let report = accuracy::compare_within(&atm, tables, &reference, *coverage);
+        let skipped = n - report.probes.len();
         if let Some(csv) = &a.csv {
             let csv = if all_tables.len() > 1 {
                 csv.with_extension(format!("{index}.csv"))
@@ -1116,7 +1153,8 @@ fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
         }
         summaries.push(serde_json::json!({
             "tables": path.display().to_string(),
-            "probes": n,
+            "probes": report.probes.len(),
+            "probes_outside_scene": skipped,
             "samples_per_wavelength": report.samples,
             "refined": a.refine,
             "reference_median_rel_std_error_Y": report.reference_median_rel_std_error,
@@ -1136,7 +1174,16 @@ fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
                 100.0 * s[2].p99
             )
         };
-        text.push_str(&format!("{}\n", path.display()));
+        if skipped > 0 {
+            text.push_str(&format!(
+                "{} ({skipped} of {n} probes outside altitude <= {} m and sun >= {} deg left out)\n",
+                path.display(),
+                coverage.max_altitude_m,
+                coverage.min_sun_elevation_deg
+            ));
+        } else {
+            text.push_str(&format!("{}\n", path.display()));
+        }
         text.push_str(&line("day", &report.day));
         text.push_str(&line("twilight", &report.twilight));
     }

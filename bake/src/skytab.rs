@@ -247,6 +247,18 @@ pub fn parse(bytes: &[u8]) -> Result<Parsed, layout::LayoutError> {
     Ok(Parsed { header, entries })
 }
 
+/// The bake description (the metadata section's JSON) of a file, if it
+/// parses and has one.
+pub fn description(bytes: &[u8]) -> Option<serde_json::Value> {
+    let parsed = parse(bytes).ok()?;
+    let e = parsed
+        .entries
+        .iter()
+        .find(|e| layout::SectionKind::from_code(e.kind) == Some(layout::SectionKind::Metadata))?;
+    let data = bytes.get(e.offset as usize..(e.offset + e.length) as usize)?;
+    serde_json::from_slice(data).ok()
+}
+
 /// The values of a section as f32 (f16 sections widened).
 pub fn section_f32(bytes: &[u8], e: &SectionEntry) -> Vec<f32> {
     let data = &bytes[e.offset as usize..(e.offset + e.length) as usize];

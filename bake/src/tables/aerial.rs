@@ -143,10 +143,7 @@ pub fn precompute_aerial(
             // Field frame: sun along +Z.
             let x = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * r;
             let up = x / r;
-            let e_sun = (DVec3::Z - up * up.z)
-                .try_normalize()
-                .unwrap_or_else(|| (DVec3::X - up * up.x).normalize());
-            let e_y = up.cross(e_sun);
+            let (e_sun, e_y) = crate::geometry::sun_azimuth_frame(up);
             // Extinction per metre at the camera, per channel (sunlight-
             // weighted): the d = 0 value of the optical-depth table.
             let rho_x = optics::densities_at(atm, x);

@@ -59,6 +59,10 @@ pub struct Resolution {
     pub segment: super::aerial::SegmentSizes,
     /// Where single scattering takes the sun's attenuation from.
     pub sun_columns: SunColumns,
+    /// Spectral sampling of the bake: this many equal wavelength bins over
+    /// the atmosphere's span ([`Atmosphere::resampled`]); 0 keeps the
+    /// atmosphere's own samples.
+    pub spectral_bins: u32,
 }
 
 /// The source of the sun's column densities in the single-scattering sky
@@ -138,6 +142,7 @@ impl Resolution {
                 distance: 16,
             },
             sun_columns: SunColumns::ShadowTable,
+            spectral_bins: 0,
         }
     }
 
@@ -155,6 +160,7 @@ impl Resolution {
         r.ms.sun = 56;
         r.ms.lines_per_direction = 8;
         r.ms.late_lines_per_direction = 4;
+        r.spectral_bins = 0;
         r
     }
 }
@@ -208,6 +214,10 @@ impl Default for Resolution {
                 radius: 64,
                 mu: 256,
             },
+            // Measured (docs/evaluation.md): 15 bins of 27 nm are as
+            // accurate against the 41-wavelength reference as the 41
+            // samples themselves, and bake in two thirds of the time.
+            spectral_bins: 15,
         }
     }
 }
@@ -274,6 +284,8 @@ pub struct Baked {
     pub stage_seconds: Vec<(String, f64)>,
     /// Share of each scattering order in the voxels' radiance, by luminance.
     pub order_shares: Vec<f64>,
+    /// Seconds spent on each order of the voxel field (not in the file).
+    pub order_seconds: Vec<f64>,
     /// The canonical description (the metadata JSON).
     pub description: String,
     /// Storage precision requested.
@@ -332,6 +344,8 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         *timer = Instant::now();
     };
     let res = settings.resolution;
+    let resampled = atm.resampled(res.spectral_bins as usize);
+    let atm = &resampled;
     let fold = Fold::new(atm, settings.channels);
     let nc = fold.count() as u32;
     let (rg, rt) = (atm.planet_radius_m, atm.top_radius_m);
@@ -414,6 +428,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
     lap("aerial perspective", &mut stages, &mut timer);
 
     let order_shares = field.order_shares.clone();
+    let order_seconds = field.order_seconds.clone();
     let description = serde_json::to_string(&json!({
         "format": "skytab",
         "bake_tool": concat!("sky-bake ", env!("CARGO_PKG_VERSION")),
@@ -699,6 +714,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         sections,
         stage_seconds: stages,
         order_shares,
+        order_seconds,
         description,
         storage: settings.storage,
     }

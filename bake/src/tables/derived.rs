@@ -75,10 +75,7 @@ pub fn precompute_sky_multiple(
             // Field frame: the sun along +Z, the viewer in the x–z plane.
             let x = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * r;
             let up = x / r;
-            let e_sun = (DVec3::Z - up * up.z)
-                .try_normalize()
-                .unwrap_or_else(|| (DVec3::X - up * up.x).normalize());
-            let e_y = up.cross(e_sun);
+            let (e_sun, e_y) = crate::geometry::sun_azimuth_frame(up);
             let mut slab = vec![0f32; per_slab];
             let mut g = vec![0.0; nw];
             let ground = |p: DVec3, out: &mut [f64]| {

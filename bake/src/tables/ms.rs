@@ -237,23 +237,29 @@ pub struct MsField {
     source_current: Vec<f32>,
     /// Share of each order (1, 2, …) in the total G, by luminance.
     pub order_shares: Vec<f64>,
+    /// Seconds spent on each order (its lines and the next order's source).
+    pub order_seconds: Vec<f64>,
     /// Planet and top radii.
     pub planet_radius_m: f64,
     /// Top radius, m.
     pub top_radius_m: f64,
     nw: usize,
+    /// Stride of the source tables' wavelength rows: `nw` rounded up to
+    /// [`SOURCE_LANES`], zero-padded, so every interpolation reads whole
+    /// vectors.
+    nw_stride: usize,
 }
+
+/// Lanes of the source interpolation (f32).
+const SOURCE_LANES: usize = 8;
 
 /// Local frame at planet-centred `p` for the sun along +Z: (toward the
 /// sun's azimuth, across, up).
 #[inline]
 fn local_frame(p: DVec3) -> (DVec3, DVec3, DVec3) {
     let up = p.normalize();
-    let s_h = DVec3::Z - up * up.z;
-    let e_sun = s_h
-        .try_normalize()
-        .unwrap_or_else(|| (DVec3::X - up * up.x).normalize());
-    (e_sun, up.cross(e_sun), up)
+    let (e_sun, e_y) = crate::geometry::sun_azimuth_frame(up);
+    (e_sun, e_y, up)
 }
 
 impl MsField {
@@ -289,7 +295,7 @@ impl MsField {
     }
     fn src_index(&self, j: u32, i: u32, a: u32, b: u32) -> usize {
         let s = &self.sizes;
-        ((((j * s.sun + i) * s.source_mu + a) * s.source_azimuth + b) as usize) * self.nw
+        ((((j * s.sun + i) * s.source_mu + a) * s.source_azimuth + b) as usize) * self.nw_stride
     }
 
     /// Adds `scale ×` the summed order ≥ 2 source at `y` toward look
@@ -321,25 +327,46 @@ impl MsField {
         let (js, fs) = split(cs, s.sun);
         let (jm, fm) = split(cm, s.source_mu);
         let (jp, fp) = split(cp, s.source_azimuth);
-        for corner in 0..16u32 {
-            let pick = |bit: u32, f: f64| {
-                if corner >> bit & 1 == 1 {
-                    (1, f)
-                } else {
-                    (0, 1.0 - f)
+        // The 16 corners' offsets and weights (zero weights dropped), then
+        // one pass per chunk of wavelengths accumulating in f32 (the table
+        // is f32; 16 products of it lose nothing a f64 sum would keep).
+        let mut offsets = [0usize; 16];
+        let mut weights = [0f32; 16];
+        let mut n = 0;
+        for (dr, wr) in [(0, 1.0 - fr), (1, fr)] {
+            for (ds, ws) in [(0, 1.0 - fs), (1, fs)] {
+                let w_rs = wr * ws * scale;
+                if w_rs == 0.0 {
+                    continue;
                 }
-            };
-            let (dr, wr) = pick(0, fr);
-            let (ds, ws) = pick(1, fs);
-            let (dm, wm) = pick(2, fm);
-            let (dp, wp) = pick(3, fp);
-            let w = wr * ws * wm * wp * scale;
-            if w == 0.0 {
-                continue;
+                for (dm, wm) in [(0, 1.0 - fm), (1, fm)] {
+                    for (dp, wp) in [(0, 1.0 - fp), (1, fp)] {
+                        let w = w_rs * wm * wp;
+                        if w != 0.0 {
+                            offsets[n] = self.src_index(jr + dr, js + ds, jm + dm, jp + dp);
+                            weights[n] = w as f32;
+                            n += 1;
+                        }
+                    }
+                }
             }
-            let at = self.src_index(jr + dr, js + ds, jm + dm, jp + dp);
-            for (o, v) in out.iter_mut().zip(&table[at..at + self.nw]) {
-                *o += w * *v as f64;
+        }
+        let nw = self.nw;
+        for start in (0..nw).step_by(SOURCE_LANES) {
+            let mut acc = [0f32; SOURCE_LANES];
+            for q in 0..n {
+                let at = offsets[q] + start;
+                let row: &[f32; SOURCE_LANES] = table[at..at + SOURCE_LANES]
+                    .try_into()
+                    .expect("rows are padded to whole lanes");
+                let w = weights[q];
+                for (a, v) in acc.iter_mut().zip(row) {
+                    *a += w * v;
+                }
+            }
+            let len = SOURCE_LANES.min(nw - start);
+            for (o, a) in out[start..start + len].iter_mut().zip(&acc) {
+                *o += *a as f64;
             }
         }
     }
@@ -420,6 +447,110 @@ impl LineColumns {
         }
         self.line = 0;
         self.at = 0;
+    }
+}
+
+/// One line's geometry and view-side transmittance, shared by every sun
+/// node at its radius: the atmosphere is spherical, so a line from radius
+/// r with local zenith cosine μ crosses the same densities whatever the
+/// sun (the uniform line sets are fixed in the local frame; only the
+/// source along them depends on the sun).
+struct LineTrace {
+    /// The line meets the ground (it then starts from the lit ground).
+    ground: bool,
+    /// Length to the ground or the top, m.
+    t_end: f64,
+    /// March nodes (distance from the node, m; quadrature weight, m).
+    nodes: Vec<(f64, f64)>,
+    /// Transmittance from the node to each march node, per wavelength,
+    /// `[node][w]`; empty when the line contributes nothing (its far end
+    /// is on the shadow table's night side).
+    trans: Vec<f32>,
+}
+
+impl LineTrace {
+    /// The trace of the line from radius `r` along local direction `dl`
+    /// (z up); `None` when the line has no length (on the top, looking up).
+    fn new(
+        atm: &Atmosphere,
+        shadow: &ShadowTable,
+        ext32: &[Vec<f32>],
+        r: f64,
+        dl: DVec3,
+        steps: u32,
+    ) -> Option<Self> {
+        let x = DVec3::new(0.0, 0.0, r);
+        let d = dl.normalize();
+        let span = crate::geometry::shell_span(x, d, atm.planet_radius_m, atm.top_radius_m)?;
+        let nw = ext32.first().map_or(0, |e| e.len());
+        let k = atm.species.len();
+        let mut nodes = Vec::new();
+        ray_nodes(r, d.z, span.t_end, steps, &mut nodes);
+        let dir = if span.hits_ground { -d } else { d };
+        let mut trace = LineTrace {
+            ground: span.hits_ground,
+            t_end: span.t_end,
+            nodes,
+            trans: Vec::new(),
+        };
+        let Some(c_x) = shadow.columns(x, dir) else {
+            return Some(trace);
+        };
+        trace.trans = vec![0.0; trace.nodes.len() * nw];
+        for (n, &(t, _)) in trace.nodes.iter().enumerate() {
+            let c_y = shadow.columns(x + d * t, dir).unwrap_or(c_x);
+            let tr = &mut trace.trans[n * nw..(n + 1) * nw];
+            for j in 0..k {
+                let c = if span.hits_ground {
+                    c_y[j] - c_x[j]
+                } else {
+                    c_x[j] - c_y[j]
+                }
+                .max(0.0) as f32;
+                for (v, e) in tr.iter_mut().zip(&ext32[j]) {
+                    *v -= e * c;
+                }
+            }
+            for v in tr.iter_mut() {
+                *v = crate::fastmath::exp_neg_f32(*v);
+            }
+        }
+        Some(trace)
+    }
+}
+
+/// [`march`] along a shared trace from the node `x` along `d` (the trace's
+/// line placed at this node): the same sums over the same nodes.
+fn march_traced(
+    trace: &LineTrace,
+    x: DVec3,
+    d: DVec3,
+    source: &dyn Fn(DVec3, f64, &mut [f64]),
+    ground_radiance: &dyn Fn(DVec3, &mut [f64]),
+    src: &mut [f64],
+    out: &mut [f64],
+) {
+    let nw = out.len();
+    out.iter_mut().for_each(|o| *o = 0.0);
+    if trace.trans.is_empty() {
+        return;
+    }
+    for (n, &(t, weight)) in trace.nodes.iter().enumerate() {
+        if weight > 0.0 {
+            src.iter_mut().for_each(|s| *s = 0.0);
+            source(x + d * t, 1.0, src);
+            let tr = &trace.trans[n * nw..(n + 1) * nw];
+            for w in 0..nw {
+                out[w] += weight * src[w] * tr[w] as f64;
+            }
+        }
+    }
+    if trace.ground {
+        let last = &trace.trans[(trace.nodes.len() - 1) * nw..];
+        ground_radiance(x + d * trace.t_end, src);
+        for w in 0..nw {
+            out[w] += last[w] as f64 * src[w];
+        }
     }
 }
 
@@ -647,14 +778,18 @@ pub fn precompute_multiple(
         source_ms: vec![
             0.0;
             (sizes.radius * sizes.sun * sizes.source_mu * sizes.source_azimuth) as usize
-                * nw
+                * nw.div_ceil(SOURCE_LANES)
+                * SOURCE_LANES
         ],
         source_current: Vec::new(),
         order_shares: Vec::new(),
+        order_seconds: Vec::new(),
         planet_radius_m: atm.planet_radius_m,
         top_radius_m: atm.top_radius_m,
         nw,
+        nw_stride: nw.div_ceil(SOURCE_LANES) * SOURCE_LANES,
     };
+    let nws = field.nw_stride;
     let cells: Vec<Cells> = (0..sizes.sun)
         .map(|i| Cells::new(set.directions(field.mu_s(i))))
         .collect();
@@ -723,12 +858,33 @@ pub fn precompute_multiple(
             t
         })
         .collect();
+    // The uniform lines' traces, per radius (shared by the sun nodes): the
+    // first m × lines of every node's set are the same Fibonacci set.
+    let ext32: Vec<Vec<f32>> = (0..k)
+        .map(|j| (0..nw).map(|w| coef.ext[w][j] as f32).collect())
+        .collect();
+    let build_traces = |lpd: u32| -> Vec<Vec<Option<LineTrace>>> {
+        let shared = if lpd > 1 { m * lpd as usize } else { 0 };
+        let dirs = fibonacci_sphere(shared);
+        (0..sizes.radius)
+            .into_par_iter()
+            .map(|j| {
+                let r = field.radius(j);
+                dirs.iter()
+                    .map(|&dl| LineTrace::new(atm, shadow, &ext32, r, dl, sizes.steps))
+                    .collect()
+            })
+            .collect()
+    };
+    let traces = build_traces(sizes.lines_per_direction);
+    let traces_late = build_traces(late_lpd);
     let mut running = 0.0;
     let mut g_order: Vec<f64> = vec![0.0; n_nodes * m * nw];
     let mut line_columns: Vec<LineColumns> = (0..n_nodes).map(|_| LineColumns::default()).collect();
     let mut line_columns_late: Vec<LineColumns> =
         (0..n_nodes).map(|_| LineColumns::default()).collect();
     for order in 1..=sizes.max_order.max(1) {
+        let t_order = std::time::Instant::now();
         // Ground radiance for lines starting on the ground: albedo/π times
         // the previous order's irradiance, interpolated in μ_s.
         let prev = &prev_ground_irradiance;
@@ -750,15 +906,17 @@ pub fn precompute_multiple(
         };
         let field_ref = &field;
         let coef_ref = &coef;
-        let ext32: Vec<Vec<f32>> = (0..k)
-            .map(|j| (0..nw).map(|w| coef.ext[w][j] as f32).collect())
-            .collect();
         let ext32 = &ext32;
         let late = order >= 3;
-        let (order_lines, order_lpd, caches) = if late {
-            (&lines_late, late_lpd, &mut line_columns_late)
+        let (order_lines, order_lpd, caches, order_traces) = if late {
+            (&lines_late, late_lpd, &mut line_columns_late, &traces_late)
         } else {
-            (&lines, sizes.lines_per_direction, &mut line_columns)
+            (
+                &lines,
+                sizes.lines_per_direction,
+                &mut line_columns,
+                &traces,
+            )
         };
         let results: Vec<Vec<f64>> = caches
             .par_iter_mut()
@@ -784,11 +942,29 @@ pub fn precompute_multiple(
                 let mut plain = vec![0.0f64; m * nw];
                 let mut g = vec![0.0; nw];
                 let uniform_lines = order_lpd > 1;
-                for &(dl, l, line_weight, quad_weight) in order_lines[i as usize].iter() {
+                let node_traces = &order_traces[j as usize];
+                let mut src_scratch = vec![0.0; nw];
+                for (q, &(dl, l, line_weight, quad_weight)) in
+                    order_lines[i as usize].iter().enumerate()
+                {
                     let d = (e_sun * dl.x + e_y * dl.y + up * dl.z).normalize();
-                    let span =
-                        crate::geometry::shell_span(x, d, atm.planet_radius_m, atm.top_radius_m);
-                    let Some(span) = span else { continue };
+                    let trace = node_traces.get(q);
+                    let span = match trace {
+                        Some(_) => None,
+                        None => {
+                            let s = crate::geometry::shell_span(
+                                x,
+                                d,
+                                atm.planet_radius_m,
+                                atm.top_radius_m,
+                            );
+                            let Some(s) = s else { continue };
+                            Some(s)
+                        }
+                    };
+                    if matches!(trace, Some(None)) {
+                        continue;
+                    }
                     // Order 1: the sun's light scattered once toward -d. The
                     // phase functions depend only on the line (the sun is
                     // +Z), so β_s,k p_k E is folded per line; the
@@ -836,20 +1012,36 @@ pub fn precompute_multiple(
                     };
                     let source: &dyn Fn(DVec3, f64, &mut [f64]) =
                         if order == 1 { &single } else { &tabulated };
-                    march(
-                        atm,
-                        shadow,
-                        &coef_ref.ext,
-                        x,
-                        d,
-                        span.t_end,
-                        span.hits_ground,
-                        sizes.steps,
-                        source,
-                        &ground_radiance,
-                        Some(&mut *cache),
-                        &mut g,
-                    );
+                    match (trace, span) {
+                        (Some(Some(t)), _) => {
+                            march_traced(
+                                t,
+                                x,
+                                d,
+                                source,
+                                &ground_radiance,
+                                &mut src_scratch,
+                                &mut g,
+                            );
+                        }
+                        (_, Some(span)) => {
+                            march(
+                                atm,
+                                shadow,
+                                &coef_ref.ext,
+                                x,
+                                d,
+                                span.t_end,
+                                span.hits_ground,
+                                sizes.steps,
+                                source,
+                                &ground_radiance,
+                                Some(&mut *cache),
+                                &mut g,
+                            );
+                        }
+                        _ => continue,
+                    }
                     for w in 0..nw {
                         out[l * nw + w] += g[w] * line_weight;
                         plain[l * nw + w] += g[w];
@@ -946,6 +1138,7 @@ pub fn precompute_multiple(
         let last = order == sizes.max_order.max(1);
         let converged = order > 1 && lum < tolerance * running;
         if last || converged {
+            field.order_seconds.push(t_order.elapsed().as_secs_f64());
             break;
         }
         // Source of the next order: J = Σ_k σ_s,k Σ_l F̄_k,l(ω) G_l.
@@ -959,11 +1152,11 @@ pub fn precompute_multiple(
                 let r = field_ref.radius(j);
                 let h = r - atm.planet_radius_m;
                 let node = (i * s.radius + j) as usize;
-                let mut slab = vec![0f32; (s.source_mu * s.source_azimuth) as usize * nw];
+                let mut slab = vec![0f32; (s.source_mu * s.source_azimuth) as usize * nws];
                 let per_dir =
                     fbar_table[i as usize].len() / (s.source_mu * s.source_azimuth) as usize;
                 for ab in 0..(s.source_mu * s.source_azimuth) as usize {
-                    let at = ab * nw;
+                    let at = ab * nws;
                     for (si, &kk) in scat_species.iter().enumerate() {
                         let rho = atm.species[kk].density.at(h);
                         if rho == 0.0 {
@@ -988,7 +1181,7 @@ pub fn precompute_multiple(
             .collect();
         // Marches of the next order read only its own source; the sky
         // gather reads the sum of all orders ≥ 2.
-        let per = (s.source_mu * s.source_azimuth) as usize * nw;
+        let per = (s.source_mu * s.source_azimuth) as usize * nws;
         let mut current = vec![0f32; field.source_ms.len()];
         for (ji, slab) in slabs.iter().enumerate() {
             current[ji * per..(ji + 1) * per].copy_from_slice(slab);
@@ -997,6 +1190,7 @@ pub fn precompute_multiple(
             *t += c;
         }
         field.source_current = current;
+        field.order_seconds.push(t_order.elapsed().as_secs_f64());
     }
     let total = running.max(1e-300);
     field.order_shares.iter_mut().for_each(|s| *s /= total);
