@@ -57,7 +57,7 @@ pub struct Point {
 
 /// The settings: sampling directions M = 8, 14, 26, 64; orders 1, 2, 3 and
 /// converged; small, default and large tables; 3 wavelengths (as RGB), 15
-/// and 41 folded to colour.
+/// bins (the default) and the atmosphere's 41 samples folded to colour.
 pub fn settings() -> Vec<Setting> {
     let earth = crate::config::preset_toml("earth")
         .unwrap_or_default()
@@ -112,24 +112,27 @@ pub fn settings() -> Vec<Setting> {
             storage: Default::default(),
         });
     }
-    for (name, w) in [
-        ("3 wavelengths", "wavelengths_nm = [440.0, 550.0, 680.0]"),
-        (
-            "15 wavelengths",
-            "wavelengths_nm = { start = 380.0, end = 772.0, step = 28.0 }",
+    // The default bakes 15 bins of 27 nm; the atmosphere's own 41 samples
+    // and 3 wavelengths taken as RGB are the alternatives.
+    v.push(Setting {
+        name: "3 wavelengths".into(),
+        family: "wavelengths",
+        atmosphere_toml: earth.replace(
+            "wavelengths_nm = { start = 380.0, end = 780.0, step = 10.0 }",
+            "wavelengths_nm = [440.0, 550.0, 680.0]",
         ),
-    ] {
-        v.push(Setting {
-            name: name.into(),
-            family: "wavelengths",
-            atmosphere_toml: earth.replace(
-                "wavelengths_nm = { start = 380.0, end = 780.0, step = 10.0 }",
-                w,
-            ),
-            resolution: d,
-            storage: Default::default(),
-        });
-    }
+        resolution: d,
+        storage: Default::default(),
+    });
+    let mut all = d;
+    all.spectral_bins = 0;
+    v.push(Setting {
+        name: "41 wavelengths".into(),
+        family: "wavelengths",
+        atmosphere_toml: earth.clone(),
+        resolution: all,
+        storage: Default::default(),
+    });
     for (name, columns) in [
         (
             "(r, z) shadow table (paper)",

@@ -110,7 +110,8 @@ pub enum Feature {
     GroundAlbedo,
     /// Multiple scattering at all (single scattering only).
     MultipleScattering,
-    /// 41 wavelengths folded to colour (against 3: 440, 550, 680 nm).
+    /// The spectrum folded to colour (the bake's 15 bins, against 3
+    /// wavelengths, 440, 550 and 680 nm, taken as the channels).
     SpectralFolding,
     /// f32 storage (against f16).
     F32Storage,
@@ -139,7 +140,7 @@ impl Feature {
             Feature::OrdersBeyondTwo => "orders > 2",
             Feature::GroundAlbedo => "ground albedo",
             Feature::MultipleScattering => "multiple scattering",
-            Feature::SpectralFolding => "41 wavelengths (vs 3)",
+            Feature::SpectralFolding => "spectral folding (vs 3 wavelengths)",
             Feature::F32Storage => "f32 (vs f16)",
         }
     }
@@ -164,7 +165,7 @@ impl SceneDefaults {
 
 /// The decisions of docs/scenes.md per scene (`None`: unknown scene).
 /// Order of `keep`: ozone, orders > 2, ground albedo, multiple scattering,
-/// 41 wavelengths, f32.
+/// spectral folding, f32.
 pub fn defaults(name: &str) -> Option<SceneDefaults> {
     let spec = specs().into_iter().find(|s| s.name == name)?;
     let keep = match name {

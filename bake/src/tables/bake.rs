@@ -9,6 +9,7 @@ use crate::atmosphere::Atmosphere;
 use serde::Serialize;
 use serde_json::json;
 use skytables_formats::layout::{Axis, AxisMapping, ChannelLayout, SectionKind};
+use skytables_formats::mapping;
 use std::time::Instant;
 
 /// What the bake must cover (DESIGN.md: "a bake models no more than its
@@ -87,7 +88,8 @@ impl Resolution {
     /// This resolution fitted to a scene: the sky tables' radius nodes
     /// scale with the part of the radius axis the scene uses (uniform in
     /// ρ = √(r² − R²)), so a 0–15 km flight scene keeps the node spacing of
-    /// the full bake with 40 % of the nodes.
+    /// the full bake with 40 % of the nodes; the sun axes keep the full
+    /// bake's node spacing over the scene's suns.
     pub fn fitted(mut self, atm: &Atmosphere, scene: &Scene) -> Self {
         let (rg, rt) = (atm.planet_radius_m, atm.top_radius_m);
         let r_max = (rg + scene.max_altitude_m).clamp(rg + 1.0, rt);
@@ -95,6 +97,19 @@ impl Resolution {
         let scale = |n: u32, min: u32| ((n as f64 * frac).ceil() as u32).clamp(min.min(n), n);
         self.sky.radius = scale(self.sky.radius, 8);
         self.sky_multiple.radius = scale(self.sky_multiple.radius, 6);
+        // The sun axes likewise: the part of the full bake's sun axis (from
+        // its lowest sun) that the scene's suns use, in the axis's own
+        // coordinate (Bruneton's, dense near the horizon).
+        let cos_of = |elevation_deg: f64| (90.0 - elevation_deg).to_radians().cos().min(0.0);
+        let full_min = cos_of(Scene::default().min_sun_elevation_deg);
+        let scene_min = cos_of(scene.min_sun_elevation_deg);
+        if scene_min > full_min {
+            let used = 1.0 - mapping::sun_coord(2, rg, rt, full_min, scene_min);
+            let scale_sun =
+                |n: u32| ((1.0 + (n - 1) as f64 * used).ceil() as u32).clamp(8.min(n), n);
+            self.sky.sun = scale_sun(self.sky.sun);
+            self.sky_multiple.sun = scale_sun(self.sky_multiple.sun);
+        }
         self
     }
 
@@ -122,6 +137,7 @@ impl Resolution {
                 source_mu: 8,
                 source_azimuth: 4,
                 steps: 16,
+                late_steps: 8,
                 directions: 8,
                 lines_per_direction: 4,
                 late_lines_per_direction: 2,
@@ -160,6 +176,7 @@ impl Resolution {
         r.ms.sun = 56;
         r.ms.lines_per_direction = 8;
         r.ms.late_lines_per_direction = 4;
+        r.ms.late_steps = 24;
         r.spectral_bins = 0;
         r
     }
@@ -188,7 +205,11 @@ impl Default for Resolution {
                 sun: 30,
                 source_mu: 16,
                 source_azimuth: 8,
+                // Measured: 12 steps from order 3 on keep the day median
+                // (0.63 % against 0.61 %), p99 (2.67 %) and twilight
+                // (1.55 %) of 24, 30 % faster per order.
                 steps: 24,
+                late_steps: 12,
                 directions: 26,
                 lines_per_direction: 4,
                 late_lines_per_direction: 2,

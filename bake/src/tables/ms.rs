@@ -188,6 +188,8 @@ pub struct MsSizes {
     pub source_azimuth: u32,
     /// Steps per line.
     pub steps: u32,
+    /// Steps per line from order 3 on (smoother sources), at most `steps`.
+    pub late_steps: u32,
     /// Sampling ray directions M.
     pub directions: u32,
     /// Lines marched per direction's cell (1: the paper's single sampling
@@ -319,8 +321,10 @@ impl MsField {
         let cs = self.sun_coord(mu_s);
         let cm = mapping::linear_coord(s.source_mu, -1.0, 1.0, mu);
         let cp = mapping::linear_coord(s.source_azimuth, 1.0, -1.0, cos_phi);
+        // The coordinates are ≥ 0: the saturating cast is floor (and,
+        // unlike f64::floor on the baseline x86-64, not a libm call).
         let split = |x: f64, n: u32| {
-            let i = (x.floor() as u32).min(n.saturating_sub(2));
+            let i = (x as u32).min(n.saturating_sub(2));
             (i, x - i as f64)
         };
         let (jr, fr) = split(cr, s.radius);
@@ -377,9 +381,9 @@ impl MsField {
         let s = &self.sizes;
         let cr = mapping::radius_coord(s.radius, self.planet_radius_m, self.top_radius_m, r);
         let cs = self.sun_coord(mu_s);
-        let (jr, fr) = ((cr.floor() as u32).min(s.radius - 2), 0.0);
+        let (jr, fr) = ((cr as u32).min(s.radius - 2), 0.0);
         let fr = cr - jr as f64 + fr;
-        let js = (cs.floor() as u32).min(s.sun - 2);
+        let js = (cs as u32).min(s.sun - 2);
         let fs = cs - js as f64;
         out.iter_mut().for_each(|o| *o = 0.0);
         for (di, wi) in [(0, 1.0 - fs), (1, fs)] {
@@ -863,7 +867,7 @@ pub fn precompute_multiple(
     let ext32: Vec<Vec<f32>> = (0..k)
         .map(|j| (0..nw).map(|w| coef.ext[w][j] as f32).collect())
         .collect();
-    let build_traces = |lpd: u32| -> Vec<Vec<Option<LineTrace>>> {
+    let build_traces = |lpd: u32, steps: u32| -> Vec<Vec<Option<LineTrace>>> {
         let shared = if lpd > 1 { m * lpd as usize } else { 0 };
         let dirs = fibonacci_sphere(shared);
         (0..sizes.radius)
@@ -871,13 +875,14 @@ pub fn precompute_multiple(
             .map(|j| {
                 let r = field.radius(j);
                 dirs.iter()
-                    .map(|&dl| LineTrace::new(atm, shadow, &ext32, r, dl, sizes.steps))
+                    .map(|&dl| LineTrace::new(atm, shadow, &ext32, r, dl, steps))
                     .collect()
             })
             .collect()
     };
-    let traces = build_traces(sizes.lines_per_direction);
-    let traces_late = build_traces(late_lpd);
+    let late_steps = sizes.late_steps.clamp(1, sizes.steps.max(1));
+    let traces = build_traces(sizes.lines_per_direction, sizes.steps);
+    let traces_late = build_traces(late_lpd, late_steps);
     let mut running = 0.0;
     let mut g_order: Vec<f64> = vec![0.0; n_nodes * m * nw];
     let mut line_columns: Vec<LineColumns> = (0..n_nodes).map(|_| LineColumns::default()).collect();
@@ -897,7 +902,7 @@ pub fn precompute_multiple(
                 MS_MU_S_MIN,
                 mu_s,
             );
-            let i = (cs.floor() as usize).min(sizes.sun as usize - 2);
+            let i = (cs as usize).min(sizes.sun as usize - 2);
             let f = cs - i as f64;
             for w in 0..nw {
                 out[w] = coef.albedo[w] / std::f64::consts::PI
@@ -1033,7 +1038,7 @@ pub fn precompute_multiple(
                                 d,
                                 span.t_end,
                                 span.hits_ground,
-                                sizes.steps,
+                                if late { late_steps } else { sizes.steps },
                                 source,
                                 &ground_radiance,
                                 Some(&mut *cache),
@@ -1213,6 +1218,7 @@ mod tests {
             source_mu: 8,
             source_azimuth: 4,
             steps: 32,
+            late_steps: 32,
             directions: 14,
             lines_per_direction: 1,
             late_lines_per_direction: 1,
@@ -1268,6 +1274,7 @@ mod consistency {
             source_mu: 8,
             source_azimuth: 4,
             steps: 32,
+            late_steps: 32,
             directions: 14,
             lines_per_direction: 1,
             late_lines_per_direction: 1,

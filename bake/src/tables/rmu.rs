@@ -24,6 +24,8 @@ pub struct RMuColumns {
     species: usize,
     planet_radius_m: f64,
     top_radius_m: f64,
+    /// √(top² − R²), m.
+    h: f64,
     data: Vec<f64>,
 }
 
@@ -55,6 +57,7 @@ impl RMuColumns {
             species: k,
             planet_radius_m: rg,
             top_radius_m: rt,
+            h: (rt * rt - rg * rg).sqrt(),
             data: rows.concat(),
         }
     }
@@ -63,17 +66,24 @@ impl RMuColumns {
     /// `None` when the ray meets the ground.
     pub fn columns(&self, p: DVec3, dir: DVec3) -> Option<Columns> {
         let (rg, rt) = (self.planet_radius_m, self.top_radius_m);
-        let r = p.length().clamp(rg, rt);
-        let mu = (p.dot(dir) / p.length()).clamp(-1.0, 1.0);
-        // Below the horizon (the ray meets the ground).
-        let mu_h = -((r - rg) * (r + rg)).max(0.0).sqrt() / r;
-        if mu < mu_h {
+        // The axes' mappings (mapping::radius_coord, transmittance_mu_coord)
+        // written out with their constants hoisted: three square roots.
+        let length = p.length();
+        let r = length.clamp(rg, rt);
+        let mu = (p.dot(dir) / length).clamp(-1.0, 1.0);
+        let rho = ((r - rg) * (r + rg)).max(0.0).sqrt();
+        // Below the horizon (the ray meets the ground): μ < −ρ/r.
+        if mu * r < -rho {
             return None;
         }
-        let x = mapping::radius_coord(self.n_radius, rg, rt, r);
-        let y = mapping::transmittance_mu_coord(self.n_mu, rg, rt, r, mu);
+        let h = self.h;
+        let x = (rho / h).clamp(0.0, 1.0) * (self.n_radius - 1) as f64;
+        let d = mapping::distance_to_top(r, mu, rt);
+        let d_min = rt - r;
+        let d_max = rho + h;
+        let y = ((d - d_min) / (d_max - d_min)).clamp(0.0, 1.0) * (self.n_mu - 1) as f64;
         let split = |v: f64, n: u32| {
-            let i = (v.floor().max(0.0) as u32).min(n - 2);
+            let i = (v as u32).min(n - 2);
             (i as usize, (v - i as f64).clamp(0.0, 1.0))
         };
         let (i, fx) = split(x, self.n_radius);
@@ -86,7 +96,7 @@ impl RMuColumns {
                 * ((1.0 - fy) * self.data[at(i, m) + s] + fy * self.data[at(i, m + 1) + s])
                 + fx * ((1.0 - fy) * self.data[at(i + 1, m) + s]
                     + fy * self.data[at(i + 1, m + 1) + s]);
-            *o = v.exp_m1();
+            *o = crate::fastmath::exp_m1_pos(v.max(0.0));
         }
         Some(out)
     }

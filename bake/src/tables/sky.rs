@@ -236,18 +236,33 @@ pub fn integrate_single_with(
     ray.accumulate(atm, &ext, sun_columns, x, v, acc);
 }
 
+/// Lanes of the wavelength loops (f32): rows are padded to whole lanes.
+const LANES: usize = 8;
+
 /// Extinction per species, contiguous over wavelengths, in f32 (the
-/// wavelength loops vectorise over it), m⁻¹ at density 1.
+/// wavelength loops vectorise over it), m⁻¹ at density 1; each row
+/// zero-padded to whole [`LANES`].
 pub struct SpeciesExtinction(Vec<Vec<f32>>);
 
 impl SpeciesExtinction {
     /// From the atmosphere's coefficients.
     pub fn new(atm: &Atmosphere) -> Self {
         let nw = atm.wavelengths.len();
+        let padded = nw.div_ceil(LANES) * LANES;
         SpeciesExtinction(
             atm.species
                 .iter()
-                .map(|s| (0..nw).map(|w| s.extinction_per_m(w) as f32).collect())
+                .map(|s| {
+                    (0..padded)
+                        .map(|w| {
+                            if w < nw {
+                                s.extinction_per_m(w) as f32
+                            } else {
+                                0.0
+                            }
+                        })
+                        .collect()
+                })
                 .collect(),
         )
     }
@@ -308,12 +323,13 @@ impl ViewRay {
         acc: &mut [Vec<f64>],
     ) {
         let nw = atm.wavelengths.len();
+        let padded = nw.div_ceil(LANES) * LANES;
         let k = atm.species.len();
-        self.tr.resize(nw, 0.0);
+        self.tr.resize(padded, 0.0);
         self.sums.resize(k, Vec::new());
         for s in self.sums.iter_mut() {
             s.clear();
-            s.resize(nw, 0.0);
+            s.resize(padded, 0.0);
         }
         let (tr, sums) = (&mut self.tr, &mut self.sums);
         for (q, &(t, weight)) in self.nodes.iter().enumerate() {
@@ -325,25 +341,31 @@ impl ViewRay {
                 continue;
             };
             let cv = &self.columns[q];
-            tr.iter_mut().for_each(|t| *t = 0.0);
-            for j in 0..k {
-                let cj = (cv[j] + c_sun[j]) as f32;
-                for (t, e) in tr.iter_mut().zip(&ext.0[j]) {
-                    *t -= e * cj;
-                }
-            }
             let wf = weight as f32;
-            for t in tr.iter_mut() {
-                *t = exp_neg_f32(*t) * wf;
-            }
             let rho = &self.rho[q];
-            for (j, a) in sums.iter_mut().enumerate() {
-                let r = rho[j] as f32;
-                if r == 0.0 {
-                    continue;
+            // Whole lanes at a time (the padding's extinction is 0).
+            for (lane, t) in tr.chunks_exact_mut(LANES).enumerate() {
+                let t: &mut [f32; LANES] = t.try_into().expect("whole lanes");
+                *t = [0.0; LANES];
+                for j in 0..k {
+                    let cj = (cv[j] + c_sun[j]) as f32;
+                    let e = &ext.0[j][lane * LANES..(lane + 1) * LANES];
+                    for (t, e) in t.iter_mut().zip(e) {
+                        *t -= e * cj;
+                    }
                 }
-                for (a, t) in a.iter_mut().zip(tr.iter()) {
-                    *a += r * t;
+                for t in t.iter_mut() {
+                    *t = exp_neg_f32(*t) * wf;
+                }
+                for (j, a) in sums.iter_mut().enumerate() {
+                    let r = rho[j] as f32;
+                    if r == 0.0 {
+                        continue;
+                    }
+                    let a = &mut a[lane * LANES..(lane + 1) * LANES];
+                    for (a, t) in a.iter_mut().zip(t.iter()) {
+                        *a += r * t;
+                    }
                 }
             }
         }
