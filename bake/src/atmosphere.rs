@@ -657,3 +657,34 @@ impl Validator<'_> {
         Ok(values)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Resampling into wider bins keeps the span, the sun's energy in it
+    /// and every spectrum's mean; 0 or more bins than samples is a copy.
+    #[test]
+    fn resampling_keeps_the_energy_and_the_span() {
+        let atm = Atmosphere::load("earth").unwrap();
+        let energy = |a: &Atmosphere| -> f64 {
+            (0..a.wavelengths.len())
+                .map(|i| {
+                    let (lo, hi) = a.wavelengths.bin(i);
+                    a.sun_irradiance[i] * (hi - lo)
+                })
+                .sum()
+        };
+        let r = atm.resampled(15);
+        assert_eq!(r.wavelengths.len(), 15);
+        assert_eq!(r.wavelengths.edges_nm[0], atm.wavelengths.edges_nm[0]);
+        assert!((r.wavelengths.edges_nm[15] - atm.wavelengths.edges_nm[41]).abs() < 1e-9);
+        assert!((energy(&r) / energy(&atm) - 1.0).abs() < 1e-12);
+        // Rayleigh's λ^-4 averaged over a bin lies between its ends' values.
+        let air = &r.species[0].scattering_per_m;
+        assert!(air.windows(2).all(|w| w[0] > w[1]));
+        assert_eq!(atm.resampled(0).wavelengths.len(), 41);
+        assert_eq!(atm.resampled(41).wavelengths.len(), 41);
+        assert_eq!(r.species.len(), atm.species.len());
+    }
+}

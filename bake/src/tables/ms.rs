@@ -1206,6 +1206,97 @@ pub fn precompute_multiple(
 mod tests {
     use super::*;
 
+    /// A shared trace placed at any sun node's position marches the same
+    /// sums as the line marched there on its own (single scattering as the
+    /// source, lines that meet the ground and lines that do not, the sun
+    /// at the zenith, at 60° and below the horizon).
+    #[test]
+    fn traced_lines_equal_marched_lines() {
+        let atm = Atmosphere::load("earth").unwrap();
+        let shadow = ShadowTable::build(&atm, 257, 257);
+        let nw = atm.wavelengths.len();
+        let k = atm.species.len();
+        let ext: Vec<[f64; MAX_SPECIES]> = (0..nw)
+            .map(|w| {
+                let mut e = [0.0; MAX_SPECIES];
+                for (j, s) in atm.species.iter().enumerate() {
+                    e[j] = s.extinction_per_m(w);
+                }
+                e
+            })
+            .collect();
+        let ext32: Vec<Vec<f32>> = (0..k)
+            .map(|j| (0..nw).map(|w| ext[w][j] as f32).collect())
+            .collect();
+        // Any smooth source of position (the sun's column to the point)
+        // and a ground that reflects its position's height.
+        let source = |y: DVec3, scale: f64, out: &mut [f64]| {
+            if let Some(c) = shadow.columns(y, DVec3::Z) {
+                for (w, o) in out.iter_mut().enumerate() {
+                    *o += scale * (-(ext[w][0] * c[0] + ext[w][1] * c[1])).exp();
+                }
+            }
+        };
+        let ground = |g: DVec3, out: &mut [f64]| {
+            out.iter_mut()
+                .for_each(|o| *o = 0.1 * (g.z / g.length()).max(0.0));
+        };
+        let mut worst = 0.0f64;
+        let mut grounds = 0;
+        for mu_s in [1.0, 0.5, -0.1] {
+            for h in [0.0, 3000.0, 40_000.0] {
+                let r = atm.planet_radius_m + h;
+                let x = DVec3::new((1.0f64 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * r;
+                let (e_sun, e_y, up) = local_frame(x);
+                for dl in fibonacci_sphere(24) {
+                    let d = (e_sun * dl.x + e_y * dl.y + up * dl.z).normalize();
+                    let Some(trace) = LineTrace::new(&atm, &shadow, &ext32, r, dl, 24) else {
+                        continue;
+                    };
+                    let span =
+                        crate::geometry::shell_span(x, d, atm.planet_radius_m, atm.top_radius_m)
+                            .unwrap();
+                    assert_eq!(span.hits_ground, trace.ground);
+                    grounds += trace.ground as usize;
+                    let (mut a, mut b, mut scratch) = (vec![0.0; nw], vec![0.0; nw], vec![0.0; nw]);
+                    march_traced(&trace, x, d, &source, &ground, &mut scratch, &mut a);
+                    march(
+                        &atm,
+                        &shadow,
+                        &ext,
+                        x,
+                        d,
+                        span.t_end,
+                        span.hits_ground,
+                        24,
+                        &source,
+                        &ground,
+                        None,
+                        &mut b,
+                    );
+                    for w in 0..nw {
+                        let rel = (a[w] - b[w]).abs() / b[w].abs().max(1e-30);
+                        worst = worst.max(if b[w] == 0.0 { a[w].abs() } else { rel });
+                    }
+                }
+            }
+        }
+        assert!(grounds > 10, "lines meeting the ground: {grounds}");
+        assert!(worst < 1e-6, "traced against marched: {worst:e}");
+    }
+
+    /// With the sun at the zenith the local frame is still orthonormal
+    /// (a rounding residue of the horizontal part used to become the sun
+    /// axis, along up).
+    #[test]
+    fn the_local_frame_holds_at_the_zenith_sun() {
+        for r in [6_360_000.0, 6_408_588.046999406, 6_460_000.0] {
+            let (e_sun, e_y, up) = local_frame(DVec3::new(0.0, 0.0, r));
+            assert!(e_sun.dot(up).abs() < 1e-12 && e_y.length() > 0.999_999);
+            assert!(e_sun.cross(e_y).dot(up) > 0.999_999);
+        }
+    }
+
     /// Order 1 of the voxels is single scattering: G for a direction equals
     /// the converged quadrature of eq. (1) along that line.
     #[test]
