@@ -53,6 +53,10 @@ pub struct Point {
     pub front_query: bool,
     /// On the Pareto front of (day median error, bake time).
     pub front_bake: bool,
+    /// On the Pareto front of (day p99 error, query time).
+    pub front_query_p99: bool,
+    /// On the Pareto front of (day p99 error, bake time).
+    pub front_bake_p99: bool,
 }
 
 /// The settings: sampling directions M = 8, 14, 26, 64; orders 1, 2, 3 and
@@ -311,10 +315,13 @@ pub fn measure(s: &Setting, reference: &Reference, fog: &FogReference) -> Result
         fog_transmittance_median,
         front_query: false,
         front_bake: false,
+        front_query_p99: false,
+        front_bake_p99: false,
     })
 }
 
-/// Marks the Pareto fronts: a point is on a front when no other point has
+/// Marks the Pareto fronts, by day median and by day p99 error (the bake
+/// issue's two daytime goals): a point is on a front when no other point has
 /// both a lower (or equal) error and a lower (or equal) cost, one strictly,
 /// beyond the measurement's resolution (below).
 pub fn mark_fronts(points: &mut [Point]) {
@@ -324,20 +331,34 @@ pub fn mark_fronts(points: &mut [Point]) {
         // within 3 % of each other (the same reference, so paired), query
         // times within 5 % (fastest of 9 runs), bake times within 10 %
         // (fastest of 2 bakes on a shared machine).
-        let dominated = |cost: &dyn Fn(&Point) -> f64, slack: f64| {
-            let (ei, ci) = (points[i].day_median, cost(&points[i]));
-            (0..n).any(|j| {
-                let (ej, cj) = (points[j].day_median, cost(&points[j]));
-                j != i
-                    && ej <= ei * 1.03
-                    && cj <= ci * (1.0 + slack)
-                    && (ej < ei / 1.03 || cj < ci / (1.0 + slack))
-            })
-        };
-        let q = !dominated(&|p: &Point| p.query_ns, 0.05);
-        let b = !dominated(&|p: &Point| p.bake_seconds, 0.10);
-        points[i].front_query = q;
-        points[i].front_bake = b;
+        let dominated =
+            |error: &dyn Fn(&Point) -> f64, cost: &dyn Fn(&Point) -> f64, slack: f64| {
+                let (ei, ci) = (error(&points[i]), cost(&points[i]));
+                (0..n).any(|j| {
+                    let (ej, cj) = (error(&points[j]), cost(&points[j]));
+                    j != i
+                        && ej <= ei * 1.03
+                        && cj <= ci * (1.0 + slack)
+                        && (ej < ei / 1.03 || cj < ci / (1.0 + slack))
+                })
+            };
+        let median = |p: &Point| p.day_median;
+        let p99 = |p: &Point| p.day_p99;
+        let query = |p: &Point| p.query_ns;
+        let bake = |p: &Point| p.bake_seconds;
+        let fronts = [
+            !dominated(&median, &query, 0.05),
+            !dominated(&median, &bake, 0.10),
+            !dominated(&p99, &query, 0.05),
+            !dominated(&p99, &bake, 0.10),
+        ];
+        let p = &mut points[i];
+        [
+            p.front_query,
+            p.front_bake,
+            p.front_query_p99,
+            p.front_bake_p99,
+        ] = fronts;
     }
 }
 
@@ -351,11 +372,11 @@ fn xml_escape(t: &str) -> String {
 /// The CSV of the points.
 pub fn csv(points: &[Point]) -> String {
     let mut t = String::from(
-        "name,family,bake_seconds,bytes,query_ns,day_median_error,day_p99_error,twilight_median_error,fog_inscatter_median_error,fog_transmittance_median_error,front_query,front_bake\n",
+        "name,family,bake_seconds,bytes,query_ns,day_median_error,day_p99_error,twilight_median_error,fog_inscatter_median_error,fog_transmittance_median_error,front_query,front_bake,front_query_p99,front_bake_p99\n",
     );
     for p in points {
         t.push_str(&format!(
-            "{},{},{:.2},{},{:.1},{:.5},{:.5},{:.5},{:.5},{:.5},{},{}\n",
+            "{},{},{:.2},{},{:.1},{:.5},{:.5},{:.5},{:.5},{:.5},{},{},{},{}\n",
             p.name,
             p.family,
             p.bake_seconds,
@@ -367,7 +388,9 @@ pub fn csv(points: &[Point]) -> String {
             p.fog_inscatter_median,
             p.fog_transmittance_median,
             p.front_query,
-            p.front_bake
+            p.front_bake,
+            p.front_query_p99,
+            p.front_bake_p99
         ));
     }
     t
@@ -621,6 +644,8 @@ mod tests {
             fog_transmittance_median: err,
             front_query: false,
             front_bake: false,
+            front_query_p99: false,
+            front_bake_p99: false,
         }
     }
 

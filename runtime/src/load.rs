@@ -231,7 +231,8 @@ pub(crate) struct Table3<'a> {
 pub(crate) struct TransmittanceConsts {
     pub h2: f32,
     pub h: f32,
-    pub h_r2: f32,
+    /// 1/√(r_max² − R²) of the table's radius axis, m⁻¹.
+    pub inv_h_r: f32,
 }
 
 impl TransmittanceConsts {
@@ -242,7 +243,7 @@ impl TransmittanceConsts {
         TransmittanceConsts {
             h2,
             h: h2.sqrt(),
-            h_r2: ((r_max - planet) * (r_max + planet)).max(1.0),
+            inv_h_r: 1.0 / ((r_max - planet) * (r_max + planet)).max(1.0).sqrt(),
         }
     }
 }

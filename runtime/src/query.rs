@@ -18,7 +18,7 @@ use skytables_formats::{Real, mapping, phase};
 pub(crate) fn unit(v: Vec3, fallback: Vec3) -> Vec3 {
     let l = v.length();
     if l.is_finite() && l > 1e-30 {
-        v / l
+        v * (1.0 / l)
     } else {
         fallback
     }
@@ -62,14 +62,26 @@ impl Sky<'_> {
     /// A finite position on or above the ground (see the crate docs).
     #[inline]
     pub(crate) fn position(&self, p: Vec3) -> Vec3 {
+        self.position_radius(p).0
+    }
+
+    /// [`Sky::position`] and its radius, m (one square root).
+    #[inline]
+    pub(crate) fn position_radius(&self, p: Vec3) -> (Vec3, f32) {
+        let rg = self.planet_radius_m;
         let r = p.length();
         if !(r.is_finite()) {
-            return Vec3::new(0.0, 0.0, self.planet_radius_m);
+            return (Vec3::new(0.0, 0.0, rg), rg);
         }
-        if r < self.planet_radius_m {
-            return unit(p, Vec3::Z) * self.planet_radius_m;
+        if r < rg {
+            let q = if r > 1e-30 {
+                p * (rg / r)
+            } else {
+                Vec3::new(0.0, 0.0, rg)
+            };
+            return (q, rg);
         }
-        p
+        (p, r)
     }
 
     /// Moves a viewer above the top to where its ray enters the atmosphere;
@@ -169,19 +181,39 @@ impl Sky<'_> {
     /// enters the atmosphere (1 if it misses it).
     pub fn transmittance_to_top(&self, position: Vec3, dir: Vec3) -> Vec3 {
         let d = unit(dir, Vec3::Z);
-        let Some(p) = self.enter_atmosphere(self.position(position), d) else {
-            return Vec3::ONE;
-        };
-        let r = p.length().min(self.top_radius_m);
-        let mu = d.dot(p / p.length());
-        if self.hits_ground(r, mu) {
+        let (p, r) = self.position_radius(position);
+        if r > self.top_radius_m {
+            // In space (rare): from where the ray enters.
+            let Some(q) = self.enter_atmosphere(p, d) else {
+                return Vec3::ONE;
+            };
+            return self.transmittance_inside(q, self.top_radius_m, d);
+        }
+        self.transmittance_inside(p, r, d)
+    }
+
+    /// [`Sky::transmittance_to_top`] from `p` at radius `r` (inside the
+    /// atmosphere) along unit `d`, with r μ = p · d: no division until the
+    /// table's own mapping.
+    #[inline]
+    fn transmittance_inside(&self, p: Vec3, r: f32, d: Vec3) -> Vec3 {
+        let t = &self.transmittance;
+        let (rg, top) = (t.axes[1].lo as f32, t.axes[1].hi as f32);
+        let r = r.clamp(rg, top);
+        let rho2 = ((r - rg) * (r + rg)).max(0.0);
+        let rho = rho2.sqrt();
+        let r_mu = p.dot(d).clamp(-r, r);
+        // Below the horizon, μ < −ρ/r: the ray meets the ground.
+        if r_mu < -rho {
             return Vec3::ZERO;
         }
-        in_unit_interval(lookup_transmittance(
-            &self.transmittance,
+        in_unit_interval(lookup_transmittance_rmu(
+            t,
             &self.transmittance_k,
             r,
-            mu,
+            r_mu,
+            rho2,
+            rho,
         ))
     }
 
@@ -701,16 +733,30 @@ pub(crate) fn decode(v: [f32; 3], log: bool) -> [f32; 3] {
 fn lookup_transmittance(t: &Table2<'_>, k: &TransmittanceConsts, r: f32, mu: f32) -> [f32; 3] {
     let a = &t.axes;
     let (planet, top) = (a[1].lo as f32, a[1].hi as f32);
-    let n = [a[0].count, a[1].count];
     let r = r.clamp(planet, top);
     let mu = mu.clamp(-1.0, 1.0);
     let rho2 = ((r - planet) * (r + planet)).max(0.0);
-    let (h2, h, h_r2) = (k.h2, k.h, k.h_r2);
-    let rho = rho2.sqrt();
-    let cr = (rho2 / h_r2).min(1.0).sqrt() * (n[0] - 1) as f32;
-    let r_mu = r * mu;
+    lookup_transmittance_rmu(t, k, r, r * mu, rho2, rho2.sqrt())
+}
+
+/// [`lookup_transmittance`] from r (clamped to the table), r μ, ρ² = r² − R²
+/// and ρ: three square roots fewer for callers that have them.
+#[inline]
+fn lookup_transmittance_rmu(
+    t: &Table2<'_>,
+    k: &TransmittanceConsts,
+    r: f32,
+    r_mu: f32,
+    rho2: f32,
+    rho: f32,
+) -> [f32; 3] {
+    let a = &t.axes;
+    let top = a[1].hi as f32;
+    let n = [a[0].count, a[1].count];
+    let (h2, h) = (k.h2, k.h);
+    let cr = (rho * k.inv_h_r).min(1.0) * (n[0] - 1) as f32;
     let root = (r_mu * r_mu + h2 - rho2).max(0.0).sqrt();
-    let d = if mu > 0.0 {
+    let d = if r_mu > 0.0 {
         (h2 - rho2).max(0.0) / (r_mu + root)
     } else {
         root - r_mu
