@@ -17,8 +17,9 @@ use skytables_formats::{Real, mapping, phase};
 #[inline]
 pub(crate) fn unit(v: Vec3, fallback: Vec3) -> Vec3 {
     let l = v.length();
+    let scaled = v * (1.0 / l);
     if l.is_finite() && l > 1e-30 {
-        v * (1.0 / l)
+        scaled
     } else {
         fallback
     }
@@ -37,12 +38,17 @@ pub(crate) fn view_coords(p: Vec3, v: Vec3, s: Vec3) -> (f32, f32, f32, f32, f32
     // cos φ of the horizontal projections, from the unit vectors' dot
     // products: (ν − μ μ_s)/√((1 − μ²)(1 − μ_s²)).
     let sines2 = (1.0 - mu * mu) * (1.0 - mu_s * mu_s);
-    let cos_phi = if sines2 > 1e-12 {
-        ((nu - mu * mu_s) / sines2.sqrt()).clamp(-1.0, 1.0)
-    } else {
-        1.0
-    };
-    (r, mu, mu_s, cos_phi, nu)
+    (r, mu, mu_s, cos_phi_from(sines2, nu, mu, mu_s), nu)
+}
+
+/// cos φ from the product of the two sines squared, `sines2` =
+/// (1 − μ²)(1 − μ_s²): (ν − μ μ_s)/√sines2, clamped; 1 where the azimuth is
+/// undefined (a view or the sun at the zenith). Written as a select (both
+/// sides computed) so that four views run four wide.
+#[inline]
+pub(crate) fn cos_phi_from(sines2: f32, nu: f32, mu: f32, mu_s: f32) -> f32 {
+    let c = ((nu - mu * mu_s) / sines2.sqrt()).clamp(-1.0, 1.0);
+    if sines2 > 1e-12 { c } else { 1.0 }
 }
 
 /// A constituent's phase function (code as stored in the phases section)

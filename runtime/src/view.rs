@@ -5,7 +5,12 @@
 //! pixel with a 2-D lookup, with results identical to [`Sky::radiance`].
 
 use crate::load::{Sky, Table4};
-use crate::query::{SkyGeometry, decode, phase_value, phi_x, sun_x, unit, view_coords};
+use crate::query::{
+    SkyGeometry, cos_phi_from, decode, phase_value, phi_x, sun_x, unit, view_coords,
+};
+
+/// Views per [`SkyView::radiance_lanes`] call.
+const LANES: usize = 4;
 use glam::Vec3;
 use skytables_formats::interp::AxisCoord;
 // `sqrt` through `Real` (libm) in no_std builds; with the `std` feature
@@ -80,6 +85,83 @@ pub(crate) fn view_phi(t: &Table4<'_>, g: &SkyGeometry) -> ViewPhi {
         weights: [1.0 - f2, f2],
         last: f3,
     }
+}
+
+/// [`view_phi`] for each lane, written out lane by lane (the same
+/// operations, selects for its branches, so the same bits). Only the
+/// fields the planes read: view nodes, azimuth node, weights.
+#[inline]
+fn view_phi_lanes(t: &Table4<'_>, g: &[SkyGeometry; LANES]) -> [ViewPhi; LANES] {
+    let a = &t.axes;
+    let (nv, np) = (a[2].count, a[3].count);
+    let half = nv / 2;
+    let mut x2 = [0f32; LANES];
+    let (mut lo2, mut hi2) = ([0u32; LANES], [0u32; LANES]);
+    for l in 0..LANES {
+        let ground_x = g[l].view_x * (half - 1) as f32;
+        let sky_x = half as f32 + (1.0 - g[l].view_x) * (nv - 1 - half) as f32;
+        (x2[l], lo2[l], hi2[l]) = if g[l].ground {
+            (ground_x, 0, half - 1)
+        } else {
+            (sky_x, half, nv - 1)
+        };
+    }
+    let mut x3 = [0f32; LANES];
+    for l in 0..LANES {
+        x3[l] = phi_x(g[l].cos_phi, np);
+    }
+    let (i2, f2) = split_lanes(x2, lo2, hi2);
+    let (i3, f3) = split_lanes(x3, [0; LANES], [np.saturating_sub(1); LANES]);
+    let s2 = 3 * np as usize;
+    let mut out = [ViewPhi {
+        view_nodes: [0; 2],
+        phi_node: 0,
+        offsets: [0; 2],
+        weights: [0.0; 2],
+        last: 0.0,
+    }; LANES];
+    for l in 0..LANES {
+        let o = i2[l] as usize * s2 + i3[l] as usize * 3;
+        out[l] = ViewPhi {
+            view_nodes: [i2[l], i2[l] + 1],
+            phi_node: i3[l],
+            offsets: [o, o + s2],
+            weights: [1.0 - f2[l], f2[l]],
+            last: f3[l],
+        };
+    }
+    out
+}
+
+/// [`AxisCoord::split`] lane by lane, with selects: the lower node and the
+/// upper node's weight of `x` within [lo, hi].
+#[inline]
+fn split_lanes(
+    x: [f32; LANES],
+    lo: [u32; LANES],
+    hi: [u32; LANES],
+) -> ([u32; LANES], [f32; LANES]) {
+    let (mut i, mut f) = ([0u32; LANES], [0f32; LANES]);
+    for l in 0..LANES {
+        let (lo_f, hi_f) = (lo[l] as f32, hi[l] as f32);
+        let mut v = x[l];
+        if !(v > lo_f) {
+            v = lo_f;
+        }
+        if v > hi_f {
+            v = hi_f;
+        }
+        // v is finite and in [lo, hi] (≥ 0, far below 2^31): the signed
+        // conversion is the unsigned one.
+        let mut n = v as i32 as u32;
+        if n >= hi[l] {
+            n = hi[l].wrapping_sub(1);
+        }
+        let flat = hi[l] == lo[l];
+        i[l] = if flat { lo[l] } else { n };
+        f[l] = if flat { 0.0 } else { v - n as f32 };
+    }
+    (i, f)
 }
 
 /// First stage at one (view, azimuth-pair) offset: Σ over the (sun,
@@ -238,11 +320,142 @@ impl<'a, 'b> SkyView<'a, 'b> {
         self.sky.channels_to_xyz(self.radiance(view))
     }
 
-    /// [`Sky::radiance_xyz`] for many views; `out[i]` for `views[i]`.
+    /// [`Sky::radiance_xyz`] for many views; `out[i]` for `views[i]`,
+    /// bit-identical to [`SkyView::radiance_xyz`] (and so to the single
+    /// calls). Views go four at a time through [`SkyView::radiance_lanes`].
     pub fn radiance_xyz_batch(&self, views: &[Vec3], out: &mut [Vec3]) {
-        for (o, v) in out.iter_mut().zip(views) {
-            *o = self.radiance_xyz(*v);
+        let n = views.len().min(out.len());
+        let mut i = 0;
+        if self.ready {
+            while i + LANES <= n {
+                let mut v = [Vec3::ZERO; LANES];
+                v.copy_from_slice(&views[i..i + LANES]);
+                let r = self.radiance_lanes(&v);
+                for (l, r) in r.iter().enumerate() {
+                    out[i + l] = self.sky.channels_to_xyz(*r);
+                }
+                i += LANES;
+            }
         }
+        for k in i..n {
+            out[k] = self.radiance_xyz(views[k]);
+        }
+    }
+
+    /// [`SkyView::radiance`] of four views at once: the same operations in
+    /// the same order per view (so the same bits), arranged lane by lane
+    /// so that the arithmetic runs four wide; only the plane reads are per
+    /// view. Needs `self.ready`.
+    fn radiance_lanes(&self, views: &[Vec3; LANES]) -> [[f32; 3]; LANES] {
+        let sky = &self.sky;
+        let mu_s = self.mu_s;
+        let mut mu = [0f32; LANES];
+        let mut nu = [0f32; LANES];
+        let mut geo = [SkyGeometry {
+            sun_a: self.sun_a,
+            rho: self.rho,
+            ground: false,
+            view_x: 0.0,
+            cos_phi: 1.0,
+        }; LANES];
+        // unit() and the two dot products, lane by lane (glam's order:
+        // x·x + y·y + z·z).
+        let (mut x, mut y, mut z) = ([0f32; LANES], [0f32; LANES], [0f32; LANES]);
+        for l in 0..LANES {
+            (x[l], y[l], z[l]) = (views[l].x, views[l].y, views[l].z);
+        }
+        for l in 0..LANES {
+            let len = (x[l] * x[l] + y[l] * y[l] + z[l] * z[l]).sqrt();
+            let inv = 1.0 / len;
+            let ok = len.is_finite() && len > 1e-30;
+            let (ux, uy, uz) = (x[l] * inv, y[l] * inv, z[l] * inv);
+            (x[l], y[l], z[l]) = if ok { (ux, uy, uz) } else { (0.0, 0.0, 1.0) };
+        }
+        let (up, s) = (self.up, self.to_sun);
+        for l in 0..LANES {
+            mu[l] = (x[l] * up.x + y[l] * up.y + z[l] * up.z).clamp(-1.0, 1.0);
+            nu[l] = (x[l] * s.x + y[l] * s.y + z[l] * s.z).clamp(-1.0, 1.0);
+        }
+        for l in 0..LANES {
+            let sines2 = (1.0 - mu[l] * mu[l]) * (1.0 - mu_s * mu_s);
+            geo[l].cos_phi = cos_phi_from(sines2, nu[l], mu[l], mu_s);
+        }
+        for l in 0..LANES {
+            let (ground, view_x) = sky.view_split(self.r, self.rho2, self.rho, mu[l]);
+            geo[l].ground = ground;
+            geo[l].view_x = view_x;
+        }
+        let m = &sky.multiple;
+        let vp = view_phi_lanes(m, &geo);
+        let mut out = self.plane_lanes(m, &vp, 0);
+        if let Some((first, _, _)) = &sky.single[0] {
+            let vp = view_phi_lanes(first, &geo);
+            let plane = (first.axes[2].count * first.axes[3].count * 3) as usize;
+            let mut at = self.plane_m;
+            for (table, code, gp) in sky.single.iter().flatten() {
+                let t = self.plane_lanes(table, &vp, at);
+                at += plane;
+                let mut p = [0f32; LANES];
+                for l in 0..LANES {
+                    p[l] = phase_value(*code, *gp, nu[l]);
+                }
+                for l in 0..LANES {
+                    for c in 0..3 {
+                        out[l][c] += p[l] * t[l][c];
+                    }
+                }
+            }
+        }
+        out.map(|o| o.map(|x| if x.is_finite() && x > 0.0 { x } else { 0.0 }))
+    }
+
+    /// The plane of `t` (at float `at` of the buffer) at four views'
+    /// corners: the reads per view, then [`second_stage`] and [`decode`]
+    /// written out lane by lane (the same operations in the same order).
+    #[inline]
+    fn plane_lanes(&self, t: &Table4<'_>, vp: &[ViewPhi; LANES], at: usize) -> [[f32; 3]; LANES] {
+        let np = t.axes[3].count as usize;
+        // rows[c][k][lane]: view node c, float k (two azimuth nodes × 3).
+        let mut rows = [[[0f32; LANES]; 6]; 2];
+        for l in 0..LANES {
+            for (c, row_c) in rows.iter_mut().enumerate() {
+                let o = at + (vp[l].view_nodes[c] as usize * np + vp[l].phi_node as usize) * 3;
+                if let Some(row) = self.planes.get(o..o + 6) {
+                    for k in 0..6 {
+                        row_c[k][l] = row[k];
+                    }
+                }
+            }
+        }
+        let (mut w0, mut w1, mut f) = ([0f32; LANES], [0f32; LANES], [0f32; LANES]);
+        for l in 0..LANES {
+            (w0[l], w1[l], f[l]) = (vp[l].weights[0], vp[l].weights[1], vp[l].last);
+        }
+        let mut pair = [[0f32; LANES]; 6];
+        for k in 0..6 {
+            for l in 0..LANES {
+                pair[k][l] += w0[l] * rows[0][k][l];
+                pair[k][l] += w1[l] * rows[1][k][l];
+            }
+        }
+        let mut v = [[0f32; LANES]; 3];
+        for c in 0..3 {
+            for l in 0..LANES {
+                v[c][l] = pair[c][l] + f[l] * (pair[c + 3][l] - pair[c][l]);
+            }
+        }
+        if t.log {
+            for vc in v.iter_mut() {
+                for x in vc.iter_mut() {
+                    *x = skytables_formats::real::exp_fast(*x);
+                }
+            }
+        }
+        let mut out = [[0f32; 3]; LANES];
+        for (l, o) in out.iter_mut().enumerate() {
+            *o = [v[0][l], v[1][l], v[2][l]];
+        }
+        out
     }
 
     /// [`Sky::radiance`] from this view's position and sun along `view`.
@@ -259,11 +472,7 @@ impl<'a, 'b> SkyView<'a, 'b> {
         let mu_s = self.mu_s;
         let nu = v.dot(self.to_sun).clamp(-1.0, 1.0);
         let sines2 = (1.0 - mu * mu) * (1.0 - mu_s * mu_s);
-        let cos_phi = if sines2 > 1e-12 {
-            ((nu - mu * mu_s) / sines2.sqrt()).clamp(-1.0, 1.0)
-        } else {
-            1.0
-        };
+        let cos_phi = cos_phi_from(sines2, nu, mu, mu_s);
         let (ground, view_x) = sky.view_split(self.r, self.rho2, self.rho, mu);
         let g = SkyGeometry {
             sun_a: self.sun_a,

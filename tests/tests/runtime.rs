@@ -545,9 +545,31 @@ fn sky_view_equals_single_calls() {
     ] {
         let p = Vec3::new(0.0, 0.3, 1.0).normalize() * (rg + h);
         let view = skytables_runtime::SkyView::new(&sky, p, sun, &mut buffer);
-        let views: Vec<Vec3> = (0..500)
+        let mut views: Vec<Vec3> = (0..500)
             .map(|_| Vec3::new(next(), next(), next()))
             .collect();
+        // Inputs the four-wide batch path must treat exactly as the single
+        // call: degenerate, non-finite, unnormalised, along the axes, the
+        // sun and the horizon (in every lane position).
+        let up = p.normalize();
+        let horizontal = up.cross(Vec3::X).normalize();
+        for special in [
+            Vec3::ZERO,
+            Vec3::NAN,
+            Vec3::new(f32::INFINITY, 0.0, 1.0),
+            Vec3::new(1e-35, 0.0, 0.0),
+            up,
+            -up,
+            up * 1e6,
+            horizontal,
+            horizontal - up * 1e-4,
+            sun,
+            -sun,
+        ] {
+            views.push(special);
+            views.insert(views.len() / 2, special);
+        }
+        views.extend([Vec3::X, Vec3::Y, Vec3::Z]);
         let mut out = vec![Vec3::ZERO; views.len()];
         view.radiance_xyz_batch(&views, &mut out);
         for (v, o) in views.iter().zip(&out) {
