@@ -1,7 +1,7 @@
 //! Queries. None can fail; see the crate docs for units and frames.
 
 use crate::load::{Sky, Table2, Table5, TransmittanceConsts};
-use crate::view::{sky_value, sun_radius, view_phi};
+use crate::view::{Frame, LANES, Rows, radiance_lanes, sky_value, sun_radius, view_phi};
 use glam::Vec3;
 use skytables_formats::colour;
 use skytables_formats::interp::{AxisCoord, Stencil, apply, apply_pair, stencil};
@@ -28,7 +28,7 @@ pub(crate) fn unit(v: Vec3, fallback: Vec3) -> Vec3 {
 /// The viewer-relative coordinates every table uses: radius, view zenith
 /// cosine, sun zenith cosine, cosine of the view azimuth from the sun's,
 /// and the scattering cosine ν = view · sun.
-#[inline]
+#[inline(always)]
 pub(crate) fn view_coords(p: Vec3, v: Vec3, s: Vec3) -> (f32, f32, f32, f32, f32) {
     let r = p.length();
     let up = p / r;
@@ -53,7 +53,7 @@ pub(crate) fn cos_phi_from(sines2: f32, nu: f32, mu: f32, mu_s: f32) -> f32 {
 
 /// A constituent's phase function (code as stored in the phases section)
 /// at scattering cosine `nu`, sr⁻¹.
-#[inline]
+#[inline(always)]
 pub(crate) fn phase_value(code: u32, g: f32, nu: f32) -> f32 {
     match code {
         1 => phase::rayleigh(nu),
@@ -558,8 +558,49 @@ impl Sky<'_> {
         to_sun: Vec3,
         out: &mut [Vec3],
     ) {
-        for (o, v) in out.iter_mut().zip(views) {
-            *o = self.radiance_xyz(position, *v, to_sun);
+        let n = views.len().min(out.len());
+        let p = self.position(position);
+        let mut i = 0;
+        // Inside the atmosphere every view starts from the same frame: four
+        // views at a time (a viewer in space enters it at a different point
+        // per view, so takes the single calls).
+        if p.length() <= self.top_radius_m {
+            let s = unit(to_sun, Vec3::Z);
+            // As the single call's view_coords and sky_geometry compute them.
+            let (r, _, mu_s, _, _) = view_coords(p, Vec3::Z, s);
+            let g = self.sky_geometry(r, 1.0, mu_s, 1.0);
+            let (rg, top) = (self.planet_radius_m, self.top_radius_m);
+            let rc = r.clamp(rg, top);
+            let rho2 = ((rc - rg) * (rc + rg)).max(0.0);
+            let frame = Frame {
+                up: p / r,
+                to_sun: s,
+                mu_s,
+                r: rc,
+                rho2,
+                rho: rho2.sqrt(),
+                sun_a: g.sun_a,
+            };
+            let single = match &self.single[0] {
+                Some((first, _, _)) => sun_radius(first, &g),
+                None => sun_radius(&self.multiple, &g),
+            };
+            let rows = Rows::Tables {
+                multiple: sun_radius(&self.multiple, &g),
+                single,
+            };
+            while i + LANES <= n {
+                let mut v = [Vec3::ZERO; LANES];
+                v.copy_from_slice(&views[i..i + LANES]);
+                let r = radiance_lanes(self, &frame, &rows, &v);
+                for (l, r) in r.iter().enumerate() {
+                    out[i + l] = self.channels_to_xyz(*r);
+                }
+                i += LANES;
+            }
+        }
+        for k in i..n {
+            out[k] = self.radiance_xyz(position, views[k], to_sun);
         }
     }
 
@@ -613,7 +654,7 @@ pub(crate) struct SkyGeometry {
 impl Sky<'_> {
     /// Bruneton's a(μ_s) = (d − d_min)/(d_max − d_min) of the ground
     /// point's distance d to the top toward the sun.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn sun_a(&self, mu_s: f32) -> f32 {
         let g = &self.geo;
         let rg = self.planet_radius_m;
@@ -628,7 +669,7 @@ impl Sky<'_> {
         (d - g.thickness) * g.inv_sun_span
     }
 
-    #[inline]
+    #[inline(always)]
     pub(crate) fn sky_geometry(&self, r: f32, mu: f32, mu_s: f32, cos_phi: f32) -> SkyGeometry {
         let (rg, top) = (self.planet_radius_m, self.top_radius_m);
         let r = r.clamp(rg, top);
@@ -647,7 +688,7 @@ impl Sky<'_> {
     /// Where a view ray of zenith cosine `mu` from radius `r` (clamped to
     /// the atmosphere; ρ² = r² − R², ρ) falls on the split view axis:
     /// (meets the ground, position within its half in [0, 1]).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn view_split(&self, r: f32, rho2: f32, rho: f32, mu: f32) -> (bool, f32) {
         let g = &self.geo;
         let (rg, top) = (self.planet_radius_m, self.top_radius_m);
@@ -727,7 +768,7 @@ pub(crate) fn phi_x(cos_phi: f32, n: u32) -> f32 {
 }
 
 /// Decodes log-encoded values.
-#[inline]
+#[inline(always)]
 pub(crate) fn decode(v: [f32; 3], log: bool) -> [f32; 3] {
     if log { v.map(exp_fast) } else { v }
 }

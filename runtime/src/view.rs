@@ -10,7 +10,7 @@ use crate::query::{
 };
 
 /// Views per [`SkyView::radiance_lanes`] call.
-const LANES: usize = 4;
+pub(crate) const LANES: usize = 4;
 use glam::Vec3;
 use skytables_formats::interp::AxisCoord;
 // `sqrt` through `Real` (libm) in no_std builds; with the `std` feature
@@ -37,7 +37,7 @@ pub(crate) struct ViewPhi {
     pub last: f32,
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn sun_radius(t: &Table4<'_>, g: &SkyGeometry) -> SunRadius {
     let a = &t.axes;
     let n = [a[0].count, a[1].count, a[2].count, a[3].count];
@@ -56,7 +56,7 @@ pub(crate) fn sun_radius(t: &Table4<'_>, g: &SkyGeometry) -> SunRadius {
     }
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn view_phi(t: &Table4<'_>, g: &SkyGeometry) -> ViewPhi {
     let a = &t.axes;
     let (nv, np) = (a[2].count, a[3].count);
@@ -166,7 +166,7 @@ fn split_lanes(
 
 /// First stage at one (view, azimuth-pair) offset: Σ over the (sun,
 /// radius) corners of weight × the 6 floats (two azimuth nodes × 3).
-#[inline]
+#[inline(always)]
 fn first_stage(data: &[f32], sr: &SunRadius, at: usize) -> [f32; 6] {
     let mut acc = [0f32; 6];
     for q in 0..4 {
@@ -182,7 +182,7 @@ fn first_stage(data: &[f32], sr: &SunRadius, at: usize) -> [f32; 6] {
 }
 
 /// Second stage: Σ over the two view nodes, then the azimuth lerp.
-#[inline]
+#[inline(always)]
 fn second_stage(rows: [[f32; 6]; 2], vp: &ViewPhi) -> [f32; 3] {
     let mut pair = [0f32; 6];
     for c in 0..2 {
@@ -199,7 +199,7 @@ fn second_stage(rows: [[f32; 6]; 2], vp: &ViewPhi) -> [f32; 3] {
 }
 
 /// A 4-D sky table's value (decoded) at the two stages' corners.
-#[inline]
+#[inline(always)]
 pub(crate) fn sky_value(t: &Table4<'_>, sr: &SunRadius, vp: &ViewPhi) -> [f32; 3] {
     let rows = [
         first_stage(t.data, sr, vp.offsets[0]),
@@ -342,120 +342,22 @@ impl<'a, 'b> SkyView<'a, 'b> {
         }
     }
 
-    /// [`SkyView::radiance`] of four views at once: the same operations in
-    /// the same order per view (so the same bits), arranged lane by lane
-    /// so that the arithmetic runs four wide; only the plane reads are per
-    /// view. Needs `self.ready`.
+    /// [`SkyView::radiance`] of four views at once (needs `self.ready`).
     fn radiance_lanes(&self, views: &[Vec3; LANES]) -> [[f32; 3]; LANES] {
-        let sky = &self.sky;
-        let mu_s = self.mu_s;
-        let mut mu = [0f32; LANES];
-        let mut nu = [0f32; LANES];
-        let mut geo = [SkyGeometry {
-            sun_a: self.sun_a,
+        let frame = Frame {
+            up: self.up,
+            to_sun: self.to_sun,
+            mu_s: self.mu_s,
+            r: self.r,
+            rho2: self.rho2,
             rho: self.rho,
-            ground: false,
-            view_x: 0.0,
-            cos_phi: 1.0,
-        }; LANES];
-        // unit() and the two dot products, lane by lane (glam's order:
-        // x·x + y·y + z·z).
-        let (mut x, mut y, mut z) = ([0f32; LANES], [0f32; LANES], [0f32; LANES]);
-        for l in 0..LANES {
-            (x[l], y[l], z[l]) = (views[l].x, views[l].y, views[l].z);
-        }
-        for l in 0..LANES {
-            let len = (x[l] * x[l] + y[l] * y[l] + z[l] * z[l]).sqrt();
-            let inv = 1.0 / len;
-            let ok = len.is_finite() && len > 1e-30;
-            let (ux, uy, uz) = (x[l] * inv, y[l] * inv, z[l] * inv);
-            (x[l], y[l], z[l]) = if ok { (ux, uy, uz) } else { (0.0, 0.0, 1.0) };
-        }
-        let (up, s) = (self.up, self.to_sun);
-        for l in 0..LANES {
-            mu[l] = (x[l] * up.x + y[l] * up.y + z[l] * up.z).clamp(-1.0, 1.0);
-            nu[l] = (x[l] * s.x + y[l] * s.y + z[l] * s.z).clamp(-1.0, 1.0);
-        }
-        for l in 0..LANES {
-            let sines2 = (1.0 - mu[l] * mu[l]) * (1.0 - mu_s * mu_s);
-            geo[l].cos_phi = cos_phi_from(sines2, nu[l], mu[l], mu_s);
-        }
-        for l in 0..LANES {
-            let (ground, view_x) = sky.view_split(self.r, self.rho2, self.rho, mu[l]);
-            geo[l].ground = ground;
-            geo[l].view_x = view_x;
-        }
-        let m = &sky.multiple;
-        let vp = view_phi_lanes(m, &geo);
-        let mut out = self.plane_lanes(m, &vp, 0);
-        if let Some((first, _, _)) = &sky.single[0] {
-            let vp = view_phi_lanes(first, &geo);
-            let plane = (first.axes[2].count * first.axes[3].count * 3) as usize;
-            let mut at = self.plane_m;
-            for (table, code, gp) in sky.single.iter().flatten() {
-                let t = self.plane_lanes(table, &vp, at);
-                at += plane;
-                let mut p = [0f32; LANES];
-                for l in 0..LANES {
-                    p[l] = phase_value(*code, *gp, nu[l]);
-                }
-                for l in 0..LANES {
-                    for c in 0..3 {
-                        out[l][c] += p[l] * t[l][c];
-                    }
-                }
-            }
-        }
-        out.map(|o| o.map(|x| if x.is_finite() && x > 0.0 { x } else { 0.0 }))
-    }
-
-    /// The plane of `t` (at float `at` of the buffer) at four views'
-    /// corners: the reads per view, then [`second_stage`] and [`decode`]
-    /// written out lane by lane (the same operations in the same order).
-    #[inline]
-    fn plane_lanes(&self, t: &Table4<'_>, vp: &[ViewPhi; LANES], at: usize) -> [[f32; 3]; LANES] {
-        let np = t.axes[3].count as usize;
-        // rows[c][k][lane]: view node c, float k (two azimuth nodes × 3).
-        let mut rows = [[[0f32; LANES]; 6]; 2];
-        for l in 0..LANES {
-            for (c, row_c) in rows.iter_mut().enumerate() {
-                let o = at + (vp[l].view_nodes[c] as usize * np + vp[l].phi_node as usize) * 3;
-                if let Some(row) = self.planes.get(o..o + 6) {
-                    for k in 0..6 {
-                        row_c[k][l] = row[k];
-                    }
-                }
-            }
-        }
-        let (mut w0, mut w1, mut f) = ([0f32; LANES], [0f32; LANES], [0f32; LANES]);
-        for l in 0..LANES {
-            (w0[l], w1[l], f[l]) = (vp[l].weights[0], vp[l].weights[1], vp[l].last);
-        }
-        let mut pair = [[0f32; LANES]; 6];
-        for k in 0..6 {
-            for l in 0..LANES {
-                pair[k][l] += w0[l] * rows[0][k][l];
-                pair[k][l] += w1[l] * rows[1][k][l];
-            }
-        }
-        let mut v = [[0f32; LANES]; 3];
-        for c in 0..3 {
-            for l in 0..LANES {
-                v[c][l] = pair[c][l] + f[l] * (pair[c + 3][l] - pair[c][l]);
-            }
-        }
-        if t.log {
-            for vc in v.iter_mut() {
-                for x in vc.iter_mut() {
-                    *x = skytables_formats::real::exp_fast(*x);
-                }
-            }
-        }
-        let mut out = [[0f32; 3]; LANES];
-        for (l, o) in out.iter_mut().enumerate() {
-            *o = [v[0][l], v[1][l], v[2][l]];
-        }
-        out
+            sun_a: self.sun_a,
+        };
+        let rows = Rows::Planes {
+            planes: self.planes,
+            plane_m: self.plane_m,
+        };
+        radiance_lanes(&self.sky, &frame, &rows, views)
     }
 
     /// [`Sky::radiance`] from this view's position and sun along `view`.
@@ -509,4 +411,185 @@ impl<'a, 'b> SkyView<'a, 'b> {
         }
         out.map(|x| if x.is_finite() && x > 0.0 { x } else { 0.0 })
     }
+}
+
+/// The viewer's frame and radius terms, as a query computes them (one
+/// position and sun for many views).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Frame {
+    pub up: Vec3,
+    pub to_sun: Vec3,
+    pub mu_s: f32,
+    /// Radius clamped to the atmosphere, m; ρ² = r² − R², ρ.
+    pub r: f32,
+    pub rho2: f32,
+    pub rho: f32,
+    pub sun_a: f32,
+}
+
+/// Where the lanes read a sky table's rows already interpolated over the
+/// viewer's (sun, radius) corners.
+pub(crate) enum Rows<'p> {
+    /// A [`SkyView`]'s planes (that stage done once per frame).
+    Planes { planes: &'p [f32], plane_m: usize },
+    /// The 4-D tables, that stage done per view ([`first_stage`]) with
+    /// these corners: the multiple table's, the single tables' (shared).
+    Tables {
+        multiple: SunRadius,
+        single: SunRadius,
+    },
+}
+
+/// The sky radiance of four views from one frame, in the file's channels:
+/// the operations of [`Sky::radiance`] (through the tables) or of
+/// [`SkyView::radiance`] (through the planes) in the same order per view,
+/// so the same bits, arranged lane by lane so that the arithmetic runs
+/// four wide; only the table reads are per view.
+pub(crate) fn radiance_lanes(
+    sky: &Sky<'_>,
+    frame: &Frame,
+    rows: &Rows<'_>,
+    views: &[Vec3; LANES],
+) -> [[f32; 3]; LANES] {
+    let mu_s = frame.mu_s;
+    let mut mu = [0f32; LANES];
+    let mut nu = [0f32; LANES];
+    let mut geo = [SkyGeometry {
+        sun_a: frame.sun_a,
+        rho: frame.rho,
+        ground: false,
+        view_x: 0.0,
+        cos_phi: 1.0,
+    }; LANES];
+    // unit() and the two dot products, lane by lane (glam's order:
+    // x·x + y·y + z·z).
+    let (mut x, mut y, mut z) = ([0f32; LANES], [0f32; LANES], [0f32; LANES]);
+    for l in 0..LANES {
+        (x[l], y[l], z[l]) = (views[l].x, views[l].y, views[l].z);
+    }
+    for l in 0..LANES {
+        let len = (x[l] * x[l] + y[l] * y[l] + z[l] * z[l]).sqrt();
+        let inv = 1.0 / len;
+        let ok = len.is_finite() && len > 1e-30;
+        let (ux, uy, uz) = (x[l] * inv, y[l] * inv, z[l] * inv);
+        (x[l], y[l], z[l]) = if ok { (ux, uy, uz) } else { (0.0, 0.0, 1.0) };
+    }
+    let (up, s) = (frame.up, frame.to_sun);
+    for l in 0..LANES {
+        mu[l] = (x[l] * up.x + y[l] * up.y + z[l] * up.z).clamp(-1.0, 1.0);
+        nu[l] = (x[l] * s.x + y[l] * s.y + z[l] * s.z).clamp(-1.0, 1.0);
+    }
+    for l in 0..LANES {
+        let sines2 = (1.0 - mu[l] * mu[l]) * (1.0 - mu_s * mu_s);
+        geo[l].cos_phi = cos_phi_from(sines2, nu[l], mu[l], mu_s);
+    }
+    for l in 0..LANES {
+        let (ground, view_x) = sky.view_split(frame.r, frame.rho2, frame.rho, mu[l]);
+        geo[l].ground = ground;
+        geo[l].view_x = view_x;
+    }
+    let m = &sky.multiple;
+    let vp = view_phi_lanes(m, &geo);
+    let first_rows = match rows {
+        Rows::Planes { planes, .. } => plane_rows(planes, m, &vp, 0),
+        Rows::Tables { multiple, .. } => table_rows(m, multiple, &vp),
+    };
+    let mut out = values_lanes(&first_rows, &vp, m.log);
+    if let Some((first, _, _)) = &sky.single[0] {
+        let vp = view_phi_lanes(first, &geo);
+        let plane = (first.axes[2].count * first.axes[3].count * 3) as usize;
+        let mut at = match rows {
+            Rows::Planes { plane_m, .. } => *plane_m,
+            Rows::Tables { .. } => 0,
+        };
+        for (table, code, gp) in sky.single.iter().flatten() {
+            let r = match rows {
+                Rows::Planes { planes, .. } => plane_rows(planes, table, &vp, at),
+                Rows::Tables { single, .. } => table_rows(table, single, &vp),
+            };
+            let t = values_lanes(&r, &vp, table.log);
+            at += plane;
+            let mut p = [0f32; LANES];
+            for l in 0..LANES {
+                p[l] = phase_value(*code, *gp, nu[l]);
+            }
+            for l in 0..LANES {
+                for c in 0..3 {
+                    out[l][c] += p[l] * t[l][c];
+                }
+            }
+        }
+    }
+    out.map(|o| o.map(|x| if x.is_finite() && x > 0.0 { x } else { 0.0 }))
+}
+
+/// Rows of lane values: `[view node][float k (two azimuth nodes × 3)][lane]`.
+type LaneRows = [[[f32; LANES]; 6]; 2];
+
+/// A plane's rows (at float `at` of the buffer) at four views' corners.
+#[inline]
+fn plane_rows(planes: &[f32], t: &Table4<'_>, vp: &[ViewPhi; LANES], at: usize) -> LaneRows {
+    let np = t.axes[3].count as usize;
+    let mut rows = [[[0f32; LANES]; 6]; 2];
+    for l in 0..LANES {
+        for (c, row_c) in rows.iter_mut().enumerate() {
+            let o = at + (vp[l].view_nodes[c] as usize * np + vp[l].phi_node as usize) * 3;
+            if let Some(row) = planes.get(o..o + 6) {
+                for k in 0..6 {
+                    row_c[k][l] = row[k];
+                }
+            }
+        }
+    }
+    rows
+}
+
+/// A 4-D table's rows at four views' corners: [`first_stage`] per view.
+#[inline]
+fn table_rows(t: &Table4<'_>, sr: &SunRadius, vp: &[ViewPhi; LANES]) -> LaneRows {
+    let mut rows = [[[0f32; LANES]; 6]; 2];
+    for l in 0..LANES {
+        for (c, row_c) in rows.iter_mut().enumerate() {
+            let row = first_stage(t.data, sr, vp[l].offsets[c]);
+            for k in 0..6 {
+                row_c[k][l] = row[k];
+            }
+        }
+    }
+    rows
+}
+
+/// [`second_stage`] and [`decode`] written out lane by lane (the same
+/// operations in the same order).
+#[inline]
+fn values_lanes(rows: &LaneRows, vp: &[ViewPhi; LANES], log: bool) -> [[f32; 3]; LANES] {
+    let (mut w0, mut w1, mut f) = ([0f32; LANES], [0f32; LANES], [0f32; LANES]);
+    for l in 0..LANES {
+        (w0[l], w1[l], f[l]) = (vp[l].weights[0], vp[l].weights[1], vp[l].last);
+    }
+    let mut pair = [[0f32; LANES]; 6];
+    for k in 0..6 {
+        for l in 0..LANES {
+            pair[k][l] += w0[l] * rows[0][k][l];
+            pair[k][l] += w1[l] * rows[1][k][l];
+        }
+    }
+    let mut v = [[0f32; LANES]; 3];
+    for c in 0..3 {
+        for l in 0..LANES {
+            v[c][l] = pair[c][l] + f[l] * (pair[c + 3][l] - pair[c][l]);
+        }
+    }
+    if log {
+        for vc in v.iter_mut() {
+            for x in vc.iter_mut() {
+                *x = skytables_formats::real::exp_fast(*x);
+            }
+        }
+    }
+    let mut out = [[0f32; 3]; LANES];
+    for (l, o) in out.iter_mut().enumerate() {
+        *o = [v[0][l], v[1][l], v[2][l]];
+    }
+    out
 }

@@ -519,9 +519,10 @@ fn fog_has_no_seam_at_the_horizon() {
     assert!(worst.0 < 0.01, "transmittance seam {}", worst.0);
 }
 
-/// A SkyView (the per-frame first stage) answers exactly as the single
-/// calls, for viewers on the ground, in the air, above the tables and in
-/// space, and with a buffer too small (then it falls back).
+/// A SkyView (the per-frame first stage) and the Sky's batch answer
+/// exactly (bit for bit) as the single calls, for viewers on the ground,
+/// in the air, above the tables and in space, and with a buffer too small
+/// (then the view falls back).
 #[test]
 fn sky_view_equals_single_calls() {
     let sky = Sky::from_bytes(bytes()).unwrap();
@@ -572,12 +573,21 @@ fn sky_view_equals_single_calls() {
         views.extend([Vec3::X, Vec3::Y, Vec3::Z]);
         let mut out = vec![Vec3::ZERO; views.len()];
         view.radiance_xyz_batch(&views, &mut out);
-        for (v, o) in views.iter().zip(&out) {
+        // The Sky's own batch (four views at a time through the 4-D
+        // tables) too.
+        let mut direct = vec![Vec3::ZERO; views.len()];
+        sky.radiance_xyz_batch(p, &views, sun, &mut direct);
+        for ((v, o), d) in views.iter().zip(&out).zip(&direct) {
             let want = sky.radiance_xyz(p, *v, sun);
             assert_eq!(
                 o.to_array().map(f32::to_bits),
                 want.to_array().map(f32::to_bits),
                 "h {h} v {v}"
+            );
+            assert_eq!(
+                d.to_array().map(f32::to_bits),
+                want.to_array().map(f32::to_bits),
+                "batch: h {h} v {v}"
             );
             compared += (want.y > 0.0) as usize;
         }
