@@ -17,7 +17,10 @@ use skytables_formats::{Real, mapping, phase};
 #[inline]
 pub(crate) fn unit(v: Vec3, fallback: Vec3) -> Vec3 {
     let l = v.length();
-    let scaled = v * (1.0 / l);
+    // A division, not a multiplication by 1/l: an axis stays exactly unit
+    // (the below-ground clamp relies on it). Computed before the test so
+    // that it is a select (the batch lanes do the same).
+    let scaled = v / l;
     if l.is_finite() && l > 1e-30 {
         scaled
     } else {
@@ -80,12 +83,10 @@ impl Sky<'_> {
             return (Vec3::new(0.0, 0.0, rg), rg);
         }
         if r < rg {
-            let q = if r > 1e-30 {
-                p * (rg / r)
-            } else {
-                Vec3::new(0.0, 0.0, rg)
-            };
-            return (q, rg);
+            // On the ground below: exactly at the ground's radius along an
+            // axis (the radius mapping is steep there: a rounding of 0.5 m
+            // would move the sky by 0.25 %).
+            return (unit(p, Vec3::Z) * rg, rg);
         }
         (p, r)
     }

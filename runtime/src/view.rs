@@ -469,9 +469,8 @@ pub(crate) fn radiance_lanes(
     }
     for l in 0..LANES {
         let len = (x[l] * x[l] + y[l] * y[l] + z[l] * z[l]).sqrt();
-        let inv = 1.0 / len;
         let ok = len.is_finite() && len > 1e-30;
-        let (ux, uy, uz) = (x[l] * inv, y[l] * inv, z[l] * inv);
+        let (ux, uy, uz) = (x[l] / len, y[l] / len, z[l] / len);
         (x[l], y[l], z[l]) = if ok { (ux, uy, uz) } else { (0.0, 0.0, 1.0) };
     }
     let (up, s) = (frame.up, frame.to_sun);

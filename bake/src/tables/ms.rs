@@ -1216,15 +1216,7 @@ mod tests {
         let shadow = ShadowTable::build(&atm, 257, 257);
         let nw = atm.wavelengths.len();
         let k = atm.species.len();
-        let ext: Vec<[f64; MAX_SPECIES]> = (0..nw)
-            .map(|w| {
-                let mut e = [0.0; MAX_SPECIES];
-                for (j, s) in atm.species.iter().enumerate() {
-                    e[j] = s.extinction_per_m(w);
-                }
-                e
-            })
-            .collect();
+        let ext = Coefficients::new(&atm).ext;
         let ext32: Vec<Vec<f32>> = (0..k)
             .map(|j| (0..nw).map(|w| ext[w][j] as f32).collect())
             .collect();
@@ -1383,15 +1375,7 @@ mod consistency {
         let all = precompute_multiple(&atm, &shadow, sizes, 0.0);
         let nw = atm.wavelengths.len();
         let fold = crate::spectrum::ColourFold::new(&atm.wavelengths);
-        let ext: Vec<[f64; MAX_SPECIES]> = (0..nw)
-            .map(|w| {
-                let mut e = [0.0; MAX_SPECIES];
-                for (k, s) in atm.species.iter().enumerate() {
-                    e[k] = s.extinction_per_m(w);
-                }
-                e
-            })
-            .collect();
+        let ext = Coefficients::new(&atm).ext;
         let m = all.directions[0].len();
         for (i, j) in [(8u32, 0u32), (6, 0), (6, 3)] {
             let mu_s = all.mu_s(i);
