@@ -5,7 +5,7 @@
 //! r). All folded to the bake's channels.
 
 use super::fold::Fold;
-use super::ms::{MS_MU_S_MIN, MsField, march};
+use super::ms::{LineTrace, MS_MU_S_MIN, MsField, march_traced};
 use super::shadow::ShadowTable;
 use super::sky::{SkyDomain, SkySizes};
 use crate::atmosphere::{Atmosphere, MAX_SPECIES};
@@ -66,6 +66,36 @@ pub fn precompute_sky_multiple(
     let nc = fold.count();
     let ext = extinction(atm);
     let per_slab = (sizes.view * sizes.azimuth) as usize * nc;
+    // A view ray's nodes and view-side transmittance depend on (r, μ) only:
+    // traced once per radius and view node, shared by every azimuth and
+    // every sun.
+    let ext32: Vec<Vec<f32>> = (0..atm.species.len())
+        .map(|k| (0..nw).map(|w| ext[w][k] as f32).collect())
+        .collect();
+    let traces: Vec<Vec<LineTrace>> = (0..sizes.radius)
+        .into_par_iter()
+        .map(|j| {
+            let r = domain.radius(sizes, j);
+            let rays = super::sky::slab_rays(domain, sizes, r);
+            rays.iter()
+                .step_by(sizes.azimuth.max(1) as usize)
+                .map(|ray| {
+                    let mu = ray.local.z;
+                    let d = DVec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
+                    LineTrace::along(
+                        atm,
+                        shadow,
+                        &ext32,
+                        r,
+                        d,
+                        ray.length_m,
+                        ray.ground,
+                        sizes.steps,
+                    )
+                })
+                .collect()
+        })
+        .collect();
     let slabs: Vec<Vec<f32>> = (0..sizes.sun * sizes.radius)
         .into_par_iter()
         .map(|ij| {
@@ -78,6 +108,7 @@ pub fn precompute_sky_multiple(
             let (e_sun, e_y) = crate::geometry::sun_azimuth_frame(up);
             let mut slab = vec![0f32; per_slab];
             let mut g = vec![0.0; nw];
+            let mut scratch = vec![0.0; nw];
             let ground = |p: DVec3, out: &mut [f64]| {
                 let n = p.normalize();
                 let mut sky = vec![0.0; nw];
@@ -96,20 +127,8 @@ pub fn precompute_sky_multiple(
                 let v = (e_sun * d.x + e_y * d.y + up * d.z).normalize();
                 let src =
                     |y: DVec3, scale: f64, out: &mut [f64]| field.add_source(y, v, scale, out);
-                march(
-                    atm,
-                    shadow,
-                    &ext,
-                    x,
-                    v,
-                    ray.length_m,
-                    ray.ground,
-                    sizes.steps,
-                    &src,
-                    &ground,
-                    None,
-                    &mut g,
-                );
+                let trace = &traces[j as usize][ray.index / sizes.azimuth.max(1) as usize];
+                march_traced(trace, x, v, &src, &ground, &mut scratch, &mut g);
                 let at = ray.index * nc;
                 Fold::apply(&fold.matrix, &g, &mut slab[at..at + nc]);
             }

@@ -459,7 +459,7 @@ impl LineColumns {
 /// r with local zenith cosine μ crosses the same densities whatever the
 /// sun (the uniform line sets are fixed in the local frame; only the
 /// source along them depends on the sun).
-struct LineTrace {
+pub(crate) struct LineTrace {
     /// The line meets the ground (it then starts from the lit ground).
     ground: bool,
     /// Length to the ground or the top, m.
@@ -486,26 +486,53 @@ impl LineTrace {
         let x = DVec3::new(0.0, 0.0, r);
         let d = dl.normalize();
         let span = crate::geometry::shell_span(x, d, atm.planet_radius_m, atm.top_radius_m)?;
+        Some(Self::along(
+            atm,
+            shadow,
+            ext32,
+            r,
+            d,
+            span.t_end,
+            span.hits_ground,
+            steps,
+        ))
+    }
+
+    /// The trace of a ray of known length `t_end` (m) from radius `r` along
+    /// unit local direction `d`, ending on the ground or not (a sky table's
+    /// view ray: every azimuth and every sun at that radius shares it).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn along(
+        atm: &Atmosphere,
+        shadow: &ShadowTable,
+        ext32: &[Vec<f32>],
+        r: f64,
+        d: DVec3,
+        t_end: f64,
+        ground: bool,
+        steps: u32,
+    ) -> Self {
+        let x = DVec3::new(0.0, 0.0, r);
         let nw = ext32.first().map_or(0, |e| e.len());
         let k = atm.species.len();
         let mut nodes = Vec::new();
-        ray_nodes(r, d.z, span.t_end, steps, &mut nodes);
-        let dir = if span.hits_ground { -d } else { d };
+        ray_nodes(r, d.z, t_end, steps, &mut nodes);
+        let dir = if ground { -d } else { d };
         let mut trace = LineTrace {
-            ground: span.hits_ground,
-            t_end: span.t_end,
+            ground,
+            t_end,
             nodes,
             trans: Vec::new(),
         };
         let Some(c_x) = shadow.columns(x, dir) else {
-            return Some(trace);
+            return trace;
         };
         trace.trans = vec![0.0; trace.nodes.len() * nw];
         for (n, &(t, _)) in trace.nodes.iter().enumerate() {
             let c_y = shadow.columns(x + d * t, dir).unwrap_or(c_x);
             let tr = &mut trace.trans[n * nw..(n + 1) * nw];
             for j in 0..k {
-                let c = if span.hits_ground {
+                let c = if ground {
                     c_y[j] - c_x[j]
                 } else {
                     c_x[j] - c_y[j]
@@ -519,13 +546,13 @@ impl LineTrace {
                 *v = crate::fastmath::exp_neg_f32(*v);
             }
         }
-        Some(trace)
+        trace
     }
 }
 
 /// [`march`] along a shared trace from the node `x` along `d` (the trace's
 /// line placed at this node): the same sums over the same nodes.
-fn march_traced(
+pub(crate) fn march_traced(
     trace: &LineTrace,
     x: DVec3,
     d: DVec3,
