@@ -90,7 +90,7 @@ pub(crate) fn view_phi(t: &Table4<'_>, g: &SkyGeometry) -> ViewPhi {
 /// [`view_phi`] for each lane, written out lane by lane (the same
 /// operations, selects for its branches, so the same bits). Only the
 /// fields the planes read: view nodes, azimuth node, weights.
-#[inline]
+#[inline(always)]
 fn view_phi_lanes(t: &Table4<'_>, g: &[SkyGeometry; LANES]) -> [ViewPhi; LANES] {
     let a = &t.axes;
     let (nv, np) = (a[2].count, a[3].count);
@@ -135,7 +135,7 @@ fn view_phi_lanes(t: &Table4<'_>, g: &[SkyGeometry; LANES]) -> [ViewPhi; LANES] 
 
 /// [`AxisCoord::split`] lane by lane, with selects: the lower node and the
 /// upper node's weight of `x` within [lo, hi].
-#[inline]
+#[inline(always)]
 fn split_lanes(
     x: [f32; LANES],
     lo: [u32; LANES],
@@ -526,7 +526,7 @@ pub(crate) fn radiance_lanes(
 type LaneRows = [[[f32; LANES]; 6]; 2];
 
 /// A plane's rows (at float `at` of the buffer) at four views' corners.
-#[inline]
+#[inline(always)]
 fn plane_rows(planes: &[f32], t: &Table4<'_>, vp: &[ViewPhi; LANES], at: usize) -> LaneRows {
     let np = t.axes[3].count as usize;
     let mut rows = [[[0f32; LANES]; 6]; 2];
@@ -544,7 +544,7 @@ fn plane_rows(planes: &[f32], t: &Table4<'_>, vp: &[ViewPhi; LANES], at: usize) 
 }
 
 /// A 4-D table's rows at four views' corners: [`first_stage`] per view.
-#[inline]
+#[inline(always)]
 fn table_rows(t: &Table4<'_>, sr: &SunRadius, vp: &[ViewPhi; LANES]) -> LaneRows {
     let mut rows = [[[0f32; LANES]; 6]; 2];
     for l in 0..LANES {
@@ -560,7 +560,7 @@ fn table_rows(t: &Table4<'_>, sr: &SunRadius, vp: &[ViewPhi; LANES]) -> LaneRows
 
 /// [`second_stage`] and [`decode`] written out lane by lane (the same
 /// operations in the same order).
-#[inline]
+#[inline(always)]
 fn values_lanes(rows: &LaneRows, vp: &[ViewPhi; LANES], log: bool) -> [[f32; 3]; LANES] {
     let (mut w0, mut w1, mut f) = ([0f32; LANES], [0f32; LANES], [0f32; LANES]);
     for l in 0..LANES {
