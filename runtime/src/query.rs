@@ -566,22 +566,7 @@ impl Sky<'_> {
         // views at a time (a viewer in space enters it at a different point
         // per view, so takes the single calls).
         if p.length() <= self.top_radius_m {
-            let s = unit(to_sun, Vec3::Z);
-            // As the single call's view_coords and sky_geometry compute them.
-            let (r, _, mu_s, _, _) = view_coords(p, Vec3::Z, s);
-            let g = self.sky_geometry(r, 1.0, mu_s, 1.0);
-            let (rg, top) = (self.planet_radius_m, self.top_radius_m);
-            let rc = r.clamp(rg, top);
-            let rho2 = ((rc - rg) * (rc + rg)).max(0.0);
-            let frame = Frame {
-                up: p / r,
-                to_sun: s,
-                mu_s,
-                r: rc,
-                rho2,
-                rho: rho2.sqrt(),
-                sun_a: g.sun_a,
-            };
+            let (frame, g) = self.frame(p, unit(to_sun, Vec3::Z));
             let single = match &self.single[0] {
                 Some((first, _, _)) => sun_radius(first, &g),
                 None => sun_radius(&self.multiple, &g),
@@ -653,6 +638,31 @@ pub(crate) struct SkyGeometry {
 }
 
 impl Sky<'_> {
+    /// The frame of a viewer at `p` (on or above the ground, inside the
+    /// atmosphere) with the sun along unit `s`, with everything of the
+    /// query's geometry that does not depend on the view, computed as
+    /// [`view_coords`] and [`Sky::sky_geometry`] compute it (so the batch
+    /// paths give the single call's bits); and that geometry for a view
+    /// straight up (its sun and radius terms are every view's).
+    #[inline]
+    pub(crate) fn frame(&self, p: Vec3, s: Vec3) -> (Frame, SkyGeometry) {
+        let (r, _, mu_s, _, _) = view_coords(p, Vec3::Z, s);
+        let g = self.sky_geometry(r, 1.0, mu_s, 1.0);
+        let (rg, top) = (self.planet_radius_m, self.top_radius_m);
+        let rc = r.clamp(rg, top);
+        let rho2 = ((rc - rg) * (rc + rg)).max(0.0);
+        let frame = Frame {
+            up: p / r,
+            to_sun: s,
+            mu_s,
+            r: rc,
+            rho2,
+            rho: rho2.sqrt(),
+            sun_a: g.sun_a,
+        };
+        (frame, g)
+    }
+
     /// Bruneton's a(μ_s) = (d − d_min)/(d_max − d_min) of the ground
     /// point's distance d to the top toward the sun.
     #[inline(always)]

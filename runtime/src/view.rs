@@ -5,9 +5,7 @@
 //! pixel with a 2-D lookup, with results identical to [`Sky::radiance`].
 
 use crate::load::{Sky, Table4};
-use crate::query::{
-    SkyGeometry, cos_phi_from, decode, phase_value, phi_x, sun_x, unit, view_coords,
-};
+use crate::query::{SkyGeometry, cos_phi_from, decode, phase_value, phi_x, sun_x, unit};
 
 /// Views per [`SkyView::radiance_lanes`] call.
 pub(crate) const LANES: usize = 4;
@@ -230,15 +228,9 @@ pub fn sky_view_len(sky: &Sky<'_>) -> usize {
 pub struct SkyView<'a, 'b> {
     sky: Sky<'a>,
     position: Vec3,
-    to_sun: Vec3,
     planes: &'b [f32],
     /// The viewer's frame and radius terms, as a query computes them.
-    up: Vec3,
-    mu_s: f32,
-    r: f32,
-    rho2: f32,
-    rho: f32,
-    sun_a: f32,
+    frame: Frame,
     /// Offsets of each single-scattering table's plane after the multiple's.
     plane_m: usize,
     /// The viewer is inside the atmosphere and the buffer was large
@@ -260,25 +252,24 @@ impl<'a, 'b> SkyView<'a, 'b> {
         let mut view = SkyView {
             sky: *sky,
             position: p,
-            to_sun: s,
             planes: &[],
             ready: false,
-            up: Vec3::Z,
-            mu_s: 0.0,
-            r: 0.0,
-            rho2: 0.0,
-            rho: 0.0,
-            sun_a: 0.0,
+            frame: Frame {
+                up: Vec3::Z,
+                to_sun: s,
+                mu_s: 0.0,
+                r: 0.0,
+                rho2: 0.0,
+                rho: 0.0,
+                sun_a: 0.0,
+            },
             plane_m: 0,
         };
         if !inside || buffer.len() < need {
             view.planes = buffer;
             return view;
         }
-        // The (sun, radius) stage depends on r and μ_s only; view_coords
-        // with any view gives them exactly as a query will.
-        let (r, _, mu_s, _, _) = view_coords(p, Vec3::Z, s);
-        let g = sky.sky_geometry(r, 1.0, mu_s, 1.0);
+        let (frame, g) = sky.frame(p, s);
         let mut at = 0;
         let tables =
             core::iter::once(&sky.multiple).chain(sky.single.iter().flatten().map(|s| &s.0));
@@ -302,14 +293,7 @@ impl<'a, 'b> SkyView<'a, 'b> {
         }
         view.planes = buffer;
         view.ready = true;
-        // As view_coords and sky_geometry compute them.
-        view.up = p / r;
-        view.mu_s = mu_s;
-        let (rg, top) = (sky.planet_radius_m, sky.top_radius_m);
-        view.r = r.clamp(rg, top);
-        view.rho2 = ((view.r - rg) * (view.r + rg)).max(0.0);
-        view.rho = view.rho2.sqrt();
-        view.sun_a = g.sun_a;
+        view.frame = frame;
         view.plane_m = (sky.multiple.axes[2].count * sky.multiple.axes[3].count * 3) as usize;
         view
     }
@@ -344,41 +328,33 @@ impl<'a, 'b> SkyView<'a, 'b> {
 
     /// [`SkyView::radiance`] of four views at once (needs `self.ready`).
     fn radiance_lanes(&self, views: &[Vec3; LANES]) -> [[f32; 3]; LANES] {
-        let frame = Frame {
-            up: self.up,
-            to_sun: self.to_sun,
-            mu_s: self.mu_s,
-            r: self.r,
-            rho2: self.rho2,
-            rho: self.rho,
-            sun_a: self.sun_a,
-        };
         let rows = Rows::Planes {
             planes: self.planes,
             plane_m: self.plane_m,
         };
-        radiance_lanes(&self.sky, &frame, &rows, views)
+        radiance_lanes(&self.sky, &self.frame, &rows, views)
     }
 
     /// [`Sky::radiance`] from this view's position and sun along `view`.
     #[inline]
     pub fn radiance(&self, view: Vec3) -> [f32; 3] {
         if !self.ready {
-            return self.sky.radiance(self.position, view, self.to_sun);
+            return self.sky.radiance(self.position, view, self.frame.to_sun);
         }
         let sky = &self.sky;
         let v = unit(view, Vec3::Z);
         // The per-view part of view_coords and sky_geometry, the same
         // operations on the same inputs.
-        let mu = v.dot(self.up).clamp(-1.0, 1.0);
-        let mu_s = self.mu_s;
-        let nu = v.dot(self.to_sun).clamp(-1.0, 1.0);
+        let f = &self.frame;
+        let mu = v.dot(f.up).clamp(-1.0, 1.0);
+        let mu_s = f.mu_s;
+        let nu = v.dot(f.to_sun).clamp(-1.0, 1.0);
         let sines2 = (1.0 - mu * mu) * (1.0 - mu_s * mu_s);
         let cos_phi = cos_phi_from(sines2, nu, mu, mu_s);
-        let (ground, view_x) = sky.view_split(self.r, self.rho2, self.rho, mu);
+        let (ground, view_x) = sky.view_split(f.r, f.rho2, f.rho, mu);
         let g = SkyGeometry {
-            sun_a: self.sun_a,
-            rho: self.rho,
+            sun_a: f.sun_a,
+            rho: f.rho,
             ground,
             view_x,
             cos_phi,
