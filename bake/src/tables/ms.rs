@@ -425,35 +425,6 @@ impl Coefficients {
     }
 }
 
-/// The view-side column densities of a node's lines, kept from the first
-/// order's marches for the later orders (the lines, their nodes and so
-/// their columns are the same in every order; only the source changes).
-#[derive(Default)]
-pub struct LineColumns {
-    /// Per line: whether it has columns (false: it starts in the shadow
-    /// table's night side and contributes nothing).
-    valid: Vec<bool>,
-    /// Columns per line node and species, in march order, m.
-    columns: Vec<f32>,
-    /// Reading position: line and column index.
-    line: usize,
-    at: usize,
-    /// True once filled (the marches read instead of computing).
-    filled: bool,
-}
-
-impl LineColumns {
-    /// Starts a new pass over the node's lines (after the first pass,
-    /// reads back what it recorded).
-    pub fn rewind(&mut self) {
-        if !self.valid.is_empty() {
-            self.filled = true;
-        }
-        self.line = 0;
-        self.at = 0;
-    }
-}
-
 /// One line's geometry and view-side transmittance, shared by every sun
 /// node at its radius: the atmosphere is spherical, so a line from radius
 /// r with local zenith cosine μ crosses the same densities whatever the
@@ -513,10 +484,49 @@ impl LineTrace {
         steps: u32,
     ) -> Self {
         let x = DVec3::new(0.0, 0.0, r);
+        Self::from_point(atm, shadow, ext32, x, d.z, d, t_end, ground, steps)
+    }
+
+    /// The trace of the line from planet-centred `x` along unit `d` (sun
+    /// along +Z), `t_end` m long, ending on the ground or not: one line of
+    /// one node (the sun cap's, which turn with the sun).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn at(
+        atm: &Atmosphere,
+        shadow: &ShadowTable,
+        ext32: &[Vec<f32>],
+        x: DVec3,
+        d: DVec3,
+        t_end: f64,
+        ground: bool,
+        steps: u32,
+    ) -> Self {
+        let mu = x.dot(d) / x.length();
+        Self::from_point(atm, shadow, ext32, x, mu, d, t_end, ground, steps)
+    }
+
+    /// The trace from `x` with zenith cosine `mu` along `d`: the nodes, then
+    /// the view-side columns as differences of columns to the top along the
+    /// line (the trapezoid over the line's nodes was 2 s faster in the
+    /// default bake but raised the twilight median error from 4.5 % to
+    /// 5.4 %), then their transmittance.
+    #[allow(clippy::too_many_arguments)]
+    fn from_point(
+        atm: &Atmosphere,
+        shadow: &ShadowTable,
+        ext32: &[Vec<f32>],
+        x: DVec3,
+        mu: f64,
+        d: DVec3,
+        t_end: f64,
+        ground: bool,
+        steps: u32,
+    ) -> Self {
+        let r = x.length();
         let nw = ext32.first().map_or(0, |e| e.len());
         let k = atm.species.len();
         let mut nodes = Vec::new();
-        ray_nodes(r, d.z, t_end, steps, &mut nodes);
+        ray_nodes(r, mu, t_end, steps, &mut nodes);
         let dir = if ground { -d } else { d };
         let mut trace = LineTrace {
             ground,
@@ -589,8 +599,7 @@ pub(crate) fn march_traced(
 /// returns per wavelength ∫ J T ds + T_end · L_ground, where the source is
 /// single scattering or the tabulated order-n source, and
 /// `ground_radiance` gives the Lambert-reflected radiance at a ground
-/// point (per wavelength). With `cache`, the view-side columns are
-/// recorded into it or read back from it (identical results either way).
+/// point (per wavelength): [`march_traced`] along the line's own trace.
 #[allow(clippy::too_many_arguments)]
 pub fn march(
     atm: &Atmosphere,
@@ -603,90 +612,15 @@ pub fn march(
     steps: u32,
     source: &dyn Fn(DVec3, f64, &mut [f64]),
     ground_radiance: &dyn Fn(DVec3, &mut [f64]),
-    mut cache: Option<&mut LineColumns>,
     out: &mut [f64],
 ) {
     let nw = out.len();
-    let k = atm.species.len();
-    out.iter_mut().for_each(|o| *o = 0.0);
-    let r = x.length();
-    let mut nodes = Vec::new();
-    ray_nodes(r, x.dot(d) / r, t_end, steps, &mut nodes);
-    let ext32: Vec<Vec<f32>> = (0..k)
+    let ext32: Vec<Vec<f32>> = (0..atm.species.len())
         .map(|j| (0..nw).map(|w| coef_ext[w][j] as f32).collect())
         .collect();
-    let mut src = vec![0.0; nw];
-    let mut trans = vec![0.0f32; nw];
-    // View-side columns: differences of columns to the top along the line
-    // (the trapezoid over the line's nodes was 2 s faster in the default
-    // bake but raised the twilight median error from 4.5 % to 5.4 %).
-    let dir = if ground { -d } else { d };
-    let reading = cache.as_ref().is_some_and(|c| c.filled);
-    let c_x = if reading {
-        let c = cache.as_mut().expect("reading implies a cache");
-        let valid = c.valid[c.line];
-        c.line += 1;
-        if !valid {
-            return;
-        }
-        [0.0; MAX_SPECIES]
-    } else {
-        let c_x = shadow.columns(x, dir);
-        if let Some(c) = cache.as_mut() {
-            c.valid.push(c_x.is_some());
-        }
-        let Some(c_x) = c_x else {
-            return;
-        };
-        c_x
-    };
-    for &(t, weight) in &nodes {
-        let y = x + d * t;
-        let mut cv = [0.0f32; MAX_SPECIES];
-        if reading {
-            let c = cache.as_mut().expect("reading implies a cache");
-            cv[..k].copy_from_slice(&c.columns[c.at..c.at + k]);
-            c.at += k;
-        } else {
-            let c_y = shadow.columns(y, dir).unwrap_or(c_x);
-            for j in 0..k {
-                cv[j] = if ground {
-                    c_y[j] - c_x[j]
-                } else {
-                    c_x[j] - c_y[j]
-                }
-                .max(0.0) as f32;
-            }
-            if let Some(c) = cache.as_mut() {
-                c.columns.extend_from_slice(&cv[..k]);
-            }
-        }
-        trans.iter_mut().for_each(|v| *v = 0.0);
-        for j in 0..k {
-            let c = cv[j];
-            for (v, e) in trans.iter_mut().zip(&ext32[j]) {
-                *v -= e * c;
-            }
-        }
-        for v in trans.iter_mut() {
-            *v = crate::fastmath::exp_neg_f32(*v);
-        }
-        if weight > 0.0 {
-            src.iter_mut().for_each(|s| *s = 0.0);
-            source(y, 1.0, &mut src);
-            for w in 0..nw {
-                out[w] += weight * src[w] * trans[w] as f64;
-            }
-        }
-    }
-    if ground {
-        let g = x + d * t_end;
-        let mut lg = vec![0.0; nw];
-        ground_radiance(g, &mut lg);
-        for w in 0..nw {
-            out[w] += trans[w] as f64 * lg[w];
-        }
-    }
+    let trace = LineTrace::at(atm, shadow, &ext32, x, d, t_end, ground, steps);
+    let mut scratch = vec![0.0; nw];
+    march_traced(&trace, x, d, source, ground_radiance, &mut scratch, out);
 }
 
 /// Half-angle of the cap around the sun sampled densely by the first two
@@ -912,9 +846,11 @@ pub fn precompute_multiple(
     let traces_late = build_traces(late_lpd, late_steps);
     let mut running = 0.0;
     let mut g_order: Vec<f64> = vec![0.0; n_nodes * m * nw];
-    let mut line_columns: Vec<LineColumns> = (0..n_nodes).map(|_| LineColumns::default()).collect();
-    let mut line_columns_late: Vec<LineColumns> =
-        (0..n_nodes).map(|_| LineColumns::default()).collect();
+    // The traces of each node's own lines (the cap's and the cell
+    // centres': they turn with the sun), made in the first order that
+    // marches them and read by the later ones.
+    let mut own_traces: Vec<Vec<LineTrace>> = (0..n_nodes).map(|_| Vec::new()).collect();
+    let mut own_traces_late: Vec<Vec<LineTrace>> = (0..n_nodes).map(|_| Vec::new()).collect();
     for order in 1..=sizes.max_order.max(1) {
         let t_order = std::time::Instant::now();
         // Ground radiance for lines starting on the ground: albedo/π times
@@ -941,20 +877,16 @@ pub fn precompute_multiple(
         let ext32 = &ext32;
         let late = order >= 3;
         let (order_lines, order_lpd, caches, order_traces) = if late {
-            (&lines_late, late_lpd, &mut line_columns_late, &traces_late)
+            (&lines_late, late_lpd, &mut own_traces_late, &traces_late)
         } else {
-            (
-                &lines,
-                sizes.lines_per_direction,
-                &mut line_columns,
-                &traces,
-            )
+            (&lines, sizes.lines_per_direction, &mut own_traces, &traces)
         };
+        let steps = if late { late_steps } else { sizes.steps };
         let results: Vec<Vec<f64>> = caches
             .par_iter_mut()
             .enumerate()
-            .map(|(node, cache)| {
-                cache.rewind();
+            .map(|(node, own)| {
+                let mut own_line = 0;
                 let (i, j) = ((node as u32) / sizes.radius, (node as u32) % sizes.radius);
                 let mu_s = field_ref.mu_s(i);
                 let r = field_ref.radius(j);
@@ -1057,20 +989,28 @@ pub fn precompute_multiple(
                             );
                         }
                         (_, Some(span)) => {
-                            march(
-                                atm,
-                                shadow,
-                                &coef_ref.ext,
+                            if own.len() == own_line {
+                                own.push(LineTrace::at(
+                                    atm,
+                                    shadow,
+                                    ext32,
+                                    x,
+                                    d,
+                                    span.t_end,
+                                    span.hits_ground,
+                                    steps,
+                                ));
+                            }
+                            march_traced(
+                                &own[own_line],
                                 x,
                                 d,
-                                span.t_end,
-                                span.hits_ground,
-                                if late { late_steps } else { sizes.steps },
                                 source,
                                 &ground_radiance,
-                                Some(&mut *cache),
+                                &mut src_scratch,
                                 &mut g,
                             );
+                            own_line += 1;
                         }
                         _ => continue,
                     }
@@ -1290,7 +1230,6 @@ mod tests {
                         24,
                         &source,
                         &ground,
-                        None,
                         &mut b,
                     );
                     for w in 0..nw {
@@ -1421,7 +1360,7 @@ mod consistency {
                 let src = |y: DVec3, s: f64, o: &mut [f64]| all.add_source(y, d, s, o);
                 let none = |_: DVec3, o: &mut [f64]| o.iter_mut().for_each(|v| *v = 0.0);
                 march(
-                    &atm, &shadow, &ext, x, d, span.t_end, false, 32, &src, &none, None, &mut g,
+                    &atm, &shadow, &ext, x, d, span.t_end, false, 32, &src, &none, &mut g,
                 );
                 let node = (i * sizes.radius + j) as usize;
                 let gt = &all.g_total[(node * m + l) * nw..(node * m + l + 1) * nw];
