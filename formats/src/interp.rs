@@ -41,7 +41,10 @@ impl AxisCoord {
         if self.hi == self.lo {
             return (self.lo, 0.0);
         }
-        let mut i = x as u32; // x ≥ 0, so truncation is floor
+        // x is finite and in [lo, hi] (≥ 0, far below 2^31): truncation is
+        // floor, and the signed conversion (one instruction) is the
+        // unsigned one.
+        let mut i = x as i32 as u32;
         if i >= self.hi {
             i = self.hi - 1;
         }
@@ -128,6 +131,8 @@ pub fn stencil<const N: usize, const R: usize>(
     coords: &[AxisCoord; N],
     channels: usize,
 ) -> Stencil<R> {
+    // A compile-time check: a wrong R is a build error, never a panic.
+    const { assert!(N >= 1 && R == 1 << (N - 1)) };
     let mut stride = [0usize; N];
     let mut s = channels;
     for a in (0..N).rev() {
@@ -148,17 +153,22 @@ pub fn stencil<const N: usize, const R: usize>(
         last: frac[N - 1],
         end: 0,
     };
-    for r in 0..R {
-        for a in 0..N - 1 {
-            // Row bit for axis a: the slowest axis is the highest bit.
-            let up = (r >> (N - 2 - a)) & 1 == 1;
-            if up {
-                st.offsets[r] += stride[a];
-                st.weights[r] *= frac[a];
-            } else {
-                st.weights[r] *= 1.0 - frac[a];
-            }
+    // Row bit for axis a: the slowest axis is the highest bit. Built by
+    // doubling, slowest axis first, without branches: after axis a the
+    // first 2^(a+1) rows hold every combination of the axes so far, each
+    // weight the product of its axes' weights in axis order (from 1, so the
+    // same bits as multiplying them in one by one).
+    let mut rows = 1;
+    for a in 0..N - 1 {
+        let (f, g) = (frac[a], 1.0 - frac[a]);
+        for r in (0..rows).rev() {
+            let (o, w) = (st.offsets[r], st.weights[r]);
+            st.offsets[2 * r] = o;
+            st.weights[2 * r] = w * g;
+            st.offsets[2 * r + 1] = o + stride[a];
+            st.weights[2 * r + 1] = w * f;
         }
+        rows *= 2;
     }
     // The last row (every axis at its upper node) reaches furthest.
     st.end = st.offsets[R - 1] + 2 * channels;

@@ -36,6 +36,7 @@ pub use skytables_formats::{colour, phase};
 
 mod load;
 mod query;
+mod simd;
 mod view;
 
 pub use view::{SkyView, sky_view_len};

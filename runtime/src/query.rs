@@ -1,10 +1,11 @@
 //! Queries. None can fail; see the crate docs for units and frames.
 
 use crate::load::{Sky, Table2, Table5, TransmittanceConsts};
+use crate::simd::{apply3, apply3_pair, decode4, xyz};
 use crate::view::{Frame, LANES, Rows, radiance_lanes, sky_value, sun_radius, view_phi};
 use glam::Vec3;
 use skytables_formats::colour;
-use skytables_formats::interp::{AxisCoord, Stencil, apply, apply_pair, stencil};
+use skytables_formats::interp::{AxisCoord, Stencil, apply, stencil};
 use skytables_formats::layout::ChannelLayout;
 use skytables_formats::real::exp_fast;
 // `sqrt` through `Real` (libm) in no_std builds; with the `std` feature
@@ -370,13 +371,13 @@ impl Sky<'_> {
         let full_d = d;
         let d = d.min(self.aerial_multiple.axes[4].hi as f32);
         let st = self.aerial_stencil(&self.aerial_multiple, r, mu, mu_s, cos_phi, d);
-        let mut per_m = decode(
-            apply::<3, 16>(&st, self.aerial_multiple.data),
+        let mut per_m = decode4(
+            apply3(&st, self.aerial_multiple.data),
             self.aerial_multiple.log,
         );
         for (table, code, g) in self.aerial_single.iter().flatten() {
             let p = phase_value(*code, *g, nu);
-            let v = decode(apply::<3, 16>(&st, table.data), table.log);
+            let v = decode4(apply3(&st, table.data), table.log);
             for ch in 0..3 {
                 per_m[ch] += p * v[ch];
             }
@@ -426,7 +427,8 @@ impl Sky<'_> {
         // the nodes' depths do (physics: it cannot fall along a ray); in
         // the first interval, from d = 0, the per-metre value is, so 1 m
         // reads the local extinction.
-        let (lo, hi) = apply_pair::<3, 4>(&st, t.data);
+        let (lo, hi) = apply3_pair(&st, t.data);
+        let (lo, hi) = (xyz(lo), xyz(hi));
         let (i, f) = AxisCoord::full(cd, n[2]).split();
         let node_d = |k: u32| {
             let u = k as f32 / (n[2] - 1) as f32;
@@ -778,12 +780,6 @@ pub(crate) fn phi_x(cos_phi: f32, n: u32) -> f32 {
     ((1.0 - cos_phi) * 0.5).clamp(0.0, 1.0) * (n - 1) as f32
 }
 
-/// Decodes log-encoded values.
-#[inline(always)]
-pub(crate) fn decode(v: [f32; 3], log: bool) -> [f32; 3] {
-    if log { v.map(exp_fast) } else { v }
-}
-
 /// The transmittance table (radius, Bruneton's transmittance cosine) at
 /// `r`, `mu`: distances in cancellation-free f32 forms; `k` its constants
 /// (computed once at open).
@@ -826,7 +822,7 @@ fn lookup_transmittance_rmu(
         &[AxisCoord::full(cr, n[0]), AxisCoord::full(cm, n[1])],
         3,
     );
-    apply::<3, 2>(&st, t.data)
+    xyz(apply3(&st, t.data))
 }
 
 /// A (sun cosine, radius) irradiance table at `mu_s`, `r`.
@@ -842,7 +838,7 @@ fn lookup_sun_radius(t: &Table2<'_>, mu_s: f32, r: f32) -> [f32; 3] {
         &[AxisCoord::full(cs, n[0]), AxisCoord::full(cr, n[1])],
         3,
     );
-    apply::<3, 2>(&st, t.data)
+    xyz(apply3(&st, t.data))
 }
 
 /// The local frame of the voxels and harmonics: (toward the sun's azimuth,

@@ -5,11 +5,12 @@
 //! pixel with a 2-D lookup, with results identical to [`Sky::radiance`].
 
 use crate::load::{Sky, Table4};
-use crate::query::{SkyGeometry, cos_phi_from, decode, phase_value, phi_x, sun_x, unit};
+use crate::query::{SkyGeometry, cos_phi_from, phase_value, phi_x, sun_x, unit};
 
 /// Views per [`SkyView::radiance_lanes`] call.
 pub(crate) const LANES: usize = 4;
-use glam::Vec3;
+use crate::simd::{Row6, decode4};
+use glam::{Vec3, Vec4, Vec4Swizzles};
 use skytables_formats::interp::AxisCoord;
 // `sqrt` through `Real` (libm) in no_std builds; with the `std` feature
 // std's inherent float methods shadow it.
@@ -163,37 +164,32 @@ fn split_lanes(
 }
 
 /// First stage at one (view, azimuth-pair) offset: Σ over the (sun,
-/// radius) corners of weight × the 6 floats (two azimuth nodes × 3).
+/// radius) corners of weight × the 6 floats (two azimuth nodes × 3), in
+/// corner order.
 #[inline(always)]
-fn first_stage(data: &[f32], sr: &SunRadius, at: usize) -> [f32; 6] {
-    let mut acc = [0f32; 6];
+pub(crate) fn first_stage(data: &[f32], sr: &SunRadius, at: usize) -> Row6 {
+    let mut acc = Row6::ZERO;
     for q in 0..4 {
         let o = sr.offsets[q] + at;
         if let Some(row) = data.get(o..o + 6) {
-            let w = sr.weights[q];
-            for k in 0..6 {
-                acc[k] += w * row[k];
-            }
+            let w = Vec4::splat(sr.weights[q]);
+            acc.lo += w * Vec4::from_slice(&row[..4]);
+            acc.hi += w * Vec4::from_slice(&row[2..]);
         }
     }
     acc
 }
 
-/// Second stage: Σ over the two view nodes, then the azimuth lerp.
+/// Second stage: Σ over the two view nodes (from zero, in node order),
+/// then the azimuth lerp; the three channels in lanes 0–2.
 #[inline(always)]
-fn second_stage(rows: [[f32; 6]; 2], vp: &ViewPhi) -> [f32; 3] {
-    let mut pair = [0f32; 6];
-    for c in 0..2 {
-        for k in 0..6 {
-            pair[k] += vp.weights[c] * rows[c][k];
-        }
-    }
-    let f = vp.last;
-    [
-        pair[0] + f * (pair[3] - pair[0]),
-        pair[1] + f * (pair[4] - pair[1]),
-        pair[2] + f * (pair[5] - pair[2]),
-    ]
+fn second_stage(rows: [Row6; 2], vp: &ViewPhi) -> Vec4 {
+    let (w0, w1) = (Vec4::splat(vp.weights[0]), Vec4::splat(vp.weights[1]));
+    let lo = (Vec4::ZERO + w0 * rows[0].lo) + w1 * rows[1].lo;
+    let hi = (Vec4::ZERO + w0 * rows[0].hi) + w1 * rows[1].hi;
+    // The upper azimuth node's channels are floats 3–5: lanes 1–3 of hi.
+    let upper = hi.yzww();
+    lo + Vec4::splat(vp.last) * (upper - lo)
 }
 
 /// A 4-D sky table's value (decoded) at the two stages' corners.
@@ -203,7 +199,7 @@ pub(crate) fn sky_value(t: &Table4<'_>, sr: &SunRadius, vp: &ViewPhi) -> [f32; 3
         first_stage(t.data, sr, vp.offsets[0]),
         first_stage(t.data, sr, vp.offsets[1]),
     ];
-    decode(second_stage(rows, vp), t.log)
+    decode4(second_stage(rows, vp), t.log)
 }
 
 /// How many floats [`SkyView::new`] needs for `sky`'s tables (one plane of
@@ -361,14 +357,14 @@ impl<'a, 'b> SkyView<'a, 'b> {
         };
         let plane_value = |t: &Table4<'_>, vp: &ViewPhi, at: usize| -> [f32; 3] {
             let np = t.axes[3].count as usize;
-            let mut rows = [[0f32; 6]; 2];
+            let mut rows = [Row6::ZERO; 2];
             for c in 0..2 {
                 let o = at + (vp.view_nodes[c] as usize * np + vp.phi_node as usize) * 3;
-                if let Some(row) = self.planes.get(o..o + 6) {
-                    rows[c].copy_from_slice(row);
+                if let Some(row) = self.planes.get(o..) {
+                    rows[c] = Row6::from_slice(row);
                 }
             }
-            decode(second_stage(rows, vp), t.log)
+            decode4(second_stage(rows, vp), t.log)
         };
         let m = &sky.multiple;
         let mut out = plane_value(m, &view_phi(m, &g), 0);
@@ -525,7 +521,7 @@ fn table_rows(t: &Table4<'_>, sr: &SunRadius, vp: &[ViewPhi; LANES]) -> LaneRows
     let mut rows = [[[0f32; LANES]; 6]; 2];
     for l in 0..LANES {
         for (c, row_c) in rows.iter_mut().enumerate() {
-            let row = first_stage(t.data, sr, vp[l].offsets[c]);
+            let row = first_stage(t.data, sr, vp[l].offsets[c]).to_array();
             for k in 0..6 {
                 row_c[k][l] = row[k];
             }

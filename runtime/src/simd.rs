@@ -1,0 +1,99 @@
+//! Four-wide helpers for the runtime's table reads (SSE through glam's
+//! `Vec4`, no `unsafe`): rows of two nodes × 3 channels as two overlapping
+//! vectors, the stencil sums and the log decoding. Every lane performs the
+//! scalar code's operations in its order, so results are bit-identical to
+//! [`skytables_formats::interp::apply`] and to the per-lane batch paths.
+
+use glam::{Vec4, Vec4Swizzles};
+use skytables_formats::interp::Stencil;
+
+/// A row of two azimuth nodes × 3 floats held as two overlapping SSE
+/// vectors (glam): floats 0–3 and 2–5. Floats 2 and 3 sit in both, summed
+/// with the same operations, so each lane is the scalar sum's.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Row6 {
+    pub lo: Vec4,
+    pub hi: Vec4,
+}
+
+impl Row6 {
+    pub(crate) const ZERO: Row6 = Row6 {
+        lo: Vec4::ZERO,
+        hi: Vec4::ZERO,
+    };
+
+    /// The row's six floats in order.
+    #[inline(always)]
+    pub(crate) fn to_array(self) -> [f32; 6] {
+        let (l, h) = (self.lo, self.hi);
+        [l.x, l.y, l.z, l.w, h.z, h.w]
+    }
+
+    /// A row read from six floats (zeros if `row` is shorter).
+    #[inline(always)]
+    pub(crate) fn from_slice(row: &[f32]) -> Row6 {
+        match row.get(..6) {
+            Some(r) => Row6 {
+                lo: Vec4::from_slice(&r[..4]),
+                hi: Vec4::from_slice(&r[2..]),
+            },
+            None => Row6::ZERO,
+        }
+    }
+}
+
+/// Lanes 0–2, decoded if the table is log-encoded (four wide).
+#[inline(always)]
+pub(crate) fn decode4(v: Vec4, log: bool) -> [f32; 3] {
+    let v = if log {
+        Vec4::from_array(exp_fast4(v.to_array()))
+    } else {
+        v
+    };
+    [v.x, v.y, v.z]
+}
+
+/// [`exp_fast`](skytables_formats::real::exp_fast) on four values, written
+/// as a loop over an array so that it compiles four wide.
+#[inline(always)]
+pub(crate) fn exp_fast4(v: [f32; 4]) -> [f32; 4] {
+    let mut out = [0f32; 4];
+    for l in 0..4 {
+        out[l] = skytables_formats::real::exp_fast(v[l]);
+    }
+    out
+}
+
+/// [`skytables_formats::interp::apply_pair`] for 3 channels: the values at
+/// the last axis' lower and upper node, channels in lanes 0–2 (zeros if the
+/// table is shorter than the stencil reaches; never reads outside).
+#[inline(always)]
+pub(crate) fn apply3_pair<const R: usize>(st: &Stencil<R>, data: &[f32]) -> (Vec4, Vec4) {
+    let mut acc = Row6::ZERO;
+    if data.len() < st.end {
+        return (Vec4::ZERO, Vec4::ZERO);
+    }
+    for r in 0..R {
+        let o = st.offsets[r];
+        if let Some(row) = data.get(o..o + 6) {
+            let w = Vec4::splat(st.weights[r]);
+            acc.lo += w * Vec4::from_slice(&row[..4]);
+            acc.hi += w * Vec4::from_slice(&row[2..]);
+        }
+    }
+    // The upper node's channels are floats 3–5: lanes 1–3 of `hi`.
+    (acc.lo, acc.hi.yzww())
+}
+
+/// [`skytables_formats::interp::apply`] for 3 channels, in lanes 0–2.
+#[inline(always)]
+pub(crate) fn apply3<const R: usize>(st: &Stencil<R>, data: &[f32]) -> Vec4 {
+    let (lo, hi) = apply3_pair(st, data);
+    lo + Vec4::splat(st.last) * (hi - lo)
+}
+
+/// Lanes 0–2 as an array.
+#[inline(always)]
+pub(crate) fn xyz(v: Vec4) -> [f32; 3] {
+    [v.x, v.y, v.z]
+}
