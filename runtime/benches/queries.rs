@@ -270,6 +270,26 @@ fn bench(c: &mut Criterion) {
             }
         })
     });
+    let mut fog_planes = vec![0f32; skytables_runtime::fog_view_len(&sky)];
+    let fog_frame = skytables_runtime::FogView::new(&sky, camera, sun, &mut fog_planes);
+    g.bench_function("fog_view_scanline", |b| {
+        b.iter(|| {
+            for row in targets.chunks(WIDTH) {
+                fog_frame.fog_batch(row, &mut fog_out);
+                black_box(&fog_out);
+            }
+        })
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("fog_view");
+    g.bench_function("prepare_per_frame", |b| {
+        let mut planes = vec![0f32; skytables_runtime::fog_view_len(&sky)];
+        b.iter(|| {
+            let v = skytables_runtime::FogView::new(&sky, black_box(camera), sun, &mut planes);
+            black_box(v.fog(camera + Vec3::X * 1000.0));
+        })
+    });
     g.finish();
 
     let mut g = c.benchmark_group("transmittance");

@@ -11,7 +11,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let path = args
         .next()
-        .expect("usage: profile_queries FILE [sky|view|viewbatch|fog|transmittance|none]");
+        .expect("usage: profile_queries FILE [sky|view|viewbatch|fog|fogview|transmittance|none]");
     let what = args.next().unwrap_or_else(|| "sky".into());
     let bytes = std::fs::read(&path).expect("read the file");
     let words: Vec<u32> = bytes
@@ -35,6 +35,8 @@ fn main() {
     };
     let mut buffer = vec![0f32; skytables_runtime::sky_view_len(&sky)];
     let view = skytables_runtime::SkyView::new(&sky, p, sun, &mut buffer);
+    let mut fog_buffer = vec![0f32; skytables_runtime::fog_view_len(&sky)];
+    let fog_view = skytables_runtime::FogView::new(&sky, p, sun, &mut fog_buffer);
     let mut acc = Vec3::ZERO;
     let n: usize = std::env::var("PROFILE_N")
         .ok()
@@ -63,6 +65,7 @@ fn main() {
         let v = Vec3::new(next(), next(), next());
         acc += match what.as_str() {
             "fog" => sky.fog(p, p + v * 20_000.0, sun).0,
+            "fogview" => fog_view.fog(p + v * 20_000.0).0,
             "transmittance" => sky.transmittance_to_top(p, v),
             "view" => view.radiance_xyz(v),
             "none" => v,

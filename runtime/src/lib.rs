@@ -34,11 +34,13 @@
 
 pub use skytables_formats::{colour, phase};
 
+mod fog;
 mod load;
 mod query;
 mod simd;
 mod view;
 
+pub use fog::{FogView, fog_view_len};
 pub use view::{SkyView, sky_view_len};
 
 pub use load::{LoadError, Sky};

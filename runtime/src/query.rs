@@ -1,13 +1,12 @@
 //! Queries. None can fail; see the crate docs for units and frames.
 
-use crate::load::{Sky, Table2, Table5, TransmittanceConsts};
-use crate::simd::{apply3, apply3_pair, decode4, xyz};
+use crate::load::{Sky, Table2, TransmittanceConsts};
+use crate::simd::{apply3, xyz};
 use crate::view::{Frame, LANES, Rows, radiance_lanes, sky_value, sun_radius, view_phi};
 use glam::Vec3;
 use skytables_formats::colour;
-use skytables_formats::interp::{AxisCoord, Stencil, apply, stencil};
+use skytables_formats::interp::{AxisCoord, apply, stencil};
 use skytables_formats::layout::ChannelLayout;
-use skytables_formats::real::exp_fast;
 // `sqrt` through `Real` (libm) in no_std builds; with the `std` feature
 // std's inherent float methods shadow it and the import goes unused.
 #[allow(unused_imports)]
@@ -351,106 +350,6 @@ impl Sky<'_> {
         (self.channels_to_xyz(i.to_array()), t)
     }
 
-    /// Aerial perspective between a camera and a terrain point (both
-    /// planet-centred, m), sun along `to_sun`: (in-scattered radiance
-    /// W m⁻² sr⁻¹ per channel added in front of the point, transmittance
-    /// per channel by which the point's own radiance is multiplied).
-    /// Distances beyond the baked fog distance read as at it; cameras above
-    /// the tables' highest radius as at it.
-    pub fn fog(&self, camera: Vec3, target: Vec3, to_sun: Vec3) -> (Vec3, Vec3) {
-        let c = self.position(camera);
-        let t = if target.is_finite() { target } else { c };
-        let delta = t - c;
-        let d = delta.length();
-        if !(d > 0.0) || !d.is_finite() {
-            return (Vec3::ZERO, Vec3::ONE);
-        }
-        let v = delta / d;
-        let s = unit(to_sun, Vec3::Z);
-        let (r, mu, mu_s, cos_phi, nu) = view_coords(c, v, s);
-        let full_d = d;
-        let d = d.min(self.aerial_multiple.axes[4].hi as f32);
-        let st = self.aerial_stencil(&self.aerial_multiple, r, mu, mu_s, cos_phi, d);
-        let mut per_m = decode4(
-            apply3(&st, self.aerial_multiple.data),
-            self.aerial_multiple.log,
-        );
-        for (table, code, g) in self.aerial_single.iter().flatten() {
-            let p = phase_value(*code, *g, nu);
-            let v = decode4(apply3(&st, table.data), table.log);
-            for ch in 0..3 {
-                per_m[ch] += p * v[ch];
-            }
-        }
-        let inscatter = Vec3::from_array(per_m.map(|x| {
-            let v = x * d;
-            if v.is_finite() && v > 0.0 { v } else { 0.0 }
-        }));
-        (inscatter, self.segment_transmittance(r, mu, full_d))
-    }
-
-    /// Transmittance of the straight segment of length `d` (m) from
-    /// radius `r` along zenith cosine `mu`, from the segment optical-depth
-    /// table (per metre, over camera radius, where the segment ends and its
-    /// length). Segments longer than the table's distance extrapolate its
-    /// last per-metre depth.
-    #[inline]
-    fn segment_transmittance(&self, r: f32, mu: f32, d: f32) -> Vec3 {
-        let t = &self.segment_depth;
-        let a = &t.axes;
-        let rg = self.planet_radius_m;
-        let r = r.max(rg);
-        let rho2 = ((r - rg) * (r + rg)).max(0.0);
-        let h = (r - rg).min(a[0].hi as f32 - rg);
-        // End altitude from r_q² − R² = ρ² + d(d + 2rμ), through the
-        // conjugate so it keeps its precision near the ground.
-        let e2 = (rho2 + d * (d + 2.0 * r * mu)).max(0.0);
-        let h_end = e2 / ((e2 + rg * rg).sqrt() + rg);
-        let n = [a[0].count, a[1].count, a[2].count];
-        let cr = ((rho2.sqrt() * t.radius_inv_h).min(1.0)) * (n[0] - 1) as f32;
-        let d_max = a[2].hi as f32;
-        let dt = d.min(d_max);
-        let ce = mapping::segment_end_coord(n[1], rg, h, dt, h_end);
-        let cd = (dt / d_max).clamp(0.0, 1.0).sqrt() * (n[2] - 1) as f32;
-        let st = stencil::<3, 4>(
-            &n,
-            &[
-                AxisCoord::full(cr, n[0]),
-                AxisCoord::full(ce, n[1]),
-                AxisCoord::full(cd, n[2]),
-            ],
-            3,
-        );
-        // Per-metre depth at the two distance nodes around d (radius and
-        // end interpolated). Between nodes i ≥ 1 the optical depth τ = x·d
-        // itself is interpolated linearly in d, so it grows with d whenever
-        // the nodes' depths do (physics: it cannot fall along a ray); in
-        // the first interval, from d = 0, the per-metre value is, so 1 m
-        // reads the local extinction.
-        let (lo, hi) = apply3_pair(&st, t.data);
-        let (lo, hi) = (xyz(lo), xyz(hi));
-        let (i, f) = AxisCoord::full(cd, n[2]).split();
-        let node_d = |k: u32| {
-            let u = k as f32 / (n[2] - 1) as f32;
-            d_max * u * u
-        };
-        let (d0, d1) = (node_d(i), node_d(i + 1));
-        Vec3::from_array(core::array::from_fn(|c| {
-            let tau = if i == 0 || d > d_max {
-                (lo[c] + f * (hi[c] - lo[c])) * d
-            } else {
-                let (t0, t1) = (lo[c] * d0, hi[c] * d1);
-                t0 + (dt - d0) / (d1 - d0) * (t1 - t0)
-            };
-            let tau = if tau.is_finite() && tau > 0.0 {
-                tau
-            } else {
-                0.0
-            };
-            exp_fast(-tau)
-        }))
-    }
-
     /// Sky irradiance (W m⁻² per channel) on a surface at `position` with
     /// unit normal `normal` (planet-centred), sun along `to_sun`: the light
     /// of the sky and of the ground below the horizon (all scattering
@@ -592,20 +491,6 @@ impl Sky<'_> {
         }
     }
 
-    /// [`Sky::fog`] for many targets from one camera and sun; identical to
-    /// the single calls.
-    pub fn fog_batch(
-        &self,
-        camera: Vec3,
-        targets: &[Vec3],
-        to_sun: Vec3,
-        out: &mut [(Vec3, Vec3)],
-    ) {
-        for (o, t) in out.iter_mut().zip(targets) {
-            *o = self.fog(camera, *t, to_sun);
-        }
-    }
-
     /// Horizontal irradiance at `position` (W m⁻² per channel): (direct sun,
     /// sky). Read from the irradiance tables.
     pub fn irradiance_horizontal(&self, position: Vec3, to_sun: Vec3) -> (Vec3, Vec3) {
@@ -728,41 +613,6 @@ impl Sky<'_> {
             let (d_min, d_max) = (top - r, rho + g.h);
             (false, ((d - d_min) / (d_max - d_min)).clamp(0.0, 1.0))
         }
-    }
-
-    /// The aerial tables' stencil (they share one shape).
-    #[inline]
-    fn aerial_stencil(
-        &self,
-        t: &Table5<'_>,
-        r: f32,
-        mu: f32,
-        mu_s: f32,
-        cos_phi: f32,
-        d: f32,
-    ) -> Stencil<16> {
-        let a = &t.axes;
-        let rg = self.planet_radius_m;
-        let r = r.max(rg);
-        let rho = ((r - rg) * (r + rg)).max(0.0).sqrt();
-        let n = [a[0].count, a[1].count, a[2].count, a[3].count, a[4].count];
-        let cs = sun_x(self.sun_a(mu_s), t.k.sun_inv_big_a, n[0]);
-        let cr = (rho * t.k.radius_inv_h).min(1.0) * (n[1] - 1) as f32;
-        let cm = mapping::cosine_quadratic_coord(n[2], mu);
-        let cp = phi_x(cos_phi, n[3]);
-        let d_max = a[4].hi as f32;
-        let cd = (d / d_max).clamp(0.0, 1.0).sqrt() * (n[4] - 1) as f32;
-        stencil::<5, 16>(
-            &n,
-            &[
-                AxisCoord::full(cs, n[0]),
-                AxisCoord::full(cr, n[1]),
-                AxisCoord::full(cm, n[2]),
-                AxisCoord::full(cp, n[3]),
-                AxisCoord::full(cd, n[4]),
-            ],
-            3,
-        )
     }
 }
 

@@ -64,22 +64,77 @@ pub(crate) fn exp_fast4(v: [f32; 4]) -> [f32; 4] {
     out
 }
 
+/// A table's corners over its leading (camera) axes: the offsets (floats)
+/// of each corner's first node and the corners' weights, slowest axis
+/// the highest bit.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Corners<const Q: usize> {
+    pub offsets: [usize; Q],
+    pub weights: [f32; Q],
+}
+
+/// Σ over the corners of weight × the 6 floats at `at` past each corner,
+/// from zero in corner order (rows out of the table count as zeros).
+#[inline(always)]
+pub(crate) fn first_stage<const Q: usize>(data: &[f32], c: &Corners<Q>, at: usize) -> Row6 {
+    let mut acc = Row6::ZERO;
+    // Offsets are inside the table (its shape is validated at open); the
+    // clamp keeps any read inside `data` with one comparison per row
+    // instead of a checked range.
+    let Some(last) = data.len().checked_sub(6) else {
+        return acc;
+    };
+    for q in 0..Q {
+        let o = (c.offsets[q] + at).min(last);
+        let row = &data[o..o + 6];
+        let w = Vec4::splat(c.weights[q]);
+        acc.lo += w * Vec4::from_slice(&row[..4]);
+        acc.hi += w * Vec4::from_slice(&row[2..]);
+    }
+    acc
+}
+
+/// The first stage for every node of a corner block of `block` floats,
+/// written to `out` (the same sums as [`first_stage`], 3 floats at a time).
+pub(crate) fn first_stage_block<const Q: usize>(
+    data: &[f32],
+    c: &Corners<Q>,
+    block: usize,
+    out: &mut [f32],
+) {
+    for (n, o) in out.chunks_exact_mut(3).take(block / 3).enumerate() {
+        let mut acc = [0f32; 3];
+        for q in 0..Q {
+            let at = c.offsets[q] + n * 3;
+            if let Some(v) = data.get(at..at + 3) {
+                let w = c.weights[q];
+                for k in 0..3 {
+                    acc[k] += w * v[k];
+                }
+            }
+        }
+        o.copy_from_slice(&acc);
+    }
+}
+
 /// [`skytables_formats::interp::apply_pair`] for 3 channels: the values at
 /// the last axis' lower and upper node, channels in lanes 0–2 (zeros if the
 /// table is shorter than the stencil reaches; never reads outside).
 #[inline(always)]
 pub(crate) fn apply3_pair<const R: usize>(st: &Stencil<R>, data: &[f32]) -> (Vec4, Vec4) {
     let mut acc = Row6::ZERO;
-    if data.len() < st.end {
+    if data.len() < st.end || st.end < 6 {
         return (Vec4::ZERO, Vec4::ZERO);
     }
+    // Every row ends by st.end ≤ data.len(); the clamp (a no-op) lets the
+    // reads go unchecked.
+    let last = st.end - 6;
     for r in 0..R {
-        let o = st.offsets[r];
-        if let Some(row) = data.get(o..o + 6) {
-            let w = Vec4::splat(st.weights[r]);
-            acc.lo += w * Vec4::from_slice(&row[..4]);
-            acc.hi += w * Vec4::from_slice(&row[2..]);
-        }
+        let o = st.offsets[r].min(last);
+        let row = &data[o..o + 6];
+        let w = Vec4::splat(st.weights[r]);
+        acc.lo += w * Vec4::from_slice(&row[..4]);
+        acc.hi += w * Vec4::from_slice(&row[2..]);
     }
     // The upper node's channels are floats 3–5: lanes 1–3 of `hi`.
     (acc.lo, acc.hi.yzww())

@@ -9,7 +9,7 @@ use crate::query::{SkyGeometry, cos_phi_from, phase_value, phi_x, sun_x, unit};
 
 /// Views per [`SkyView::radiance_lanes`] call.
 pub(crate) const LANES: usize = 4;
-use crate::simd::{Row6, decode4};
+use crate::simd::{Corners, Row6, decode4, first_stage, first_stage_block};
 use glam::{Vec3, Vec4, Vec4Swizzles};
 use skytables_formats::interp::AxisCoord;
 // `sqrt` through `Real` (libm) in no_std builds; with the `std` feature
@@ -19,11 +19,7 @@ use skytables_formats::Real;
 
 /// The (sun, radius) corners of a 4-D sky table: the four node offsets
 /// (floats, to the start of the (view 0, azimuth 0) node) and weights.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct SunRadius {
-    pub offsets: [usize; 4],
-    pub weights: [f32; 4],
-}
+pub(crate) type SunRadius = Corners<4>;
 
 /// The (view, azimuth) corners: the two view nodes' offsets (with the
 /// lower azimuth node), their weights, and the azimuth weight.
@@ -163,23 +159,6 @@ fn split_lanes(
     (i, f)
 }
 
-/// First stage at one (view, azimuth-pair) offset: Σ over the (sun,
-/// radius) corners of weight × the 6 floats (two azimuth nodes × 3), in
-/// corner order.
-#[inline(always)]
-pub(crate) fn first_stage(data: &[f32], sr: &SunRadius, at: usize) -> Row6 {
-    let mut acc = Row6::ZERO;
-    for q in 0..4 {
-        let o = sr.offsets[q] + at;
-        if let Some(row) = data.get(o..o + 6) {
-            let w = Vec4::splat(sr.weights[q]);
-            acc.lo += w * Vec4::from_slice(&row[..4]);
-            acc.hi += w * Vec4::from_slice(&row[2..]);
-        }
-    }
-    acc
-}
-
 /// Second stage: Σ over the two view nodes (from zero, in node order),
 /// then the azimuth lerp; the three channels in lanes 0–2.
 #[inline(always)]
@@ -271,21 +250,9 @@ impl<'a, 'b> SkyView<'a, 'b> {
             core::iter::once(&sky.multiple).chain(sky.single.iter().flatten().map(|s| &s.0));
         for t in tables {
             let sr = sun_radius(t, &g);
-            let n = (t.axes[2].count * t.axes[3].count) as usize;
-            for node in 0..n {
-                let mut acc = [0f32; 3];
-                for q in 0..4 {
-                    let o = sr.offsets[q] + node * 3;
-                    if let Some(v) = t.data.get(o..o + 3) {
-                        let w = sr.weights[q];
-                        for k in 0..3 {
-                            acc[k] += w * v[k];
-                        }
-                    }
-                }
-                buffer[at + node * 3..at + node * 3 + 3].copy_from_slice(&acc);
-            }
-            at += n * 3;
+            let n = 3 * (t.axes[2].count * t.axes[3].count) as usize;
+            first_stage_block(t.data, &sr, n, &mut buffer[at..at + n]);
+            at += n;
         }
         view.planes = buffer;
         view.ready = true;

@@ -175,6 +175,14 @@ fn hostile_inputs_give_finite_results() {
 fn queries_never_allocate() {
     let sky = Sky::from_bytes(bytes()).unwrap();
     let r = sky.planet_radius_m();
+    // Every buffer a caller provides, made before counting.
+    let mut sky_planes = vec![0f32; skytables_runtime::sky_view_len(&sky)];
+    let mut fog_planes = vec![0f32; skytables_runtime::fog_view_len(&sky)];
+    let views: Vec<Vec3> = (0..16)
+        .map(|i| Vec3::new(1.0, i as f32 * 0.1, 0.2))
+        .collect();
+    let mut out = vec![Vec3::ZERO; views.len()];
+    let mut fog_out = vec![(Vec3::ZERO, Vec3::ZERO); views.len()];
     let before = allocations();
     let mut acc = 0.0f32;
     for i in 0..2000 {
@@ -184,8 +192,21 @@ fn queries_never_allocate() {
         let s = Vec3::new((a * 0.3).cos(), 0.0, (a * 0.3).sin());
         acc += sky.luminance(p, v, s);
         acc += sky.transmittance_to_top(p, v).y;
+        acc += sky.transmittance(p, v).y;
         acc += sky.irradiance_horizontal(p, s).1.y;
+        acc += sky.irradiance(p, v, s).0.y;
+        acc += sky.sun_disk_xyz(p, s, s).y;
         acc += sky.local_radiance_xyz(500.0, v, s).y;
+        acc += sky.fog_xyz(p, p + v * 9000.0, s).0.y;
+        if i % 100 == 0 {
+            sky.radiance_xyz_batch(p, &views, s, &mut out);
+            sky.fog_batch(p, &views, s, &mut fog_out);
+            let sv = skytables_runtime::SkyView::new(&sky, p, s, &mut sky_planes);
+            sv.radiance_xyz_batch(&views, &mut out);
+            let fv = skytables_runtime::FogView::new(&sky, p, s, &mut fog_planes);
+            fv.fog_batch(&views, &mut fog_out);
+            acc += out[3].y + fog_out[3].0.y + fv.fog_xyz(p + v).0.y;
+        }
     }
     let after = allocations();
     assert!(acc.is_finite());
@@ -598,6 +619,81 @@ fn sky_view_equals_single_calls() {
         );
     }
     assert!(compared > 1000, "{compared}");
+}
+
+/// A [`FogView`] (the camera's stage once per frame) and `Sky::fog_batch`
+/// give the single fog call's bits: 600 seeded targets per camera from the
+/// ground to space, near (1 m), far (beyond the baked fog distance), above
+/// and below the camera, plus degenerate ones (the camera itself, NaN,
+/// infinite); a buffer too small falls back to the single calls.
+#[test]
+fn fog_view_equals_single_calls() {
+    let sky = Sky::from_bytes(bytes()).unwrap();
+    let rg = sky.planet_radius_m();
+    let need = skytables_runtime::fog_view_len(&sky);
+    let mut buffer = vec![0f32; need];
+    let mut small = vec![0f32; need - 1];
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+    };
+    let mut lit = 0;
+    for (h, sun) in [
+        (0.0f32, Vec3::new(0.3, 0.1, 0.9)),
+        (1000.0, Vec3::new(0.99, 0.0, -0.05)),
+        (4000.0, Vec3::new(-0.2, 0.6, 0.5)),
+        (30_000.0, Vec3::new(0.0, 0.0, 1.0)),
+        (5.0e6, Vec3::new(0.5, 0.5, 0.2)),
+    ] {
+        let c = Vec3::new(0.0, 0.3, 1.0).normalize() * (rg + h);
+        let view = skytables_runtime::FogView::new(&sky, c, sun, &mut buffer);
+        let mut targets: Vec<Vec3> = (0..600)
+            .map(|_| {
+                let dir = Vec3::new(next(), next(), next());
+                // Distances from 1 m to 150 km (log-uniform over 1 m to
+                // 1000 km, clamped).
+                let d = 10f32.powf(3.0 * (next() + 1.0));
+                c + dir.normalize_or_zero() * d.min(150_000.0)
+            })
+            .collect();
+        targets.extend([
+            c,
+            c + Vec3::X,
+            Vec3::NAN,
+            Vec3::new(f32::INFINITY, 0.0, 0.0),
+            Vec3::ZERO,
+            c.normalize() * rg,
+        ]);
+        let mut out = vec![(Vec3::ZERO, Vec3::ZERO); targets.len()];
+        view.fog_batch(&targets, &mut out);
+        let mut batch = vec![(Vec3::ZERO, Vec3::ZERO); targets.len()];
+        sky.fog_batch(c, &targets, sun, &mut batch);
+        let bits = |(a, b): (Vec3, Vec3)| {
+            (
+                a.to_array().map(f32::to_bits),
+                b.to_array().map(f32::to_bits),
+            )
+        };
+        for ((t, o), b) in targets.iter().zip(&out).zip(&batch) {
+            let want = sky.fog(c, *t, sun);
+            assert_eq!(bits(*o), bits(want), "view: h {h} target {t}");
+            assert_eq!(bits(*b), bits(want), "batch: h {h} target {t}");
+            assert_eq!(
+                bits(view.fog_xyz(*t)),
+                bits(sky.fog_xyz(c, *t, sun)),
+                "xyz: h {h} target {t}"
+            );
+            lit += (want.0.y > 0.0) as usize;
+        }
+        let fallback = skytables_runtime::FogView::new(&sky, c, sun, &mut small);
+        for t in &targets[..20] {
+            assert_eq!(bits(fallback.fog(*t)), bits(sky.fog(c, *t, sun)));
+        }
+    }
+    assert!(lit > 2000, "{lit}");
 }
 
 /// Along one ray the fog transmittance does not increase with distance

@@ -1,0 +1,400 @@
+//! Aerial perspective (fog) in two stages, like the sky's ([`crate::view`]):
+//! first over the camera's corners, which every target of a frame shares
+//! (the aerial tables' (sun, radius) corners and the segment table's
+//! radius corners), then over the target's own (view zenith, azimuth,
+//! distance) or (segment end, distance) corners. [`Sky::fog`] runs both
+//! stages per call; [`FogView`] does the first once per frame into a
+//! caller's buffer, so each target costs the second stage alone, with
+//! results identical to [`Sky::fog`] (the same operations in the same
+//! order).
+
+use crate::load::{Sky, Table3, Table5};
+use crate::query::{cos_phi_from, phase_value, phi_x, sun_x, unit};
+use crate::simd::{Corners, Row6, decode4, first_stage, first_stage_block, xyz};
+use glam::{Vec3, Vec4, Vec4Swizzles};
+use skytables_formats::interp::AxisCoord;
+use skytables_formats::mapping;
+use skytables_formats::real::exp_fast;
+// `sqrt` through `Real` (libm) in no_std builds; with the `std` feature
+// std's inherent float methods shadow it.
+#[allow(unused_imports)]
+use skytables_formats::Real;
+
+/// Two adjacent nodes' corners as (lower node, weights (1 − f, f)) of a
+/// split coordinate, and the upper node's weight.
+#[inline(always)]
+fn pair(c: AxisCoord) -> (usize, [f32; 2]) {
+    let (i, f) = c.split();
+    (i as usize, [1.0 - f, f])
+}
+
+/// Everything of a fog query that depends on the camera and the sun only.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FogFrame {
+    /// Camera on or above the ground, planet-centred, m.
+    pub camera: Vec3,
+    pub to_sun: Vec3,
+    pub up: Vec3,
+    pub mu_s: f32,
+    /// The aerial tables' (sun, radius) corners.
+    pub aerial: Corners<4>,
+    /// The segment table's radius corners.
+    pub segment: Corners<2>,
+    /// Segment geometry: radius at least the ground's, ρ² = r² − R², the
+    /// camera's altitude within the table.
+    pub seg_r: f32,
+    pub seg_rho2: f32,
+    pub seg_h: f32,
+}
+
+/// Where the second stage reads its rows.
+#[derive(Clone, Copy)]
+pub(crate) enum FogRows<'p> {
+    /// The tables, through the frame's corners.
+    Tables,
+    /// A [`FogView`]'s planes: the aerial tables' (multiple first, then
+    /// each single table) and the segment table's, in that order.
+    Planes(&'p [f32]),
+}
+
+impl Sky<'_> {
+    /// The fog frame of a camera (already on or above the ground) and a
+    /// unit sun direction.
+    #[inline]
+    pub(crate) fn fog_frame(&self, c: Vec3, s: Vec3) -> FogFrame {
+        // As view_coords computes them (the view-independent part).
+        let r = c.length();
+        let up = c / r;
+        let mu_s = s.dot(up).clamp(-1.0, 1.0);
+        let rg = self.planet_radius_m;
+        // The aerial tables' (sun, radius) corners.
+        let t = &self.aerial_multiple;
+        let a = &t.axes;
+        let n = [a[0].count, a[1].count, a[2].count, a[3].count, a[4].count];
+        let ra = r.max(rg);
+        let rho = ((ra - rg) * (ra + rg)).max(0.0).sqrt();
+        let cs = sun_x(self.sun_a(mu_s), t.k.sun_inv_big_a, n[0]);
+        let cr = (rho * t.k.radius_inv_h).min(1.0) * (n[1] - 1) as f32;
+        let (i0, g0) = pair(AxisCoord::full(cs, n[0]));
+        let (i1, g1) = pair(AxisCoord::full(cr, n[1]));
+        let s1 = 3 * (n[2] * n[3] * n[4]) as usize;
+        let s0 = s1 * n[1] as usize;
+        let base = i0 * s0 + i1 * s1;
+        let aerial = Corners {
+            offsets: [base, base + s1, base + s0, base + s0 + s1],
+            weights: [g0[0] * g1[0], g0[0] * g1[1], g0[1] * g1[0], g0[1] * g1[1]],
+        };
+        // The segment table's radius corners.
+        let t = &self.segment_depth;
+        let a = &t.axes;
+        let seg_r = r.max(rg);
+        let seg_rho2 = ((seg_r - rg) * (seg_r + rg)).max(0.0);
+        let seg_h = (seg_r - rg).min(a[0].hi as f32 - rg);
+        let cr = ((seg_rho2.sqrt() * t.radius_inv_h).min(1.0)) * (a[0].count - 1) as f32;
+        let (ir, gr) = pair(AxisCoord::full(cr, a[0].count));
+        let s0 = 3 * (a[1].count * a[2].count) as usize;
+        let segment = Corners {
+            offsets: [ir * s0, (ir + 1) * s0],
+            weights: gr,
+        };
+        FogFrame {
+            camera: c,
+            to_sun: s,
+            up,
+            mu_s,
+            aerial,
+            segment,
+            seg_r,
+            seg_rho2,
+            seg_h,
+        }
+    }
+
+    /// Aerial perspective toward `target` from the frame's camera:
+    /// [`Sky::fog`]'s per-target part, reading its first-stage rows from
+    /// the tables or a view's planes.
+    #[inline(always)]
+    pub(crate) fn fog_in_frame(
+        &self,
+        f: &FogFrame,
+        rows: FogRows<'_>,
+        target: Vec3,
+    ) -> (Vec3, Vec3) {
+        let c = f.camera;
+        let t = if target.is_finite() { target } else { c };
+        let delta = t - c;
+        let d = delta.length();
+        if !(d > 0.0) || !d.is_finite() {
+            return (Vec3::ZERO, Vec3::ONE);
+        }
+        let v = delta / d;
+        // The per-view part of view_coords.
+        let mu = v.dot(f.up).clamp(-1.0, 1.0);
+        let nu = v.dot(f.to_sun).clamp(-1.0, 1.0);
+        let sines2 = (1.0 - mu * mu) * (1.0 - f.mu_s * f.mu_s);
+        let cos_phi = cos_phi_from(sines2, nu, mu, f.mu_s);
+        let full_d = d;
+        let d = d.min(self.aerial_multiple.axes[4].hi as f32);
+        let (rows_at, weights, last) = aerial_target(&self.aerial_multiple, mu, cos_phi, d);
+        let block = aerial_block(&self.aerial_multiple);
+        let value = |table: &Table5<'_>, plane: usize| -> [f32; 3] {
+            let mut acc = Row6::ZERO;
+            for k in 0..4 {
+                let row = match rows {
+                    FogRows::Tables => first_stage(table.data, &f.aerial, rows_at[k]),
+                    FogRows::Planes(p) => match p.get(plane * block + rows_at[k]..) {
+                        Some(r) => Row6::from_slice(r),
+                        None => Row6::ZERO,
+                    },
+                };
+                let w = Vec4::splat(weights[k]);
+                acc.lo += w * row.lo;
+                acc.hi += w * row.hi;
+            }
+            let (lo, hi) = (acc.lo, acc.hi.yzww());
+            decode4(lo + Vec4::splat(last) * (hi - lo), table.log)
+        };
+        let mut per_m = value(&self.aerial_multiple, 0);
+        for (k, (table, code, g)) in self.aerial_single.iter().flatten().enumerate() {
+            let p = phase_value(*code, *g, nu);
+            let v = value(table, k + 1);
+            for ch in 0..3 {
+                per_m[ch] += p * v[ch];
+            }
+        }
+        let inscatter = Vec3::from_array(per_m.map(|x| {
+            let v = x * d;
+            if v.is_finite() && v > 0.0 { v } else { 0.0 }
+        }));
+        let seg_plane = match rows {
+            FogRows::Tables => None,
+            FogRows::Planes(p) => p.get(self.fog_aerial_planes() * block..),
+        };
+        (
+            inscatter,
+            self.segment_transmittance(f, seg_plane, mu, full_d),
+        )
+    }
+
+    /// Number of aerial tables (multiple and each single one).
+    #[inline]
+    fn fog_aerial_planes(&self) -> usize {
+        1 + self.aerial_single.iter().flatten().count()
+    }
+
+    /// Transmittance of the straight segment of length `d` (m) from the
+    /// frame's camera along zenith cosine `mu`, from the segment
+    /// optical-depth table (per metre, over camera radius, where the
+    /// segment ends and its length; first stage over the radius from the
+    /// table, or from `plane` when given). Segments longer than the
+    /// table's distance extrapolate its last per-metre depth.
+    #[inline(always)]
+    fn segment_transmittance(&self, f: &FogFrame, plane: Option<&[f32]>, mu: f32, d: f32) -> Vec3 {
+        let t: &Table3<'_> = &self.segment_depth;
+        let a = &t.axes;
+        let rg = self.planet_radius_m;
+        let (r, rho2, h) = (f.seg_r, f.seg_rho2, f.seg_h);
+        // End altitude from r_q² − R² = ρ² + d(d + 2rμ), through the
+        // conjugate so it keeps its precision near the ground.
+        let e2 = (rho2 + d * (d + 2.0 * r * mu)).max(0.0);
+        let h_end = e2 / ((e2 + rg * rg).sqrt() + rg);
+        let n = [a[0].count, a[1].count, a[2].count];
+        let d_max = a[2].hi as f32;
+        let dt = d.min(d_max);
+        let ce = mapping::segment_end_coord(n[1], rg, h, dt, h_end);
+        let cd = (dt / d_max).clamp(0.0, 1.0).sqrt() * (n[2] - 1) as f32;
+        let (ie, ge) = pair(AxisCoord::full(ce, n[1]));
+        let (i, fd) = AxisCoord::full(cd, n[2]).split();
+        let mut acc = Row6::ZERO;
+        for (k, w) in ge.iter().enumerate() {
+            let at = ((ie + k) * n[2] as usize + i as usize) * 3;
+            let row = match plane {
+                None => first_stage(t.data, &f.segment, at),
+                Some(p) => match p.get(at..) {
+                    Some(r) => Row6::from_slice(r),
+                    None => Row6::ZERO,
+                },
+            };
+            let w = Vec4::splat(*w);
+            acc.lo += w * row.lo;
+            acc.hi += w * row.hi;
+        }
+        let (lo, hi) = (xyz(acc.lo), xyz(acc.hi.yzww()));
+        // Per-metre depth at the two distance nodes around d (radius and
+        // end interpolated). Between nodes i ≥ 1 the optical depth τ = x·d
+        // itself is interpolated linearly in d, so it grows with d whenever
+        // the nodes' depths do (physics: it cannot fall along a ray); in
+        // the first interval, from d = 0, the per-metre value is, so 1 m
+        // reads the local extinction.
+        let node_d = |k: u32| {
+            let u = k as f32 / (n[2] - 1) as f32;
+            d_max * u * u
+        };
+        let (d0, d1) = (node_d(i), node_d(i + 1));
+        let mut out = [0f32; 3];
+        for c in 0..3 {
+            let tau = if i == 0 || d > d_max {
+                (lo[c] + fd * (hi[c] - lo[c])) * d
+            } else {
+                let (t0, t1) = (lo[c] * d0, hi[c] * d1);
+                t0 + (dt - d0) / (d1 - d0) * (t1 - t0)
+            };
+            let tau = if tau.is_finite() && tau > 0.0 {
+                tau
+            } else {
+                0.0
+            };
+            out[c] = exp_fast(-tau);
+        }
+        Vec3::from_array(out)
+    }
+
+    /// Aerial perspective between a camera and a terrain point (both
+    /// planet-centred, m), sun along `to_sun`: (in-scattered radiance
+    /// W m⁻² sr⁻¹ per channel added in front of the point, transmittance
+    /// per channel by which the point's own radiance is multiplied).
+    /// Distances beyond the baked fog distance read as at it; cameras above
+    /// the tables' highest radius as at it.
+    pub fn fog(&self, camera: Vec3, target: Vec3, to_sun: Vec3) -> (Vec3, Vec3) {
+        let f = self.fog_frame(self.position(camera), unit(to_sun, Vec3::Z));
+        self.fog_in_frame(&f, FogRows::Tables, target)
+    }
+
+    /// [`Sky::fog`] for many targets from one camera and sun; identical to
+    /// the single calls (the camera's part computed once).
+    pub fn fog_batch(
+        &self,
+        camera: Vec3,
+        targets: &[Vec3],
+        to_sun: Vec3,
+        out: &mut [(Vec3, Vec3)],
+    ) {
+        let f = self.fog_frame(self.position(camera), unit(to_sun, Vec3::Z));
+        for (o, t) in out.iter_mut().zip(targets) {
+            *o = self.fog_in_frame(&f, FogRows::Tables, *t);
+        }
+    }
+}
+
+/// Floats in one aerial table's (view, azimuth, distance) block.
+#[inline]
+fn aerial_block(t: &Table5<'_>) -> usize {
+    let a = &t.axes;
+    3 * (a[2].count * a[3].count * a[4].count) as usize
+}
+
+/// The target's (view zenith, azimuth) rows within an aerial block
+/// (offsets of each row's lower distance node, zenith the higher bit),
+/// their weights, and the upper distance node's weight.
+#[inline(always)]
+fn aerial_target(t: &Table5<'_>, mu: f32, cos_phi: f32, d: f32) -> ([usize; 4], [f32; 4], f32) {
+    let a = &t.axes;
+    let n = [a[2].count, a[3].count, a[4].count];
+    let cm = mapping::cosine_quadratic_coord(n[0], mu);
+    let cp = phi_x(cos_phi, n[1]);
+    let d_max = a[4].hi as f32;
+    let cd = (d / d_max).clamp(0.0, 1.0).sqrt() * (n[2] - 1) as f32;
+    let (im, gm) = pair(AxisCoord::full(cm, n[0]));
+    let (ip, gp) = pair(AxisCoord::full(cp, n[1]));
+    let (id, fd) = AxisCoord::full(cd, n[2]).split();
+    let (sp, sm) = (3 * n[2] as usize, 3 * (n[2] * n[1]) as usize);
+    let o = im * sm + ip * sp + id as usize * 3;
+    (
+        [o, o + sp, o + sm, o + sm + sp],
+        [gm[0] * gp[0], gm[0] * gp[1], gm[1] * gp[0], gm[1] * gp[1]],
+        fd,
+    )
+}
+
+/// How many floats [`FogView::new`] needs for `sky`'s tables: one
+/// (view, azimuth, distance) block per aerial table and one (end,
+/// distance) plane of the segment table.
+pub fn fog_view_len(sky: &Sky<'_>) -> usize {
+    let a = &sky.segment_depth.axes;
+    sky.fog_aerial_planes() * aerial_block(&sky.aerial_multiple)
+        + 3 * (a[1].count * a[2].count) as usize
+}
+
+/// Aerial perspective from one camera with one sun (a frame's): the
+/// tables' camera stage done once, so each terrain point costs the
+/// second stage only. Answers are identical to [`Sky::fog`]. Holds no
+/// allocation: the planes live in a caller's buffer of [`fog_view_len`]
+/// floats (about 17 000 for the default tables).
+#[derive(Debug)]
+pub struct FogView<'a, 'b> {
+    sky: Sky<'a>,
+    frame: FogFrame,
+    planes: &'b [f32],
+    /// The buffer was large enough; otherwise every query reads the
+    /// tables, as [`Sky::fog`].
+    ready: bool,
+}
+
+impl<'a, 'b> FogView<'a, 'b> {
+    /// Prepares the view from `camera` (planet-centred, m) with the sun
+    /// along `to_sun`, writing the planes into `buffer` (at least
+    /// [`fog_view_len`] floats; with fewer the view still answers, through
+    /// the tables).
+    pub fn new(sky: &Sky<'a>, camera: Vec3, to_sun: Vec3, buffer: &'b mut [f32]) -> Self {
+        let frame = sky.fog_frame(sky.position(camera), unit(to_sun, Vec3::Z));
+        let need = fog_view_len(sky);
+        if buffer.len() < need {
+            return FogView {
+                sky: *sky,
+                frame,
+                planes: buffer,
+                ready: false,
+            };
+        }
+        let block = aerial_block(&sky.aerial_multiple);
+        let tables = core::iter::once(&sky.aerial_multiple)
+            .chain(sky.aerial_single.iter().flatten().map(|s| &s.0));
+        let mut at = 0;
+        for t in tables {
+            first_stage_block(t.data, &frame.aerial, block, &mut buffer[at..at + block]);
+            at += block;
+        }
+        let seg = need - at;
+        first_stage_block(
+            sky.segment_depth.data,
+            &frame.segment,
+            seg,
+            &mut buffer[at..need],
+        );
+        FogView {
+            sky: *sky,
+            frame,
+            planes: buffer,
+            ready: true,
+        }
+    }
+
+    /// [`Sky::fog`] from this view's camera and sun toward `target`
+    /// (planet-centred, m): (in-scattered radiance W m⁻² sr⁻¹ per channel,
+    /// transmittance per channel).
+    #[inline]
+    pub fn fog(&self, target: Vec3) -> (Vec3, Vec3) {
+        let rows = if self.ready {
+            FogRows::Planes(self.planes)
+        } else {
+            FogRows::Tables
+        };
+        self.sky.fog_in_frame(&self.frame, rows, target)
+    }
+
+    /// [`FogView::fog`] with the in-scattered radiance as CIE XYZ.
+    #[inline]
+    pub fn fog_xyz(&self, target: Vec3) -> (Vec3, Vec3) {
+        let (i, t) = self.fog(target);
+        (self.sky.channels_to_xyz(i.to_array()), t)
+    }
+
+    /// [`FogView::fog`] for many targets: `out[i]` for `targets[i]`,
+    /// identical to the single calls; writes `min(targets.len(),
+    /// out.len())` results.
+    pub fn fog_batch(&self, targets: &[Vec3], out: &mut [(Vec3, Vec3)]) {
+        for (o, t) in out.iter_mut().zip(targets) {
+            *o = self.fog(*t);
+        }
+    }
+}
