@@ -11,7 +11,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let path = args
         .next()
-        .expect("usage: profile_queries FILE [sky|view|viewbatch|fog|fogview|transmittance|none]");
+        .expect("usage: profile_queries FILE [sky|view|viewbatch|fog|fogview|fogviewbatch|transmittance|none]");
     let what = args.next().unwrap_or_else(|| "sky".into());
     let bytes = std::fs::read(&path).expect("read the file");
     let words: Vec<u32> = bytes
@@ -57,6 +57,24 @@ fn main() {
         let ns = t0.elapsed().as_secs_f64() * 1e9 / n as f64;
         println!(
             "{} (viewbatch: {ns:.1} ns per query including the input generator)",
+            black_box(acc)
+        );
+        return;
+    }
+    if what == "fogviewbatch" {
+        // FogView::fog_batch over rows of 1024 targets 20 km away.
+        let mut targets = vec![Vec3::ZERO; 1024];
+        let mut out = vec![(Vec3::ZERO, Vec3::ZERO); 1024];
+        for _ in 0..n / 1024 {
+            for t in targets.iter_mut() {
+                *t = p + Vec3::new(next(), next(), next()) * 20_000.0;
+            }
+            fog_view.fog_batch(&targets, &mut out);
+            acc += out.iter().map(|o| o.0).sum::<Vec3>();
+        }
+        let ns = t0.elapsed().as_secs_f64() * 1e9 / n as f64;
+        println!(
+            "{} (fogviewbatch: {ns:.1} ns per query including the input generator)",
             black_box(acc)
         );
         return;

@@ -137,27 +137,11 @@ impl Sky<'_> {
         let d = d.min(self.aerial_multiple.axes[4].hi as f32);
         let (rows_at, weights, last) = aerial_target(&self.aerial_multiple, mu, cos_phi, d);
         let block = aerial_block(&self.aerial_multiple);
-        let value = |table: &Table5<'_>, plane: usize| -> [f32; 3] {
-            let mut acc = Row6::ZERO;
-            for k in 0..4 {
-                let row = match rows {
-                    FogRows::Tables => first_stage(table.data, &f.aerial, rows_at[k]),
-                    FogRows::Planes(p) => match p.get(plane * block + rows_at[k]..) {
-                        Some(r) => Row6::from_slice(r),
-                        None => Row6::ZERO,
-                    },
-                };
-                let w = Vec4::splat(weights[k]);
-                acc.lo += w * row.lo;
-                acc.hi += w * row.hi;
-            }
-            let (lo, hi) = (acc.lo, acc.hi.yzww());
-            decode4(lo + Vec4::splat(last) * (hi - lo), table.log)
-        };
-        let mut per_m = value(&self.aerial_multiple, 0);
+        let target_rows = (rows_at, weights, last);
+        let mut per_m = aerial_value(&self.aerial_multiple, f, rows, 0, block, &target_rows);
         for (k, (table, code, g)) in self.aerial_single.iter().flatten().enumerate() {
             let p = phase_value(*code, *g, nu);
-            let v = value(table, k + 1);
+            let v = aerial_value(table, f, rows, k + 1, block, &target_rows);
             for ch in 0..3 {
                 per_m[ch] += p * v[ch];
             }
@@ -274,6 +258,36 @@ impl Sky<'_> {
             *o = self.fog_in_frame(&f, FogRows::Tables, *t);
         }
     }
+}
+
+/// One aerial table's value (decoded, per metre) at a target's rows:
+/// the second stage over the (zenith, azimuth) rows of the first stage
+/// (from the table through the frame's corners, or from plane `plane` of
+/// a view), then the distance lerp.
+#[inline(always)]
+fn aerial_value(
+    table: &Table5<'_>,
+    f: &FogFrame,
+    rows: FogRows<'_>,
+    plane: usize,
+    block: usize,
+    (rows_at, weights, last): &([usize; 4], [f32; 4], f32),
+) -> [f32; 3] {
+    let mut acc = Row6::ZERO;
+    for k in 0..4 {
+        let row = match rows {
+            FogRows::Tables => first_stage(table.data, &f.aerial, rows_at[k]),
+            FogRows::Planes(p) => match p.get(plane * block + rows_at[k]..) {
+                Some(r) => Row6::from_slice(r),
+                None => Row6::ZERO,
+            },
+        };
+        let w = Vec4::splat(weights[k]);
+        acc.lo += w * row.lo;
+        acc.hi += w * row.hi;
+    }
+    let (lo, hi) = (acc.lo, acc.hi.yzww());
+    decode4(lo + Vec4::splat(*last) * (hi - lo), table.log)
 }
 
 /// Floats in one aerial table's (view, azimuth, distance) block.
@@ -393,8 +407,13 @@ impl<'a, 'b> FogView<'a, 'b> {
     /// identical to the single calls; writes `min(targets.len(),
     /// out.len())` results.
     pub fn fog_batch(&self, targets: &[Vec3], out: &mut [(Vec3, Vec3)]) {
+        let rows = if self.ready {
+            FogRows::Planes(self.planes)
+        } else {
+            FogRows::Tables
+        };
         for (o, t) in out.iter_mut().zip(targets) {
-            *o = self.fog(*t);
+            *o = self.sky.fog_in_frame(&self.frame, rows, *t);
         }
     }
 }

@@ -659,14 +659,20 @@ fn fog_view_equals_single_calls() {
                 c + dir.normalize_or_zero() * d.min(150_000.0)
             })
             .collect();
-        targets.extend([
+        // Degenerate targets at the end and inside (every lane position
+        // of the four-wide batches).
+        let specials = [
             c,
             c + Vec3::X,
             Vec3::NAN,
             Vec3::new(f32::INFINITY, 0.0, 0.0),
             Vec3::ZERO,
             c.normalize() * rg,
-        ]);
+        ];
+        for (j, t) in specials.iter().enumerate() {
+            targets.insert(5 + 9 * j, *t);
+        }
+        targets.extend(specials);
         let mut out = vec![(Vec3::ZERO, Vec3::ZERO); targets.len()];
         view.fog_batch(&targets, &mut out);
         let mut batch = vec![(Vec3::ZERO, Vec3::ZERO); targets.len()];
