@@ -452,15 +452,27 @@ pub unsafe extern "C" fn skytables_radiance_xyz_batch(
         return BAD_ARGUMENT;
     };
     let sky = t.sky();
-    for i in 0..count {
-        // SAFETY: i < count, 3 floats per element per the contract.
-        unsafe {
-            let v = read3(views.add(3 * i)).unwrap_or(Vec3::Z);
-            write3(out_xyz.add(3 * i), sky.radiance_xyz(p, v, s));
+    // Through the Rust batch (four views at a time, the same bits as the
+    // single calls) in chunks on the stack.
+    let mut v = [Vec3::ZERO; CHUNK];
+    let mut out = [Vec3::ZERO; CHUNK];
+    for start in (0..count).step_by(CHUNK) {
+        let n = CHUNK.min(count - start);
+        for (k, v) in v[..n].iter_mut().enumerate() {
+            // SAFETY: start + k < count, 3 floats per element per the contract.
+            *v = unsafe { read3(views.add(3 * (start + k))) }.unwrap_or(Vec3::Z);
+        }
+        sky.radiance_xyz_batch(p, &v[..n], s, &mut out[..n]);
+        for (k, o) in out[..n].iter().enumerate() {
+            // SAFETY: as above.
+            unsafe { write3(out_xyz.add(3 * (start + k)), *o) };
         }
     }
     OK
 }
+
+/// Elements per stack chunk of the batch calls.
+const CHUNK: usize = 64;
 
 /// Aerial perspective for `count` targets (3·count floats) from one camera
 /// and sun; outputs 3·count floats each; identical to the single calls.
@@ -487,13 +499,23 @@ pub unsafe extern "C" fn skytables_fog_batch(
         return BAD_ARGUMENT;
     };
     let sky = t.sky();
-    for i in 0..count {
-        // SAFETY: i < count, 3 floats per element per the contract.
-        unsafe {
-            let p = read3(targets.add(3 * i)).unwrap_or(c);
-            let (a, b) = sky.fog_xyz(c, p, s);
-            write3(out_inscatter_xyz.add(3 * i), a);
-            write3(out_transmittance.add(3 * i), b);
+    // Through the Rust batch (the camera's stage once) in stack chunks.
+    let mut p = [Vec3::ZERO; CHUNK];
+    let mut out = [(Vec3::ZERO, Vec3::ONE); CHUNK];
+    for start in (0..count).step_by(CHUNK) {
+        let n = CHUNK.min(count - start);
+        for (k, p) in p[..n].iter_mut().enumerate() {
+            // SAFETY: start + k < count, 3 floats per element per the contract.
+            *p = unsafe { read3(targets.add(3 * (start + k))) }.unwrap_or(c);
+        }
+        sky.fog_batch(c, &p[..n], s, &mut out[..n]);
+        for (k, (a, b)) in out[..n].iter().enumerate() {
+            let a = sky.channels_to_xyz(a.to_array());
+            // SAFETY: as above.
+            unsafe {
+                write3(out_inscatter_xyz.add(3 * (start + k)), a);
+                write3(out_transmittance.add(3 * (start + k)), *b);
+            }
         }
     }
     OK
