@@ -58,12 +58,11 @@ pub(crate) enum FogRows<'p> {
 }
 
 impl Sky<'_> {
-    /// The fog frame of a camera (already on or above the ground) and a
-    /// unit sun direction.
+    /// The fog frame of a camera (position and radius from
+    /// [`Sky::position_radius`]) and a unit sun direction.
     #[inline]
-    pub(crate) fn fog_frame(&self, c: Vec3, s: Vec3) -> FogFrame {
+    pub(crate) fn fog_frame(&self, (c, r): (Vec3, f32), s: Vec3) -> FogFrame {
         // As view_coords computes them (the view-independent part).
-        let r = c.length();
         let up = c / r;
         let mu_s = s.dot(up).clamp(-1.0, 1.0);
         let rg = self.planet_radius_m;
@@ -240,7 +239,7 @@ impl Sky<'_> {
     /// Distances beyond the baked fog distance read as at it; cameras above
     /// the tables' highest radius as at it.
     pub fn fog(&self, camera: Vec3, target: Vec3, to_sun: Vec3) -> (Vec3, Vec3) {
-        let f = self.fog_frame(self.position(camera), unit(to_sun, Vec3::Z));
+        let f = self.fog_frame(self.position_radius(camera), unit(to_sun, Vec3::Z));
         self.fog_in_frame(&f, FogRows::Tables, target)
     }
 
@@ -253,7 +252,7 @@ impl Sky<'_> {
         to_sun: Vec3,
         out: &mut [(Vec3, Vec3)],
     ) {
-        let f = self.fog_frame(self.position(camera), unit(to_sun, Vec3::Z));
+        let f = self.fog_frame(self.position_radius(camera), unit(to_sun, Vec3::Z));
         for (o, t) in out.iter_mut().zip(targets) {
             *o = self.fog_in_frame(&f, FogRows::Tables, *t);
         }
@@ -350,7 +349,7 @@ impl<'a, 'b> FogView<'a, 'b> {
     /// [`fog_view_len`] floats; with fewer the view still answers, through
     /// the tables).
     pub fn new(sky: &Sky<'a>, camera: Vec3, to_sun: Vec3, buffer: &'b mut [f32]) -> Self {
-        let frame = sky.fog_frame(sky.position(camera), unit(to_sun, Vec3::Z));
+        let frame = sky.fog_frame(sky.position_radius(camera), unit(to_sun, Vec3::Z));
         let need = fog_view_len(sky);
         if buffer.len() < need {
             return FogView {

@@ -1,9 +1,9 @@
 //! Queries. None can fail; see the crate docs for units and frames.
 
 use crate::load::{Sky, Table2, TransmittanceConsts};
-use crate::simd::{apply3, xyz};
+use crate::simd::{apply3, positive_finite, xyz};
 use crate::view::{Frame, LANES, Rows, radiance_lanes, sky_value, sun_radius, view_phi};
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use skytables_formats::colour;
 use skytables_formats::interp::{AxisCoord, apply, stencil};
 use skytables_formats::layout::ChannelLayout;
@@ -30,10 +30,11 @@ pub(crate) fn unit(v: Vec3, fallback: Vec3) -> Vec3 {
 
 /// The viewer-relative coordinates every table uses: radius, view zenith
 /// cosine, sun zenith cosine, cosine of the view azimuth from the sun's,
-/// and the scattering cosine ν = view · sun.
+/// and the scattering cosine ν = view · sun; `r` = |p| as
+/// [`Sky::position_radius`] gives it (exactly R for positions moved to the
+/// ground, the top's radius for viewers moved to where their ray enters).
 #[inline(always)]
-pub(crate) fn view_coords(p: Vec3, v: Vec3, s: Vec3) -> (f32, f32, f32, f32, f32) {
-    let r = p.length();
+pub(crate) fn view_coords(p: Vec3, r: f32, v: Vec3, s: Vec3) -> (f32, f32, f32, f32, f32) {
     let up = p / r;
     let mu = v.dot(up).clamp(-1.0, 1.0);
     let mu_s = s.dot(up).clamp(-1.0, 1.0);
@@ -122,13 +123,18 @@ impl Sky<'_> {
     /// the tables' highest radius read as at it; viewers in space see the
     /// atmosphere from where their ray enters it (0 if it misses).
     pub fn radiance(&self, position: Vec3, view: Vec3, to_sun: Vec3) -> [f32; 3] {
-        let p = self.position(position);
+        let (p, r) = self.position_radius(position);
         let v = unit(view, Vec3::Z);
         let s = unit(to_sun, Vec3::Z);
-        let Some(p) = self.enter_atmosphere(p, v) else {
-            return [0.0; 3];
+        let (p, r) = if r <= self.top_radius_m {
+            (p, r)
+        } else {
+            match self.enter_atmosphere(p, v) {
+                Some(q) => (q, self.top_radius_m),
+                None => return [0.0; 3],
+            }
         };
-        let (r, mu, mu_s, cos_phi, nu) = view_coords(p, v, s);
+        let (r, mu, mu_s, cos_phi, nu) = view_coords(p, r, v, s);
         let g = self.sky_geometry(r, mu, mu_s, cos_phi);
         let m = &self.multiple;
         let mut out = sky_value(m, &sun_radius(m, &g), &view_phi(m, &g));
@@ -137,13 +143,10 @@ impl Sky<'_> {
             let (sr, vp) = (sun_radius(first, &g), view_phi(first, &g));
             for (table, code, gp) in self.single.iter().flatten() {
                 let p = phase_value(*code, *gp, nu);
-                let t = sky_value(table, &sr, &vp);
-                for c in 0..3 {
-                    out[c] += p * t[c];
-                }
+                out += Vec4::splat(p) * sky_value(table, &sr, &vp);
             }
         }
-        out.map(|x| if x.is_finite() && x > 0.0 { x } else { 0.0 })
+        xyz(positive_finite(out))
     }
 
     /// [`Sky::radiance`] as CIE XYZ.
@@ -461,13 +464,13 @@ impl Sky<'_> {
         out: &mut [Vec3],
     ) {
         let n = views.len().min(out.len());
-        let p = self.position(position);
+        let (p, r) = self.position_radius(position);
         let mut i = 0;
         // Inside the atmosphere every view starts from the same frame: four
         // views at a time (a viewer in space enters it at a different point
         // per view, so takes the single calls).
-        if p.length() <= self.top_radius_m {
-            let (frame, g) = self.frame(p, unit(to_sun, Vec3::Z));
+        if r <= self.top_radius_m {
+            let (frame, g) = self.frame(p, r, unit(to_sun, Vec3::Z));
             let single = match &self.single[0] {
                 Some((first, _, _)) => sun_radius(first, &g),
                 None => sun_radius(&self.multiple, &g),
@@ -525,15 +528,16 @@ pub(crate) struct SkyGeometry {
 }
 
 impl Sky<'_> {
-    /// The frame of a viewer at `p` (on or above the ground, inside the
+    /// The frame of a viewer at `p`, radius `r` (from
+    /// [`Sky::position_radius`]: on or above the ground, inside the
     /// atmosphere) with the sun along unit `s`, with everything of the
     /// query's geometry that does not depend on the view, computed as
     /// [`view_coords`] and [`Sky::sky_geometry`] compute it (so the batch
     /// paths give the single call's bits); and that geometry for a view
     /// straight up (its sun and radius terms are every view's).
     #[inline]
-    pub(crate) fn frame(&self, p: Vec3, s: Vec3) -> (Frame, SkyGeometry) {
-        let (r, _, mu_s, _, _) = view_coords(p, Vec3::Z, s);
+    pub(crate) fn frame(&self, p: Vec3, r: f32, s: Vec3) -> (Frame, SkyGeometry) {
+        let (r, _, mu_s, _, _) = view_coords(p, r, Vec3::Z, s);
         let g = self.sky_geometry(r, 1.0, mu_s, 1.0);
         let (rg, top) = (self.planet_radius_m, self.top_radius_m);
         let rc = r.clamp(rg, top);

@@ -45,12 +45,24 @@ impl Row6 {
 /// Lanes 0–2, decoded if the table is log-encoded (four wide).
 #[inline(always)]
 pub(crate) fn decode4(v: Vec4, log: bool) -> [f32; 3] {
-    let v = if log {
+    xyz(decode4v(v, log))
+}
+
+/// [`decode4`] kept as a vector (lane 3 is a finite by-product).
+#[inline(always)]
+pub(crate) fn decode4v(v: Vec4, log: bool) -> Vec4 {
+    if log {
         Vec4::from_array(exp_fast4(v.to_array()))
     } else {
         v
-    };
-    [v.x, v.y, v.z]
+    }
+}
+
+/// Each lane if finite and positive, else 0 (the scalar
+/// `if x.is_finite() && x > 0.0 { x } else { 0.0 }`, four wide).
+#[inline(always)]
+pub(crate) fn positive_finite(v: Vec4) -> Vec4 {
+    Vec4::select(v.is_finite_mask() & v.cmpgt(Vec4::ZERO), v, Vec4::ZERO)
 }
 
 /// [`exp_fast`](skytables_formats::real::exp_fast) on four values, written

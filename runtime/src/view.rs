@@ -9,7 +9,7 @@ use crate::query::{SkyGeometry, cos_phi_from, phase_value, phi_x, sun_x, unit};
 
 /// Views per [`SkyView::radiance_lanes`] call.
 pub(crate) const LANES: usize = 4;
-use crate::simd::{Corners, Row6, decode4, first_stage, first_stage_block};
+use crate::simd::{Corners, Row6, decode4, decode4v, first_stage, first_stage_block};
 use glam::{Vec3, Vec4, Vec4Swizzles};
 use skytables_formats::interp::AxisCoord;
 // `sqrt` through `Real` (libm) in no_std builds; with the `std` feature
@@ -171,14 +171,15 @@ fn second_stage(rows: [Row6; 2], vp: &ViewPhi) -> Vec4 {
     lo + Vec4::splat(vp.last) * (upper - lo)
 }
 
-/// A 4-D sky table's value (decoded) at the two stages' corners.
+/// A 4-D sky table's value (decoded, channels in lanes 0–2) at the two
+/// stages' corners.
 #[inline(always)]
-pub(crate) fn sky_value(t: &Table4<'_>, sr: &SunRadius, vp: &ViewPhi) -> [f32; 3] {
+pub(crate) fn sky_value(t: &Table4<'_>, sr: &SunRadius, vp: &ViewPhi) -> Vec4 {
     let rows = [
         first_stage(t.data, sr, vp.offsets[0]),
         first_stage(t.data, sr, vp.offsets[1]),
     ];
-    decode4(second_stage(rows, vp), t.log)
+    decode4v(second_stage(rows, vp), t.log)
 }
 
 /// How many floats [`SkyView::new`] needs for `sky`'s tables (one plane of
@@ -202,6 +203,7 @@ pub fn sky_view_len(sky: &Sky<'_>) -> usize {
 #[derive(Debug)]
 pub struct SkyView<'a, 'b> {
     sky: Sky<'a>,
+    /// The position as given (the fallback answers as `Sky::radiance` does).
     position: Vec3,
     planes: &'b [f32],
     /// The viewer's frame and radius terms, as a query computes them.
@@ -220,13 +222,13 @@ impl<'a, 'b> SkyView<'a, 'b> {
     /// still answers, through the 4-D lookups). About 3 000 node sums for
     /// the default tables.
     pub fn new(sky: &Sky<'a>, position: Vec3, to_sun: Vec3, buffer: &'b mut [f32]) -> Self {
-        let p = sky.position(position);
+        let (p, r) = sky.position_radius(position);
         let s = unit(to_sun, Vec3::Z);
         let need = sky_view_len(sky);
-        let inside = p.length() <= sky.top_radius_m;
+        let inside = r <= sky.top_radius_m;
         let mut view = SkyView {
             sky: *sky,
-            position: p,
+            position,
             planes: &[],
             ready: false,
             frame: Frame {
@@ -244,7 +246,7 @@ impl<'a, 'b> SkyView<'a, 'b> {
             view.planes = buffer;
             return view;
         }
-        let (frame, g) = sky.frame(p, s);
+        let (frame, g) = sky.frame(p, r, s);
         let mut at = 0;
         let tables =
             core::iter::once(&sky.multiple).chain(sky.single.iter().flatten().map(|s| &s.0));

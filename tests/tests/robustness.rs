@@ -104,10 +104,24 @@ fn exercise(sky: &Sky<'_>) -> f64 {
         sum += (v.x + v.y + v.z) as f64;
     };
     let mut planes = vec![0f32; skytables_runtime::sky_view_len(sky)];
+    let mut fog_planes = vec![0f32; skytables_runtime::fog_view_len(sky)];
     for p in points {
         let frame = skytables_runtime::SkyView::new(sky, p, Vec3::new(0.3, 0.0, 0.95), &mut planes);
         for d in dirs {
             check(frame.radiance_xyz(d), "sky view");
+        }
+        for s in dirs {
+            let fog = skytables_runtime::FogView::new(sky, p, s, &mut fog_planes);
+            for d in dirs {
+                let (f, ft) = fog.fog_xyz(p + d * 5000.0);
+                check(f, "fog view");
+                check(ft, "fog view transmittance");
+                assert!(
+                    ft.cmple(Vec3::ONE).all() && ft.cmpge(Vec3::ZERO).all(),
+                    "{ft}"
+                );
+                check(fog.fog(d).0, "fog view, target as given");
+            }
         }
         for d in dirs {
             for s in [Vec3::new(0.3, 0.0, 0.95), d] {
