@@ -15,8 +15,8 @@
 //! (the picture's middle brightness maps to about mid-grey).
 
 use glam::Vec3;
-use skytables_runtime::Sky;
 use skytables_runtime::colour::xyz_to_linear_srgb;
+use skytables_runtime::{FogView, Sky, SkyView, fog_view_len, sky_view_len};
 
 /// How directions map to pixels.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -119,6 +119,12 @@ pub fn render(sky: &Sky<'_>, scene: &Scene) -> Vec<Vec3> {
     let srgb = |v: Vec3| Vec3::from_array(xyz_to_linear_srgb(v.to_array()));
     let (w, h) = scene.size;
     let mut out = vec![Vec3::ZERO; w * h];
+    // One camera and sun per frame: the tables' camera stage once, as a
+    // renderer would (the views answer exactly as the single calls).
+    let mut sky_planes = vec![0f32; sky_view_len(sky)];
+    let sky_view = SkyView::new(sky, camera, to_sun, &mut sky_planes);
+    let mut fog_planes = vec![0f32; fog_view_len(sky)];
+    let fog_view = FogView::new(sky, camera, to_sun, &mut fog_planes);
     for j in 0..h {
         for i in 0..w {
             let Some(dir) = pixel_direction(scene.projection, scene.size, i, j) else {
@@ -130,10 +136,8 @@ pub fn render(sky: &Sky<'_>, scene: &Scene) -> Vec<Vec3> {
                 None
             };
             out[j * w + i] = match hit {
-                None => srgb(
-                    sky.radiance_xyz(camera, dir, to_sun) + sky.sun_disk_xyz(camera, dir, to_sun),
-                ),
-                Some(hit) => terrain::shade(sky, camera, hit, to_sun),
+                None => srgb(sky_view.radiance_xyz(dir) + sky.sun_disk_xyz(camera, dir, to_sun)),
+                Some(hit) => terrain::shade(sky, &fog_view, hit, to_sun),
             };
         }
     }
@@ -195,8 +199,8 @@ pub fn tone_map_pixel(rgb: [f32; 3], exposure: f32) -> [f32; 3] {
 /// A synthetic terrain: ridged value noise, deterministic.
 pub mod terrain {
     use glam::Vec3;
-    use skytables_runtime::Sky;
     use skytables_runtime::colour::xyz_to_linear_srgb;
+    use skytables_runtime::{FogView, Sky};
 
     fn lattice(ix: i64, iy: i64) -> f32 {
         let mut h = (ix as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
@@ -291,11 +295,12 @@ pub mod terrain {
         false
     }
 
-    /// Radiance (linear sRGB) reaching `camera` from the terrain point
+    /// Radiance (linear sRGB) reaching the camera of `fog` (the frame's
+    /// [`FogView`]) from the terrain point
     /// `hit`: its Lambertian reflection (grass, rock or snow albedo, sRGB)
     /// of the sun (with terrain shadows) and of the sky on its tilted
     /// surface, attenuated and fogged from the tables.
-    pub fn shade(sky: &Sky<'_>, camera: Vec3, hit: Vec3, to_sun: Vec3) -> Vec3 {
+    pub fn shade(sky: &Sky<'_>, fog: &FogView<'_, '_>, hit: Vec3, to_sun: Vec3) -> Vec3 {
         let rg = sky.planet_radius_m();
         let p = Vec3::new(hit.x, hit.y, rg).normalize() * (rg + hit.z);
         let n_local = normal(hit.x, hit.y);
@@ -314,7 +319,7 @@ pub mod terrain {
         let (e_sky, e_sun) = sky.irradiance(p, n, to_sun);
         let lit = !shadowed(rg, p + n * 2.0, to_sun);
         let e = e_sky + if lit { e_sun } else { Vec3::ZERO };
-        let (inscatter, transmittance) = sky.fog_xyz(camera, p, to_sun);
+        let (inscatter, transmittance) = fog.fog_xyz(p);
         srgb(e) * albedo / std::f32::consts::PI * transmittance + srgb(inscatter)
     }
 }

@@ -452,8 +452,15 @@ pub unsafe extern "C" fn skytables_radiance_xyz_batch(
         return BAD_ARGUMENT;
     };
     let sky = t.sky();
-    // Through the Rust batch (four views at a time, the same bits as the
-    // single calls) in chunks on the stack.
+    // Large batches (a frame's pixels) through a SkyView, the camera's
+    // stage once (a buffer of sky_view_len floats, about 6 µs); small ones
+    // through the Rust batch. Both four views at a time, both the single
+    // calls' bits.
+    let mut planes = Vec::new();
+    if count >= VIEW_BATCH {
+        planes.resize(crate::sky_view_len(&sky), 0f32);
+    }
+    let view = (count >= VIEW_BATCH).then(|| crate::SkyView::new(&sky, p, s, &mut planes));
     let mut v = [Vec3::ZERO; CHUNK];
     let mut out = [Vec3::ZERO; CHUNK];
     for start in (0..count).step_by(CHUNK) {
@@ -462,7 +469,10 @@ pub unsafe extern "C" fn skytables_radiance_xyz_batch(
             // SAFETY: start + k < count, 3 floats per element per the contract.
             *v = unsafe { read3(views.add(3 * (start + k))) }.unwrap_or(Vec3::Z);
         }
-        sky.radiance_xyz_batch(p, &v[..n], s, &mut out[..n]);
+        match &view {
+            Some(view) => view.radiance_xyz_batch(&v[..n], &mut out[..n]),
+            None => sky.radiance_xyz_batch(p, &v[..n], s, &mut out[..n]),
+        }
         for (k, o) in out[..n].iter().enumerate() {
             // SAFETY: as above.
             unsafe { write3(out_xyz.add(3 * (start + k)), *o) };
@@ -473,6 +483,10 @@ pub unsafe extern "C" fn skytables_radiance_xyz_batch(
 
 /// Elements per stack chunk of the batch calls.
 const CHUNK: usize = 64;
+/// Batches of at least this many elements go through a per-call
+/// `SkyView` / `FogView` (their preparation costs about as much as this
+/// many single queries save).
+pub const VIEW_BATCH: usize = 256;
 
 /// Aerial perspective for `count` targets (3·count floats) from one camera
 /// and sun; outputs 3·count floats each; identical to the single calls.
@@ -499,7 +513,14 @@ pub unsafe extern "C" fn skytables_fog_batch(
         return BAD_ARGUMENT;
     };
     let sky = t.sky();
-    // Through the Rust batch (the camera's stage once) in stack chunks.
+    // Large batches through a FogView (the camera's stage once into a
+    // buffer of fog_view_len floats), small ones through the Rust batch;
+    // both the single calls' bits.
+    let mut planes = Vec::new();
+    if count >= VIEW_BATCH {
+        planes.resize(crate::fog_view_len(&sky), 0f32);
+    }
+    let view = (count >= VIEW_BATCH).then(|| crate::FogView::new(&sky, c, s, &mut planes));
     let mut p = [Vec3::ZERO; CHUNK];
     let mut out = [(Vec3::ZERO, Vec3::ONE); CHUNK];
     for start in (0..count).step_by(CHUNK) {
@@ -508,7 +529,10 @@ pub unsafe extern "C" fn skytables_fog_batch(
             // SAFETY: start + k < count, 3 floats per element per the contract.
             *p = unsafe { read3(targets.add(3 * (start + k))) }.unwrap_or(c);
         }
-        sky.fog_batch(c, &p[..n], s, &mut out[..n]);
+        match &view {
+            Some(view) => view.fog_batch(&p[..n], &mut out[..n]),
+            None => sky.fog_batch(c, &p[..n], s, &mut out[..n]),
+        }
         for (k, (a, b)) in out[..n].iter().enumerate() {
             let a = sky.channels_to_xyz(a.to_array());
             // SAFETY: as above.

@@ -93,7 +93,10 @@ fn c_program_gets_the_rust_answers() {
     let mut fog_batch = Vec::new();
     let mut first_radiance: Option<(Vec3, Vec3)> = None;
     let mut first_fog: Option<(Vec3, Vec3)> = None;
-    for i in 0..200 {
+    // 2 100 lines: about 300 radiance and 300 fog lines, so the C batches
+    // (all views from the first line's viewer) take their per-call
+    // SkyView / FogView path (skytables_runtime::capi::VIEW_BATCH = 256).
+    for i in 0..2100 {
         let p = Vec3::new(0.0, 0.0, rg + 6000.0 * (next() + 1.0));
         let a = Vec3::new(next(), next(), next());
         let b = Vec3::new(next(), next(), next() + 0.5);
