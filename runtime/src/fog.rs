@@ -47,14 +47,55 @@ pub(crate) struct FogFrame {
     pub seg_h: f32,
 }
 
-/// Where the second stage reads its rows.
+/// Where the second stage reads its first-stage rows (a type per source,
+/// so each query path is compiled without the other's branch).
+pub(crate) trait FogRows: Copy {
+    /// Aerial table number `plane` (0 the multiple table, k + 1 single
+    /// table k): its row at `at` within a (zenith, azimuth, distance) block.
+    fn aerial(
+        &self,
+        f: &FogFrame,
+        table: &Table5<'_>,
+        plane: usize,
+        block: usize,
+        at: usize,
+    ) -> Row6;
+    /// The segment table's row at `at` within its (end, distance) plane.
+    fn segment(&self, f: &FogFrame, table: &Table3<'_>, at: usize) -> Row6;
+}
+
+/// The tables, through the frame's corners.
 #[derive(Clone, Copy)]
-pub(crate) enum FogRows<'p> {
-    /// The tables, through the frame's corners.
-    Tables,
-    /// A [`FogView`]'s planes: the aerial tables' (multiple first, then
-    /// each single table) and the segment table's, in that order.
-    Planes(&'p [f32]),
+pub(crate) struct FromTables;
+
+impl FogRows for FromTables {
+    #[inline(always)]
+    fn aerial(&self, f: &FogFrame, table: &Table5<'_>, _: usize, _: usize, at: usize) -> Row6 {
+        first_stage(table.data, &f.aerial, at)
+    }
+    #[inline(always)]
+    fn segment(&self, f: &FogFrame, table: &Table3<'_>, at: usize) -> Row6 {
+        first_stage(table.data, &f.segment, at)
+    }
+}
+
+/// A [`FogView`]'s planes: the aerial tables' blocks (multiple first, then
+/// each single table) and the segment table's plane.
+#[derive(Clone, Copy)]
+pub(crate) struct FromPlanes<'p> {
+    aerial: &'p [f32],
+    segment: &'p [f32],
+}
+
+impl FogRows for FromPlanes<'_> {
+    #[inline(always)]
+    fn aerial(&self, _: &FogFrame, _: &Table5<'_>, plane: usize, block: usize, at: usize) -> Row6 {
+        Row6::clamped(self.aerial, plane * block + at)
+    }
+    #[inline(always)]
+    fn segment(&self, _: &FogFrame, _: &Table3<'_>, at: usize) -> Row6 {
+        Row6::clamped(self.segment, at)
+    }
 }
 
 impl Sky<'_> {
@@ -113,10 +154,10 @@ impl Sky<'_> {
     /// [`Sky::fog`]'s per-target part, reading its first-stage rows from
     /// the tables or a view's planes.
     #[inline(always)]
-    pub(crate) fn fog_in_frame(
+    pub(crate) fn fog_in_frame<R: FogRows>(
         &self,
         f: &FogFrame,
-        rows: FogRows<'_>,
+        rows: R,
         target: Vec3,
     ) -> (Vec3, Vec3) {
         let c = f.camera;
@@ -149,14 +190,7 @@ impl Sky<'_> {
             let v = x * d;
             if v.is_finite() && v > 0.0 { v } else { 0.0 }
         }));
-        let seg_plane = match rows {
-            FogRows::Tables => None,
-            FogRows::Planes(p) => p.get(self.fog_aerial_planes() * block..),
-        };
-        (
-            inscatter,
-            self.segment_transmittance(f, seg_plane, mu, full_d),
-        )
+        (inscatter, self.segment_transmittance(f, rows, mu, full_d))
     }
 
     /// Number of aerial tables (multiple and each single one).
@@ -168,11 +202,11 @@ impl Sky<'_> {
     /// Transmittance of the straight segment of length `d` (m) from the
     /// frame's camera along zenith cosine `mu`, from the segment
     /// optical-depth table (per metre, over camera radius, where the
-    /// segment ends and its length; first stage over the radius from the
-    /// table, or from `plane` when given). Segments longer than the
+    /// segment ends and its length; first stage over the radius from
+    /// `rows`). Segments longer than the
     /// table's distance extrapolate its last per-metre depth.
     #[inline(always)]
-    fn segment_transmittance(&self, f: &FogFrame, plane: Option<&[f32]>, mu: f32, d: f32) -> Vec3 {
+    fn segment_transmittance<R: FogRows>(&self, f: &FogFrame, rows: R, mu: f32, d: f32) -> Vec3 {
         let t: &Table3<'_> = &self.segment_depth;
         let a = &t.axes;
         let rg = self.planet_radius_m;
@@ -191,13 +225,7 @@ impl Sky<'_> {
         let mut acc = Row6::ZERO;
         for (k, w) in ge.iter().enumerate() {
             let at = ((ie + k) * n[2] as usize + i as usize) * 3;
-            let row = match plane {
-                None => first_stage(t.data, &f.segment, at),
-                Some(p) => match p.get(at..) {
-                    Some(r) => Row6::from_slice(r),
-                    None => Row6::ZERO,
-                },
-            };
+            let row = rows.segment(f, t, at);
             let w = Vec4::splat(*w);
             acc.lo += w * row.lo;
             acc.hi += w * row.hi;
@@ -240,7 +268,7 @@ impl Sky<'_> {
     /// the tables' highest radius as at it.
     pub fn fog(&self, camera: Vec3, target: Vec3, to_sun: Vec3) -> (Vec3, Vec3) {
         let f = self.fog_frame(self.position_radius(camera), unit(to_sun, Vec3::Z));
-        self.fog_in_frame(&f, FogRows::Tables, target)
+        self.fog_in_frame(&f, FromTables, target)
     }
 
     /// [`Sky::fog`] for many targets from one camera and sun; identical to
@@ -254,7 +282,7 @@ impl Sky<'_> {
     ) {
         let f = self.fog_frame(self.position_radius(camera), unit(to_sun, Vec3::Z));
         for (o, t) in out.iter_mut().zip(targets) {
-            *o = self.fog_in_frame(&f, FogRows::Tables, *t);
+            *o = self.fog_in_frame(&f, FromTables, *t);
         }
     }
 }
@@ -264,23 +292,17 @@ impl Sky<'_> {
 /// (from the table through the frame's corners, or from plane `plane` of
 /// a view), then the distance lerp.
 #[inline(always)]
-fn aerial_value(
+fn aerial_value<R: FogRows>(
     table: &Table5<'_>,
     f: &FogFrame,
-    rows: FogRows<'_>,
+    rows: R,
     plane: usize,
     block: usize,
     (rows_at, weights, last): &([usize; 4], [f32; 4], f32),
 ) -> [f32; 3] {
     let mut acc = Row6::ZERO;
     for k in 0..4 {
-        let row = match rows {
-            FogRows::Tables => first_stage(table.data, &f.aerial, rows_at[k]),
-            FogRows::Planes(p) => match p.get(plane * block + rows_at[k]..) {
-                Some(r) => Row6::from_slice(r),
-                None => Row6::ZERO,
-            },
-        };
+        let row = rows.aerial(f, table, plane, block, rows_at[k]);
         let w = Vec4::splat(weights[k]);
         acc.lo += w * row.lo;
         acc.hi += w * row.hi;
@@ -387,12 +409,20 @@ impl<'a, 'b> FogView<'a, 'b> {
     /// transmittance per channel).
     #[inline]
     pub fn fog(&self, target: Vec3) -> (Vec3, Vec3) {
-        let rows = if self.ready {
-            FogRows::Planes(self.planes)
-        } else {
-            FogRows::Tables
-        };
-        self.sky.fog_in_frame(&self.frame, rows, target)
+        match self.rows() {
+            Some(rows) => self.sky.fog_in_frame(&self.frame, rows, target),
+            None => self.sky.fog_in_frame(&self.frame, FromTables, target),
+        }
+    }
+
+    /// The planes as a row source (`None` if the buffer was too small).
+    #[inline]
+    fn rows(&self) -> Option<FromPlanes<'b>> {
+        let at = self.sky.fog_aerial_planes() * aerial_block(&self.sky.aerial_multiple);
+        match (self.ready, self.planes.split_at_checked(at)) {
+            (true, Some((aerial, segment))) => Some(FromPlanes { aerial, segment }),
+            _ => None,
+        }
     }
 
     /// [`FogView::fog`] with the in-scattered radiance as CIE XYZ.
@@ -406,13 +436,17 @@ impl<'a, 'b> FogView<'a, 'b> {
     /// identical to the single calls; writes `min(targets.len(),
     /// out.len())` results.
     pub fn fog_batch(&self, targets: &[Vec3], out: &mut [(Vec3, Vec3)]) {
-        let rows = if self.ready {
-            FogRows::Planes(self.planes)
-        } else {
-            FogRows::Tables
-        };
-        for (o, t) in out.iter_mut().zip(targets) {
-            *o = self.sky.fog_in_frame(&self.frame, rows, *t);
+        match self.rows() {
+            Some(rows) => {
+                for (o, t) in out.iter_mut().zip(targets) {
+                    *o = self.sky.fog_in_frame(&self.frame, rows, *t);
+                }
+            }
+            None => {
+                for (o, t) in out.iter_mut().zip(targets) {
+                    *o = self.sky.fog_in_frame(&self.frame, FromTables, *t);
+                }
+            }
         }
     }
 }

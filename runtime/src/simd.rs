@@ -29,6 +29,22 @@ impl Row6 {
         [l.x, l.y, l.z, l.w, h.z, h.w]
     }
 
+    /// The row at float `at` of `data`, the offset clamped into it (the
+    /// callers' offsets are inside; the clamp lets the read go unchecked).
+    /// Zeros if `data` holds fewer than six floats.
+    #[inline(always)]
+    pub(crate) fn clamped(data: &[f32], at: usize) -> Row6 {
+        let Some(last) = data.len().checked_sub(6) else {
+            return Row6::ZERO;
+        };
+        let o = at.min(last);
+        let row = &data[o..o + 6];
+        Row6 {
+            lo: Vec4::from_slice(&row[..4]),
+            hi: Vec4::from_slice(&row[2..]),
+        }
+    }
+
     /// A row read from six floats (zeros if `row` is shorter).
     #[inline(always)]
     pub(crate) fn from_slice(row: &[f32]) -> Row6 {
