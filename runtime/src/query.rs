@@ -137,13 +137,18 @@ impl Sky<'_> {
         let (r, mu, mu_s, cos_phi, nu) = view_coords(p, r, v, s);
         let g = self.sky_geometry(r, mu, mu_s, cos_phi);
         let m = &self.multiple;
-        let mut out = sky_value(m, &sun_radius(m, &g), &view_phi(m, &g));
-        // The single-scattering tables share their corners.
-        if let Some((first, _, _)) = &self.single[0] {
-            let (sr, vp) = (sun_radius(first, &g), view_phi(first, &g));
+        // Every table's corners before any table read (the single-scattering
+        // tables share theirs), so that all the reads can be in flight
+        // together.
+        let (sr_m, vp_m) = (sun_radius(m, &g), view_phi(m, &g));
+        let single = self.single[0]
+            .as_ref()
+            .map(|(first, _, _)| (sun_radius(first, &g), view_phi(first, &g)));
+        let mut out = sky_value(m, &sr_m, &vp_m);
+        if let Some((sr, vp)) = &single {
             for (table, code, gp) in self.single.iter().flatten() {
                 let p = phase_value(*code, *gp, nu);
-                out += Vec4::splat(p) * sky_value(table, &sr, &vp);
+                out += Vec4::splat(p) * sky_value(table, sr, vp);
             }
         }
         xyz(positive_finite(out))
