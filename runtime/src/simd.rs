@@ -44,18 +44,6 @@ impl Row6 {
             hi: Vec4::from_slice(&row[2..]),
         }
     }
-
-    /// A row read from six floats (zeros if `row` is shorter).
-    #[inline(always)]
-    pub(crate) fn from_slice(row: &[f32]) -> Row6 {
-        match row.get(..6) {
-            Some(r) => Row6 {
-                lo: Vec4::from_slice(&r[..4]),
-                hi: Vec4::from_slice(&r[2..]),
-            },
-            None => Row6::ZERO,
-        }
-    }
 }
 
 /// Lanes 0–2, decoded if the table is log-encoded (four wide).

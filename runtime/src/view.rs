@@ -9,7 +9,7 @@ use crate::query::{SkyGeometry, cos_phi_from, phase_value, phi_x, sun_x, unit};
 
 /// Views per [`SkyView::radiance_lanes`] call.
 pub(crate) const LANES: usize = 4;
-use crate::simd::{Corners, Row6, decode4, decode4v, first_stage, first_stage_block};
+use crate::simd::{Corners, Row6, decode4v, first_stage, first_stage_block, positive_finite, xyz};
 use glam::{Vec3, Vec4, Vec4Swizzles};
 use skytables_formats::interp::AxisCoord;
 // `sqrt` through `Real` (libm) in no_std builds; with the `std` feature
@@ -324,34 +324,33 @@ impl<'a, 'b> SkyView<'a, 'b> {
             view_x,
             cos_phi,
         };
-        let plane_value = |t: &Table4<'_>, vp: &ViewPhi, at: usize| -> [f32; 3] {
-            let np = t.axes[3].count as usize;
-            let mut rows = [Row6::ZERO; 2];
-            for c in 0..2 {
-                let o = at + (vp.view_nodes[c] as usize * np + vp.phi_node as usize) * 3;
-                if let Some(row) = self.planes.get(o..) {
-                    rows[c] = Row6::from_slice(row);
-                }
-            }
-            decode4(second_stage(rows, vp), t.log)
-        };
         let m = &sky.multiple;
-        let mut out = plane_value(m, &view_phi(m, &g), 0);
+        let mut out = plane_value(self.planes, m, &view_phi(m, &g), 0);
         if let Some((first, _, _)) = &sky.single[0] {
             let vp = view_phi(first, &g);
             let plane = (first.axes[2].count * first.axes[3].count * 3) as usize;
             let mut at = self.plane_m;
             for (table, code, gp) in sky.single.iter().flatten() {
                 let p = phase_value(*code, *gp, nu);
-                let t = plane_value(table, &vp, at);
+                out += Vec4::splat(p) * plane_value(self.planes, table, &vp, at);
                 at += plane;
-                for c in 0..3 {
-                    out[c] += p * t[c];
-                }
             }
         }
-        out.map(|x| if x.is_finite() && x > 0.0 { x } else { 0.0 })
+        xyz(positive_finite(out))
     }
+}
+
+/// A table's value (decoded, channels in lanes 0–2) from its plane at
+/// float `at` of a [`SkyView`]'s buffer: the second stage alone.
+#[inline(always)]
+fn plane_value(planes: &[f32], t: &Table4<'_>, vp: &ViewPhi, at: usize) -> Vec4 {
+    let np = t.axes[3].count as usize;
+    let mut rows = [Row6::ZERO; 2];
+    for c in 0..2 {
+        let o = at + (vp.view_nodes[c] as usize * np + vp.phi_node as usize) * 3;
+        rows[c] = Row6::clamped(planes, o);
+    }
+    decode4v(second_stage(rows, vp), t.log)
 }
 
 /// The viewer's frame and radius terms, as a query computes them (one
