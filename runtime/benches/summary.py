@@ -32,7 +32,7 @@ for k, v in rows.items():
 
 def ratio(a, b):
     if a in rows and b in rows:
-        print(f"| `{a}` / `{b}` | {rows[a] / rows[b]:.1f}× |")
+        print(f"| `{a}` / `{b}` | {rows[a] / rows[b]:.2f}× |")
 
 print()
 print("| ratio | value |")
@@ -46,3 +46,6 @@ ratio("sky/radiance_random", "sky/radiance_scanline")
 ratio("sky/radiance_scanline", "sky/radiance_batch_scanline")
 ratio("sky/hosek_wilkie_rgb_scanline", "sky/sky_view_scanline")
 ratio("sky/radiance_scanline", "sky/sky_view_scanline")
+ratio("fog/fog_scanline", "fog/fog_batch_scanline")
+ratio("fog/fog_scanline", "fog/fog_view_scanline")
+ratio("fog/fog_view_scanline", "sky/hosek_wilkie_rgb_scanline")

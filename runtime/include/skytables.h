@@ -56,7 +56,9 @@ int skytables_radiance_srgb(const SkyTables *tables, const float position[3],
                             const float view[3], const float to_sun[3],
                             float out_rgb[3]);
 /* `count` views (3*count floats) from one position: out_xyz 3*count floats.
- * Identical to the single calls. */
+ * Identical to the single calls, four views at a time; from 256 views the
+ * call prepares the viewer's part once (a per-call SkyView), so pass a
+ * frame's pixels in one call. */
 int skytables_radiance_xyz_batch(const SkyTables *tables,
                                  const float position[3], const float *views,
                                  size_t count, const float to_sun[3],
@@ -79,7 +81,9 @@ int skytables_transmittance(const SkyTables *tables, const float position[3],
 int skytables_fog(const SkyTables *tables, const float camera[3],
                   const float target[3], const float to_sun[3],
                   float out_inscatter_xyz[3], float out_transmittance[3]);
-/* `count` targets (3*count floats); outputs 3*count floats each. */
+/* `count` targets (3*count floats); outputs 3*count floats each.
+ * Identical to the single calls; the camera's part is computed once per
+ * call (from 256 targets through a per-call FogView). */
 int skytables_fog_batch(const SkyTables *tables, const float camera[3],
                         const float *targets, size_t count,
                         const float to_sun[3], float *out_inscatter_xyz,

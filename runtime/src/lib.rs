@@ -22,7 +22,10 @@
 //! the sun disk with limb darkening ([`Sky::sun_disk`]), transmittance to
 //! the top or the ground ([`Sky::transmittance`]), sun colour
 //! ([`Sky::sun_irradiance`]), aerial perspective ([`Sky::fog`], batch),
-//! irradiance on horizontal and tilted surfaces. Feature `std`:
+//! irradiance on horizontal and tilted surfaces. Per frame (one camera,
+//! one sun): [`SkyView`] and [`FogView`] do the camera's part of the
+//! table lookups once into a caller's buffer, and then answer each pixel
+//! with the single calls' bits at a fraction of their cost. Feature `std`:
 //! [`MappedSky`] (memory-mapped files). Feature `capi`: the C ABI
 //! (`include/skytables.h`).
 #![no_std]

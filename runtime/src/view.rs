@@ -271,7 +271,7 @@ impl<'a, 'b> SkyView<'a, 'b> {
 
     /// [`Sky::radiance_xyz`] for many views; `out[i]` for `views[i]`,
     /// bit-identical to [`SkyView::radiance_xyz`] (and so to the single
-    /// calls). Views go four at a time through [`SkyView::radiance_lanes`].
+    /// calls). Views go four at a time through `SkyView::radiance_lanes`.
     pub fn radiance_xyz_batch(&self, views: &[Vec3], out: &mut [Vec3]) {
         let n = views.len().min(out.len());
         let mut i = 0;
