@@ -508,8 +508,9 @@ fn fog_transmittance_matches_direct_integration() {
 /// The segment transmittance switches formula at the horizontal (rays
 /// that stay above the ground against rays that go on to meet it): the
 /// jump across the switch, for cameras at 1 and 4 km and segments of 5 to
-/// 100 km, stays below the bound (printed; a seam of the kind the
-/// table-difference trick is known for would show here).
+/// 100 km, stays below 1 % in transmittance and in in-scatter (printed; a
+/// seam of the kind the table-difference trick is known for would show
+/// here). The real change over the step is 4 m of end altitude at 100 km.
 #[test]
 fn fog_has_no_seam_at_the_horizon() {
     let sky = Sky::from_bytes(bytes()).unwrap();
@@ -538,6 +539,9 @@ fn fog_has_no_seam_at_the_horizon() {
         100.0 * worst.1
     );
     assert!(worst.0 < 0.01, "transmittance seam {}", worst.0);
+    // The in-scatter too (0.02 % measured): an aerial view axis split at
+    // the horizon made a 30 % jump here (session 5, docs/accuracy.md).
+    assert!(worst.1 < 0.01, "in-scatter seam {}", worst.1);
 }
 
 /// A SkyView (the per-frame first stage) and the Sky's batch answer
