@@ -302,6 +302,22 @@ fn bench(c: &mut Criterion) {
             }
         })
     });
+    g.bench_function("to_top_scanline_positions", |b| {
+        b.iter(|| {
+            for t in &targets {
+                black_box(sky.transmittance_to_top(*t, sun));
+            }
+        })
+    });
+    let mut t_out = vec![Vec3::ZERO; WIDTH];
+    g.bench_function("to_top_batch_scanline_positions", |b| {
+        b.iter(|| {
+            for row in targets.chunks(WIDTH) {
+                sky.transmittance_to_top_batch(row, sun, &mut t_out);
+                black_box(&t_out);
+            }
+        })
+    });
     g.bench_function("sun_irradiance_scanline_positions", |b| {
         b.iter(|| {
             for t in &targets {

@@ -207,6 +207,91 @@ impl Sky<'_> {
         self.transmittance_inside(p, r, d)
     }
 
+    /// [`Sky::transmittance_to_top`] for many positions along one
+    /// direction `dir` (the sun's colour at many objects or terrain
+    /// points): `out[i]` for `positions[i]`, identical to the single calls;
+    /// writes `min(positions.len(), out.len())` results. Four positions at
+    /// a time, their arithmetic lane by lane.
+    pub fn transmittance_to_top_batch(&self, positions: &[Vec3], dir: Vec3, out: &mut [Vec3]) {
+        let n = positions.len().min(out.len());
+        let d = unit(dir, Vec3::Z);
+        let mut i = 0;
+        while i + LANES <= n {
+            let mut p = [Vec3::ZERO; LANES];
+            p.copy_from_slice(&positions[i..i + LANES]);
+            match self.transmittance_lanes(&p, d) {
+                Some(t) => out[i..i + LANES].copy_from_slice(&t),
+                // A lane off the plain case (non-finite, below the ground,
+                // in space): the single calls.
+                None => {
+                    for k in 0..LANES {
+                        out[i + k] = self.transmittance_to_top(p[k], dir);
+                    }
+                }
+            }
+            i += LANES;
+        }
+        for k in i..n {
+            out[k] = self.transmittance_to_top(positions[k], dir);
+        }
+    }
+
+    /// [`Sky::transmittance_inside`] for four positions inside the
+    /// atmosphere along unit `d`: each step of the single call on each
+    /// lane in turn (the same operations, so the same bits), `None` if a
+    /// position is not finite, below the ground or above the top.
+    #[inline(always)]
+    fn transmittance_lanes(&self, p: &[Vec3; LANES], d: Vec3) -> Option<[Vec3; LANES]> {
+        let (rg, top) = (self.planet_radius_m, self.top_radius_m);
+        let mut r = [0f32; LANES];
+        let mut plain = true;
+        for l in 0..LANES {
+            r[l] = p[l].length();
+            plain &= r[l].is_finite() && r[l] >= rg && r[l] <= top;
+        }
+        if !plain {
+            return None;
+        }
+        let t = &self.transmittance;
+        let k = &self.transmittance_k;
+        let (rg_t, top_t) = (t.axes[1].lo as f32, t.axes[1].hi as f32);
+        let n = [t.axes[0].count, t.axes[1].count];
+        let (mut rho2, mut rho, mut r_mu) = ([0f32; LANES], [0f32; LANES], [0f32; LANES]);
+        let (mut cr, mut cm) = ([0f32; LANES], [0f32; LANES]);
+        for l in 0..LANES {
+            r[l] = r[l].clamp(rg_t, top_t);
+            rho2[l] = ((r[l] - rg_t) * (r[l] + rg_t)).max(0.0);
+            rho[l] = rho2[l].sqrt();
+            r_mu[l] = p[l].dot(d).clamp(-r[l], r[l]);
+        }
+        for l in 0..LANES {
+            // lookup_transmittance_rmu's coordinates.
+            cr[l] = (rho[l] * k.inv_h_r).min(1.0) * (n[0] - 1) as f32;
+            let root = (r_mu[l] * r_mu[l] + k.h2 - rho2[l]).max(0.0).sqrt();
+            let to_top = if r_mu[l] > 0.0 {
+                (k.h2 - rho2[l]).max(0.0) / (r_mu[l] + root)
+            } else {
+                root - r_mu[l]
+            };
+            let (d_min, d_max) = (top_t - r[l], rho[l] + k.h);
+            cm[l] = ((to_top - d_min) / (d_max - d_min)).clamp(0.0, 1.0) * (n[1] - 1) as f32;
+        }
+        let mut out = [Vec3::ZERO; LANES];
+        for l in 0..LANES {
+            // Below the horizon the ray meets the ground.
+            if r_mu[l] < -rho[l] {
+                continue;
+            }
+            let st = stencil::<2, 2>(
+                &n,
+                &[AxisCoord::full(cr[l], n[0]), AxisCoord::full(cm[l], n[1])],
+                3,
+            );
+            out[l] = in_unit_interval(xyz(apply3(&st, t.data)));
+        }
+        Some(out)
+    }
+
     /// [`Sky::transmittance_to_top`] from `p` at radius `r` (inside the
     /// atmosphere) along unit `d`, with r μ = p · d: no division until the
     /// table's own mapping.

@@ -200,6 +200,7 @@ fn queries_never_allocate() {
         acc += sky.fog_xyz(p, p + v * 9000.0, s).0.y;
         if i % 100 == 0 {
             sky.radiance_xyz_batch(p, &views, s, &mut out);
+            sky.transmittance_to_top_batch(&views, s, &mut out);
             sky.fog_batch(p, &views, s, &mut fog_out);
             let sv = skytables_runtime::SkyView::new(&sky, p, s, &mut sky_planes);
             sv.radiance_xyz_batch(&views, &mut out);
@@ -236,6 +237,66 @@ fn batches_equal_single_calls() {
     for (t, f) in targets.iter().zip(&fog) {
         assert_eq!(*f, sky.fog(p, *t, s));
     }
+}
+
+/// `transmittance_to_top_batch` (four positions at a time) gives the
+/// single calls' bits: 4 000 seeded positions from 1 km below the ground
+/// to 200 km (so below-ground and space lanes too), degenerate ones in
+/// every lane position, along sun directions above and below the horizon.
+#[test]
+fn transmittance_batch_equals_single_calls() {
+    let sky = Sky::from_bytes(bytes()).unwrap();
+    let rg = sky.planet_radius_m();
+    let mut state = 0x0bad_5eed_1234_5678u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+    };
+    let mut positions: Vec<Vec3> = (0..4000)
+        .map(|i| {
+            let up = Vec3::new(next(), next(), next()).normalize_or(Vec3::Z);
+            // Mostly 0-30 km; every 50th below the ground or in space.
+            let h = match i % 50 {
+                0 => -1000.0 * (next() + 1.0),
+                1 => 100_000.0 * (next() + 1.0),
+                _ => 15_000.0 * (next() + 1.0),
+            };
+            up * (rg + h)
+        })
+        .collect();
+    for (j, p) in [
+        Vec3::NAN,
+        Vec3::ZERO,
+        Vec3::INFINITY,
+        Vec3::new(0.0, 0.0, rg),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        positions.insert(3 + 5 * j, p);
+    }
+    let mut out = vec![Vec3::ZERO; positions.len()];
+    let mut lit = 0;
+    for dir in [
+        Vec3::new(0.3, 0.2, 0.9),
+        Vec3::new(0.99, 0.0, 0.02),
+        Vec3::new(0.0, 1.0, -0.05),
+        Vec3::ZERO,
+    ] {
+        sky.transmittance_to_top_batch(&positions, dir, &mut out);
+        for (p, o) in positions.iter().zip(&out) {
+            let want = sky.transmittance_to_top(*p, dir);
+            assert_eq!(
+                o.to_array().map(f32::to_bits),
+                want.to_array().map(f32::to_bits),
+                "p {p} dir {dir}"
+            );
+            lit += (want.y > 0.0) as usize;
+        }
+    }
+    assert!(lit > 8000, "{lit}");
 }
 
 /// Irradiance on tilted surfaces from the harmonics (projected in the bake
