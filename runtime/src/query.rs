@@ -265,16 +265,7 @@ impl Sky<'_> {
             r_mu[l] = p[l].dot(d).clamp(-r[l], r[l]);
         }
         for l in 0..LANES {
-            // lookup_transmittance_rmu's coordinates.
-            cr[l] = (rho[l] * k.inv_h_r).min(1.0) * (n[0] - 1) as f32;
-            let root = (r_mu[l] * r_mu[l] + k.h2 - rho2[l]).max(0.0).sqrt();
-            let to_top = if r_mu[l] > 0.0 {
-                (k.h2 - rho2[l]).max(0.0) / (r_mu[l] + root)
-            } else {
-                root - r_mu[l]
-            };
-            let (d_min, d_max) = (top_t - r[l], rho[l] + k.h);
-            cm[l] = ((to_top - d_min) / (d_max - d_min)).clamp(0.0, 1.0) * (n[1] - 1) as f32;
+            (cr[l], cm[l]) = transmittance_coords(t, k, r[l], r_mu[l], rho2[l], rho[l]);
         }
         let mut out = [Vec3::ZERO; LANES];
         for l in 0..LANES {
@@ -749,6 +740,28 @@ fn lookup_transmittance_rmu(
     rho: f32,
 ) -> [f32; 3] {
     let a = &t.axes;
+    let n = [a[0].count, a[1].count];
+    let (cr, cm) = transmittance_coords(t, k, r, r_mu, rho2, rho);
+    let st = stencil::<2, 2>(
+        &n,
+        &[AxisCoord::full(cr, n[0]), AxisCoord::full(cm, n[1])],
+        3,
+    );
+    xyz(apply3(&st, t.data))
+}
+
+/// The transmittance table's node coordinates (radius, transmittance
+/// cosine) from r (clamped to the table), r μ, ρ² and ρ.
+#[inline(always)]
+fn transmittance_coords(
+    t: &Table2<'_>,
+    k: &TransmittanceConsts,
+    r: f32,
+    r_mu: f32,
+    rho2: f32,
+    rho: f32,
+) -> (f32, f32) {
+    let a = &t.axes;
     let top = a[1].hi as f32;
     let n = [a[0].count, a[1].count];
     let (h2, h) = (k.h2, k.h);
@@ -761,12 +774,7 @@ fn lookup_transmittance_rmu(
     };
     let (d_min, d_max) = (top - r, rho + h);
     let cm = ((d - d_min) / (d_max - d_min)).clamp(0.0, 1.0) * (n[1] - 1) as f32;
-    let st = stencil::<2, 2>(
-        &n,
-        &[AxisCoord::full(cr, n[0]), AxisCoord::full(cm, n[1])],
-        3,
-    );
-    xyz(apply3(&st, t.data))
+    (cr, cm)
 }
 
 /// A (sun cosine, radius) irradiance table at `mu_s`, `r`.
