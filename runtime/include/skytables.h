@@ -74,6 +74,13 @@ int skytables_sun_irradiance(const SkyTables *tables, const float position[3],
 /* Transmittance along `dir` to the ground or the top of the atmosphere. */
 int skytables_transmittance(const SkyTables *tables, const float position[3],
                             const float dir[3], float out[3]);
+/* Transmittance to the top of the atmosphere from `count` positions
+ * (3*count floats) along one `dir` (0 where the ray meets the ground): the
+ * factor of skytables_sun_irradiance for many objects; out 3*count floats.
+ * Four positions at a time. */
+int skytables_transmittance_to_top_batch(const SkyTables *tables,
+                                         const float *positions, size_t count,
+                                         const float dir[3], float *out);
 
 /* Aerial perspective between a camera and a target point: the light
  * scattered in between (XYZ) and the transmittance that multiplies the

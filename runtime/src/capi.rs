@@ -488,6 +488,48 @@ const CHUNK: usize = 64;
 /// many single queries save).
 pub const VIEW_BATCH: usize = 256;
 
+/// Transmittance to the top of the atmosphere from `count` positions
+/// (3·count floats) along one direction `dir` (0 where the ray meets the
+/// ground): the factor of `skytables_sun_irradiance` for many objects.
+/// Outputs 3·count floats; identical to the Rust single calls, four
+/// positions at a time.
+///
+/// # Safety
+/// `positions` and `out` NULL or 3·count floats; others as above.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_transmittance_to_top_batch(
+    tables: *const SkyTables,
+    positions: *const f32,
+    count: usize,
+    dir: *const f32,
+    out: *mut f32,
+) -> c_int {
+    // SAFETY: per the contract.
+    let t = unsafe { tables.as_ref() };
+    // SAFETY: per the contract.
+    let d = unsafe { read3(dir) };
+    let (Some(t), Some(d), false, false) = (t, d, positions.is_null(), out.is_null()) else {
+        set_error("skytables_transmittance_to_top_batch: a pointer is NULL");
+        return BAD_ARGUMENT;
+    };
+    let sky = t.sky();
+    let mut p = [Vec3::ZERO; CHUNK];
+    let mut o = [Vec3::ZERO; CHUNK];
+    for start in (0..count).step_by(CHUNK) {
+        let n = CHUNK.min(count - start);
+        for (k, p) in p[..n].iter_mut().enumerate() {
+            // SAFETY: start + k < count, 3 floats per element per the contract.
+            *p = unsafe { read3(positions.add(3 * (start + k))) }.unwrap_or(Vec3::ZERO);
+        }
+        sky.transmittance_to_top_batch(&p[..n], d, &mut o[..n]);
+        for (k, v) in o[..n].iter().enumerate() {
+            // SAFETY: as above.
+            unsafe { write3(out.add(3 * (start + k)), *v) };
+        }
+    }
+    OK
+}
+
 /// Aerial perspective for `count` targets (3·count floats) from one camera
 /// and sun; outputs 3·count floats each; identical to the single calls.
 ///

@@ -7,8 +7,10 @@
  *   OP = radiance | srgb | disk | sun | trans | fog | irr
  *   (p: position or camera; a: view, direction, target or normal; b: sun)
  * After the last line: one "batch" line per radiance line (all views from
- * the first radiance line's position and sun) and one "fogbatch" line per
- * fog line (all targets from the first fog line's camera and sun).
+ * the first radiance line's position and sun), one "tbatch" line per sun
+ * line (transmittance to the top from each sun line's position along the
+ * first sun line's direction) and one "fogbatch" line per fog line (all
+ * targets from the first fog line's camera and sun).
  */
 #include "skytables.h"
 
@@ -76,8 +78,9 @@ int main(int argc, char **argv) {
     printf("radii %.9g %.9g\n", skytables_planet_radius_m(t), skytables_top_radius_m(t));
 
     static float radiance_views[MAX_LINES][3], fog_targets[MAX_LINES][3];
-    float radiance_p[3], radiance_s[3], fog_c[3], fog_s[3];
-    size_t n_radiance = 0, n_fog = 0;
+    static float sun_positions[MAX_LINES][3];
+    float radiance_p[3], radiance_s[3], fog_c[3], fog_s[3], sun_s[3];
+    size_t n_radiance = 0, n_fog = 0, n_sun = 0;
     char op[16];
     float p[3], a[3], b[3];
     while (scanf("%15s %f %f %f %f %f %f %f %f %f", op, &p[0], &p[1], &p[2], &a[0], &a[1],
@@ -102,6 +105,8 @@ int main(int argc, char **argv) {
         } else if (strcmp(op, "sun") == 0) {
             skytables_sun_irradiance(t, p, b, o1);
             print3("sun", o1);
+            if (n_sun == 0) memcpy(sun_s, b, sizeof b);
+            if (n_sun < MAX_LINES) memcpy(sun_positions[n_sun++], p, sizeof p);
         } else if (strcmp(op, "trans") == 0) {
             skytables_transmittance(t, p, a, o1);
             print3("trans", o1);
@@ -129,6 +134,12 @@ int main(int argc, char **argv) {
                                          radiance_s, &batch_out[0][0]) != 0)
             return 7;
         for (size_t i = 0; i < n_radiance; i++) print3("batch", batch_out[i]);
+    }
+    if (n_sun > 0) {
+        if (skytables_transmittance_to_top_batch(t, &sun_positions[0][0], n_sun, sun_s,
+                                                 &batch_out[0][0]) != 0)
+            return 9;
+        for (size_t i = 0; i < n_sun; i++) print3("tbatch", batch_out[i]);
     }
     if (n_fog > 0) {
         if (skytables_fog_batch(t, fog_c, &fog_targets[0][0], n_fog, fog_s, &batch_out[0][0],

@@ -91,6 +91,8 @@ fn c_program_gets_the_rust_answers() {
     let mut want = vec![format!("radii {} {}", rg, sky.top_radius_m())];
     let mut batch = Vec::new();
     let mut fog_batch = Vec::new();
+    let mut t_batch = Vec::new();
+    let mut first_sun: Option<Vec3> = None;
     let mut first_radiance: Option<(Vec3, Vec3)> = None;
     let mut first_fog: Option<(Vec3, Vec3)> = None;
     // 2 100 lines: about 300 radiance and 300 fog lines, so the C batches
@@ -124,7 +126,11 @@ fn c_program_gets_the_rust_answers() {
             }
             "srgb" => want.push(fmt3("srgb", sky.radiance_srgb(p, a, b))),
             "disk" => want.push(fmt3("disk", sky.sun_disk_xyz(p, a, b))),
-            "sun" => want.push(fmt3("sun", sky.sun_irradiance_xyz(p, b))),
+            "sun" => {
+                want.push(fmt3("sun", sky.sun_irradiance_xyz(p, b)));
+                let s0 = *first_sun.get_or_insert(b);
+                t_batch.push(fmt3("tbatch", sky.transmittance_to_top(p, s0)));
+            }
             "trans" => want.push(fmt3("trans", sky.transmittance(p, a))),
             "fog" => {
                 let (f, t) = sky.fog_xyz(p, target, b);
@@ -143,6 +149,7 @@ fn c_program_gets_the_rust_answers() {
         }
     }
     want.extend(batch);
+    want.extend(t_batch);
     want.extend(fog_batch);
     // The inputs pass through text: feed Rust the same parsed floats. f32
     // Display round-trips, so the C side reads exactly these values.
