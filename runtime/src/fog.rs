@@ -226,9 +226,7 @@ impl Sky<'_> {
         for (k, w) in ge.iter().enumerate() {
             let at = ((ie + k) * n[2] as usize + i as usize) * 3;
             let row = rows.segment(f, t, at);
-            let w = Vec4::splat(*w);
-            acc.lo += w * row.lo;
-            acc.hi += w * row.hi;
+            acc.add_scaled(*w, row);
         }
         let (lo, hi) = (xyz(acc.lo), xyz(acc.hi.yzww()));
         // Per-metre depth at the two distance nodes around d (radius and
@@ -303,9 +301,7 @@ fn aerial_value<R: FogRows>(
     let mut acc = Row6::ZERO;
     for k in 0..4 {
         let row = rows.aerial(f, table, plane, block, rows_at[k]);
-        let w = Vec4::splat(weights[k]);
-        acc.lo += w * row.lo;
-        acc.hi += w * row.hi;
+        acc.add_scaled(weights[k], row);
     }
     let (lo, hi) = (acc.lo, acc.hi.yzww());
     decode4(lo + Vec4::splat(*last) * (hi - lo), table.log)

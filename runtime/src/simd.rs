@@ -29,14 +29,30 @@ impl Row6 {
         [l.x, l.y, l.z, l.w, h.z, h.w]
     }
 
+    /// `self + w · row`, lane by lane (the scalar `acc += w * x` of each
+    /// float).
+    #[inline(always)]
+    pub(crate) fn add_scaled(&mut self, w: f32, row: Row6) {
+        let w = Vec4::splat(w);
+        self.lo += w * row.lo;
+        self.hi += w * row.hi;
+    }
+
     /// The row at float `at` of `data`, the offset clamped into it (the
     /// callers' offsets are inside; the clamp lets the read go unchecked).
     /// Zeros if `data` holds fewer than six floats.
     #[inline(always)]
     pub(crate) fn clamped(data: &[f32], at: usize) -> Row6 {
-        let Some(last) = data.len().checked_sub(6) else {
-            return Row6::ZERO;
-        };
+        match data.len().checked_sub(6) {
+            Some(last) => Row6::clamped_to(data, at, last),
+            None => Row6::ZERO,
+        }
+    }
+
+    /// [`Row6::clamped`] with `last` = `data.len() − 6` computed by the
+    /// caller (once for many rows).
+    #[inline(always)]
+    fn clamped_to(data: &[f32], at: usize, last: usize) -> Row6 {
         let o = at.min(last);
         let row = &data[o..o + 6];
         Row6 {
@@ -93,19 +109,17 @@ pub(crate) struct Corners<const Q: usize> {
 /// from zero in corner order (rows out of the table count as zeros).
 #[inline(always)]
 pub(crate) fn first_stage<const Q: usize>(data: &[f32], c: &Corners<Q>, at: usize) -> Row6 {
-    let mut acc = Row6::ZERO;
     // Offsets are inside the table (its shape is validated at open); the
-    // clamp keeps any read inside `data` with one comparison per row
-    // instead of a checked range.
+    // clamp keeps any read inside `data`.
+    let mut acc = Row6::ZERO;
     let Some(last) = data.len().checked_sub(6) else {
         return acc;
     };
     for q in 0..Q {
-        let o = (c.offsets[q] + at).min(last);
-        let row = &data[o..o + 6];
-        let w = Vec4::splat(c.weights[q]);
-        acc.lo += w * Vec4::from_slice(&row[..4]);
-        acc.hi += w * Vec4::from_slice(&row[2..]);
+        acc.add_scaled(
+            c.weights[q],
+            Row6::clamped_to(data, c.offsets[q] + at, last),
+        );
     }
     acc
 }
@@ -138,19 +152,14 @@ pub(crate) fn first_stage_block<const Q: usize>(
 /// table is shorter than the stencil reaches; never reads outside).
 #[inline(always)]
 pub(crate) fn apply3_pair<const R: usize>(st: &Stencil<R>, data: &[f32]) -> (Vec4, Vec4) {
-    let mut acc = Row6::ZERO;
     if data.len() < st.end || st.end < 6 {
         return (Vec4::ZERO, Vec4::ZERO);
     }
-    // Every row ends by st.end ≤ data.len(); the clamp (a no-op) lets the
-    // reads go unchecked.
+    // Every row ends by st.end ≤ data.len(): the clamp is a no-op.
     let last = st.end - 6;
+    let mut acc = Row6::ZERO;
     for r in 0..R {
-        let o = st.offsets[r].min(last);
-        let row = &data[o..o + 6];
-        let w = Vec4::splat(st.weights[r]);
-        acc.lo += w * Vec4::from_slice(&row[..4]);
-        acc.hi += w * Vec4::from_slice(&row[2..]);
+        acc.add_scaled(st.weights[r], Row6::clamped_to(data, st.offsets[r], last));
     }
     // The upper node's channels are floats 3–5: lanes 1–3 of `hi`.
     (acc.lo, acc.hi.yzww())

@@ -163,12 +163,12 @@ fn split_lanes(
 /// then the azimuth lerp; the three channels in lanes 0–2.
 #[inline(always)]
 fn second_stage(rows: [Row6; 2], vp: &ViewPhi) -> Vec4 {
-    let (w0, w1) = (Vec4::splat(vp.weights[0]), Vec4::splat(vp.weights[1]));
-    let lo = (Vec4::ZERO + w0 * rows[0].lo) + w1 * rows[1].lo;
-    let hi = (Vec4::ZERO + w0 * rows[0].hi) + w1 * rows[1].hi;
+    let mut acc = Row6::ZERO;
+    acc.add_scaled(vp.weights[0], rows[0]);
+    acc.add_scaled(vp.weights[1], rows[1]);
     // The upper azimuth node's channels are floats 3–5: lanes 1–3 of hi.
-    let upper = hi.yzww();
-    lo + Vec4::splat(vp.last) * (upper - lo)
+    let upper = acc.hi.yzww();
+    acc.lo + Vec4::splat(vp.last) * (upper - acc.lo)
 }
 
 /// A 4-D sky table's value (decoded, channels in lanes 0–2) at the two
