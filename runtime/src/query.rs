@@ -252,33 +252,28 @@ impl Sky<'_> {
         if !plain {
             return None;
         }
+        // transmittance_inside's steps, each over the four lanes before
+        // the next (the table reads last), so that the lanes' chains of
+        // square roots and divisions overlap.
         let t = &self.transmittance;
         let k = &self.transmittance_k;
-        let (rg_t, top_t) = (t.axes[1].lo as f32, t.axes[1].hi as f32);
-        let n = [t.axes[0].count, t.axes[1].count];
-        let (mut rho2, mut rho, mut r_mu) = ([0f32; LANES], [0f32; LANES], [0f32; LANES]);
-        let (mut cr, mut cm) = ([0f32; LANES], [0f32; LANES]);
+        let mut ray = [(0f32, 0f32, 0f32, 0f32); LANES];
         for l in 0..LANES {
-            r[l] = r[l].clamp(rg_t, top_t);
-            rho2[l] = ((r[l] - rg_t) * (r[l] + rg_t)).max(0.0);
-            rho[l] = rho2[l].sqrt();
-            r_mu[l] = p[l].dot(d).clamp(-r[l], r[l]);
+            ray[l] = self.transmittance_ray(p[l], r[l], d);
         }
+        let mut coords = [(0f32, 0f32); LANES];
         for l in 0..LANES {
-            (cr[l], cm[l]) = transmittance_coords(t, k, r[l], r_mu[l], rho2[l], rho[l]);
+            let (r, rho2, rho, r_mu) = ray[l];
+            coords[l] = transmittance_coords(t, k, r, r_mu, rho2, rho);
         }
         let mut out = [Vec3::ZERO; LANES];
         for l in 0..LANES {
+            let (_, _, rho, r_mu) = ray[l];
             // Below the horizon the ray meets the ground.
-            if r_mu[l] < -rho[l] {
+            if r_mu < -rho {
                 continue;
             }
-            let st = stencil::<2, 2>(
-                &n,
-                &[AxisCoord::full(cr[l], n[0]), AxisCoord::full(cm[l], n[1])],
-                3,
-            );
-            out[l] = in_unit_interval(xyz(apply3(&st, t.data)));
+            out[l] = in_unit_interval(transmittance_at(t, coords[l]));
         }
         Some(out)
     }
@@ -288,24 +283,31 @@ impl Sky<'_> {
     /// table's own mapping.
     #[inline]
     fn transmittance_inside(&self, p: Vec3, r: f32, d: Vec3) -> Vec3 {
-        let t = &self.transmittance;
-        let (rg, top) = (t.axes[1].lo as f32, t.axes[1].hi as f32);
-        let r = r.clamp(rg, top);
-        let rho2 = ((r - rg) * (r + rg)).max(0.0);
-        let rho = rho2.sqrt();
-        let r_mu = p.dot(d).clamp(-r, r);
+        let (r, rho2, rho, r_mu) = self.transmittance_ray(p, r, d);
         // Below the horizon, μ < −ρ/r: the ray meets the ground.
         if r_mu < -rho {
             return Vec3::ZERO;
         }
         in_unit_interval(lookup_transmittance_rmu(
-            t,
+            &self.transmittance,
             &self.transmittance_k,
             r,
             r_mu,
             rho2,
             rho,
         ))
+    }
+
+    /// The ray terms of [`Sky::transmittance_inside`]: r clamped to the
+    /// table, ρ² = r² − R², ρ, and r μ = p · d clamped to [−r, r].
+    #[inline(always)]
+    fn transmittance_ray(&self, p: Vec3, r: f32, d: Vec3) -> (f32, f32, f32, f32) {
+        let t = &self.transmittance;
+        let (rg, top) = (t.axes[1].lo as f32, t.axes[1].hi as f32);
+        let r = r.clamp(rg, top);
+        let rho2 = ((r - rg) * (r + rg)).max(0.0);
+        let rho = rho2.sqrt();
+        (r, rho2, rho, p.dot(d).clamp(-r, r))
     }
 
     /// Transmittance (per channel) from `position` along `dir` to where
@@ -739,9 +741,14 @@ fn lookup_transmittance_rmu(
     rho2: f32,
     rho: f32,
 ) -> [f32; 3] {
-    let a = &t.axes;
-    let n = [a[0].count, a[1].count];
-    let (cr, cm) = transmittance_coords(t, k, r, r_mu, rho2, rho);
+    transmittance_at(t, transmittance_coords(t, k, r, r_mu, rho2, rho))
+}
+
+/// The transmittance table at node coordinates (radius, transmittance
+/// cosine).
+#[inline(always)]
+fn transmittance_at(t: &Table2<'_>, (cr, cm): (f32, f32)) -> [f32; 3] {
+    let n = [t.axes[0].count, t.axes[1].count];
     let st = stencil::<2, 2>(
         &n,
         &[AxisCoord::full(cr, n[0]), AxisCoord::full(cm, n[1])],
