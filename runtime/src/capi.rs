@@ -461,28 +461,52 @@ pub unsafe extern "C" fn skytables_radiance_xyz_batch(
         planes.resize(crate::sky_view_len(&sky), 0f32);
     }
     let view = (count >= VIEW_BATCH).then(|| crate::SkyView::new(&sky, p, s, &mut planes));
-    let mut v = [Vec3::ZERO; CHUNK];
-    let mut out = [Vec3::ZERO; CHUNK];
-    for start in (0..count).step_by(CHUNK) {
-        let n = CHUNK.min(count - start);
-        for (k, v) in v[..n].iter_mut().enumerate() {
-            // SAFETY: start + k < count, 3 floats per element per the contract.
-            *v = unsafe { read3(views.add(3 * (start + k))) }.unwrap_or(Vec3::Z);
-        }
-        match &view {
-            Some(view) => view.radiance_xyz_batch(&v[..n], &mut out[..n]),
-            None => sky.radiance_xyz_batch(p, &v[..n], s, &mut out[..n]),
-        }
-        for (k, o) in out[..n].iter().enumerate() {
-            // SAFETY: as above.
-            unsafe { write3(out_xyz.add(3 * (start + k)), *o) };
-        }
-    }
+    let batch = |v: &[Vec3], out: &mut [Vec3]| match &view {
+        Some(view) => view.radiance_xyz_batch(v, out),
+        None => sky.radiance_xyz_batch(p, v, s, out),
+    };
+    // SAFETY: 3·count floats at `views`; i < count, 3 floats per element
+    // at `out_xyz`, per the contract.
+    unsafe {
+        in_chunks(views, count, Vec3::ZERO, batch, |i, o| {
+            write3(out_xyz.add(3 * i), o)
+        })
+    };
     OK
 }
 
 /// Elements per stack chunk of the batch calls.
 const CHUNK: usize = 64;
+
+/// Runs a Rust batch call over `count` C elements in stack chunks of
+/// `CHUNK`: reads each element's `float[3]` input from `input`, calls
+/// `batch` on the chunk and hands each result to `write` with its index.
+///
+/// # Safety
+/// `input` is non-null and points to 3·count readable floats; `write` is
+/// sound for every index below `count`.
+unsafe fn in_chunks<O: Copy>(
+    input: *const f32,
+    count: usize,
+    fill: O,
+    mut batch: impl FnMut(&[Vec3], &mut [O]),
+    mut write: impl FnMut(usize, O),
+) {
+    let mut v = [Vec3::ZERO; CHUNK];
+    let mut out = [fill; CHUNK];
+    for start in (0..count).step_by(CHUNK) {
+        let n = CHUNK.min(count - start);
+        for (k, v) in v[..n].iter_mut().enumerate() {
+            // SAFETY: start + k < count, 3 floats per element per the
+            // contract; non-null, so read3 gives Some.
+            *v = unsafe { read3(input.add(3 * (start + k))) }.unwrap_or(Vec3::ZERO);
+        }
+        batch(&v[..n], &mut out[..n]);
+        for (k, o) in out[..n].iter().enumerate() {
+            write(start + k, *o);
+        }
+    }
+}
 /// Batches of at least this many elements go through a per-call
 /// `SkyView` / `FogView` (their preparation costs about as much as this
 /// many single queries save).
@@ -513,20 +537,14 @@ pub unsafe extern "C" fn skytables_transmittance_to_top_batch(
         return BAD_ARGUMENT;
     };
     let sky = t.sky();
-    let mut p = [Vec3::ZERO; CHUNK];
-    let mut o = [Vec3::ZERO; CHUNK];
-    for start in (0..count).step_by(CHUNK) {
-        let n = CHUNK.min(count - start);
-        for (k, p) in p[..n].iter_mut().enumerate() {
-            // SAFETY: start + k < count, 3 floats per element per the contract.
-            *p = unsafe { read3(positions.add(3 * (start + k))) }.unwrap_or(Vec3::ZERO);
-        }
-        sky.transmittance_to_top_batch(&p[..n], d, &mut o[..n]);
-        for (k, v) in o[..n].iter().enumerate() {
-            // SAFETY: as above.
-            unsafe { write3(out.add(3 * (start + k)), *v) };
-        }
-    }
+    let batch = |p: &[Vec3], o: &mut [Vec3]| sky.transmittance_to_top_batch(p, d, o);
+    // SAFETY: 3·count floats at `positions`; i < count, 3 floats per
+    // element at `out`, per the contract.
+    unsafe {
+        in_chunks(positions, count, Vec3::ZERO, batch, |i, v| {
+            write3(out.add(3 * i), v)
+        })
+    };
     OK
 }
 
@@ -563,27 +581,22 @@ pub unsafe extern "C" fn skytables_fog_batch(
         planes.resize(crate::fog_view_len(&sky), 0f32);
     }
     let view = (count >= VIEW_BATCH).then(|| crate::FogView::new(&sky, c, s, &mut planes));
-    let mut p = [Vec3::ZERO; CHUNK];
-    let mut out = [(Vec3::ZERO, Vec3::ONE); CHUNK];
-    for start in (0..count).step_by(CHUNK) {
-        let n = CHUNK.min(count - start);
-        for (k, p) in p[..n].iter_mut().enumerate() {
-            // SAFETY: start + k < count, 3 floats per element per the contract.
-            *p = unsafe { read3(targets.add(3 * (start + k))) }.unwrap_or(c);
+    let batch = |p: &[Vec3], out: &mut [(Vec3, Vec3)]| match &view {
+        Some(view) => view.fog_batch(p, out),
+        None => sky.fog_batch(c, p, s, out),
+    };
+    let write = |i: usize, (a, b): (Vec3, Vec3)| {
+        let a = sky.channels_to_xyz(a.to_array());
+        // SAFETY: i < count, 3 floats per element at both outputs, per
+        // the contract.
+        unsafe {
+            write3(out_inscatter_xyz.add(3 * i), a);
+            write3(out_transmittance.add(3 * i), b);
         }
-        match &view {
-            Some(view) => view.fog_batch(&p[..n], &mut out[..n]),
-            None => sky.fog_batch(c, &p[..n], s, &mut out[..n]),
-        }
-        for (k, (a, b)) in out[..n].iter().enumerate() {
-            let a = sky.channels_to_xyz(a.to_array());
-            // SAFETY: as above.
-            unsafe {
-                write3(out_inscatter_xyz.add(3 * (start + k)), a);
-                write3(out_transmittance.add(3 * (start + k)), *b);
-            }
-        }
-    }
+    };
+    // SAFETY: 3·count floats at `targets`, per the contract; `write` as
+    // above.
+    unsafe { in_chunks(targets, count, (Vec3::ZERO, Vec3::ONE), batch, write) };
     OK
 }
 
