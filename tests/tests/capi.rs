@@ -80,13 +80,7 @@ fn c_program_gets_the_rust_answers() {
     // Queries: seeded positions, directions and suns, plus hostile ones.
     let sky = Sky::from_bytes(common::small_bake()).unwrap();
     let rg = sky.planet_radius_m();
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
-    };
+    let mut next = common::signed(0x9e37_79b9_7f4a_7c15);
     let mut input = String::new();
     let mut want = vec![format!("radii {} {}", rg, sky.top_radius_m())];
     let mut batch = Vec::new();

@@ -247,13 +247,7 @@ fn batches_equal_single_calls() {
 fn transmittance_batch_equals_single_calls() {
     let sky = Sky::from_bytes(bytes()).unwrap();
     let rg = sky.planet_radius_m();
-    let mut state = 0x0bad_5eed_1234_5678u64;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
-    };
+    let mut next = common::signed(0x0bad_5eed_1234_5678);
     let mut positions: Vec<Vec3> = (0..4000)
         .map(|i| {
             let up = Vec3::new(next(), next(), next()).normalize_or(Vec3::Z);
@@ -616,13 +610,7 @@ fn sky_view_equals_single_calls() {
     let need = skytables_runtime::sky_view_len(&sky);
     let mut buffer = vec![0f32; need];
     let mut small = vec![0f32; need / 2];
-    let mut state = 0x2545_f491_4f6c_dd1du64;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
-    };
+    let mut next = common::signed(0x2545_f491_4f6c_dd1d);
     let mut compared = 0;
     for (h, sun) in [
         (0.0f32, Vec3::new(0.3, 0.1, 0.9)),
@@ -698,13 +686,7 @@ fn fog_view_equals_single_calls() {
     let need = skytables_runtime::fog_view_len(&sky);
     let mut buffer = vec![0f32; need];
     let mut small = vec![0f32; need - 1];
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
-    };
+    let mut next = common::signed(0x9e37_79b9_7f4a_7c15);
     let mut lit = 0;
     for (h, sun) in [
         (0.0f32, Vec3::new(0.3, 0.1, 0.9)),
@@ -776,13 +758,7 @@ fn fog_view_equals_single_calls() {
 fn fog_transmittance_falls_with_distance() {
     let sky = Sky::from_bytes(bytes()).unwrap();
     let rg = sky.planet_radius_m();
-    let mut state = 0x1357_9bdf_2468_ace0u64;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 40) as f32 / (1u64 << 24) as f32
-    };
+    let mut next = common::uniform(0x1357_9bdf_2468_ace0);
     let mut worst = 0f32;
     for _ in 0..20_000 {
         let p = Vec3::new(0.0, 0.0, rg + 20_000.0 * next());

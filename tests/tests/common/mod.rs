@@ -29,3 +29,23 @@ pub fn small_bake() -> &'static [u8] {
     let (w, n) = words();
     skytab::aligned_bytes(w, *n)
 }
+
+/// The tests' seeded generator (xorshift64, the top 24 bits): uniform in
+/// [0, 1).
+#[allow(dead_code)] // not every test binary draws seeded numbers
+pub fn uniform(seed: u64) -> impl FnMut() -> f32 {
+    let mut state = seed;
+    move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
+/// [`uniform`] mapped to [−1, 1) (u · 2 − 1).
+#[allow(dead_code)] // not every test binary draws seeded numbers
+pub fn signed(seed: u64) -> impl FnMut() -> f32 {
+    let mut u = uniform(seed);
+    move || u() * 2.0 - 1.0
+}
