@@ -183,6 +183,16 @@ fn bench(c: &mut Criterion) {
             }
         })
     });
+    let mut lut_buffer = vec![0f32; skytables_runtime::sky_lut_len(&sky)];
+    let lut = skytables_runtime::SkyLut::new(&sky, ground, sun, &mut lut_buffer);
+    g.bench_function("sky_lut_scanline", |b| {
+        b.iter(|| {
+            for row in views.chunks(WIDTH) {
+                lut.radiance_xyz_batch(row, &mut out);
+                black_box(&out);
+            }
+        })
+    });
     // Hosek–Wilkie, RGB: three channel calls per query, the state built
     // once per sun (its per-sun cost is measured separately below).
     let hw = hw_skymodel::rgb::SkyState::new(&hw_skymodel::rgb::SkyParams {
@@ -214,6 +224,13 @@ fn bench(c: &mut Criterion) {
         let mut planes = vec![0f32; skytables_runtime::sky_view_len(&sky)];
         b.iter(|| {
             let v = skytables_runtime::SkyView::new(&sky, black_box(ground), sun, &mut planes);
+            black_box(v.radiance_xyz(Vec3::Z));
+        })
+    });
+    g.bench_function("sky_lut_prepare_per_frame", |b| {
+        let mut buffer = vec![0f32; skytables_runtime::sky_lut_len(&sky)];
+        b.iter(|| {
+            let v = skytables_runtime::SkyLut::new(&sky, black_box(ground), sun, &mut buffer);
             black_box(v.radiance_xyz(Vec3::Z));
         })
     });

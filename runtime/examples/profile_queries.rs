@@ -11,7 +11,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let path = args
         .next()
-        .expect("usage: profile_queries FILE [sky|view|viewbatch|fog|fogview|fogviewbatch|transmittance|none]");
+        .expect("usage: profile_queries FILE [sky|view|viewbatch|lutbatch|nonebatch|fog|fogview|fogviewbatch|transmittance|none]");
     let what = args.next().unwrap_or_else(|| "sky".into());
     let bytes = std::fs::read(&path).expect("read the file");
     let words: Vec<u32> = bytes
@@ -43,20 +43,27 @@ fn main() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(200_000);
     let t0 = std::time::Instant::now();
-    if what == "viewbatch" {
-        // SkyView::radiance_xyz_batch over rows of 1024 views.
+    let mut lut_buffer = vec![0f32; skytables_runtime::sky_lut_len(&sky)];
+    let lut = skytables_runtime::SkyLut::new(&sky, p, sun, &mut lut_buffer);
+    if what == "viewbatch" || what == "lutbatch" || what == "nonebatch" {
+        // SkyView / SkyLut radiance_xyz_batch over rows of 1024 views
+        // (nonebatch: the input generator and the sum alone).
         let mut views = vec![Vec3::ZERO; 1024];
         let mut out = vec![Vec3::ZERO; 1024];
         for _ in 0..n / 1024 {
             for v in views.iter_mut() {
                 *v = Vec3::new(next(), next(), next());
             }
-            view.radiance_xyz_batch(&views, &mut out);
+            match what.as_str() {
+                "lutbatch" => lut.radiance_xyz_batch(&views, &mut out),
+                "viewbatch" => view.radiance_xyz_batch(&views, &mut out),
+                _ => out.copy_from_slice(black_box(&views)),
+            }
             acc += out.iter().copied().sum::<Vec3>();
         }
         let ns = t0.elapsed().as_secs_f64() * 1e9 / n as f64;
         println!(
-            "{} (viewbatch: {ns:.1} ns per query including the input generator)",
+            "{} ({what}: {ns:.1} ns per query including the input generator)",
             black_box(acc)
         );
         return;

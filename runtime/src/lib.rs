@@ -39,11 +39,13 @@ pub use skytables_formats::{colour, phase};
 
 mod fog;
 mod load;
+mod lut;
 mod query;
 mod simd;
 mod view;
 
 pub use fog::{FogView, fog_view_len};
+pub use lut::{SkyLut, sky_lut_len};
 pub use view::{SkyView, sky_view_len};
 
 pub use load::{LoadError, Sky};

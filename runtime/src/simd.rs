@@ -177,3 +177,95 @@ pub(crate) fn apply3<const R: usize>(st: &Stencil<R>, data: &[f32]) -> Vec4 {
 pub(crate) fn xyz(v: Vec4) -> [f32; 3] {
     [v.x, v.y, v.z]
 }
+
+/// A constituent's phase function (code as in the phases section, see
+/// `query::phase_value`) at four scattering cosines, sr⁻¹: the formulas
+/// of [`skytables_formats::phase`] four wide (rounding may differ from
+/// the scalar calls' in the last bit).
+#[inline(always)]
+pub(crate) fn phase4(code: u32, g: f32, nu: Vec4) -> Vec4 {
+    const INV_4PI: f32 = (1.0 / (4.0 * core::f64::consts::PI)) as f32;
+    let one = Vec4::ONE;
+    let denom = Vec4::splat(1.0 + g * g) - nu * (2.0 * g);
+    match code {
+        1 => (one + nu * nu) * (0.75 * INV_4PI),
+        2 => Vec4::splat(INV_4PI * (1.0 - g * g)) / (denom * denom.sqrt()),
+        3 => {
+            (one + nu * nu) * (1.5 * INV_4PI * (1.0 - g * g) / (2.0 + g * g))
+                / (denom * denom.sqrt())
+        }
+        4 => Vec4::splat(INV_4PI),
+        _ => Vec4::ZERO,
+    }
+}
+
+/// 2^x four wide, relative error below 10⁻⁵ for x in [−126, 127]
+/// (clamped outside; NaN gives 2^−126), for values already interpolated
+/// (a LUT's): n = round(x) through + 1.5·2²³, the remainder f in
+/// [−½, ½] through the degree-5 Taylor polynomial of e^(f ln 2), and 2^n
+/// from the exponent bits.
+#[inline(always)]
+pub(crate) fn exp2_fast4(x: Vec4) -> Vec4 {
+    const ROUND: f32 = 12_582_912.0;
+    const L1: f32 = core::f32::consts::LN_2;
+    const L2: f32 = L1 * L1 / 2.0;
+    const L3: f32 = L2 * L1 / 3.0;
+    const L4: f32 = L3 * L1 / 4.0;
+    const L5: f32 = L4 * L1 / 5.0;
+    // max/min with the constant second: NaN becomes −126.
+    let x = x.max(Vec4::splat(-126.0)).min(Vec4::splat(127.0));
+    let shifted = x + Vec4::splat(ROUND);
+    let n = shifted - Vec4::splat(ROUND);
+    let f = x - n;
+    let p = Vec4::ONE
+        + f * (Vec4::splat(L1)
+            + f * (Vec4::splat(L2) + f * (Vec4::splat(L3) + f * (Vec4::splat(L4) + f * L5))));
+    let bits = shifted.to_array().map(|s| {
+        let n = (s.to_bits() as i32).wrapping_sub(0x4b40_0000);
+        f32::from_bits((n.wrapping_add(127) as u32) << 23)
+    });
+    p * Vec4::from_array(bits)
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+
+    /// The fast 2^x against f64 over its whole range, every 1/64: the
+    /// relative error bound the SkyLut's accuracy test relies on.
+    #[test]
+    fn exp2_fast4_is_within_1e_5() {
+        let mut worst = 0f64;
+        let mut x = -126.0f32;
+        while x < 127.0 {
+            let v = Vec4::new(x, x + 1.0 / 256.0, x + 2.0 / 256.0, x + 3.0 / 256.0);
+            for (got, x) in exp2_fast4(v).to_array().iter().zip(v.to_array()) {
+                let want = (x as f64).exp2();
+                worst = worst.max(((*got as f64) - want).abs() / want);
+            }
+            x += 1.0 / 64.0;
+        }
+        assert!(worst < 1e-5, "{worst}");
+        // Clamped outside, NaN to the low end: finite.
+        let edge = exp2_fast4(Vec4::new(f32::NAN, -1e9, 1e9, f32::INFINITY)).to_array();
+        assert!(edge.iter().all(|e| e.is_finite() && *e > 0.0), "{edge:?}");
+    }
+
+    /// The four-wide phase functions against the scalar ones.
+    #[test]
+    fn phase4_matches_the_scalar_phases() {
+        for code in 1..=5u32 {
+            for g in [0.0f32, 0.5, 0.8, -0.3] {
+                for nu in [-1.0f32, -0.4, 0.0, 0.7, 0.999, 1.0] {
+                    let want = crate::query::phase_value(code, g, nu);
+                    let got = phase4(code, g, Vec4::splat(nu)).x;
+                    assert!(
+                        (got - want).abs() <= 1e-6 * want.abs() + 1e-12,
+                        "code {code} g {g} nu {nu}: {got} against {want}"
+                    );
+                }
+            }
+        }
+    }
+}

@@ -202,17 +202,17 @@ pub fn sky_view_len(sky: &Sky<'_>) -> usize {
 /// planes live in a caller's buffer of [`sky_view_len`] floats.
 #[derive(Debug)]
 pub struct SkyView<'a, 'b> {
-    sky: Sky<'a>,
+    pub(crate) sky: Sky<'a>,
     /// The position as given (the fallback answers as `Sky::radiance` does).
     position: Vec3,
-    planes: &'b [f32],
+    pub(crate) planes: &'b [f32],
     /// The viewer's frame and radius terms, as a query computes them.
-    frame: Frame,
+    pub(crate) frame: Frame,
     /// Offsets of each single-scattering table's plane after the multiple's.
-    plane_m: usize,
+    pub(crate) plane_m: usize,
     /// The viewer is inside the atmosphere and the buffer was large
     /// enough; otherwise every query goes through [`Sky::radiance`].
-    ready: bool,
+    pub(crate) ready: bool,
 }
 
 impl<'a, 'b> SkyView<'a, 'b> {
@@ -343,14 +343,21 @@ impl<'a, 'b> SkyView<'a, 'b> {
 /// A table's value (decoded, channels in lanes 0–2) from its plane at
 /// float `at` of a [`SkyView`]'s buffer: the second stage alone.
 #[inline(always)]
-fn plane_value(planes: &[f32], t: &Table4<'_>, vp: &ViewPhi, at: usize) -> Vec4 {
+pub(crate) fn plane_value(planes: &[f32], t: &Table4<'_>, vp: &ViewPhi, at: usize) -> Vec4 {
+    decode4v(plane_encoded(planes, t, vp, at), t.log)
+}
+
+/// [`plane_value`] before the decoding: the table's own encoding (its
+/// logarithm if log-encoded).
+#[inline(always)]
+pub(crate) fn plane_encoded(planes: &[f32], t: &Table4<'_>, vp: &ViewPhi, at: usize) -> Vec4 {
     let np = t.axes[3].count as usize;
     let mut rows = [Row6::ZERO; 2];
     for c in 0..2 {
         let o = at + (vp.view_nodes[c] as usize * np + vp.phi_node as usize) * 3;
         rows[c] = Row6::clamped(planes, o);
     }
-    decode4v(second_stage(rows, vp), t.log)
+    second_stage(rows, vp)
 }
 
 /// The viewer's frame and radius terms, as a query computes them (one

@@ -105,10 +105,20 @@ fn exercise(sky: &Sky<'_>) -> f64 {
     };
     let mut planes = vec![0f32; skytables_runtime::sky_view_len(sky)];
     let mut fog_planes = vec![0f32; skytables_runtime::fog_view_len(sky)];
+    let mut lut_buffer = vec![0f32; skytables_runtime::sky_lut_len(sky)];
+    let mut lut_out = [Vec3::ZERO; 7];
     for p in points {
         let frame = skytables_runtime::SkyView::new(sky, p, Vec3::new(0.3, 0.0, 0.95), &mut planes);
         for d in dirs {
             check(frame.radiance_xyz(d), "sky view");
+        }
+        for s in dirs {
+            let lut = skytables_runtime::SkyLut::new(sky, p, s, &mut lut_buffer);
+            lut.radiance_xyz_batch(&dirs, &mut lut_out);
+            for v in lut_out {
+                check(v, "sky LUT");
+                assert!(v.cmpge(Vec3::ZERO).all(), "{v}");
+            }
         }
         for s in dirs {
             let fog = skytables_runtime::FogView::new(sky, p, s, &mut fog_planes);
@@ -594,6 +604,9 @@ mod hostile_floats {
         assert!(finite(a) && finite(b));
         assert!(finite(sky.sun_irradiance(p, s)));
         assert!(finite(sky.local_radiance_xyz(p.x, v, s)));
+        let mut buffer = vec![0f32; skytables_runtime::sky_lut_len(sky)];
+        let lut = skytables_runtime::SkyLut::new(sky, p, s, &mut buffer);
+        assert!(finite(lut.radiance_xyz(v)));
     }
 }
 

@@ -178,6 +178,7 @@ fn queries_never_allocate() {
     // Every buffer a caller provides, made before counting.
     let mut sky_planes = vec![0f32; skytables_runtime::sky_view_len(&sky)];
     let mut fog_planes = vec![0f32; skytables_runtime::fog_view_len(&sky)];
+    let mut lut_buffer = vec![0f32; skytables_runtime::sky_lut_len(&sky)];
     let views: Vec<Vec3> = (0..16)
         .map(|i| Vec3::new(1.0, i as f32 * 0.1, 0.2))
         .collect();
@@ -204,6 +205,9 @@ fn queries_never_allocate() {
             sky.fog_batch(p, &views, s, &mut fog_out);
             let sv = skytables_runtime::SkyView::new(&sky, p, s, &mut sky_planes);
             sv.radiance_xyz_batch(&views, &mut out);
+            let lut = skytables_runtime::SkyLut::new(&sky, p, s, &mut lut_buffer);
+            lut.radiance_xyz_batch(&views, &mut out);
+            acc += lut.radiance_xyz(v).y;
             let fv = skytables_runtime::FogView::new(&sky, p, s, &mut fog_planes);
             fv.fog_batch(&views, &mut fog_out);
             acc += out[3].y + fog_out[3].0.y + fv.fog_xyz(p + v).0.y;
@@ -862,4 +866,86 @@ fn f16_files_open_through_the_expansion_buffer() {
     let (v, s) = (Vec3::new(0.3, 0.2, 0.5), Vec3::new(0.0, 0.6, 0.8));
     assert_eq!(mapped.sky().radiance(p, v, s), sky.radiance(p, v, s));
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A SkyLut (the per-frame lookup tables) reproduces the single calls: the
+/// tables' own interpolation on their own nodes, so what differs is float
+/// rounding and the fast 2^x (relative error below 10⁻⁵, asserted in the
+/// runtime's unit tests). The bound: 2·10⁻⁴ of each channel plus 10⁻⁶ of
+/// the frame's brightest value, for viewers from the ground to the top,
+/// suns from high to below the horizon, random views and the special ones
+/// (degenerate, non-finite, horizon, sun) in every lane position; in space
+/// and with too small a buffer it answers as the SkyView (the single
+/// calls' bits).
+#[test]
+fn sky_lut_matches_single_calls() {
+    let sky = Sky::from_bytes(bytes()).unwrap();
+    let rg = sky.planet_radius_m();
+    let mut buffer = vec![0f32; skytables_runtime::sky_lut_len(&sky)];
+    let mut small = vec![0f32; skytables_runtime::sky_lut_len(&sky) - 1];
+    let mut next = common::signed(0x6a09_e667_f3bc_c908);
+    let (mut worst, mut compared) = (0f32, 0usize);
+    for (h, sun) in [
+        (0.0f32, Vec3::new(0.3, 0.1, 0.9)),
+        (2.0, Vec3::new(0.0, 1.0, 0.02)),
+        (1500.0, Vec3::new(0.99, 0.0, -0.05)),
+        (4000.0, Vec3::new(0.0, -0.9, -0.14)),
+        (30_000.0, Vec3::new(-0.2, 0.6, 0.5)),
+        (99_000.0, Vec3::new(0.5, 0.5, 0.1)),
+    ] {
+        let p = Vec3::new(0.0, 0.3, 1.0).normalize() * (rg + h);
+        let lut = skytables_runtime::SkyLut::new(&sky, p, sun, &mut buffer);
+        let up = p.normalize();
+        let horizontal = up.cross(Vec3::X).normalize();
+        let mut views: Vec<Vec3> = (0..2000)
+            .map(|_| Vec3::new(next(), next(), next()))
+            .collect();
+        for special in [
+            Vec3::ZERO,
+            Vec3::NAN,
+            Vec3::new(f32::INFINITY, 0.0, 1.0),
+            Vec3::new(1e-35, 0.0, 0.0),
+            up,
+            -up,
+            up * 1e6,
+            horizontal,
+            horizontal - up * 1e-4,
+            sun,
+            -sun,
+        ] {
+            views.push(special);
+            views.insert(views.len() / 2 + 1, special);
+        }
+        // An odd count: the last group is short.
+        views.push(Vec3::X);
+        let mut out = vec![Vec3::ZERO; views.len()];
+        lut.radiance_xyz_batch(&views, &mut out);
+        let want: Vec<Vec3> = views.iter().map(|v| sky.radiance_xyz(p, *v, sun)).collect();
+        let peak = want.iter().map(|w| w.max_element()).fold(0.0, f32::max);
+        for ((v, o), w) in views.iter().zip(&out).zip(&want) {
+            assert!(o.is_finite() && o.cmpge(Vec3::ZERO).all(), "{o}");
+            let err = ((*o - *w).abs() / (w.abs() * 2e-4 + Vec3::splat(peak * 1e-6))).max_element();
+            assert!(err <= 1.0, "h {h} v {v}: lut {o}, single {w}");
+            worst = worst.max(((*o - *w).abs() / w.max(Vec3::splat(1e-30))).max_element());
+            compared += (w.y > peak * 1e-6) as usize;
+        }
+        assert_eq!(lut.radiance_xyz(views[0]), out[0]);
+        // A buffer one float short: the SkyView's answers, the single
+        // calls' bits.
+        let fallback = skytables_runtime::SkyLut::new(&sky, p, sun, &mut small);
+        let mut fb = vec![Vec3::ZERO; 9];
+        fallback.radiance_xyz_batch(&views[..9], &mut fb);
+        for (v, f) in views.iter().zip(&fb) {
+            assert_eq!(*f, sky.radiance_xyz(p, *v, sun));
+        }
+    }
+    // In space: the SkyView's fallback, the single calls.
+    let p = Vec3::new(0.0, 0.0, rg + 5.0e6);
+    let sun = Vec3::new(0.0, 0.6, 0.8);
+    let lut = skytables_runtime::SkyLut::new(&sky, p, sun, &mut buffer);
+    for v in [-Vec3::Z, Vec3::new(0.0, 0.2, -1.0), Vec3::X] {
+        assert_eq!(lut.radiance_xyz(v), sky.radiance_xyz(p, v, sun));
+    }
+    println!("sky LUT: {compared} lit views, largest relative difference {worst:.2e}");
+    assert!(compared > 8000, "{compared}");
 }
