@@ -63,6 +63,14 @@ int skytables_radiance_xyz_batch(const SkyTables *tables,
                                  const float position[3], const float *views,
                                  size_t count, const float to_sun[3],
                                  float *out_xyz);
+/* skytables_radiance_xyz_batch through per-frame lookup tables (a per-call
+ * SkyLut, about 36 us to prepare for the default file): about 1.7x faster
+ * per view than the batch above, within 5e-5 (relative) of the single calls
+ * instead of bit-identical. Pass a frame's pixels in one call. */
+int skytables_radiance_xyz_lut_batch(const SkyTables *tables,
+                                     const float position[3], const float *views,
+                                     size_t count, const float to_sun[3],
+                                     float *out_xyz);
 
 /* The sun disk with limb darkening, attenuated along `view` (0 outside it). */
 int skytables_sun_disk_xyz(const SkyTables *tables, const float position[3],

@@ -512,6 +512,50 @@ unsafe fn in_chunks<O: Copy>(
 /// many single queries save).
 pub const VIEW_BATCH: usize = 256;
 
+/// [`skytables_radiance_xyz_batch`] through a per-call [`crate::SkyLut`]:
+/// the sky tables reduced to per-frame grids once (about 36 µs for the
+/// default file), then each view four wide in the tables' own encoding.
+/// Within 5·10⁻⁵ of the single calls instead of bit-identical, and about
+/// 1.7× faster per view than the `SkyView` path: for a frame's pixels in
+/// one call.
+///
+/// # Safety
+/// As [`skytables_radiance_xyz_batch`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_radiance_xyz_lut_batch(
+    tables: *const SkyTables,
+    position: *const f32,
+    views: *const f32,
+    count: usize,
+    to_sun: *const f32,
+    out_xyz: *mut f32,
+) -> c_int {
+    // SAFETY: per the contract.
+    let t = unsafe { tables.as_ref() };
+    // SAFETY: per the contract.
+    let (p, s) = unsafe { (read3(position), read3(to_sun)) };
+    let (Some(t), Some(p), Some(s), false, false) = (t, p, s, views.is_null(), out_xyz.is_null())
+    else {
+        set_error("skytables_radiance_xyz_lut_batch: a pointer is NULL");
+        return BAD_ARGUMENT;
+    };
+    let sky = t.sky();
+    let mut buffer = std::vec![0f32; crate::sky_lut_len(&sky)];
+    let lut = crate::SkyLut::new(&sky, p, s, &mut buffer);
+    // SAFETY: 3·count floats at `views`; i < count, 3 floats per element
+    // at `out_xyz`, per the contract.
+    unsafe {
+        in_chunks(
+            views,
+            count,
+            Vec3::ZERO,
+            |v: &[Vec3], out: &mut [Vec3]| lut.radiance_xyz_batch(v, out),
+            |i, o| write3(out_xyz.add(3 * i), o),
+        )
+    };
+    OK
+}
+
 /// Transmittance to the top of the atmosphere from `count` positions
 /// (3·count floats) along one direction `dir` (0 where the ray meets the
 /// ground): the factor of `skytables_sun_irradiance` for many objects.

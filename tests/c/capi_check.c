@@ -7,7 +7,8 @@
  *   OP = radiance | srgb | disk | sun | trans | fog | irr
  *   (p: position or camera; a: view, direction, target or normal; b: sun)
  * After the last line: one "batch" line per radiance line (all views from
- * the first radiance line's position and sun), one "tbatch" line per sun
+ * the first radiance line's position and sun), the same as "lutbatch" lines
+ * (through per-frame lookup tables), one "tbatch" line per sun
  * line (transmittance to the top from each sun line's position along the
  * first sun line's direction) and one "fogbatch" line per fog line (all
  * targets from the first fog line's camera and sun).
@@ -134,6 +135,10 @@ int main(int argc, char **argv) {
                                          radiance_s, &batch_out[0][0]) != 0)
             return 7;
         for (size_t i = 0; i < n_radiance; i++) print3("batch", batch_out[i]);
+        if (skytables_radiance_xyz_lut_batch(t, radiance_p, &radiance_views[0][0], n_radiance,
+                                             radiance_s, &batch_out[0][0]) != 0)
+            return 16;
+        for (size_t i = 0; i < n_radiance; i++) print3("lutbatch", batch_out[i]);
     }
     if (n_sun > 0) {
         if (skytables_transmittance_to_top_batch(t, &sun_positions[0][0], n_sun, sun_s,

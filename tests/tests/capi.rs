@@ -143,6 +143,23 @@ fn c_program_gets_the_rust_answers() {
         }
     }
     want.extend(batch);
+    // The LUT batch: the Rust SkyLut's answers from the same viewer, to
+    // the bit (the same code on the same inputs).
+    if let Some((p0, s0)) = first_radiance {
+        let views: Vec<Vec3> = input
+            .lines()
+            .filter(|l| l.starts_with("radiance "))
+            .map(|l| {
+                let v = parse(l).1;
+                Vec3::new(v[3], v[4], v[5])
+            })
+            .collect();
+        let mut buffer = vec![0f32; skytables_runtime::sky_lut_len(&sky)];
+        let lut = skytables_runtime::SkyLut::new(&sky, p0, s0, &mut buffer);
+        let mut out = vec![Vec3::ZERO; views.len()];
+        lut.radiance_xyz_batch(&views, &mut out);
+        want.extend(out.iter().map(|o| fmt3("lutbatch", *o)));
+    }
     want.extend(t_batch);
     want.extend(fog_batch);
     // The inputs pass through text: feed Rust the same parsed floats. f32
