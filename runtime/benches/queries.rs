@@ -297,6 +297,16 @@ fn bench(c: &mut Criterion) {
             }
         })
     });
+    let mut fog_lut_planes = vec![0f32; skytables_runtime::fog_view_len(&sky)];
+    let fog_lut = skytables_runtime::FogLut::new(&sky, camera, sun, &mut fog_lut_planes);
+    g.bench_function("fog_lut_scanline", |b| {
+        b.iter(|| {
+            for row in targets.chunks(WIDTH) {
+                fog_lut.fog_xyz_batch(row, &mut fog_out);
+                black_box(&fog_out);
+            }
+        })
+    });
     g.finish();
 
     let mut g = c.benchmark_group("fog_view");
@@ -305,6 +315,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let v = skytables_runtime::FogView::new(&sky, black_box(camera), sun, &mut planes);
             black_box(v.fog(camera + Vec3::X * 1000.0));
+        })
+    });
+    g.bench_function("fog_lut_prepare_per_frame", |b| {
+        let mut planes = vec![0f32; skytables_runtime::fog_view_len(&sky)];
+        b.iter(|| {
+            let v = skytables_runtime::FogLut::new(&sky, black_box(camera), sun, &mut planes);
+            black_box(v.fog_xyz(camera + Vec3::X * 1000.0));
         })
     });
     g.finish();

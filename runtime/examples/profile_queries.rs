@@ -11,7 +11,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let path = args
         .next()
-        .expect("usage: profile_queries FILE [sky|view|viewbatch|lutbatch|nonebatch|fog|fogview|fogviewbatch|transmittance|none]");
+        .expect("usage: profile_queries FILE [sky|view|viewbatch|lutbatch|nonebatch|fog|fogview|fogviewbatch|foglutbatch|transmittance|none]");
     let what = args.next().unwrap_or_else(|| "sky".into());
     let bytes = std::fs::read(&path).expect("read the file");
     let words: Vec<u32> = bytes
@@ -37,6 +37,8 @@ fn main() {
     let view = skytables_runtime::SkyView::new(&sky, p, sun, &mut buffer);
     let mut fog_buffer = vec![0f32; skytables_runtime::fog_view_len(&sky)];
     let fog_view = skytables_runtime::FogView::new(&sky, p, sun, &mut fog_buffer);
+    let mut fog_lut_buffer = vec![0f32; skytables_runtime::fog_view_len(&sky)];
+    let fog_lut = skytables_runtime::FogLut::new(&sky, p, sun, &mut fog_lut_buffer);
     let mut acc = Vec3::ZERO;
     let n: usize = std::env::var("PROFILE_N")
         .ok()
@@ -68,7 +70,7 @@ fn main() {
         );
         return;
     }
-    if what == "fogviewbatch" {
+    if what == "fogviewbatch" || what == "foglutbatch" {
         // FogView::fog_batch over rows of 1024 targets 20 km away.
         let mut targets = vec![Vec3::ZERO; 1024];
         let mut out = vec![(Vec3::ZERO, Vec3::ZERO); 1024];
@@ -76,12 +78,16 @@ fn main() {
             for t in targets.iter_mut() {
                 *t = p + Vec3::new(next(), next(), next()) * 20_000.0;
             }
-            fog_view.fog_batch(&targets, &mut out);
+            if what == "foglutbatch" {
+                fog_lut.fog_xyz_batch(&targets, &mut out);
+            } else {
+                fog_view.fog_batch(&targets, &mut out);
+            }
             acc += out.iter().map(|o| o.0).sum::<Vec3>();
         }
         let ns = t0.elapsed().as_secs_f64() * 1e9 / n as f64;
         println!(
-            "{} (fogviewbatch: {ns:.1} ns per query including the input generator)",
+            "{} ({what}: {ns:.1} ns per query including the input generator)",
             black_box(acc)
         );
         return;

@@ -103,6 +103,13 @@ int skytables_fog_batch(const SkyTables *tables, const float camera[3],
                         const float *targets, size_t count,
                         const float to_sun[3], float *out_inscatter_xyz,
                         float *out_transmittance);
+/* skytables_fog_batch through per-frame grids read four wide (a per-call
+ * FogLut): about 1.7x faster per target, within 2e-4 of the single calls
+ * instead of bit-identical. Pass a frame's terrain points in one call. */
+int skytables_fog_lut_batch(const SkyTables *tables, const float camera[3],
+                            const float *targets, size_t count,
+                            const float to_sun[3], float *out_inscatter_xyz,
+                            float *out_transmittance);
 
 /* Irradiance on a surface with unit `normal`: from the sky (the directional
  * transmittance voxels) and from the sun (direct, cosine-weighted). */

@@ -644,6 +644,51 @@ pub unsafe extern "C" fn skytables_fog_batch(
     OK
 }
 
+/// [`skytables_fog_batch`] through a per-call [`crate::FogLut`]: the
+/// camera's stage once, then each target four wide. Within 2·10⁻⁴ of the
+/// single calls instead of bit-identical, and about 1.7× faster per
+/// target than the `FogView` path: for a frame's terrain points in one
+/// call.
+///
+/// # Safety
+/// As [`skytables_fog_batch`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_fog_lut_batch(
+    tables: *const SkyTables,
+    camera: *const f32,
+    targets: *const f32,
+    count: usize,
+    to_sun: *const f32,
+    out_inscatter_xyz: *mut f32,
+    out_transmittance: *mut f32,
+) -> c_int {
+    // SAFETY: per the contract.
+    let t = unsafe { tables.as_ref() };
+    // SAFETY: per the contract.
+    let (c, s) = unsafe { (read3(camera), read3(to_sun)) };
+    let nulls = targets.is_null() || out_inscatter_xyz.is_null() || out_transmittance.is_null();
+    let (Some(t), Some(c), Some(s), false) = (t, c, s, nulls) else {
+        set_error("skytables_fog_lut_batch: a pointer is NULL");
+        return BAD_ARGUMENT;
+    };
+    let sky = t.sky();
+    let mut planes = std::vec![0f32; crate::fog_view_len(&sky)];
+    let lut = crate::FogLut::new(&sky, c, s, &mut planes);
+    let write = |i: usize, (a, b): (Vec3, Vec3)| {
+        // SAFETY: i < count, 3 floats per element at both outputs, per
+        // the contract.
+        unsafe {
+            write3(out_inscatter_xyz.add(3 * i), a);
+            write3(out_transmittance.add(3 * i), b);
+        }
+    };
+    let batch = |p: &[Vec3], out: &mut [(Vec3, Vec3)]| lut.fog_xyz_batch(p, out);
+    // SAFETY: 3·count floats at `targets`, per the contract; `write` as
+    // above.
+    unsafe { in_chunks(targets, count, (Vec3::ZERO, Vec3::ONE), batch, write) };
+    OK
+}
+
 /// Planet radius and top-of-atmosphere radius, m (0 for a NULL handle).
 ///
 /// # Safety

@@ -309,7 +309,7 @@ fn aerial_value<R: FogRows>(
 
 /// Floats in one aerial table's (view, azimuth, distance) block.
 #[inline]
-fn aerial_block(t: &Table5<'_>) -> usize {
+pub(crate) fn aerial_block(t: &Table5<'_>) -> usize {
     let a = &t.axes;
     3 * (a[2].count * a[3].count * a[4].count) as usize
 }

@@ -41,6 +41,7 @@
 pub use skytables_formats::{colour, phase};
 
 mod fog;
+mod fog_lut;
 mod load;
 mod lut;
 mod query;
@@ -48,6 +49,7 @@ mod simd;
 mod view;
 
 pub use fog::{FogView, fog_view_len};
+pub use fog_lut::FogLut;
 pub use lut::{SkyLut, sky_lut_len};
 pub use view::{SkyView, sky_view_len};
 

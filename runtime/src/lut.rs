@@ -15,7 +15,7 @@
 
 use crate::load::{MAX_SCATTERERS, Sky, Table4};
 use crate::query::SkyGeometry;
-use crate::simd::{exp2_fast4, phase4, positive_finite};
+use crate::simd::{exp2_fast4, lower_node, padded, phase4, positive_finite};
 use crate::view::{LANES, SkyView, plane_encoded, sky_view_len, view_phi};
 use glam::{Vec3, Vec4, Vec4Swizzles};
 use skytables_formats::layout::ChannelLayout;
@@ -390,17 +390,6 @@ struct Cells<const S: usize> {
     phase: [[f32; LANES]; S],
 }
 
-/// The lower node of each coordinate `x` in [0, `last`]: ⌊x⌋, at most
-/// `last` − 1 and at least 0 (an integer x may give one node lower, with
-/// weight 1 on the upper node: the same value). x − ½ rounded to the
-/// nearest integer through + 2²³ − 2²³, cheaper than SSE2's ⌊⌋.
-#[inline(always)]
-fn lower_node(x: Vec4, last: Vec4) -> Vec4 {
-    const ROUND: f32 = 8_388_608.0;
-    let n = ((x - Vec4::splat(0.5)) + Vec4::splat(ROUND)) - Vec4::splat(ROUND);
-    n.min(last - Vec4::ONE).max(Vec4::ZERO)
-}
-
 /// Component `c` of lane `l` bilinearly from the cell's rows.
 #[inline(always)]
 fn bilinear<const N: usize>(
@@ -428,22 +417,6 @@ fn row<const N: usize>(data: &[f32], at: usize) -> ([Vec4; N], [Vec4; N]) {
         core::array::from_fn(|c| Vec4::from_slice(&floats[4 * c..4 * c + 4])),
         core::array::from_fn(|c| Vec4::from_slice(&floats[4 * (N + c)..4 * (N + c) + 4])),
     )
-}
-
-/// Four views from a group of up to four, a short group repeating its
-/// first view (an empty one: straight up).
-#[inline(always)]
-fn padded(group: &[Vec3]) -> [Vec3; LANES] {
-    match <&[Vec3; LANES]>::try_from(group) {
-        Ok(whole) => *whole,
-        Err(_) => {
-            let mut lanes = [group.first().copied().unwrap_or(Vec3::Z); LANES];
-            for (l, v) in lanes.iter_mut().zip(group) {
-                *l = *v;
-            }
-            lanes
-        }
-    }
 }
 
 /// The LUT's nodes from the view's planes: each table at each of its

@@ -4,7 +4,7 @@
 //! scalar code's operations in its order, so results are bit-identical to
 //! [`skytables_formats::interp::apply`] and to the per-lane batch paths.
 
-use glam::{Vec4, Vec4Swizzles};
+use glam::{Vec3, Vec4, Vec4Swizzles};
 use skytables_formats::interp::Stencil;
 
 /// A row of two azimuth nodes × 3 floats held as two overlapping SSE
@@ -52,7 +52,7 @@ impl Row6 {
     /// [`Row6::clamped`] with `last` = `data.len() − 6` computed by the
     /// caller (once for many rows).
     #[inline(always)]
-    fn clamped_to(data: &[f32], at: usize, last: usize) -> Row6 {
+    pub(crate) fn clamped_to(data: &[f32], at: usize, last: usize) -> Row6 {
         let o = at.min(last);
         let row = &data[o..o + 6];
         Row6 {
@@ -225,6 +225,33 @@ pub(crate) fn exp2_fast4(x: Vec4) -> Vec4 {
         f32::from_bits((n.wrapping_add(127) as u32) << 23)
     });
     p * Vec4::from_array(bits)
+}
+
+/// The lower node of each coordinate `x` in [0, `last`]: ⌊x⌋, at most
+/// `last` − 1 and at least 0 (an integer x may give one node lower, with
+/// weight 1 on the upper node: the same value). x − ½ rounded to the
+/// nearest integer through + 2²³ − 2²³, cheaper than SSE2's ⌊⌋.
+#[inline(always)]
+pub(crate) fn lower_node(x: Vec4, last: Vec4) -> Vec4 {
+    const ROUND: f32 = 8_388_608.0;
+    let n = ((x - Vec4::splat(0.5)) + Vec4::splat(ROUND)) - Vec4::splat(ROUND);
+    n.min(last - Vec4::ONE).max(Vec4::ZERO)
+}
+
+/// Four views from a group of up to four, a short group repeating its
+/// first view (an empty one: straight up).
+#[inline(always)]
+pub(crate) fn padded(group: &[Vec3]) -> [Vec3; 4] {
+    match <&[Vec3; 4]>::try_from(group) {
+        Ok(whole) => *whole,
+        Err(_) => {
+            let mut lanes = [group.first().copied().unwrap_or(Vec3::Z); 4];
+            for (l, v) in lanes.iter_mut().zip(group) {
+                *l = *v;
+            }
+            lanes
+        }
+    }
 }
 
 #[cfg(test)]

@@ -11,7 +11,8 @@
  * (through per-frame lookup tables), one "tbatch" line per sun
  * line (transmittance to the top from each sun line's position along the
  * first sun line's direction) and one "fogbatch" line per fog line (all
- * targets from the first fog line's camera and sun).
+ * targets from the first fog line's camera and sun), then the same as
+ * "foglutbatch" lines (through per-frame grids).
  */
 #include "skytables.h"
 
@@ -153,6 +154,13 @@ int main(int argc, char **argv) {
         for (size_t i = 0; i < n_fog; i++) {
             print3("fogbatch", batch_out[i]);
             print3("fogbatcht", batch_t[i]);
+        }
+        if (skytables_fog_lut_batch(t, fog_c, &fog_targets[0][0], n_fog, fog_s, &batch_out[0][0],
+                                    &batch_t[0][0]) != 0)
+            return 17;
+        for (size_t i = 0; i < n_fog; i++) {
+            print3("foglutbatch", batch_out[i]);
+            print3("foglutbatcht", batch_t[i]);
         }
     }
     skytables_close(m);

@@ -162,6 +162,25 @@ fn c_program_gets_the_rust_answers() {
     }
     want.extend(t_batch);
     want.extend(fog_batch);
+    // The fog LUT batch: the Rust FogLut's answers from the same camera.
+    if let Some((c0, s0)) = first_fog {
+        let targets: Vec<Vec3> = input
+            .lines()
+            .filter(|l| l.starts_with("fog "))
+            .map(|l| {
+                let v = parse(l).1;
+                Vec3::new(v[3], v[4], v[5])
+            })
+            .collect();
+        let mut buffer = vec![0f32; skytables_runtime::fog_view_len(&sky)];
+        let lut = skytables_runtime::FogLut::new(&sky, c0, s0, &mut buffer);
+        let mut out = vec![(Vec3::ZERO, Vec3::ZERO); targets.len()];
+        lut.fog_xyz_batch(&targets, &mut out);
+        for (f, t) in out {
+            want.push(fmt3("foglutbatch", f));
+            want.push(fmt3("foglutbatcht", t));
+        }
+    }
     // The inputs pass through text: feed Rust the same parsed floats. f32
     // Display round-trips, so the C side reads exactly these values.
     let mut child = Command::new(&exe)

@@ -133,6 +133,24 @@ fn exercise(sky: &Sky<'_>) -> f64 {
                 check(fog.fog(d).0, "fog view, target as given");
             }
         }
+        // The FogLut with one plain and one hostile sun (its sun handling
+        // is the FogView's; the proptest sweep covers any sun).
+        for s in [Vec3::new(0.3, 0.0, 0.95), Vec3::NAN] {
+            let fog_lut = skytables_runtime::FogLut::new(sky, p, s, &mut fog_planes);
+            let targets = dirs.map(|d| p + d * 5000.0);
+            let mut out = [(Vec3::ZERO, Vec3::ZERO); 7];
+            fog_lut.fog_xyz_batch(&targets, &mut out);
+            for (f, ft) in out.into_iter().chain([fog_lut.fog_xyz(dirs[4])]) {
+                check(f, "fog LUT");
+                check(ft, "fog LUT transmittance");
+                assert!(
+                    ft.cmple(Vec3::ONE).all()
+                        && ft.cmpge(Vec3::ZERO).all()
+                        && f.cmpge(Vec3::ZERO).all(),
+                    "{f} {ft}"
+                );
+            }
+        }
         for d in dirs {
             for s in [Vec3::new(0.3, 0.0, 0.95), d] {
                 check(sky.radiance_xyz(p, d, s), "radiance");
@@ -607,6 +625,10 @@ mod hostile_floats {
         let mut buffer = vec![0f32; skytables_runtime::sky_lut_len(sky)];
         let lut = skytables_runtime::SkyLut::new(sky, p, s, &mut buffer);
         assert!(finite(lut.radiance_xyz(v)));
+        let mut fog_buffer = vec![0f32; skytables_runtime::fog_view_len(sky)];
+        let fog_lut = skytables_runtime::FogLut::new(sky, p, s, &mut fog_buffer);
+        let (f, t) = fog_lut.fog_xyz(v);
+        assert!(finite(f) && finite(t) && t.cmple(Vec3::ONE).all());
     }
 }
 

@@ -208,6 +208,9 @@ fn queries_never_allocate() {
             let lut = skytables_runtime::SkyLut::new(&sky, p, s, &mut lut_buffer);
             lut.radiance_xyz_batch(&views, &mut out);
             acc += lut.radiance_xyz(v).y;
+            let fog_lut = skytables_runtime::FogLut::new(&sky, p, s, &mut fog_planes);
+            fog_lut.fog_xyz_batch(&views, &mut fog_out);
+            acc += fog_lut.fog_xyz(p + v * 3000.0).0.y;
             let fv = skytables_runtime::FogView::new(&sky, p, s, &mut fog_planes);
             fv.fog_batch(&views, &mut fog_out);
             acc += out[3].y + fog_out[3].0.y + fv.fog_xyz(p + v).0.y;
@@ -948,4 +951,85 @@ fn sky_lut_matches_single_calls() {
     }
     println!("sky LUT: {compared} lit views, largest relative difference {worst:.2e}");
     assert!(compared > 8000, "{compared}");
+}
+
+/// A FogLut (the FogView's grids read four wide) gives the single fog
+/// call's answers to rounding and the fast 2^x (relative error below
+/// 10⁻⁵): in-scatter within 2·10⁻⁴ of each channel plus 10⁻⁶ of the
+/// camera's brightest, transmittance within 2·10⁻⁴ absolute, for cameras
+/// from the ground to space, 600 seeded targets each from 1 m to beyond
+/// the baked distance, above and below the camera, and degenerate targets
+/// in every lane position; too small a buffer goes through the tables.
+#[test]
+fn fog_lut_matches_single_calls() {
+    let sky = Sky::from_bytes(bytes()).unwrap();
+    let rg = sky.planet_radius_m();
+    let need = skytables_runtime::fog_view_len(&sky);
+    let mut buffer = vec![0f32; need];
+    let mut small = vec![0f32; need - 1];
+    let mut next = common::signed(0x3c6e_f372_fe94_f82b);
+    let (mut lit, mut worst_in, mut worst_t) = (0, 0f32, 0f32);
+    for (h, sun) in [
+        (0.0f32, Vec3::new(0.3, 0.1, 0.9)),
+        (1000.0, Vec3::new(0.99, 0.0, -0.05)),
+        (4000.0, Vec3::new(-0.2, 0.6, 0.5)),
+        (30_000.0, Vec3::new(0.0, 0.0, 1.0)),
+        (5.0e6, Vec3::new(0.5, 0.5, 0.2)),
+    ] {
+        let c = Vec3::new(0.0, 0.3, 1.0).normalize() * (rg + h);
+        let lut = skytables_runtime::FogLut::new(&sky, c, sun, &mut buffer);
+        let mut targets: Vec<Vec3> = (0..600)
+            .map(|_| {
+                let dir = Vec3::new(next(), next(), next());
+                let d = 10f32.powf(3.0 * (next() + 1.0));
+                c + dir.normalize_or_zero() * d.min(150_000.0)
+            })
+            .collect();
+        let specials = [
+            c,
+            c + Vec3::X,
+            Vec3::NAN,
+            Vec3::new(f32::INFINITY, 0.0, 0.0),
+            Vec3::ZERO,
+            c.normalize() * rg,
+        ];
+        for (j, t) in specials.iter().enumerate() {
+            targets.insert(5 + 9 * j, *t);
+        }
+        targets.extend(specials);
+        let mut out = vec![(Vec3::ZERO, Vec3::ZERO); targets.len()];
+        lut.fog_xyz_batch(&targets, &mut out);
+        let want: Vec<(Vec3, Vec3)> = targets.iter().map(|t| sky.fog_xyz(c, *t, sun)).collect();
+        let peak = want.iter().map(|w| w.0.max_element()).fold(0.0, f32::max);
+        for ((t, o), w) in targets.iter().zip(&out).zip(&want) {
+            let within = (o.0 - w.0)
+                .abs()
+                .cmple(w.0 * 2e-4 + Vec3::splat(peak * 1e-6))
+                .all();
+            assert!(
+                within,
+                "in-scatter: h {h} target {t}: lut {:?}, single {:?}",
+                o, w
+            );
+            assert!(
+                (o.1 - w.1).abs().max_element() <= 2e-4,
+                "transmittance: h {h} target {t}: lut {:?}, single {:?}",
+                o,
+                w
+            );
+            worst_in =
+                worst_in.max(((o.0 - w.0).abs() / w.0.max(Vec3::splat(1e-30))).max_element());
+            worst_t = worst_t.max((o.1 - w.1).abs().max_element());
+            lit += (w.0.y > peak * 1e-6) as usize;
+        }
+        assert_eq!(lut.fog_xyz(targets[7]), out[7]);
+        let fallback = skytables_runtime::FogLut::new(&sky, c, sun, &mut small);
+        for t in &targets[..20] {
+            assert_eq!(fallback.fog_xyz(*t), sky.fog_xyz(c, *t, sun));
+        }
+    }
+    println!(
+        "fog LUT: {lit} lit targets, largest in-scatter difference {worst_in:.2e} (relative), transmittance {worst_t:.2e}"
+    );
+    assert!(lit > 2000, "{lit}");
 }
