@@ -32,6 +32,11 @@ fn main() {
         (state >> 40) as f32 / (1u64 << 24) as f32
     };
     let mut buffer = vec![0f32; sky_lut_len(&sky)];
+    println!(
+        "SkyLut buffer: {} floats ({} of them the SkyView's planes)",
+        buffer.len(),
+        skytables_runtime::sky_view_len(&sky)
+    );
     let (mut y_err, mut c_err) = (Vec::new(), Vec::new());
     let mut worst = (0f32, String::new());
     for h in [2.0f32, 1000.0, 4000.0, 15_000.0, 50_000.0, 99_000.0] {

@@ -26,9 +26,9 @@
 //! one sun): [`SkyView`] and [`FogView`] do the camera's part of the
 //! table lookups once into a caller's buffer, and then answer each pixel
 //! with the single calls' bits at a fraction of their cost; [`SkyLut`]
-//! keeps the sky's per-frame grids in the tables' own encoding and reads
-//! them four wide, faster again and within 5·10⁻⁵ of the single calls
-//! instead of bit-identical. Feature `std`:
+//! and [`FogLut`] keep the same per-frame grids in the tables' own
+//! encoding and read them four wide, faster again and within 5·10⁻⁵
+//! (sky) and 2·10⁻⁴ (fog) of the single calls instead of bit-identical. Feature `std`:
 //! [`MappedSky`] (memory-mapped files). Feature `capi`: the C ABI
 //! (`include/skytables.h`).
 #![no_std]

@@ -84,8 +84,8 @@ impl Shape {
 }
 
 /// How many floats [`SkyLut::new`] needs for `sky`'s tables: a
-/// [`SkyView`]'s planes ([`sky_view_len`]) and the LUT (about 12 000 for
-/// the default tables, 48 KiB).
+/// [`SkyView`]'s planes ([`sky_view_len`]) and the grids: 13 440 for the
+/// default tables (53 KiB).
 pub fn sky_lut_len(sky: &Sky<'_>) -> usize {
     sky_view_len(sky) + Shape::of(sky).floats()
 }
