@@ -14,15 +14,8 @@ fn main() {
         .expect("usage: profile_queries FILE [sky|view|viewbatch|lutbatch|nonebatch|fog|fogview|fogviewbatch|foglutbatch|transmittance|none]");
     let what = args.next().unwrap_or_else(|| "sky".into());
     let bytes = std::fs::read(&path).expect("read the file");
-    let words: Vec<u32> = bytes
-        .chunks(4)
-        .map(|c| {
-            let mut b = [0u8; 4];
-            b[..c.len()].copy_from_slice(c);
-            u32::from_le_bytes(b)
-        })
-        .collect();
-    let aligned: &[u8] = &bytemuck::cast_slice(&words)[..bytes.len()];
+    let words = skytables_bake::skytab::aligned_words(&bytes);
+    let aligned = skytables_bake::skytab::aligned_bytes(&words, bytes.len());
     let sky = Sky::from_bytes(aligned).expect("open");
     let p = Vec3::new(0.0, 0.0, sky.planet_radius_m() + 2.0);
     let sun = Vec3::new(0.0, 0.64, 0.77).normalize();

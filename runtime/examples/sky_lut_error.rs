@@ -13,15 +13,8 @@ use skytables_runtime::{Sky, SkyLut, sky_lut_len};
 fn main() {
     let path = std::env::args().nth(1).expect("usage: sky_lut_error FILE");
     let bytes = std::fs::read(&path).expect("read the file");
-    let words: Vec<u32> = bytes
-        .chunks(4)
-        .map(|c| {
-            let mut b = [0u8; 4];
-            b[..c.len()].copy_from_slice(c);
-            u32::from_le_bytes(b)
-        })
-        .collect();
-    let aligned: &[u8] = &bytemuck::cast_slice(&words)[..bytes.len()];
+    let words = skytables_bake::skytab::aligned_words(&bytes);
+    let aligned = skytables_bake::skytab::aligned_bytes(&words, bytes.len());
     let sky = Sky::from_bytes(aligned).expect("open");
     let rg = sky.planet_radius_m();
     let mut state = 0x1234_5678_9abc_def1u64;

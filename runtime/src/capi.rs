@@ -442,37 +442,16 @@ pub unsafe extern "C" fn skytables_radiance_xyz_batch(
     to_sun: *const f32,
     out_xyz: *mut f32,
 ) -> c_int {
-    // SAFETY: per the contract.
-    let t = unsafe { tables.as_ref() };
-    // SAFETY: per the contract.
-    let (p, s) = unsafe { (read3(position), read3(to_sun)) };
-    let (Some(t), Some(p), Some(s), false, false) = (t, p, s, views.is_null(), out_xyz.is_null())
-    else {
-        set_error("skytables_radiance_xyz_batch: a pointer is NULL");
-        return BAD_ARGUMENT;
-    };
-    let sky = t.sky();
-    // Large batches (a frame's pixels) through a SkyView, the camera's
-    // stage once (a buffer of sky_view_len floats, about 6 µs); small ones
-    // through the Rust batch. Both four views at a time, both the single
-    // calls' bits.
-    let mut planes = Vec::new();
-    if count >= VIEW_BATCH {
-        planes.resize(crate::sky_view_len(&sky), 0f32);
-    }
-    let view = (count >= VIEW_BATCH).then(|| crate::SkyView::new(&sky, p, s, &mut planes));
-    let batch = |v: &[Vec3], out: &mut [Vec3]| match &view {
-        Some(view) => view.radiance_xyz_batch(v, out),
-        None => sky.radiance_xyz_batch(p, v, s, out),
-    };
-    // SAFETY: 3·count floats at `views`; i < count, 3 floats per element
-    // at `out_xyz`, per the contract.
+    // SAFETY: forwarded contract.
     unsafe {
-        in_chunks(views, count, Vec3::ZERO, batch, |i, o| {
-            write3(out_xyz.add(3 * i), o)
-        })
-    };
-    OK
+        radiance_batch_through(
+            "skytables_radiance_xyz_batch",
+            false,
+            tables,
+            (position, to_sun),
+            (views, count, out_xyz),
+        )
+    }
 }
 
 /// Elements per stack chunk of the batch calls.
@@ -530,29 +509,68 @@ pub unsafe extern "C" fn skytables_radiance_xyz_lut_batch(
     to_sun: *const f32,
     out_xyz: *mut f32,
 ) -> c_int {
+    // SAFETY: forwarded contract.
+    unsafe {
+        radiance_batch_through(
+            "skytables_radiance_xyz_lut_batch",
+            true,
+            tables,
+            (position, to_sun),
+            (views, count, out_xyz),
+        )
+    }
+}
+
+/// The two C radiance batches: through a per-call `SkyLut` (`lut`), or
+/// through a `SkyView` from [`VIEW_BATCH`] views and the Rust batch below
+/// (the single calls' bits).
+///
+/// # Safety
+/// As [`skytables_radiance_xyz_batch`].
+unsafe fn radiance_batch_through(
+    name: &str,
+    lut: bool,
+    tables: *const SkyTables,
+    (position, to_sun): (*const f32, *const f32),
+    (views, count, out_xyz): (*const f32, usize, *mut f32),
+) -> c_int {
     // SAFETY: per the contract.
     let t = unsafe { tables.as_ref() };
     // SAFETY: per the contract.
     let (p, s) = unsafe { (read3(position), read3(to_sun)) };
     let (Some(t), Some(p), Some(s), false, false) = (t, p, s, views.is_null(), out_xyz.is_null())
     else {
-        set_error("skytables_radiance_xyz_lut_batch: a pointer is NULL");
+        set_error(&std::format!("{name}: a pointer is NULL"));
         return BAD_ARGUMENT;
     };
     let sky = t.sky();
-    let mut buffer = std::vec![0f32; crate::sky_lut_len(&sky)];
-    let lut = crate::SkyLut::new(&sky, p, s, &mut buffer);
-    // SAFETY: 3·count floats at `views`; i < count, 3 floats per element
-    // at `out_xyz`, per the contract.
-    unsafe {
-        in_chunks(
-            views,
-            count,
-            Vec3::ZERO,
-            |v: &[Vec3], out: &mut [Vec3]| lut.radiance_xyz_batch(v, out),
-            |i, o| write3(out_xyz.add(3 * i), o),
-        )
+    // SAFETY: i < count, 3 floats per element at `out_xyz`, per the
+    // contract.
+    let write = |i: usize, o: Vec3| unsafe { write3(out_xyz.add(3 * i), o) };
+    if lut {
+        let mut buffer = std::vec![0f32; crate::sky_lut_len(&sky)];
+        let lut = crate::SkyLut::new(&sky, p, s, &mut buffer);
+        let batch = |v: &[Vec3], out: &mut [Vec3]| lut.radiance_xyz_batch(v, out);
+        // SAFETY: 3·count floats at `views`, per the contract; `write` as
+        // above.
+        unsafe { in_chunks(views, count, Vec3::ZERO, batch, write) };
+        return OK;
+    }
+    // Large batches (a frame's pixels) through a SkyView, the camera's
+    // stage once (a buffer of sky_view_len floats, about 6 µs); small ones
+    // through the Rust batch. Both four views at a time, both the single
+    // calls' bits.
+    let mut planes = Vec::new();
+    if count >= VIEW_BATCH {
+        planes.resize(crate::sky_view_len(&sky), 0f32);
+    }
+    let view = (count >= VIEW_BATCH).then(|| crate::SkyView::new(&sky, p, s, &mut planes));
+    let batch = |v: &[Vec3], out: &mut [Vec3]| match &view {
+        Some(view) => view.radiance_xyz_batch(v, out),
+        None => sky.radiance_xyz_batch(p, v, s, out),
     };
+    // SAFETY: as above.
+    unsafe { in_chunks(views, count, Vec3::ZERO, batch, write) };
     OK
 }
 
@@ -607,41 +625,9 @@ pub unsafe extern "C" fn skytables_fog_batch(
     out_inscatter_xyz: *mut f32,
     out_transmittance: *mut f32,
 ) -> c_int {
-    // SAFETY: per the contract.
-    let t = unsafe { tables.as_ref() };
-    // SAFETY: per the contract.
-    let (c, s) = unsafe { (read3(camera), read3(to_sun)) };
-    let nulls = targets.is_null() || out_inscatter_xyz.is_null() || out_transmittance.is_null();
-    let (Some(t), Some(c), Some(s), false) = (t, c, s, nulls) else {
-        set_error("skytables_fog_batch: a pointer is NULL");
-        return BAD_ARGUMENT;
-    };
-    let sky = t.sky();
-    // Large batches through a FogView (the camera's stage once into a
-    // buffer of fog_view_len floats), small ones through the Rust batch;
-    // both the single calls' bits.
-    let mut planes = Vec::new();
-    if count >= VIEW_BATCH {
-        planes.resize(crate::fog_view_len(&sky), 0f32);
-    }
-    let view = (count >= VIEW_BATCH).then(|| crate::FogView::new(&sky, c, s, &mut planes));
-    let batch = |p: &[Vec3], out: &mut [(Vec3, Vec3)]| match &view {
-        Some(view) => view.fog_batch(p, out),
-        None => sky.fog_batch(c, p, s, out),
-    };
-    let write = |i: usize, (a, b): (Vec3, Vec3)| {
-        let a = sky.channels_to_xyz(a.to_array());
-        // SAFETY: i < count, 3 floats per element at both outputs, per
-        // the contract.
-        unsafe {
-            write3(out_inscatter_xyz.add(3 * i), a);
-            write3(out_transmittance.add(3 * i), b);
-        }
-    };
-    // SAFETY: 3·count floats at `targets`, per the contract; `write` as
-    // above.
-    unsafe { in_chunks(targets, count, (Vec3::ZERO, Vec3::ONE), batch, write) };
-    OK
+    let io = (targets, count, out_inscatter_xyz, out_transmittance);
+    // SAFETY: forwarded contract.
+    unsafe { fog_batch_through("skytables_fog_batch", false, tables, camera, to_sun, io) }
 }
 
 /// [`skytables_fog_batch`] through a per-call [`crate::FogLut`]: the
@@ -662,18 +648,40 @@ pub unsafe extern "C" fn skytables_fog_lut_batch(
     out_inscatter_xyz: *mut f32,
     out_transmittance: *mut f32,
 ) -> c_int {
+    let io = (targets, count, out_inscatter_xyz, out_transmittance);
+    // SAFETY: forwarded contract.
+    unsafe { fog_batch_through("skytables_fog_lut_batch", true, tables, camera, to_sun, io) }
+}
+
+/// The two C fog batches: through a per-call `FogLut` (`lut`), or through
+/// a `FogView` from [`VIEW_BATCH`] targets and the Rust batch below (the
+/// single calls' bits). `io`: targets, count, in-scatter and transmittance
+/// outputs.
+///
+/// # Safety
+/// As [`skytables_fog_batch`].
+unsafe fn fog_batch_through(
+    name: &str,
+    lut: bool,
+    tables: *const SkyTables,
+    camera: *const f32,
+    to_sun: *const f32,
+    (targets, count, out_inscatter_xyz, out_transmittance): (*const f32, usize, *mut f32, *mut f32),
+) -> c_int {
     // SAFETY: per the contract.
     let t = unsafe { tables.as_ref() };
     // SAFETY: per the contract.
     let (c, s) = unsafe { (read3(camera), read3(to_sun)) };
     let nulls = targets.is_null() || out_inscatter_xyz.is_null() || out_transmittance.is_null();
     let (Some(t), Some(c), Some(s), false) = (t, c, s, nulls) else {
-        set_error("skytables_fog_lut_batch: a pointer is NULL");
+        set_error(&std::format!("{name}: a pointer is NULL"));
         return BAD_ARGUMENT;
     };
     let sky = t.sky();
-    let mut planes = std::vec![0f32; crate::fog_view_len(&sky)];
-    let lut = crate::FogLut::new(&sky, c, s, &mut planes);
+    let mut planes = Vec::new();
+    if lut || count >= VIEW_BATCH {
+        planes.resize(crate::fog_view_len(&sky), 0f32);
+    }
     let write = |i: usize, (a, b): (Vec3, Vec3)| {
         // SAFETY: i < count, 3 floats per element at both outputs, per
         // the contract.
@@ -682,10 +690,27 @@ pub unsafe extern "C" fn skytables_fog_lut_batch(
             write3(out_transmittance.add(3 * i), b);
         }
     };
-    let batch = |p: &[Vec3], out: &mut [(Vec3, Vec3)]| lut.fog_xyz_batch(p, out);
-    // SAFETY: 3·count floats at `targets`, per the contract; `write` as
-    // above.
-    unsafe { in_chunks(targets, count, (Vec3::ZERO, Vec3::ONE), batch, write) };
+    let fill = (Vec3::ZERO, Vec3::ONE);
+    if lut {
+        let lut = crate::FogLut::new(&sky, c, s, &mut planes);
+        let batch = |p: &[Vec3], out: &mut [(Vec3, Vec3)]| lut.fog_xyz_batch(p, out);
+        // SAFETY: 3·count floats at `targets`, per the contract; `write`
+        // as above.
+        unsafe { in_chunks(targets, count, fill, batch, write) };
+        return OK;
+    }
+    let view = (count >= VIEW_BATCH).then(|| crate::FogView::new(&sky, c, s, &mut planes));
+    let batch = |p: &[Vec3], out: &mut [(Vec3, Vec3)]| {
+        match &view {
+            Some(view) => view.fog_batch(p, out),
+            None => sky.fog_batch(c, p, s, out),
+        }
+        for o in out.iter_mut() {
+            o.0 = sky.channels_to_xyz(o.0.to_array());
+        }
+    };
+    // SAFETY: as above.
+    unsafe { in_chunks(targets, count, fill, batch, write) };
     OK
 }
 

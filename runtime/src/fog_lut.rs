@@ -10,7 +10,7 @@
 use crate::fog::{FogFrame, aerial_block};
 use crate::load::{MAX_SCATTERERS, Sky};
 use crate::simd::{
-    Row6, exp2_fast4, first_stage_block, lower_node, padded, phase4, positive_finite,
+    Row6, exp2_fast4, first_stage_block, lower_node, padded, phase4, positive_finite, view_cosines4,
 };
 use crate::{FogView, fog_view_len};
 use glam::{Vec3, Vec4, Vec4Swizzles};
@@ -193,16 +193,7 @@ impl<'a, 'b> FogLut<'a, 'b> {
         let valid = d.cmpgt(zero) & d.is_finite_mask();
         let safe_d = Vec4::select(valid, d, one);
         let (vx, vy, vz) = (dx / safe_d, dy / safe_d, dz / safe_d);
-        let (up, s) = (f.up, f.to_sun);
-        let mu = (vx * up.x + vy * up.y + vz * up.z).clamp(-one, one);
-        let nu = (vx * s.x + vy * s.y + vz * s.z).clamp(-one, one);
-        let mu_s = f.mu_s;
-        let sines2 = (one - mu * mu) * (1.0 - mu_s * mu_s);
-        let cos_phi = Vec4::select(
-            sines2.cmpgt(Vec4::splat(1e-12)),
-            ((nu - mu * mu_s) / sines2.sqrt()).clamp(-one, one),
-            one,
-        );
+        let (mu, nu, cos_phi) = view_cosines4((vx, vy, vz), f.up, f.to_sun, f.mu_s);
         // The aerial cell: zenith (quadratic about the horizontal),
         // azimuth (linear in cos φ), distance (quadratic from 0).
         let [nm, np, nd] = k.aerial_n.map(|n| n as f32);

@@ -15,7 +15,7 @@
 
 use crate::load::{MAX_SCATTERERS, Sky, Table4};
 use crate::query::SkyGeometry;
-use crate::simd::{exp2_fast4, lower_node, padded, phase4, positive_finite};
+use crate::simd::{exp2_fast4, lower_node, padded, phase4, positive_finite, view_cosines4};
 use crate::view::{LANES, SkyView, plane_encoded, sky_view_len, view_phi};
 use glam::{Vec3, Vec4, Vec4Swizzles};
 use skytables_formats::layout::ChannelLayout;
@@ -297,18 +297,8 @@ impl<'a, 'b> SkyLut<'a, 'b> {
         let x = Vec4::select(ok, x / len, Vec4::ZERO);
         let y = Vec4::select(ok, y / len, Vec4::ZERO);
         let z = Vec4::select(ok, z / len, Vec4::ONE);
-        let (up, s) = (f.up, f.to_sun);
         let one = Vec4::ONE;
-        let mu = (x * up.x + y * up.y + z * up.z).clamp(-one, one);
-        let nu = (x * s.x + y * s.y + z * s.z).clamp(-one, one);
-        // cos φ between the view's and the sun's horizontal projections.
-        let mu_s = f.mu_s;
-        let sines2 = (one - mu * mu) * (1.0 - mu_s * mu_s);
-        let cos_phi = Vec4::select(
-            sines2.cmpgt(Vec4::splat(1e-12)),
-            ((nu - mu * mu_s) / sines2.sqrt()).clamp(-one, one),
-            one,
-        );
+        let (mu, nu, cos_phi) = view_cosines4((x, y, z), f.up, f.to_sun, f.mu_s);
         // Sky::view_split: the distance to the ground or to the top along
         // the ray, as a position within its half of the view axis.
         let r_mu = mu * f.r;

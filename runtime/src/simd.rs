@@ -254,6 +254,29 @@ pub(crate) fn padded(group: &[Vec3]) -> [Vec3; 4] {
     }
 }
 
+/// Four unit directions' (x, y, z lanes) view-relative cosines: μ (with
+/// `up`), ν (with the unit `to_sun`) and cos φ between their horizontal
+/// projections, from μ_s = `up` · `to_sun` (the scalar `view_coords` and
+/// `cos_phi_from`, four wide).
+#[inline(always)]
+pub(crate) fn view_cosines4(
+    (x, y, z): (Vec4, Vec4, Vec4),
+    up: Vec3,
+    to_sun: Vec3,
+    mu_s: f32,
+) -> (Vec4, Vec4, Vec4) {
+    let one = Vec4::ONE;
+    let mu = (x * up.x + y * up.y + z * up.z).clamp(-one, one);
+    let nu = (x * to_sun.x + y * to_sun.y + z * to_sun.z).clamp(-one, one);
+    let sines2 = (one - mu * mu) * (1.0 - mu_s * mu_s);
+    let cos_phi = Vec4::select(
+        sines2.cmpgt(Vec4::splat(1e-12)),
+        ((nu - mu * mu_s) / sines2.sqrt()).clamp(-one, one),
+        one,
+    );
+    (mu, nu, cos_phi)
+}
+
 #[cfg(test)]
 mod tests {
     extern crate std;

@@ -606,6 +606,26 @@ fn fog_has_no_seam_at_the_horizon() {
     assert!(worst.1 < 0.01, "in-scatter seam {}", worst.1);
 }
 
+/// Views a four-wide path must treat as the single call does, for a
+/// viewer whose zenith is `up`: degenerate, non-finite, unnormalised,
+/// along the axes, the sun and the horizon.
+fn special_views(up: Vec3, sun: Vec3) -> [Vec3; 11] {
+    let horizontal = up.cross(Vec3::X).normalize();
+    [
+        Vec3::ZERO,
+        Vec3::NAN,
+        Vec3::new(f32::INFINITY, 0.0, 1.0),
+        Vec3::new(1e-35, 0.0, 0.0),
+        up,
+        -up,
+        up * 1e6,
+        horizontal,
+        horizontal - up * 1e-4,
+        sun,
+        -sun,
+    ]
+}
+
 /// A SkyView (the per-frame first stage) and the Sky's batch answer
 /// exactly (bit for bit) as the single calls, for viewers on the ground,
 /// in the air, above the tables and in space, and with a buffer too small
@@ -634,20 +654,7 @@ fn sky_view_equals_single_calls() {
         // call: degenerate, non-finite, unnormalised, along the axes, the
         // sun and the horizon (in every lane position).
         let up = p.normalize();
-        let horizontal = up.cross(Vec3::X).normalize();
-        for special in [
-            Vec3::ZERO,
-            Vec3::NAN,
-            Vec3::new(f32::INFINITY, 0.0, 1.0),
-            Vec3::new(1e-35, 0.0, 0.0),
-            up,
-            -up,
-            up * 1e6,
-            horizontal,
-            horizontal - up * 1e-4,
-            sun,
-            -sun,
-        ] {
+        for special in special_views(up, sun) {
             views.push(special);
             views.insert(views.len() / 2, special);
         }
@@ -681,6 +688,41 @@ fn sky_view_equals_single_calls() {
     assert!(compared > 1000, "{compared}");
 }
 
+/// The fog tests' cameras: altitude (m) and sun, from the ground to space.
+const FOG_CAMERAS: [(f32, Vec3); 5] = [
+    (0.0, Vec3::new(0.3, 0.1, 0.9)),
+    (1000.0, Vec3::new(0.99, 0.0, -0.05)),
+    (4000.0, Vec3::new(-0.2, 0.6, 0.5)),
+    (30_000.0, Vec3::new(0.0, 0.0, 1.0)),
+    (5.0e6, Vec3::new(0.5, 0.5, 0.2)),
+];
+
+/// 600 seeded targets around camera `c` at distances from 1 m to 150 km
+/// (log-uniform over 1 m to 1000 km, clamped), with degenerate targets at
+/// the end and inside (every lane position of the four-wide batches).
+fn fog_targets(c: Vec3, rg: f32, next: &mut impl FnMut() -> f32) -> Vec<Vec3> {
+    let mut targets: Vec<Vec3> = (0..600)
+        .map(|_| {
+            let dir = Vec3::new(next(), next(), next());
+            let d = 10f32.powf(3.0 * (next() + 1.0));
+            c + dir.normalize_or_zero() * d.min(150_000.0)
+        })
+        .collect();
+    let specials = [
+        c,
+        c + Vec3::X,
+        Vec3::NAN,
+        Vec3::new(f32::INFINITY, 0.0, 0.0),
+        Vec3::ZERO,
+        c.normalize() * rg,
+    ];
+    for (j, t) in specials.iter().enumerate() {
+        targets.insert(5 + 9 * j, *t);
+    }
+    targets.extend(specials);
+    targets
+}
+
 /// A [`FogView`] (the camera's stage once per frame) and `Sky::fog_batch`
 /// give the single fog call's bits: 600 seeded targets per camera from the
 /// ground to space, near (1 m), far (beyond the baked fog distance), above
@@ -695,38 +737,10 @@ fn fog_view_equals_single_calls() {
     let mut small = vec![0f32; need - 1];
     let mut next = common::signed(0x9e37_79b9_7f4a_7c15);
     let mut lit = 0;
-    for (h, sun) in [
-        (0.0f32, Vec3::new(0.3, 0.1, 0.9)),
-        (1000.0, Vec3::new(0.99, 0.0, -0.05)),
-        (4000.0, Vec3::new(-0.2, 0.6, 0.5)),
-        (30_000.0, Vec3::new(0.0, 0.0, 1.0)),
-        (5.0e6, Vec3::new(0.5, 0.5, 0.2)),
-    ] {
+    for (h, sun) in FOG_CAMERAS {
         let c = Vec3::new(0.0, 0.3, 1.0).normalize() * (rg + h);
         let view = skytables_runtime::FogView::new(&sky, c, sun, &mut buffer);
-        let mut targets: Vec<Vec3> = (0..600)
-            .map(|_| {
-                let dir = Vec3::new(next(), next(), next());
-                // Distances from 1 m to 150 km (log-uniform over 1 m to
-                // 1000 km, clamped).
-                let d = 10f32.powf(3.0 * (next() + 1.0));
-                c + dir.normalize_or_zero() * d.min(150_000.0)
-            })
-            .collect();
-        // Degenerate targets at the end and inside (every lane position
-        // of the four-wide batches).
-        let specials = [
-            c,
-            c + Vec3::X,
-            Vec3::NAN,
-            Vec3::new(f32::INFINITY, 0.0, 0.0),
-            Vec3::ZERO,
-            c.normalize() * rg,
-        ];
-        for (j, t) in specials.iter().enumerate() {
-            targets.insert(5 + 9 * j, *t);
-        }
-        targets.extend(specials);
+        let targets = fog_targets(c, rg, &mut next);
         let mut out = vec![(Vec3::ZERO, Vec3::ZERO); targets.len()];
         view.fog_batch(&targets, &mut out);
         let mut batch = vec![(Vec3::ZERO, Vec3::ZERO); targets.len()];
@@ -899,23 +913,10 @@ fn sky_lut_matches_single_calls() {
         let p = Vec3::new(0.0, 0.3, 1.0).normalize() * (rg + h);
         let lut = skytables_runtime::SkyLut::new(&sky, p, sun, &mut buffer);
         let up = p.normalize();
-        let horizontal = up.cross(Vec3::X).normalize();
         let mut views: Vec<Vec3> = (0..2000)
             .map(|_| Vec3::new(next(), next(), next()))
             .collect();
-        for special in [
-            Vec3::ZERO,
-            Vec3::NAN,
-            Vec3::new(f32::INFINITY, 0.0, 1.0),
-            Vec3::new(1e-35, 0.0, 0.0),
-            up,
-            -up,
-            up * 1e6,
-            horizontal,
-            horizontal - up * 1e-4,
-            sun,
-            -sun,
-        ] {
+        for special in special_views(up, sun) {
             views.push(special);
             views.insert(views.len() / 2 + 1, special);
         }
@@ -969,34 +970,10 @@ fn fog_lut_matches_single_calls() {
     let mut small = vec![0f32; need - 1];
     let mut next = common::signed(0x3c6e_f372_fe94_f82b);
     let (mut lit, mut worst_in, mut worst_t) = (0, 0f32, 0f32);
-    for (h, sun) in [
-        (0.0f32, Vec3::new(0.3, 0.1, 0.9)),
-        (1000.0, Vec3::new(0.99, 0.0, -0.05)),
-        (4000.0, Vec3::new(-0.2, 0.6, 0.5)),
-        (30_000.0, Vec3::new(0.0, 0.0, 1.0)),
-        (5.0e6, Vec3::new(0.5, 0.5, 0.2)),
-    ] {
+    for (h, sun) in FOG_CAMERAS {
         let c = Vec3::new(0.0, 0.3, 1.0).normalize() * (rg + h);
         let lut = skytables_runtime::FogLut::new(&sky, c, sun, &mut buffer);
-        let mut targets: Vec<Vec3> = (0..600)
-            .map(|_| {
-                let dir = Vec3::new(next(), next(), next());
-                let d = 10f32.powf(3.0 * (next() + 1.0));
-                c + dir.normalize_or_zero() * d.min(150_000.0)
-            })
-            .collect();
-        let specials = [
-            c,
-            c + Vec3::X,
-            Vec3::NAN,
-            Vec3::new(f32::INFINITY, 0.0, 0.0),
-            Vec3::ZERO,
-            c.normalize() * rg,
-        ];
-        for (j, t) in specials.iter().enumerate() {
-            targets.insert(5 + 9 * j, *t);
-        }
-        targets.extend(specials);
+        let targets = fog_targets(c, rg, &mut next);
         let mut out = vec![(Vec3::ZERO, Vec3::ZERO); targets.len()];
         lut.fog_xyz_batch(&targets, &mut out);
         let want: Vec<(Vec3, Vec3)> = targets.iter().map(|t| sky.fog_xyz(c, *t, sun)).collect();
