@@ -12,6 +12,7 @@ use crate::load::{MAX_SCATTERERS, Sky};
 use crate::simd::{
     Row6, exp2_fast4, first_stage_block, lower_node, padded, phase4, positive_finite, view_cosines4,
 };
+use crate::view::LANES;
 use crate::{FogView, fog_view_len};
 use glam::{Vec3, Vec4, Vec4Swizzles};
 use skytables_formats::layout::ChannelLayout;
@@ -23,7 +24,6 @@ use skytables_formats::Real;
 /// Targets per block of [`FogLut::fog_xyz_batch`]: their geometry is
 /// computed first, then their reads.
 const BLOCK: usize = 64;
-const LANES: usize = 4;
 
 /// Aerial perspective from one camera with one sun, four targets at a
 /// time from per-frame grids in a caller's buffer of
