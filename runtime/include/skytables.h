@@ -117,6 +117,25 @@ int skytables_irradiance(const SkyTables *tables, const float position[3],
                          const float normal[3], const float to_sun[3],
                          float out_sky_xyz[3], float out_sun_xyz[3]);
 
+/* Per-frame lookup tables of one camera and sun (a SkyLut and a FogLut,
+ * about 60 us to make for the default file): for renderers that query a
+ * frame in many batches (tiles, scan lines, several threads at once; a
+ * frame is immutable once made). NULL on a NULL argument. Free every frame
+ * before closing its tables. */
+typedef struct SkyTablesFrame SkyTablesFrame;
+SkyTablesFrame *skytables_frame_new(const SkyTables *tables,
+                                    const float camera[3],
+                                    const float to_sun[3]);
+/* As skytables_radiance_xyz_lut_batch from the frame's camera and sun. */
+int skytables_frame_radiance_xyz(const SkyTablesFrame *frame,
+                                 const float *views, size_t count,
+                                 float *out_xyz);
+/* As skytables_fog_lut_batch from the frame's camera and sun. */
+int skytables_frame_fog(const SkyTablesFrame *frame, const float *targets,
+                        size_t count, float *out_inscatter_xyz,
+                        float *out_transmittance);
+void skytables_frame_free(SkyTablesFrame *frame);
+
 #ifdef __cplusplus
 }
 #endif

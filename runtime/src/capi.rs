@@ -733,3 +733,142 @@ pub unsafe extern "C" fn skytables_top_radius_m(tables: *const SkyTables) -> f32
     // SAFETY: per the contract.
     unsafe { tables.as_ref() }.map_or(0.0, |t| t.sky().top_radius_m())
 }
+
+/// One camera's and sun's per-frame lookup tables (opaque to C): a
+/// [`crate::SkyLut`] and a [`crate::FogLut`] over buffers the frame owns,
+/// reading the tables of the [`SkyTables`] it was made from. Immutable
+/// once made: any number of threads may query one frame at once.
+pub struct SkyTablesFrame {
+    sky: crate::SkyLut<'static, 'static>,
+    fog: crate::FogLut<'static, 'static>,
+    /// The LUTs' buffers: never moved or touched while the frame lives.
+    _sky_buffer: Vec<f32>,
+    _fog_buffer: Vec<f32>,
+}
+
+/// Makes the per-frame lookup tables of a camera at `camera` (planet-
+/// centred, m) with the sun along `to_sun` (about 60 µs for the default
+/// file); NULL (and the last error) if a pointer is NULL. Free it with
+/// [`skytables_frame_free`] before closing `tables`.
+///
+/// # Safety
+/// `tables` NULL or a live handle that outlives the frame; `camera` and
+/// `to_sun` NULL or 3 floats.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_frame_new(
+    tables: *const SkyTables,
+    camera: *const f32,
+    to_sun: *const f32,
+) -> *mut SkyTablesFrame {
+    // SAFETY: per the contract.
+    let t = unsafe { tables.as_ref() };
+    // SAFETY: per the contract.
+    let (c, s) = unsafe { (read3(camera), read3(to_sun)) };
+    let (Some(t), Some(c), Some(s)) = (t, c, s) else {
+        set_error("skytables_frame_new: a pointer is NULL");
+        return core::ptr::null_mut();
+    };
+    // SAFETY: the caller keeps `tables` open while the frame lives (the
+    // contract), so the bytes `sky` reads stay valid; the 'static never
+    // escapes the frame.
+    let sky: Sky<'static> = unsafe { core::mem::transmute::<Sky<'_>, Sky<'static>>(t.sky()) };
+    let mut sky_buffer = std::vec![0f32; crate::sky_lut_len(&sky)];
+    let mut fog_buffer = std::vec![0f32; crate::fog_view_len(&sky)];
+    // SAFETY: the buffers' heap memory never moves or changes while the
+    // frame lives (the Vecs are kept in it and never touched again), and
+    // the LUTs that borrow them are only used through the frame.
+    let (sky_planes, fog_planes): (&'static mut [f32], &'static mut [f32]) = unsafe {
+        (
+            core::slice::from_raw_parts_mut(sky_buffer.as_mut_ptr(), sky_buffer.len()),
+            core::slice::from_raw_parts_mut(fog_buffer.as_mut_ptr(), fog_buffer.len()),
+        )
+    };
+    Box::into_raw(Box::new(SkyTablesFrame {
+        sky: crate::SkyLut::new(&sky, c, s, sky_planes),
+        fog: crate::FogLut::new(&sky, c, s, fog_planes),
+        _sky_buffer: sky_buffer,
+        _fog_buffer: fog_buffer,
+    }))
+}
+
+/// Sky radiance (XYZ) for `count` views (3·count floats) from the frame's
+/// camera and sun, through its `SkyLut`: the same answers as
+/// [`skytables_radiance_xyz_lut_batch`] from that camera and sun.
+///
+/// # Safety
+/// `frame` NULL or from [`skytables_frame_new`], not freed; `views` and
+/// `out_xyz` NULL or 3·count floats.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_frame_radiance_xyz(
+    frame: *const SkyTablesFrame,
+    views: *const f32,
+    count: usize,
+    out_xyz: *mut f32,
+) -> c_int {
+    // SAFETY: per the contract.
+    let Some(f) = (unsafe { frame.as_ref() }) else {
+        set_error("skytables_frame_radiance_xyz: frame is NULL");
+        return BAD_ARGUMENT;
+    };
+    if views.is_null() || out_xyz.is_null() {
+        set_error("skytables_frame_radiance_xyz: a pointer is NULL");
+        return BAD_ARGUMENT;
+    }
+    // SAFETY: i < count, 3 floats per element at `out_xyz`, per the
+    // contract.
+    let write = |i: usize, o: Vec3| unsafe { write3(out_xyz.add(3 * i), o) };
+    let batch = |v: &[Vec3], out: &mut [Vec3]| f.sky.radiance_xyz_batch(v, out);
+    // SAFETY: 3·count floats at `views`, per the contract.
+    unsafe { in_chunks(views, count, Vec3::ZERO, batch, write) };
+    OK
+}
+
+/// Aerial perspective for `count` targets (3·count floats) from the
+/// frame's camera and sun, through its `FogLut`: the same answers as
+/// [`skytables_fog_lut_batch`] from that camera and sun.
+///
+/// # Safety
+/// As [`skytables_frame_radiance_xyz`]; both outputs 3·count floats.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_frame_fog(
+    frame: *const SkyTablesFrame,
+    targets: *const f32,
+    count: usize,
+    out_inscatter_xyz: *mut f32,
+    out_transmittance: *mut f32,
+) -> c_int {
+    // SAFETY: per the contract.
+    let Some(f) = (unsafe { frame.as_ref() }) else {
+        set_error("skytables_frame_fog: frame is NULL");
+        return BAD_ARGUMENT;
+    };
+    if targets.is_null() || out_inscatter_xyz.is_null() || out_transmittance.is_null() {
+        set_error("skytables_frame_fog: a pointer is NULL");
+        return BAD_ARGUMENT;
+    }
+    let write = |i: usize, (a, b): (Vec3, Vec3)| {
+        // SAFETY: i < count, 3 floats per element at both outputs, per
+        // the contract.
+        unsafe {
+            write3(out_inscatter_xyz.add(3 * i), a);
+            write3(out_transmittance.add(3 * i), b);
+        }
+    };
+    let batch = |p: &[Vec3], out: &mut [(Vec3, Vec3)]| f.fog.fog_xyz_batch(p, out);
+    // SAFETY: 3·count floats at `targets`, per the contract.
+    unsafe { in_chunks(targets, count, (Vec3::ZERO, Vec3::ONE), batch, write) };
+    OK
+}
+
+/// Frees a frame (NULL is ignored).
+///
+/// # Safety
+/// `frame` NULL or from [`skytables_frame_new`], freed once.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_frame_free(frame: *mut SkyTablesFrame) {
+    if !frame.is_null() {
+        // SAFETY: created by Box::into_raw in skytables_frame_new, freed
+        // once.
+        drop(unsafe { Box::from_raw(frame) });
+    }
+}

@@ -12,7 +12,8 @@
  * line (transmittance to the top from each sun line's position along the
  * first sun line's direction) and one "fogbatch" line per fog line (all
  * targets from the first fog line's camera and sun), then the same as
- * "foglutbatch" lines (through per-frame grids).
+ * "foglutbatch" lines (through per-frame grids); then the radiance views
+ * and fog targets through per-frame handles ("framesky", "framefog").
  */
 #include "skytables.h"
 
@@ -161,6 +162,38 @@ int main(int argc, char **argv) {
         for (size_t i = 0; i < n_fog; i++) {
             print3("foglutbatch", batch_out[i]);
             print3("foglutbatcht", batch_t[i]);
+        }
+    }
+    /* Per-frame handles: the radiance views and fog targets again, in two
+     * calls each (a frame answers any number of batches). */
+    if (skytables_frame_new(NULL, radiance_p, radiance_s) != NULL) return 18;
+    if (strstr(skytables_last_error(), "NULL") == NULL) return 19;
+    skytables_frame_free(NULL);
+    if (n_radiance > 0) {
+        SkyTablesFrame *f = skytables_frame_new(t, radiance_p, radiance_s);
+        if (f == NULL) return 20;
+        size_t half = n_radiance / 2;
+        if (skytables_frame_radiance_xyz(f, &radiance_views[0][0], half, &batch_out[0][0]) != 0 ||
+            skytables_frame_radiance_xyz(f, &radiance_views[half][0], n_radiance - half,
+                                         &batch_out[half][0]) != 0)
+            return 21;
+        if (skytables_frame_fog(f, NULL, 1, &batch_out[0][0], &batch_t[0][0]) != -1) return 22;
+        skytables_frame_free(f);
+        for (size_t i = 0; i < n_radiance; i++) print3("framesky", batch_out[i]);
+    }
+    if (n_fog > 0) {
+        SkyTablesFrame *f = skytables_frame_new(t, fog_c, fog_s);
+        if (f == NULL) return 23;
+        size_t half = n_fog / 2;
+        if (skytables_frame_fog(f, &fog_targets[0][0], half, &batch_out[0][0], &batch_t[0][0]) !=
+                0 ||
+            skytables_frame_fog(f, &fog_targets[half][0], n_fog - half, &batch_out[half][0],
+                                &batch_t[half][0]) != 0)
+            return 24;
+        skytables_frame_free(f);
+        for (size_t i = 0; i < n_fog; i++) {
+            print3("framefog", batch_out[i]);
+            print3("framefogt", batch_t[i]);
         }
     }
     skytables_close(m);

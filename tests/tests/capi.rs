@@ -143,6 +143,7 @@ fn c_program_gets_the_rust_answers() {
         }
     }
     want.extend(batch);
+    let (mut frame_sky, mut frame_fog) = (Vec::new(), Vec::new());
     // The LUT batch: the Rust SkyLut's answers from the same viewer, to
     // the bit (the same code on the same inputs).
     if let Some((p0, s0)) = first_radiance {
@@ -159,6 +160,7 @@ fn c_program_gets_the_rust_answers() {
         let mut out = vec![Vec3::ZERO; views.len()];
         lut.radiance_xyz_batch(&views, &mut out);
         want.extend(out.iter().map(|o| fmt3("lutbatch", *o)));
+        frame_sky.extend(out.iter().map(|o| fmt3("framesky", *o)));
     }
     want.extend(t_batch);
     want.extend(fog_batch);
@@ -179,8 +181,13 @@ fn c_program_gets_the_rust_answers() {
         for (f, t) in out {
             want.push(fmt3("foglutbatch", f));
             want.push(fmt3("foglutbatcht", t));
+            frame_fog.push(fmt3("framefog", f));
+            frame_fog.push(fmt3("framefogt", t));
         }
     }
+    // The per-frame handles: the same LUTs, in two batches each.
+    want.extend(frame_sky);
+    want.extend(frame_fog);
     // The inputs pass through text: feed Rust the same parsed floats. f32
     // Display round-trips, so the C side reads exactly these values.
     let mut child = Command::new(&exe)
