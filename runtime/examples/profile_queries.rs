@@ -11,7 +11,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let path = args
         .next()
-        .expect("usage: profile_queries FILE [sky|view|viewbatch|lutbatch|nonebatch|fog|fogview|fogviewbatch|foglutbatch|transmittance|none]");
+        .expect("usage: profile_queries FILE [sky|view|viewbatch|lutbatch|nonebatch|fog|fogview|fogviewbatch|foglutbatch|tbatch|transmittance|none]");
     let what = args.next().unwrap_or_else(|| "sky".into());
     let bytes = std::fs::read(&path).expect("read the file");
     let words = skytables_bake::skytab::aligned_words(&bytes);
@@ -54,6 +54,25 @@ fn main() {
                 "viewbatch" => view.radiance_xyz_batch(&views, &mut out),
                 _ => out.copy_from_slice(black_box(&views)),
             }
+            acc += out.iter().copied().sum::<Vec3>();
+        }
+        let ns = t0.elapsed().as_secs_f64() * 1e9 / n as f64;
+        println!(
+            "{} ({what}: {ns:.1} ns per query including the input generator)",
+            black_box(acc)
+        );
+        return;
+    }
+    if what == "tbatch" {
+        // Sky::transmittance_to_top_batch toward the sun from rows of 1024
+        // positions within 20 km of the viewer.
+        let mut positions = vec![Vec3::ZERO; 1024];
+        let mut out = vec![Vec3::ZERO; 1024];
+        for _ in 0..n / 1024 {
+            for q in positions.iter_mut() {
+                *q = p + Vec3::new(next(), next(), next().abs()) * 20_000.0;
+            }
+            sky.transmittance_to_top_batch(&positions, sun, &mut out);
             acc += out.iter().copied().sum::<Vec3>();
         }
         let ns = t0.elapsed().as_secs_f64() * 1e9 / n as f64;

@@ -417,6 +417,18 @@ impl Sky<'_> {
         self.channels_to_xyz(self.sun_irradiance(position, to_sun).to_array())
     }
 
+    /// [`Sky::sun_irradiance_xyz`] at many positions with one sun (the
+    /// sun's colour at a frame's objects or terrain points): `out[i]` for
+    /// `positions[i]`, up to the shorter slice, identical to the single
+    /// calls (through [`Sky::transmittance_to_top_batch`]).
+    pub fn sun_irradiance_xyz_batch(&self, positions: &[Vec3], to_sun: Vec3, out: &mut [Vec3]) {
+        self.transmittance_to_top_batch(positions, to_sun, out);
+        let sun = Vec3::from_array(self.sun);
+        for o in out.iter_mut().take(positions.len()) {
+            *o = self.channels_to_xyz((sun * *o).to_array());
+        }
+    }
+
     /// Irradiance (CIE XYZ, W m⁻²) on a surface at `position` with unit
     /// `normal` (planet-centred), sun along `to_sun`: (sky, from the
     /// voxels as [`Sky::sky_irradiance`]; direct sun, the sun's irradiance

@@ -202,6 +202,7 @@ fn queries_never_allocate() {
         if i % 100 == 0 {
             sky.radiance_xyz_batch(p, &views, s, &mut out);
             sky.transmittance_to_top_batch(&views, s, &mut out);
+            sky.sun_irradiance_xyz_batch(&views, s, &mut out);
             sky.fog_batch(p, &views, s, &mut fog_out);
             let sv = skytables_runtime::SkyView::new(&sky, p, s, &mut sky_planes);
             sv.radiance_xyz_batch(&views, &mut out);
@@ -258,10 +259,12 @@ fn transmittance_batch_equals_single_calls() {
     let mut positions: Vec<Vec3> = (0..4000)
         .map(|i| {
             let up = Vec3::new(next(), next(), next()).normalize_or(Vec3::Z);
-            // Mostly 0-30 km; every 50th below the ground or in space.
+            // Mostly 0-30 km; every 50th below the ground, in space or
+            // within 2 km of the top.
             let h = match i % 50 {
                 0 => -1000.0 * (next() + 1.0),
                 1 => 100_000.0 * (next() + 1.0),
+                2 => 98_000.0 + 1000.0 * (next() + 1.0),
                 _ => 15_000.0 * (next() + 1.0),
             };
             up * (rg + h)
@@ -287,12 +290,19 @@ fn transmittance_batch_equals_single_calls() {
         Vec3::ZERO,
     ] {
         sky.transmittance_to_top_batch(&positions, dir, &mut out);
-        for (p, o) in positions.iter().zip(&out) {
+        let mut colour = vec![Vec3::ZERO; positions.len()];
+        sky.sun_irradiance_xyz_batch(&positions, dir, &mut colour);
+        for ((p, o), c) in positions.iter().zip(&out).zip(&colour) {
             let want = sky.transmittance_to_top(*p, dir);
             assert_eq!(
                 o.to_array().map(f32::to_bits),
                 want.to_array().map(f32::to_bits),
                 "p {p} dir {dir}"
+            );
+            assert_eq!(
+                c.to_array().map(f32::to_bits),
+                sky.sun_irradiance_xyz(*p, dir).to_array().map(f32::to_bits),
+                "sun colour: p {p} dir {dir}"
             );
             lit += (want.y > 0.0) as usize;
         }
