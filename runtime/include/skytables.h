@@ -134,6 +134,11 @@ int skytables_frame_radiance_xyz(const SkyTablesFrame *frame,
 int skytables_frame_fog(const SkyTablesFrame *frame, const float *targets,
                         size_t count, float *out_inscatter_xyz,
                         float *out_transmittance);
+/* The sun's colour at `count` positions (3*count floats) with the frame's
+ * sun: as skytables_sun_irradiance at each, four positions at a time. */
+int skytables_frame_sun_irradiance(const SkyTablesFrame *frame,
+                                   const float *positions, size_t count,
+                                   float *out_xyz);
 void skytables_frame_free(SkyTablesFrame *frame);
 
 #ifdef __cplusplus

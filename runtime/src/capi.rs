@@ -739,6 +739,8 @@ pub unsafe extern "C" fn skytables_top_radius_m(tables: *const SkyTables) -> f32
 /// reading the tables of the [`SkyTables`] it was made from. Immutable
 /// once made: any number of threads may query one frame at once.
 pub struct SkyTablesFrame {
+    tables: Sky<'static>,
+    to_sun: Vec3,
     sky: crate::SkyLut<'static, 'static>,
     fog: crate::FogLut<'static, 'static>,
     /// The LUTs' buffers: never moved or touched while the frame lives.
@@ -784,6 +786,8 @@ pub unsafe extern "C" fn skytables_frame_new(
         )
     };
     Box::into_raw(Box::new(SkyTablesFrame {
+        tables: sky,
+        to_sun: s,
         sky: crate::SkyLut::new(&sky, c, s, sky_planes),
         fog: crate::FogLut::new(&sky, c, s, fog_planes),
         _sky_buffer: sky_buffer,
@@ -857,6 +861,38 @@ pub unsafe extern "C" fn skytables_frame_fog(
     let batch = |p: &[Vec3], out: &mut [(Vec3, Vec3)]| f.fog.fog_xyz_batch(p, out);
     // SAFETY: 3·count floats at `targets`, per the contract.
     unsafe { in_chunks(targets, count, (Vec3::ZERO, Vec3::ONE), batch, write) };
+    OK
+}
+
+/// The sun's colour (XYZ, W m⁻² on a surface facing the sun) at `count`
+/// positions (3·count floats) with the frame's sun: identical to
+/// [`skytables_sun_irradiance`] at each (the transmittance batch, four
+/// positions at a time).
+///
+/// # Safety
+/// As [`skytables_frame_radiance_xyz`], with `positions` for `views`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_frame_sun_irradiance(
+    frame: *const SkyTablesFrame,
+    positions: *const f32,
+    count: usize,
+    out_xyz: *mut f32,
+) -> c_int {
+    // SAFETY: per the contract.
+    let Some(f) = (unsafe { frame.as_ref() }) else {
+        set_error("skytables_frame_sun_irradiance: frame is NULL");
+        return BAD_ARGUMENT;
+    };
+    if positions.is_null() || out_xyz.is_null() {
+        set_error("skytables_frame_sun_irradiance: a pointer is NULL");
+        return BAD_ARGUMENT;
+    }
+    // SAFETY: i < count, 3 floats per element at `out_xyz`, per the
+    // contract.
+    let write = |i: usize, o: Vec3| unsafe { write3(out_xyz.add(3 * i), o) };
+    let batch = |p: &[Vec3], out: &mut [Vec3]| f.tables.sun_irradiance_xyz_batch(p, f.to_sun, out);
+    // SAFETY: 3·count floats at `positions`, per the contract.
+    unsafe { in_chunks(positions, count, Vec3::ZERO, batch, write) };
     OK
 }
 

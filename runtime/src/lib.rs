@@ -21,7 +21,7 @@
 //! **Calls.** Sky radiance ([`Sky::radiance`] and colour variants, batch),
 //! the sun disk with limb darkening ([`Sky::sun_disk`]), transmittance to
 //! the top or the ground ([`Sky::transmittance`]), sun colour
-//! ([`Sky::sun_irradiance`]), aerial perspective ([`Sky::fog`], batch),
+//! ([`Sky::sun_irradiance`], batch), aerial perspective ([`Sky::fog`], batch),
 //! irradiance on horizontal and tilted surfaces. Per frame (one camera,
 //! one sun): [`SkyView`] and [`FogView`] do the camera's part of the
 //! table lookups once into a caller's buffer, and then answer each pixel

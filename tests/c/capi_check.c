@@ -178,8 +178,14 @@ int main(int argc, char **argv) {
                                          &batch_out[half][0]) != 0)
             return 21;
         if (skytables_frame_fog(f, NULL, 1, &batch_out[0][0], &batch_t[0][0]) != -1) return 22;
-        skytables_frame_free(f);
         for (size_t i = 0; i < n_radiance; i++) print3("framesky", batch_out[i]);
+        if (n_sun > 0) {
+            if (skytables_frame_sun_irradiance(f, &sun_positions[0][0], n_sun, &batch_out[0][0]) !=
+                0)
+                return 25;
+            for (size_t i = 0; i < n_sun; i++) print3("framesun", batch_out[i]);
+        }
+        skytables_frame_free(f);
     }
     if (n_fog > 0) {
         SkyTablesFrame *f = skytables_frame_new(t, fog_c, fog_s);

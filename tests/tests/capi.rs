@@ -161,6 +161,20 @@ fn c_program_gets_the_rust_answers() {
         lut.radiance_xyz_batch(&views, &mut out);
         want.extend(out.iter().map(|o| fmt3("lutbatch", *o)));
         frame_sky.extend(out.iter().map(|o| fmt3("framesky", *o)));
+        // The same frame's sun colour at every sun line's position.
+        let positions: Vec<Vec3> = input
+            .lines()
+            .filter(|l| l.starts_with("sun "))
+            .map(|l| {
+                let v = parse(l).1;
+                Vec3::new(v[0], v[1], v[2])
+            })
+            .collect();
+        frame_sky.extend(
+            positions
+                .iter()
+                .map(|q| fmt3("framesun", sky.sun_irradiance_xyz(*q, s0))),
+        );
     }
     want.extend(t_batch);
     want.extend(fog_batch);
