@@ -40,7 +40,7 @@ fn main() {
     let t0 = std::time::Instant::now();
     let mut lut_buffer = vec![0f32; skytables_runtime::sky_lut_len(&sky)];
     let lut = skytables_runtime::SkyLut::new(&sky, p, sun, &mut lut_buffer);
-    if what == "viewbatch" || what == "lutbatch" || what == "nonebatch" {
+    if ["viewbatch", "lutbatch", "tbatch", "nonebatch"].contains(&what.as_str()) {
         // SkyView / SkyLut radiance_xyz_batch over rows of 1024 views
         // (nonebatch: the input generator and the sum alone).
         let mut views = vec![Vec3::ZERO; 1024];
@@ -52,27 +52,15 @@ fn main() {
             match what.as_str() {
                 "lutbatch" => lut.radiance_xyz_batch(&views, &mut out),
                 "viewbatch" => view.radiance_xyz_batch(&views, &mut out),
+                // Toward the sun from positions up to 20 km away.
+                "tbatch" => {
+                    for v in views.iter_mut() {
+                        *v = p + Vec3::new(v.x, v.y, v.z.abs()) * 20_000.0;
+                    }
+                    sky.transmittance_to_top_batch(&views, sun, &mut out)
+                }
                 _ => out.copy_from_slice(black_box(&views)),
             }
-            acc += out.iter().copied().sum::<Vec3>();
-        }
-        let ns = t0.elapsed().as_secs_f64() * 1e9 / n as f64;
-        println!(
-            "{} ({what}: {ns:.1} ns per query including the input generator)",
-            black_box(acc)
-        );
-        return;
-    }
-    if what == "tbatch" {
-        // Sky::transmittance_to_top_batch toward the sun from rows of 1024
-        // positions within 20 km of the viewer.
-        let mut positions = vec![Vec3::ZERO; 1024];
-        let mut out = vec![Vec3::ZERO; 1024];
-        for _ in 0..n / 1024 {
-            for q in positions.iter_mut() {
-                *q = p + Vec3::new(next(), next(), next().abs()) * 20_000.0;
-            }
-            sky.transmittance_to_top_batch(&positions, sun, &mut out);
             acc += out.iter().copied().sum::<Vec3>();
         }
         let ns = t0.elapsed().as_secs_f64() * 1e9 / n as f64;

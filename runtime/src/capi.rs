@@ -809,22 +809,18 @@ pub unsafe extern "C" fn skytables_frame_radiance_xyz(
     count: usize,
     out_xyz: *mut f32,
 ) -> c_int {
-    // SAFETY: per the contract.
-    let Some(f) = (unsafe { frame.as_ref() }) else {
-        set_error("skytables_frame_radiance_xyz: frame is NULL");
-        return BAD_ARGUMENT;
-    };
-    if views.is_null() || out_xyz.is_null() {
-        set_error("skytables_frame_radiance_xyz: a pointer is NULL");
-        return BAD_ARGUMENT;
+    let batch = |f: &SkyTablesFrame, v: &[Vec3], out: &mut [Vec3]| f.sky.radiance_xyz_batch(v, out);
+    // SAFETY: forwarded contract.
+    unsafe {
+        frame_batch(
+            "skytables_frame_radiance_xyz",
+            frame,
+            views,
+            count,
+            out_xyz,
+            batch,
+        )
     }
-    // SAFETY: i < count, 3 floats per element at `out_xyz`, per the
-    // contract.
-    let write = |i: usize, o: Vec3| unsafe { write3(out_xyz.add(3 * i), o) };
-    let batch = |v: &[Vec3], out: &mut [Vec3]| f.sky.radiance_xyz_batch(v, out);
-    // SAFETY: 3·count floats at `views`, per the contract.
-    unsafe { in_chunks(views, count, Vec3::ZERO, batch, write) };
-    OK
 }
 
 /// Aerial perspective for `count` targets (3·count floats) from the
@@ -878,21 +874,49 @@ pub unsafe extern "C" fn skytables_frame_sun_irradiance(
     count: usize,
     out_xyz: *mut f32,
 ) -> c_int {
+    let batch = |f: &SkyTablesFrame, p: &[Vec3], out: &mut [Vec3]| {
+        f.tables.sun_irradiance_xyz_batch(p, f.to_sun, out)
+    };
+    // SAFETY: forwarded contract.
+    unsafe {
+        frame_batch(
+            "skytables_frame_sun_irradiance",
+            frame,
+            positions,
+            count,
+            out_xyz,
+            batch,
+        )
+    }
+}
+
+/// A frame's batch from `count` float[3] inputs to `count` float[3]
+/// outputs through `batch`, with the NULL checks.
+///
+/// # Safety
+/// As [`skytables_frame_radiance_xyz`].
+unsafe fn frame_batch(
+    name: &str,
+    frame: *const SkyTablesFrame,
+    input: *const f32,
+    count: usize,
+    out_xyz: *mut f32,
+    batch: impl Fn(&SkyTablesFrame, &[Vec3], &mut [Vec3]),
+) -> c_int {
     // SAFETY: per the contract.
     let Some(f) = (unsafe { frame.as_ref() }) else {
-        set_error("skytables_frame_sun_irradiance: frame is NULL");
+        set_error(&std::format!("{name}: frame is NULL"));
         return BAD_ARGUMENT;
     };
-    if positions.is_null() || out_xyz.is_null() {
-        set_error("skytables_frame_sun_irradiance: a pointer is NULL");
+    if input.is_null() || out_xyz.is_null() {
+        set_error(&std::format!("{name}: a pointer is NULL"));
         return BAD_ARGUMENT;
     }
     // SAFETY: i < count, 3 floats per element at `out_xyz`, per the
     // contract.
     let write = |i: usize, o: Vec3| unsafe { write3(out_xyz.add(3 * i), o) };
-    let batch = |p: &[Vec3], out: &mut [Vec3]| f.tables.sun_irradiance_xyz_batch(p, f.to_sun, out);
-    // SAFETY: 3·count floats at `positions`, per the contract.
-    unsafe { in_chunks(positions, count, Vec3::ZERO, batch, write) };
+    // SAFETY: 3·count floats at `input`, per the contract.
+    unsafe { in_chunks(input, count, Vec3::ZERO, |v, out| batch(f, v, out), write) };
     OK
 }
 
