@@ -195,7 +195,7 @@ impl Sky<'_> {
 
     /// Number of aerial tables (multiple and each single one).
     #[inline]
-    fn fog_aerial_planes(&self) -> usize {
+    pub(crate) fn fog_aerial_planes(&self) -> usize {
         1 + self.aerial_single.iter().flatten().count()
     }
 
@@ -337,6 +337,25 @@ fn aerial_target(t: &Table5<'_>, mu: f32, cos_phi: f32, d: f32) -> ([usize; 4], 
     )
 }
 
+/// The fog's camera stage into `planes` ([`fog_view_len`] floats): each
+/// aerial table's (view, azimuth, distance) block, the multiple table's
+/// first, then the segment table's (end, distance) plane. Shared by
+/// [`FogView`] and [`crate::FogLut`].
+pub(crate) fn fill_fog_planes(sky: &Sky<'_>, frame: &FogFrame, planes: &mut [f32]) {
+    let block = aerial_block(&sky.aerial_multiple);
+    let tables = core::iter::once(&sky.aerial_multiple)
+        .chain(sky.aerial_single.iter().flatten().map(|s| &s.0));
+    let mut chunks = planes.chunks_mut(block);
+    for (t, plane) in tables.zip(&mut chunks) {
+        first_stage_block(t.data, &frame.aerial, block, plane);
+    }
+    let at = block * sky.fog_aerial_planes();
+    if let Some(segment) = planes.get_mut(at..) {
+        let seg = segment.len();
+        first_stage_block(sky.segment_depth.data, &frame.segment, seg, segment);
+    }
+}
+
 /// How many floats [`FogView::new`] needs for `sky`'s tables: one
 /// (view, azimuth, distance) block per aerial table and one (end,
 /// distance) plane of the segment table.
@@ -377,21 +396,7 @@ impl<'a, 'b> FogView<'a, 'b> {
                 ready: false,
             };
         }
-        let block = aerial_block(&sky.aerial_multiple);
-        let tables = core::iter::once(&sky.aerial_multiple)
-            .chain(sky.aerial_single.iter().flatten().map(|s| &s.0));
-        let mut at = 0;
-        for t in tables {
-            first_stage_block(t.data, &frame.aerial, block, &mut buffer[at..at + block]);
-            at += block;
-        }
-        let seg = need - at;
-        first_stage_block(
-            sky.segment_depth.data,
-            &frame.segment,
-            seg,
-            &mut buffer[at..need],
-        );
+        fill_fog_planes(sky, &frame, &mut buffer[..need]);
         FogView {
             sky: *sky,
             frame,

@@ -7,11 +7,9 @@
 //! the single call's order of operations. Answers are the single call's
 //! to rounding and the fast 2^x (test `fog_lut_matches_single_calls`).
 
-use crate::fog::{FogFrame, aerial_block};
+use crate::fog::{FogFrame, aerial_block, fill_fog_planes};
 use crate::load::{MAX_SCATTERERS, Sky};
-use crate::simd::{
-    Row6, exp2_fast4, first_stage_block, lower_node, padded, phase4, positive_finite, view_cosines4,
-};
+use crate::simd::{Row6, exp2_fast4, lower_node, padded, phase4, positive_finite, view_cosines4};
 use crate::view::LANES;
 use crate::{FogView, fog_view_len};
 use glam::{Vec3, Vec4, Vec4Swizzles};
@@ -100,20 +98,16 @@ impl<'a, 'b> FogLut<'a, 'b> {
             return lut;
         }
         let block = aerial_block(&sky.aerial_multiple);
+        fill_fog_planes(sky, &frame, &mut buffer[..need]);
         let (aerial, segment) = buffer[..need].split_at_mut(block * tables);
-        let all = core::iter::once(&sky.aerial_multiple)
-            .chain(sky.aerial_single.iter().flatten().map(|s| &s.0));
-        for (t, plane) in all.zip(aerial.chunks_exact_mut(block)) {
-            first_stage_block(t.data, &frame.aerial, block, plane);
-            // Log tables as base-2 logarithms (the reads' 2^x).
-            if t.log {
+        // Log tables as base-2 logarithms (the reads' 2^x).
+        for (log, plane) in log.iter().zip(aerial.chunks_exact_mut(block)) {
+            if *log {
                 for x in plane.iter_mut() {
                     *x *= core::f32::consts::LOG2_E;
                 }
             }
         }
-        let seg = segment.len();
-        first_stage_block(sky.segment_depth.data, &frame.segment, seg, segment);
         let a = &sky.aerial_multiple.axes;
         let s = &sky.segment_depth.axes;
         let h = frame.seg_h.max(0.0);
