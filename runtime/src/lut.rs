@@ -101,7 +101,9 @@ pub fn sky_lut_len(sky: &Sky<'_>) -> usize {
 #[derive(Debug)]
 pub struct SkyLut<'a, 'b> {
     view: SkyView<'a, 'b>,
-    lut: &'b [f32],
+    /// The multiple table's grid and the single tables' (see [`Shape`]).
+    multiple: &'b [f32],
+    single: &'b [f32],
     shape: Shape,
     /// Each single-scattering table's phase (code, g), in table order.
     phases: [(u32, f32); MAX_SCATTERERS],
@@ -151,7 +153,8 @@ impl<'a, 'b> SkyLut<'a, 'b> {
         }
         let mut lut = SkyLut {
             view,
-            lut: &[],
+            multiple: &[],
+            single: &[],
             shape,
             phases,
             multiple_log: sky.multiple.log,
@@ -181,7 +184,8 @@ impl<'a, 'b> SkyLut<'a, 'b> {
             sky_inv_span: 1.0 / (sky_max - sky_min),
             h2_minus_rho2: (sky.geo.h2 - f.rho2).max(0.0),
         };
-        lut.lut = rest;
+        let rest: &'b [f32] = rest;
+        (lut.multiple, lut.single) = rest.split_at(shape.multiple_floats().min(rest.len()));
         lut.ready = true;
         lut
     }
@@ -249,7 +253,7 @@ impl<'a, 'b> SkyLut<'a, 'b> {
     #[inline(always)]
     fn read<const S: usize>(&self, cells: &Cells<S>) -> [Vec3; LANES] {
         let sh = &self.shape;
-        let (multiple, single) = self.lut.split_at(sh.multiple_floats().min(self.lut.len()));
+        let (multiple, single) = (self.multiple, self.single);
         let down_m = 4 * sh.multiple.azimuth;
         let down_s = 4 * S * sh.single.azimuth;
         let mut out = [Vec3::ZERO; LANES];
