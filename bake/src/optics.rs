@@ -93,6 +93,65 @@ pub fn columns_gl8(atm: &Atmosphere, origin: DVec3, dir: DVec3, a: f64, b: f64) 
     out
 }
 
+/// The weights of one step of the exponential integrator (the "short
+/// characteristics" of radiative transfer): over a step of optical depth
+/// `a` ≥ 0 (dimensionless) whose source function S = J/σ_t (emission over
+/// extinction, radiance units) runs linearly in optical depth from S₀ to
+/// S₁, ∫₀^a S(τ) e^{−τ} dτ = S₀·A + S₁·B. Returns (A, B), both
+/// dimensionless.
+///
+/// This is the paper's eq. (8), ΔG_k + G_{k−1}·e^{−τ_k}, with ΔG_k
+/// integrated in closed form instead of by a quadrature in metres. A + B =
+/// 1 − e^{−a} ≤ 1, so a constant S never gains energy however thick the
+/// step; as a → 0 both tend to a/2 (the trapezoid). The trapezoid in
+/// metres over a step of optical depth 2 overestimates the step's light
+/// by 31 % (it treats the convex e^{−τ} as linear): in haze, where a
+/// horizontal line's first steps are that thick, every scattering order
+/// gained energy (issue 19).
+#[inline]
+pub fn exponential_step_weights(a: f64) -> (f64, f64) {
+    if !(a > 1e-3) {
+        // Series (cancellation-free): B = a/2 − a²/3 + a³/8,
+        // A = a/2 − a²/6 + a³/24.
+        let a = a.max(0.0);
+        let b = a * (0.5 - a * (1.0 / 3.0 - a * 0.125));
+        let a_w = a * (0.5 - a * (1.0 / 6.0 - a * (1.0 / 24.0)));
+        return (a_w, b);
+    }
+    let e = (-a).exp();
+    let b = (1.0 - (1.0 + a) * e) / a;
+    (1.0 - e - b, b)
+}
+
+/// Node weights W_n (dimensionless) of the source function along a ray
+/// sampled at `nodes` points, per wavelength: with `depth[n·nw + w]` the
+/// optical depth from the ray's start to node n at wavelength w (non-
+/// decreasing in n), Σ_n S_n W_n is ∫ S(τ) e^{−τ} dτ from the start to the
+/// last node, exact when S is linear in τ between nodes
+/// ([`exponential_step_weights`]). W_n = T_n A(a_n) + T_{n−1} B(a_{n−1}),
+/// T_n = e^{−τ_n}, a_n = τ_{n+1} − τ_n. The weights sum to 1 − T_last.
+/// Writes `out[n·nw + w]`.
+pub fn source_function_weights(depth: &[f64], nw: usize, out: &mut [f64]) {
+    out.iter_mut().for_each(|o| *o = 0.0);
+    if nw == 0 {
+        return;
+    }
+    let nodes = depth.len() / nw;
+    for n in 0..nodes.saturating_sub(1) {
+        for w in 0..nw {
+            let (t0, t1) = (depth[n * nw + w], depth[(n + 1) * nw + w]);
+            let a = (t1 - t0).max(0.0);
+            let start = (-t0).exp();
+            if start == 0.0 {
+                continue;
+            }
+            let (wa, wb) = exponential_step_weights(a);
+            out[n * nw + w] += start * wa;
+            out[(n + 1) * nw + w] += start * wb;
+        }
+    }
+}
+
 /// Relative tolerance of [`column_densities`] per piece.
 const REL_TOL: f64 = 1e-9;
 /// Absolute tolerance of [`column_densities`] per piece, m of column.
@@ -197,6 +256,46 @@ pub fn sun_transmittance(atm: &Atmosphere, p: DVec3, to_sun: DVec3) -> Vec<f64> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The step weights integrate S linear in τ against e^{−τ} exactly
+    /// (checked against a fine quadrature), the series and the closed form
+    /// meet at the switch, and a constant S never gains energy.
+    #[test]
+    fn exponential_step_weights_are_exact_for_linear_sources() {
+        for a in [0.0, 1e-6, 5e-4, 1e-3, 1.0001e-3, 0.01, 0.3, 1.0, 2.0, 7.5, 40.0] {
+            let (wa, wb) = exponential_step_weights(a);
+            assert!(wa >= 0.0 && wb >= 0.0, "{a}");
+            let sum = wa + wb;
+            let want = 1.0 - (-a as f64).exp();
+            assert!((sum - want).abs() <= 1e-12 * want.max(1e-300) + 1e-15, "{a}: {sum} vs {want}");
+            // S = 2 + 3 τ/a over the step, by 8-point Gauss–Legendre on 64 pieces.
+            if a > 0.0 {
+                let f = |t: f64| (2.0 + 3.0 * t / a) * (-t).exp();
+                let n = 64;
+                let exact: f64 = (0..n)
+                    .map(|i| gauss_legendre_8(f, a * i as f64 / n as f64, a * (i + 1) as f64 / n as f64))
+                    .sum();
+                let got = 2.0 * wa + 5.0 * wb;
+                assert!((got / exact - 1.0).abs() < 1e-9, "{a}: {got} vs {exact}");
+            }
+        }
+        // Both sides of the series switch agree to the series' truncation.
+        let (l, r) = (exponential_step_weights(0.999_999e-3), exponential_step_weights(1.000_001e-3));
+        assert!((l.0 - r.0).abs() < 1e-12 && (l.1 - r.1).abs() < 1e-12);
+    }
+
+    /// Node weights over any sampling sum to 1 − T_last, per wavelength.
+    #[test]
+    fn source_function_weights_sum_to_the_absorbed_fraction() {
+        let depth = [0.0, 0.0, 0.5, 0.01, 2.5, 0.02, 2.5, 0.2, 30.0, 0.21];
+        let mut out = [0.0; 10];
+        source_function_weights(&depth, 2, &mut out);
+        for w in 0..2 {
+            let sum: f64 = (0..5).map(|n| out[n * 2 + w]).sum();
+            let want = 1.0 - (-depth[8 + w]).exp();
+            assert!((sum - want).abs() < 1e-12, "{w}: {sum} vs {want}");
+        }
+    }
 
     #[test]
     fn gauss_legendre_8_is_exact_to_degree_15() {

@@ -163,6 +163,7 @@ pub fn precompute_aerial(
             let mut acc_s = vec![vec![0.0f64; nw]; scatterers.len()];
             let mut acc_m = vec![0.0f64; nw];
             let mut src = vec![0.0f64; nw];
+            let mut src_scratch = vec![0.0f64; nw];
             let mut tr = vec![0.0f64; nw];
             for a in 0..sizes.view {
                 let mu = mapping::cosine_quadratic_value(sizes.view, a as f64);
@@ -251,7 +252,7 @@ pub fn precompute_aerial(
                                 }
                             }
                             src.iter_mut().for_each(|s| *s = 0.0);
-                            field.add_source(y, v, 1.0, &mut src);
+                            field.add_source(atm, y, v, &mut src_scratch, &mut src);
                             let f_ms: Vec<f64> = (0..nw).map(|w| src[w] * tr[w]).collect();
                             if let Some((tp, _, pm, ps)) = &prev {
                                 let h = 0.5 * (t - tp);

@@ -142,6 +142,7 @@ impl Resolution {
                 lines_per_direction: 4,
                 late_lines_per_direction: 2,
                 max_order: 12,
+                peak_cut_deg: 20,
             },
             transmittance: (32, 128),
             aerial: super::aerial::AerialSizes {
@@ -214,6 +215,7 @@ impl Default for Resolution {
                 lines_per_direction: 4,
                 late_lines_per_direction: 2,
                 max_order: 12,
+                peak_cut_deg: 20,
             },
             transmittance: (64, 256),
             aerial: super::aerial::AerialSizes {
@@ -386,23 +388,42 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
     let shadow = ShadowTable::build(atm, res.shadow, res.shadow);
     lap("summed shadow table", &mut stages, &mut timer);
 
+    let mut exp_ms = res.ms;
+    let envu = |n: &str, d: u32| std::env::var(n).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
+    exp_ms.source_mu = envu("EXP_SRC_MU", exp_ms.source_mu);
+    exp_ms.source_azimuth = envu("EXP_SRC_AZ", exp_ms.source_azimuth);
+    exp_ms.steps = envu("EXP_STEPS", exp_ms.steps);
+    exp_ms.late_steps = envu("EXP_LATE_STEPS", exp_ms.late_steps);
+    exp_ms.radius = envu("EXP_MS_RADIUS", exp_ms.radius);
+    exp_ms.sun = envu("EXP_MS_SUN", exp_ms.sun);
+    exp_ms.peak_cut_deg = envu("EXP_PEAK_CUT", exp_ms.peak_cut_deg);
+    // The forward-peak cut of the multiple-scattering field: the single
+    // tables' view-side transmittance is the diffuse light's with it.
+    let peak = ms::forward_peak(atm, &exp_ms);
     let single = match res.sun_columns {
         SunColumns::ShadowTable => {
             progress("single scattering");
-            sky::precompute_single(atm, &shadow, &domain, &res.sky, &fold)
+            sky::precompute_single(atm, &shadow, &domain, &res.sky, &fold, &peak)
         }
         SunColumns::RMu { radius, mu } => {
             progress("(r, mu) column table");
             let t = super::rmu::RMuColumns::build(atm, radius.max(2), mu.max(2));
             lap("(r, mu) column table", &mut stages, &mut timer);
             progress("single scattering");
-            sky::precompute_single_with(atm, &|y, s| t.columns(y, s), &domain, &res.sky, &fold)
+            sky::precompute_single_with(
+                atm,
+                &|y, s| t.columns(y, s),
+                &domain,
+                &res.sky,
+                &fold,
+                &peak,
+            )
         }
     };
     lap("single scattering (sky table)", &mut stages, &mut timer);
 
     progress("multiple scattering");
-    let field = ms::precompute_multiple(atm, &shadow, res.ms, settings.scene.tolerance);
+    let field = ms::precompute_multiple(atm, &shadow, exp_ms, settings.scene.tolerance);
     lap(
         "multiple scattering (voxels, all orders)",
         &mut stages,

@@ -64,13 +64,15 @@ pub fn precompute_sky_multiple(
 ) -> Vec<f32> {
     let nw = atm.wavelengths.len();
     let nc = fold.count();
-    let ext = extinction(atm);
     let per_slab = (sizes.view * sizes.azimuth) as usize * nc;
     // A view ray's nodes and view-side transmittance depend on (r, μ) only:
     // traced once per radius and view node, shared by every azimuth and
     // every sun.
+    // The view rays carry diffuse light: the diffuse extinction (the
+    // field's forward-peak cut).
+    let ext_diffuse = super::ms::diffuse_extinction(atm, &field.peak);
     let ext32: Vec<Vec<f32>> = (0..atm.species.len())
-        .map(|k| (0..nw).map(|w| ext[w][k] as f32).collect())
+        .map(|k| (0..nw).map(|w| ext_diffuse[w][k] as f32).collect())
         .collect();
     let traces: Vec<Vec<LineTrace>> = (0..sizes.radius)
         .into_par_iter()
@@ -125,8 +127,7 @@ pub fn precompute_sky_multiple(
             for ray in super::sky::slab_rays(domain, sizes, r) {
                 let d = ray.local;
                 let v = (e_sun * d.x + e_y * d.y + up * d.z).normalize();
-                let src =
-                    |y: DVec3, scale: f64, out: &mut [f64]| field.add_source(y, v, scale, out);
+                let src = |y: DVec3, out: &mut [f64]| field.add_source_function(y, v, out);
                 let trace = &traces[j as usize][ray.index / sizes.azimuth.max(1) as usize];
                 march_traced(trace, x, v, &src, &ground, &mut scratch, &mut g);
                 let at = ray.index * nc;

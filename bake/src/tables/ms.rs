@@ -167,10 +167,23 @@ impl Cells {
     /// F̄_k,l(ω) = ∫_cell l p_k(ω'·ω) dω' for every cell, for phase `phase`
     /// (eq. 6's F̄_l, here with the 1/(4π) inside p).
     pub fn phase_integrals(&self, phase: &crate::phase::Phase, omega: DVec3, out: &mut [f64]) {
+        self.truncated_phase_integrals(phase, 1.0, omega, out);
+    }
+
+    /// [`Cells::phase_integrals`] of the phase function with its forward
+    /// peak flattened above scattering cosine `cos_cut`
+    /// ([`crate::phase::ForwardPeak`]): they sum to 1 − f.
+    pub fn truncated_phase_integrals(
+        &self,
+        phase: &crate::phase::Phase,
+        cos_cut: f64,
+        omega: DVec3,
+        out: &mut [f64],
+    ) {
         let d_omega = 4.0 * std::f64::consts::PI / CELL_SAMPLES as f64;
         out.iter_mut().for_each(|o| *o = 0.0);
         for (q, l) in &self.samples {
-            out[*l] += phase.eval(q.dot(omega)) * d_omega;
+            out[*l] += phase.eval_truncated(q.dot(omega), cos_cut) * d_omega;
         }
     }
 }
@@ -201,6 +214,37 @@ pub struct MsSizes {
     pub late_lines_per_direction: u32,
     /// Highest order computed.
     pub max_order: u32,
+    /// Cut angle of the phase functions' forward peak in the field, degrees
+    /// ([`crate::phase::ForwardPeak`]; 0: no cut). Light scattered by less
+    /// than this keeps its direction and the extinction of the diffuse
+    /// light is scaled to match; single scattering keeps the whole phase
+    /// function.
+    pub peak_cut_deg: u32,
+}
+
+/// The forward-peak cut the bake uses with these sizes: none for a bake of
+/// single scattering alone (`max_order` 1), else `peak_cut_deg`.
+pub fn forward_peak(atm: &Atmosphere, sizes: &MsSizes) -> crate::phase::ForwardPeak {
+    if sizes.max_order <= 1 || sizes.peak_cut_deg == 0 {
+        return crate::phase::ForwardPeak::none();
+    }
+    let phases: Vec<crate::phase::Phase> = atm.species.iter().map(|s| s.phase).collect();
+    crate::phase::ForwardPeak::new(&phases, (sizes.peak_cut_deg as f64).to_radians())
+}
+
+/// Extinction of the diffuse light per constituent at density 1, m⁻¹, per
+/// wavelength `[w][k]`: σ_t − f σ_s with `peak`'s cut fractions (the
+/// plain extinction without a cut).
+pub fn diffuse_extinction(atm: &Atmosphere, peak: &crate::phase::ForwardPeak) -> Vec<[f64; MAX_SPECIES]> {
+    (0..atm.wavelengths.len())
+        .map(|w| {
+            let mut e = [0.0; MAX_SPECIES];
+            for (k, s) in atm.species.iter().enumerate() {
+                e[k] = s.extinction_per_m(w) - peak.fraction[k] * s.scattering_per_m[w];
+            }
+            e
+        })
+        .collect()
 }
 
 /// Degree of the irradiance spherical harmonics (L4: the clamped cosine's
@@ -241,6 +285,9 @@ pub struct MsField {
     pub order_shares: Vec<f64>,
     /// Seconds spent on each order (its lines and the next order's source).
     pub order_seconds: Vec<f64>,
+    /// The forward-peak cut of the field (the diffuse light's extinction
+    /// and the sources use it).
+    pub peak: crate::phase::ForwardPeak,
     /// Planet and top radii.
     pub planet_radius_m: f64,
     /// Top radius, m.
@@ -300,12 +347,40 @@ impl MsField {
         ((((j * s.sun + i) * s.source_mu + a) * s.source_azimuth + b) as usize) * self.nw_stride
     }
 
-    /// Adds `scale ×` the summed order ≥ 2 source at `y` toward look
-    /// direction `d` (both planet-centred, sun along +Z) to `out`, per
-    /// wavelength.
+    /// Adds the source function of orders ≥ 2 (their sum) at `y` toward
+    /// look direction `d` (both planet-centred, sun along +Z) to `out`, per
+    /// wavelength: S = J/σ_t, the light scattered toward −`d` per unit of
+    /// extinction of the diffuse light (W m⁻² sr⁻¹ nm⁻¹, a radiance). The
+    /// emission per metre is J = σ_t′(y) S ([`MsField::add_source`]), σ_t′
+    /// the diffuse light's extinction ([`diffuse_extinction`]).
+    ///
+    /// The table holds S, not J: J carries the density of the scatterers,
+    /// which falls by e between the field's radius nodes near the ground
+    /// (the aerosol's 1.2 km scale height), so J interpolated linearly in
+    /// the radius gained up to 15 % between nodes; S is a smooth mean
+    /// radiance.
     #[inline]
-    pub fn add_source(&self, y: DVec3, d: DVec3, scale: f64, out: &mut [f64]) {
-        self.add_source_in(&self.source_ms, y, d, scale, out);
+    pub fn add_source_function(&self, y: DVec3, d: DVec3, out: &mut [f64]) {
+        self.add_source_in(&self.source_ms, y, d, 1.0, out);
+    }
+
+    /// Adds the emission of orders ≥ 2 per metre at `y` toward look
+    /// direction `d` (sun along +Z), J = σ_t′(y) S, W m⁻³ sr⁻¹ nm⁻¹, to
+    /// `out`; `scratch` holds nw values.
+    pub fn add_source(&self, atm: &Atmosphere, y: DVec3, d: DVec3, scratch: &mut [f64], out: &mut [f64]) {
+        scratch.iter_mut().for_each(|v| *v = 0.0);
+        self.add_source_in(&self.source_ms, y, d, 1.0, scratch);
+        let rho = optics::densities_at(atm, y);
+        for (w, (o, s)) in out.iter_mut().zip(scratch.iter()).enumerate() {
+            let sigma: f64 = atm
+                .species
+                .iter()
+                .zip(&rho)
+                .zip(&self.peak.fraction)
+                .map(|((sp, r), f)| (sp.extinction_per_m(w) - f * sp.scattering_per_m[w]) * r)
+                .sum();
+            *o += sigma * s;
+        }
     }
 
     #[inline]
@@ -399,14 +474,17 @@ impl MsField {
 
 /// Per-wavelength coefficients shared by the marches.
 struct Coefficients {
+    /// Extinction (the direct sun's), `[w][k]`, m⁻¹.
     ext: Vec<[f64; MAX_SPECIES]>,
+    /// Extinction of the diffuse light (σ_t − f σ_s), `[w][k]`, m⁻¹.
+    ext_diffuse: Vec<[f64; MAX_SPECIES]>,
     scat: Vec<[f64; MAX_SPECIES]>,
     sun: Vec<f64>,
     albedo: Vec<f64>,
 }
 
 impl Coefficients {
-    fn new(atm: &Atmosphere) -> Self {
+    fn new(atm: &Atmosphere, peak: &crate::phase::ForwardPeak) -> Self {
         let nw = atm.wavelengths.len();
         let mut ext = vec![[0.0; MAX_SPECIES]; nw];
         let mut scat = vec![[0.0; MAX_SPECIES]; nw];
@@ -418,6 +496,7 @@ impl Coefficients {
         }
         Coefficients {
             ext,
+            ext_diffuse: diffuse_extinction(atm, peak),
             scat,
             sun: atm.sun_irradiance.clone(),
             albedo: atm.ground_albedo.clone(),
@@ -435,12 +514,17 @@ pub(crate) struct LineTrace {
     ground: bool,
     /// Length to the ground or the top, m.
     t_end: f64,
-    /// March nodes (distance from the node, m; quadrature weight, m).
+    /// March nodes (distance from the node, m; trapezoid weight, m, not
+    /// used by the march: see `weights`).
     nodes: Vec<(f64, f64)>,
-    /// Transmittance from the node to each march node, per wavelength,
-    /// `[node][w]`; empty when the line contributes nothing (its far end
-    /// is on the shadow table's night side).
-    trans: Vec<f32>,
+    /// The exponential integrator's weight of each march node's source
+    /// function, per wavelength, `[node][w]` (dimensionless,
+    /// [`optics::source_function_weights`]): G = Σ_n S_n W_n + T_end
+    /// L_ground. Empty when the line contributes nothing (its far end is on
+    /// the shadow table's night side).
+    weights: Vec<f32>,
+    /// Transmittance from the node to the line's far end, per wavelength.
+    end_trans: Vec<f32>,
 }
 
 impl LineTrace {
@@ -509,7 +593,8 @@ impl LineTrace {
     /// the view-side columns as differences of columns to the top along the
     /// line (the trapezoid over the line's nodes was 2 s faster in the
     /// default bake but raised the twilight median error from 4.5 % to
-    /// 5.4 %), then their transmittance.
+    /// 5.4 %), then their optical depths and the exponential integrator's
+    /// weights.
     #[allow(clippy::too_many_arguments)]
     fn from_point(
         atm: &Atmosphere,
@@ -532,72 +617,87 @@ impl LineTrace {
             ground,
             t_end,
             nodes,
-            trans: Vec::new(),
+            weights: Vec::new(),
+            end_trans: Vec::new(),
         };
         let Some(c_x) = shadow.columns(x, dir) else {
             return trace;
         };
-        trace.trans = vec![0.0; trace.nodes.len() * nw];
+        let n_nodes = trace.nodes.len();
+        let mut depth = vec![0.0f64; n_nodes * nw];
         for (n, &(t, _)) in trace.nodes.iter().enumerate() {
             let c_y = shadow.columns(x + d * t, dir).unwrap_or(c_x);
-            let tr = &mut trace.trans[n * nw..(n + 1) * nw];
+            let tau = &mut depth[n * nw..(n + 1) * nw];
             for j in 0..k {
                 let c = if ground {
                     c_y[j] - c_x[j]
                 } else {
                     c_x[j] - c_y[j]
                 }
-                .max(0.0) as f32;
-                for (v, e) in tr.iter_mut().zip(&ext32[j]) {
-                    *v -= e * c;
+                .max(0.0);
+                for (v, e) in tau.iter_mut().zip(&ext32[j]) {
+                    *v += *e as f64 * c;
                 }
             }
-            for v in tr.iter_mut() {
-                *v = crate::fastmath::exp_neg_f32(*v);
+            // The table's columns are interpolated: keep the depth from
+            // the node non-decreasing along the line.
+            if n > 0 {
+                for w in 0..nw {
+                    depth[n * nw + w] = depth[n * nw + w].max(depth[(n - 1) * nw + w]);
+                }
             }
         }
+        let mut weights = vec![0.0f64; n_nodes * nw];
+        optics::source_function_weights(&depth, nw, &mut weights);
+        trace.weights = weights.iter().map(|&v| v as f32).collect();
+        trace.end_trans = depth[(n_nodes - 1) * nw..]
+            .iter()
+            .map(|&t| (-t).exp() as f32)
+            .collect();
         trace
     }
 }
 
 /// [`march`] along a shared trace from the node `x` along `d` (the trace's
 /// line placed at this node): the same sums over the same nodes.
+/// `source(y, out)` adds the source function S = J/σ_t at `y` toward the
+/// node (radiance, W m⁻² sr⁻¹ nm⁻¹ per wavelength) to `out`.
 pub(crate) fn march_traced(
     trace: &LineTrace,
     x: DVec3,
     d: DVec3,
-    source: &dyn Fn(DVec3, f64, &mut [f64]),
+    source: &dyn Fn(DVec3, &mut [f64]),
     ground_radiance: &dyn Fn(DVec3, &mut [f64]),
     src: &mut [f64],
     out: &mut [f64],
 ) {
     let nw = out.len();
     out.iter_mut().for_each(|o| *o = 0.0);
-    if trace.trans.is_empty() {
+    if trace.weights.is_empty() {
         return;
     }
-    for (n, &(t, weight)) in trace.nodes.iter().enumerate() {
-        if weight > 0.0 {
-            src.iter_mut().for_each(|s| *s = 0.0);
-            source(x + d * t, 1.0, src);
-            let tr = &trace.trans[n * nw..(n + 1) * nw];
-            for w in 0..nw {
-                out[w] += weight * src[w] * tr[w] as f64;
-            }
+    for (n, &(t, _)) in trace.nodes.iter().enumerate() {
+        let wn = &trace.weights[n * nw..(n + 1) * nw];
+        if wn.iter().all(|&v| v == 0.0) {
+            continue;
+        }
+        src.iter_mut().for_each(|s| *s = 0.0);
+        source(x + d * t, src);
+        for w in 0..nw {
+            out[w] += src[w] * wn[w] as f64;
         }
     }
     if trace.ground {
-        let last = &trace.trans[(trace.nodes.len() - 1) * nw..];
         ground_radiance(x + d * trace.t_end, src);
         for w in 0..nw {
-            out[w] += last[w] as f64 * src[w];
+            out[w] += trace.end_trans[w] as f64 * src[w];
         }
     }
 }
 
 /// Marches one line from `x` along look direction `d` (sun along +Z):
-/// returns per wavelength ∫ J T ds + T_end · L_ground, where the source is
-/// single scattering or the tabulated order-n source, and
+/// returns per wavelength ∫ J T ds + T_end · L_ground, where the source
+/// function S = J/σ_t is single scattering's or the tabulated order-n one, and
 /// `ground_radiance` gives the Lambert-reflected radiance at a ground
 /// point (per wavelength): [`march_traced`] along the line's own trace.
 #[allow(clippy::too_many_arguments)]
@@ -610,7 +710,7 @@ pub fn march(
     t_end: f64,
     ground: bool,
     steps: u32,
-    source: &dyn Fn(DVec3, f64, &mut [f64]),
+    source: &dyn Fn(DVec3, &mut [f64]),
     ground_radiance: &dyn Fn(DVec3, &mut [f64]),
     out: &mut [f64],
 ) {
@@ -731,7 +831,8 @@ pub fn precompute_multiple(
 ) -> MsField {
     let nw = atm.wavelengths.len();
     let k = atm.species.len();
-    let coef = Coefficients::new(atm);
+    let peak = forward_peak(atm, &sizes);
+    let coef = Coefficients::new(atm, &peak);
     let set = DirectionSet::for_count(sizes.directions);
     let mut field = MsField {
         sizes,
@@ -749,6 +850,7 @@ pub fn precompute_multiple(
         source_current: Vec::new(),
         order_shares: Vec::new(),
         order_seconds: Vec::new(),
+        peak,
         planet_radius_m: atm.planet_radius_m,
         top_radius_m: atm.top_radius_m,
         nw,
@@ -815,7 +917,12 @@ pub fn precompute_multiple(
                     let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
                     let omega = DVec3::new(sin * cos_phi, sin * sin_phi, mu);
                     for &kk in &scat_species {
-                        cells[i].phase_integrals(&atm.species[kk].phase, omega, &mut fbar);
+                        cells[i].truncated_phase_integrals(
+                            &atm.species[kk].phase,
+                            peak.cos_cut,
+                            omega,
+                            &mut fbar,
+                        );
                         t.extend_from_slice(&fbar);
                     }
                 }
@@ -825,7 +932,13 @@ pub fn precompute_multiple(
         .collect();
     // The uniform lines' traces, per radius (shared by the sun nodes): the
     // first m × lines of every node's set are the same Fibonacci set.
+    // The lines carry diffuse light: their transmittance is the diffuse
+    // extinction's; the sun's attenuation toward each march node is the
+    // true extinction's.
     let ext32: Vec<Vec<f32>> = (0..k)
+        .map(|j| (0..nw).map(|w| coef.ext_diffuse[w][j] as f32).collect())
+        .collect();
+    let ext32_sun: Vec<Vec<f32>> = (0..k)
         .map(|j| (0..nw).map(|w| coef.ext[w][j] as f32).collect())
         .collect();
     let build_traces = |lpd: u32, steps: u32| -> Vec<Vec<Option<LineTrace>>> {
@@ -875,6 +988,7 @@ pub fn precompute_multiple(
         let field_ref = &field;
         let coef_ref = &coef;
         let ext32 = &ext32;
+        let ext32_sun = &ext32_sun;
         let late = order >= 3;
         let (order_lines, order_lpd, caches, order_traces) = if late {
             (&lines_late, late_lpd, &mut own_traces_late, &traces_late)
@@ -946,35 +1060,51 @@ pub fn precompute_multiple(
                             scat_sun[kk][w] = (coef_ref.scat[w][kk] * ph * coef_ref.sun[w]) as f32;
                         }
                     }
-                    let scratch = std::cell::RefCell::new((vec![0.0f32; n1], vec![0.0f32; n1]));
-                    let single = |y: DVec3, scale: f64, out: &mut [f64]| {
+                    let scratch = std::cell::RefCell::new((
+                        vec![0.0f32; n1],
+                        vec![0.0f32; n1],
+                        vec![0.0f32; n1],
+                    ));
+                    // Order 1's source function S = J/σ_t at y: the
+                    // sunlight scattered toward −d per unit extinction.
+                    let single = |y: DVec3, out: &mut [f64]| {
                         let Some(c) = shadow.columns(y, DVec3::Z) else {
                             return;
                         };
                         let rho = optics::densities_at(atm, y);
                         let mut guard = scratch.borrow_mut();
-                        let (tr, val) = &mut *guard;
+                        let (tr, val, sigma) = &mut *guard;
                         tr.iter_mut().for_each(|v| *v = 0.0);
                         val.iter_mut().for_each(|v| *v = 0.0);
+                        sigma.iter_mut().for_each(|v| *v = 0.0);
                         for j in 0..k {
                             let (cj, rj) = (c[j] as f32, rho[j] as f32);
-                            for ((t, v), (e, sc)) in tr
+                            for ((((t, v), s), (e, sc)), e_diffuse) in tr
                                 .iter_mut()
                                 .zip(val.iter_mut())
-                                .zip(ext32[j].iter().zip(&scat_sun[j]))
+                                .zip(sigma.iter_mut())
+                                .zip(ext32_sun[j].iter().zip(&scat_sun[j]))
+                                .zip(&ext32[j])
                             {
                                 *t -= e * cj;
                                 *v += sc * rj;
+                                *s += e_diffuse * rj;
                             }
                         }
-                        for ((o, t), v) in out.iter_mut().zip(tr.iter()).zip(val.iter()) {
-                            *o += scale * (v * crate::fastmath::exp_neg_f32(*t)) as f64;
+                        for ((o, t), (v, s)) in out
+                            .iter_mut()
+                            .zip(tr.iter())
+                            .zip(val.iter().zip(sigma.iter()))
+                        {
+                            if *s > 0.0 {
+                                *o += (v * crate::fastmath::exp_neg_f32(*t) / s) as f64;
+                            }
                         }
                     };
-                    let tabulated = |y: DVec3, scale: f64, out: &mut [f64]| {
-                        field_ref.add_source_in(&field_ref.source_current, y, d, scale, out);
+                    let tabulated = |y: DVec3, out: &mut [f64]| {
+                        field_ref.add_source_in(&field_ref.source_current, y, d, 1.0, out);
                     };
-                    let source: &dyn Fn(DVec3, f64, &mut [f64]) =
+                    let source: &dyn Fn(DVec3, &mut [f64]) =
                         if order == 1 { &single } else { &tabulated };
                     match (trace, span) {
                         (Some(Some(t)), _) => {
@@ -1113,7 +1243,9 @@ pub fn precompute_multiple(
             field.order_seconds.push(t_order.elapsed().as_secs_f64());
             break;
         }
-        // Source of the next order: J = Σ_k σ_s,k Σ_l F̄_k,l(ω) G_l.
+        // Source function of the next order: S = J/σ_t with
+        // J = Σ_k σ_s,k Σ_l F̄_k,l(ω) G_l (eq. 6) and σ_t the extinction at
+        // the node's radius (S is smooth in the radius; J is not).
         let s = sizes;
         let field_ref = &field;
         let g_ref = &g_order;
@@ -1125,6 +1257,14 @@ pub fn precompute_multiple(
                 let h = r - atm.planet_radius_m;
                 let node = (i * s.radius + j) as usize;
                 let mut slab = vec![0f32; (s.source_mu * s.source_azimuth) as usize * nws];
+                let inv_sigma: Vec<f64> = (0..nw)
+                    .map(|w| {
+                        let sigma: f64 = (0..k)
+                            .map(|kk| coef_ref.ext_diffuse[w][kk] * atm.species[kk].density.at(h))
+                            .sum();
+                        if sigma > 0.0 { 1.0 / sigma } else { 0.0 }
+                    })
+                    .collect();
                 let per_dir =
                     fbar_table[i as usize].len() / (s.source_mu * s.source_azimuth) as usize;
                 for ab in 0..(s.source_mu * s.source_azimuth) as usize {
@@ -1143,7 +1283,8 @@ pub fn precompute_multiple(
                             let gl = &g_ref[(node * m + l) * nw..(node * m + l + 1) * nw];
                             let f = rho * fbar[l];
                             for w in 0..nw {
-                                slab[at + w] += (coef_ref.scat[w][kk] * f * gl[w]) as f32;
+                                slab[at + w] +=
+                                    (coef_ref.scat[w][kk] * f * gl[w] * inv_sigma[w]) as f32;
                             }
                         }
                     }

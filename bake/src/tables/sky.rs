@@ -229,10 +229,10 @@ pub fn integrate_single_with(
     let _ = ground;
     let mut ray = ViewRay::default();
     let r = x.length();
-    ray.prepare(atm, r, x.dot(v) / r, t_end, steps);
+    let ext = SpeciesExtinction::new(atm);
+    ray.prepare(atm, &ext, r, x.dot(v) / r, t_end, steps);
     nodes.clear();
     nodes.extend_from_slice(&ray.nodes);
-    let ext = SpeciesExtinction::new(atm);
     ray.accumulate(atm, &ext, sun_columns, x, v, acc);
 }
 
@@ -247,16 +247,23 @@ pub struct SpeciesExtinction(Vec<Vec<f32>>);
 impl SpeciesExtinction {
     /// From the atmosphere's coefficients.
     pub fn new(atm: &Atmosphere) -> Self {
+        Self::diffuse(atm, &crate::phase::ForwardPeak::none())
+    }
+
+    /// The diffuse light's extinction σ_t − f σ_s with `peak`'s cut
+    /// fractions ([`crate::phase::ForwardPeak`]).
+    pub fn diffuse(atm: &Atmosphere, peak: &crate::phase::ForwardPeak) -> Self {
         let nw = atm.wavelengths.len();
         let padded = nw.div_ceil(LANES) * LANES;
         SpeciesExtinction(
             atm.species
                 .iter()
-                .map(|s| {
+                .zip(&peak.fraction)
+                .map(|(s, f)| {
                     (0..padded)
                         .map(|w| {
                             if w < nw {
-                                s.extinction_per_m(w) as f32
+                                (s.extinction_per_m(w) - f * s.scattering_per_m[w]) as f32
                             } else {
                                 0.0
                             }
@@ -269,18 +276,24 @@ impl SpeciesExtinction {
 }
 
 /// What the rays of one (r, μ) share whatever their azimuth: quadrature
-/// nodes, densities and the view-side columns from the viewer (all depend
-/// on the altitude along the ray only, which does not depend on azimuth).
+/// nodes, densities and the view-side weights (all depend on the altitude
+/// along the ray only, which does not depend on azimuth).
 #[derive(Default)]
 pub struct ViewRay {
-    /// (t, trapezoid weight) pairs, m.
+    /// (t, trapezoid weight) pairs, m (the weights are not used here: see
+    /// `weights`).
     pub nodes: Vec<(f64, f64)>,
     /// Densities at each node.
     rho: Vec<[f64; MAX_SPECIES]>,
-    /// Column densities from the viewer to each node (trapezoid rule over
-    /// the nodes), m.
-    columns: Vec<[f64; MAX_SPECIES]>,
-    /// Scratch: per-wavelength transmittance times weight.
+    /// Per node and wavelength (rows padded to [`LANES`]): the exponential
+    /// integrator's weight of the node's source function
+    /// ([`optics::source_function_weights`] over the view-side optical
+    /// depth) divided by the extinction there, m. Then
+    /// ∫ ρ_k T_view T_sun ds = Σ_n ρ_k,n T_sun,n W_n, exact when
+    /// ρ_k T_sun / σ_t is linear in the view-side optical depth between
+    /// nodes (the trapezoid in metres gained 11 % at the horizon in haze).
+    weights: Vec<f32>,
+    /// Scratch: per-wavelength sun transmittance times weight.
     tr: Vec<f32>,
     /// Scratch: per-species sums over wavelengths.
     sums: Vec<Vec<f32>>,
@@ -288,26 +301,66 @@ pub struct ViewRay {
 
 impl ViewRay {
     /// Prepares the ray from radius `r` (m) with zenith cosine `mu`, length
-    /// `t_end` (m), with about `steps` nodes.
-    pub fn prepare(&mut self, atm: &Atmosphere, r: f64, mu: f64, t_end: f64, steps: u32) {
+    /// `t_end` (m), with about `steps` nodes: the nodes, the densities
+    /// there, the view-side column densities between nodes (8-point
+    /// Gauss–Legendre per step), and the weights.
+    pub fn prepare(
+        &mut self,
+        atm: &Atmosphere,
+        ext: &SpeciesExtinction,
+        r: f64,
+        mu: f64,
+        t_end: f64,
+        steps: u32,
+    ) {
         let k = atm.species.len();
+        let nw = atm.wavelengths.len();
         ray_nodes(r, mu, t_end, steps, &mut self.nodes);
         self.rho.clear();
-        self.columns.clear();
+        let origin = DVec3::new(0.0, 0.0, r);
+        let dir = DVec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
+        let n_nodes = self.nodes.len();
         let mut cv = [0.0f64; MAX_SPECIES];
-        let mut prev: Option<(f64, [f64; MAX_SPECIES])> = None;
-        for &(t, _) in &self.nodes {
+        let mut depth = vec![0.0f64; n_nodes * nw];
+        let mut sigma = vec![0.0f64; n_nodes * nw];
+        for (q, &(t, _)) in self.nodes.iter().enumerate() {
             // |x + v t| from (r, μ, t): the same for every azimuth.
             let radius = (r * r + t * (2.0 * r * mu + t)).max(0.0).sqrt();
             let rho_here = optics::densities_at_radius(atm, radius);
-            if let Some((tp, rp)) = prev {
+            if q > 0 {
+                let tp = self.nodes[q - 1].0;
+                let c = optics::columns_gl8(atm, origin, dir, tp, t);
                 for j in 0..k {
-                    cv[j] += 0.5 * (rp[j] + rho_here[j]) * (t - tp);
+                    cv[j] += c[j];
                 }
             }
-            prev = Some((t, rho_here));
+            for w in 0..nw {
+                let (mut tau, mut sig) = (0.0, 0.0);
+                for j in 0..k {
+                    let e = ext.0[j][w] as f64;
+                    tau += e * cv[j];
+                    sig += e * rho_here[j];
+                }
+                depth[q * nw + w] = tau;
+                sigma[q * nw + w] = sig;
+            }
             self.rho.push(rho_here);
-            self.columns.push(cv);
+        }
+        let mut weights = vec![0.0f64; n_nodes * nw];
+        optics::source_function_weights(&depth, nw, &mut weights);
+        let padded = nw.div_ceil(LANES) * LANES;
+        self.weights.clear();
+        self.weights.resize(n_nodes * padded, 0.0);
+        for q in 0..n_nodes {
+            for w in 0..nw {
+                let s = sigma[q * nw + w];
+                self.weights[q * padded + w] = if s > 0.0 {
+                    (weights[q * nw + w] / s) as f32
+                } else {
+                    // No extinction at the node: no scatterer either.
+                    0.0
+                };
+            }
         }
     }
 
@@ -332,30 +385,30 @@ impl ViewRay {
             s.resize(padded, 0.0);
         }
         let (tr, sums) = (&mut self.tr, &mut self.sums);
-        for (q, &(t, weight)) in self.nodes.iter().enumerate() {
-            if weight == 0.0 {
+        for (q, &(t, _)) in self.nodes.iter().enumerate() {
+            let wq = &self.weights[q * padded..(q + 1) * padded];
+            if wq.iter().all(|&w| w == 0.0) {
                 continue;
             }
             let y = x + v * t;
             let Some(c_sun) = sun_columns(y) else {
                 continue;
             };
-            let cv = &self.columns[q];
-            let wf = weight as f32;
             let rho = &self.rho[q];
             // Whole lanes at a time (the padding's extinction is 0).
             for (lane, t) in tr.chunks_exact_mut(LANES).enumerate() {
                 let t: &mut [f32; LANES] = t.try_into().expect("whole lanes");
                 *t = [0.0; LANES];
                 for j in 0..k {
-                    let cj = (cv[j] + c_sun[j]) as f32;
+                    let cj = c_sun[j] as f32;
                     let e = &ext.0[j][lane * LANES..(lane + 1) * LANES];
                     for (t, e) in t.iter_mut().zip(e) {
                         *t -= e * cj;
                     }
                 }
-                for t in t.iter_mut() {
-                    *t = exp_neg_f32(*t) * wf;
+                let wl = &wq[lane * LANES..(lane + 1) * LANES];
+                for (t, w) in t.iter_mut().zip(wl) {
+                    *t = exp_neg_f32(*t) * w;
                 }
                 for (j, a) in sums.iter_mut().enumerate() {
                     let r = rho[j] as f32;
@@ -386,19 +439,26 @@ pub fn precompute_single(
     domain: &SkyDomain,
     sizes: &SkySizes,
     fold: &Fold,
+    peak: &crate::phase::ForwardPeak,
 ) -> Vec<(usize, Vec<f32>)> {
-    precompute_single_with(atm, &|y, s| shadow.columns(y, s), domain, sizes, fold)
+    precompute_single_with(atm, &|y, s| shadow.columns(y, s), domain, sizes, fold, peak)
 }
 
 /// [`precompute_single`] with the sun's column densities at a point
 /// (planet-centred, m) toward the sun (unit) from any source: the summed
-/// shadow table (the paper's) or the (r, μ) table of the ablation.
+/// shadow table (the paper's) or the (r, μ) table of the ablation. With a
+/// forward-peak cut (`peak`), the view side is attenuated with the diffuse
+/// light's extinction σ_t − f σ_s: the light a constituent scatters once
+/// then stays in the view ray however often the cut-off forward peak
+/// scatters it again ([`crate::phase::ForwardPeak`]); the sun's beam keeps
+/// the true extinction.
 pub fn precompute_single_with(
     atm: &Atmosphere,
     sun_columns_at: &(dyn Fn(DVec3, DVec3) -> Option<crate::optics::Columns> + Sync),
     domain: &SkyDomain,
     sizes: &SkySizes,
     fold: &Fold,
+    peak: &crate::phase::ForwardPeak,
 ) -> Vec<(usize, Vec<f32>)> {
     let scatterers: Vec<usize> = (0..atm.species.len())
         .filter(|&k| atm.species[k].scattering_per_m.iter().any(|&b| b > 0.0))
@@ -426,12 +486,13 @@ pub fn precompute_single_with(
             let mut acc = vec![vec![0.0; nw]; atm.species.len()];
             let mut out: Vec<Vec<f32>> = vec![vec![0.0; per_slab]; scatterers.len()];
             let ext = SpeciesExtinction::new(atm);
+            let ext_view = SpeciesExtinction::diffuse(atm, peak);
             let mut view_ray = ViewRay::default();
             let sun_columns = |y: DVec3| sun_columns_at(y, sun);
             for (q, ray) in slab_rays(domain, sizes, r).into_iter().enumerate() {
                 // Rays come μ-major: the first of each μ prepares the shared part.
                 if q % sizes.azimuth as usize == 0 {
-                    view_ray.prepare(atm, r, ray.local.z, ray.length_m, sizes.steps);
+                    view_ray.prepare(atm, &ext_view, r, ray.local.z, ray.length_m, sizes.steps);
                 }
                 view_ray.accumulate(atm, &ext, &sun_columns, x, ray.local, &mut acc);
                 let at = ray.index * nc;
