@@ -288,6 +288,10 @@ pub struct MsField {
     /// The forward-peak cut of the field (the diffuse light's extinction
     /// and the sources use it).
     pub peak: crate::phase::ForwardPeak,
+    /// Debug: order-1 line radiance per node [node][line][w] and line dirs per sun node.
+    pub debug_lines: Vec<Vec<f64>>,
+    /// Debug.
+    pub debug_dirs: Vec<Vec<DVec3>>,
     /// Planet and top radii.
     pub planet_radius_m: f64,
     /// Top radius, m.
@@ -723,12 +727,62 @@ pub fn march(
     march_traced(&trace, x, d, source, ground_radiance, &mut scratch, out);
 }
 
-/// Half-angle of the cap around the sun sampled densely by the first two
-/// orders' lines (the aureole: single-scattered light peaks there, and a
-/// few uniform lines per cell under- or over-sample the peak).
-pub const SUN_CAP_HALF_ANGLE_DEG: f64 = 8.0;
-/// Lines in that cap.
-pub const SUN_CAP_LINES: usize = 16;
+/// Ring edges of the cap about the sun sampled densely by the first two
+/// orders' lines, degrees from the sun (the aureole: single-scattered
+/// light peaks there, as the aerosol's phase function does, falling by 10×
+/// from 0° to 15° at g = 0.8). The rings widen with the distance from the
+/// sun, as the aureole flattens.
+pub const SUN_CAP_RINGS_DEG: [f64; 11] = [0.0, 1.0, 2.0, 3.5, 5.5, 8.0, 11.0, 15.0, 20.0, 26.0, 33.0];
+/// Lines per ring of the cap (each ring's sectors of equal solid angle).
+pub const SUN_CAP_RING_LINES: [usize; 10] = [1, 3, 4, 6, 6, 8, 8, 8, 10, 10];
+/// Half-angle of the cap about the sun, degrees (the last ring's edge).
+pub const SUN_CAP_HALF_ANGLE_DEG: f64 = SUN_CAP_RINGS_DEG[SUN_CAP_RINGS_DEG.len() - 1];
+/// Lines in the cap.
+pub const SUN_CAP_LINES: usize = {
+    let mut n = 0;
+    let mut i = 0;
+    while i < SUN_CAP_RING_LINES.len() {
+        n += SUN_CAP_RING_LINES[i];
+        i += 1;
+    }
+    n
+};
+
+/// The sectors of the cap about the unit (local) sun direction `s`: per
+/// sector (ring, index in the ring), its centre direction (the middle of
+/// its cosine and azimuth range) and its solid angle, sr; with `per_sector`
+/// > 0, also `per_sector`² stratified sample directions in it. Sectors
+/// come ring by ring from the sun outward.
+fn sun_cap_sectors(s: DVec3, per_sector: usize) -> Vec<(DVec3, f64, Vec<DVec3>)> {
+    let helper = if s.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+    let e1 = s.cross(helper).normalize();
+    let e2 = s.cross(e1);
+    let at = |cos_t: f64, phi: f64| {
+        let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+        (s * cos_t + e1 * (sin_t * phi.cos()) + e2 * (sin_t * phi.sin())).normalize()
+    };
+    let mut out = Vec::with_capacity(SUN_CAP_LINES);
+    for (ring, &n) in SUN_CAP_RING_LINES.iter().enumerate() {
+        let c0 = SUN_CAP_RINGS_DEG[ring].to_radians().cos();
+        let c1 = SUN_CAP_RINGS_DEG[ring + 1].to_radians().cos();
+        // Stagger alternate rings by half a sector.
+        let offset = 0.5 * (ring % 2) as f64;
+        let d_phi = 2.0 * std::f64::consts::PI / n as f64;
+        for j in 0..n {
+            let phi0 = d_phi * (j as f64 + offset);
+            let centre = if ring == 0 { s } else { at(0.5 * (c0 + c1), phi0 + 0.5 * d_phi) };
+            let mut samples = Vec::with_capacity(per_sector * per_sector);
+            for a in 0..per_sector {
+                let c = c0 + (c1 - c0) * (a as f64 + 0.5) / per_sector as f64;
+                for b in 0..per_sector {
+                    samples.push(at(c, phi0 + d_phi * (b as f64 + 0.5) / per_sector as f64));
+                }
+            }
+            out.push((centre, 2.0 * std::f64::consts::PI * (c0 - c1) / n as f64, samples));
+        }
+    }
+    out
+}
 
 /// Lines per sun node: (local direction, owning cell, weight in its cell's
 /// mean, weight in the sphere quadrature of the irradiance and harmonics;
@@ -797,17 +851,8 @@ fn line_sets(
                         *w = w_out;
                     }
                 }
-                // A Fibonacci set on the cap about the sun, rotated there.
-                let helper = if s.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
-                let e1 = s.cross(helper).normalize();
-                let e2 = s.cross(e1);
-                let golden = std::f64::consts::PI * (3.0 - 5.0f64.sqrt());
-                let w = 2.0 * std::f64::consts::PI * (1.0 - cos_cap) / SUN_CAP_LINES as f64;
-                for k in 0..SUN_CAP_LINES {
-                    let z = 1.0 - (1.0 - cos_cap) * (k as f64 + 0.5) / SUN_CAP_LINES as f64;
-                    let r = (1.0 - z * z).max(0.0).sqrt();
-                    let phi = golden * k as f64;
-                    let q = (s * z + e1 * (r * phi.cos()) + e2 * (r * phi.sin())).normalize();
+                // The cap's sectors, one line at the centre of each.
+                for (q, w, _) in sun_cap_sectors(s, 0) {
                     v.push((q, owner(c, q), w, 0.0));
                 }
             }
@@ -819,6 +864,172 @@ fn line_sets(
             v
         })
         .collect()
+}
+
+/// A phase function averaged over a cap of angular radius `radius_rad`
+/// about the scattering direction, tabulated over the scattering angle
+/// (sr⁻¹): p̃(θ) = mean over ω″ in the cap about ω of p(ω″·ω′), with
+/// θ = ∠(ω, ω′). Its integral over the sphere is the phase function's.
+pub struct SmoothedPhase {
+    values: Vec<f64>,
+}
+
+impl SmoothedPhase {
+    const NODES: usize = 1024;
+    /// Tabulates `phase` (flattened by `peak`) averaged over caps of `radius_rad`.
+    pub fn new(phase: &crate::phase::Phase, peak: &crate::phase::ForwardPeak, radius_rad: f64) -> Self {
+        let n_u = 24;
+        let n_phi = 48;
+        let cos_r = radius_rad.cos();
+        let values = (0..Self::NODES)
+            .map(|i| {
+                let theta = std::f64::consts::PI * i as f64 / (Self::NODES - 1) as f64;
+                if !(radius_rad > 0.0) {
+                    return peak.eval(phase, theta.cos());
+                }
+                let w = DVec3::new(theta.sin(), 0.0, theta.cos());
+                let (e1, e2) = crate::geometry::orthonormal_basis(w);
+                let mut sum = 0.0;
+                for a in 0..n_u {
+                    let ca = 1.0 - (1.0 - cos_r) * (a as f64 + 0.5) / n_u as f64;
+                    let sa = (1.0 - ca * ca).max(0.0).sqrt();
+                    for b in 0..n_phi {
+                        let ph = 2.0 * std::f64::consts::PI * (b as f64 + 0.5) / n_phi as f64;
+                        let q = w * ca + e1 * (sa * ph.cos()) + e2 * (sa * ph.sin());
+                        sum += peak.eval(phase, q.z);
+                    }
+                }
+                sum / (n_u * n_phi) as f64
+            })
+            .collect();
+        SmoothedPhase { values }
+    }
+
+    /// p̃ at scattering cosine `cos_theta`, sr⁻¹ (linear in the angle).
+    #[inline]
+    pub fn eval(&self, cos_theta: f64) -> f64 {
+        let x = cos_theta.clamp(-1.0, 1.0).acos() / std::f64::consts::PI * (Self::NODES - 1) as f64;
+        let i = (x as usize).min(Self::NODES - 2);
+        let f = x - i as f64;
+        self.values[i] * (1.0 - f) + self.values[i + 1] * f
+    }
+}
+
+/// Samples per cap sector (this squared) in the lines' quadrature of the
+/// sphere ([`line_kernels`]).
+const CAP_SAMPLES_PER_SECTOR: usize = 4;
+
+/// The sphere partitioned among the lines of one sun node that carry
+/// weight: sample directions, each owned by its nearest weighted line,
+/// with their solid angles (sr). Stratified like the lines: [`CELL_SAMPLES`]
+/// uniform samples outside the sun cap and [`CAP_SAMPLES`] inside it when
+/// `cap_sun` (the local sun, above the horizon) is given, so the cap's
+/// dense lines get cells of their own size.
+fn line_samples(lines: &[(DVec3, usize, f64, f64)], cap_sun: Option<DVec3>) -> Vec<(DVec3, usize, f64)> {
+    // The cap's lines carry weight in the cell means only; the uniform
+    // lines (and, one line per cell, the cells' own) in the quadrature too.
+    let is_cap = |q: usize| lines[q].2 > 0.0 && lines[q].3 == 0.0;
+    let uniform: Vec<usize> = (0..lines.len()).filter(|&q| lines[q].2 > 0.0 && !is_cap(q)).collect();
+    let first_cap = (0..lines.len()).find(|&q| is_cap(q));
+    let owner = |s: DVec3| {
+        let mut best = uniform[0];
+        for &q in &uniform {
+            if s.dot(lines[q].0) > s.dot(lines[best].0) + 1e-12 {
+                best = q;
+            }
+        }
+        best
+    };
+    let cos_cap = SUN_CAP_HALF_ANGLE_DEG.to_radians().cos();
+    let sun = cap_sun.filter(|s| s.z > 0.0 && first_cap.is_some());
+    let outside: Vec<DVec3> = fibonacci_sphere(CELL_SAMPLES)
+        .into_iter()
+        .filter(|q| sun.is_none_or(|s| q.dot(s) <= cos_cap))
+        .collect();
+    let cap = 2.0 * std::f64::consts::PI * (1.0 - cos_cap);
+    let rest = 4.0 * std::f64::consts::PI - if sun.is_some() { cap } else { 0.0 };
+    let d_out = rest / outside.len() as f64;
+    let mut out: Vec<(DVec3, usize, f64)> = outside.into_iter().map(|q| (q, owner(q), d_out)).collect();
+    if let (Some(s), Some(first)) = (sun, first_cap) {
+        let per = CAP_SAMPLES_PER_SECTOR;
+        for (k, (_, w, samples)) in sun_cap_sectors(s, per).into_iter().enumerate() {
+            let d = w / samples.len() as f64;
+            out.extend(samples.into_iter().map(|q| (q, first + k, d)));
+        }
+    }
+    out
+}
+
+/// Eq. (6)'s F̄ with the lines as the cells: for one sun node's lines,
+/// per source direction (μ-major over the source table's (μ, cos φ)
+/// nodes), per scattering constituent, per line, the flattened phase
+/// function integrated over the line's part of the sphere
+/// ([`line_samples`]), `[(a, b)][species][line]`. Each line's own radiance
+/// then stands for its part of the sphere, not the mean of its cell: with
+/// a peak narrower than a cell, the mean moved light across the cell (the
+/// sun's aureole, 8° wide, spread over a cell 40° wide, fed the zenith:
+/// `earth-hazy`'s zenith 13 % too bright with cell means).
+#[allow(clippy::too_many_arguments)]
+fn line_kernels(
+    atm: &Atmosphere,
+    scat_species: &[usize],
+    peak: &crate::phase::ForwardPeak,
+    sizes: &MsSizes,
+    lines: &[(DVec3, usize, f64, f64)],
+    cap_sun: Option<DVec3>,
+) -> Vec<f32> {
+    let mut samples = line_samples(lines, cap_sun);
+    if std::env::var("EXP_KERNEL").as_deref() == Ok("cells") {
+        // Cell means: every line of a cell gets the cell's F̄ times its share of the cell's weight.
+        let m = lines.iter().map(|l| l.1).max().unwrap_or(0) + 1;
+        let mut wsum = vec![0.0; m];
+        for l in lines { wsum[l.1] += l.2; }
+        let cell_dirs: Vec<DVec3> = (0..m).map(|c| lines.iter().find(|l| l.1 == c).map(|l| l.0).unwrap_or(DVec3::Z)).collect();
+        let _ = cell_dirs;
+        // samples of the uniform sphere owned by the owning cell of their nearest line, then spread
+        let uni = fibonacci_sphere(CELL_SAMPLES);
+        let d = 4.0 * std::f64::consts::PI / CELL_SAMPLES as f64;
+        // owner cell: nearest line's cell among all lines (cells are Voronoi of dirs; approximate by lines' cells)
+        samples = Vec::new();
+        for q in uni {
+            let mut best = 0; for (i, l) in lines.iter().enumerate() { if q.dot(l.0) > q.dot(lines[best].0) { best = i; } }
+            let cell = lines[best].1;
+            for (i, l) in lines.iter().enumerate() { if l.1 == cell && wsum[cell] > 0.0 && l.2 > 0.0 { samples.push((q, i, d * l.2 / wsum[cell])); } }
+        }
+    }
+    let nl = lines.len();
+    let weighted = lines.iter().filter(|l| l.2 > 0.0 && l.3 > 0.0).count().max(1);
+    let smooth_scale: f64 = std::env::var("EXP_SMOOTH").ok().and_then(|v| v.parse().ok()).unwrap_or(0.0);
+    // Cap radius of the uniform lines' cells: 2π(1 − cos ρ) = 4π / n.
+    let rho = (1.0 - 2.0 / weighted as f64).clamp(-1.0, 1.0).acos() * smooth_scale;
+    let smoothed: Vec<SmoothedPhase> = scat_species
+        .iter()
+        .map(|&kk| SmoothedPhase::new(&atm.species[kk].phase, peak, rho))
+        .collect();
+    let mut t = vec![0f32; (sizes.source_mu * sizes.source_azimuth) as usize * scat_species.len() * nl];
+    let mut acc = vec![0.0f64; nl];
+    let mut at = 0;
+    for a in 0..sizes.source_mu {
+        let mu = mapping::linear_value(sizes.source_mu, -1.0, 1.0, a as f64);
+        let sin = (1.0 - mu * mu).max(0.0).sqrt();
+        for b in 0..sizes.source_azimuth {
+            let cos_phi = mapping::linear_value(sizes.source_azimuth, 1.0, -1.0, b as f64);
+            let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
+            let omega = DVec3::new(sin * cos_phi, sin * sin_phi, mu);
+            for (si, &kk) in scat_species.iter().enumerate() {
+                acc.iter_mut().for_each(|v| *v = 0.0);
+                let _ = kk;
+                for (q, l, d) in &samples {
+                    acc[*l] += smoothed[si].eval(q.dot(omega)) * d;
+                }
+                for (o, v) in t[at..at + nl].iter_mut().zip(&acc) {
+                    *o = *v as f32;
+                }
+                at += nl;
+            }
+        }
+    }
+    t
 }
 
 /// Computes the converged field. `tolerance`: stop when an order adds less
@@ -851,6 +1062,8 @@ pub fn precompute_multiple(
         order_shares: Vec::new(),
         order_seconds: Vec::new(),
         peak,
+        debug_lines: Vec::new(),
+        debug_dirs: Vec::new(),
         planet_radius_m: atm.planet_radius_m,
         top_radius_m: atm.top_radius_m,
         nw,
@@ -904,31 +1117,15 @@ pub fn precompute_multiple(
     let scat_species: Vec<usize> = (0..k)
         .filter(|&kk| atm.species[kk].scattering_per_m.iter().any(|&b| b > 0.0))
         .collect();
-    let fbar_table: Vec<Vec<f64>> = (0..sizes.sun as usize)
+    // F̄ per line, per sun node, for both line sets (the early set's cap
+    // turns with the sun): [sun][(a, b)][species][line].
+    let kernels: Vec<Vec<f32>> = (0..sizes.sun as usize)
         .into_par_iter()
-        .map(|i| {
-            let mut t = Vec::new();
-            let mut fbar = vec![0.0; m];
-            for a in 0..sizes.source_mu {
-                let mu = mapping::linear_value(sizes.source_mu, -1.0, 1.0, a as f64);
-                let sin = (1.0 - mu * mu).max(0.0).sqrt();
-                for b in 0..sizes.source_azimuth {
-                    let cos_phi = mapping::linear_value(sizes.source_azimuth, 1.0, -1.0, b as f64);
-                    let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
-                    let omega = DVec3::new(sin * cos_phi, sin * sin_phi, mu);
-                    for &kk in &scat_species {
-                        cells[i].truncated_phase_integrals(
-                            &atm.species[kk].phase,
-                            peak.cos_cut,
-                            omega,
-                            &mut fbar,
-                        );
-                        t.extend_from_slice(&fbar);
-                    }
-                }
-            }
-            t
-        })
+        .map(|i| line_kernels(atm, &scat_species, &peak, &sizes, &lines[i], Some(sun_local[i])))
+        .collect();
+    let kernels_late: Vec<Vec<f32>> = (0..sizes.sun as usize)
+        .into_par_iter()
+        .map(|i| line_kernels(atm, &scat_species, &peak, &sizes, &lines_late[i], None))
         .collect();
     // The uniform lines' traces, per radius (shared by the sun nodes): the
     // first m × lines of every node's set are the same Fibonacci set.
@@ -1010,8 +1207,12 @@ pub fn precompute_multiple(
                 // irradiance (nw) when the lines are a uniform set.
                 // Then the radiance's spherical-harmonic projection
                 // (IRRADIANCE_SH_COUNT × nw).
+                // Then each line's own radiance (lines × nw), which the
+                // next order's source reads ([`line_kernels`]).
                 let sh_at = (m + 1) * nw;
-                let mut out = vec![0.0; (m + 1 + IRRADIANCE_SH_COUNT) * nw];
+                let lines_at = (m + 1 + IRRADIANCE_SH_COUNT) * nw;
+                let n_lines = order_lines[i as usize].len();
+                let mut out = vec![0.0; lines_at + n_lines * nw];
                 let mut count = vec![0u32; m];
                 // Weighted cell means (weights: the lines' solid angles), with
                 // the plain mean as the fallback for cells whose only line
@@ -1148,6 +1349,7 @@ pub fn precompute_multiple(
                         out[l * nw + w] += g[w] * line_weight;
                         plain[l * nw + w] += g[w];
                     }
+                    out[lines_at + q * nw..lines_at + (q + 1) * nw].copy_from_slice(&g);
                     weight_sum[l] += line_weight;
                     count[l] += 1;
                     if uniform_lines && dl.z > 0.0 {
@@ -1185,6 +1387,11 @@ pub fn precompute_multiple(
                 out
             })
             .collect();
+        if order == 1 {
+            let lines_at = (m + 1 + IRRADIANCE_SH_COUNT) * nw;
+            field.debug_lines = results.iter().map(|r| r[lines_at..].to_vec()).collect();
+            field.debug_dirs = lines.iter().map(|l| l.iter().map(|q| q.0).collect()).collect();
+        }
         let uniform_lines = order_lpd > 1;
         let mut line_irradiance = vec![0.0; n_nodes * nw];
         let n_sh = IRRADIANCE_SH_COUNT * nw;
@@ -1248,7 +1455,8 @@ pub fn precompute_multiple(
         // the node's radius (S is smooth in the radius; J is not).
         let s = sizes;
         let field_ref = &field;
-        let g_ref = &g_order;
+        let results = &results;
+        let lines_at = (m + 1 + IRRADIANCE_SH_COUNT) * nw;
         let slabs: Vec<Vec<f32>> = (0..s.radius * s.sun)
             .into_par_iter()
             .map(|ji| {
@@ -1265,8 +1473,11 @@ pub fn precompute_multiple(
                         if sigma > 0.0 { 1.0 / sigma } else { 0.0 }
                     })
                     .collect();
-                let per_dir =
-                    fbar_table[i as usize].len() / (s.source_mu * s.source_azimuth) as usize;
+                let kernel = if late { &kernels_late[i as usize] } else { &kernels[i as usize] };
+                let result = &results[node];
+                let n_lines = (result.len() - lines_at) / nw;
+                let line_g = &result[lines_at..];
+                let per_dir = kernel.len() / (s.source_mu * s.source_azimuth) as usize;
                 for ab in 0..(s.source_mu * s.source_azimuth) as usize {
                     let at = ab * nws;
                     for (si, &kk) in scat_species.iter().enumerate() {
@@ -1274,14 +1485,14 @@ pub fn precompute_multiple(
                         if rho == 0.0 {
                             continue;
                         }
-                        let fbar = &fbar_table[i as usize]
-                            [ab * per_dir + si * m..ab * per_dir + (si + 1) * m];
-                        for l in 0..m {
-                            if fbar[l] == 0.0 {
+                        let fbar = &kernel
+                            [ab * per_dir + si * n_lines..ab * per_dir + (si + 1) * n_lines];
+                        for q in 0..n_lines {
+                            if fbar[q] == 0.0 {
                                 continue;
                             }
-                            let gl = &g_ref[(node * m + l) * nw..(node * m + l + 1) * nw];
-                            let f = rho * fbar[l];
+                            let gl = &line_g[q * nw..(q + 1) * nw];
+                            let f = rho * fbar[q] as f64;
                             for w in 0..nw {
                                 slab[at + w] +=
                                     (coef_ref.scat[w][kk] * f * gl[w] * inv_sigma[w]) as f32;
@@ -1324,16 +1535,16 @@ mod tests {
         let shadow = ShadowTable::build(&atm, 257, 257);
         let nw = atm.wavelengths.len();
         let k = atm.species.len();
-        let ext = Coefficients::new(&atm).ext;
+        let ext = Coefficients::new(&atm, &crate::phase::ForwardPeak::none()).ext;
         let ext32: Vec<Vec<f32>> = (0..k)
             .map(|j| (0..nw).map(|w| ext[w][j] as f32).collect())
             .collect();
         // Any smooth source of position (the sun's column to the point)
         // and a ground that reflects its position's height.
-        let source = |y: DVec3, scale: f64, out: &mut [f64]| {
+        let source = |y: DVec3, out: &mut [f64]| {
             if let Some(c) = shadow.columns(y, DVec3::Z) {
                 for (w, o) in out.iter_mut().enumerate() {
-                    *o += scale * (-(ext[w][0] * c[0] + ext[w][1] * c[1])).exp();
+                    *o += (-(ext[w][0] * c[0] + ext[w][1] * c[1])).exp();
                 }
             }
         };
@@ -1384,6 +1595,121 @@ mod tests {
         assert!(worst < 1e-6, "traced against marched: {worst:e}");
     }
 
+    /// Diagnostic (ignored): the order-2 emission the field's source table
+    /// gives along the zenith over the ground against a brute-force
+    /// integral of the phase function times single scattering.
+    #[test]
+    #[ignore]
+    fn diagnose_order_two_source() {
+        let name = std::env::var("DIAG_ATM").unwrap_or_else(|_| "earth-hazy".into());
+        let atm = Atmosphere::load(&name).unwrap().resampled(3);
+        let shadow = ShadowTable::build(&atm, 513, 513);
+        let mut sizes = crate::tables::bake::Resolution::default().ms;
+        sizes.max_order = 2;
+        sizes.peak_cut_deg = std::env::var("DIAG_CUT").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
+        let f = precompute_multiple(&atm, &shadow, sizes, 0.0);
+        let nw = atm.wavelengths.len();
+        let mu_s: f64 = std::env::var("DIAG_MU_S").ok().and_then(|v| v.parse().ok()).unwrap_or(0.5);
+        let view_mu: f64 = std::env::var("DIAG_VIEW_MU").ok().and_then(|v| v.parse().ok()).unwrap_or(1.0);
+        let x = DVec3::new((1.0 - mu_s * mu_s).sqrt(), 0.0, mu_s) * atm.planet_radius_m;
+        let (e_sun, e_y, up) = local_frame(x);
+        let _ = e_y;
+        let d = (up * view_mu + e_sun * (1.0 - view_mu * view_mu).max(0.0).sqrt()).normalize();
+        {
+            // Order-1 lines at the ground node of the nearest sun node.
+            let i = f.sun_coord(mu_s).round() as u32;
+            let mu_n = f.mu_s(i);
+            let xn = DVec3::new((1.0 - mu_n * mu_n).sqrt(), 0.0, mu_n) * atm.planet_radius_m;
+            let (es, ey, upn) = local_frame(xn);
+            let node = (i * sizes.radius) as usize;
+            let mut worst: Vec<(f64, f64, f64, f64)> = Vec::new();
+            for (q, dl) in f.debug_dirs[i as usize].iter().enumerate() {
+                let dd = (es * dl.x + ey * dl.y + upn * dl.z).normalize();
+                let l1 = crate::single::compute_single_scattering(&atm, xn, dd, DVec3::Z, None).radiance();
+                let g = f.debug_lines[node][q * nw + 1];
+                worst.push((dl.z, dl.x, g, l1[1]));
+            }
+            // Energy by angular distance from the sun: the lines' Voronoi
+            // quadrature against a fine quadrature of the exact L1.
+            let sun_l = DVec3::new((1.0 - mu_n * mu_n).sqrt(), 0.0, mu_n);
+            let lines_i: Vec<(DVec3, usize, f64, f64)> = {
+                let cells: Vec<Cells> = vec![Cells::new(DirectionSet::for_count(sizes.directions).directions(mu_n))];
+                let m = cells[0].dirs.len();
+                line_sets(&cells, m, sizes.lines_per_direction, Some(&[sun_l]))[0].clone()
+            };
+            let samples = line_samples(&lines_i, Some(sun_l));
+            let mut area = vec![0.0; lines_i.len()];
+            for (_, l, dw) in &samples { area[*l] += dw; }
+            let bins = [0.0f64, 4.0, 8.0, 15.0, 30.0, 60.0, 180.0];
+            let mut disc = vec![0.0; bins.len() - 1];
+            for (q, dl) in f.debug_dirs[i as usize].iter().enumerate() {
+                let ang = dl.dot(sun_l).clamp(-1.0, 1.0).acos().to_degrees();
+                let b = bins.iter().rposition(|&e| ang >= e).unwrap().min(bins.len() - 2);
+                disc[b] += area[q] * f.debug_lines[node][q * nw + 1];
+            }
+            let sun_g = (es * sun_l.x + ey * sun_l.y + upn * sun_l.z).normalize();
+            let (e1, e2) = crate::geometry::orthonormal_basis(sun_g);
+            let mut exact = vec![0.0; bins.len() - 1];
+            for bi in 0..bins.len() - 1 {
+                let (a0, a1) = (bins[bi].to_radians(), bins[bi + 1].to_radians());
+                let (nt, np) = (24, 48);
+                for a in 0..nt {
+                    let t0 = a0 + (a1 - a0) * a as f64 / nt as f64;
+                    let t1 = a0 + (a1 - a0) * (a + 1) as f64 / nt as f64;
+                    let tm = 0.5 * (t0 + t1);
+                    let band = 2.0 * std::f64::consts::PI * (t0.cos() - t1.cos()) / np as f64;
+                    for b in 0..np {
+                        let ph = 2.0 * std::f64::consts::PI * (b as f64 + 0.5) / np as f64;
+                        let w = (sun_g * tm.cos() + (e1 * ph.cos() + e2 * ph.sin()) * tm.sin()).normalize();
+                        let l1 = crate::single::compute_single_scattering(&atm, xn, w, DVec3::Z, None).radiance();
+                        exact[bi] += l1[1] * band;
+                    }
+                }
+                eprintln!("from the sun {:5.1}..{:5.1} deg: lines {:.4e} exact {:.4e} ratio {:.3}", bins[bi], bins[bi + 1], disc[bi], exact[bi], disc[bi] / exact[bi]);
+            }
+            worst.sort_by(|a, b| b.0.total_cmp(&a.0));
+            for (z, xx, g, l) in worst.iter().step_by(4) {
+                eprintln!("mu_s node {mu_n:.3}: line z {z:+.3} x {xx:+.3}: G1 {g:.4e} exact {l:.4e} ratio {:.3}", g / l);
+            }
+        }
+        for h in [0.0, 300.0, 1000.0, 2500.0, 6000.0] {
+            let y = x + d * h;
+            let mut sf = vec![0.0; nw];
+            let mut scratch = vec![0.0; nw];
+            f.add_source(&atm, y, d, &mut scratch, &mut sf);
+            // Brute force: Σ_k σ_s,k ρ_k ∫ p_k(d·ω') L1(y, ω') dω'.
+            let rho = optics::densities_at(&atm, y);
+            let (e1, e2) = crate::geometry::orthonormal_basis(d);
+            let mut j = vec![0.0; nw];
+            let (nt, np) = (96, 48);
+            for a in 0..nt {
+                // θ' = π u², midpoint rule in u.
+                let u0 = a as f64 / nt as f64;
+                let u1 = (a + 1) as f64 / nt as f64;
+                let (t0, t1) = (std::f64::consts::PI * u0 * u0, std::f64::consts::PI * u1 * u1);
+                let tm = 0.5 * (t0 + t1);
+                let band = 2.0 * std::f64::consts::PI * (t0.cos() - t1.cos()) / np as f64;
+                for b in 0..np {
+                    let ph = 2.0 * std::f64::consts::PI * (b as f64 + 0.5) / np as f64;
+                    let w = (d * tm.cos() + (e1 * ph.cos() + e2 * ph.sin()) * tm.sin()).normalize();
+                    let l1 = crate::single::compute_single_scattering(&atm, y, w, DVec3::Z, None).radiance();
+                    for (kk, sp) in atm.species.iter().enumerate() {
+                        let p = sp.phase.eval(d.dot(w));
+                        for ww in 0..nw {
+                            j[ww] += sp.scattering_per_m[ww] * rho[kk] * p * l1[ww] * band;
+                        }
+                    }
+                }
+            }
+            eprintln!(
+                "h {h:6.0}: field J2 {:?}  brute {:?}  ratio {:?}",
+                sf.iter().map(|v| format!("{v:.3e}")).collect::<Vec<_>>(),
+                j.iter().map(|v| format!("{v:.3e}")).collect::<Vec<_>>(),
+                sf.iter().zip(&j).map(|(a, b)| format!("{:.3}", a / b)).collect::<Vec<_>>()
+            );
+        }
+    }
+
     /// With the sun at the zenith the local frame is still orthonormal
     /// (a rounding residue of the horizontal part used to become the sun
     /// axis, along up).
@@ -1413,6 +1739,7 @@ mod tests {
             lines_per_direction: 1,
             late_lines_per_direction: 1,
             max_order: 1,
+            peak_cut_deg: 0,
         };
         let f = precompute_multiple(&atm, &shadow, sizes, 1e-3);
         let nw = atm.wavelengths.len();
@@ -1469,6 +1796,7 @@ mod consistency {
             lines_per_direction: 1,
             late_lines_per_direction: 1,
             max_order: 4,
+            peak_cut_deg: 0,
         };
         let one = precompute_multiple(
             &atm,
@@ -1482,7 +1810,7 @@ mod consistency {
         let all = precompute_multiple(&atm, &shadow, sizes, 0.0);
         let nw = atm.wavelengths.len();
         let fold = crate::spectrum::ColourFold::new(&atm.wavelengths);
-        let ext = Coefficients::new(&atm).ext;
+        let ext = Coefficients::new(&atm, &crate::phase::ForwardPeak::none()).ext;
         let m = all.directions[0].len();
         for (i, j) in [(8u32, 0u32), (6, 0), (6, 3)] {
             let mu_s = all.mu_s(i);
@@ -1498,7 +1826,7 @@ mod consistency {
                 let span = crate::geometry::shell_span(x, d, atm.planet_radius_m, atm.top_radius_m)
                     .unwrap();
                 let mut g = vec![0.0; nw];
-                let src = |y: DVec3, s: f64, o: &mut [f64]| all.add_source(y, d, s, o);
+                let src = |y: DVec3, o: &mut [f64]| all.add_source_function(y, d, o);
                 let none = |_: DVec3, o: &mut [f64]| o.iter_mut().for_each(|v| *v = 0.0);
                 march(
                     &atm, &shadow, &ext, x, d, span.t_end, false, 32, &src, &none, &mut g,
