@@ -123,6 +123,59 @@ pub fn exponential_step_weights(a: f64) -> (f64, f64) {
     (1.0 - e - b, b)
 }
 
+/// The step weights of [`exponential_step_weights`] divided by the step's
+/// optical depth, (A/a, B/a), computed without cancellation as a → 0
+/// (where both tend to ½). Times the step's length h (m) they weigh an
+/// emission J (per metre) that runs linearly in *distance* over the step:
+/// ∫₀^h J(t) e^{−σt} dt = h (J₀ A/a + J₁ B/a) with σ = a/h.
+#[inline]
+pub fn exponential_step_weights_per_depth(a: f64) -> (f64, f64) {
+    if !(a > 1e-3) {
+        let a = a.max(0.0);
+        // A/a = 1/2 − a/6 + a²/24, B/a = 1/2 − a/3 + a²/8.
+        return (
+            0.5 - a * (1.0 / 6.0 - a * (1.0 / 24.0)),
+            0.5 - a * (1.0 / 3.0 - a * 0.125),
+        );
+    }
+    let (wa, wb) = exponential_step_weights(a);
+    (wa / a, wb / a)
+}
+
+/// Node weights W_n (m) of an emission J (per metre) along a ray sampled at
+/// distances `t[n]` (m) from its start, per wavelength, with `depth[n·nw +
+/// w]` the optical depth from the start: Σ_n J_n W_n is ∫ J T ds, exact when
+/// J runs linearly in distance and the extinction is constant over each
+/// step. As the steps thin this is the trapezoid in metres; over a thick
+/// step of constant J it gives J (1 − e^{−a})/σ, never more light than the
+/// step can hold. Used for single scattering, whose source jumps at the
+/// planet's shadow (in twilight the source function of the other form,
+/// linear in optical depth across a step half in the shadow, put light in
+/// the dense shadowed half: the twilight field came out 20 % too bright).
+pub fn emission_weights(t: &[f64], depth: &[f64], nw: usize, out: &mut [f64]) {
+    out.iter_mut().for_each(|o| *o = 0.0);
+    if nw == 0 {
+        return;
+    }
+    let nodes = depth.len() / nw;
+    for n in 0..nodes.saturating_sub(1) {
+        let h = t[n + 1] - t[n];
+        if !(h > 0.0) {
+            continue;
+        }
+        for w in 0..nw {
+            let (t0, t1) = (depth[n * nw + w], depth[(n + 1) * nw + w]);
+            let start = (-t0).exp();
+            if start == 0.0 {
+                continue;
+            }
+            let (wa, wb) = exponential_step_weights_per_depth((t1 - t0).max(0.0));
+            out[n * nw + w] += start * h * wa;
+            out[(n + 1) * nw + w] += start * h * wb;
+        }
+    }
+}
+
 /// Node weights W_n (dimensionless) of the source function along a ray
 /// sampled at `nodes` points, per wavelength: with `depth[n·nw + w]` the
 /// optical depth from the ray's start to node n at wavelength w (non-
@@ -282,6 +335,25 @@ mod tests {
         // Both sides of the series switch agree to the series' truncation.
         let (l, r) = (exponential_step_weights(0.999_999e-3), exponential_step_weights(1.000_001e-3));
         assert!((l.0 - r.0).abs() < 1e-12 && (l.1 - r.1).abs() < 1e-12);
+    }
+
+    /// The emission weights are the trapezoid on thin steps and hold a
+    /// constant emission in a thick uniform medium to J (1 − T)/σ.
+    #[test]
+    fn emission_weights_saturate_in_thick_media() {
+        let t = [0.0, 10.0, 30.0, 1000.0];
+        // σ = 1e-6 per m (thin) and 0.1 per m (thick) at two wavelengths.
+        let depth: Vec<f64> = t.iter().flat_map(|&x| [1e-6 * x, 0.1 * x]).collect();
+        let mut out = [0.0; 8];
+        emission_weights(&t, &depth, 2, &mut out);
+        let thin: f64 = (0..4).map(|n| out[n * 2]).sum();
+        assert!((thin - 1000.0).abs() < 1e-3, "{thin}");
+        assert!((out[0] - 5.0).abs() < 1e-4);
+        let thick: f64 = (0..4).map(|n| out[n * 2 + 1]).sum();
+        assert!((thick - 10.0).abs() < 1e-9, "{thick}");
+        let (a, b) = exponential_step_weights_per_depth(1e-3);
+        let (c, d) = exponential_step_weights_per_depth(1.000_001e-3);
+        assert!((a - c).abs() < 1e-9 && (b - d).abs() < 1e-9);
     }
 
     /// Node weights over any sampling sum to 1 − T_last, per wavelength.

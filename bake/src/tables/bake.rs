@@ -366,7 +366,15 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         stages.push((name.to_string(), timer.elapsed().as_secs_f64()));
         *timer = Instant::now();
     };
-    let res = settings.resolution;
+    let mut res = settings.resolution;
+    {
+        let envu = |n: &str, d: u32| std::env::var(n).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
+        res.sky_multiple.azimuth = envu("EXP_SKYM_AZ", res.sky_multiple.azimuth);
+        res.sky_multiple.view = envu("EXP_SKYM_VIEW", res.sky_multiple.view);
+        res.sky_multiple.sun = envu("EXP_SKYM_SUN", res.sky_multiple.sun);
+        res.sky_multiple.radius = envu("EXP_SKYM_RADIUS", res.sky_multiple.radius);
+        res.sky_multiple.steps = envu("EXP_SKYM_STEPS", res.sky_multiple.steps);
+    }
     let resampled = atm.resampled(res.spectral_bins as usize);
     let atm = &resampled;
     let fold = Fold::new(atm, settings.channels);

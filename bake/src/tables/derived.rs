@@ -5,7 +5,7 @@
 //! r). All folded to the bake's channels.
 
 use super::fold::Fold;
-use super::ms::{LineTrace, MS_MU_S_MIN, MsField, march_traced};
+use super::ms::{LineTrace, MS_MU_S_MIN, MsField, Source, march_traced};
 use super::shadow::ShadowTable;
 use super::sky::{SkyDomain, SkySizes};
 use crate::atmosphere::{Atmosphere, MAX_SPECIES};
@@ -129,7 +129,7 @@ pub fn precompute_sky_multiple(
                 let v = (e_sun * d.x + e_y * d.y + up * d.z).normalize();
                 let src = |y: DVec3, out: &mut [f64]| field.add_source_function(y, v, out);
                 let trace = &traces[j as usize][ray.index / sizes.azimuth.max(1) as usize];
-                march_traced(trace, x, v, &src, &ground, &mut scratch, &mut g);
+                march_traced(trace, x, v, Source::Function, &src, &ground, &mut scratch, &mut g);
                 let at = ray.index * nc;
                 Fold::apply(&fold.matrix, &g, &mut slab[at..at + nc]);
             }

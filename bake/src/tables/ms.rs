@@ -303,6 +303,15 @@ pub struct MsField {
     nw_stride: usize,
 }
 
+fn cap_rings() -> usize {
+    std::env::var("EXP_CAP_RINGS").ok().and_then(|v| v.parse().ok()).unwrap_or(SUN_CAP_RING_LINES.len())
+}
+
+fn source_angles() -> bool {
+    static A: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *A.get_or_init(|| std::env::var("EXP_SRC_MAP").as_deref() == Ok("angle"))
+}
+
 /// Lanes of the source interpolation (f32).
 const SOURCE_LANES: usize = 8;
 
@@ -398,8 +407,17 @@ impl MsField {
         let cos_phi = dh.x / dh.length().max(1e-12);
         let cr = mapping::radius_coord(s.radius, self.planet_radius_m, self.top_radius_m, r);
         let cs = self.sun_coord(mu_s);
-        let cm = mapping::linear_coord(s.source_mu, -1.0, 1.0, mu);
-        let cp = mapping::linear_coord(s.source_azimuth, 1.0, -1.0, cos_phi);
+        let (cm, cp) = if source_angles() {
+            (
+                mu.clamp(-1.0, 1.0).acos() / std::f64::consts::PI * (s.source_mu - 1) as f64,
+                cos_phi.clamp(-1.0, 1.0).acos() / std::f64::consts::PI * (s.source_azimuth - 1) as f64,
+            )
+        } else {
+            (
+                mapping::linear_coord(s.source_mu, -1.0, 1.0, mu),
+                mapping::linear_coord(s.source_azimuth, 1.0, -1.0, cos_phi),
+            )
+        };
         // The coordinates are ≥ 0: the saturating cast is floor (and,
         // unlike f64::floor on the baseline x86-64, not a libm call).
         let split = |x: f64, n: u32| {
@@ -527,8 +545,20 @@ pub(crate) struct LineTrace {
     /// L_ground. Empty when the line contributes nothing (its far end is on
     /// the shadow table's night side).
     weights: Vec<f32>,
+    /// The same for an emission J per metre ([`optics::emission_weights`],
+    /// m): single scattering's, whose source jumps at the planet's shadow.
+    emission: Vec<f32>,
     /// Transmittance from the node to the line's far end, per wavelength.
     end_trans: Vec<f32>,
+}
+
+/// What a march's source gives at each node.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Source {
+    /// The emission per metre J (W m⁻³ sr⁻¹ nm⁻¹): single scattering.
+    Emission,
+    /// The source function S = J/σ_t′ (a radiance): the tabulated orders.
+    Function,
 }
 
 impl LineTrace {
@@ -622,6 +652,7 @@ impl LineTrace {
             t_end,
             nodes,
             weights: Vec::new(),
+            emission: Vec::new(),
             end_trans: Vec::new(),
         };
         let Some(c_x) = shadow.columns(x, dir) else {
@@ -654,6 +685,9 @@ impl LineTrace {
         let mut weights = vec![0.0f64; n_nodes * nw];
         optics::source_function_weights(&depth, nw, &mut weights);
         trace.weights = weights.iter().map(|&v| v as f32).collect();
+        let ts: Vec<f64> = trace.nodes.iter().map(|&(t, _)| t).collect();
+        optics::emission_weights(&ts, &depth, nw, &mut weights);
+        trace.emission = weights.iter().map(|&v| v as f32).collect();
         trace.end_trans = depth[(n_nodes - 1) * nw..]
             .iter()
             .map(|&t| (-t).exp() as f32)
@@ -664,12 +698,15 @@ impl LineTrace {
 
 /// [`march`] along a shared trace from the node `x` along `d` (the trace's
 /// line placed at this node): the same sums over the same nodes.
-/// `source(y, out)` adds the source function S = J/σ_t at `y` toward the
-/// node (radiance, W m⁻² sr⁻¹ nm⁻¹ per wavelength) to `out`.
+/// `source(y, out)` adds, per wavelength, at `y` toward the node, what
+/// `kind` says: the emission J (W m⁻³ sr⁻¹ nm⁻¹) or the source function
+/// S = J/σ_t′ (W m⁻² sr⁻¹ nm⁻¹).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn march_traced(
     trace: &LineTrace,
     x: DVec3,
     d: DVec3,
+    kind: Source,
     source: &dyn Fn(DVec3, &mut [f64]),
     ground_radiance: &dyn Fn(DVec3, &mut [f64]),
     src: &mut [f64],
@@ -680,8 +717,12 @@ pub(crate) fn march_traced(
     if trace.weights.is_empty() {
         return;
     }
+    let weights = match kind {
+        Source::Emission => &trace.emission,
+        Source::Function => &trace.weights,
+    };
     for (n, &(t, _)) in trace.nodes.iter().enumerate() {
-        let wn = &trace.weights[n * nw..(n + 1) * nw];
+        let wn = &weights[n * nw..(n + 1) * nw];
         if wn.iter().all(|&v| v == 0.0) {
             continue;
         }
@@ -714,6 +755,7 @@ pub fn march(
     t_end: f64,
     ground: bool,
     steps: u32,
+    kind: Source,
     source: &dyn Fn(DVec3, &mut [f64]),
     ground_radiance: &dyn Fn(DVec3, &mut [f64]),
     out: &mut [f64],
@@ -724,7 +766,7 @@ pub fn march(
         .collect();
     let trace = LineTrace::at(atm, shadow, &ext32, x, d, t_end, ground, steps);
     let mut scratch = vec![0.0; nw];
-    march_traced(&trace, x, d, source, ground_radiance, &mut scratch, out);
+    march_traced(&trace, x, d, kind, source, ground_radiance, &mut scratch, out);
 }
 
 /// Ring edges of the cap about the sun sampled densely by the first two
@@ -762,7 +804,7 @@ fn sun_cap_sectors(s: DVec3, per_sector: usize) -> Vec<(DVec3, f64, Vec<DVec3>)>
         (s * cos_t + e1 * (sin_t * phi.cos()) + e2 * (sin_t * phi.sin())).normalize()
     };
     let mut out = Vec::with_capacity(SUN_CAP_LINES);
-    for (ring, &n) in SUN_CAP_RING_LINES.iter().enumerate() {
+    for (ring, &n) in SUN_CAP_RING_LINES.iter().enumerate().take(cap_rings()) {
         let c0 = SUN_CAP_RINGS_DEG[ring].to_radians().cos();
         let c1 = SUN_CAP_RINGS_DEG[ring + 1].to_radians().cos();
         // Stagger alternate rings by half a sector.
@@ -784,27 +826,138 @@ fn sun_cap_sectors(s: DVec3, per_sector: usize) -> Vec<(DVec3, f64, Vec<DVec3>)>
     out
 }
 
-/// Lines per sun node: (local direction, owning cell, weight in its cell's
-/// mean, weight in the sphere quadrature of the irradiance and harmonics;
-/// both solid angles, sr). With one line per direction these are the
-/// directions themselves (the paper; both weights: the cell's solid
-/// angle). Otherwise a Fibonacci set of M × lines directions (4π/n), each
-/// owned by its nearest direction, plus the centre of any cell left without
-/// a line (weights 0: it only keeps the cell's mean defined). With
-/// `sun_cap` (the local sun direction per sun node), the cap of
-/// [`SUN_CAP_HALF_ANGLE_DEG`] about a sun above the horizon gets
-/// [`SUN_CAP_LINES`] lines of its own: in the cell means they weigh
-/// Ω_cap/n and the uniform lines inside the cap 0 (a stratified
-/// quadrature, denser where the single-scattered light peaks); the
-/// irradiance quadrature keeps the uniform lines (measured: with the cap
-/// there the horizontal harmonics and the diffuse table drifted apart,
-/// 1.7 % → 3.4 %).
+/// Zenith-cosine band edges of the uniform lines of the first two orders:
+/// crowded toward the horizon from both sides, where the radiance changes
+/// fastest (the bright horizon of a hazy day, the twilight glow, the limb
+/// seen from altitude below μ = 0). A Fibonacci set of the same count
+/// spaces its lines 20° apart there: the twilight glow fell between lines
+/// and its energy came out 1.7× too high in one 15° band and missing in
+/// the next.
+pub const EARLY_BANDS: [f64; 17] = [
+    -1.0, -0.6, -0.35, -0.2, -0.12, -0.07, -0.04, -0.02, 0.0, 0.02, 0.045, 0.08, 0.13, 0.22, 0.38,
+    0.6, 1.0,
+];
+/// Band edges of the uniform lines from order 3 on (smoother light).
+pub const LATE_BANDS: [f64; 9] = [-1.0, -0.45, -0.15, -0.04, 0.0, 0.04, 0.15, 0.45, 1.0];
+
+/// One uniform line: its direction in the local frame (x toward the sun's
+/// azimuth, z up) at the middle of its sector, and the sector: a zenith-
+/// cosine band and an azimuth range (rad), whose solid angle it stands for.
+#[derive(Debug, Clone, Copy)]
+pub struct Sector {
+    /// Centre direction.
+    pub dir: DVec3,
+    /// Zenith cosine range.
+    pub mu: (f64, f64),
+    /// Azimuth range, rad.
+    pub phi: (f64, f64),
+}
+
+impl Sector {
+    /// Solid angle, sr.
+    pub fn solid_angle(&self) -> f64 {
+        (self.mu.1 - self.mu.0) * (self.phi.1 - self.phi.0)
+    }
+
+    /// Stratified sample directions over the sector, about `spacing_rad`
+    /// apart, each with its solid angle (sr).
+    fn samples(&self, spacing_rad: f64) -> Vec<(DVec3, f64)> {
+        let (t0, t1) = (self.mu.1.clamp(-1.0, 1.0).acos(), self.mu.0.clamp(-1.0, 1.0).acos());
+        let n_mu = (((t1 - t0) / spacing_rad).ceil() as usize).max(1);
+        let sin_max = if t0 <= std::f64::consts::FRAC_PI_2 && t1 >= std::f64::consts::FRAC_PI_2 {
+            1.0
+        } else {
+            t0.sin().max(t1.sin())
+        };
+        let n_phi = ((((self.phi.1 - self.phi.0) * sin_max) / spacing_rad).ceil() as usize).max(1);
+        let d = self.solid_angle() / (n_mu * n_phi) as f64;
+        let mut out = Vec::with_capacity(n_mu * n_phi);
+        for a in 0..n_mu {
+            let mu = self.mu.0 + (self.mu.1 - self.mu.0) * (a as f64 + 0.5) / n_mu as f64;
+            let sin = (1.0 - mu * mu).max(0.0).sqrt();
+            for b in 0..n_phi {
+                let phi = self.phi.0 + (self.phi.1 - self.phi.0) * (b as f64 + 0.5) / n_phi as f64;
+                out.push((DVec3::new(sin * phi.cos(), sin * phi.sin(), mu), d));
+            }
+        }
+        out
+    }
+}
+
+/// The uniform lines of a layout: banded sectors, or (`EXP_UNIFORM=fib`)
+/// a Fibonacci set of the same count whose "sectors" carry only the
+/// direction and the mean solid angle.
+pub fn uniform_sectors(edges: &[f64], per_band: usize) -> Vec<Sector> {
+    if std::env::var("EXP_UNIFORM").as_deref() == Ok("fib") {
+        let n = std::env::var("EXP_FIB_N").ok().and_then(|v| v.parse().ok()).unwrap_or((edges.len() - 1) * per_band);
+        let w = 4.0 * std::f64::consts::PI / n as f64;
+        return fibonacci_sphere(n)
+            .into_iter()
+            .map(|d| Sector { dir: d, mu: (0.0, w), phi: (0.0, 1.0) })
+            .collect();
+    }
+    banded_sectors(edges, per_band)
+}
+
+/// The uniform lines: `per_band` azimuth sectors in each band between
+/// `edges` (zenith cosines), the first centred on the sun's azimuth.
+pub fn banded_sectors(edges: &[f64], per_band: usize) -> Vec<Sector> {
+    let per_band = per_band.max(1);
+    let d_phi = 2.0 * std::f64::consts::PI / per_band as f64;
+    let mut out = Vec::with_capacity((edges.len() - 1) * per_band);
+    for band in edges.windows(2) {
+        let mu = 0.5 * (band[0] + band[1]);
+        let sin = (1.0 - mu * mu).max(0.0).sqrt();
+        for j in 0..per_band {
+            let phi = d_phi * j as f64;
+            out.push(Sector {
+                dir: DVec3::new(sin * phi.cos(), sin * phi.sin(), mu),
+                mu: (band[0], band[1]),
+                phi: (phi - 0.5 * d_phi, phi + 0.5 * d_phi),
+            });
+        }
+    }
+    out
+}
+
+/// Spacing of the samples that integrate over the lines' parts of the
+/// sphere (the phase kernels, [`line_kernels`]): 3°, finer than the
+/// aerosol's forward peak (half its maximum at 6° for g = 0.8).
+const SAMPLE_SPACING_DEG: f64 = 3.0;
+
+/// The lines of one sun node and the sphere partitioned among them.
+pub(crate) struct LineSet {
+    /// Per line: local direction, owning cell, weight in its cell's mean
+    /// (the solid angle it stands for, sr), weight in the quadrature of
+    /// the irradiance and harmonics (sr; the uniform lines' sectors, 0 for
+    /// the cap's lines).
+    pub lines: Vec<(DVec3, usize, f64, f64)>,
+    /// The partition: sample directions, each with its line and solid
+    /// angle (sr); they sum to 4π.
+    pub samples: Vec<(DVec3, usize, f64)>,
+    /// The first lines are the uniform set shared by every sun node.
+    pub uniform: usize,
+}
+
+/// Lines per sun node. With one line per direction (the paper's) the
+/// directions themselves, each standing for its Voronoi cell. Otherwise
+/// the uniform lines ([`banded_sectors`] over `edges`, `per_band` sectors
+/// each), and, with `sun_cap` (the local sun per sun node) above the
+/// horizon, the cap's ring sectors ([`sun_cap_sectors`]): the part of the
+/// sphere within [`SUN_CAP_HALF_ANGLE_DEG`] of the sun belongs to the cap's
+/// lines, the rest to the uniform lines (a uniform line whose centre lies
+/// in the cap gives its outer part to the nearest uniform line outside).
+/// The cap's lines weigh only in the cell means and the sources, not in the
+/// irradiance quadrature (measured: with the cap there the horizontal
+/// harmonics and the diffuse table drifted apart, 1.7 % → 3.4 %). Cells
+/// left without a line get their centre (weights 0: it only keeps the
+/// cell's mean defined).
 fn line_sets(
     cells: &[Cells],
     m: usize,
-    lines_per_direction: u32,
+    layout: Option<(&[f64], usize)>,
     sun_cap: Option<&[DVec3]>,
-) -> Vec<Vec<(DVec3, usize, f64, f64)>> {
+) -> Vec<LineSet> {
     let owner = |c: &Cells, q: DVec3| {
         let mut best = 0;
         for (l, d) in c.dirs.iter().enumerate() {
@@ -814,54 +967,103 @@ fn line_sets(
         }
         best
     };
+    let spacing = SAMPLE_SPACING_DEG.to_radians();
+    let sectors = layout.map(|(edges, per_band)| uniform_sectors(edges, per_band));
+    let fib = std::env::var("EXP_UNIFORM").as_deref() == Ok("fib");
+    let soft: f64 = std::env::var("EXP_SOFT").ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0).to_radians();
+    let sector_samples: Vec<Vec<(DVec3, f64)>> = if fib {
+        // Voronoi of the Fibonacci lines over uniform samples.
+        let dirs: Vec<DVec3> = sectors.iter().flatten().map(|s| s.dir).collect();
+        let mut v = vec![Vec::new(); dirs.len()];
+        if !dirs.is_empty() {
+            let d = 4.0 * std::f64::consts::PI / CELL_SAMPLES as f64;
+            for q in fibonacci_sphere(CELL_SAMPLES) {
+                let mut best = 0;
+                for (i, x) in dirs.iter().enumerate() { if q.dot(*x) > q.dot(dirs[best]) { best = i; } }
+                v[best].push((q, d));
+            }
+        }
+        v
+    } else {
+        sectors.iter().flatten().map(|s| s.samples(spacing)).collect()
+    };
     cells
         .iter()
         .enumerate()
         .map(|(i, c)| {
-            if lines_per_direction <= 1 {
-                return c
+            let Some(sectors) = &sectors else {
+                let lines: Vec<(DVec3, usize, f64, f64)> = c
                     .dirs
                     .iter()
                     .copied()
                     .enumerate()
                     .map(|(l, d)| (d, l, c.solid_angle[l], c.solid_angle[l]))
                     .collect();
-            }
-            let n = m * lines_per_direction as usize;
-            let d_omega = 4.0 * std::f64::consts::PI / n as f64;
-            let cos_cap = SUN_CAP_HALF_ANGLE_DEG.to_radians().cos();
+                let d_omega = 4.0 * std::f64::consts::PI / CELL_SAMPLES as f64;
+                let samples = c.samples.iter().map(|&(q, l)| (q, l, d_omega)).collect();
+                return LineSet { lines, samples, uniform: 0 };
+            };
+            let cos_cap = SUN_CAP_RINGS_DEG[cap_rings()].to_radians().cos();
             // Only for a sun above the horizon (measured: with the sun below
             // it the cap made twilight worse).
             let sun = sun_cap.map(|s| s[i]).filter(|s| s.z > 0.0);
-            let mut v: Vec<(DVec3, usize, f64, f64)> = fibonacci_sphere(n)
-                .into_iter()
-                .map(|q| {
-                    let inside = sun.is_some_and(|s| q.dot(s) > cos_cap);
-                    (q, owner(c, q), if inside { 0.0 } else { d_omega }, d_omega)
-                })
+            let in_cap = |q: DVec3| sun.is_some_and(|s| q.dot(s) > cos_cap);
+            let mut lines: Vec<(DVec3, usize, f64, f64)> = sectors
+                .iter()
+                .map(|s| (s.dir, owner(c, s.dir), 0.0, s.solid_angle()))
                 .collect();
-            if let Some(s) = sun {
-                // The uniform lines outside the cap share the rest of the
-                // sphere, so the weights sum to 4π exactly.
-                let cap = 2.0 * std::f64::consts::PI * (1.0 - cos_cap);
-                let outside = v.iter().filter(|(_, _, w, _)| *w > 0.0).count().max(1);
-                let w_out = (4.0 * std::f64::consts::PI - cap) / outside as f64;
-                for (_, _, w, _) in v.iter_mut() {
-                    if *w > 0.0 {
-                        *w = w_out;
+            let outside: Vec<usize> = (0..sectors.len()).filter(|&q| !in_cap(sectors[q].dir)).collect();
+            let nearest_outside = |q: DVec3| {
+                let mut best = outside[0];
+                for &o in &outside {
+                    if q.dot(sectors[o].dir) > q.dot(sectors[best].dir) + 1e-12 {
+                        best = o;
                     }
                 }
-                // The cap's sectors, one line at the centre of each.
-                for (q, w, _) in sun_cap_sectors(s, 0) {
-                    v.push((q, owner(c, q), w, 0.0));
+                best
+            };
+            let mut samples = Vec::new();
+            for (q, ss) in sector_samples.iter().enumerate() {
+                let to = if in_cap(sectors[q].dir) { None } else { Some(q) };
+                for &(dir, d) in ss {
+                    if in_cap(dir) {
+                        continue;
+                    }
+                    if soft > 0.0 {
+                        // Soft partition: Gaussian weights over the nearest outside lines.
+                        let mut near: Vec<(f64, usize)> = outside
+                            .iter()
+                            .map(|&o| (dir.dot(sectors[o].dir).clamp(-1.0, 1.0).acos(), o))
+                            .collect();
+                        near.sort_by(|a, b| a.0.total_cmp(&b.0));
+                        near.truncate(6);
+                        let ws: Vec<f64> = near.iter().map(|(a, _)| (-(a * a) / (2.0 * soft * soft)).exp()).collect();
+                        let tot: f64 = ws.iter().sum();
+                        for ((_, o), w) in near.iter().zip(&ws) {
+                            samples.push((dir, *o, d * w / tot));
+                        }
+                        continue;
+                    }
+                    samples.push((dir, to.unwrap_or_else(|| nearest_outside(dir)), d));
                 }
+            }
+            if let Some(s) = sun {
+                for (dir, w, ss) in sun_cap_sectors(s, CAP_SAMPLES_PER_SECTOR) {
+                    let q = lines.len();
+                    lines.push((dir, owner(c, dir), 0.0, 0.0));
+                    let d = w / ss.len() as f64;
+                    samples.extend(ss.into_iter().map(|x| (x, q, d)));
+                }
+            }
+            for &(_, q, d) in &samples {
+                lines[q].2 += d;
             }
             for l in 0..m {
-                if c.solid_angle[l] > 0.0 && !v.iter().any(|(_, o, _, _)| *o == l) {
-                    v.push((c.dirs[l], l, 0.0, 0.0));
+                if c.solid_angle[l] > 0.0 && !lines.iter().any(|(_, o, w, _)| *o == l && *w > 0.0) {
+                    lines.push((c.dirs[l], l, 0.0, 0.0));
                 }
             }
-            v
+            LineSet { lines, samples, uniform: sectors.len() }
         })
         .collect()
 }
@@ -919,47 +1121,6 @@ impl SmoothedPhase {
 /// sphere ([`line_kernels`]).
 const CAP_SAMPLES_PER_SECTOR: usize = 4;
 
-/// The sphere partitioned among the lines of one sun node that carry
-/// weight: sample directions, each owned by its nearest weighted line,
-/// with their solid angles (sr). Stratified like the lines: [`CELL_SAMPLES`]
-/// uniform samples outside the sun cap and [`CAP_SAMPLES`] inside it when
-/// `cap_sun` (the local sun, above the horizon) is given, so the cap's
-/// dense lines get cells of their own size.
-fn line_samples(lines: &[(DVec3, usize, f64, f64)], cap_sun: Option<DVec3>) -> Vec<(DVec3, usize, f64)> {
-    // The cap's lines carry weight in the cell means only; the uniform
-    // lines (and, one line per cell, the cells' own) in the quadrature too.
-    let is_cap = |q: usize| lines[q].2 > 0.0 && lines[q].3 == 0.0;
-    let uniform: Vec<usize> = (0..lines.len()).filter(|&q| lines[q].2 > 0.0 && !is_cap(q)).collect();
-    let first_cap = (0..lines.len()).find(|&q| is_cap(q));
-    let owner = |s: DVec3| {
-        let mut best = uniform[0];
-        for &q in &uniform {
-            if s.dot(lines[q].0) > s.dot(lines[best].0) + 1e-12 {
-                best = q;
-            }
-        }
-        best
-    };
-    let cos_cap = SUN_CAP_HALF_ANGLE_DEG.to_radians().cos();
-    let sun = cap_sun.filter(|s| s.z > 0.0 && first_cap.is_some());
-    let outside: Vec<DVec3> = fibonacci_sphere(CELL_SAMPLES)
-        .into_iter()
-        .filter(|q| sun.is_none_or(|s| q.dot(s) <= cos_cap))
-        .collect();
-    let cap = 2.0 * std::f64::consts::PI * (1.0 - cos_cap);
-    let rest = 4.0 * std::f64::consts::PI - if sun.is_some() { cap } else { 0.0 };
-    let d_out = rest / outside.len() as f64;
-    let mut out: Vec<(DVec3, usize, f64)> = outside.into_iter().map(|q| (q, owner(q), d_out)).collect();
-    if let (Some(s), Some(first)) = (sun, first_cap) {
-        let per = CAP_SAMPLES_PER_SECTOR;
-        for (k, (_, w, samples)) in sun_cap_sectors(s, per).into_iter().enumerate() {
-            let d = w / samples.len() as f64;
-            out.extend(samples.into_iter().map(|q| (q, first + k, d)));
-        }
-    }
-    out
-}
-
 /// Eq. (6)'s F̄ with the lines as the cells: for one sun node's lines,
 /// per source direction (μ-major over the source table's (μ, cos φ)
 /// nodes), per scattering constituent, per line, the flattened phase
@@ -975,10 +1136,10 @@ fn line_kernels(
     scat_species: &[usize],
     peak: &crate::phase::ForwardPeak,
     sizes: &MsSizes,
-    lines: &[(DVec3, usize, f64, f64)],
-    cap_sun: Option<DVec3>,
+    set: &LineSet,
 ) -> Vec<f32> {
-    let mut samples = line_samples(lines, cap_sun);
+    let lines = &set.lines;
+    let mut samples = set.samples.clone();
     if std::env::var("EXP_KERNEL").as_deref() == Ok("cells") {
         // Cell means: every line of a cell gets the cell's F̄ times its share of the cell's weight.
         let m = lines.iter().map(|l| l.1).max().unwrap_or(0) + 1;
@@ -1010,10 +1171,18 @@ fn line_kernels(
     let mut acc = vec![0.0f64; nl];
     let mut at = 0;
     for a in 0..sizes.source_mu {
-        let mu = mapping::linear_value(sizes.source_mu, -1.0, 1.0, a as f64);
+        let mu = if source_angles() {
+            (std::f64::consts::PI * a as f64 / (sizes.source_mu - 1) as f64).cos()
+        } else {
+            mapping::linear_value(sizes.source_mu, -1.0, 1.0, a as f64)
+        };
         let sin = (1.0 - mu * mu).max(0.0).sqrt();
         for b in 0..sizes.source_azimuth {
-            let cos_phi = mapping::linear_value(sizes.source_azimuth, 1.0, -1.0, b as f64);
+            let cos_phi = if source_angles() {
+                (std::f64::consts::PI * b as f64 / (sizes.source_azimuth - 1) as f64).cos()
+            } else {
+                mapping::linear_value(sizes.source_azimuth, 1.0, -1.0, b as f64)
+            };
             let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
             let omega = DVec3::new(sin * cos_phi, sin * sin_phi, mu);
             for (si, &kk) in scat_species.iter().enumerate() {
@@ -1082,11 +1251,19 @@ pub fn precompute_multiple(
             DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s)
         })
         .collect();
-    let lines = line_sets(&cells, m, sizes.lines_per_direction, Some(&sun_local));
     let late_lpd = sizes
         .late_lines_per_direction
         .clamp(1, sizes.lines_per_direction.max(1));
-    let lines_late = line_sets(&cells, m, late_lpd, None);
+    // Azimuth sectors per band: two per line of a cell.
+    let layout = |edges: &'static [f64], lpd: u32| (lpd > 1).then_some((edges, 2 * lpd as usize));
+    let early_layout = layout(&EARLY_BANDS, sizes.lines_per_direction);
+    let late_layout = layout(&LATE_BANDS, late_lpd);
+    let line_sets_early = line_sets(&cells, m, early_layout, Some(&sun_local));
+    let line_sets_late = line_sets(&cells, m, late_layout, None);
+    let lines: Vec<Vec<(DVec3, usize, f64, f64)>> =
+        line_sets_early.iter().map(|l| l.lines.clone()).collect();
+    let lines_late: Vec<Vec<(DVec3, usize, f64, f64)>> =
+        line_sets_late.iter().map(|l| l.lines.clone()).collect();
     field.directions = cells.iter().map(|c| c.dirs.clone()).collect();
     field.solid_angles = cells.iter().map(|c| c.solid_angle.clone()).collect();
     let n_nodes = (sizes.sun * sizes.radius) as usize;
@@ -1121,11 +1298,11 @@ pub fn precompute_multiple(
     // turns with the sun): [sun][(a, b)][species][line].
     let kernels: Vec<Vec<f32>> = (0..sizes.sun as usize)
         .into_par_iter()
-        .map(|i| line_kernels(atm, &scat_species, &peak, &sizes, &lines[i], Some(sun_local[i])))
+        .map(|i| line_kernels(atm, &scat_species, &peak, &sizes, &line_sets_early[i]))
         .collect();
     let kernels_late: Vec<Vec<f32>> = (0..sizes.sun as usize)
         .into_par_iter()
-        .map(|i| line_kernels(atm, &scat_species, &peak, &sizes, &lines_late[i], None))
+        .map(|i| line_kernels(atm, &scat_species, &peak, &sizes, &line_sets_late[i]))
         .collect();
     // The uniform lines' traces, per radius (shared by the sun nodes): the
     // first m × lines of every node's set are the same Fibonacci set.
@@ -1138,9 +1315,10 @@ pub fn precompute_multiple(
     let ext32_sun: Vec<Vec<f32>> = (0..k)
         .map(|j| (0..nw).map(|w| coef.ext[w][j] as f32).collect())
         .collect();
-    let build_traces = |lpd: u32, steps: u32| -> Vec<Vec<Option<LineTrace>>> {
-        let shared = if lpd > 1 { m * lpd as usize } else { 0 };
-        let dirs = fibonacci_sphere(shared);
+    let build_traces = |layout: Option<(&[f64], usize)>, steps: u32| -> Vec<Vec<Option<LineTrace>>> {
+        let dirs: Vec<DVec3> = layout
+            .map(|(edges, per_band)| uniform_sectors(edges, per_band).iter().map(|s| s.dir).collect())
+            .unwrap_or_default();
         (0..sizes.radius)
             .into_par_iter()
             .map(|j| {
@@ -1152,8 +1330,8 @@ pub fn precompute_multiple(
             .collect()
     };
     let late_steps = sizes.late_steps.clamp(1, sizes.steps.max(1));
-    let traces = build_traces(sizes.lines_per_direction, sizes.steps);
-    let traces_late = build_traces(late_lpd, late_steps);
+    let traces = build_traces(early_layout, sizes.steps);
+    let traces_late = build_traces(late_layout, late_steps);
     let mut running = 0.0;
     let mut g_order: Vec<f64> = vec![0.0; n_nodes * m * nw];
     // The traces of each node's own lines (the cap's and the cell
@@ -1261,45 +1439,31 @@ pub fn precompute_multiple(
                             scat_sun[kk][w] = (coef_ref.scat[w][kk] * ph * coef_ref.sun[w]) as f32;
                         }
                     }
-                    let scratch = std::cell::RefCell::new((
-                        vec![0.0f32; n1],
-                        vec![0.0f32; n1],
-                        vec![0.0f32; n1],
-                    ));
-                    // Order 1's source function S = J/σ_t at y: the
-                    // sunlight scattered toward −d per unit extinction.
+                    let scratch = std::cell::RefCell::new((vec![0.0f32; n1], vec![0.0f32; n1]));
+                    // Order 1's emission J at y: the sunlight scattered
+                    // toward −d per metre.
                     let single = |y: DVec3, out: &mut [f64]| {
                         let Some(c) = shadow.columns(y, DVec3::Z) else {
                             return;
                         };
                         let rho = optics::densities_at(atm, y);
                         let mut guard = scratch.borrow_mut();
-                        let (tr, val, sigma) = &mut *guard;
+                        let (tr, val) = &mut *guard;
                         tr.iter_mut().for_each(|v| *v = 0.0);
                         val.iter_mut().for_each(|v| *v = 0.0);
-                        sigma.iter_mut().for_each(|v| *v = 0.0);
                         for j in 0..k {
                             let (cj, rj) = (c[j] as f32, rho[j] as f32);
-                            for ((((t, v), s), (e, sc)), e_diffuse) in tr
+                            for ((t, v), (e, sc)) in tr
                                 .iter_mut()
                                 .zip(val.iter_mut())
-                                .zip(sigma.iter_mut())
                                 .zip(ext32_sun[j].iter().zip(&scat_sun[j]))
-                                .zip(&ext32[j])
                             {
                                 *t -= e * cj;
                                 *v += sc * rj;
-                                *s += e_diffuse * rj;
                             }
                         }
-                        for ((o, t), (v, s)) in out
-                            .iter_mut()
-                            .zip(tr.iter())
-                            .zip(val.iter().zip(sigma.iter()))
-                        {
-                            if *s > 0.0 {
-                                *o += (v * crate::fastmath::exp_neg_f32(*t) / s) as f64;
-                            }
+                        for ((o, t), v) in out.iter_mut().zip(tr.iter()).zip(val.iter()) {
+                            *o += (v * crate::fastmath::exp_neg_f32(*t)) as f64;
                         }
                     };
                     let tabulated = |y: DVec3, out: &mut [f64]| {
@@ -1307,12 +1471,14 @@ pub fn precompute_multiple(
                     };
                     let source: &dyn Fn(DVec3, &mut [f64]) =
                         if order == 1 { &single } else { &tabulated };
+                    let kind = if order == 1 { Source::Emission } else { Source::Function };
                     match (trace, span) {
                         (Some(Some(t)), _) => {
                             march_traced(
                                 t,
                                 x,
                                 d,
+                                kind,
                                 source,
                                 &ground_radiance,
                                 &mut src_scratch,
@@ -1336,6 +1502,7 @@ pub fn precompute_multiple(
                                 &own[own_line],
                                 x,
                                 d,
+                                kind,
                                 source,
                                 &ground_radiance,
                                 &mut src_scratch,
@@ -1570,7 +1737,16 @@ mod tests {
                     assert_eq!(span.hits_ground, trace.ground);
                     grounds += trace.ground as usize;
                     let (mut a, mut b, mut scratch) = (vec![0.0; nw], vec![0.0; nw], vec![0.0; nw]);
-                    march_traced(&trace, x, d, &source, &ground, &mut scratch, &mut a);
+                    march_traced(
+                        &trace,
+                        x,
+                        d,
+                        Source::Emission,
+                        &source,
+                        &ground,
+                        &mut scratch,
+                        &mut a,
+                    );
                     march(
                         &atm,
                         &shadow,
@@ -1580,6 +1756,7 @@ mod tests {
                         span.t_end,
                         span.hits_ground,
                         24,
+                        Source::Emission,
                         &source,
                         &ground,
                         &mut b,
@@ -1606,6 +1783,8 @@ mod tests {
         let shadow = ShadowTable::build(&atm, 513, 513);
         let mut sizes = crate::tables::bake::Resolution::default().ms;
         sizes.max_order = 2;
+        sizes.source_mu = std::env::var("EXP_SRC_MU").ok().and_then(|v| v.parse().ok()).unwrap_or(sizes.source_mu);
+        sizes.source_azimuth = std::env::var("EXP_SRC_AZ").ok().and_then(|v| v.parse().ok()).unwrap_or(sizes.source_azimuth);
         sizes.peak_cut_deg = std::env::var("DIAG_CUT").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
         let f = precompute_multiple(&atm, &shadow, sizes, 0.0);
         let nw = atm.wavelengths.len();
@@ -1613,9 +1792,10 @@ mod tests {
         let view_mu: f64 = std::env::var("DIAG_VIEW_MU").ok().and_then(|v| v.parse().ok()).unwrap_or(1.0);
         let x = DVec3::new((1.0 - mu_s * mu_s).sqrt(), 0.0, mu_s) * atm.planet_radius_m;
         let (e_sun, e_y, up) = local_frame(x);
-        let _ = e_y;
-        let d = (up * view_mu + e_sun * (1.0 - view_mu * view_mu).max(0.0).sqrt()).normalize();
-        {
+        let view_az: f64 = std::env::var("DIAG_VIEW_AZ").ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0).to_radians();
+        let sv = (1.0 - view_mu * view_mu).max(0.0).sqrt();
+        let d = (up * view_mu + e_sun * (sv * view_az.cos()) + e_y * (sv * view_az.sin())).normalize();
+        if std::env::var("DIAG_LINES").is_ok() {
             // Order-1 lines at the ground node of the nearest sun node.
             let i = f.sun_coord(mu_s).round() as u32;
             let mu_n = f.mu_s(i);
@@ -1632,14 +1812,13 @@ mod tests {
             // Energy by angular distance from the sun: the lines' Voronoi
             // quadrature against a fine quadrature of the exact L1.
             let sun_l = DVec3::new((1.0 - mu_n * mu_n).sqrt(), 0.0, mu_n);
-            let lines_i: Vec<(DVec3, usize, f64, f64)> = {
+            let set_i = {
                 let cells: Vec<Cells> = vec![Cells::new(DirectionSet::for_count(sizes.directions).directions(mu_n))];
                 let m = cells[0].dirs.len();
-                line_sets(&cells, m, sizes.lines_per_direction, Some(&[sun_l]))[0].clone()
+                line_sets(&cells, m, Some((&EARLY_BANDS, 2 * sizes.lines_per_direction as usize)), Some(&[sun_l])).remove(0)
             };
-            let samples = line_samples(&lines_i, Some(sun_l));
-            let mut area = vec![0.0; lines_i.len()];
-            for (_, l, dw) in &samples { area[*l] += dw; }
+            let mut area = vec![0.0; set_i.lines.len()];
+            for (_, l, dw) in &set_i.samples { area[*l] += dw; }
             let bins = [0.0f64, 4.0, 8.0, 15.0, 30.0, 60.0, 180.0];
             let mut disc = vec![0.0; bins.len() - 1];
             for (q, dl) in f.debug_dirs[i as usize].iter().enumerate() {
@@ -1667,8 +1846,8 @@ mod tests {
                 }
                 eprintln!("from the sun {:5.1}..{:5.1} deg: lines {:.4e} exact {:.4e} ratio {:.3}", bins[bi], bins[bi + 1], disc[bi], exact[bi], disc[bi] / exact[bi]);
             }
-            worst.sort_by(|a, b| b.0.total_cmp(&a.0));
-            for (z, xx, g, l) in worst.iter().step_by(4) {
+            worst.sort_by(|a, b| b.3.total_cmp(&a.3));
+            for (z, xx, g, l) in worst.iter().take(30) {
                 eprintln!("mu_s node {mu_n:.3}: line z {z:+.3} x {xx:+.3}: G1 {g:.4e} exact {l:.4e} ratio {:.3}", g / l);
             }
         }
@@ -1829,7 +2008,18 @@ mod consistency {
                 let src = |y: DVec3, o: &mut [f64]| all.add_source_function(y, d, o);
                 let none = |_: DVec3, o: &mut [f64]| o.iter_mut().for_each(|v| *v = 0.0);
                 march(
-                    &atm, &shadow, &ext, x, d, span.t_end, false, 32, &src, &none, &mut g,
+                    &atm,
+                    &shadow,
+                    &ext,
+                    x,
+                    d,
+                    span.t_end,
+                    false,
+                    32,
+                    Source::Function,
+                    &src,
+                    &none,
+                    &mut g,
                 );
                 let node = (i * sizes.radius + j) as usize;
                 let gt = &all.g_total[(node * m + l) * nw..(node * m + l + 1) * nw];

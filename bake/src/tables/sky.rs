@@ -286,12 +286,11 @@ pub struct ViewRay {
     /// Densities at each node.
     rho: Vec<[f64; MAX_SPECIES]>,
     /// Per node and wavelength (rows padded to [`LANES`]): the exponential
-    /// integrator's weight of the node's source function
-    /// ([`optics::source_function_weights`] over the view-side optical
-    /// depth) divided by the extinction there, m. Then
-    /// ∫ ρ_k T_view T_sun ds = Σ_n ρ_k,n T_sun,n W_n, exact when
-    /// ρ_k T_sun / σ_t is linear in the view-side optical depth between
-    /// nodes (the trapezoid in metres gained 11 % at the horizon in haze).
+    /// integrator's weight of the node's emission
+    /// ([`optics::emission_weights`] over the view-side optical depth), m.
+    /// Then ∫ ρ_k T_view T_sun ds = Σ_n ρ_k,n T_sun,n W_n (the trapezoid
+    /// in metres, which treated e^{−τ} as linear, gained 11 % at the
+    /// horizon in haze).
     weights: Vec<f32>,
     /// Scratch: per-wavelength sun transmittance times weight.
     tr: Vec<f32>,
@@ -346,20 +345,15 @@ impl ViewRay {
             }
             self.rho.push(rho_here);
         }
+        let ts: Vec<f64> = self.nodes.iter().map(|&(t, _)| t).collect();
         let mut weights = vec![0.0f64; n_nodes * nw];
-        optics::source_function_weights(&depth, nw, &mut weights);
+        optics::emission_weights(&ts, &depth, nw, &mut weights);
         let padded = nw.div_ceil(LANES) * LANES;
         self.weights.clear();
         self.weights.resize(n_nodes * padded, 0.0);
         for q in 0..n_nodes {
             for w in 0..nw {
-                let s = sigma[q * nw + w];
-                self.weights[q * padded + w] = if s > 0.0 {
-                    (weights[q * nw + w] / s) as f32
-                } else {
-                    // No extinction at the node: no scatterer either.
-                    0.0
-                };
+                self.weights[q * padded + w] = weights[q * nw + w] as f32;
             }
         }
     }
