@@ -307,6 +307,24 @@ fn cap_rings() -> usize {
     std::env::var("EXP_CAP_RINGS").ok().and_then(|v| v.parse().ok()).unwrap_or(SUN_CAP_RING_LINES.len())
 }
 
+/// Zenith cosine of node `a` of the source table's direction axis.
+fn source_mu_value(sizes: &MsSizes, a: u32) -> f64 {
+    if source_angles() {
+        (std::f64::consts::PI * a as f64 / (sizes.source_mu - 1) as f64).cos()
+    } else {
+        mapping::linear_value(sizes.source_mu, -1.0, 1.0, a as f64)
+    }
+}
+
+/// cos φ of node `b` of the source table's azimuth axis.
+fn source_cos_phi_value(sizes: &MsSizes, b: u32) -> f64 {
+    if source_angles() {
+        (std::f64::consts::PI * b as f64 / (sizes.source_azimuth - 1) as f64).cos()
+    } else {
+        mapping::linear_value(sizes.source_azimuth, 1.0, -1.0, b as f64)
+    }
+}
+
 fn source_angles() -> bool {
     static A: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *A.get_or_init(|| std::env::var("EXP_SRC_MAP").as_deref() == Ok("angle"))
@@ -826,128 +844,69 @@ fn sun_cap_sectors(s: DVec3, per_sector: usize) -> Vec<(DVec3, f64, Vec<DVec3>)>
     out
 }
 
-/// Zenith-cosine band edges of the uniform lines of the first two orders:
-/// crowded toward the horizon from both sides, where the radiance changes
-/// fastest (the bright horizon of a hazy day, the twilight glow, the limb
-/// seen from altitude below μ = 0). A Fibonacci set of the same count
-/// spaces its lines 20° apart there: the twilight glow fell between lines
-/// and its energy came out 1.7× too high in one 15° band and missing in
-/// the next.
-pub const EARLY_BANDS: [f64; 17] = [
-    -1.0, -0.6, -0.35, -0.2, -0.12, -0.07, -0.04, -0.02, 0.0, 0.02, 0.045, 0.08, 0.13, 0.22, 0.38,
-    0.6, 1.0,
-];
-/// Band edges of the uniform lines from order 3 on (smoother light).
-pub const LATE_BANDS: [f64; 9] = [-1.0, -0.45, -0.15, -0.04, 0.0, 0.04, 0.15, 0.45, 1.0];
-
 /// One uniform line: its direction in the local frame (x toward the sun's
-/// azimuth, z up) at the middle of its sector, and the sector: a zenith-
-/// cosine band and an azimuth range (rad), whose solid angle it stands for.
-#[derive(Debug, Clone, Copy)]
-pub struct Sector {
-    /// Centre direction.
+/// azimuth, z up) and the part of the sphere it stands for, as sample
+/// directions with their solid angles (sr).
+#[derive(Debug, Clone)]
+pub(crate) struct UniformLine {
+    /// Direction (unit).
     pub dir: DVec3,
-    /// Zenith cosine range.
-    pub mu: (f64, f64),
-    /// Azimuth range, rad.
-    pub phi: (f64, f64),
+    /// Its part of the sphere.
+    pub samples: Vec<(DVec3, f64)>,
 }
 
-impl Sector {
-    /// Solid angle, sr.
-    pub fn solid_angle(&self) -> f64 {
-        (self.mu.1 - self.mu.0) * (self.phi.1 - self.phi.0)
+/// The uniform lines: a spherical Fibonacci set of `n` directions, each
+/// standing for its Voronoi cell ([`CELL_SAMPLES`] Fibonacci samples). The
+/// same in every sun node's local frame (their traces are shared).
+/// Measured and not kept: splitting the cells that straddle the horizon
+/// into a line above and one below it (each at its part's centroid) made
+/// the clear day median 0.49 → 0.96 % (the line above stands at a higher,
+/// darker elevation than the part's mean), and bands of lines crowded
+/// toward the horizon left the zenith 37° from its nearest line (hazy
+/// zenith +11 %).
+pub(crate) fn uniform_lines(n: usize) -> Vec<UniformLine> {
+    if n == 0 {
+        return Vec::new();
     }
-
-    /// Stratified sample directions over the sector, about `spacing_rad`
-    /// apart, each with its solid angle (sr).
-    fn samples(&self, spacing_rad: f64) -> Vec<(DVec3, f64)> {
-        let (t0, t1) = (self.mu.1.clamp(-1.0, 1.0).acos(), self.mu.0.clamp(-1.0, 1.0).acos());
-        let n_mu = (((t1 - t0) / spacing_rad).ceil() as usize).max(1);
-        let sin_max = if t0 <= std::f64::consts::FRAC_PI_2 && t1 >= std::f64::consts::FRAC_PI_2 {
-            1.0
-        } else {
-            t0.sin().max(t1.sin())
-        };
-        let n_phi = ((((self.phi.1 - self.phi.0) * sin_max) / spacing_rad).ceil() as usize).max(1);
-        let d = self.solid_angle() / (n_mu * n_phi) as f64;
-        let mut out = Vec::with_capacity(n_mu * n_phi);
-        for a in 0..n_mu {
-            let mu = self.mu.0 + (self.mu.1 - self.mu.0) * (a as f64 + 0.5) / n_mu as f64;
-            let sin = (1.0 - mu * mu).max(0.0).sqrt();
-            for b in 0..n_phi {
-                let phi = self.phi.0 + (self.phi.1 - self.phi.0) * (b as f64 + 0.5) / n_phi as f64;
-                out.push((DVec3::new(sin * phi.cos(), sin * phi.sin(), mu), d));
+    let dirs = fibonacci_sphere(n);
+    let d_omega = 4.0 * std::f64::consts::PI / CELL_SAMPLES as f64;
+    let mut parts = vec![Vec::new(); n];
+    for q in fibonacci_sphere(CELL_SAMPLES) {
+        let mut best = 0;
+        for (l, d) in dirs.iter().enumerate() {
+            if q.dot(*d) > q.dot(dirs[best]) + 1e-12 {
+                best = l;
             }
         }
-        out
+        parts[best].push((q, d_omega));
     }
+    dirs.into_iter()
+        .zip(parts)
+        .map(|(dir, samples)| UniformLine { dir, samples })
+        .collect()
 }
-
-/// The uniform lines of a layout: banded sectors, or (`EXP_UNIFORM=fib`)
-/// a Fibonacci set of the same count whose "sectors" carry only the
-/// direction and the mean solid angle.
-pub fn uniform_sectors(edges: &[f64], per_band: usize) -> Vec<Sector> {
-    if std::env::var("EXP_UNIFORM").as_deref() == Ok("fib") {
-        let n = std::env::var("EXP_FIB_N").ok().and_then(|v| v.parse().ok()).unwrap_or((edges.len() - 1) * per_band);
-        let w = 4.0 * std::f64::consts::PI / n as f64;
-        return fibonacci_sphere(n)
-            .into_iter()
-            .map(|d| Sector { dir: d, mu: (0.0, w), phi: (0.0, 1.0) })
-            .collect();
-    }
-    banded_sectors(edges, per_band)
-}
-
-/// The uniform lines: `per_band` azimuth sectors in each band between
-/// `edges` (zenith cosines), the first centred on the sun's azimuth.
-pub fn banded_sectors(edges: &[f64], per_band: usize) -> Vec<Sector> {
-    let per_band = per_band.max(1);
-    let d_phi = 2.0 * std::f64::consts::PI / per_band as f64;
-    let mut out = Vec::with_capacity((edges.len() - 1) * per_band);
-    for band in edges.windows(2) {
-        let mu = 0.5 * (band[0] + band[1]);
-        let sin = (1.0 - mu * mu).max(0.0).sqrt();
-        for j in 0..per_band {
-            let phi = d_phi * j as f64;
-            out.push(Sector {
-                dir: DVec3::new(sin * phi.cos(), sin * phi.sin(), mu),
-                mu: (band[0], band[1]),
-                phi: (phi - 0.5 * d_phi, phi + 0.5 * d_phi),
-            });
-        }
-    }
-    out
-}
-
-/// Spacing of the samples that integrate over the lines' parts of the
-/// sphere (the phase kernels, [`line_kernels`]): 3°, finer than the
-/// aerosol's forward peak (half its maximum at 6° for g = 0.8).
-const SAMPLE_SPACING_DEG: f64 = 3.0;
 
 /// The lines of one sun node and the sphere partitioned among them.
 pub(crate) struct LineSet {
     /// Per line: local direction, owning cell, weight in its cell's mean
     /// (the solid angle it stands for, sr), weight in the quadrature of
-    /// the irradiance and harmonics (sr; the uniform lines' sectors, 0 for
-    /// the cap's lines).
+    /// the irradiance and harmonics (sr; the uniform lines' whole parts, 0
+    /// for the cap's lines).
     pub lines: Vec<(DVec3, usize, f64, f64)>,
     /// The partition: sample directions, each with its line and solid
     /// angle (sr); they sum to 4π.
     pub samples: Vec<(DVec3, usize, f64)>,
-    /// The first lines are the uniform set shared by every sun node.
-    pub uniform: usize,
 }
 
-/// Lines per sun node. With one line per direction (the paper's) the
-/// directions themselves, each standing for its Voronoi cell. Otherwise
-/// the uniform lines ([`banded_sectors`] over `edges`, `per_band` sectors
-/// each), and, with `sun_cap` (the local sun per sun node) above the
-/// horizon, the cap's ring sectors ([`sun_cap_sectors`]): the part of the
-/// sphere within [`SUN_CAP_HALF_ANGLE_DEG`] of the sun belongs to the cap's
-/// lines, the rest to the uniform lines (a uniform line whose centre lies
-/// in the cap gives its outer part to the nearest uniform line outside).
-/// The cap's lines weigh only in the cell means and the sources, not in the
+/// Lines per sun node. With no uniform lines (one line per direction, the
+/// paper's) the directions themselves, each standing for its Voronoi cell.
+/// Otherwise the `uniform` lines, and, with `sun_cap` (the local sun per
+/// sun node) above the horizon, the cap's ring sectors
+/// ([`sun_cap_sectors`]): the part of the sphere
+/// within [`SUN_CAP_HALF_ANGLE_DEG`] of the sun belongs to the cap's lines,
+/// the rest to the uniform lines (a uniform line whose centre lies in the
+/// cap gives its outer part to the nearest uniform line outside). The
+/// cap's lines weigh only in the cell means and the sources, not in the
 /// irradiance quadrature (measured: with the cap there the horizontal
 /// harmonics and the diffuse table drifted apart, 1.7 % → 3.4 %). Cells
 /// left without a line get their centre (weights 0: it only keeps the
@@ -955,7 +914,7 @@ pub(crate) struct LineSet {
 fn line_sets(
     cells: &[Cells],
     m: usize,
-    layout: Option<(&[f64], usize)>,
+    uniform: &[UniformLine],
     sun_cap: Option<&[DVec3]>,
 ) -> Vec<LineSet> {
     let owner = |c: &Cells, q: DVec3| {
@@ -967,31 +926,11 @@ fn line_sets(
         }
         best
     };
-    let spacing = SAMPLE_SPACING_DEG.to_radians();
-    let sectors = layout.map(|(edges, per_band)| uniform_sectors(edges, per_band));
-    let fib = std::env::var("EXP_UNIFORM").as_deref() == Ok("fib");
-    let soft: f64 = std::env::var("EXP_SOFT").ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0).to_radians();
-    let sector_samples: Vec<Vec<(DVec3, f64)>> = if fib {
-        // Voronoi of the Fibonacci lines over uniform samples.
-        let dirs: Vec<DVec3> = sectors.iter().flatten().map(|s| s.dir).collect();
-        let mut v = vec![Vec::new(); dirs.len()];
-        if !dirs.is_empty() {
-            let d = 4.0 * std::f64::consts::PI / CELL_SAMPLES as f64;
-            for q in fibonacci_sphere(CELL_SAMPLES) {
-                let mut best = 0;
-                for (i, x) in dirs.iter().enumerate() { if q.dot(*x) > q.dot(dirs[best]) { best = i; } }
-                v[best].push((q, d));
-            }
-        }
-        v
-    } else {
-        sectors.iter().flatten().map(|s| s.samples(spacing)).collect()
-    };
     cells
         .iter()
         .enumerate()
         .map(|(i, c)| {
-            let Some(sectors) = &sectors else {
+            if uniform.is_empty() {
                 let lines: Vec<(DVec3, usize, f64, f64)> = c
                     .dirs
                     .iter()
@@ -1001,47 +940,32 @@ fn line_sets(
                     .collect();
                 let d_omega = 4.0 * std::f64::consts::PI / CELL_SAMPLES as f64;
                 let samples = c.samples.iter().map(|&(q, l)| (q, l, d_omega)).collect();
-                return LineSet { lines, samples, uniform: 0 };
-            };
-            let cos_cap = SUN_CAP_RINGS_DEG[cap_rings()].to_radians().cos();
+                return LineSet { lines, samples };
+            }
+            let cos_cap = SUN_CAP_HALF_ANGLE_DEG.to_radians().cos();
             // Only for a sun above the horizon (measured: with the sun below
             // it the cap made twilight worse).
             let sun = sun_cap.map(|s| s[i]).filter(|s| s.z > 0.0);
             let in_cap = |q: DVec3| sun.is_some_and(|s| q.dot(s) > cos_cap);
-            let mut lines: Vec<(DVec3, usize, f64, f64)> = sectors
+            let mut lines: Vec<(DVec3, usize, f64, f64)> = uniform
                 .iter()
-                .map(|s| (s.dir, owner(c, s.dir), 0.0, s.solid_angle()))
+                .map(|u| (u.dir, owner(c, u.dir), 0.0, u.samples.iter().map(|s| s.1).sum()))
                 .collect();
-            let outside: Vec<usize> = (0..sectors.len()).filter(|&q| !in_cap(sectors[q].dir)).collect();
+            let outside: Vec<usize> = (0..uniform.len()).filter(|&q| !in_cap(uniform[q].dir)).collect();
             let nearest_outside = |q: DVec3| {
                 let mut best = outside[0];
                 for &o in &outside {
-                    if q.dot(sectors[o].dir) > q.dot(sectors[best].dir) + 1e-12 {
+                    if q.dot(uniform[o].dir) > q.dot(uniform[best].dir) + 1e-12 {
                         best = o;
                     }
                 }
                 best
             };
             let mut samples = Vec::new();
-            for (q, ss) in sector_samples.iter().enumerate() {
-                let to = if in_cap(sectors[q].dir) { None } else { Some(q) };
-                for &(dir, d) in ss {
+            for (q, u) in uniform.iter().enumerate() {
+                let to = if in_cap(u.dir) { None } else { Some(q) };
+                for &(dir, d) in &u.samples {
                     if in_cap(dir) {
-                        continue;
-                    }
-                    if soft > 0.0 {
-                        // Soft partition: Gaussian weights over the nearest outside lines.
-                        let mut near: Vec<(f64, usize)> = outside
-                            .iter()
-                            .map(|&o| (dir.dot(sectors[o].dir).clamp(-1.0, 1.0).acos(), o))
-                            .collect();
-                        near.sort_by(|a, b| a.0.total_cmp(&b.0));
-                        near.truncate(6);
-                        let ws: Vec<f64> = near.iter().map(|(a, _)| (-(a * a) / (2.0 * soft * soft)).exp()).collect();
-                        let tot: f64 = ws.iter().sum();
-                        for ((_, o), w) in near.iter().zip(&ws) {
-                            samples.push((dir, *o, d * w / tot));
-                        }
                         continue;
                     }
                     samples.push((dir, to.unwrap_or_else(|| nearest_outside(dir)), d));
@@ -1063,54 +987,39 @@ fn line_sets(
                     lines.push((c.dirs[l], l, 0.0, 0.0));
                 }
             }
-            LineSet { lines, samples, uniform: sectors.len() }
+            LineSet { lines, samples }
         })
         .collect()
 }
 
-/// A phase function averaged over a cap of angular radius `radius_rad`
-/// about the scattering direction, tabulated over the scattering angle
-/// (sr⁻¹): p̃(θ) = mean over ω″ in the cap about ω of p(ω″·ω′), with
-/// θ = ∠(ω, ω′). Its integral over the sphere is the phase function's.
-pub struct SmoothedPhase {
+/// A phase function (flattened by a forward-peak cut) tabulated over
+/// u = sin(θ/2) = √((1 − cos θ)/2), θ the scattering angle: nodes evenly
+/// spaced in the angle near forward, where the aerosol's peak is, and read
+/// with one square root (no arccosine). 2048 nodes: the interpolation is
+/// within 1e-4 of the function for g = 0.8 (tested).
+pub struct PhaseTable {
     values: Vec<f64>,
 }
 
-impl SmoothedPhase {
-    const NODES: usize = 1024;
-    /// Tabulates `phase` (flattened by `peak`) averaged over caps of `radius_rad`.
-    pub fn new(phase: &crate::phase::Phase, peak: &crate::phase::ForwardPeak, radius_rad: f64) -> Self {
-        let n_u = 24;
-        let n_phi = 48;
-        let cos_r = radius_rad.cos();
+impl PhaseTable {
+    const NODES: usize = 2048;
+
+    /// Tabulates `phase` flattened by `peak`.
+    pub fn new(phase: &crate::phase::Phase, peak: &crate::phase::ForwardPeak) -> Self {
         let values = (0..Self::NODES)
             .map(|i| {
-                let theta = std::f64::consts::PI * i as f64 / (Self::NODES - 1) as f64;
-                if !(radius_rad > 0.0) {
-                    return peak.eval(phase, theta.cos());
-                }
-                let w = DVec3::new(theta.sin(), 0.0, theta.cos());
-                let (e1, e2) = crate::geometry::orthonormal_basis(w);
-                let mut sum = 0.0;
-                for a in 0..n_u {
-                    let ca = 1.0 - (1.0 - cos_r) * (a as f64 + 0.5) / n_u as f64;
-                    let sa = (1.0 - ca * ca).max(0.0).sqrt();
-                    for b in 0..n_phi {
-                        let ph = 2.0 * std::f64::consts::PI * (b as f64 + 0.5) / n_phi as f64;
-                        let q = w * ca + e1 * (sa * ph.cos()) + e2 * (sa * ph.sin());
-                        sum += peak.eval(phase, q.z);
-                    }
-                }
-                sum / (n_u * n_phi) as f64
+                let u = i as f64 / (Self::NODES - 1) as f64;
+                peak.eval(phase, 1.0 - 2.0 * u * u)
             })
             .collect();
-        SmoothedPhase { values }
+        PhaseTable { values }
     }
 
-    /// p̃ at scattering cosine `cos_theta`, sr⁻¹ (linear in the angle).
+    /// The phase function at scattering cosine `cos_theta`, sr⁻¹.
     #[inline]
     pub fn eval(&self, cos_theta: f64) -> f64 {
-        let x = cos_theta.clamp(-1.0, 1.0).acos() / std::f64::consts::PI * (Self::NODES - 1) as f64;
+        let u = (0.5 * (1.0 - cos_theta)).clamp(0.0, 1.0).sqrt();
+        let x = u * (Self::NODES - 1) as f64;
         let i = (x as usize).min(Self::NODES - 2);
         let f = x - i as f64;
         self.values[i] * (1.0 - f) + self.values[i + 1] * f
@@ -1125,71 +1034,27 @@ const CAP_SAMPLES_PER_SECTOR: usize = 4;
 /// per source direction (μ-major over the source table's (μ, cos φ)
 /// nodes), per scattering constituent, per line, the flattened phase
 /// function integrated over the line's part of the sphere
-/// ([`line_samples`]), `[(a, b)][species][line]`. Each line's own radiance
-/// then stands for its part of the sphere, not the mean of its cell: with
-/// a peak narrower than a cell, the mean moved light across the cell (the
-/// sun's aureole, 8° wide, spread over a cell 40° wide, fed the zenith:
-/// `earth-hazy`'s zenith 13 % too bright with cell means).
-#[allow(clippy::too_many_arguments)]
-fn line_kernels(
-    atm: &Atmosphere,
-    scat_species: &[usize],
-    peak: &crate::phase::ForwardPeak,
-    sizes: &MsSizes,
-    set: &LineSet,
-) -> Vec<f32> {
-    let lines = &set.lines;
-    let mut samples = set.samples.clone();
-    if std::env::var("EXP_KERNEL").as_deref() == Ok("cells") {
-        // Cell means: every line of a cell gets the cell's F̄ times its share of the cell's weight.
-        let m = lines.iter().map(|l| l.1).max().unwrap_or(0) + 1;
-        let mut wsum = vec![0.0; m];
-        for l in lines { wsum[l.1] += l.2; }
-        let cell_dirs: Vec<DVec3> = (0..m).map(|c| lines.iter().find(|l| l.1 == c).map(|l| l.0).unwrap_or(DVec3::Z)).collect();
-        let _ = cell_dirs;
-        // samples of the uniform sphere owned by the owning cell of their nearest line, then spread
-        let uni = fibonacci_sphere(CELL_SAMPLES);
-        let d = 4.0 * std::f64::consts::PI / CELL_SAMPLES as f64;
-        // owner cell: nearest line's cell among all lines (cells are Voronoi of dirs; approximate by lines' cells)
-        samples = Vec::new();
-        for q in uni {
-            let mut best = 0; for (i, l) in lines.iter().enumerate() { if q.dot(l.0) > q.dot(lines[best].0) { best = i; } }
-            let cell = lines[best].1;
-            for (i, l) in lines.iter().enumerate() { if l.1 == cell && wsum[cell] > 0.0 && l.2 > 0.0 { samples.push((q, i, d * l.2 / wsum[cell])); } }
-        }
-    }
-    let nl = lines.len();
-    let weighted = lines.iter().filter(|l| l.2 > 0.0 && l.3 > 0.0).count().max(1);
-    let smooth_scale: f64 = std::env::var("EXP_SMOOTH").ok().and_then(|v| v.parse().ok()).unwrap_or(0.0);
-    // Cap radius of the uniform lines' cells: 2π(1 − cos ρ) = 4π / n.
-    let rho = (1.0 - 2.0 / weighted as f64).clamp(-1.0, 1.0).acos() * smooth_scale;
-    let smoothed: Vec<SmoothedPhase> = scat_species
-        .iter()
-        .map(|&kk| SmoothedPhase::new(&atm.species[kk].phase, peak, rho))
-        .collect();
-    let mut t = vec![0f32; (sizes.source_mu * sizes.source_azimuth) as usize * scat_species.len() * nl];
+/// ([`LineSet::samples`]), `[(a, b)][species][line]`. Each line's own
+/// radiance then stands for its part of the sphere, not the mean of its
+/// cell: with a peak narrower than a cell, the mean moved light across the
+/// cell (the sun's aureole, 8° wide, spread over a cell 40° wide, fed the
+/// zenith: `earth-hazy`'s zenith 13 % too bright with cell means).
+fn line_kernels(phases: &[PhaseTable], sizes: &MsSizes, set: &LineSet) -> Vec<f32> {
+    let nl = set.lines.len();
+    let mut t = vec![0f32; (sizes.source_mu * sizes.source_azimuth) as usize * phases.len() * nl];
     let mut acc = vec![0.0f64; nl];
     let mut at = 0;
     for a in 0..sizes.source_mu {
-        let mu = if source_angles() {
-            (std::f64::consts::PI * a as f64 / (sizes.source_mu - 1) as f64).cos()
-        } else {
-            mapping::linear_value(sizes.source_mu, -1.0, 1.0, a as f64)
-        };
+        let mu = source_mu_value(sizes, a);
         let sin = (1.0 - mu * mu).max(0.0).sqrt();
         for b in 0..sizes.source_azimuth {
-            let cos_phi = if source_angles() {
-                (std::f64::consts::PI * b as f64 / (sizes.source_azimuth - 1) as f64).cos()
-            } else {
-                mapping::linear_value(sizes.source_azimuth, 1.0, -1.0, b as f64)
-            };
+            let cos_phi = source_cos_phi_value(sizes, b);
             let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
             let omega = DVec3::new(sin * cos_phi, sin * sin_phi, mu);
-            for (si, &kk) in scat_species.iter().enumerate() {
+            for table in phases {
                 acc.iter_mut().for_each(|v| *v = 0.0);
-                let _ = kk;
-                for (q, l, d) in &samples {
-                    acc[*l] += smoothed[si].eval(q.dot(omega)) * d;
+                for (q, l, d) in &set.samples {
+                    acc[*l] += table.eval(q.dot(omega)) * d;
                 }
                 for (o, v) in t[at..at + nl].iter_mut().zip(&acc) {
                     *o = *v as f32;
@@ -1254,12 +1119,13 @@ pub fn precompute_multiple(
     let late_lpd = sizes
         .late_lines_per_direction
         .clamp(1, sizes.lines_per_direction.max(1));
-    // Azimuth sectors per band: two per line of a cell.
-    let layout = |edges: &'static [f64], lpd: u32| (lpd > 1).then_some((edges, 2 * lpd as usize));
-    let early_layout = layout(&EARLY_BANDS, sizes.lines_per_direction);
-    let late_layout = layout(&LATE_BANDS, late_lpd);
-    let line_sets_early = line_sets(&cells, m, early_layout, Some(&sun_local));
-    let line_sets_late = line_sets(&cells, m, late_layout, None);
+    // The uniform lines: the cells' count times the lines per cell (none
+    // with one line per cell: the cells' own directions).
+    let uniform_count = |lpd: u32| if lpd > 1 { m * lpd as usize } else { 0 };
+    let uniform_early = uniform_lines(uniform_count(sizes.lines_per_direction));
+    let uniform_late = uniform_lines(uniform_count(late_lpd));
+    let line_sets_early = line_sets(&cells, m, &uniform_early, Some(&sun_local));
+    let line_sets_late = line_sets(&cells, m, &uniform_late, None);
     let lines: Vec<Vec<(DVec3, usize, f64, f64)>> =
         line_sets_early.iter().map(|l| l.lines.clone()).collect();
     let lines_late: Vec<Vec<(DVec3, usize, f64, f64)>> =
@@ -1296,14 +1162,25 @@ pub fn precompute_multiple(
         .collect();
     // F̄ per line, per sun node, for both line sets (the early set's cap
     // turns with the sun): [sun][(a, b)][species][line].
+    let phase_tables: Vec<PhaseTable> = scat_species
+        .iter()
+        .map(|&kk| PhaseTable::new(&atm.species[kk].phase, &peak))
+        .collect();
+    // Sun nodes without a cap (the sun below the horizon) share the uniform
+    // lines' kernel, and the late lines have no cap at all.
+    let capless = |i: usize| sun_local[i].z <= 0.0 || uniform_early.is_empty();
+    let shared_early = (0..sizes.sun as usize)
+        .find(|&i| capless(i))
+        .map(|i| line_kernels(&phase_tables, &sizes, &line_sets_early[i]));
     let kernels: Vec<Vec<f32>> = (0..sizes.sun as usize)
         .into_par_iter()
-        .map(|i| line_kernels(atm, &scat_species, &peak, &sizes, &line_sets_early[i]))
+        .map(|i| match (&shared_early, capless(i)) {
+            (Some(k), true) => k.clone(),
+            _ => line_kernels(&phase_tables, &sizes, &line_sets_early[i]),
+        })
         .collect();
-    let kernels_late: Vec<Vec<f32>> = (0..sizes.sun as usize)
-        .into_par_iter()
-        .map(|i| line_kernels(atm, &scat_species, &peak, &sizes, &line_sets_late[i]))
-        .collect();
+    let late_kernel = line_kernels(&phase_tables, &sizes, &line_sets_late[0]);
+    let kernels_late: Vec<Vec<f32>> = (0..sizes.sun as usize).map(|_| late_kernel.clone()).collect();
     // The uniform lines' traces, per radius (shared by the sun nodes): the
     // first m × lines of every node's set are the same Fibonacci set.
     // The lines carry diffuse light: their transmittance is the diffuse
@@ -1315,10 +1192,8 @@ pub fn precompute_multiple(
     let ext32_sun: Vec<Vec<f32>> = (0..k)
         .map(|j| (0..nw).map(|w| coef.ext[w][j] as f32).collect())
         .collect();
-    let build_traces = |layout: Option<(&[f64], usize)>, steps: u32| -> Vec<Vec<Option<LineTrace>>> {
-        let dirs: Vec<DVec3> = layout
-            .map(|(edges, per_band)| uniform_sectors(edges, per_band).iter().map(|s| s.dir).collect())
-            .unwrap_or_default();
+    let build_traces = |uniform: &[UniformLine], steps: u32| -> Vec<Vec<Option<LineTrace>>> {
+        let dirs: Vec<DVec3> = uniform.iter().map(|u| u.dir).collect();
         (0..sizes.radius)
             .into_par_iter()
             .map(|j| {
@@ -1330,8 +1205,8 @@ pub fn precompute_multiple(
             .collect()
     };
     let late_steps = sizes.late_steps.clamp(1, sizes.steps.max(1));
-    let traces = build_traces(early_layout, sizes.steps);
-    let traces_late = build_traces(late_layout, late_steps);
+    let traces = build_traces(&uniform_early, sizes.steps);
+    let traces_late = build_traces(&uniform_late, late_steps);
     let mut running = 0.0;
     let mut g_order: Vec<f64> = vec![0.0; n_nodes * m * nw];
     // The traces of each node's own lines (the cap's and the cell
@@ -1643,27 +1518,48 @@ pub fn precompute_multiple(
                 let kernel = if late { &kernels_late[i as usize] } else { &kernels[i as usize] };
                 let result = &results[node];
                 let n_lines = (result.len() - lines_at) / nw;
-                let line_g = &result[lines_at..];
+                // The lines' radiance as f32 rows of whole lanes.
+                let mut g32 = vec![0f32; n_lines * nws];
+                for q in 0..n_lines {
+                    for w in 0..nw {
+                        g32[q * nws + w] = result[lines_at + q * nw + w] as f32;
+                    }
+                }
+                // Per constituent and wavelength: σ_s,k ρ_k / σ_t′.
+                let coefs: Vec<Vec<f32>> = scat_species
+                    .iter()
+                    .map(|&kk| {
+                        let rho = atm.species[kk].density.at(h);
+                        let mut c = vec![0f32; nws];
+                        for w in 0..nw {
+                            c[w] = (coef_ref.scat[w][kk] * rho * inv_sigma[w]) as f32;
+                        }
+                        c
+                    })
+                    .collect();
                 let per_dir = kernel.len() / (s.source_mu * s.source_azimuth) as usize;
+                let mut acc = vec![0f32; nws];
                 for ab in 0..(s.source_mu * s.source_azimuth) as usize {
                     let at = ab * nws;
-                    for (si, &kk) in scat_species.iter().enumerate() {
-                        let rho = atm.species[kk].density.at(h);
-                        if rho == 0.0 {
+                    for (si, c) in coefs.iter().enumerate() {
+                        if c.iter().all(|&v| v == 0.0) {
                             continue;
                         }
-                        let fbar = &kernel
-                            [ab * per_dir + si * n_lines..ab * per_dir + (si + 1) * n_lines];
-                        for q in 0..n_lines {
-                            if fbar[q] == 0.0 {
+                        let fbar = &kernel[ab * per_dir + si * n_lines..][..n_lines];
+                        acc.iter_mut().for_each(|a| *a = 0.0);
+                        for (q, &f) in fbar.iter().enumerate() {
+                            if f == 0.0 {
                                 continue;
                             }
-                            let gl = &line_g[q * nw..(q + 1) * nw];
-                            let f = rho * fbar[q] as f64;
-                            for w in 0..nw {
-                                slab[at + w] +=
-                                    (coef_ref.scat[w][kk] * f * gl[w] * inv_sigma[w]) as f32;
+                            let g = &g32[q * nws..(q + 1) * nws];
+                            for (a, gv) in acc.chunks_exact_mut(SOURCE_LANES).zip(g.chunks_exact(SOURCE_LANES)) {
+                                for l in 0..SOURCE_LANES {
+                                    a[l] += f * gv[l];
+                                }
                             }
+                        }
+                        for ((o, a), cv) in slab[at..at + nws].iter_mut().zip(&acc).zip(c) {
+                            *o += a * cv;
                         }
                     }
                 }

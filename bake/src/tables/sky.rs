@@ -233,7 +233,7 @@ pub fn integrate_single_with(
     ray.prepare(atm, &ext, r, x.dot(v) / r, t_end, steps);
     nodes.clear();
     nodes.extend_from_slice(&ray.nodes);
-    ray.accumulate(atm, &ext, sun_columns, x, v, acc);
+    ray.accumulate(&mut RayScratch::default(), atm, &ext, sun_columns, x, v, acc);
 }
 
 /// Lanes of the wavelength loops (f32): rows are padded to whole lanes.
@@ -292,9 +292,14 @@ pub struct ViewRay {
     /// in metres, which treated e^{−τ} as linear, gained 11 % at the
     /// horizon in haze).
     weights: Vec<f32>,
-    /// Scratch: per-wavelength sun transmittance times weight.
+}
+
+/// Scratch of [`ViewRay::accumulate`] (one per thread).
+#[derive(Default)]
+pub struct RayScratch {
+    /// Per-wavelength sun transmittance times weight.
     tr: Vec<f32>,
-    /// Scratch: per-species sums over wavelengths.
+    /// Per-species sums over wavelengths.
     sums: Vec<Vec<f32>>,
 }
 
@@ -360,8 +365,10 @@ impl ViewRay {
 
     /// Per-species integrals ∫ ρ_k T_view T_sun ds (m) along this ray from
     /// `x` in direction `v`, into `acc[species][wavelength]`.
+    #[allow(clippy::too_many_arguments)]
     pub fn accumulate(
-        &mut self,
+        &self,
+        scratch: &mut RayScratch,
         atm: &Atmosphere,
         ext: &SpeciesExtinction,
         sun_columns: &dyn Fn(DVec3) -> Option<crate::optics::Columns>,
@@ -372,13 +379,13 @@ impl ViewRay {
         let nw = atm.wavelengths.len();
         let padded = nw.div_ceil(LANES) * LANES;
         let k = atm.species.len();
-        self.tr.resize(padded, 0.0);
-        self.sums.resize(k, Vec::new());
-        for s in self.sums.iter_mut() {
+        scratch.tr.resize(padded, 0.0);
+        scratch.sums.resize(k, Vec::new());
+        for s in scratch.sums.iter_mut() {
             s.clear();
             s.resize(padded, 0.0);
         }
-        let (tr, sums) = (&mut self.tr, &mut self.sums);
+        let (tr, sums) = (&mut scratch.tr, &mut scratch.sums);
         for (q, &(t, _)) in self.nodes.iter().enumerate() {
             let wq = &self.weights[q * padded..(q + 1) * padded];
             if wq.iter().all(|&w| w == 0.0) {
@@ -468,6 +475,24 @@ pub fn precompute_single_with(
         .collect();
     let nc = fold.count();
     let per_slab = (sizes.view * sizes.azimuth) as usize * nc;
+    // The view rays' shared part depends on (r, μ) only: prepared once per
+    // radius and view node, read by every sun and azimuth.
+    let ext_view = SpeciesExtinction::diffuse(atm, peak);
+    let view_rays: Vec<Vec<ViewRay>> = (0..sizes.radius)
+        .into_par_iter()
+        .map(|j| {
+            let r = domain.radius(sizes, j);
+            slab_rays(domain, sizes, r)
+                .iter()
+                .step_by(sizes.azimuth.max(1) as usize)
+                .map(|ray| {
+                    let mut v = ViewRay::default();
+                    v.prepare(atm, &ext_view, r, ray.local.z, ray.length_m, sizes.steps);
+                    v
+                })
+                .collect()
+        })
+        .collect();
     let slabs: Vec<Vec<Vec<f32>>> = (0..sizes.sun * sizes.radius)
         .into_par_iter()
         .map(|ij| {
@@ -480,15 +505,12 @@ pub fn precompute_single_with(
             let mut acc = vec![vec![0.0; nw]; atm.species.len()];
             let mut out: Vec<Vec<f32>> = vec![vec![0.0; per_slab]; scatterers.len()];
             let ext = SpeciesExtinction::new(atm);
-            let ext_view = SpeciesExtinction::diffuse(atm, peak);
-            let mut view_ray = ViewRay::default();
+            let mut scratch = RayScratch::default();
             let sun_columns = |y: DVec3| sun_columns_at(y, sun);
             for (q, ray) in slab_rays(domain, sizes, r).into_iter().enumerate() {
-                // Rays come μ-major: the first of each μ prepares the shared part.
-                if q % sizes.azimuth as usize == 0 {
-                    view_ray.prepare(atm, &ext_view, r, ray.local.z, ray.length_m, sizes.steps);
-                }
-                view_ray.accumulate(atm, &ext, &sun_columns, x, ray.local, &mut acc);
+                // Rays come μ-major, `azimuth` per μ.
+                let view_ray = &view_rays[j as usize][q / sizes.azimuth.max(1) as usize];
+                view_ray.accumulate(&mut scratch, atm, &ext, &sun_columns, x, ray.local, &mut acc);
                 let at = ray.index * nc;
                 for (s, &k) in scatterers.iter().enumerate() {
                     Fold::apply(&matrices[s], &acc[k], &mut out[s][at..at + nc]);
