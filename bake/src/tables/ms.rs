@@ -1167,19 +1167,35 @@ pub fn precompute_multiple(
         .map(|&kk| PhaseTable::new(&atm.species[kk].phase, &peak))
         .collect();
     // Sun nodes without a cap (the sun below the horizon) share the uniform
-    // lines' kernel, and the late lines have no cap at all.
+    // lines' kernel, and the late lines have no cap at all: the distinct
+    // kernels are the late one, the capless one and one per capped node.
     let capless = |i: usize| sun_local[i].z <= 0.0 || uniform_early.is_empty();
-    let shared_early = (0..sizes.sun as usize)
-        .find(|&i| capless(i))
-        .map(|i| line_kernels(&phase_tables, &sizes, &line_sets_early[i]));
-    let kernels: Vec<Vec<f32>> = (0..sizes.sun as usize)
-        .into_par_iter()
-        .map(|i| match (&shared_early, capless(i)) {
-            (Some(k), true) => k.clone(),
-            _ => line_kernels(&phase_tables, &sizes, &line_sets_early[i]),
+    let first_capless = (0..sizes.sun as usize).find(|&i| capless(i));
+    let jobs: Vec<Option<usize>> = std::iter::once(None)
+        .chain(first_capless.map(Some))
+        .chain((0..sizes.sun as usize).filter(|&i| !capless(i)).map(Some))
+        .collect();
+    let mut distinct: Vec<Vec<f32>> = jobs
+        .par_iter()
+        .map(|job| match job {
+            None => line_kernels(&phase_tables, &sizes, &line_sets_late[0]),
+            Some(i) => line_kernels(&phase_tables, &sizes, &line_sets_early[*i]),
         })
         .collect();
-    let late_kernel = line_kernels(&phase_tables, &sizes, &line_sets_late[0]);
+    let late_kernel = distinct.remove(0);
+    let kernels: Vec<Vec<f32>> = {
+        let shared = first_capless.map(|_| distinct.remove(0));
+        let mut capped = distinct.into_iter();
+        (0..sizes.sun as usize)
+            .map(|i| {
+                if capless(i) {
+                    shared.clone().expect("a capless node has the shared kernel")
+                } else {
+                    capped.next().expect("one kernel per capped node")
+                }
+            })
+            .collect()
+    };
     let kernels_late: Vec<Vec<f32>> = (0..sizes.sun as usize).map(|_| late_kernel.clone()).collect();
     // The uniform lines' traces, per radius (shared by the sun nodes): the
     // first m × lines of every node's set are the same Fibonacci set.

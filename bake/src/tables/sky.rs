@@ -407,9 +407,14 @@ impl ViewRay {
                         *t -= e * cj;
                     }
                 }
-                let wl = &wq[lane * LANES..(lane + 1) * LANES];
-                for (t, w) in t.iter_mut().zip(wl) {
-                    *t = exp_neg_f32(*t) * w;
+                let wl: &[f32; LANES] = wq[lane * LANES..(lane + 1) * LANES]
+                    .try_into()
+                    .expect("whole lanes");
+                for t in t.iter_mut() {
+                    *t = exp_neg_f32(*t);
+                }
+                for (t, w) in t.iter_mut().zip(wl.iter()) {
+                    *t *= w;
                 }
                 for (j, a) in sums.iter_mut().enumerate() {
                     let r = rho[j] as f32;
