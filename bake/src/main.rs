@@ -58,8 +58,10 @@ struct BakeArgs {
     /// the running total [default: [scene], else 0.001].
     #[arg(long)]
     tolerance: Option<f64>,
-    /// Highest scattering order computed [default: 12, or what --scene
-    /// keeps].
+    /// Highest scattering order computed (at least 1) [default: as many as
+    /// converge to --tolerance, up to 40; or what --scene keeps]. A bake
+    /// whose orders do not converge within the default limit, or whose
+    /// orders stop shrinking, fails and writes nothing.
     #[arg(long)]
     max_order: Option<u32>,
     /// Bake for a scene (ground-day, ground-twilight, flight, high, space):
@@ -819,16 +821,24 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
     if let Some(l) = a.late_lines_per_direction {
         resolution.ms.late_lines_per_direction = l.clamp(1, 64);
     }
-    let scene_order = scene_defaults.map(|sd| {
+    if a.max_order == Some(0) {
+        return Err(Failure::Input(
+            "--max-order must be at least 1 (1: single scattering only), got 0".into(),
+        ));
+    }
+    // A scene that leaves out orders truncates them on purpose; so does an
+    // explicit --max-order. Otherwise the orders must converge.
+    let scene_order = scene_defaults.and_then(|sd| {
         if !sd.keeps(Feature::MultipleScattering) {
-            1
+            Some(1)
         } else if !sd.keeps(Feature::OrdersBeyondTwo) {
-            2
+            Some(2)
         } else {
-            12
+            None
         }
     });
-    resolution.ms.max_order = a.max_order.or(scene_order).unwrap_or(12).max(1);
+    let truncation_asked = a.max_order.or(scene_order);
+    resolution.ms.max_order = truncation_asked.unwrap_or(bake::DEFAULT_MAX_ORDER);
     let from_file = match file.channels.as_deref() {
         Some("srgb") => ChannelsArg::Srgb,
         Some("spectral") => ChannelsArg::Spectral,
@@ -879,12 +889,13 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
     let baked = bake::bake(&atm, &settings, &mut |stage| {
         bar.set_message(stage.to_string())
     });
-    let bytes = skytables_bake::skytab::encode_baked(&baked);
     let name = if atm.name.is_empty() {
         "atmosphere".to_string()
     } else {
         atm.name.clone()
     };
+    let truncated_note = check_convergence(&name, &baked, &settings, truncation_asked)?;
+    let bytes = skytables_bake::skytab::encode_baked(&baked);
     let path = a.out.join(format!("{name}.skytab"));
     bar.set_message("writing");
     skytables_bake::skytab::write_atomic(&path, &bytes)
@@ -940,8 +951,58 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
     for (i, s) in baked.order_seconds.iter().enumerate() {
         text.push_str(&format!(" {}: {s:.3}", i + 1));
     }
+    if let Some(note) = truncated_note {
+        text.push_str(&format!("\n{note}"));
+    }
     text.push_str(&format!("\n{} EXR files beside it\n", exr_files.len()));
     emit(text.trim_end())
+}
+
+/// The orders' shares by luminance as text ("1: 44.9 %, 2: 22.7 %, …").
+fn shares_text(shares: &[f64]) -> String {
+    shares
+        .iter()
+        .enumerate()
+        .map(|(i, s)| format!("{}: {:.2} %", i + 1, 100.0 * s))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Refuses a field whose scattering orders grew (the method gained
+/// energy) or did not converge within the default order limit; a
+/// truncation the user or the scene asked for passes with a note for the
+/// summary.
+fn check_convergence(
+    name: &str,
+    baked: &skytables_bake::tables::bake::Baked,
+    settings: &skytables_bake::tables::bake::BakeSettings,
+    truncation_asked: Option<u32>,
+) -> Result<Option<String>, Failure> {
+    use skytables_bake::tables::ms::Convergence;
+    let shares = shares_text(&baked.order_shares);
+    match (baked.convergence, truncation_asked) {
+        (Convergence::Converged, _) => Ok(None),
+        (Convergence::Growing { order }, _) => Err(Failure::Input(format!(
+            "atmosphere {name}: scattering order {order} carries as much light as order {} \
+             (shares by luminance: {shares}): the multiple-scattering field gains energy in \
+             this atmosphere, so the tables would be wrong; no file written",
+            order - 1
+        ))),
+        (Convergence::Truncated { last_share }, None) => Err(Failure::Input(format!(
+            "atmosphere {name}: the scattering orders did not converge within {} orders \
+             (the last added {:.3} % of the total, the tolerance is {} %; shares by \
+             luminance: {shares}); pass a larger --max-order or --tolerance; no file written",
+            settings.resolution.ms.max_order,
+            100.0 * last_share,
+            100.0 * settings.scene.tolerance
+        ))),
+        (Convergence::Truncated { last_share }, Some(n)) => Ok(Some(format!(
+            "orders truncated at {n} as asked: the last added {:.3} % of the total \
+             (tolerance {} %)",
+            100.0 * last_share,
+            100.0 * settings.scene.tolerance
+        ))),
+    }
 }
 
 fn run_inspect(a: InspectArgs) -> Result<(), Failure> {

@@ -84,6 +84,42 @@ pub enum SunColumns {
     },
 }
 
+/// The order limit of a bake that asks for convergence: enough for an
+/// aerosol optical depth of 2 at the default tolerance (issue 19 measured
+/// the orders each load needs; docs/accuracy.md).
+pub const DEFAULT_MAX_ORDER: u32 = 40;
+
+/// Forward-peaked vertical optical depth above which a bake uses the
+/// finer angular resolution of [`Resolution::for_aerosol`]: four times the
+/// clear `earth` sky's 0.005 (its aerosol × 10, 0.05, and `earth-hazy`'s
+/// 0.44 are above it).
+pub const HAZE_OPTICAL_DEPTH: f64 = 0.02;
+
+/// The vertical scattering optical depth, at the atmosphere's middle
+/// wavelength sample, of its constituents whose phase function peaks
+/// forward (Henyey–Greenstein or Cornette–Shanks with g ≥ 0.5: aerosol),
+/// dimensionless.
+pub fn forward_peaked_depth(atm: &Atmosphere) -> f64 {
+    use crate::phase::Phase;
+    let w = atm.wavelengths.len() / 2;
+    let ground = glam::DVec3::new(0.0, 0.0, atm.planet_radius_m);
+    let columns = crate::optics::column_densities(
+        atm,
+        ground,
+        glam::DVec3::Z,
+        0.0,
+        atm.top_radius_m - atm.planet_radius_m,
+    );
+    atm.species
+        .iter()
+        .zip(&columns)
+        .filter(|(s, _)| {
+            matches!(s.phase, Phase::HenyeyGreenstein { g } | Phase::CornetteShanks { g } if g >= 0.5)
+        })
+        .map(|(s, c)| s.scattering_per_m.get(w).copied().unwrap_or(0.0) * c)
+        .sum()
+}
+
 impl Resolution {
     /// This resolution fitted to a scene: the sky tables' radius nodes
     /// scale with the part of the radius axis the scene uses (uniform in
@@ -109,6 +145,26 @@ impl Resolution {
                 |n: u32| ((1.0 + (n - 1) as f64 * used).ceil() as u32).clamp(8.min(n), n);
             self.sky.sun = scale_sun(self.sky.sun);
             self.sky_multiple.sun = scale_sun(self.sky_multiple.sun);
+        }
+        self.for_aerosol(atm)
+    }
+
+    /// This resolution for the atmosphere's aerosol load: where the
+    /// forward-peaked constituents' vertical optical depth
+    /// ([`forward_peaked_depth`]) exceeds [`HAZE_OPTICAL_DEPTH`], the
+    /// multiple scattering's source table gets twice the directions in
+    /// each axis and the multiple sky table twice the view nodes. In haze
+    /// the light scattered two and more times keeps the forward peak's
+    /// sharpness: `earth-hazy`'s day p99 fell from 16 % to 8 % with both
+    /// (the multiple table's 24 sky nodes leave one node between the
+    /// zenith and 46° from it at the ground; the source table's 16 × 8
+    /// directions are 30° apart at the zenith), while the clear sky moves
+    /// by 0.1 points and would bake 4 s longer.
+    pub fn for_aerosol(mut self, atm: &Atmosphere) -> Self {
+        if forward_peaked_depth(atm) > HAZE_OPTICAL_DEPTH {
+            self.ms.source_mu *= 2;
+            self.ms.source_azimuth *= 2;
+            self.sky_multiple.view *= 2;
         }
         self
     }
@@ -141,8 +197,7 @@ impl Resolution {
                 directions: 8,
                 lines_per_direction: 4,
                 late_lines_per_direction: 2,
-                max_order: 12,
-                peak_cut_deg: 20,
+                max_order: DEFAULT_MAX_ORDER,
             },
             transmittance: (32, 128),
             aerial: super::aerial::AerialSizes {
@@ -214,8 +269,7 @@ impl Default for Resolution {
                 directions: 26,
                 lines_per_direction: 4,
                 late_lines_per_direction: 2,
-                max_order: 12,
-                peak_cut_deg: 20,
+                max_order: DEFAULT_MAX_ORDER,
             },
             transmittance: (64, 256),
             aerial: super::aerial::AerialSizes {
@@ -309,6 +363,9 @@ pub struct Baked {
     pub order_shares: Vec<f64>,
     /// Seconds spent on each order of the voxel field (not in the file).
     pub order_seconds: Vec<f64>,
+    /// How the scattering orders ended (a caller must not ship a field
+    /// whose orders grew; [`ms::Convergence`]).
+    pub convergence: ms::Convergence,
     /// The canonical description (the metadata JSON).
     pub description: String,
     /// Storage precision requested.
@@ -366,15 +423,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         stages.push((name.to_string(), timer.elapsed().as_secs_f64()));
         *timer = Instant::now();
     };
-    let mut res = settings.resolution;
-    {
-        let envu = |n: &str, d: u32| std::env::var(n).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
-        res.sky_multiple.azimuth = envu("EXP_SKYM_AZ", res.sky_multiple.azimuth);
-        res.sky_multiple.view = envu("EXP_SKYM_VIEW", res.sky_multiple.view);
-        res.sky_multiple.sun = envu("EXP_SKYM_SUN", res.sky_multiple.sun);
-        res.sky_multiple.radius = envu("EXP_SKYM_RADIUS", res.sky_multiple.radius);
-        res.sky_multiple.steps = envu("EXP_SKYM_STEPS", res.sky_multiple.steps);
-    }
+    let res = settings.resolution;
     let resampled = atm.resampled(res.spectral_bins as usize);
     let atm = &resampled;
     let fold = Fold::new(atm, settings.channels);
@@ -396,42 +445,23 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
     let shadow = ShadowTable::build(atm, res.shadow, res.shadow);
     lap("summed shadow table", &mut stages, &mut timer);
 
-    let mut exp_ms = res.ms;
-    let envu = |n: &str, d: u32| std::env::var(n).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
-    exp_ms.source_mu = envu("EXP_SRC_MU", exp_ms.source_mu);
-    exp_ms.source_azimuth = envu("EXP_SRC_AZ", exp_ms.source_azimuth);
-    exp_ms.steps = envu("EXP_STEPS", exp_ms.steps);
-    exp_ms.late_steps = envu("EXP_LATE_STEPS", exp_ms.late_steps);
-    exp_ms.radius = envu("EXP_MS_RADIUS", exp_ms.radius);
-    exp_ms.sun = envu("EXP_MS_SUN", exp_ms.sun);
-    exp_ms.peak_cut_deg = envu("EXP_PEAK_CUT", exp_ms.peak_cut_deg);
-    // The forward-peak cut of the multiple-scattering field: the single
-    // tables' view-side transmittance is the diffuse light's with it.
-    let peak = ms::forward_peak(atm, &exp_ms);
     let single = match res.sun_columns {
         SunColumns::ShadowTable => {
             progress("single scattering");
-            sky::precompute_single(atm, &shadow, &domain, &res.sky, &fold, &peak)
+            sky::precompute_single(atm, &shadow, &domain, &res.sky, &fold)
         }
         SunColumns::RMu { radius, mu } => {
             progress("(r, mu) column table");
             let t = super::rmu::RMuColumns::build(atm, radius.max(2), mu.max(2));
             lap("(r, mu) column table", &mut stages, &mut timer);
             progress("single scattering");
-            sky::precompute_single_with(
-                atm,
-                &|y, s| t.columns(y, s),
-                &domain,
-                &res.sky,
-                &fold,
-                &peak,
-            )
+            sky::precompute_single_with(atm, &|y, s| t.columns(y, s), &domain, &res.sky, &fold)
         }
     };
     lap("single scattering (sky table)", &mut stages, &mut timer);
 
     progress("multiple scattering");
-    let field = ms::precompute_multiple(atm, &shadow, exp_ms, settings.scene.tolerance);
+    let field = ms::precompute_multiple(atm, &shadow, res.ms, settings.scene.tolerance);
     lap(
         "multiple scattering (voxels, all orders)",
         &mut stages,
@@ -478,6 +508,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
     lap("aerial perspective", &mut stages, &mut timer);
 
     let order_shares = field.order_shares.clone();
+    let convergence = field.convergence;
     let order_seconds = field.order_seconds.clone();
     let description = serde_json::to_string(&json!({
         "format": "skytab",
@@ -765,6 +796,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         stage_seconds: stages,
         order_shares,
         order_seconds,
+        convergence,
         description,
         storage: settings.storage,
     }

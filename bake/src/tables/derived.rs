@@ -68,11 +68,9 @@ pub fn precompute_sky_multiple(
     // A view ray's nodes and view-side transmittance depend on (r, μ) only:
     // traced once per radius and view node, shared by every azimuth and
     // every sun.
-    // The view rays carry diffuse light: the diffuse extinction (the
-    // field's forward-peak cut).
-    let ext_diffuse = super::ms::diffuse_extinction(atm, &field.peak);
+    let ext = extinction(atm);
     let ext32: Vec<Vec<f32>> = (0..atm.species.len())
-        .map(|k| (0..nw).map(|w| ext_diffuse[w][k] as f32).collect())
+        .map(|k| (0..nw).map(|w| ext[w][k] as f32).collect())
         .collect();
     let traces: Vec<Vec<LineTrace>> = (0..sizes.radius)
         .into_par_iter()

@@ -167,23 +167,10 @@ impl Cells {
     /// F̄_k,l(ω) = ∫_cell l p_k(ω'·ω) dω' for every cell, for phase `phase`
     /// (eq. 6's F̄_l, here with the 1/(4π) inside p).
     pub fn phase_integrals(&self, phase: &crate::phase::Phase, omega: DVec3, out: &mut [f64]) {
-        self.truncated_phase_integrals(phase, 1.0, omega, out);
-    }
-
-    /// [`Cells::phase_integrals`] of the phase function with its forward
-    /// peak flattened above scattering cosine `cos_cut`
-    /// ([`crate::phase::ForwardPeak`]): they sum to 1 − f.
-    pub fn truncated_phase_integrals(
-        &self,
-        phase: &crate::phase::Phase,
-        cos_cut: f64,
-        omega: DVec3,
-        out: &mut [f64],
-    ) {
         let d_omega = 4.0 * std::f64::consts::PI / CELL_SAMPLES as f64;
         out.iter_mut().for_each(|o| *o = 0.0);
         for (q, l) in &self.samples {
-            out[*l] += phase.eval_truncated(q.dot(omega), cos_cut) * d_omega;
+            out[*l] += phase.eval(q.dot(omega)) * d_omega;
         }
     }
 }
@@ -214,37 +201,6 @@ pub struct MsSizes {
     pub late_lines_per_direction: u32,
     /// Highest order computed.
     pub max_order: u32,
-    /// Cut angle of the phase functions' forward peak in the field, degrees
-    /// ([`crate::phase::ForwardPeak`]; 0: no cut). Light scattered by less
-    /// than this keeps its direction and the extinction of the diffuse
-    /// light is scaled to match; single scattering keeps the whole phase
-    /// function.
-    pub peak_cut_deg: u32,
-}
-
-/// The forward-peak cut the bake uses with these sizes: none for a bake of
-/// single scattering alone (`max_order` 1), else `peak_cut_deg`.
-pub fn forward_peak(atm: &Atmosphere, sizes: &MsSizes) -> crate::phase::ForwardPeak {
-    if sizes.max_order <= 1 || sizes.peak_cut_deg == 0 {
-        return crate::phase::ForwardPeak::none();
-    }
-    let phases: Vec<crate::phase::Phase> = atm.species.iter().map(|s| s.phase).collect();
-    crate::phase::ForwardPeak::new(&phases, (sizes.peak_cut_deg as f64).to_radians())
-}
-
-/// Extinction of the diffuse light per constituent at density 1, m⁻¹, per
-/// wavelength `[w][k]`: σ_t − f σ_s with `peak`'s cut fractions (the
-/// plain extinction without a cut).
-pub fn diffuse_extinction(atm: &Atmosphere, peak: &crate::phase::ForwardPeak) -> Vec<[f64; MAX_SPECIES]> {
-    (0..atm.wavelengths.len())
-        .map(|w| {
-            let mut e = [0.0; MAX_SPECIES];
-            for (k, s) in atm.species.iter().enumerate() {
-                e[k] = s.extinction_per_m(w) - peak.fraction[k] * s.scattering_per_m[w];
-            }
-            e
-        })
-        .collect()
 }
 
 /// Degree of the irradiance spherical harmonics (L4: the clamped cosine's
@@ -285,13 +241,8 @@ pub struct MsField {
     pub order_shares: Vec<f64>,
     /// Seconds spent on each order (its lines and the next order's source).
     pub order_seconds: Vec<f64>,
-    /// The forward-peak cut of the field (the diffuse light's extinction
-    /// and the sources use it).
-    pub peak: crate::phase::ForwardPeak,
-    /// Debug: order-1 line radiance per node [node][line][w] and line dirs per sun node.
-    pub debug_lines: Vec<Vec<f64>>,
-    /// Debug.
-    pub debug_dirs: Vec<Vec<DVec3>>,
+    /// How the orders ended.
+    pub convergence: Convergence,
     /// Planet and top radii.
     pub planet_radius_m: f64,
     /// Top radius, m.
@@ -303,31 +254,37 @@ pub struct MsField {
     nw_stride: usize,
 }
 
-fn cap_rings() -> usize {
-    std::env::var("EXP_CAP_RINGS").ok().and_then(|v| v.parse().ok()).unwrap_or(SUN_CAP_RING_LINES.len())
-}
-
-/// Zenith cosine of node `a` of the source table's direction axis.
+/// Zenith cosine of node `a` of the source table's direction axis
+/// (uniform in μ; measured: uniform in the angle, 12° at 16 nodes, was no
+/// better in haze).
 fn source_mu_value(sizes: &MsSizes, a: u32) -> f64 {
-    if source_angles() {
-        (std::f64::consts::PI * a as f64 / (sizes.source_mu - 1) as f64).cos()
-    } else {
-        mapping::linear_value(sizes.source_mu, -1.0, 1.0, a as f64)
-    }
+    mapping::linear_value(sizes.source_mu, -1.0, 1.0, a as f64)
 }
 
-/// cos φ of node `b` of the source table's azimuth axis.
+/// cos φ of node `b` of the source table's azimuth axis (uniform in cos φ).
 fn source_cos_phi_value(sizes: &MsSizes, b: u32) -> f64 {
-    if source_angles() {
-        (std::f64::consts::PI * b as f64 / (sizes.source_azimuth - 1) as f64).cos()
-    } else {
-        mapping::linear_value(sizes.source_azimuth, 1.0, -1.0, b as f64)
-    }
+    mapping::linear_value(sizes.source_azimuth, 1.0, -1.0, b as f64)
 }
 
-fn source_angles() -> bool {
-    static A: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *A.get_or_init(|| std::env::var("EXP_SRC_MAP").as_deref() == Ok("angle"))
+/// How the scattering orders of a field ended.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(rename_all = "kebab-case", tag = "outcome")]
+pub enum Convergence {
+    /// The last order added less than the tolerance of the running total
+    /// (or only single scattering was asked for).
+    Converged,
+    /// The order limit was reached first; the last order's share of the
+    /// running total (by luminance) was `last_share`.
+    Truncated {
+        /// The last order's share of the total so far.
+        last_share: f64,
+    },
+    /// Order `order` carried at least as much light as the order before
+    /// it: the discretisation gains energy and the field is wrong.
+    Growing {
+        /// The first order that did not shrink.
+        order: u32,
+    },
 }
 
 /// Lanes of the source interpolation (f32).
@@ -381,9 +338,8 @@ impl MsField {
     /// Adds the source function of orders ≥ 2 (their sum) at `y` toward
     /// look direction `d` (both planet-centred, sun along +Z) to `out`, per
     /// wavelength: S = J/σ_t, the light scattered toward −`d` per unit of
-    /// extinction of the diffuse light (W m⁻² sr⁻¹ nm⁻¹, a radiance). The
-    /// emission per metre is J = σ_t′(y) S ([`MsField::add_source`]), σ_t′
-    /// the diffuse light's extinction ([`diffuse_extinction`]).
+    /// extinction (W m⁻² sr⁻¹ nm⁻¹, a radiance). The emission per metre is
+    /// J = σ_t(y) S ([`MsField::add_source`]).
     ///
     /// The table holds S, not J: J carries the density of the scatterers,
     /// which falls by e between the field's radius nodes near the ground
@@ -396,7 +352,7 @@ impl MsField {
     }
 
     /// Adds the emission of orders ≥ 2 per metre at `y` toward look
-    /// direction `d` (sun along +Z), J = σ_t′(y) S, W m⁻³ sr⁻¹ nm⁻¹, to
+    /// direction `d` (sun along +Z), J = σ_t(y) S, W m⁻³ sr⁻¹ nm⁻¹, to
     /// `out`; `scratch` holds nw values.
     pub fn add_source(&self, atm: &Atmosphere, y: DVec3, d: DVec3, scratch: &mut [f64], out: &mut [f64]) {
         scratch.iter_mut().for_each(|v| *v = 0.0);
@@ -407,8 +363,7 @@ impl MsField {
                 .species
                 .iter()
                 .zip(&rho)
-                .zip(&self.peak.fraction)
-                .map(|((sp, r), f)| (sp.extinction_per_m(w) - f * sp.scattering_per_m[w]) * r)
+                .map(|(sp, r)| sp.extinction_per_m(w) * r)
                 .sum();
             *o += sigma * s;
         }
@@ -425,17 +380,8 @@ impl MsField {
         let cos_phi = dh.x / dh.length().max(1e-12);
         let cr = mapping::radius_coord(s.radius, self.planet_radius_m, self.top_radius_m, r);
         let cs = self.sun_coord(mu_s);
-        let (cm, cp) = if source_angles() {
-            (
-                mu.clamp(-1.0, 1.0).acos() / std::f64::consts::PI * (s.source_mu - 1) as f64,
-                cos_phi.clamp(-1.0, 1.0).acos() / std::f64::consts::PI * (s.source_azimuth - 1) as f64,
-            )
-        } else {
-            (
-                mapping::linear_coord(s.source_mu, -1.0, 1.0, mu),
-                mapping::linear_coord(s.source_azimuth, 1.0, -1.0, cos_phi),
-            )
-        };
+        let cm = mapping::linear_coord(s.source_mu, -1.0, 1.0, mu);
+        let cp = mapping::linear_coord(s.source_azimuth, 1.0, -1.0, cos_phi);
         // The coordinates are ≥ 0: the saturating cast is floor (and,
         // unlike f64::floor on the baseline x86-64, not a libm call).
         let split = |x: f64, n: u32| {
@@ -514,17 +460,15 @@ impl MsField {
 
 /// Per-wavelength coefficients shared by the marches.
 struct Coefficients {
-    /// Extinction (the direct sun's), `[w][k]`, m⁻¹.
+    /// Extinction, `[w][k]`, m⁻¹.
     ext: Vec<[f64; MAX_SPECIES]>,
-    /// Extinction of the diffuse light (σ_t − f σ_s), `[w][k]`, m⁻¹.
-    ext_diffuse: Vec<[f64; MAX_SPECIES]>,
     scat: Vec<[f64; MAX_SPECIES]>,
     sun: Vec<f64>,
     albedo: Vec<f64>,
 }
 
 impl Coefficients {
-    fn new(atm: &Atmosphere, peak: &crate::phase::ForwardPeak) -> Self {
+    fn new(atm: &Atmosphere) -> Self {
         let nw = atm.wavelengths.len();
         let mut ext = vec![[0.0; MAX_SPECIES]; nw];
         let mut scat = vec![[0.0; MAX_SPECIES]; nw];
@@ -536,7 +480,6 @@ impl Coefficients {
         }
         Coefficients {
             ext,
-            ext_diffuse: diffuse_extinction(atm, peak),
             scat,
             sun: atm.sun_irradiance.clone(),
             albedo: atm.ground_albedo.clone(),
@@ -822,7 +765,7 @@ fn sun_cap_sectors(s: DVec3, per_sector: usize) -> Vec<(DVec3, f64, Vec<DVec3>)>
         (s * cos_t + e1 * (sin_t * phi.cos()) + e2 * (sin_t * phi.sin())).normalize()
     };
     let mut out = Vec::with_capacity(SUN_CAP_LINES);
-    for (ring, &n) in SUN_CAP_RING_LINES.iter().enumerate().take(cap_rings()) {
+    for (ring, &n) in SUN_CAP_RING_LINES.iter().enumerate() {
         let c0 = SUN_CAP_RINGS_DEG[ring].to_radians().cos();
         let c1 = SUN_CAP_RINGS_DEG[ring + 1].to_radians().cos();
         // Stagger alternate rings by half a sector.
@@ -992,7 +935,7 @@ fn line_sets(
         .collect()
 }
 
-/// A phase function (flattened by a forward-peak cut) tabulated over
+/// A phase function tabulated over
 /// u = sin(θ/2) = √((1 − cos θ)/2), θ the scattering angle: nodes evenly
 /// spaced in the angle near forward, where the aerosol's peak is, and read
 /// with one square root (no arccosine). 2048 nodes: the interpolation is
@@ -1004,12 +947,12 @@ pub struct PhaseTable {
 impl PhaseTable {
     const NODES: usize = 2048;
 
-    /// Tabulates `phase` flattened by `peak`.
-    pub fn new(phase: &crate::phase::Phase, peak: &crate::phase::ForwardPeak) -> Self {
+    /// Tabulates `phase`.
+    pub fn new(phase: &crate::phase::Phase) -> Self {
         let values = (0..Self::NODES)
             .map(|i| {
                 let u = i as f64 / (Self::NODES - 1) as f64;
-                peak.eval(phase, 1.0 - 2.0 * u * u)
+                phase.eval(1.0 - 2.0 * u * u)
             })
             .collect();
         PhaseTable { values }
@@ -1032,8 +975,8 @@ const CAP_SAMPLES_PER_SECTOR: usize = 4;
 
 /// Eq. (6)'s F̄ with the lines as the cells: for one sun node's lines,
 /// per source direction (μ-major over the source table's (μ, cos φ)
-/// nodes), per scattering constituent, per line, the flattened phase
-/// function integrated over the line's part of the sphere
+/// nodes), per scattering constituent, per line, the phase function
+/// integrated over the line's part of the sphere
 /// ([`LineSet::samples`]), `[(a, b)][species][line]`. Each line's own
 /// radiance then stands for its part of the sphere, not the mean of its
 /// cell: with a peak narrower than a cell, the mean moved light across the
@@ -1076,8 +1019,7 @@ pub fn precompute_multiple(
 ) -> MsField {
     let nw = atm.wavelengths.len();
     let k = atm.species.len();
-    let peak = forward_peak(atm, &sizes);
-    let coef = Coefficients::new(atm, &peak);
+    let coef = Coefficients::new(atm);
     let set = DirectionSet::for_count(sizes.directions);
     let mut field = MsField {
         sizes,
@@ -1095,9 +1037,7 @@ pub fn precompute_multiple(
         source_current: Vec::new(),
         order_shares: Vec::new(),
         order_seconds: Vec::new(),
-        peak,
-        debug_lines: Vec::new(),
-        debug_dirs: Vec::new(),
+        convergence: Convergence::Converged,
         planet_radius_m: atm.planet_radius_m,
         top_radius_m: atm.top_radius_m,
         nw,
@@ -1164,7 +1104,7 @@ pub fn precompute_multiple(
     // turns with the sun): [sun][(a, b)][species][line].
     let phase_tables: Vec<PhaseTable> = scat_species
         .iter()
-        .map(|&kk| PhaseTable::new(&atm.species[kk].phase, &peak))
+        .map(|&kk| PhaseTable::new(&atm.species[kk].phase))
         .collect();
     // Sun nodes without a cap (the sun below the horizon) share the uniform
     // lines' kernel, and the late lines have no cap at all: the distinct
@@ -1196,16 +1136,9 @@ pub fn precompute_multiple(
             })
             .collect()
     };
-    let kernels_late: Vec<Vec<f32>> = (0..sizes.sun as usize).map(|_| late_kernel.clone()).collect();
     // The uniform lines' traces, per radius (shared by the sun nodes): the
-    // first m × lines of every node's set are the same Fibonacci set.
-    // The lines carry diffuse light: their transmittance is the diffuse
-    // extinction's; the sun's attenuation toward each march node is the
-    // true extinction's.
+    // first lines of every node's set are the same Fibonacci set.
     let ext32: Vec<Vec<f32>> = (0..k)
-        .map(|j| (0..nw).map(|w| coef.ext_diffuse[w][j] as f32).collect())
-        .collect();
-    let ext32_sun: Vec<Vec<f32>> = (0..k)
         .map(|j| (0..nw).map(|w| coef.ext[w][j] as f32).collect())
         .collect();
     let build_traces = |uniform: &[UniformLine], steps: u32| -> Vec<Vec<Option<LineTrace>>> {
@@ -1254,7 +1187,6 @@ pub fn precompute_multiple(
         let field_ref = &field;
         let coef_ref = &coef;
         let ext32 = &ext32;
-        let ext32_sun = &ext32_sun;
         let late = order >= 3;
         let (order_lines, order_lpd, caches, order_traces) = if late {
             (&lines_late, late_lpd, &mut own_traces_late, &traces_late)
@@ -1347,7 +1279,7 @@ pub fn precompute_multiple(
                             for ((t, v), (e, sc)) in tr
                                 .iter_mut()
                                 .zip(val.iter_mut())
-                                .zip(ext32_sun[j].iter().zip(&scat_sun[j]))
+                                .zip(ext32[j].iter().zip(&scat_sun[j]))
                             {
                                 *t -= e * cj;
                                 *v += sc * rj;
@@ -1445,11 +1377,6 @@ pub fn precompute_multiple(
                 out
             })
             .collect();
-        if order == 1 {
-            let lines_at = (m + 1 + IRRADIANCE_SH_COUNT) * nw;
-            field.debug_lines = results.iter().map(|r| r[lines_at..].to_vec()).collect();
-            field.debug_dirs = lines.iter().map(|l| l.iter().map(|q| q.0).collect()).collect();
-        }
         let uniform_lines = order_lpd > 1;
         let mut line_irradiance = vec![0.0; n_nodes * nw];
         let n_sh = IRRADIANCE_SH_COUNT * nw;
@@ -1504,7 +1431,19 @@ pub fn precompute_multiple(
         prev_ground_irradiance = ground_irr;
         let last = order == sizes.max_order.max(1);
         let converged = order > 1 && lum < tolerance * running;
-        if last || converged {
+        // An order that carries as much light as the one before it (from
+        // order 3 on, where the sun's direct light no longer feeds it) means
+        // the method gains energy: stop and say so.
+        let n = field.order_shares.len();
+        let grows = n >= 3 && field.order_shares[n - 1] >= field.order_shares[n - 2];
+        if last || converged || grows {
+            field.convergence = if grows {
+                Convergence::Growing { order }
+            } else if converged || order == 1 {
+                Convergence::Converged
+            } else {
+                Convergence::Truncated { last_share: lum / running.max(1e-300) }
+            };
             field.order_seconds.push(t_order.elapsed().as_secs_f64());
             break;
         }
@@ -1526,12 +1465,12 @@ pub fn precompute_multiple(
                 let inv_sigma: Vec<f64> = (0..nw)
                     .map(|w| {
                         let sigma: f64 = (0..k)
-                            .map(|kk| coef_ref.ext_diffuse[w][kk] * atm.species[kk].density.at(h))
+                            .map(|kk| coef_ref.ext[w][kk] * atm.species[kk].density.at(h))
                             .sum();
                         if sigma > 0.0 { 1.0 / sigma } else { 0.0 }
                     })
                     .collect();
-                let kernel = if late { &kernels_late[i as usize] } else { &kernels[i as usize] };
+                let kernel = if late { &late_kernel } else { &kernels[i as usize] };
                 let result = &results[node];
                 let n_lines = (result.len() - lines_at) / nw;
                 // The lines' radiance as f32 rows of whole lanes.
@@ -1614,7 +1553,7 @@ mod tests {
         let shadow = ShadowTable::build(&atm, 257, 257);
         let nw = atm.wavelengths.len();
         let k = atm.species.len();
-        let ext = Coefficients::new(&atm, &crate::phase::ForwardPeak::none()).ext;
+        let ext = Coefficients::new(&atm).ext;
         let ext32: Vec<Vec<f32>> = (0..k)
             .map(|j| (0..nw).map(|w| ext[w][j] as f32).collect())
             .collect();
@@ -1684,123 +1623,6 @@ mod tests {
         assert!(worst < 1e-6, "traced against marched: {worst:e}");
     }
 
-    /// Diagnostic (ignored): the order-2 emission the field's source table
-    /// gives along the zenith over the ground against a brute-force
-    /// integral of the phase function times single scattering.
-    #[test]
-    #[ignore]
-    fn diagnose_order_two_source() {
-        let name = std::env::var("DIAG_ATM").unwrap_or_else(|_| "earth-hazy".into());
-        let atm = Atmosphere::load(&name).unwrap().resampled(3);
-        let shadow = ShadowTable::build(&atm, 513, 513);
-        let mut sizes = crate::tables::bake::Resolution::default().ms;
-        sizes.max_order = 2;
-        sizes.source_mu = std::env::var("EXP_SRC_MU").ok().and_then(|v| v.parse().ok()).unwrap_or(sizes.source_mu);
-        sizes.source_azimuth = std::env::var("EXP_SRC_AZ").ok().and_then(|v| v.parse().ok()).unwrap_or(sizes.source_azimuth);
-        sizes.peak_cut_deg = std::env::var("DIAG_CUT").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
-        let f = precompute_multiple(&atm, &shadow, sizes, 0.0);
-        let nw = atm.wavelengths.len();
-        let mu_s: f64 = std::env::var("DIAG_MU_S").ok().and_then(|v| v.parse().ok()).unwrap_or(0.5);
-        let view_mu: f64 = std::env::var("DIAG_VIEW_MU").ok().and_then(|v| v.parse().ok()).unwrap_or(1.0);
-        let x = DVec3::new((1.0 - mu_s * mu_s).sqrt(), 0.0, mu_s) * atm.planet_radius_m;
-        let (e_sun, e_y, up) = local_frame(x);
-        let view_az: f64 = std::env::var("DIAG_VIEW_AZ").ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0).to_radians();
-        let sv = (1.0 - view_mu * view_mu).max(0.0).sqrt();
-        let d = (up * view_mu + e_sun * (sv * view_az.cos()) + e_y * (sv * view_az.sin())).normalize();
-        if std::env::var("DIAG_LINES").is_ok() {
-            // Order-1 lines at the ground node of the nearest sun node.
-            let i = f.sun_coord(mu_s).round() as u32;
-            let mu_n = f.mu_s(i);
-            let xn = DVec3::new((1.0 - mu_n * mu_n).sqrt(), 0.0, mu_n) * atm.planet_radius_m;
-            let (es, ey, upn) = local_frame(xn);
-            let node = (i * sizes.radius) as usize;
-            let mut worst: Vec<(f64, f64, f64, f64)> = Vec::new();
-            for (q, dl) in f.debug_dirs[i as usize].iter().enumerate() {
-                let dd = (es * dl.x + ey * dl.y + upn * dl.z).normalize();
-                let l1 = crate::single::compute_single_scattering(&atm, xn, dd, DVec3::Z, None).radiance();
-                let g = f.debug_lines[node][q * nw + 1];
-                worst.push((dl.z, dl.x, g, l1[1]));
-            }
-            // Energy by angular distance from the sun: the lines' Voronoi
-            // quadrature against a fine quadrature of the exact L1.
-            let sun_l = DVec3::new((1.0 - mu_n * mu_n).sqrt(), 0.0, mu_n);
-            let set_i = {
-                let cells: Vec<Cells> = vec![Cells::new(DirectionSet::for_count(sizes.directions).directions(mu_n))];
-                let m = cells[0].dirs.len();
-                line_sets(&cells, m, Some((&EARLY_BANDS, 2 * sizes.lines_per_direction as usize)), Some(&[sun_l])).remove(0)
-            };
-            let mut area = vec![0.0; set_i.lines.len()];
-            for (_, l, dw) in &set_i.samples { area[*l] += dw; }
-            let bins = [0.0f64, 4.0, 8.0, 15.0, 30.0, 60.0, 180.0];
-            let mut disc = vec![0.0; bins.len() - 1];
-            for (q, dl) in f.debug_dirs[i as usize].iter().enumerate() {
-                let ang = dl.dot(sun_l).clamp(-1.0, 1.0).acos().to_degrees();
-                let b = bins.iter().rposition(|&e| ang >= e).unwrap().min(bins.len() - 2);
-                disc[b] += area[q] * f.debug_lines[node][q * nw + 1];
-            }
-            let sun_g = (es * sun_l.x + ey * sun_l.y + upn * sun_l.z).normalize();
-            let (e1, e2) = crate::geometry::orthonormal_basis(sun_g);
-            let mut exact = vec![0.0; bins.len() - 1];
-            for bi in 0..bins.len() - 1 {
-                let (a0, a1) = (bins[bi].to_radians(), bins[bi + 1].to_radians());
-                let (nt, np) = (24, 48);
-                for a in 0..nt {
-                    let t0 = a0 + (a1 - a0) * a as f64 / nt as f64;
-                    let t1 = a0 + (a1 - a0) * (a + 1) as f64 / nt as f64;
-                    let tm = 0.5 * (t0 + t1);
-                    let band = 2.0 * std::f64::consts::PI * (t0.cos() - t1.cos()) / np as f64;
-                    for b in 0..np {
-                        let ph = 2.0 * std::f64::consts::PI * (b as f64 + 0.5) / np as f64;
-                        let w = (sun_g * tm.cos() + (e1 * ph.cos() + e2 * ph.sin()) * tm.sin()).normalize();
-                        let l1 = crate::single::compute_single_scattering(&atm, xn, w, DVec3::Z, None).radiance();
-                        exact[bi] += l1[1] * band;
-                    }
-                }
-                eprintln!("from the sun {:5.1}..{:5.1} deg: lines {:.4e} exact {:.4e} ratio {:.3}", bins[bi], bins[bi + 1], disc[bi], exact[bi], disc[bi] / exact[bi]);
-            }
-            worst.sort_by(|a, b| b.3.total_cmp(&a.3));
-            for (z, xx, g, l) in worst.iter().take(30) {
-                eprintln!("mu_s node {mu_n:.3}: line z {z:+.3} x {xx:+.3}: G1 {g:.4e} exact {l:.4e} ratio {:.3}", g / l);
-            }
-        }
-        for h in [0.0, 300.0, 1000.0, 2500.0, 6000.0] {
-            let y = x + d * h;
-            let mut sf = vec![0.0; nw];
-            let mut scratch = vec![0.0; nw];
-            f.add_source(&atm, y, d, &mut scratch, &mut sf);
-            // Brute force: Σ_k σ_s,k ρ_k ∫ p_k(d·ω') L1(y, ω') dω'.
-            let rho = optics::densities_at(&atm, y);
-            let (e1, e2) = crate::geometry::orthonormal_basis(d);
-            let mut j = vec![0.0; nw];
-            let (nt, np) = (96, 48);
-            for a in 0..nt {
-                // θ' = π u², midpoint rule in u.
-                let u0 = a as f64 / nt as f64;
-                let u1 = (a + 1) as f64 / nt as f64;
-                let (t0, t1) = (std::f64::consts::PI * u0 * u0, std::f64::consts::PI * u1 * u1);
-                let tm = 0.5 * (t0 + t1);
-                let band = 2.0 * std::f64::consts::PI * (t0.cos() - t1.cos()) / np as f64;
-                for b in 0..np {
-                    let ph = 2.0 * std::f64::consts::PI * (b as f64 + 0.5) / np as f64;
-                    let w = (d * tm.cos() + (e1 * ph.cos() + e2 * ph.sin()) * tm.sin()).normalize();
-                    let l1 = crate::single::compute_single_scattering(&atm, y, w, DVec3::Z, None).radiance();
-                    for (kk, sp) in atm.species.iter().enumerate() {
-                        let p = sp.phase.eval(d.dot(w));
-                        for ww in 0..nw {
-                            j[ww] += sp.scattering_per_m[ww] * rho[kk] * p * l1[ww] * band;
-                        }
-                    }
-                }
-            }
-            eprintln!(
-                "h {h:6.0}: field J2 {:?}  brute {:?}  ratio {:?}",
-                sf.iter().map(|v| format!("{v:.3e}")).collect::<Vec<_>>(),
-                j.iter().map(|v| format!("{v:.3e}")).collect::<Vec<_>>(),
-                sf.iter().zip(&j).map(|(a, b)| format!("{:.3}", a / b)).collect::<Vec<_>>()
-            );
-        }
-    }
-
     /// With the sun at the zenith the local frame is still orthonormal
     /// (a rounding residue of the horizontal part used to become the sun
     /// axis, along up).
@@ -1830,7 +1652,6 @@ mod tests {
             lines_per_direction: 1,
             late_lines_per_direction: 1,
             max_order: 1,
-            peak_cut_deg: 0,
         };
         let f = precompute_multiple(&atm, &shadow, sizes, 1e-3);
         let nw = atm.wavelengths.len();
@@ -1887,7 +1708,6 @@ mod consistency {
             lines_per_direction: 1,
             late_lines_per_direction: 1,
             max_order: 4,
-            peak_cut_deg: 0,
         };
         let one = precompute_multiple(
             &atm,
@@ -1901,7 +1721,7 @@ mod consistency {
         let all = precompute_multiple(&atm, &shadow, sizes, 0.0);
         let nw = atm.wavelengths.len();
         let fold = crate::spectrum::ColourFold::new(&atm.wavelengths);
-        let ext = Coefficients::new(&atm, &crate::phase::ForwardPeak::none()).ext;
+        let ext = Coefficients::new(&atm).ext;
         let m = all.directions[0].len();
         for (i, j) in [(8u32, 0u32), (6, 0), (6, 3)] {
             let mu_s = all.mu_s(i);

@@ -247,23 +247,16 @@ pub struct SpeciesExtinction(Vec<Vec<f32>>);
 impl SpeciesExtinction {
     /// From the atmosphere's coefficients.
     pub fn new(atm: &Atmosphere) -> Self {
-        Self::diffuse(atm, &crate::phase::ForwardPeak::none())
-    }
-
-    /// The diffuse light's extinction σ_t − f σ_s with `peak`'s cut
-    /// fractions ([`crate::phase::ForwardPeak`]).
-    pub fn diffuse(atm: &Atmosphere, peak: &crate::phase::ForwardPeak) -> Self {
         let nw = atm.wavelengths.len();
         let padded = nw.div_ceil(LANES) * LANES;
         SpeciesExtinction(
             atm.species
                 .iter()
-                .zip(&peak.fraction)
-                .map(|(s, f)| {
+                .map(|s| {
                     (0..padded)
                         .map(|w| {
                             if w < nw {
-                                (s.extinction_per_m(w) - f * s.scattering_per_m[w]) as f32
+                                s.extinction_per_m(w) as f32
                             } else {
                                 0.0
                             }
@@ -445,26 +438,19 @@ pub fn precompute_single(
     domain: &SkyDomain,
     sizes: &SkySizes,
     fold: &Fold,
-    peak: &crate::phase::ForwardPeak,
 ) -> Vec<(usize, Vec<f32>)> {
-    precompute_single_with(atm, &|y, s| shadow.columns(y, s), domain, sizes, fold, peak)
+    precompute_single_with(atm, &|y, s| shadow.columns(y, s), domain, sizes, fold)
 }
 
 /// [`precompute_single`] with the sun's column densities at a point
 /// (planet-centred, m) toward the sun (unit) from any source: the summed
-/// shadow table (the paper's) or the (r, μ) table of the ablation. With a
-/// forward-peak cut (`peak`), the view side is attenuated with the diffuse
-/// light's extinction σ_t − f σ_s: the light a constituent scatters once
-/// then stays in the view ray however often the cut-off forward peak
-/// scatters it again ([`crate::phase::ForwardPeak`]); the sun's beam keeps
-/// the true extinction.
+/// shadow table (the paper's) or the (r, μ) table of the ablation.
 pub fn precompute_single_with(
     atm: &Atmosphere,
     sun_columns_at: &(dyn Fn(DVec3, DVec3) -> Option<crate::optics::Columns> + Sync),
     domain: &SkyDomain,
     sizes: &SkySizes,
     fold: &Fold,
-    peak: &crate::phase::ForwardPeak,
 ) -> Vec<(usize, Vec<f32>)> {
     let scatterers: Vec<usize> = (0..atm.species.len())
         .filter(|&k| atm.species[k].scattering_per_m.iter().any(|&b| b > 0.0))
@@ -482,7 +468,7 @@ pub fn precompute_single_with(
     let per_slab = (sizes.view * sizes.azimuth) as usize * nc;
     // The view rays' shared part depends on (r, μ) only: prepared once per
     // radius and view node, read by every sun and azimuth.
-    let ext_view = SpeciesExtinction::diffuse(atm, peak);
+    let ext_view = SpeciesExtinction::new(atm);
     let view_rays: Vec<Vec<ViewRay>> = (0..sizes.radius)
         .into_par_iter()
         .map(|j| {
