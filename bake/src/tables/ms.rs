@@ -1393,6 +1393,7 @@ pub fn precompute_multiple(
                 }
             }
         }
+        let t_marched = t_order.elapsed().as_secs_f64();
         // Luminance share of this order.
         let lum: f64 = g_order
             .chunks(nw)
@@ -1454,6 +1455,7 @@ pub fn precompute_multiple(
         let field_ref = &field;
         let results = &results;
         let lines_at = (m + 1 + IRRADIANCE_SH_COUNT) * nw;
+        let t_src = std::time::Instant::now();
         let slabs: Vec<Vec<f32>> = (0..s.radius * s.sun)
             .into_par_iter()
             .map(|ji| {
@@ -1501,17 +1503,18 @@ pub fn precompute_multiple(
                             continue;
                         }
                         let fbar = &kernel[ab * per_dir + si * n_lines..][..n_lines];
-                        acc.iter_mut().for_each(|a| *a = 0.0);
-                        for (q, &f) in fbar.iter().enumerate() {
-                            if f == 0.0 {
-                                continue;
-                            }
-                            let g = &g32[q * nws..(q + 1) * nws];
-                            for (a, gv) in acc.chunks_exact_mut(SOURCE_LANES).zip(g.chunks_exact(SOURCE_LANES)) {
+                        // One chunk of lanes at a time, its sum in registers.
+                        for (chunk, a) in acc.chunks_exact_mut(SOURCE_LANES).enumerate() {
+                            let mut sum = [0f32; SOURCE_LANES];
+                            for (q, &f) in fbar.iter().enumerate() {
+                                let at = q * nws + chunk * SOURCE_LANES;
+                                let g: &[f32; SOURCE_LANES] =
+                                    g32[at..at + SOURCE_LANES].try_into().expect("whole lanes");
                                 for l in 0..SOURCE_LANES {
-                                    a[l] += f * gv[l];
+                                    sum[l] += f * g[l];
                                 }
                             }
+                            a.copy_from_slice(&sum);
                         }
                         for ((o, a), cv) in slab[at..at + nws].iter_mut().zip(&acc).zip(c) {
                             *o += a * cv;
