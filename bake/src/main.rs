@@ -988,18 +988,19 @@ fn check_convergence(
              this atmosphere, so the tables would be wrong; no file written",
             order - 1
         ))),
-        (Convergence::Truncated { last_share }, None) => Err(Failure::Input(format!(
+        (Convergence::Truncated { remaining_share }, None) => Err(Failure::Input(format!(
             "atmosphere {name}: the scattering orders did not converge within {} orders \
-             (the last added {:.3} % of the total, the tolerance is {} %; shares by \
-             luminance: {shares}); pass a larger --max-order or --tolerance; no file written",
+             (the orders left out would add an estimated {:.3} % of the total in its \
+             slowest channel, the tolerance is {} %; shares by luminance: {shares}); \
+             pass a larger --max-order or --tolerance; no file written",
             settings.resolution.ms.max_order,
-            100.0 * last_share,
+            100.0 * remaining_share,
             100.0 * settings.scene.tolerance
         ))),
-        (Convergence::Truncated { last_share }, Some(n)) => Ok(Some(format!(
-            "orders truncated at {n} as asked: the last added {:.3} % of the total \
-             (tolerance {} %)",
-            100.0 * last_share,
+        (Convergence::Truncated { remaining_share }, Some(n)) => Ok(Some(format!(
+            "orders truncated at {n} as asked: the orders left out would add an estimated \
+             {:.3} % of the total in its slowest channel (tolerance {} %)",
+            100.0 * remaining_share,
             100.0 * settings.scene.tolerance
         ))),
     }

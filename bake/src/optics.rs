@@ -111,11 +111,12 @@ pub fn columns_gl8(atm: &Atmosphere, origin: DVec3, dir: DVec3, a: f64, b: f64) 
 #[inline]
 pub fn exponential_step_weights(a: f64) -> (f64, f64) {
     if !(a > 1e-3) {
-        // Series (cancellation-free): B = a/2 − a²/3 + a³/8,
-        // A = a/2 − a²/6 + a³/24.
+        // Series (cancellation-free; the next terms are below 1e-14 of
+        // the sum): B = a/2 − a²/3 + a³/8 − a⁴/30,
+        // A = a/2 − a²/6 + a³/24 − a⁴/120.
         let a = a.max(0.0);
-        let b = a * (0.5 - a * (1.0 / 3.0 - a * 0.125));
-        let a_w = a * (0.5 - a * (1.0 / 6.0 - a * (1.0 / 24.0)));
+        let b = a * (0.5 - a * (1.0 / 3.0 - a * (0.125 - a * (1.0 / 30.0))));
+        let a_w = a * (0.5 - a * (1.0 / 6.0 - a * (1.0 / 24.0 - a * (1.0 / 120.0))));
         return (a_w, b);
     }
     let e = (-a).exp();
@@ -132,10 +133,10 @@ pub fn exponential_step_weights(a: f64) -> (f64, f64) {
 pub fn exponential_step_weights_per_depth(a: f64) -> (f64, f64) {
     if !(a > 1e-3) {
         let a = a.max(0.0);
-        // A/a = 1/2 − a/6 + a²/24, B/a = 1/2 − a/3 + a²/8.
+        // A/a = 1/2 − a/6 + a²/24 − a³/120, B/a = 1/2 − a/3 + a²/8 − a³/30.
         return (
-            0.5 - a * (1.0 / 6.0 - a * (1.0 / 24.0)),
-            0.5 - a * (1.0 / 3.0 - a * 0.125),
+            0.5 - a * (1.0 / 6.0 - a * (1.0 / 24.0 - a * (1.0 / 120.0))),
+            0.5 - a * (1.0 / 3.0 - a * (0.125 - a * (1.0 / 30.0))),
         );
     }
     let (wa, wb) = exponential_step_weights(a);
@@ -315,26 +316,37 @@ mod tests {
     /// meet at the switch, and a constant S never gains energy.
     #[test]
     fn exponential_step_weights_are_exact_for_linear_sources() {
-        for a in [0.0, 1e-6, 5e-4, 1e-3, 1.0001e-3, 0.01, 0.3, 1.0, 2.0, 7.5, 40.0] {
+        for a in [
+            0.0, 1e-6, 5e-4, 1e-3, 1.0001e-3, 0.01, 0.3, 1.0, 2.0, 7.5, 40.0,
+        ] {
             let (wa, wb) = exponential_step_weights(a);
             assert!(wa >= 0.0 && wb >= 0.0, "{a}");
             let sum = wa + wb;
-            let want = 1.0 - (-a as f64).exp();
-            assert!((sum - want).abs() <= 1e-12 * want.max(1e-300) + 1e-15, "{a}: {sum} vs {want}");
+            let want = -(-a).exp_m1();
+            assert!(
+                (sum - want).abs() <= 1e-12 * want.max(1e-300) + 1e-15,
+                "{a}: {sum} vs {want}"
+            );
             // S = 2 + 3 τ/a over the step, by 8-point Gauss–Legendre on 64 pieces.
             if a > 0.0 {
                 let f = |t: f64| (2.0 + 3.0 * t / a) * (-t).exp();
                 let n = 64;
                 let exact: f64 = (0..n)
-                    .map(|i| gauss_legendre_8(f, a * i as f64 / n as f64, a * (i + 1) as f64 / n as f64))
+                    .map(|i| {
+                        gauss_legendre_8(f, a * i as f64 / n as f64, a * (i + 1) as f64 / n as f64)
+                    })
                     .sum();
                 let got = 2.0 * wa + 5.0 * wb;
                 assert!((got / exact - 1.0).abs() < 1e-9, "{a}: {got} vs {exact}");
             }
         }
-        // Both sides of the series switch agree to the series' truncation.
-        let (l, r) = (exponential_step_weights(0.999_999e-3), exponential_step_weights(1.000_001e-3));
-        assert!((l.0 - r.0).abs() < 1e-12 && (l.1 - r.1).abs() < 1e-12);
+        // At the switch the series agrees with the closed form to the
+        // closed form's own cancellation (≈ 1e-16 / a).
+        let a = 1e-3f64;
+        let e = (-a).exp();
+        let b = (1.0 - (1.0 + a) * e) / a;
+        let (sa, sb) = exponential_step_weights(a);
+        assert!((sb - b).abs() < 1e-12 && (sa - (1.0 - e - b)).abs() < 1e-12);
     }
 
     /// The emission weights are the trapezoid on thin steps and hold a
@@ -346,8 +358,11 @@ mod tests {
         let depth: Vec<f64> = t.iter().flat_map(|&x| [1e-6 * x, 0.1 * x]).collect();
         let mut out = [0.0; 8];
         emission_weights(&t, &depth, 2, &mut out);
+        // Thin: ∫₀¹⁰⁰⁰ e^{−σt} dt = (1 − e^{−10⁻³})/10⁻⁶ m, and the first
+        // step's node weighs half its 10 m (the trapezoid).
         let thin: f64 = (0..4).map(|n| out[n * 2]).sum();
-        assert!((thin - 1000.0).abs() < 1e-3, "{thin}");
+        let want = -(-1e-3f64).exp_m1() / 1e-6;
+        assert!((thin - want).abs() < 1e-6 * want, "{thin} vs {want}");
         assert!((out[0] - 5.0).abs() < 1e-4);
         let thick: f64 = (0..4).map(|n| out[n * 2 + 1]).sum();
         assert!((thick - 10.0).abs() < 1e-9, "{thick}");

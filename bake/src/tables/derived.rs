@@ -127,7 +127,16 @@ pub fn precompute_sky_multiple(
                 let v = (e_sun * d.x + e_y * d.y + up * d.z).normalize();
                 let src = |y: DVec3, out: &mut [f64]| field.add_source_function(y, v, out);
                 let trace = &traces[j as usize][ray.index / sizes.azimuth.max(1) as usize];
-                march_traced(trace, x, v, Source::Function, &src, &ground, &mut scratch, &mut g);
+                march_traced(
+                    trace,
+                    x,
+                    v,
+                    Source::Function,
+                    &src,
+                    &ground,
+                    &mut scratch,
+                    &mut g,
+                );
                 let at = ray.index * nc;
                 Fold::apply(&fold.matrix, &g, &mut slab[at..at + nc]);
             }

@@ -226,6 +226,12 @@ pub struct MsField {
     pub g_total: Vec<f64>,
     /// Sky irradiance on a horizontal surface, all orders, [sun][radius][w].
     pub sky_irradiance: Vec<f64>,
+    /// Irradiance from below on a horizontal surface facing down (the light
+    /// the atmosphere and the ground send up), all orders, from the lines'
+    /// quadrature, [sun][radius][w], W m⁻² nm⁻¹. At the top of a
+    /// conservative atmosphere over a white ground it returns the sunlight
+    /// that came in (the energy test).
+    pub upward_irradiance: Vec<f64>,
     /// Irradiance on a surface of any orientation as real spherical
     /// harmonics of the normal (degree ≤ [`IRRADIANCE_SH_DEGREE`], local
     /// frame x toward the sun's azimuth, z up), all orders, from the lines'
@@ -270,14 +276,17 @@ fn source_cos_phi_value(sizes: &MsSizes, b: u32) -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 #[serde(rename_all = "kebab-case", tag = "outcome")]
 pub enum Convergence {
-    /// The last order added less than the tolerance of the running total
-    /// (or only single scattering was asked for).
+    /// The orders not computed would add less than the tolerance of the
+    /// running total in every channel (estimated as a geometric tail from
+    /// the last two orders), or only single scattering was asked for.
     Converged,
-    /// The order limit was reached first; the last order's share of the
-    /// running total (by luminance) was `last_share`.
+    /// The order limit was reached first.
     Truncated {
-        /// The last order's share of the total so far.
-        last_share: f64,
+        /// What the orders not computed would still add, as a share of the
+        /// total so far, in the channel where that share is largest
+        /// (geometric-tail estimate; infinite when the last order did not
+        /// shrink in some channel).
+        remaining_share: f64,
     },
     /// Order `order` carried at least as much light as the order before
     /// it: the discretisation gains energy and the field is wrong.
@@ -354,7 +363,14 @@ impl MsField {
     /// Adds the emission of orders ≥ 2 per metre at `y` toward look
     /// direction `d` (sun along +Z), J = σ_t(y) S, W m⁻³ sr⁻¹ nm⁻¹, to
     /// `out`; `scratch` holds nw values.
-    pub fn add_source(&self, atm: &Atmosphere, y: DVec3, d: DVec3, scratch: &mut [f64], out: &mut [f64]) {
+    pub fn add_source(
+        &self,
+        atm: &Atmosphere,
+        y: DVec3,
+        d: DVec3,
+        scratch: &mut [f64],
+        out: &mut [f64],
+    ) {
         scratch.iter_mut().for_each(|v| *v = 0.0);
         self.add_source_in(&self.source_ms, y, d, 1.0, scratch);
         let rho = optics::densities_at(atm, y);
@@ -727,7 +743,16 @@ pub fn march(
         .collect();
     let trace = LineTrace::at(atm, shadow, &ext32, x, d, t_end, ground, steps);
     let mut scratch = vec![0.0; nw];
-    march_traced(&trace, x, d, kind, source, ground_radiance, &mut scratch, out);
+    march_traced(
+        &trace,
+        x,
+        d,
+        kind,
+        source,
+        ground_radiance,
+        &mut scratch,
+        out,
+    );
 }
 
 /// Ring edges of the cap about the sun sampled densely by the first two
@@ -735,7 +760,8 @@ pub fn march(
 /// light peaks there, as the aerosol's phase function does, falling by 10×
 /// from 0° to 15° at g = 0.8). The rings widen with the distance from the
 /// sun, as the aureole flattens.
-pub const SUN_CAP_RINGS_DEG: [f64; 11] = [0.0, 1.0, 2.0, 3.5, 5.5, 8.0, 11.0, 15.0, 20.0, 26.0, 33.0];
+pub const SUN_CAP_RINGS_DEG: [f64; 11] =
+    [0.0, 1.0, 2.0, 3.5, 5.5, 8.0, 11.0, 15.0, 20.0, 26.0, 33.0];
 /// Lines per ring of the cap (each ring's sectors of equal solid angle).
 pub const SUN_CAP_RING_LINES: [usize; 10] = [1, 3, 4, 6, 6, 8, 8, 8, 10, 10];
 /// Half-angle of the cap about the sun, degrees (the last ring's edge).
@@ -753,8 +779,8 @@ pub const SUN_CAP_LINES: usize = {
 
 /// The sectors of the cap about the unit (local) sun direction `s`: per
 /// sector (ring, index in the ring), its centre direction (the middle of
-/// its cosine and azimuth range) and its solid angle, sr; with `per_sector`
-/// > 0, also `per_sector`² stratified sample directions in it. Sectors
+/// its cosine and azimuth range) and its solid angle, sr; with a positive
+/// `per_sector`, also `per_sector`² stratified sample directions in it. Sectors
 /// come ring by ring from the sun outward.
 fn sun_cap_sectors(s: DVec3, per_sector: usize) -> Vec<(DVec3, f64, Vec<DVec3>)> {
     let helper = if s.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
@@ -773,7 +799,11 @@ fn sun_cap_sectors(s: DVec3, per_sector: usize) -> Vec<(DVec3, f64, Vec<DVec3>)>
         let d_phi = 2.0 * std::f64::consts::PI / n as f64;
         for j in 0..n {
             let phi0 = d_phi * (j as f64 + offset);
-            let centre = if ring == 0 { s } else { at(0.5 * (c0 + c1), phi0 + 0.5 * d_phi) };
+            let centre = if ring == 0 {
+                s
+            } else {
+                at(0.5 * (c0 + c1), phi0 + 0.5 * d_phi)
+            };
             let mut samples = Vec::with_capacity(per_sector * per_sector);
             for a in 0..per_sector {
                 let c = c0 + (c1 - c0) * (a as f64 + 0.5) / per_sector as f64;
@@ -781,7 +811,11 @@ fn sun_cap_sectors(s: DVec3, per_sector: usize) -> Vec<(DVec3, f64, Vec<DVec3>)>
                     samples.push(at(c, phi0 + d_phi * (b as f64 + 0.5) / per_sector as f64));
                 }
             }
-            out.push((centre, 2.0 * std::f64::consts::PI * (c0 - c1) / n as f64, samples));
+            out.push((
+                centre,
+                2.0 * std::f64::consts::PI * (c0 - c1) / n as f64,
+                samples,
+            ));
         }
     }
     out
@@ -892,9 +926,18 @@ fn line_sets(
             let in_cap = |q: DVec3| sun.is_some_and(|s| q.dot(s) > cos_cap);
             let mut lines: Vec<(DVec3, usize, f64, f64)> = uniform
                 .iter()
-                .map(|u| (u.dir, owner(c, u.dir), 0.0, u.samples.iter().map(|s| s.1).sum()))
+                .map(|u| {
+                    (
+                        u.dir,
+                        owner(c, u.dir),
+                        0.0,
+                        u.samples.iter().map(|s| s.1).sum(),
+                    )
+                })
                 .collect();
-            let outside: Vec<usize> = (0..uniform.len()).filter(|&q| !in_cap(uniform[q].dir)).collect();
+            let outside: Vec<usize> = (0..uniform.len())
+                .filter(|&q| !in_cap(uniform[q].dir))
+                .collect();
             let nearest_outside = |q: DVec3| {
                 let mut best = outside[0];
                 for &o in &outside {
@@ -1027,6 +1070,7 @@ pub fn precompute_multiple(
         solid_angles: Vec::new(),
         g_total: Vec::new(),
         sky_irradiance: vec![0.0; (sizes.sun * sizes.radius) as usize * nw],
+        upward_irradiance: vec![0.0; (sizes.sun * sizes.radius) as usize * nw],
         irradiance_sh: Vec::new(),
         source_ms: vec![
             0.0;
@@ -1129,7 +1173,9 @@ pub fn precompute_multiple(
         (0..sizes.sun as usize)
             .map(|i| {
                 if capless(i) {
-                    shared.clone().expect("a capless node has the shared kernel")
+                    shared
+                        .clone()
+                        .expect("a capless node has the shared kernel")
                 } else {
                     capped.next().expect("one kernel per capped node")
                 }
@@ -1157,6 +1203,11 @@ pub fn precompute_multiple(
     let traces = build_traces(&uniform_early, sizes.steps);
     let traces_late = build_traces(&uniform_late, late_steps);
     let mut running = 0.0;
+    // Per channel: the running total of the field's radiance and the last
+    // order's (for the convergence test, which every channel must pass:
+    // the blue converges slowest).
+    let mut channel_running = vec![0.0f64; nw];
+    let mut channel_last = vec![0.0f64; nw];
     let mut g_order: Vec<f64> = vec![0.0; n_nodes * m * nw];
     // The traces of each node's own lines (the cap's and the cell
     // centres': they turn with the sun), made in the first order that
@@ -1210,8 +1261,10 @@ pub fn precompute_multiple(
                 // (IRRADIANCE_SH_COUNT × nw).
                 // Then each line's own radiance (lines × nw), which the
                 // next order's source reads ([`line_kernels`]).
-                let sh_at = (m + 1) * nw;
-                let lines_at = (m + 1 + IRRADIANCE_SH_COUNT) * nw;
+                // (After the horizontal irradiance from above, the one from
+                // below, nw.)
+                let sh_at = (m + 2) * nw;
+                let lines_at = (m + 2 + IRRADIANCE_SH_COUNT) * nw;
                 let n_lines = order_lines[i as usize].len();
                 let mut out = vec![0.0; lines_at + n_lines * nw];
                 let mut count = vec![0u32; m];
@@ -1294,7 +1347,11 @@ pub fn precompute_multiple(
                     };
                     let source: &dyn Fn(DVec3, &mut [f64]) =
                         if order == 1 { &single } else { &tabulated };
-                    let kind = if order == 1 { Source::Emission } else { Source::Function };
+                    let kind = if order == 1 {
+                        Source::Emission
+                    } else {
+                        Source::Function
+                    };
                     match (trace, span) {
                         (Some(Some(t)), _) => {
                             march_traced(
@@ -1347,6 +1404,11 @@ pub fn precompute_multiple(
                             out[m * nw + w] += g[w] * dl.z * quad_weight;
                         }
                     }
+                    if dl.z < 0.0 {
+                        for w in 0..nw {
+                            out[(m + 1) * nw + w] -= g[w] * dl.z * quad_weight;
+                        }
+                    }
                     // The projection: the uniform lines as a quadrature of
                     // the sphere (the cap's lines only refine the cell
                     // means), or (one line per cell, the paper's) the cells'
@@ -1383,17 +1445,22 @@ pub fn precompute_multiple(
         for (node, r) in results.iter().enumerate() {
             g_order[node * m * nw..(node + 1) * m * nw].copy_from_slice(&r[..m * nw]);
             line_irradiance[node * nw..(node + 1) * nw].copy_from_slice(&r[m * nw..(m + 1) * nw]);
+            for (u, v) in field.upward_irradiance[node * nw..(node + 1) * nw]
+                .iter_mut()
+                .zip(&r[(m + 1) * nw..(m + 2) * nw])
+            {
+                *u += v;
+            }
             // Radiance coefficients times the clamped-cosine weights.
             for kq in 0..IRRADIANCE_SH_COUNT {
                 let a =
                     skytables_formats::sh::cosine_lobe_weight(skytables_formats::sh::degree(kq));
                 for w in 0..nw {
                     field.irradiance_sh[node * n_sh + kq * nw + w] +=
-                        a * r[(m + 1) * nw + kq * nw + w];
+                        a * r[(m + 2) * nw + kq * nw + w];
                 }
             }
         }
-        let t_marched = t_order.elapsed().as_secs_f64();
         // Luminance share of this order.
         let lum: f64 = g_order
             .chunks(nw)
@@ -1430,8 +1497,34 @@ pub fn precompute_multiple(
             }
         }
         prev_ground_irradiance = ground_irr;
+        // The orders not computed yet, estimated per channel as a
+        // geometric tail (this order's sum times r/(1 − r), r its ratio to
+        // the order before), as a share of the channel's running total;
+        // the largest over the channels decides. (Measured: stopping when
+        // the last order's luminance share fell below the tolerance left
+        // 0.8 % of the 396 nm light out of a conservative atmosphere over
+        // a white ground, where the luminance had converged.)
+        let mut remaining = 0.0f64;
+        for w in 0..nw {
+            let this: f64 = g_order.chunks(nw).map(|g| g[w]).sum();
+            channel_running[w] += this;
+            let ratio = if channel_last[w] > 0.0 {
+                this / channel_last[w]
+            } else {
+                f64::INFINITY
+            };
+            channel_last[w] = this;
+            if this > 0.0 && channel_running[w] > 0.0 {
+                let tail = if ratio < 1.0 {
+                    this * ratio / (1.0 - ratio)
+                } else {
+                    f64::INFINITY
+                };
+                remaining = remaining.max(tail / channel_running[w]);
+            }
+        }
         let last = order == sizes.max_order.max(1);
-        let converged = order > 1 && lum < tolerance * running;
+        let converged = order > 1 && remaining < tolerance;
         // An order that carries as much light as the one before it (from
         // order 3 on, where the sun's direct light no longer feeds it) means
         // the method gains energy: stop and say so.
@@ -1443,7 +1536,9 @@ pub fn precompute_multiple(
             } else if converged || order == 1 {
                 Convergence::Converged
             } else {
-                Convergence::Truncated { last_share: lum / running.max(1e-300) }
+                Convergence::Truncated {
+                    remaining_share: remaining,
+                }
             };
             field.order_seconds.push(t_order.elapsed().as_secs_f64());
             break;
@@ -1454,8 +1549,7 @@ pub fn precompute_multiple(
         let s = sizes;
         let field_ref = &field;
         let results = &results;
-        let lines_at = (m + 1 + IRRADIANCE_SH_COUNT) * nw;
-        let t_src = std::time::Instant::now();
+        let lines_at = (m + 2 + IRRADIANCE_SH_COUNT) * nw;
         let slabs: Vec<Vec<f32>> = (0..s.radius * s.sun)
             .into_par_iter()
             .map(|ji| {
@@ -1472,7 +1566,11 @@ pub fn precompute_multiple(
                         if sigma > 0.0 { 1.0 / sigma } else { 0.0 }
                     })
                     .collect();
-                let kernel = if late { &late_kernel } else { &kernels[i as usize] };
+                let kernel = if late {
+                    &late_kernel
+                } else {
+                    &kernels[i as usize]
+                };
                 let result = &results[node];
                 let n_lines = (result.len() - lines_at) / nw;
                 // The lines' radiance as f32 rows of whole lanes.
@@ -1689,6 +1787,136 @@ mod tests {
         }
         eprintln!("order-1 voxels: worst relative error {worst:.3e}");
         assert!(worst < 0.03, "{worst}");
+    }
+}
+
+#[cfg(test)]
+mod energy {
+    use super::*;
+
+    /// The default bake's field sizes (the tests change only what they say).
+    fn sizes() -> MsSizes {
+        crate::tables::bake::Resolution::default().ms
+    }
+
+    /// A pure-Rayleigh atmosphere with its absorption set to `absorption`
+    /// times its scattering (single-scattering albedo 1 / (1 + absorption))
+    /// over a ground of albedo `ground`, in `bins` spectral bins.
+    fn rayleigh(absorption: f64, ground: f64, bins: usize) -> Atmosphere {
+        let mut atm = Atmosphere::load("rayleigh").unwrap().resampled(bins);
+        for s in &mut atm.species {
+            s.absorption_per_m = s.scattering_per_m.iter().map(|b| b * absorption).collect();
+        }
+        atm.ground_albedo.iter_mut().for_each(|a| *a = ground);
+        atm
+    }
+
+    /// |μ| integrated over one hemisphere (`down`: the lower) by the uniform
+    /// lines' quadrature, relative to its exact value π: the quadrature's
+    /// own error for a smooth radiance.
+    fn hemisphere_quadrature_error(lines: usize, down: bool) -> f64 {
+        let sum: f64 = uniform_lines(lines)
+            .iter()
+            .filter(|u| (u.dir.z < 0.0) == down)
+            .map(|u| u.dir.z.abs() * u.samples.iter().map(|s| s.1).sum::<f64>())
+            .sum();
+        (sum / std::f64::consts::PI - 1.0).abs()
+    }
+
+    /// A conservative atmosphere (no absorption) over a white ground keeps
+    /// every photon: with the sun at the zenith, all the sunlight that
+    /// comes in through the top (μ_s E) leaves through it again, as the
+    /// irradiance from below at the top node, summed over all orders.
+    /// The tolerance is the lines' own quadrature error of ∫|μ| dω over the
+    /// two hemispheres (the upward one integrates the ground's irradiance
+    /// every bounce), times the bounces the light makes (the orders' sum
+    /// over the first order), plus the convergence tolerance (the share
+    /// the orders not computed may still hold, in every channel).
+    ///
+    /// On a planet of the Earth's radius the balance does not hold at one
+    /// point: from the top, the lines within the horizon's dip (10°) below
+    /// the horizontal see the limb, not the ground, and the light that
+    /// leaves there came from ground lit by a lower sun. The test's planet
+    /// is a thousand times larger (dip 0.3°: the plane-parallel limit the
+    /// balance holds in), with the same 100 km of air.
+    #[test]
+    fn a_conservative_atmosphere_over_a_white_ground_returns_the_sunlight() {
+        let mut atm = rayleigh(0.0, 1.0, 5);
+        let thickness = atm.top_radius_m - atm.planet_radius_m;
+        atm.planet_radius_m *= 1000.0;
+        atm.top_radius_m = atm.planet_radius_m + thickness;
+        let shadow = ShadowTable::build(&atm, 257, 257);
+        let sizes = MsSizes {
+            radius: 12,
+            sun: 12,
+            ..sizes()
+        };
+        let tolerance = 1e-4;
+        let f = precompute_multiple(&atm, &shadow, sizes, tolerance);
+        assert!(
+            matches!(f.convergence, Convergence::Converged),
+            "{:?}",
+            f.convergence
+        );
+        let nw = atm.wavelengths.len();
+        let node = ((sizes.sun - 1) * sizes.radius + sizes.radius - 1) as usize;
+        assert!((f.mu_s(sizes.sun - 1) - 1.0).abs() < 1e-12);
+        assert!((f.radius(sizes.radius - 1) - atm.top_radius_m).abs() < 1e-6);
+        let m = (sizes.directions * sizes.lines_per_direction) as usize;
+        let quadrature =
+            hemisphere_quadrature_error(m, true) + hemisphere_quadrature_error(m, false);
+        let bounces = 1.0 / f.order_shares[0];
+        let bound = quadrature * bounces + tolerance;
+        let mut worst = 0.0f64;
+        for w in 0..nw {
+            let sent = f.upward_irradiance[node * nw + w];
+            let came = atm.sun_irradiance[w];
+            let rel = sent / came - 1.0;
+            eprintln!(
+                "{:.0} nm: sent up {sent:.5e}, came in {came:.5e}, {:+.3} %",
+                atm.wavelengths.centers_nm[w],
+                rel * 100.0
+            );
+            worst = worst.max(rel.abs());
+        }
+        eprintln!(
+            "orders {}, quadrature {quadrature:.2e} × bounces {bounces:.2} + tolerance {tolerance:.0e} = bound {bound:.2e}; worst {worst:.2e}",
+            f.order_shares.len()
+        );
+        assert!(worst < bound, "energy off by {worst:.3e} > {bound:.3e}");
+    }
+
+    /// Every order carries less light than the one before it (from order 2
+    /// on; the first is single scattering, which differs in kind), and in an
+    /// atmosphere that absorbs a fifth of what it meets (ω₀ = 0.8) over a
+    /// black ground, each order keeps at most ω₀ of the one before: a
+    /// scattering event keeps ω₀ of the light, and some escapes.
+    #[test]
+    fn orders_shrink_by_at_least_the_single_scattering_albedo() {
+        for (absorption, ground, ratio) in [(0.0, 1.0, 1.0), (0.25, 0.0, 0.8)] {
+            let atm = rayleigh(absorption, ground, 3);
+            let shadow = ShadowTable::build(&atm, 257, 257);
+            let sizes = MsSizes {
+                radius: 8,
+                sun: 10,
+                max_order: 8,
+                ..sizes()
+            };
+            let f = precompute_multiple(&atm, &shadow, sizes, 0.0);
+            let s = &f.order_shares;
+            eprintln!("absorption {absorption}, ground {ground}: shares {s:?}");
+            assert_eq!(s.len(), 8);
+            for n in 2..s.len() {
+                assert!(
+                    s[n] < ratio * s[n - 1],
+                    "order {} carries {:.3e}, order {} {:.3e}",
+                    n + 1,
+                    s[n],
+                    n,
+                    s[n - 1]
+                );
+            }
+        }
     }
 }
 

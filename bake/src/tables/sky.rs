@@ -233,7 +233,15 @@ pub fn integrate_single_with(
     ray.prepare(atm, &ext, r, x.dot(v) / r, t_end, steps);
     nodes.clear();
     nodes.extend_from_slice(&ray.nodes);
-    ray.accumulate(&mut RayScratch::default(), atm, &ext, sun_columns, x, v, acc);
+    ray.accumulate(
+        &mut RayScratch::default(),
+        atm,
+        &ext,
+        sun_columns,
+        x,
+        v,
+        acc,
+    );
 }
 
 /// Lanes of the wavelength loops (f32): rows are padded to whole lanes.
@@ -501,7 +509,15 @@ pub fn precompute_single_with(
             for (q, ray) in slab_rays(domain, sizes, r).into_iter().enumerate() {
                 // Rays come μ-major, `azimuth` per μ.
                 let view_ray = &view_rays[j as usize][q / sizes.azimuth.max(1) as usize];
-                view_ray.accumulate(&mut scratch, atm, &ext, &sun_columns, x, ray.local, &mut acc);
+                view_ray.accumulate(
+                    &mut scratch,
+                    atm,
+                    &ext,
+                    &sun_columns,
+                    x,
+                    ray.local,
+                    &mut acc,
+                );
                 let at = ray.index * nc;
                 for (s, &k) in scatterers.iter().enumerate() {
                     Fold::apply(&matrices[s], &acc[k], &mut out[s][at..at + nc]);
