@@ -266,8 +266,8 @@ fn fog_extremes_and_out_of_range_points() {
     assert!(ok(far.0) && ok(far.1));
 }
 
-/// A default-resolution bake of `atm` over the default scene: (bytes as
-/// words, length).
+/// A default-resolution bake of `atm` over the default scene, which must
+/// converge: (bytes as words, length).
 fn default_resolution_bake(atm: &Atmosphere) -> (Vec<u32>, usize) {
     let scene = Scene::default();
     let settings = BakeSettings {
@@ -276,7 +276,15 @@ fn default_resolution_bake(atm: &Atmosphere) -> (Vec<u32>, usize) {
         channels: Channels::Xyz,
         storage: Default::default(),
     };
-    let bytes = skytab::encode_baked(&bake(atm, &settings, &mut |_| {}));
+    let baked = bake(atm, &settings, &mut |_| {});
+    assert_eq!(
+        baked.convergence,
+        skytables_bake::tables::ms::Convergence::Converged,
+        "{}: orders {:?}",
+        atm.name,
+        baked.order_shares
+    );
+    let bytes = skytab::encode_baked(&baked);
     (skytab::aligned_words(&bytes), bytes.len())
 }
 
@@ -418,6 +426,58 @@ fn stressed_atmospheres_against_the_reference() {
         let sky = Sky::from_bytes(skytab::aligned_bytes(&w, n)).unwrap();
         against_reference(&sky, &atm, probes, reference, &|_| {
             (name.to_string(), bound)
+        });
+    }
+}
+
+/// Aerosol loads (issue 19): the hazy preset (τ₅₅₀ ≈ 0.44) and the hazy
+/// aerosol scaled to τ₅₅₀ = 1 and 2 (`docs/data/aerosol-od{1,2}.toml`)
+/// against their Monte Carlo references on eight hard geometries
+/// (`docs/data/stability-aerosol-probes.csv`: the zenith, the horizon band
+/// and views across the sky with the sun 30°–85° from the zenith, a view
+/// below the horizon from 1 km, one from 10 km, the sun 6° below the
+/// horizon), through default-resolution bakes, which must also converge.
+/// References made by `sky-bake probe --threads 1 --samples 8192
+/// --atmosphere NAME --batch docs/data/stability-aerosol-probes.csv`.
+/// Stated bounds, per load by day (measured 2026-12-17, worst: earth-hazy
+/// +5.7 %, τ 1 +3.9 %, τ 2 +9.1 % at the sun 5° up) and 10 % in twilight,
+/// where the reference's own standard error is 11–14 % (measured +6, +16,
+/// +33 %: the reference does not resolve them; docs/where-methods-fail.md).
+/// Before issue 19 the hazy preset's day sky was 6.5 % off in the median.
+#[test]
+fn aerosol_loads_against_the_reference() {
+    let probes = include_str!("../../docs/data/stability-aerosol-probes.csv");
+    let od1 = include_str!("../../docs/data/aerosol-od1.toml");
+    let od2 = include_str!("../../docs/data/aerosol-od2.toml");
+    let cases: [(&str, Atmosphere, &str, f64); 3] = [
+        (
+            "earth-hazy",
+            Atmosphere::load("earth-hazy").unwrap(),
+            include_str!("../../docs/data/stability-earth-hazy-reference.jsonl"),
+            0.07,
+        ),
+        (
+            "aerosol τ 1",
+            Atmosphere::from_toml("aerosol-od1", od1).unwrap(),
+            include_str!("../../docs/data/stability-aerosol-od1-reference.jsonl"),
+            0.05,
+        ),
+        (
+            "aerosol τ 2",
+            Atmosphere::from_toml("aerosol-od2", od2).unwrap(),
+            include_str!("../../docs/data/stability-aerosol-od2-reference.jsonl"),
+            0.11,
+        ),
+    ];
+    for (name, atm, reference, day) in cases {
+        let (w, n) = default_resolution_bake(&atm);
+        let sky = Sky::from_bytes(skytab::aligned_bytes(&w, n)).unwrap();
+        against_reference(&sky, &atm, probes, reference, &|f| {
+            if f[1] > 90.0 {
+                (format!("{name}, twilight"), 0.10)
+            } else {
+                (name.to_string(), day)
+            }
         });
     }
 }

@@ -100,6 +100,22 @@ pub const HAZE_OPTICAL_DEPTH: f64 = 0.02;
 /// forward (Henyey–Greenstein or Cornette–Shanks with g ≥ 0.5: aerosol),
 /// dimensionless.
 pub fn forward_peaked_depth(atm: &Atmosphere) -> f64 {
+    peaked_depth(atm, 0.5)
+}
+
+/// Vertical scattering optical depth above which a constituent with a
+/// sharp forward peak (g ≥ [`SHARP_PEAK_G`]: fog and cloud droplets)
+/// doubles the source table's directions ([`Resolution::for_aerosol`]).
+pub const SHARP_PEAK_OPTICAL_DEPTH: f64 = 1e-3;
+
+/// Asymmetry from which a forward peak is sharp: 1 − g rad wide, under
+/// 6° (a quarter of the default source table's spacing near the sun).
+pub const SHARP_PEAK_G: f64 = 0.9;
+
+/// The vertical scattering optical depth (middle wavelength sample) of the
+/// constituents whose Henyey–Greenstein or Cornette–Shanks asymmetry is at
+/// least `g_min`, dimensionless.
+fn peaked_depth(atm: &Atmosphere, g_min: f64) -> f64 {
     use crate::phase::Phase;
     let w = atm.wavelengths.len() / 2;
     let ground = glam::DVec3::new(0.0, 0.0, atm.planet_radius_m);
@@ -114,7 +130,7 @@ pub fn forward_peaked_depth(atm: &Atmosphere) -> f64 {
         .iter()
         .zip(&columns)
         .filter(|(s, _)| {
-            matches!(s.phase, Phase::HenyeyGreenstein { g } | Phase::CornetteShanks { g } if g >= 0.5)
+            matches!(s.phase, Phase::HenyeyGreenstein { g } | Phase::CornetteShanks { g } if g >= g_min)
         })
         .map(|(s, c)| s.scattering_per_m.get(w).copied().unwrap_or(0.0) * c)
         .sum()
@@ -160,10 +176,21 @@ impl Resolution {
     /// zenith and 46° from it at the ground; the source table's 16 × 8
     /// directions are 30° apart at the zenith), while the clear sky moves
     /// by 0.1 points and would bake 4 s longer.
+    ///
+    /// A sharp forward peak (g ≥ [`SHARP_PEAK_G`] above
+    /// [`SHARP_PEAK_OPTICAL_DEPTH`]) doubles the source table's directions
+    /// even in thin air: the light it scatters a second time stays within
+    /// a degree or two of the sun, which 16 × 8 directions cannot hold
+    /// (measured on `docs/data/stability-g099.toml`, the sky 8° from the
+    /// sun: +5.1 % at 16 × 8, +2.5 % at 32 × 16, +1.4 % at 64 × 32; the
+    /// multiple table's view nodes did not matter there).
     pub fn for_aerosol(mut self, atm: &Atmosphere) -> Self {
-        if forward_peaked_depth(atm) > HAZE_OPTICAL_DEPTH {
+        let haze = forward_peaked_depth(atm) > HAZE_OPTICAL_DEPTH;
+        if haze || peaked_depth(atm, SHARP_PEAK_G) > SHARP_PEAK_OPTICAL_DEPTH {
             self.ms.source_mu *= 2;
             self.ms.source_azimuth *= 2;
+        }
+        if haze {
             self.sky_multiple.view *= 2;
         }
         self

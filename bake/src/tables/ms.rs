@@ -873,6 +873,11 @@ pub(crate) struct LineSet {
     /// The partition: sample directions, each with its line and solid
     /// angle (sr); they sum to 4π.
     pub samples: Vec<(DVec3, usize, f64)>,
+    /// Per line: the ring of the sun's cap it stands for (its sector), or
+    /// `None` (a uniform line, a cell's centre). Single scattering along a
+    /// cap line takes the phase function averaged over its ring's cosine
+    /// range ([`ring_mean_phase`]), so its radiance is the sector's mean.
+    pub cap_ring: Vec<Option<usize>>,
 }
 
 /// Lines per sun node. With no uniform lines (one line per direction, the
@@ -917,7 +922,12 @@ fn line_sets(
                     .collect();
                 let d_omega = 4.0 * std::f64::consts::PI / CELL_SAMPLES as f64;
                 let samples = c.samples.iter().map(|&(q, l)| (q, l, d_omega)).collect();
-                return LineSet { lines, samples };
+                let cap_ring = vec![None; lines.len()];
+                return LineSet {
+                    lines,
+                    samples,
+                    cap_ring,
+                };
             }
             let cos_cap = SUN_CAP_HALF_ANGLE_DEG.to_radians().cos();
             // Only for a sun above the horizon (measured: with the sun below
@@ -957,10 +967,19 @@ fn line_sets(
                     samples.push((dir, to.unwrap_or_else(|| nearest_outside(dir)), d));
                 }
             }
+            let mut cap_ring = vec![None; lines.len()];
             if let Some(s) = sun {
-                for (dir, w, ss) in sun_cap_sectors(s, CAP_SAMPLES_PER_SECTOR) {
+                let rings = SUN_CAP_RING_LINES
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(ring, &n)| std::iter::repeat_n(ring, n));
+                for ((dir, w, ss), ring) in sun_cap_sectors(s, CAP_SAMPLES_PER_SECTOR)
+                    .into_iter()
+                    .zip(rings)
+                {
                     let q = lines.len();
                     lines.push((dir, owner(c, dir), 0.0, 0.0));
+                    cap_ring.push(Some(ring));
                     let d = w / ss.len() as f64;
                     samples.extend(ss.into_iter().map(|x| (x, q, d)));
                 }
@@ -971,11 +990,42 @@ fn line_sets(
             for l in 0..m {
                 if c.solid_angle[l] > 0.0 && !lines.iter().any(|(_, o, w, _)| *o == l && *w > 0.0) {
                     lines.push((c.dirs[l], l, 0.0, 0.0));
+                    cap_ring.push(None);
                 }
             }
-            LineSet { lines, samples }
+            LineSet {
+                lines,
+                samples,
+                cap_ring,
+            }
         })
         .collect()
+}
+
+/// The phase function `phase` (sr⁻¹) averaged over the cosine range of the
+/// sun cap's ring `ring` (between [`SUN_CAP_RINGS_DEG`]`[ring]` and
+/// `[ring + 1]` from the sun; a sector's solid angle is uniform in the
+/// cosine, so this is the mean over any of the ring's sectors): 16 pieces
+/// even in the angle, 8 Gauss–Legendre points each. A line at a sector's
+/// centre, the sun itself for the innermost ring, would otherwise weigh a
+/// forward peak narrower than its sector (g = 0.99: 0.6° wide inside the
+/// 1° disc) as if it filled the sector (measured: +10 % sky 8° from the
+/// sun from the second order on).
+pub(crate) fn ring_mean_phase(phase: &crate::phase::Phase, ring: usize) -> f64 {
+    let (t0, t1) = (
+        SUN_CAP_RINGS_DEG[ring].to_radians(),
+        SUN_CAP_RINGS_DEG[ring + 1].to_radians(),
+    );
+    let pieces = 16;
+    let integral: f64 = (0..pieces)
+        .map(|n| {
+            let a = t0 + (t1 - t0) * n as f64 / pieces as f64;
+            let b = t0 + (t1 - t0) * (n + 1) as f64 / pieces as f64;
+            // ∫ p(cos θ) d(cos θ) over the piece, = ∫ p sin θ dθ.
+            optics::gauss_legendre_8(|t| phase.eval(t.cos()) * t.sin(), a, b)
+        })
+        .sum();
+    integral / (t0.cos() - t1.cos())
 }
 
 /// A phase function tabulated over
@@ -996,6 +1046,55 @@ impl PhaseTable {
             .map(|i| {
                 let u = i as f64 / (Self::NODES - 1) as f64;
                 phase.eval(1.0 - 2.0 * u * u)
+            })
+            .collect();
+        PhaseTable { values }
+    }
+
+    /// Tabulates the mean of `phase` over a cap of solid angle
+    /// `solid_angle` (sr) whose centre lies at the scattering angle of each
+    /// node: the integral of the phase function over a sample's own piece
+    /// of the sphere, divided by the piece, so that a sum over samples
+    /// (each standing for its piece) integrates a forward peak narrower
+    /// than the samples' spacing (g = 0.99: 0.6° wide, against 1.8° between
+    /// the uniform lines' samples) without missing it or hitting it.
+    /// Beyond ten cap radii from forward the point value (the peak is
+    /// resolved there).
+    pub fn cap_mean(phase: &crate::phase::Phase, solid_angle: f64) -> Self {
+        let cos_rho = (1.0 - solid_angle / (2.0 * std::f64::consts::PI)).clamp(-1.0, 1.0);
+        let rho = cos_rho.acos();
+        // Radial: 4 pieces even in the cosine from the centre (area-uniform),
+        // 8 Gauss–Legendre points each; around: 16 midpoints over the half
+        // circle (the cap is symmetric about the plane through forward).
+        const AROUND: usize = 16;
+        let values = (0..Self::NODES)
+            .map(|i| {
+                let u = i as f64 / (Self::NODES - 1) as f64;
+                let cos_t = 1.0 - 2.0 * u * u;
+                let theta = cos_t.clamp(-1.0, 1.0).acos();
+                if theta > 10.0 * rho {
+                    return phase.eval(cos_t);
+                }
+                let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+                let ring = |c: f64| {
+                    let s = (1.0 - c * c).max(0.0).sqrt();
+                    (0..AROUND)
+                        .map(|n| {
+                            let psi = std::f64::consts::PI * (n as f64 + 0.5) / AROUND as f64;
+                            phase.eval((cos_t * c + sin_t * s * psi.cos()).clamp(-1.0, 1.0))
+                        })
+                        .sum::<f64>()
+                        / AROUND as f64
+                };
+                let pieces = 4;
+                let sum: f64 = (0..pieces)
+                    .map(|n| {
+                        let a = 1.0 - (1.0 - cos_rho) * n as f64 / pieces as f64;
+                        let b = 1.0 - (1.0 - cos_rho) * (n + 1) as f64 / pieces as f64;
+                        optics::gauss_legendre_8(ring, b, a)
+                    })
+                    .sum();
+                sum / (1.0 - cos_rho)
             })
             .collect();
         PhaseTable { values }
@@ -1025,9 +1124,11 @@ const CAP_SAMPLES_PER_SECTOR: usize = 4;
 /// cell: with a peak narrower than a cell, the mean moved light across the
 /// cell (the sun's aureole, 8° wide, spread over a cell 40° wide, fed the
 /// zenith: `earth-hazy`'s zenith 13 % too bright with cell means).
-fn line_kernels(phases: &[PhaseTable], sizes: &MsSizes, set: &LineSet) -> Vec<f32> {
+fn line_kernels(phases: &SampleKernels, sizes: &MsSizes, set: &LineSet) -> Vec<f32> {
     let nl = set.lines.len();
-    let mut t = vec![0f32; (sizes.source_mu * sizes.source_azimuth) as usize * phases.len() * nl];
+    let classes: Vec<usize> = set.samples.iter().map(|s| phases.class(s.2)).collect();
+    let mut t =
+        vec![0f32; (sizes.source_mu * sizes.source_azimuth) as usize * phases.tables.len() * nl];
     let mut acc = vec![0.0f64; nl];
     let mut at = 0;
     for a in 0..sizes.source_mu {
@@ -1037,10 +1138,10 @@ fn line_kernels(phases: &[PhaseTable], sizes: &MsSizes, set: &LineSet) -> Vec<f3
             let cos_phi = source_cos_phi_value(sizes, b);
             let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
             let omega = DVec3::new(sin * cos_phi, sin * sin_phi, mu);
-            for table in phases {
+            for tables in &phases.tables {
                 acc.iter_mut().for_each(|v| *v = 0.0);
-                for (q, l, d) in &set.samples {
-                    acc[*l] += table.eval(q.dot(omega)) * d;
+                for ((q, l, d), &c) in set.samples.iter().zip(&classes) {
+                    acc[*l] += tables[c].eval(q.dot(omega)) * d;
                 }
                 for (o, v) in t[at..at + nl].iter_mut().zip(&acc) {
                     *o = *v as f32;
@@ -1050,6 +1151,50 @@ fn line_kernels(phases: &[PhaseTable], sizes: &MsSizes, set: &LineSet) -> Vec<f3
         }
     }
     t
+}
+
+/// The phase tables of the line kernels: per scattering species, one per
+/// distinct solid angle of the partition's samples ([`PhaseTable::cap_mean`]).
+struct SampleKernels {
+    /// The distinct sample solid angles, sr, increasing.
+    solid_angles: Vec<f64>,
+    /// [species][class].
+    tables: Vec<Vec<PhaseTable>>,
+}
+
+impl SampleKernels {
+    fn new(phases: &[&crate::phase::Phase], sets: &[&LineSet]) -> Self {
+        let mut solid_angles: Vec<f64> = sets
+            .iter()
+            .flat_map(|s| s.samples.iter().map(|x| x.2))
+            .collect();
+        solid_angles.sort_by(f64::total_cmp);
+        solid_angles.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * b.abs());
+        let tables = phases
+            .par_iter()
+            .map(|p| {
+                solid_angles
+                    .iter()
+                    .map(|&d| PhaseTable::cap_mean(p, d))
+                    .collect()
+            })
+            .collect();
+        SampleKernels {
+            solid_angles,
+            tables,
+        }
+    }
+
+    /// The class of a sample of solid angle `d` (the nearest tabulated).
+    fn class(&self, d: f64) -> usize {
+        let i = self.solid_angles.partition_point(|&x| x < d);
+        match i {
+            0 => 0,
+            i if i >= self.solid_angles.len() => self.solid_angles.len() - 1,
+            i if d - self.solid_angles[i - 1] < self.solid_angles[i] - d => i - 1,
+            i => i,
+        }
+    }
 }
 
 /// Computes the converged field. `tolerance`: stop when an order adds less
@@ -1112,6 +1257,17 @@ pub fn precompute_multiple(
     let line_sets_late = line_sets(&cells, m, &uniform_late, None);
     let lines: Vec<Vec<(DVec3, usize, f64, f64)>> =
         line_sets_early.iter().map(|l| l.lines.clone()).collect();
+    let cap_rings: Vec<Vec<Option<usize>>> =
+        line_sets_early.iter().map(|l| l.cap_ring.clone()).collect();
+    let ring_phase: Vec<Vec<f64>> = atm
+        .species
+        .iter()
+        .map(|s| {
+            (0..SUN_CAP_RING_LINES.len())
+                .map(|ring| ring_mean_phase(&s.phase, ring))
+                .collect()
+        })
+        .collect();
     let lines_late: Vec<Vec<(DVec3, usize, f64, f64)>> =
         line_sets_late.iter().map(|l| l.lines.clone()).collect();
     field.directions = cells.iter().map(|c| c.dirs.clone()).collect();
@@ -1146,10 +1302,14 @@ pub fn precompute_multiple(
         .collect();
     // F̄ per line, per sun node, for both line sets (the early set's cap
     // turns with the sun): [sun][(a, b)][species][line].
-    let phase_tables: Vec<PhaseTable> = scat_species
-        .iter()
-        .map(|&kk| PhaseTable::new(&atm.species[kk].phase))
-        .collect();
+    let phase_tables = {
+        let phases: Vec<&crate::phase::Phase> = scat_species
+            .iter()
+            .map(|&kk| &atm.species[kk].phase)
+            .collect();
+        let sets: Vec<&LineSet> = line_sets_early.iter().chain(&line_sets_late).collect();
+        SampleKernels::new(&phases, &sets)
+    };
     // Sun nodes without a cap (the sun below the horizon) share the uniform
     // lines' kernel, and the late lines have no cap at all: the distinct
     // kernels are the late one, the capless one and one per capped node.
@@ -1310,7 +1470,11 @@ pub fn precompute_multiple(
                         if n1 == 0 {
                             break;
                         }
-                        let ph = s.phase.eval(cos);
+                        let ring = if late { None } else { cap_rings[i as usize][q] };
+                        let ph = match ring {
+                            Some(ring) => ring_phase[kk][ring],
+                            None => s.phase.eval(cos),
+                        };
                         for w in 0..nw {
                             scat_sun[kk][w] = (coef_ref.scat[w][kk] * ph * coef_ref.sun[w]) as f32;
                         }
