@@ -262,3 +262,59 @@ fn help_lists_every_flag() {
     let out = run(&["--help"]);
     assert!(String::from_utf8_lossy(&out.stdout).contains("Exit codes"));
 }
+
+/// A bake whose orders cannot reach the tolerance within the order limit
+/// refuses: exit 1, a message naming the atmosphere, the estimate and the
+/// orders' shares, and no file. The same bake with the limit asked for
+/// (`--max-order`) writes its file and says it truncated.
+#[test]
+fn a_bake_that_does_not_converge_exits_1_and_writes_nothing() {
+    let dir = tmpdir("noconverge");
+    let out = bin()
+        .current_dir(&dir)
+        .args([
+            "--resolution",
+            "small",
+            "--no-exr",
+            "--tolerance",
+            "1e-300",
+            "--out",
+            "tables",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("atmosphere earth")
+            && err.contains("did not converge within 40 orders")
+            && err.contains("shares by luminance: 1: ")
+            && err.contains("no file written"),
+        "{err}"
+    );
+    let written: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flat_map(|e| std::fs::read_dir(e.unwrap().path()).into_iter().flatten())
+        .collect();
+    assert!(written.is_empty(), "no file in tables/: {written:?}");
+    let out = bin()
+        .current_dir(&dir)
+        .args([
+            "--resolution",
+            "small",
+            "--no-exr",
+            "--tolerance",
+            "1e-300",
+            "--max-order",
+            "3",
+            "--out",
+            "tables",
+        ])
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{text}");
+    assert!(text.contains("orders truncated at 3 as asked"), "{text}");
+    assert!(dir.join("tables/earth.skytab").is_file());
+}
