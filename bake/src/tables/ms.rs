@@ -238,8 +238,8 @@ pub struct MsField {
     /// radiance convolved with the clamped cosine, [sun][radius][k][w],
     /// W m⁻² nm⁻¹.
     pub irradiance_sh: Vec<f64>,
-    /// Source of orders ≥ 2 (their sum), [radius][sun][μ][cos φ][w],
-    /// W m⁻³ sr⁻¹ nm⁻¹.
+    /// Scattered radiance of orders ≥ 2 (their sum), S′ = J/σ_s,
+    /// [radius][sun][μ][cos φ][w], W m⁻² sr⁻¹ nm⁻¹.
     pub source_ms: Vec<f32>,
     /// Source of the order being marched (same layout).
     source_current: Vec<f32>,
@@ -344,24 +344,28 @@ impl MsField {
         ((((j * s.sun + i) * s.source_mu + a) * s.source_azimuth + b) as usize) * self.nw_stride
     }
 
-    /// Adds the source function of orders ≥ 2 (their sum) at `y` toward
+    /// Adds the scattered radiance of orders ≥ 2 (their sum) at `y` toward
     /// look direction `d` (both planet-centred, sun along +Z) to `out`, per
-    /// wavelength: S = J/σ_t, the light scattered toward −`d` per unit of
-    /// extinction (W m⁻² sr⁻¹ nm⁻¹, a radiance). The emission per metre is
-    /// J = σ_t(y) S ([`MsField::add_source`]).
+    /// wavelength: S′ = J/σ_s, the light scattered toward −`d` per unit of
+    /// scattering (W m⁻² sr⁻¹ nm⁻¹, a radiance: the phase-weighted mean of
+    /// the radiance arriving at `y`). The emission per metre is
+    /// J = σ_s(y) S′ ([`MsField::add_source`]); the source function of the
+    /// marches is S = J/σ_t = ω₀(y) S′, the single-scattering albedo being
+    /// folded into the traces' weights ([`LineTrace`]).
     ///
-    /// The table holds S, not J: J carries the density of the scatterers,
+    /// The table holds S′, not J: J carries the density of the scatterers,
     /// which falls by e between the field's radius nodes near the ground
     /// (the aerosol's 1.2 km scale height), so J interpolated linearly in
-    /// the radius gained up to 15 % between nodes; S is a smooth mean
-    /// radiance.
+    /// the radius gained up to 15 % between nodes. Nor J/σ_t: that carries
+    /// ω₀, which the ozone layer's absorption dents between 15 and 35 km
+    /// in the Chappuis band. S′ is a smooth mean radiance.
     #[inline]
     pub fn add_source_function(&self, y: DVec3, d: DVec3, out: &mut [f64]) {
         self.add_source_in(&self.source_ms, y, d, 1.0, out);
     }
 
     /// Adds the emission of orders ≥ 2 per metre at `y` toward look
-    /// direction `d` (sun along +Z), J = σ_t(y) S, W m⁻³ sr⁻¹ nm⁻¹, to
+    /// direction `d` (sun along +Z), J = σ_s(y) S′, W m⁻³ sr⁻¹ nm⁻¹, to
     /// `out`; `scratch` holds nw values.
     pub fn add_source(
         &self,
@@ -379,7 +383,7 @@ impl MsField {
                 .species
                 .iter()
                 .zip(&rho)
-                .map(|(sp, r)| sp.extinction_per_m(w) * r)
+                .map(|(sp, r)| sp.scattering_per_m[w] * r)
                 .sum();
             *o += sigma * s;
         }
@@ -518,8 +522,10 @@ pub(crate) struct LineTrace {
     nodes: Vec<(f64, f64)>,
     /// The exponential integrator's weight of each march node's source
     /// function, per wavelength, `[node][w]` (dimensionless,
-    /// [`optics::source_function_weights`]): G = Σ_n S_n W_n + T_end
-    /// L_ground. Empty when the line contributes nothing (its far end is on
+    /// [`optics::source_function_weights`]), times the node's
+    /// single-scattering albedo ω₀ = σ_s/σ_t: G = Σ_n S′_n W_n + T_end
+    /// L_ground with S′ = J/σ_s the tabulated scattered radiance
+    /// ([`MsField::add_source_function`]). Empty when the line contributes nothing (its far end is on
     /// the shadow table's night side).
     weights: Vec<f32>,
     /// The same for an emission J per metre ([`optics::emission_weights`],
@@ -534,7 +540,8 @@ pub(crate) struct LineTrace {
 pub enum Source {
     /// The emission per metre J (W m⁻³ sr⁻¹ nm⁻¹): single scattering.
     Emission,
-    /// The source function S = J/σ_t′ (a radiance): the tabulated orders.
+    /// The scattered radiance S′ = J/σ_s (the source function divided by
+    /// the single-scattering albedo): the tabulated orders.
     Function,
 }
 
@@ -661,6 +668,19 @@ impl LineTrace {
         }
         let mut weights = vec![0.0f64; n_nodes * nw];
         optics::source_function_weights(&depth, nw, &mut weights);
+        // Times ω₀ at each node (the table holds J/σ_s, the weights are
+        // for J/σ_t).
+        for (n, &(t, _)) in trace.nodes.iter().enumerate() {
+            let rho = optics::densities_at(atm, x + d * t);
+            for w in 0..nw {
+                let (mut scat, mut ext) = (0.0, 0.0);
+                for (j, sp) in atm.species.iter().enumerate() {
+                    scat += sp.scattering_per_m[w] * rho[j];
+                    ext += ext32[j][w] as f64 * rho[j];
+                }
+                weights[n * nw + w] *= if ext > 0.0 { scat / ext } else { 0.0 };
+            }
+        }
         trace.weights = weights.iter().map(|&v| v as f32).collect();
         let ts: Vec<f64> = trace.nodes.iter().map(|&(t, _)| t).collect();
         optics::emission_weights(&ts, &depth, nw, &mut weights);
@@ -1707,9 +1727,10 @@ pub fn precompute_multiple(
             field.order_seconds.push(t_order.elapsed().as_secs_f64());
             break;
         }
-        // Source function of the next order: S = J/σ_t with
-        // J = Σ_k σ_s,k Σ_l F̄_k,l(ω) G_l (eq. 6) and σ_t the extinction at
-        // the node's radius (S is smooth in the radius; J is not).
+        // Scattered radiance of the next order: S′ = J/σ_s with
+        // J = Σ_k σ_s,k Σ_l F̄_k,l(ω) G_l (eq. 6) and σ_s the scattering
+        // coefficient at the node's radius (S′ is smooth in the radius; J
+        // and J/σ_t are not).
         let s = sizes;
         let field_ref = &field;
         let results = &results;
@@ -1725,7 +1746,7 @@ pub fn precompute_multiple(
                 let inv_sigma: Vec<f64> = (0..nw)
                     .map(|w| {
                         let sigma: f64 = (0..k)
-                            .map(|kk| coef_ref.ext[w][kk] * atm.species[kk].density.at(h))
+                            .map(|kk| coef_ref.scat[w][kk] * atm.species[kk].density.at(h))
                             .sum();
                         if sigma > 0.0 { 1.0 / sigma } else { 0.0 }
                     })
@@ -1744,7 +1765,7 @@ pub fn precompute_multiple(
                         g32[q * nws + w] = result[lines_at + q * nw + w] as f32;
                     }
                 }
-                // Per constituent and wavelength: σ_s,k ρ_k / σ_t′.
+                // Per constituent and wavelength: σ_s,k ρ_k / σ_s.
                 let coefs: Vec<Vec<f32>> = scat_species
                     .iter()
                     .map(|&kk| {
