@@ -991,7 +991,7 @@ fn check_convergence(
         (Convergence::Truncated { remaining_share }, None) => Err(Failure::Input(format!(
             "atmosphere {name}: the scattering orders did not converge within {} orders \
              (the orders left out would add an estimated {:.3} % of the total in its \
-             slowest channel, the tolerance is {} %; shares by luminance: {shares}); \
+             slowest colour channel, the tolerance is {} %; shares by luminance: {shares}); \
              pass a larger --max-order or --tolerance; no file written",
             settings.resolution.ms.max_order,
             100.0 * remaining_share,
@@ -999,7 +999,7 @@ fn check_convergence(
         ))),
         (Convergence::Truncated { remaining_share }, Some(n)) => Ok(Some(format!(
             "orders truncated at {n} as asked: the orders left out would add an estimated \
-             {:.3} % of the total in its slowest channel (tolerance {} %)",
+             {:.3} % of the total in its slowest colour channel (tolerance {} %)",
             100.0 * remaining_share,
             100.0 * settings.scene.tolerance
         ))),

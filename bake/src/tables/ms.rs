@@ -277,15 +277,16 @@ fn source_cos_phi_value(sizes: &MsSizes, b: u32) -> f64 {
 #[serde(rename_all = "kebab-case", tag = "outcome")]
 pub enum Convergence {
     /// The orders not computed would add less than the tolerance of the
-    /// running total in every channel (estimated as a geometric tail from
-    /// the last two orders), or only single scattering was asked for.
+    /// running total in each of CIE X, Y and Z (estimated per wavelength as
+    /// a geometric tail from the last two orders), or only single
+    /// scattering was asked for.
     Converged,
     /// The order limit was reached first.
     Truncated {
         /// What the orders not computed would still add, as a share of the
-        /// total so far, in the channel where that share is largest
-        /// (geometric-tail estimate; infinite when the last order did not
-        /// shrink in some channel).
+        /// total so far, in whichever of CIE X, Y and Z that share is
+        /// largest (geometric-tail estimate; infinite when the last order
+        /// did not shrink at some wavelength).
         remaining_share: f64,
     },
     /// Order `order` carried at least as much light as the order before
@@ -1295,7 +1296,8 @@ pub fn precompute_multiple(
     let n_nodes = (sizes.sun * sizes.radius) as usize;
     field.g_total = vec![0.0; n_nodes * m * nw];
     field.irradiance_sh = vec![0.0; n_nodes * IRRADIANCE_SH_COUNT * nw];
-    let y_fold = crate::spectrum::ColourFold::new(&atm.wavelengths).weights[1].clone();
+    let colour_fold = crate::spectrum::ColourFold::new(&atm.wavelengths).weights;
+    let y_fold = colour_fold[1].clone();
 
     // Ground irradiance of the previous order, per sun node at r = R
     // (order 0: the direct sun).
@@ -1681,14 +1683,17 @@ pub fn precompute_multiple(
             }
         }
         prev_ground_irradiance = ground_irr;
-        // The orders not computed yet, estimated per channel as a
+        // The orders not computed yet, estimated per wavelength as a
         // geometric tail (this order's sum times r/(1 − r), r its ratio to
-        // the order before), as a share of the channel's running total;
-        // the largest over the channels decides. (Measured: stopping when
-        // the last order's luminance share fell below the tolerance left
-        // 0.8 % of the 396 nm light out of a conservative atmosphere over
-        // a white ground, where the luminance had converged.)
-        let mut remaining = 0.0f64;
+        // the order before), folded to CIE X, Y and Z, as a share of each
+        // one's running total; the largest of the three decides. (Measured:
+        // stopping when the last order's luminance share fell below the
+        // tolerance left 0.8 % of the 396 nm light and 0.2 % of Z out of a
+        // conservative atmosphere over a white ground, where Y had
+        // converged. Per wavelength sample instead of per colour, the
+        // 375–402 nm bin, whose orders shrink by only 0.45 and which
+        // weighs little in Z, kept the default bake 3 orders longer.)
+        let mut tails = vec![0.0f64; nw];
         for w in 0..nw {
             let this: f64 = g_order.chunks(nw).map(|g| g[w]).sum();
             channel_running[w] += this;
@@ -1698,15 +1703,26 @@ pub fn precompute_multiple(
                 f64::INFINITY
             };
             channel_last[w] = this;
-            if this > 0.0 && channel_running[w] > 0.0 {
-                let tail = if ratio < 1.0 {
-                    this * ratio / (1.0 - ratio)
-                } else {
-                    f64::INFINITY
-                };
-                remaining = remaining.max(tail / channel_running[w]);
-            }
+            tails[w] = if this <= 0.0 {
+                0.0
+            } else if ratio < 1.0 {
+                this * ratio / (1.0 - ratio)
+            } else {
+                f64::INFINITY
+            };
         }
+        let remaining = colour_fold
+            .iter()
+            .map(|f| {
+                let total: f64 = f.iter().zip(&channel_running).map(|(a, b)| a * b).sum();
+                let tail: f64 = f
+                    .iter()
+                    .zip(&tails)
+                    .map(|(a, b)| if *a > 0.0 { a * b } else { 0.0 })
+                    .sum();
+                if total > 0.0 { tail / total } else { 0.0 }
+            })
+            .fold(0.0f64, f64::max);
         let last = order == sizes.max_order.max(1);
         let converged = order > 1 && remaining < tolerance;
         // An order that carries as much light as the one before it (from
@@ -2016,7 +2032,8 @@ mod energy {
     /// two hemispheres (the upward one integrates the ground's irradiance
     /// every bounce), times the bounces the light makes (the orders' sum
     /// over the first order), plus the convergence tolerance (the share
-    /// the orders not computed may still hold, in every channel).
+    /// the orders not computed may still hold in X, Y and Z; the test's
+    /// five wide bins each weigh in at least one of them).
     ///
     /// On a planet of the Earth's radius the balance does not hold at one
     /// point: from the top, the lines within the horizon's dip (10°) below
