@@ -440,7 +440,7 @@ fn stressed_atmospheres_against_the_reference() {
 /// References made by `sky-bake probe --threads 1 --samples 8192
 /// --atmosphere NAME --batch docs/data/stability-aerosol-probes.csv`.
 /// Stated bounds, per load by day (measured 2026-12-17, worst: earth-hazy
-/// +5.7 %, τ 1 +3.9 %, τ 2 +9.1 % at the sun 5° up) and 10 % in twilight,
+/// +5.6 %, τ 1 +3.8 %, τ 2 +8.8 % at the sun 5° up) and 10 % in twilight,
 /// where the reference's own standard error is 11–14 % (measured +6, +16,
 /// +33 %: the reference does not resolve them; docs/where-methods-fail.md).
 /// Before issue 19 the hazy preset's day sky was 6.5 % off in the median.
