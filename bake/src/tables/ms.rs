@@ -1218,6 +1218,219 @@ impl SampleKernels {
     }
 }
 
+/// The line kernels F̄ (per source direction, scattering species and line;
+/// [`line_kernels`]) of the late line set and of each sun node's early set,
+/// `(late, [sun])`. Sun nodes without a cap (the sun below the horizon)
+/// share the uniform lines' kernel, and the late lines have no cap at all:
+/// the distinct kernels are the late one, the capless one and one per
+/// capped node, computed in parallel.
+fn line_kernels_per_sun_node(
+    atm: &Atmosphere,
+    scat_species: &[usize],
+    sizes: &MsSizes,
+    line_sets_early: &[LineSet],
+    line_sets_late: &[LineSet],
+    sun_local: &[DVec3],
+    uniform_lines_empty: bool,
+) -> (Vec<f32>, Vec<Vec<f32>>) {
+    let phase_tables = {
+        let phases: Vec<&crate::phase::Phase> = scat_species
+            .iter()
+            .map(|&kk| &atm.species[kk].phase)
+            .collect();
+        let sets: Vec<&LineSet> = line_sets_early.iter().chain(line_sets_late).collect();
+        SampleKernels::new(&phases, &sets)
+    };
+    // Sun nodes without a cap (the sun below the horizon) share the uniform
+    // lines' kernel, and the late lines have no cap at all: the distinct
+    // kernels are the late one, the capless one and one per capped node.
+    let capless = |i: usize| sun_local[i].z <= 0.0 || uniform_lines_empty;
+    let first_capless = (0..sizes.sun as usize).find(|&i| capless(i));
+    let jobs: Vec<Option<usize>> = std::iter::once(None)
+        .chain(first_capless.map(Some))
+        .chain((0..sizes.sun as usize).filter(|&i| !capless(i)).map(Some))
+        .collect();
+    let mut distinct: Vec<Vec<f32>> = jobs
+        .par_iter()
+        .map(|job| match job {
+            None => line_kernels(&phase_tables, sizes, &line_sets_late[0]),
+            Some(i) => line_kernels(&phase_tables, sizes, &line_sets_early[*i]),
+        })
+        .collect();
+    let late_kernel = distinct.remove(0);
+    let kernels: Vec<Vec<f32>> = {
+        let shared = first_capless.map(|_| distinct.remove(0));
+        let mut capped = distinct.into_iter();
+        (0..sizes.sun as usize)
+            .map(|i| {
+                if capless(i) {
+                    shared
+                        .clone()
+                        .expect("a capless node has the shared kernel")
+                } else {
+                    capped.next().expect("one kernel per capped node")
+                }
+            })
+            .collect()
+    };
+    (late_kernel, kernels)
+}
+
+/// The next order's scattered radiance S′ = J/σ_s on the source table's
+/// nodes, one slab per (radius, sun) node ([radius][sun] order, each
+/// [μ][cos φ][w] in lanes of `nw_stride`), from this order's line radiances
+/// (`results[node][lines_at..]`) and each sun node's line kernels
+/// (`kernels[sun node]`): J = Σ_k σ_s,k Σ_l F̄_k,l(ω) G_l (eq. 6) and σ_s the scattering
+/// coefficient at the node's radius (S′ is smooth in the radius; J and
+/// J/σ_t are not).
+fn next_order_source(
+    atm: &Atmosphere,
+    field: &MsField,
+    coef: &Coefficients,
+    scat_species: &[usize],
+    results: &[Vec<f64>],
+    lines_at: usize,
+    kernels: &[&[f32]],
+) -> Vec<Vec<f32>> {
+    let s = field.sizes;
+    let (nw, nws, k) = (field.nw, field.nw_stride, atm.species.len());
+    let field_ref = field;
+    let coef_ref = coef;
+    (0..s.radius * s.sun)
+        .into_par_iter()
+        .map(|ji| {
+            let (j, i) = (ji / s.sun, ji % s.sun);
+            let r = field_ref.radius(j);
+            let h = r - atm.planet_radius_m;
+            let node = (i * s.radius + j) as usize;
+            let mut slab = vec![0f32; (s.source_mu * s.source_azimuth) as usize * nws];
+            let inv_sigma: Vec<f64> = (0..nw)
+                .map(|w| {
+                    let sigma: f64 = (0..k)
+                        .map(|kk| coef_ref.scat[w][kk] * atm.species[kk].density.at(h))
+                        .sum();
+                    if sigma > 0.0 { 1.0 / sigma } else { 0.0 }
+                })
+                .collect();
+            let kernel = kernels[i as usize];
+            let result = &results[node];
+            let n_lines = (result.len() - lines_at) / nw;
+            // The lines' radiance as f32 rows of whole lanes.
+            let mut g32 = vec![0f32; n_lines * nws];
+            for q in 0..n_lines {
+                for w in 0..nw {
+                    g32[q * nws + w] = result[lines_at + q * nw + w] as f32;
+                }
+            }
+            // Per constituent and wavelength: σ_s,k ρ_k / σ_s.
+            let coefs: Vec<Vec<f32>> = scat_species
+                .iter()
+                .map(|&kk| {
+                    let rho = atm.species[kk].density.at(h);
+                    let mut c = vec![0f32; nws];
+                    for w in 0..nw {
+                        c[w] = (coef_ref.scat[w][kk] * rho * inv_sigma[w]) as f32;
+                    }
+                    c
+                })
+                .collect();
+            let per_dir = kernel.len() / (s.source_mu * s.source_azimuth) as usize;
+            let mut acc = vec![0f32; nws];
+            for ab in 0..(s.source_mu * s.source_azimuth) as usize {
+                let at = ab * nws;
+                for (si, c) in coefs.iter().enumerate() {
+                    if c.iter().all(|&v| v == 0.0) {
+                        continue;
+                    }
+                    let fbar = &kernel[ab * per_dir + si * n_lines..][..n_lines];
+                    // One chunk of lanes at a time, its sum in registers.
+                    for (chunk, a) in acc.chunks_exact_mut(SOURCE_LANES).enumerate() {
+                        let mut sum = [0f32; SOURCE_LANES];
+                        for (q, &f) in fbar.iter().enumerate() {
+                            let at = q * nws + chunk * SOURCE_LANES;
+                            let g: &[f32; SOURCE_LANES] =
+                                g32[at..at + SOURCE_LANES].try_into().expect("whole lanes");
+                            for l in 0..SOURCE_LANES {
+                                sum[l] += f * g[l];
+                            }
+                        }
+                        a.copy_from_slice(&sum);
+                    }
+                    for ((o, a), cv) in slab[at..at + nws].iter_mut().zip(&acc).zip(c) {
+                        *o += a * cv;
+                    }
+                }
+            }
+            slab
+        })
+        .collect()
+}
+
+/// The convergence estimate of the orders: per wavelength the running total
+/// of the field's radiance and the last order's sum.
+struct ColourTails {
+    /// CIE x̄, ȳ, z̄ bin weights per wavelength sample.
+    fold: [Vec<f64>; 3],
+    running: Vec<f64>,
+    last: Vec<f64>,
+}
+
+impl ColourTails {
+    fn new(wavelengths: &crate::spectrum::Wavelengths) -> Self {
+        let nw = wavelengths.len();
+        ColourTails {
+            fold: crate::spectrum::ColourFold::new(wavelengths).weights,
+            running: vec![0.0; nw],
+            last: vec![0.0; nw],
+        }
+    }
+
+    /// Adds an order (its radiance, [node][line][w]) and returns what the
+    /// orders not computed yet would add as a share of the total so far:
+    /// per wavelength a geometric tail (this order's sum times r/(1 − r), r
+    /// its ratio to the order before; infinite when it did not shrink),
+    /// folded to CIE X, Y and Z, the largest of the three. (Measured:
+    /// stopping when the last order's luminance share fell below the
+    /// tolerance left 0.8 % of the 396 nm light and 0.2 % of Z out of a
+    /// conservative atmosphere over a white ground, where Y had
+    /// converged. Per wavelength sample instead of per colour, the
+    /// 375–402 nm bin, whose orders shrink by only 0.45 and which weighs
+    /// little in Z, kept the default bake 3 orders longer.)
+    fn add(&mut self, order: &[f64]) -> f64 {
+        let nw = self.running.len();
+        let mut tails = vec![0.0f64; nw];
+        for w in 0..nw {
+            let this: f64 = order.chunks(nw).map(|g| g[w]).sum();
+            self.running[w] += this;
+            let ratio = if self.last[w] > 0.0 {
+                this / self.last[w]
+            } else {
+                f64::INFINITY
+            };
+            self.last[w] = this;
+            tails[w] = if this <= 0.0 {
+                0.0
+            } else if ratio < 1.0 {
+                this * ratio / (1.0 - ratio)
+            } else {
+                f64::INFINITY
+            };
+        }
+        self.fold
+            .iter()
+            .map(|f| {
+                let total: f64 = f.iter().zip(&self.running).map(|(a, b)| a * b).sum();
+                let tail: f64 = f
+                    .iter()
+                    .zip(&tails)
+                    .map(|(a, b)| if *a > 0.0 { a * b } else { 0.0 })
+                    .sum();
+                if total > 0.0 { tail / total } else { 0.0 }
+            })
+            .fold(0.0f64, f64::max)
+    }
+}
+
 /// Computes the converged field. `tolerance`: stop when an order adds less
 /// than this fraction of the running total (by luminance).
 pub fn precompute_multiple(
@@ -1296,8 +1509,7 @@ pub fn precompute_multiple(
     let n_nodes = (sizes.sun * sizes.radius) as usize;
     field.g_total = vec![0.0; n_nodes * m * nw];
     field.irradiance_sh = vec![0.0; n_nodes * IRRADIANCE_SH_COUNT * nw];
-    let colour_fold = crate::spectrum::ColourFold::new(&atm.wavelengths).weights;
-    let y_fold = colour_fold[1].clone();
+    let y_fold = crate::spectrum::ColourFold::new(&atm.wavelengths).weights[1].clone();
 
     // Ground irradiance of the previous order, per sun node at r = R
     // (order 0: the direct sun).
@@ -1322,48 +1534,15 @@ pub fn precompute_multiple(
     let scat_species: Vec<usize> = (0..k)
         .filter(|&kk| atm.species[kk].scattering_per_m.iter().any(|&b| b > 0.0))
         .collect();
-    // F̄ per line, per sun node, for both line sets (the early set's cap
-    // turns with the sun): [sun][(a, b)][species][line].
-    let phase_tables = {
-        let phases: Vec<&crate::phase::Phase> = scat_species
-            .iter()
-            .map(|&kk| &atm.species[kk].phase)
-            .collect();
-        let sets: Vec<&LineSet> = line_sets_early.iter().chain(&line_sets_late).collect();
-        SampleKernels::new(&phases, &sets)
-    };
-    // Sun nodes without a cap (the sun below the horizon) share the uniform
-    // lines' kernel, and the late lines have no cap at all: the distinct
-    // kernels are the late one, the capless one and one per capped node.
-    let capless = |i: usize| sun_local[i].z <= 0.0 || uniform_early.is_empty();
-    let first_capless = (0..sizes.sun as usize).find(|&i| capless(i));
-    let jobs: Vec<Option<usize>> = std::iter::once(None)
-        .chain(first_capless.map(Some))
-        .chain((0..sizes.sun as usize).filter(|&i| !capless(i)).map(Some))
-        .collect();
-    let mut distinct: Vec<Vec<f32>> = jobs
-        .par_iter()
-        .map(|job| match job {
-            None => line_kernels(&phase_tables, &sizes, &line_sets_late[0]),
-            Some(i) => line_kernels(&phase_tables, &sizes, &line_sets_early[*i]),
-        })
-        .collect();
-    let late_kernel = distinct.remove(0);
-    let kernels: Vec<Vec<f32>> = {
-        let shared = first_capless.map(|_| distinct.remove(0));
-        let mut capped = distinct.into_iter();
-        (0..sizes.sun as usize)
-            .map(|i| {
-                if capless(i) {
-                    shared
-                        .clone()
-                        .expect("a capless node has the shared kernel")
-                } else {
-                    capped.next().expect("one kernel per capped node")
-                }
-            })
-            .collect()
-    };
+    let (late_kernel, kernels) = line_kernels_per_sun_node(
+        atm,
+        &scat_species,
+        &sizes,
+        &line_sets_early,
+        &line_sets_late,
+        &sun_local,
+        uniform_early.is_empty(),
+    );
     // The uniform lines' traces, per radius (shared by the sun nodes): the
     // first lines of every node's set are the same Fibonacci set.
     let ext32: Vec<Vec<f32>> = (0..k)
@@ -1385,11 +1564,7 @@ pub fn precompute_multiple(
     let traces = build_traces(&uniform_early, sizes.steps);
     let traces_late = build_traces(&uniform_late, late_steps);
     let mut running = 0.0;
-    // Per channel: the running total of the field's radiance and the last
-    // order's (for the convergence test, which every channel must pass:
-    // the blue converges slowest).
-    let mut channel_running = vec![0.0f64; nw];
-    let mut channel_last = vec![0.0f64; nw];
+    let mut tails = ColourTails::new(&atm.wavelengths);
     let mut g_order: Vec<f64> = vec![0.0; n_nodes * m * nw];
     // The traces of each node's own lines (the cap's and the cell
     // centres': they turn with the sun), made in the first order that
@@ -1683,46 +1858,7 @@ pub fn precompute_multiple(
             }
         }
         prev_ground_irradiance = ground_irr;
-        // The orders not computed yet, estimated per wavelength as a
-        // geometric tail (this order's sum times r/(1 − r), r its ratio to
-        // the order before), folded to CIE X, Y and Z, as a share of each
-        // one's running total; the largest of the three decides. (Measured:
-        // stopping when the last order's luminance share fell below the
-        // tolerance left 0.8 % of the 396 nm light and 0.2 % of Z out of a
-        // conservative atmosphere over a white ground, where Y had
-        // converged. Per wavelength sample instead of per colour, the
-        // 375–402 nm bin, whose orders shrink by only 0.45 and which
-        // weighs little in Z, kept the default bake 3 orders longer.)
-        let mut tails = vec![0.0f64; nw];
-        for w in 0..nw {
-            let this: f64 = g_order.chunks(nw).map(|g| g[w]).sum();
-            channel_running[w] += this;
-            let ratio = if channel_last[w] > 0.0 {
-                this / channel_last[w]
-            } else {
-                f64::INFINITY
-            };
-            channel_last[w] = this;
-            tails[w] = if this <= 0.0 {
-                0.0
-            } else if ratio < 1.0 {
-                this * ratio / (1.0 - ratio)
-            } else {
-                f64::INFINITY
-            };
-        }
-        let remaining = colour_fold
-            .iter()
-            .map(|f| {
-                let total: f64 = f.iter().zip(&channel_running).map(|(a, b)| a * b).sum();
-                let tail: f64 = f
-                    .iter()
-                    .zip(&tails)
-                    .map(|(a, b)| if *a > 0.0 { a * b } else { 0.0 })
-                    .sum();
-                if total > 0.0 { tail / total } else { 0.0 }
-            })
-            .fold(0.0f64, f64::max);
+        let remaining = tails.add(&g_order);
         let last = order == sizes.max_order.max(1);
         let converged = order > 1 && remaining < tolerance;
         // An order that carries as much light as the one before it (from
@@ -1748,81 +1884,25 @@ pub fn precompute_multiple(
         // coefficient at the node's radius (S′ is smooth in the radius; J
         // and J/σ_t are not).
         let s = sizes;
-        let field_ref = &field;
-        let results = &results;
         let lines_at = (m + 2 + IRRADIANCE_SH_COUNT) * nw;
-        let slabs: Vec<Vec<f32>> = (0..s.radius * s.sun)
-            .into_par_iter()
-            .map(|ji| {
-                let (j, i) = (ji / s.sun, ji % s.sun);
-                let r = field_ref.radius(j);
-                let h = r - atm.planet_radius_m;
-                let node = (i * s.radius + j) as usize;
-                let mut slab = vec![0f32; (s.source_mu * s.source_azimuth) as usize * nws];
-                let inv_sigma: Vec<f64> = (0..nw)
-                    .map(|w| {
-                        let sigma: f64 = (0..k)
-                            .map(|kk| coef_ref.scat[w][kk] * atm.species[kk].density.at(h))
-                            .sum();
-                        if sigma > 0.0 { 1.0 / sigma } else { 0.0 }
-                    })
-                    .collect();
-                let kernel = if late {
-                    &late_kernel
+        let order_kernels: Vec<&[f32]> = (0..s.sun as usize)
+            .map(|i| {
+                if late {
+                    &late_kernel[..]
                 } else {
-                    &kernels[i as usize]
-                };
-                let result = &results[node];
-                let n_lines = (result.len() - lines_at) / nw;
-                // The lines' radiance as f32 rows of whole lanes.
-                let mut g32 = vec![0f32; n_lines * nws];
-                for q in 0..n_lines {
-                    for w in 0..nw {
-                        g32[q * nws + w] = result[lines_at + q * nw + w] as f32;
-                    }
+                    &kernels[i][..]
                 }
-                // Per constituent and wavelength: σ_s,k ρ_k / σ_s.
-                let coefs: Vec<Vec<f32>> = scat_species
-                    .iter()
-                    .map(|&kk| {
-                        let rho = atm.species[kk].density.at(h);
-                        let mut c = vec![0f32; nws];
-                        for w in 0..nw {
-                            c[w] = (coef_ref.scat[w][kk] * rho * inv_sigma[w]) as f32;
-                        }
-                        c
-                    })
-                    .collect();
-                let per_dir = kernel.len() / (s.source_mu * s.source_azimuth) as usize;
-                let mut acc = vec![0f32; nws];
-                for ab in 0..(s.source_mu * s.source_azimuth) as usize {
-                    let at = ab * nws;
-                    for (si, c) in coefs.iter().enumerate() {
-                        if c.iter().all(|&v| v == 0.0) {
-                            continue;
-                        }
-                        let fbar = &kernel[ab * per_dir + si * n_lines..][..n_lines];
-                        // One chunk of lanes at a time, its sum in registers.
-                        for (chunk, a) in acc.chunks_exact_mut(SOURCE_LANES).enumerate() {
-                            let mut sum = [0f32; SOURCE_LANES];
-                            for (q, &f) in fbar.iter().enumerate() {
-                                let at = q * nws + chunk * SOURCE_LANES;
-                                let g: &[f32; SOURCE_LANES] =
-                                    g32[at..at + SOURCE_LANES].try_into().expect("whole lanes");
-                                for l in 0..SOURCE_LANES {
-                                    sum[l] += f * g[l];
-                                }
-                            }
-                            a.copy_from_slice(&sum);
-                        }
-                        for ((o, a), cv) in slab[at..at + nws].iter_mut().zip(&acc).zip(c) {
-                            *o += a * cv;
-                        }
-                    }
-                }
-                slab
             })
             .collect();
+        let slabs = next_order_source(
+            atm,
+            &field,
+            &coef,
+            &scat_species,
+            &results,
+            lines_at,
+            &order_kernels,
+        );
         // Marches of the next order read only its own source; the sky
         // gather reads the sum of all orders ≥ 2.
         let per = (s.source_mu * s.source_azimuth) as usize * nws;
