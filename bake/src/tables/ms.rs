@@ -1431,6 +1431,238 @@ impl ColourTails {
     }
 }
 
+/// What the marches of one order share ([`march_node`]).
+struct OrderPass<'a> {
+    atm: &'a Atmosphere,
+    shadow: &'a ShadowTable,
+    field: &'a MsField,
+    coef: &'a Coefficients,
+    /// Extinction per unit density, [species][w], f32.
+    ext32: &'a [Vec<f32>],
+    /// The order (1: single scattering as the source).
+    order: u32,
+    /// From order 3 on: the late line set.
+    late: bool,
+    /// Steps per line of the lines traced here.
+    steps: u32,
+    /// Cells (sampling directions) per sun node.
+    m: usize,
+    /// Lines per sun node: (local direction, cell, cell weight, quadrature weight).
+    lines: &'a [Vec<(DVec3, usize, f64, f64)>],
+    /// Lines per cell of this set (more than 1: uniform lines).
+    lines_per_direction: u32,
+    /// The uniform lines' shared traces, [radius][line].
+    traces: &'a [Vec<Option<LineTrace>>],
+    /// The early set's cap rings per sun node and line.
+    cap_rings: &'a [Vec<Option<usize>>],
+    /// The phase function averaged over each cap ring, [species][ring].
+    ring_phase: &'a [Vec<f64>],
+    /// The Lambert-reflected radiance of the previous order at a ground point.
+    ground_radiance: &'a (dyn Fn(DVec3, &mut [f64]) + Sync),
+}
+
+/// Marches every line of field node `node` ([sun][radius] order) for one
+/// order. Returns the node's cell means of G (m × nw), the horizontal
+/// irradiance from above and from below (nw each), the radiance's
+/// spherical-harmonic projection (IRRADIANCE_SH_COUNT × nw) and each
+/// line's own radiance (lines × nw). `own` holds the traces of the node's
+/// own lines (the cap's, the cells' centres'), made on first use.
+fn march_node(ctx: &OrderPass<'_>, node: usize, own: &mut Vec<LineTrace>) -> Vec<f64> {
+    let (atm, shadow, field_ref, coef_ref, ext32) =
+        (ctx.atm, ctx.shadow, ctx.field, ctx.coef, ctx.ext32);
+    let (order, late, steps, m) = (ctx.order, ctx.late, ctx.steps, ctx.m);
+    let (order_lines, order_traces) = (ctx.lines, ctx.traces);
+    let (cap_rings, ring_phase, ground_radiance) =
+        (ctx.cap_rings, ctx.ring_phase, ctx.ground_radiance);
+    let sizes = field_ref.sizes;
+    let (nw, k) = (field_ref.nw, atm.species.len());
+    let order_lpd = ctx.lines_per_direction;
+    let mut own_line = 0;
+    let (i, j) = ((node as u32) / sizes.radius, (node as u32) % sizes.radius);
+    let mu_s = field_ref.mu_s(i);
+    let r = field_ref.radius(j);
+    let x = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * r;
+    let (e_sun, e_y, up) = local_frame(x);
+    // Cell means of G (m × nw), then the line-based horizontal
+    // irradiance (nw) when the lines are a uniform set.
+    // Then the radiance's spherical-harmonic projection
+    // (IRRADIANCE_SH_COUNT × nw).
+    // Then each line's own radiance (lines × nw), which the
+    // next order's source reads ([`line_kernels`]).
+    // (After the horizontal irradiance from above, the one from
+    // below, nw.)
+    let sh_at = (m + 2) * nw;
+    let lines_at = (m + 2 + IRRADIANCE_SH_COUNT) * nw;
+    let n_lines = order_lines[i as usize].len();
+    let mut out = vec![0.0; lines_at + n_lines * nw];
+    let mut count = vec![0u32; m];
+    // Weighted cell means (weights: the lines' solid angles), with
+    // the plain mean as the fallback for cells whose only line
+    // has weight 0.
+    let mut weight_sum = vec![0.0f64; m];
+    let mut plain = vec![0.0f64; m * nw];
+    let mut g = vec![0.0; nw];
+    let uniform_lines = order_lpd > 1;
+    let node_traces = &order_traces[j as usize];
+    let mut src_scratch = vec![0.0; nw];
+    for (q, &(dl, l, line_weight, quad_weight)) in order_lines[i as usize].iter().enumerate() {
+        let d = (e_sun * dl.x + e_y * dl.y + up * dl.z).normalize();
+        let trace = node_traces.get(q);
+        let span = match trace {
+            Some(_) => None,
+            None => {
+                let s = crate::geometry::shell_span(x, d, atm.planet_radius_m, atm.top_radius_m);
+                let Some(s) = s else { continue };
+                Some(s)
+            }
+        };
+        if matches!(trace, Some(None)) {
+            continue;
+        }
+        // Order 1: the sun's light scattered once toward -d. The
+        // phase functions depend only on the line (the sun is
+        // +Z), so β_s,k p_k E is folded per line; the
+        // wavelength loops run in f32 over contiguous arrays.
+        // (Built for order 1 only: later orders read the table.)
+        let cos = d.dot(DVec3::Z);
+        let n1 = if order == 1 { nw } else { 0 };
+        let mut scat_sun = vec![vec![0.0f32; n1]; k];
+        for (kk, s) in atm.species.iter().enumerate() {
+            if n1 == 0 {
+                break;
+            }
+            let ring = if late { None } else { cap_rings[i as usize][q] };
+            let ph = match ring {
+                Some(ring) => ring_phase[kk][ring],
+                None => s.phase.eval(cos),
+            };
+            for w in 0..nw {
+                scat_sun[kk][w] = (coef_ref.scat[w][kk] * ph * coef_ref.sun[w]) as f32;
+            }
+        }
+        let scratch = std::cell::RefCell::new((vec![0.0f32; n1], vec![0.0f32; n1]));
+        // Order 1's emission J at y: the sunlight scattered
+        // toward −d per metre.
+        let single = |y: DVec3, out: &mut [f64]| {
+            let Some(c) = shadow.columns(y, DVec3::Z) else {
+                return;
+            };
+            let rho = optics::densities_at(atm, y);
+            let mut guard = scratch.borrow_mut();
+            let (tr, val) = &mut *guard;
+            tr.iter_mut().for_each(|v| *v = 0.0);
+            val.iter_mut().for_each(|v| *v = 0.0);
+            for j in 0..k {
+                let (cj, rj) = (c[j] as f32, rho[j] as f32);
+                for ((t, v), (e, sc)) in tr
+                    .iter_mut()
+                    .zip(val.iter_mut())
+                    .zip(ext32[j].iter().zip(&scat_sun[j]))
+                {
+                    *t -= e * cj;
+                    *v += sc * rj;
+                }
+            }
+            for ((o, t), v) in out.iter_mut().zip(tr.iter()).zip(val.iter()) {
+                *o += (v * crate::fastmath::exp_neg_f32(*t)) as f64;
+            }
+        };
+        let tabulated = |y: DVec3, out: &mut [f64]| {
+            field_ref.add_source_in(&field_ref.source_current, y, d, 1.0, out);
+        };
+        let source: &dyn Fn(DVec3, &mut [f64]) = if order == 1 { &single } else { &tabulated };
+        let kind = if order == 1 {
+            Source::Emission
+        } else {
+            Source::Function
+        };
+        match (trace, span) {
+            (Some(Some(t)), _) => {
+                march_traced(
+                    t,
+                    x,
+                    d,
+                    kind,
+                    source,
+                    &ground_radiance,
+                    &mut src_scratch,
+                    &mut g,
+                );
+            }
+            (_, Some(span)) => {
+                if own.len() == own_line {
+                    own.push(LineTrace::at(
+                        atm,
+                        shadow,
+                        ext32,
+                        x,
+                        d,
+                        span.t_end,
+                        span.hits_ground,
+                        steps,
+                    ));
+                }
+                march_traced(
+                    &own[own_line],
+                    x,
+                    d,
+                    kind,
+                    source,
+                    &ground_radiance,
+                    &mut src_scratch,
+                    &mut g,
+                );
+                own_line += 1;
+            }
+            _ => continue,
+        }
+        for w in 0..nw {
+            out[l * nw + w] += g[w] * line_weight;
+            plain[l * nw + w] += g[w];
+        }
+        out[lines_at + q * nw..lines_at + (q + 1) * nw].copy_from_slice(&g);
+        weight_sum[l] += line_weight;
+        count[l] += 1;
+        if uniform_lines && dl.z > 0.0 {
+            for w in 0..nw {
+                out[m * nw + w] += g[w] * dl.z * quad_weight;
+            }
+        }
+        if dl.z < 0.0 {
+            for w in 0..nw {
+                out[(m + 1) * nw + w] -= g[w] * dl.z * quad_weight;
+            }
+        }
+        // The projection: the uniform lines as a quadrature of
+        // the sphere (the cap's lines only refine the cell
+        // means), or (one line per cell, the paper's) the cells'
+        // solid angles.
+        let weight = quad_weight;
+        if weight > 0.0 {
+            let y = skytables_formats::sh::basis(dl.x as f32, dl.y as f32, dl.z as f32);
+            for kq in 0..IRRADIANCE_SH_COUNT {
+                let f = y[kq] as f64 * weight;
+                for w in 0..nw {
+                    out[sh_at + kq * nw + w] += g[w] * f;
+                }
+            }
+        }
+    }
+    for l in 0..m {
+        let cell = l * nw..(l + 1) * nw;
+        if weight_sum[l] > 0.0 {
+            let ws = weight_sum[l];
+            out[cell].iter_mut().for_each(|v| *v /= ws);
+        } else if count[l] > 0 {
+            let c = count[l] as f64;
+            for (o, p) in out[cell.clone()].iter_mut().zip(&plain[cell]) {
+                *o = p / c;
+            }
+        }
+    }
+    out
+}
+
 /// Computes the converged field. `tolerance`: stop when an order adds less
 /// than this fraction of the running total (by luminance).
 pub fn precompute_multiple(
@@ -1602,203 +1834,27 @@ pub fn precompute_multiple(
             (&lines, sizes.lines_per_direction, &mut own_traces, &traces)
         };
         let steps = if late { late_steps } else { sizes.steps };
+        let pass = OrderPass {
+            atm,
+            shadow,
+            field: field_ref,
+            coef: coef_ref,
+            ext32,
+            order,
+            late,
+            steps,
+            m,
+            lines: order_lines,
+            lines_per_direction: order_lpd,
+            traces: order_traces,
+            cap_rings: &cap_rings,
+            ring_phase: &ring_phase,
+            ground_radiance: &ground_radiance,
+        };
         let results: Vec<Vec<f64>> = caches
             .par_iter_mut()
             .enumerate()
-            .map(|(node, own)| {
-                let mut own_line = 0;
-                let (i, j) = ((node as u32) / sizes.radius, (node as u32) % sizes.radius);
-                let mu_s = field_ref.mu_s(i);
-                let r = field_ref.radius(j);
-                let x = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * r;
-                let (e_sun, e_y, up) = local_frame(x);
-                // Cell means of G (m × nw), then the line-based horizontal
-                // irradiance (nw) when the lines are a uniform set.
-                // Then the radiance's spherical-harmonic projection
-                // (IRRADIANCE_SH_COUNT × nw).
-                // Then each line's own radiance (lines × nw), which the
-                // next order's source reads ([`line_kernels`]).
-                // (After the horizontal irradiance from above, the one from
-                // below, nw.)
-                let sh_at = (m + 2) * nw;
-                let lines_at = (m + 2 + IRRADIANCE_SH_COUNT) * nw;
-                let n_lines = order_lines[i as usize].len();
-                let mut out = vec![0.0; lines_at + n_lines * nw];
-                let mut count = vec![0u32; m];
-                // Weighted cell means (weights: the lines' solid angles), with
-                // the plain mean as the fallback for cells whose only line
-                // has weight 0.
-                let mut weight_sum = vec![0.0f64; m];
-                let mut plain = vec![0.0f64; m * nw];
-                let mut g = vec![0.0; nw];
-                let uniform_lines = order_lpd > 1;
-                let node_traces = &order_traces[j as usize];
-                let mut src_scratch = vec![0.0; nw];
-                for (q, &(dl, l, line_weight, quad_weight)) in
-                    order_lines[i as usize].iter().enumerate()
-                {
-                    let d = (e_sun * dl.x + e_y * dl.y + up * dl.z).normalize();
-                    let trace = node_traces.get(q);
-                    let span = match trace {
-                        Some(_) => None,
-                        None => {
-                            let s = crate::geometry::shell_span(
-                                x,
-                                d,
-                                atm.planet_radius_m,
-                                atm.top_radius_m,
-                            );
-                            let Some(s) = s else { continue };
-                            Some(s)
-                        }
-                    };
-                    if matches!(trace, Some(None)) {
-                        continue;
-                    }
-                    // Order 1: the sun's light scattered once toward -d. The
-                    // phase functions depend only on the line (the sun is
-                    // +Z), so β_s,k p_k E is folded per line; the
-                    // wavelength loops run in f32 over contiguous arrays.
-                    // (Built for order 1 only: later orders read the table.)
-                    let cos = d.dot(DVec3::Z);
-                    let n1 = if order == 1 { nw } else { 0 };
-                    let mut scat_sun = vec![vec![0.0f32; n1]; k];
-                    for (kk, s) in atm.species.iter().enumerate() {
-                        if n1 == 0 {
-                            break;
-                        }
-                        let ring = if late { None } else { cap_rings[i as usize][q] };
-                        let ph = match ring {
-                            Some(ring) => ring_phase[kk][ring],
-                            None => s.phase.eval(cos),
-                        };
-                        for w in 0..nw {
-                            scat_sun[kk][w] = (coef_ref.scat[w][kk] * ph * coef_ref.sun[w]) as f32;
-                        }
-                    }
-                    let scratch = std::cell::RefCell::new((vec![0.0f32; n1], vec![0.0f32; n1]));
-                    // Order 1's emission J at y: the sunlight scattered
-                    // toward −d per metre.
-                    let single = |y: DVec3, out: &mut [f64]| {
-                        let Some(c) = shadow.columns(y, DVec3::Z) else {
-                            return;
-                        };
-                        let rho = optics::densities_at(atm, y);
-                        let mut guard = scratch.borrow_mut();
-                        let (tr, val) = &mut *guard;
-                        tr.iter_mut().for_each(|v| *v = 0.0);
-                        val.iter_mut().for_each(|v| *v = 0.0);
-                        for j in 0..k {
-                            let (cj, rj) = (c[j] as f32, rho[j] as f32);
-                            for ((t, v), (e, sc)) in tr
-                                .iter_mut()
-                                .zip(val.iter_mut())
-                                .zip(ext32[j].iter().zip(&scat_sun[j]))
-                            {
-                                *t -= e * cj;
-                                *v += sc * rj;
-                            }
-                        }
-                        for ((o, t), v) in out.iter_mut().zip(tr.iter()).zip(val.iter()) {
-                            *o += (v * crate::fastmath::exp_neg_f32(*t)) as f64;
-                        }
-                    };
-                    let tabulated = |y: DVec3, out: &mut [f64]| {
-                        field_ref.add_source_in(&field_ref.source_current, y, d, 1.0, out);
-                    };
-                    let source: &dyn Fn(DVec3, &mut [f64]) =
-                        if order == 1 { &single } else { &tabulated };
-                    let kind = if order == 1 {
-                        Source::Emission
-                    } else {
-                        Source::Function
-                    };
-                    match (trace, span) {
-                        (Some(Some(t)), _) => {
-                            march_traced(
-                                t,
-                                x,
-                                d,
-                                kind,
-                                source,
-                                &ground_radiance,
-                                &mut src_scratch,
-                                &mut g,
-                            );
-                        }
-                        (_, Some(span)) => {
-                            if own.len() == own_line {
-                                own.push(LineTrace::at(
-                                    atm,
-                                    shadow,
-                                    ext32,
-                                    x,
-                                    d,
-                                    span.t_end,
-                                    span.hits_ground,
-                                    steps,
-                                ));
-                            }
-                            march_traced(
-                                &own[own_line],
-                                x,
-                                d,
-                                kind,
-                                source,
-                                &ground_radiance,
-                                &mut src_scratch,
-                                &mut g,
-                            );
-                            own_line += 1;
-                        }
-                        _ => continue,
-                    }
-                    for w in 0..nw {
-                        out[l * nw + w] += g[w] * line_weight;
-                        plain[l * nw + w] += g[w];
-                    }
-                    out[lines_at + q * nw..lines_at + (q + 1) * nw].copy_from_slice(&g);
-                    weight_sum[l] += line_weight;
-                    count[l] += 1;
-                    if uniform_lines && dl.z > 0.0 {
-                        for w in 0..nw {
-                            out[m * nw + w] += g[w] * dl.z * quad_weight;
-                        }
-                    }
-                    if dl.z < 0.0 {
-                        for w in 0..nw {
-                            out[(m + 1) * nw + w] -= g[w] * dl.z * quad_weight;
-                        }
-                    }
-                    // The projection: the uniform lines as a quadrature of
-                    // the sphere (the cap's lines only refine the cell
-                    // means), or (one line per cell, the paper's) the cells'
-                    // solid angles.
-                    let weight = quad_weight;
-                    if weight > 0.0 {
-                        let y = skytables_formats::sh::basis(dl.x as f32, dl.y as f32, dl.z as f32);
-                        for kq in 0..IRRADIANCE_SH_COUNT {
-                            let f = y[kq] as f64 * weight;
-                            for w in 0..nw {
-                                out[sh_at + kq * nw + w] += g[w] * f;
-                            }
-                        }
-                    }
-                }
-                for l in 0..m {
-                    let cell = l * nw..(l + 1) * nw;
-                    if weight_sum[l] > 0.0 {
-                        let ws = weight_sum[l];
-                        out[cell].iter_mut().for_each(|v| *v /= ws);
-                    } else if count[l] > 0 {
-                        let c = count[l] as f64;
-                        for (o, p) in out[cell.clone()].iter_mut().zip(&plain[cell]) {
-                            *o = p / c;
-                        }
-                    }
-                }
-                out
-            })
+            .map(|(node, own)| march_node(&pass, node, own))
             .collect();
         let uniform_lines = order_lpd > 1;
         let mut line_irradiance = vec![0.0; n_nodes * nw];
