@@ -73,7 +73,8 @@ pub struct SceneConfig {
     pub min_sun_elevation_deg: Option<f64>,
     /// Longest aerial-perspective distance, m.
     pub fog_distance_m: Option<f64>,
-    /// Stop adding orders when one adds less than this fraction.
+    /// Stop adding orders when the ones left out would add less than this
+    /// fraction of the total in each of CIE X, Y and Z.
     pub tolerance: Option<f64>,
     /// Output channels: "xyz", "srgb" or "spectral".
     pub channels: Option<String>,

@@ -54,8 +54,10 @@ struct BakeArgs {
     /// Longest aerial-perspective distance, m [default: [scene], else 100000].
     #[arg(long)]
     fog_distance_m: Option<f64>,
-    /// Stop adding scattering orders when one adds less than this fraction of
-    /// the running total [default: [scene], else 0.001].
+    /// Stop adding scattering orders when the ones left out would add less
+    /// than this fraction of the running total in each of CIE X, Y and Z
+    /// (estimated per wavelength as a geometric tail of the last two
+    /// orders) [default: [scene], else 0.001].
     #[arg(long)]
     tolerance: Option<f64>,
     /// Highest scattering order computed (at least 1) [default: as many as

@@ -23,7 +23,9 @@ pub struct Scene {
     pub min_sun_elevation_deg: f64,
     /// Longest aerial-perspective distance, m.
     pub fog_distance_m: f64,
-    /// Stop adding scattering orders when one adds less than this fraction.
+    /// Stop adding scattering orders when the ones left out would add less
+    /// than this fraction of the total in each of CIE X, Y and Z
+    /// ([`crate::tables::ms::Convergence`]).
     pub tolerance: f64,
 }
 

@@ -1663,8 +1663,10 @@ fn march_node(ctx: &OrderPass<'_>, node: usize, own: &mut Vec<LineTrace>) -> Vec
     out
 }
 
-/// Computes the converged field. `tolerance`: stop when an order adds less
-/// than this fraction of the running total (by luminance).
+/// Computes the field, order by order, up to `sizes.max_order`. `tolerance`:
+/// stop when the orders left out would add less than this fraction of the
+/// running total in each of CIE X, Y and Z ([`ColourTails`]); the outcome
+/// is `MsField::convergence`.
 pub fn precompute_multiple(
     atm: &Atmosphere,
     shadow: &ShadowTable,
