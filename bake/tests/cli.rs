@@ -270,19 +270,16 @@ fn help_lists_every_flag() {
 #[test]
 fn a_bake_that_does_not_converge_exits_1_and_writes_nothing() {
     let dir = tmpdir("noconverge");
-    let out = bin()
-        .current_dir(&dir)
-        .args([
-            "--resolution",
-            "small",
-            "--no-exr",
-            "--tolerance",
-            "1e-300",
-            "--out",
-            "tables",
-        ])
-        .output()
-        .unwrap();
+    let bake = |extra: &[&str]| {
+        bin()
+            .current_dir(&dir)
+            .args(["--resolution", "small", "--no-exr", "--tolerance", "1e-300"])
+            .args(extra)
+            .args(["--out", "tables"])
+            .output()
+            .unwrap()
+    };
+    let out = bake(&[]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(
@@ -297,21 +294,7 @@ fn a_bake_that_does_not_converge_exits_1_and_writes_nothing() {
         .flat_map(|e| std::fs::read_dir(e.unwrap().path()).into_iter().flatten())
         .collect();
     assert!(written.is_empty(), "no file in tables/: {written:?}");
-    let out = bin()
-        .current_dir(&dir)
-        .args([
-            "--resolution",
-            "small",
-            "--no-exr",
-            "--tolerance",
-            "1e-300",
-            "--max-order",
-            "3",
-            "--out",
-            "tables",
-        ])
-        .output()
-        .unwrap();
+    let out = bake(&["--max-order", "3"]);
     let text =
         String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{text}");
