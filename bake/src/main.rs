@@ -928,6 +928,7 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
         "orders_used": baked.order_shares.len(),
         "order_shares": baked.order_shares,
         "order_seconds": baked.order_seconds,
+        "convergence": baked.convergence,
         "description_hash": format!("{:016x}", skytables_formats::layout::fnv1a64(baked.description.as_bytes())),
     });
     if a.json {
@@ -984,6 +985,12 @@ fn check_convergence(
     let shares = shares_text(&baked.order_shares);
     match (baked.convergence, truncation_asked) {
         (Convergence::Converged, _) => Ok(None),
+        (Convergence::Extrapolated { order, tail_share }, _) => Ok(Some(format!(
+            "orders after {order} added as their geometric tail ({:.3} % of the total in its \
+             largest colour channel; the orders before predicted it to the tolerance {} %)",
+            100.0 * tail_share,
+            100.0 * settings.scene.tolerance
+        ))),
         (Convergence::Growing { order }, _) => Err(Failure::Input(format!(
             "atmosphere {name}: scattering order {order} carries as much light as order {} \
              (shares by luminance: {shares}): the multiple-scattering field gains energy in \

@@ -547,6 +547,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         "channels": settings.channels.name(),
         "orders_used": order_shares.len(),
         "order_shares": order_shares,
+        "convergence": convergence,
         "species_sections": single.iter().map(|(k, _)| atm.species[*k].name.clone()).collect::<Vec<_>>(),
     }))
     .expect("serialisable");

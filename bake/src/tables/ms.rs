@@ -245,6 +245,10 @@ pub struct MsField {
     source_current: Vec<f32>,
     /// Share of each order (1, 2, …) in the total G, by luminance.
     pub order_shares: Vec<f64>,
+    /// Share of the orders after the last computed one, added as its
+    /// geometric tail ([`Convergence::Extrapolated`]), by luminance; 0
+    /// when the orders were summed to the tolerance.
+    pub extrapolated_share: f64,
     /// Seconds spent on each order (its lines and the next order's source).
     pub order_seconds: Vec<f64>,
     /// How the orders ended.
@@ -289,6 +293,17 @@ pub enum Convergence {
         /// did not shrink at some wavelength).
         remaining_share: f64,
     },
+    /// From order `order` on, the orders fell off as one geometric series
+    /// per wavelength (the order before predicted the rest to the
+    /// tolerance), so the orders after it were added as its geometric
+    /// tail instead of being computed.
+    Extrapolated {
+        /// The last order computed.
+        order: u32,
+        /// The tail's share of the total before it was added, in the CIE
+        /// channel where it is largest.
+        tail_share: f64,
+    },
     /// Order `order` carried at least as much light as the order before
     /// it: the discretisation gains energy and the field is wrong.
     Growing {
@@ -299,6 +314,19 @@ pub enum Convergence {
 
 /// Lanes of the source interpolation (f32).
 const SOURCE_LANES: usize = 8;
+
+/// The first order after which the rest may be added as a geometric tail
+/// ([`Convergence::Extrapolated`]). Measured (the test
+/// `the_extrapolated_tail_stands_in_for_the_orders_not_computed`): from
+/// order 4 the clear sky's worst node was off by 1.2 % of its multiple
+/// scattering (the light's angular shape still changes there), from 5 by
+/// 0.21 %, as the summation of every order to the tolerance (0.17 %).
+pub const EXTRAPOLATE_FROM_ORDER: u32 = 5;
+
+/// The largest share of the total (per CIE channel) added as a geometric
+/// tail. Measured in `earth-hazy`: a tail of 2.9 % left its worst node
+/// 0.79 % off, one of 0.9 % 0.16 % (as summing every order: 0.16 %).
+pub const EXTRAPOLATED_SHARE_MAX: f64 = 0.01;
 
 /// Local frame at planet-centred `p` for the sun along +Z: (toward the
 /// sun's azimuth, across, up).
@@ -1373,6 +1401,25 @@ struct ColourTails {
     fold: [Vec<f64>; 3],
     running: Vec<f64>,
     last: Vec<f64>,
+    /// What the previous order predicted the orders after it would add,
+    /// per wavelength (infinite before the second order).
+    predicted: Vec<f64>,
+}
+
+/// What [`ColourTails::add`] estimates after an order.
+struct TailEstimate {
+    /// What the orders not computed would add, as a share of the total so
+    /// far, in the CIE channel where that share is largest.
+    remaining: f64,
+    /// How far the previous order's geometric prediction of everything
+    /// after it missed this order plus its own prediction, as a share of
+    /// the total so far (largest of X, Y, Z): how well a geometric series
+    /// describes the orders now.
+    misprediction: f64,
+    /// Per wavelength, the geometric tail over this order, r/(1 − r) (r:
+    /// this order's ratio to the one before; 0 when this order is dark,
+    /// infinite when it did not shrink).
+    factors: Vec<f64>,
 }
 
 impl ColourTails {
@@ -1382,6 +1429,7 @@ impl ColourTails {
             fold: crate::spectrum::ColourFold::new(wavelengths).weights,
             running: vec![0.0; nw],
             last: vec![0.0; nw],
+            predicted: vec![f64::INFINITY; nw],
         }
     }
 
@@ -1396,9 +1444,11 @@ impl ColourTails {
     /// converged. Per wavelength sample instead of per colour, the
     /// 375–402 nm bin, whose orders shrink by only 0.45 and which weighs
     /// little in Z, kept the default bake 3 orders longer.)
-    fn add(&mut self, order: &[f64]) -> f64 {
+    fn add(&mut self, order: &[f64]) -> TailEstimate {
         let nw = self.running.len();
         let mut tails = vec![0.0f64; nw];
+        let mut factors = vec![0.0f64; nw];
+        let mut missed = vec![0.0f64; nw];
         for w in 0..nw {
             let this: f64 = order.chunks(nw).map(|g| g[w]).sum();
             self.running[w] += this;
@@ -1408,26 +1458,40 @@ impl ColourTails {
                 f64::INFINITY
             };
             self.last[w] = this;
-            tails[w] = if this <= 0.0 {
+            factors[w] = if this <= 0.0 {
                 0.0
             } else if ratio < 1.0 {
-                this * ratio / (1.0 - ratio)
+                ratio / (1.0 - ratio)
             } else {
                 f64::INFINITY
             };
+            tails[w] = if this <= 0.0 { 0.0 } else { this * factors[w] };
+            missed[w] = if self.predicted[w].is_finite() && tails[w].is_finite() {
+                (self.predicted[w] - (this + tails[w])).abs()
+            } else {
+                f64::INFINITY
+            };
+            self.predicted[w] = tails[w];
         }
-        self.fold
-            .iter()
-            .map(|f| {
-                let total: f64 = f.iter().zip(&self.running).map(|(a, b)| a * b).sum();
-                let tail: f64 = f
-                    .iter()
-                    .zip(&tails)
-                    .map(|(a, b)| if *a > 0.0 { a * b } else { 0.0 })
-                    .sum();
-                if total > 0.0 { tail / total } else { 0.0 }
-            })
-            .fold(0.0f64, f64::max)
+        let share = |values: &[f64]| {
+            self.fold
+                .iter()
+                .map(|f| {
+                    let total: f64 = f.iter().zip(&self.running).map(|(a, b)| a * b).sum();
+                    let part: f64 = f
+                        .iter()
+                        .zip(values)
+                        .map(|(a, b)| if *a > 0.0 { a * b } else { 0.0 })
+                        .sum();
+                    if total > 0.0 { part / total } else { 0.0 }
+                })
+                .fold(0.0f64, f64::max)
+        };
+        TailEstimate {
+            remaining: share(&tails),
+            misprediction: share(&missed),
+            factors,
+        }
     }
 }
 
@@ -1673,6 +1737,31 @@ pub fn precompute_multiple(
     sizes: MsSizes,
     tolerance: f64,
 ) -> MsField {
+    precompute_multiple_summed(atm, shadow, sizes, tolerance, Summation::ExtrapolateTail)
+}
+
+/// How [`precompute_multiple_summed`] ends the series of orders.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Summation {
+    /// Compute orders until the rest would add less than the tolerance.
+    EveryOrder,
+    /// As `EveryOrder`, but once the orders fall off as one geometric
+    /// series to the tolerance (from order [`EXTRAPOLATE_FROM_ORDER`] on,
+    /// and the rest at most [`EXTRAPOLATED_SHARE_MAX`]), add the rest as
+    /// the last order's geometric tail ([`Convergence::Extrapolated`]).
+    /// Measured: the default bake stops at 5 orders instead of 7 and
+    /// `earth-hazy` at 8 instead of 12 (docs/performance.md).
+    ExtrapolateTail,
+}
+
+/// [`precompute_multiple`] with the series ended as `summation` says.
+pub fn precompute_multiple_summed(
+    atm: &Atmosphere,
+    shadow: &ShadowTable,
+    sizes: MsSizes,
+    tolerance: f64,
+    summation: Summation,
+) -> MsField {
     let nw = atm.wavelengths.len();
     let k = atm.species.len();
     let coef = Coefficients::new(atm);
@@ -1693,6 +1782,7 @@ pub fn precompute_multiple(
         ],
         source_current: Vec::new(),
         order_shares: Vec::new(),
+        extrapolated_share: 0.0,
         order_seconds: Vec::new(),
         convergence: Convergence::Converged,
         planet_radius_m: atm.planet_radius_m,
@@ -1800,6 +1890,7 @@ pub fn precompute_multiple(
     let mut running = 0.0;
     let mut tails = ColourTails::new(&atm.wavelengths);
     let mut g_order: Vec<f64> = vec![0.0; n_nodes * m * nw];
+    let mut prev_node_sums: Vec<f64> = vec![0.0; n_nodes * nw];
     // The traces of each node's own lines (the cap's and the cell
     // centres': they turn with the sun), made in the first order that
     // marches them and read by the later ones.
@@ -1864,11 +1955,58 @@ pub fn precompute_multiple(
         for (node, r) in results.iter().enumerate() {
             g_order[node * m * nw..(node + 1) * m * nw].copy_from_slice(&r[..m * nw]);
             line_irradiance[node * nw..(node + 1) * nw].copy_from_slice(&r[m * nw..(m + 1) * nw]);
-            for (u, v) in field.upward_irradiance[node * nw..(node + 1) * nw]
+        }
+        let estimate = tails.add(&g_order);
+        let remaining = estimate.remaining;
+        // Once the orders fall off as one geometric series (the previous
+        // order's prediction of the rest holds to the tolerance) and the
+        // rest is a small share, the orders not computed are added as this
+        // order times its per-wavelength r/(1 − r): every accumulated
+        // quantity of this order counts (1 + r/(1 − r)) times.
+        let extrapolate = summation == Summation::ExtrapolateTail
+            && order >= EXTRAPOLATE_FROM_ORDER
+            && remaining >= tolerance
+            && remaining <= EXTRAPOLATED_SHARE_MAX
+            && estimate.misprediction < tolerance;
+        // Per node and wavelength: 1, or 1 + the node's own r/(1 − r)
+        // (the order's sum over the node's lines against the order
+        // before's), the whole order's where the node's light did not
+        // shrink.
+        let node_sums: Vec<f64> = g_order
+            .chunks(m * nw)
+            .flat_map(|g| (0..nw).map(move |w| g.chunks(nw).map(|l| l[w]).sum::<f64>()))
+            .collect();
+        let scale: Vec<f64> = if extrapolate {
+            node_sums
+                .iter()
+                .zip(&prev_node_sums)
+                .enumerate()
+                .map(|(q, (this, prev))| {
+                    let ratio = this / prev;
+                    if *this <= 0.0 {
+                        1.0
+                    } else if *prev > 0.0 && ratio < 1.0 {
+                        1.0 / (1.0 - ratio)
+                    } else {
+                        1.0 + estimate.factors[q % nw]
+                    }
+                })
+                .collect()
+        } else {
+            vec![1.0; n_nodes * nw]
+        };
+        prev_node_sums = node_sums;
+        for (v, sc) in line_irradiance.iter_mut().zip(&scale) {
+            *v *= sc;
+        }
+        for (node, r) in results.iter().enumerate() {
+            let scale = &scale[node * nw..(node + 1) * nw];
+            for ((u, v), sc) in field.upward_irradiance[node * nw..(node + 1) * nw]
                 .iter_mut()
                 .zip(&r[(m + 1) * nw..(m + 2) * nw])
+                .zip(scale)
             {
-                *u += v;
+                *u += v * sc;
             }
             // Radiance coefficients times the clamped-cosine weights.
             for kq in 0..IRRADIANCE_SH_COUNT {
@@ -1876,7 +2014,7 @@ pub fn precompute_multiple(
                     skytables_formats::sh::cosine_lobe_weight(skytables_formats::sh::degree(kq));
                 for w in 0..nw {
                     field.irradiance_sh[node * n_sh + kq * nw + w] +=
-                        a * r[(m + 2) * nw + kq * nw + w];
+                        a * r[(m + 2) * nw + kq * nw + w] * scale[w];
                 }
             }
         }
@@ -1887,8 +2025,15 @@ pub fn precompute_multiple(
             .sum();
         running += lum;
         field.order_shares.push(lum);
-        for (t, o) in field.g_total.iter_mut().zip(&g_order) {
-            *t += o;
+        for (t, (sc, o)) in field
+            .g_total
+            .chunks_mut(nw)
+            .zip(g_order.chunks(nw).enumerate())
+        {
+            let node = sc / m;
+            for ((t, o), k) in t.iter_mut().zip(o).zip(&scale[node * nw..(node + 1) * nw]) {
+                *t += o * k;
+            }
         }
         // Irradiance of this order on horizontal surfaces (and at the ground
         // for the next order's reflection).
@@ -1906,7 +2051,8 @@ pub fn precompute_multiple(
                     } else {
                         (0..m)
                             .map(|l| cells[i].cos_up[l] * g_order[(node * m + l) * nw + w])
-                            .sum()
+                            .sum::<f64>()
+                            * scale[node * nw + w]
                     };
                     field.sky_irradiance[node * nw + w] += e;
                     if j == 0 {
@@ -1916,7 +2062,6 @@ pub fn precompute_multiple(
             }
         }
         prev_ground_irradiance = ground_irr;
-        let remaining = tails.add(&g_order);
         let last = order == sizes.max_order.max(1);
         let converged = order > 1 && remaining < tolerance;
         // An order that carries as much light as the one before it (from
@@ -1924,6 +2069,37 @@ pub fn precompute_multiple(
         // the method gains energy: stop and say so.
         let n = field.order_shares.len();
         let grows = n >= 3 && field.order_shares[n - 1] >= field.order_shares[n - 2];
+        if extrapolate && !grows {
+            // The source of the orders after this one, S′ of this order
+            // (the one its marches read) times the same factors.
+            // [radius][sun][μ][cos φ][w]: each row takes its node's factors.
+            let per_node = (sizes.source_mu * sizes.source_azimuth) as usize;
+            for (row, (chunk_t, chunk_c)) in field
+                .source_ms
+                .chunks_mut(nws)
+                .zip(field.source_current.chunks(nws))
+                .enumerate()
+            {
+                let ji = row / per_node;
+                let (j, i) = (ji / sizes.sun as usize, ji % sizes.sun as usize);
+                let node = i * sizes.radius as usize + j;
+                for ((t, c), k) in chunk_t
+                    .iter_mut()
+                    .zip(chunk_c)
+                    .zip(&scale[node * nw..(node + 1) * nw])
+                {
+                    *t += (*c as f64 * (k - 1.0)) as f32;
+                }
+            }
+            field.extrapolated_share = scale_luminance(&scale, &g_order, &y_fold, m) - lum;
+            running += field.extrapolated_share;
+            field.convergence = Convergence::Extrapolated {
+                order,
+                tail_share: remaining,
+            };
+            field.order_seconds.push(t_order.elapsed().as_secs_f64());
+            break;
+        }
         if last || converged || grows {
             field.convergence = if grows {
                 Convergence::Growing { order }
@@ -1976,7 +2152,25 @@ pub fn precompute_multiple(
     }
     let total = running.max(1e-300);
     field.order_shares.iter_mut().for_each(|s| *s /= total);
+    field.extrapolated_share /= total;
     field
+}
+
+/// The luminance of `order` ([node][line][w], `lines` per node) with each
+/// node's wavelengths scaled by `scale` ([node][w]); `y_fold`: ȳ per
+/// wavelength.
+fn scale_luminance(scale: &[f64], order: &[f64], y_fold: &[f64], lines: usize) -> f64 {
+    let nw = y_fold.len();
+    order
+        .chunks(nw)
+        .enumerate()
+        .map(|(q, g)| {
+            let node = q / lines;
+            (0..nw)
+                .map(|w| g[w] * y_fold[w] * scale[node * nw + w])
+                .sum::<f64>()
+        })
+        .sum()
 }
 
 #[cfg(test)]
@@ -2194,7 +2388,10 @@ mod energy {
         let tolerance = 1e-4;
         let f = precompute_multiple(&atm, &shadow, sizes, tolerance);
         assert!(
-            matches!(f.convergence, Convergence::Converged),
+            matches!(
+                f.convergence,
+                Convergence::Converged | Convergence::Extrapolated { .. }
+            ),
             "{:?}",
             f.convergence
         );
@@ -2220,10 +2417,106 @@ mod energy {
             worst = worst.max(rel.abs());
         }
         eprintln!(
-            "orders {}, quadrature {quadrature:.2e} × bounces {bounces:.2} + tolerance {tolerance:.0e} = bound {bound:.2e}; worst {worst:.2e}",
-            f.order_shares.len()
+            "orders {} ({:?}), quadrature {quadrature:.2e} × bounces {bounces:.2} + tolerance {tolerance:.0e} = bound {bound:.2e}; worst {worst:.2e}",
+            f.order_shares.len(),
+            f.convergence
         );
         assert!(worst < bound, "energy off by {worst:.3e} > {bound:.3e}");
+    }
+
+    /// The geometric tail added for the orders not computed stands in for
+    /// them, node by node: against the same field summed to a tolerance a
+    /// thousand times finer, the luminance of each node's orders ≥ 2 is
+    /// off by much less than without the tail (measured: 0.14 and 0.05 of
+    /// it) and by about as much as when every order is summed to the
+    /// tolerance, the rule before the tail (measured: 1.3 and 1.0 times
+    /// it), in a clear and a hazy atmosphere.
+    #[test]
+    fn the_extrapolated_tail_stands_in_for_the_orders_not_computed() {
+        for name in ["earth", "earth-hazy"] {
+            let atm = Atmosphere::load(name).unwrap().resampled(5);
+            let shadow = ShadowTable::build(&atm, 257, 257);
+            let sizes = MsSizes {
+                radius: 8,
+                sun: 10,
+                ..crate::tables::bake::Resolution::default()
+                    .for_aerosol(&atm)
+                    .ms
+            };
+            let tolerance = 1e-3;
+            let tail = precompute_multiple(&atm, &shadow, sizes, tolerance);
+            let Convergence::Extrapolated { order, tail_share } = tail.convergence else {
+                panic!("{name}: no tail was added: {:?}", tail.convergence);
+            };
+            let every = |max_order: u32, tolerance: f64| {
+                precompute_multiple_summed(
+                    &atm,
+                    &shadow,
+                    MsSizes { max_order, ..sizes },
+                    tolerance,
+                    Summation::EveryOrder,
+                )
+            };
+            let truncated = every(order, 0.0);
+            let all = every(sizes.max_order, tolerance * 1e-3);
+            assert!(matches!(all.convergence, Convergence::Converged));
+            let nw = atm.wavelengths.len();
+            let m = tail.directions[0].len();
+            // Per node, the luminance of orders ≥ 2 (g_total less order 1,
+            // which the tail does not touch) against all orders', at the
+            // nodes with the sun above the tables' lowest default sun
+            // (10° below the horizon; the field reaches 37° below for far
+            // points along high viewers' rays, where the light is 1e-10
+            // of the day's).
+            let first = every(1, 0.0);
+            let y = crate::spectrum::ColourFold::new(&atm.wavelengths).weights[1].clone();
+            let lowest_sun = -(10f64.to_radians().sin());
+            let multiple_luminance = |f: &MsField, node: usize| -> f64 {
+                let range = node * m * nw..(node + 1) * m * nw;
+                f.g_total[range.clone()]
+                    .chunks(nw)
+                    .zip(first.g_total[range].chunks(nw))
+                    .map(|(g, o)| (0..nw).map(|w| (g[w] - o[w]) * y[w]).sum::<f64>())
+                    .sum()
+            };
+            let deviation = |f: &MsField| {
+                let mut worst = 0.0f64;
+                for i in 0..sizes.sun {
+                    if f.mu_s(i) < lowest_sun {
+                        continue;
+                    }
+                    for j in 0..sizes.radius {
+                        let node = (i * sizes.radius + j) as usize;
+                        let (a, b) = (multiple_luminance(f, node), multiple_luminance(&all, node));
+                        worst = worst.max((a / b - 1.0).abs());
+                    }
+                }
+                worst
+            };
+            let (with_tail, without) = (deviation(&tail), deviation(&truncated));
+            let summed = every(sizes.max_order, tolerance);
+            let summed_off = deviation(&summed);
+            eprintln!(
+                "{name}: {order} orders + tail {:.3} % against all {} orders: the multiple \
+                 part's luminance at a node off by {:.4} % at worst with the tail, {:.4} % \
+                 without it, {:.4} % with every order to the tolerance ({} orders)",
+                100.0 * tail_share,
+                all.order_shares.len(),
+                100.0 * with_tail,
+                100.0 * without,
+                100.0 * summed_off,
+                summed.order_shares.len()
+            );
+            assert!(
+                with_tail < 0.2 * without,
+                "{name}: the tail recovers too little of the orders left out"
+            );
+            assert!(
+                with_tail < 1.5 * summed_off,
+                "{name}: the tail ({with_tail:.3e}) is further off than summing every order \
+                 to the tolerance ({summed_off:.3e})"
+            );
+        }
     }
 
     /// Every order carries less light than the one before it (from order 2
