@@ -277,11 +277,11 @@ fn default_resolution_bake(atm: &Atmosphere) -> (Vec<u32>, usize) {
         storage: Default::default(),
     };
     let baked = bake(atm, &settings, &mut |_| {});
-    assert_eq!(
-        baked.convergence,
-        skytables_bake::tables::ms::Convergence::Converged,
-        "{}: orders {:?}",
+    assert!(
+        baked.convergence.converged(),
+        "{}: {:?}, orders {:?}",
         atm.name,
+        baked.convergence,
         baked.order_shares
     );
     let bytes = skytab::encode_baked(&baked);

@@ -179,6 +179,17 @@ impl Resolution {
     /// directions are 30° apart at the zenith), while the clear sky moves
     /// by 0.1 points and would bake 4 s longer.
     ///
+    /// Haze also doubles the field's lines per cell (both sets) and gives
+    /// the multiple sky table half again its radius nodes (session 8,
+    /// bisecting `--resolution large` on `earth-hazy`'s probes, day p99:
+    /// 14.4 % at the default; 6.8 % with the lines doubled, 8.6 % with only
+    /// the late lines doubled, 10.3 % with only the sky table's radius
+    /// nodes, 10.2 % with the field's sun nodes 30 → 56, 13.2 % with its
+    /// radius nodes 24 → 32, 15 % with twice the steps; 5.6 % with the
+    /// lines and the table's radius nodes and the source azimuth uniform
+    /// in the angle, the tables as baked. An optical depth of 2 then
+    /// bakes in about twice the default's time.)
+    ///
     /// A sharp forward peak (g ≥ [`SHARP_PEAK_G`] above
     /// [`SHARP_PEAK_OPTICAL_DEPTH`]) doubles the source table's directions
     /// even in thin air: the light it scatters a second time stays within
@@ -194,6 +205,9 @@ impl Resolution {
         }
         if haze {
             self.sky_multiple.view *= 2;
+            self.sky_multiple.radius = self.sky_multiple.radius * 3 / 2;
+            self.ms.lines_per_direction *= 2;
+            self.ms.late_lines_per_direction *= 2;
         }
         self
     }

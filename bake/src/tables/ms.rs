@@ -271,9 +271,14 @@ fn source_mu_value(sizes: &MsSizes, a: u32) -> f64 {
     mapping::linear_value(sizes.source_mu, -1.0, 1.0, a as f64)
 }
 
-/// cos φ of node `b` of the source table's azimuth axis (uniform in cos φ).
+/// cos φ of node `b` of the source table's azimuth axis, uniform in the
+/// azimuth φ from the sun's (0) to the opposite (π). Measured against
+/// uniform in cos φ, whose first interval spans 0–30° at 16 nodes: day
+/// luminance p99 `earth` 3.04 → 2.81 %, `earth-hazy` 14.4 → 8.2 %,
+/// optical depth 1 13.9 → 11.7 %; optical depth 2's median 1.5 → 3.0 %
+/// (its p99 13.2 → 14.6 %; docs/accuracy.md).
 fn source_cos_phi_value(sizes: &MsSizes, b: u32) -> f64 {
-    mapping::linear_value(sizes.source_azimuth, 1.0, -1.0, b as f64)
+    (std::f64::consts::PI * b as f64 / (sizes.source_azimuth - 1) as f64).cos()
 }
 
 /// How the scattering orders of a field ended.
@@ -310,6 +315,17 @@ pub enum Convergence {
         /// The first order that did not shrink.
         order: u32,
     },
+}
+
+impl Convergence {
+    /// Whether the field holds all orders to the tolerance (summed or with
+    /// the geometric tail added).
+    pub fn converged(&self) -> bool {
+        matches!(
+            self,
+            Convergence::Converged | Convergence::Extrapolated { .. }
+        )
+    }
 }
 
 /// Lanes of the source interpolation (f32).
@@ -426,11 +442,12 @@ impl MsField {
         let mu_s = up.z;
         let mu = d.dot(up);
         let dh = DVec3::new(d.dot(e_sun), d.dot(e_y), 0.0);
-        let cos_phi = dh.x / dh.length().max(1e-12);
+        // The azimuth from the sun's, 0..π (0 straight up or down).
+        let phi = dh.y.abs().atan2(dh.x);
         let cr = mapping::radius_coord(s.radius, self.planet_radius_m, self.top_radius_m, r);
         let cs = self.sun_coord(mu_s);
         let cm = mapping::linear_coord(s.source_mu, -1.0, 1.0, mu);
-        let cp = mapping::linear_coord(s.source_azimuth, 1.0, -1.0, cos_phi);
+        let cp = mapping::linear_coord(s.source_azimuth, 0.0, std::f64::consts::PI, phi);
         // The coordinates are ≥ 0: the saturating cast is floor (and,
         // unlike f64::floor on the baseline x86-64, not a libm call).
         let split = |x: f64, n: u32| {
@@ -2387,14 +2404,7 @@ mod energy {
         };
         let tolerance = 1e-4;
         let f = precompute_multiple(&atm, &shadow, sizes, tolerance);
-        assert!(
-            matches!(
-                f.convergence,
-                Convergence::Converged | Convergence::Extrapolated { .. }
-            ),
-            "{:?}",
-            f.convergence
-        );
+        assert!(f.convergence.converged(), "{:?}", f.convergence);
         let nw = atm.wavelengths.len();
         let node = ((sizes.sun - 1) * sizes.radius + sizes.radius - 1) as usize;
         assert!((f.mu_s(sizes.sun - 1) - 1.0).abs() < 1e-12);
