@@ -145,26 +145,26 @@ pub fn render(sky: &Sky<'_>, scene: &Scene) -> Vec<Vec3> {
 }
 
 /// Automatic exposure (see the module docs): 0.4 over the median
-/// luminance (Y of linear sRGB) of the picture's pixels brighter than
-/// 10⁻⁴ of its brightest, so
-/// every view from the ground to space and day to night is metered on what
-/// it shows.
+/// luminance (Y of linear sRGB) of the picture's lit pixels, those
+/// brighter than 10⁻⁴ of its 99th-percentile pixel ("black" below: space,
+/// the night side), so every view from the ground to space and day to
+/// night is metered on what it shows. The percentile, not the brightest
+/// pixel, sets the black level: the sun disk is about 10⁶ times the sky,
+/// and a few pixels on it would otherwise leave only themselves lit and
+/// meter the picture black (issue 18). Non-finite pixels are ignored.
 pub fn auto_exposure(hdr: &[Vec3]) -> f32 {
     let lum = |c: &Vec3| 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z;
-    let brightest = hdr
-        .iter()
-        .map(lum)
-        .filter(|v| v.is_finite())
-        .fold(0.0f32, f32::max);
-    // "Black": below 10⁻⁴ of the brightest pixel (space, the night side).
     let mut y: Vec<f32> = hdr
         .iter()
         .map(lum)
-        .filter(|&v| v > 1e-4 * brightest && v.is_finite())
+        .filter(|v| v.is_finite() && *v > 0.0)
         .collect();
     if y.is_empty() {
         return 1.0;
     }
+    let at = (y.len() - 1) * 99 / 100;
+    let (_, &mut p99, _) = y.select_nth_unstable_by(at, f32::total_cmp);
+    y.retain(|&v| v > 1e-4 * p99);
     let mid = y.len() / 2;
     let (_, m, _) = y.select_nth_unstable_by(mid, f32::total_cmp);
     0.4 / m.max(1e-6)
@@ -435,4 +435,42 @@ pub fn error_picture(
             .unwrap_or(f32::NAN)
     };
     (out, pick(0.5), pick(0.99))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sky of luminance 1–2 (median 1.5 by construction) with a few sun
+    /// pixels a million times brighter, and a night-side half at 10⁻⁹.
+    fn sky_with(sun_pixels: usize, black_pixels: usize) -> Vec<Vec3> {
+        let sky = (0..1000).map(|i| Vec3::splat(1.0 + i as f32 / 999.0));
+        let sun = std::iter::repeat_n(Vec3::splat(1e6), sun_pixels);
+        let black = std::iter::repeat_n(Vec3::splat(1e-9), black_pixels);
+        sky.chain(sun).chain(black).collect()
+    }
+
+    #[test]
+    fn the_sun_disk_does_not_move_the_exposure() {
+        let alone = auto_exposure(&sky_with(0, 0));
+        assert!((alone * 1.5 / 0.4 - 1.0).abs() < 1e-3, "{alone}");
+        // Up to 1 % of the pixels on the sun: the median moves by at most
+        // that share of the sky's spread.
+        for sun in [1, 3, 10] {
+            let e = auto_exposure(&sky_with(sun, 0));
+            assert!(
+                (e / alone - 1.0).abs() < 0.01,
+                "{sun} sun pixels: {e} vs {alone}"
+            );
+        }
+    }
+
+    #[test]
+    fn black_pixels_are_left_out_and_a_black_picture_keeps_unit_exposure() {
+        let alone = auto_exposure(&sky_with(0, 0));
+        let e = auto_exposure(&sky_with(3, 900));
+        assert!((e / alone - 1.0).abs() < 0.01, "{e} vs {alone}");
+        assert_eq!(auto_exposure(&[Vec3::ZERO; 16]), 1.0);
+        assert_eq!(auto_exposure(&[Vec3::splat(f32::NAN); 4]), 1.0);
+    }
 }

@@ -317,6 +317,71 @@ fn spectral_and_srgb_bakes_carry_their_channels() {
     );
 }
 
+/// The README's picture command (`sky-bake render --tables … --out
+/// sky.png`, its default 1024 × 512 panorama, where the sun disk lands
+/// on pixels) and other sizes and views give lit pictures: automatic
+/// exposure maps the median lit pixel to 0.4 before the filmic curve
+/// (about 115 of 255), so a picture metered on the sun disk (median 0)
+/// fails here.
+#[test]
+fn the_readme_render_and_other_sizes_are_lit() {
+    let dir = tmpdir("render-lit");
+    bake_small(&dir, 2, &["--no-exr"]);
+    let tables = dir.join("earth.skytab");
+    for (i, extra) in [
+        vec![],
+        vec!["--size", "256x128"],
+        vec!["--size", "64x64", "--view", "fisheye"],
+        vec![
+            "--view",
+            "camera",
+            "--size",
+            "96x64",
+            "--pitch-deg",
+            "20",
+            "--yaw-deg",
+            "180",
+        ],
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let png = dir.join(format!("sky{i}.png"));
+        let out = bin()
+            .args(["render", "--tables", tables.to_str().unwrap()])
+            .args(["--out", png.to_str().unwrap()])
+            .args(&extra)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let img = image::open(&png).unwrap().to_rgb8();
+        // The fisheye's disc fills π/4 of a square frame and π/8 of the
+        // README's 2:1 one; outside it the pixels are exactly black.
+        let mut lit: Vec<u32> = img
+            .pixels()
+            .map(|p| p.0.iter().map(|&c| c as u32).sum::<u32>() / 3)
+            .filter(|&g| g > 0)
+            .collect();
+        let share = lit.len() as f64 / (img.width() * img.height()) as f64;
+        assert!(
+            share > 0.35,
+            "{extra:?}: only {:.1} % of the pixels lit",
+            100.0 * share
+        );
+        lit.sort_unstable();
+        let median = lit[lit.len() / 2];
+        assert!(
+            median > 64,
+            "{extra:?}: median lit pixel {median} of 255: the picture is dark"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// `sky-bake render` writes PNGs of the asked size for every projection
 /// (and the terrain), an EXR beside on request, and refuses bad sizes
 /// naming the flag.
