@@ -189,7 +189,7 @@ pub struct Wavelengths {
     /// Sample wavelengths, nm, strictly increasing.
     pub centers_nm: Vec<f64>,
     /// Bin edges, nm, `centers_nm.len() + 1` values: sample i stands for
-    /// [edges[i], edges[i+1]].
+    /// `[edges[i], edges[i+1]]`.
     pub edges_nm: Vec<f64>,
 }
 

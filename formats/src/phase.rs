@@ -35,7 +35,7 @@ pub fn henyey_greenstein<T: Real>(g: T, cos_theta: T) -> T {
 }
 
 /// Cornette–Shanks phase function (Cornette & Shanks 1992, Appl. Opt. 31,
-/// eq. 9; the paper's reference [6]):
+/// eq. 9; the paper's reference \[6\]):
 /// 3(1 − g²)(1 + cos²θ) / (8π (2 + g²)(1 + g² − 2g cosθ)^{3/2}), sr⁻¹.
 #[inline]
 pub fn cornette_shanks<T: Real>(g: T, cos_theta: T) -> T {

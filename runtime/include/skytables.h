@@ -38,7 +38,11 @@ SkyTables *skytables_open(const char *path);
 SkyTables *skytables_open_memory(const uint8_t *bytes, size_t len);
 /* Closes a handle; NULL is ignored. */
 void skytables_close(SkyTables *tables);
-/* The last error on this thread as text ("" if none). */
+/* The last error on this thread as text ("" if none), NUL-terminated,
+ * owned by the library: do not free it. It stays valid and unchanged
+ * until the next call that fails on the same thread (a successful call
+ * leaves it as it was) or until the thread exits; copy it to keep it
+ * longer. */
 const char *skytables_last_error(void);
 /* Checks every section's checksum: 0 if intact, -1 otherwise. */
 int skytables_verify(const SkyTables *tables);

@@ -56,8 +56,10 @@ fn set_error(message: &str) {
 const OK: c_int = 0;
 const BAD_ARGUMENT: c_int = -1;
 
-/// The text of the last error on this thread ("" if none). Valid until
-/// the next failing call on this thread.
+/// The text of the last error on this thread ("" if none), owned by the
+/// library (the caller must not free it). Valid and unchanged until the
+/// next failing call on this thread (successful calls leave it) or the
+/// thread's exit.
 #[unsafe(no_mangle)]
 pub extern "C" fn skytables_last_error() -> *const c_char {
     LAST_ERROR.with(|e| e.borrow().as_ptr())

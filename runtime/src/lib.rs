@@ -29,7 +29,7 @@
 //! and [`FogLut`] keep the same per-frame grids in the tables' own
 //! encoding and read them four wide, faster again and within 5·10⁻⁵
 //! (sky) and 2·10⁻⁴ (fog) of the single calls instead of bit-identical. Feature `std`:
-//! [`MappedSky`] (memory-mapped files). Feature `capi`: the C ABI
+//! `MappedSky` (memory-mapped files). Feature `capi`: the C ABI
 //! (`include/skytables.h`).
 #![no_std]
 // `unsafe` only in the memory mapping (feature `std`), each use with its

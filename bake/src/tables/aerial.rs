@@ -50,7 +50,7 @@ pub struct AerialSizes {
 }
 
 /// The tables: per constituent single (no phase), multiple, optical depth;
-/// layout [μ_s][r][μ][cos φ][d][channel], per metre.
+/// layout `[μ_s][r][μ][cos φ][d][channel]`, per metre.
 pub struct Aerial {
     /// (constituent, data).
     pub single: Vec<(usize, Vec<f32>)>,

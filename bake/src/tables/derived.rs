@@ -53,7 +53,7 @@ pub fn sun_irradiance_at(
 /// The sky's multiple-scattering part: the gather of the order ≥ 2 source
 /// along each node's view ray, plus, for rays that end on the ground, the
 /// light the ground reflects (direct sun and sky), attenuated. Layout
-/// [μ_s][r][μ][cos φ][channel].
+/// `[μ_s][r][μ][cos φ][channel]`.
 pub fn precompute_sky_multiple(
     atm: &Atmosphere,
     shadow: &ShadowTable,
@@ -148,7 +148,7 @@ pub fn precompute_sky_multiple(
 
 /// Transmittance to the top along (r, μ) for rays that do not hit the
 /// ground, weighted by the solar spectrum per channel:
-/// T_c = Σ_w fold[c][w] E_w T_w / Σ_w fold[c][w] E_w. Layout [r][μ][channel].
+/// T_c = Σ_w `fold[c][w]` E_w T_w / Σ_w `fold[c][w]` E_w. Layout `[r][μ][channel]`.
 pub fn precompute_transmittance(
     atm: &Atmosphere,
     shadow: &ShadowTable,
@@ -194,7 +194,7 @@ pub fn precompute_transmittance(
 }
 
 /// Horizontal irradiance over (μ_s, r) on the field's grid: direct sun
-/// (E μ_s T) and sky (from the voxels), folded. Layout [μ_s][r][channel].
+/// (E μ_s T) and sky (from the voxels), folded. Layout `[μ_s][r][channel]`.
 pub fn precompute_irradiance(
     atm: &Atmosphere,
     shadow: &ShadowTable,
@@ -234,8 +234,8 @@ pub fn precompute_irradiance(
     (direct, diffuse)
 }
 
-/// Directional transmittance voxels, layout [direction][μ_s][r][channel],
-/// and their directions, layout [μ_s][direction][x, y, z, solid angle].
+/// Directional transmittance voxels, layout `[direction][μ_s][r][channel]`,
+/// and their directions, layout `[μ_s][direction][x, y, z, solid angle]`.
 pub fn voxel_tables(atm: &Atmosphere, field: &MsField, fold: &Fold) -> (Vec<f32>, Vec<f32>) {
     let s = field.sizes;
     let nw = atm.wavelengths.len();
@@ -272,7 +272,7 @@ pub fn voxel_tables(atm: &Atmosphere, field: &MsField, fold: &Fold) -> (Vec<f32>
 /// the horizon (Gauss–Legendre in μ on each side, uniform in azimuth), and
 /// convolved with the clamped cosine. `None` if the bytes do not open (a
 /// spectral bake: the runtime reads colour tables only).
-/// Layout [μ_s][r][k][channel], W m⁻² per channel.
+/// Layout `[μ_s][r][k][channel]`, W m⁻² per channel.
 pub fn irradiance_harmonics_from_tables(
     bytes: &[u8],
     sun_axis: skytables_formats::layout::Axis,

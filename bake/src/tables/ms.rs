@@ -217,29 +217,29 @@ pub const MS_MU_S_MIN: f64 = -0.6;
 pub struct MsField {
     /// Sizes.
     pub sizes: MsSizes,
-    /// Directions per sun node (the local frame), [sun][l].
+    /// Directions per sun node (the local frame), `[sun][l]`.
     pub directions: Vec<Vec<DVec3>>,
-    /// Cell solid angles per sun node, [sun][l].
+    /// Cell solid angles per sun node, `[sun][l]`.
     pub solid_angles: Vec<Vec<f64>>,
     /// Converged radiance G arriving along each direction (all orders),
-    /// per wavelength, [sun][radius][l][w], W m⁻² sr⁻¹ nm⁻¹.
+    /// per wavelength, `[sun][radius][l][w]`, W m⁻² sr⁻¹ nm⁻¹.
     pub g_total: Vec<f64>,
-    /// Sky irradiance on a horizontal surface, all orders, [sun][radius][w].
+    /// Sky irradiance on a horizontal surface, all orders, `[sun][radius][w]`.
     pub sky_irradiance: Vec<f64>,
     /// Irradiance from below on a horizontal surface facing down (the light
     /// the atmosphere and the ground send up), all orders, from the lines'
-    /// quadrature, [sun][radius][w], W m⁻² nm⁻¹. At the top of a
+    /// quadrature, `[sun][radius][w]`, W m⁻² nm⁻¹. At the top of a
     /// conservative atmosphere over a white ground it returns the sunlight
     /// that came in (the energy test).
     pub upward_irradiance: Vec<f64>,
     /// Irradiance on a surface of any orientation as real spherical
     /// harmonics of the normal (degree ≤ [`IRRADIANCE_SH_DEGREE`], local
     /// frame x toward the sun's azimuth, z up), all orders, from the lines'
-    /// radiance convolved with the clamped cosine, [sun][radius][k][w],
+    /// radiance convolved with the clamped cosine, `[sun][radius][k][w]`,
     /// W m⁻² nm⁻¹.
     pub irradiance_sh: Vec<f64>,
     /// Scattered radiance of orders ≥ 2 (their sum), S′ = J/σ_s,
-    /// [radius][sun][μ][cos φ][w], W m⁻² sr⁻¹ nm⁻¹.
+    /// `[radius][sun][μ][cos φ][w]`, W m⁻² sr⁻¹ nm⁻¹.
     pub source_ms: Vec<f32>,
     /// Source of the order being marched (same layout).
     source_current: Vec<f32>,
@@ -396,7 +396,7 @@ impl MsField {
     /// the radiance arriving at `y`). The emission per metre is
     /// J = σ_s(y) S′ ([`MsField::add_source`]); the source function of the
     /// marches is S = J/σ_t = ω₀(y) S′, the single-scattering albedo being
-    /// folded into the traces' weights ([`LineTrace`]).
+    /// folded into the traces' weights (`LineTrace`).
     ///
     /// The table holds S′, not J: J carries the density of the scatterers,
     /// which falls by e between the field's radius nodes near the ground
@@ -787,7 +787,7 @@ pub(crate) fn march_traced(
 /// returns per wavelength ∫ J T ds + T_end · L_ground, where the source
 /// function S = J/σ_t is single scattering's or the tabulated order-n one, and
 /// `ground_radiance` gives the Lambert-reflected radiance at a ground
-/// point (per wavelength): [`march_traced`] along the line's own trace.
+/// point (per wavelength): `march_traced` along the line's own trace.
 #[allow(clippy::too_many_arguments)]
 pub fn march(
     atm: &Atmosphere,
@@ -1746,7 +1746,7 @@ fn march_node(ctx: &OrderPass<'_>, node: usize, own: &mut Vec<LineTrace>) -> Vec
 
 /// Computes the field, order by order, up to `sizes.max_order`. `tolerance`:
 /// stop when the orders left out would add less than this fraction of the
-/// running total in each of CIE X, Y and Z ([`ColourTails`]); the outcome
+/// running total in each of CIE X, Y and Z (`ColourTails`); the outcome
 /// is `MsField::convergence`.
 pub fn precompute_multiple(
     atm: &Atmosphere,

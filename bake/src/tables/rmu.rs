@@ -17,7 +17,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 use skytables_formats::mapping;
 
-/// Column densities over (r, μ): ln(1 + C_k/1 m), layout [r][μ][k].
+/// Column densities over (r, μ): ln(1 + C_k/1 m), layout `[r][μ][k]`.
 pub struct RMuColumns {
     n_radius: u32,
     n_mu: u32,

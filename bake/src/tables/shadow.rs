@@ -43,7 +43,7 @@ pub struct ShadowTable {
     pub planet_radius_m: f64,
     /// Top radius, m.
     pub top_radius_m: f64,
-    /// ln(1 + C_k/m), row-major [r_c][z][k], `MAX_SPECIES` channels padded
+    /// ln(1 + C_k/m), row-major `[r_c][z][k]`, `MAX_SPECIES` channels padded
     /// only up to `species`.
     pub data: Vec<f32>,
 }

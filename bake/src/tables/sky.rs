@@ -249,7 +249,7 @@ const LANES: usize = 8;
 
 /// Extinction per species, contiguous over wavelengths, in f32 (the
 /// wavelength loops vectorise over it), m⁻¹ at density 1; each row
-/// zero-padded to whole [`LANES`].
+/// zero-padded to whole `LANES`.
 pub struct SpeciesExtinction(Vec<Vec<f32>>);
 
 impl SpeciesExtinction {
@@ -438,8 +438,8 @@ impl ViewRay {
 }
 
 /// Fills the single-scattering tables: one per scattering constituent,
-/// values Σ_w fold[c][w] · β_s,k(λ_w) · E(λ_w) · ∫ρ_k T T_sun ds, layout
-/// [μ_s][r][μ][cos φ][channel]. Returns (constituent index, data) pairs.
+/// values Σ_w `fold[c][w]` · β_s,k(λ_w) · E(λ_w) · ∫ρ_k T T_sun ds, layout
+/// `[μ_s][r][μ][cos φ][channel]`. Returns (constituent index, data) pairs.
 pub fn precompute_single(
     atm: &Atmosphere,
     shadow: &ShadowTable,
