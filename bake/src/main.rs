@@ -1364,7 +1364,9 @@ fn run_query_fog(a: QueryFogArgs) -> Result<(), Failure> {
         let target = glam::DVec3::new(angle.sin() * az.cos(), angle.sin() * az.sin(), angle.cos())
             * (r + g.target_altitude_m.max(0.0));
         let sun = skytables_bake::probe::sun_direction(g.sun_zenith_deg.to_radians());
-        let (l, t) = sky.fog(camera.as_vec3(), target.as_vec3(), sun.as_vec3());
+        // In-scatter as XYZ whatever the file's channels (an sRGB bake's
+        // are converted, as `query` does; issue 18).
+        let (l, t) = sky.fog_xyz(camera.as_vec3(), target.as_vec3(), sun.as_vec3());
         let rgb = skytables_formats::colour::xyz_to_linear_srgb(l.to_array());
         serde_json::json!({
             "tables": a.tables.display().to_string(),

@@ -317,6 +317,96 @@ fn spectral_and_srgb_bakes_carry_their_channels() {
     );
 }
 
+/// `query` and `query-fog` give the same colour from an XYZ and an sRGB
+/// bake of the same atmosphere: the XYZ line is XYZ and the sRGB line is
+/// sRGB whatever the file holds (an sRGB bake's fog used to print its
+/// sRGB on the XYZ line and convert it again: R = −1.9 here, X off by
+/// 33 %). The two files differ in their encoding (XYZ is stored as
+/// logarithms, sRGB linearly, since it can be negative), so between nodes
+/// they interpolate differently: measured at these small tables 0.6 % for
+/// the sky and 3.1 % (4.1 % in sRGB's R) for the fog, whose distance axis
+/// has 8 nodes; bound 6 %, five times under the bug's smallest error.
+#[test]
+fn query_and_query_fog_agree_across_channel_kinds() {
+    let dir = tmpdir("channels-colour");
+    let xyz_dir = dir.join("xyz");
+    let srgb_dir = dir.join("srgb");
+    bake_small(&xyz_dir, 2, &["--no-exr"]);
+    bake_small(&srgb_dir, 2, &["--no-exr", "--channels", "srgb"]);
+    let run = |tables: &Path, what: &str, geometry: &[&str]| -> Value {
+        let out = bin()
+            .args([what, "--tables", tables.to_str().unwrap(), "--json"])
+            .args(geometry)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let triple = |v: &Value, key: &str| -> [f64; 3] {
+        let a = v[key].as_array().unwrap_or_else(|| panic!("{key} in {v}"));
+        [0, 1, 2].map(|i| a[i].as_f64().unwrap())
+    };
+    let cases: [(&str, Vec<&str>); 2] = [
+        (
+            "query",
+            vec![
+                "--altitude-m",
+                "1000",
+                "--sun-zenith-deg",
+                "60",
+                "--view-zenith-deg",
+                "75",
+                "--azimuth-deg",
+                "40",
+            ],
+        ),
+        (
+            "query-fog",
+            vec![
+                "--camera-altitude-m",
+                "1000",
+                "--sun-zenith-deg",
+                "60",
+                "--distance-m",
+                "20000",
+                "--azimuth-deg",
+                "40",
+            ],
+        ),
+    ];
+    let mut worst = 0.0f64;
+    for (what, geometry) in &cases {
+        let a = run(&xyz_dir.join("earth.skytab"), what, geometry);
+        let b = run(&srgb_dir.join("earth.skytab"), what, geometry);
+        for key in ["xyz", "srgb_linear"] {
+            let (x, y) = (triple(&a, key), triple(&b, key));
+            for c in 0..3 {
+                assert!(
+                    x[c] > 0.0 && y[c] > 0.0,
+                    "{what} {key}: {x:?} against {y:?}"
+                );
+                worst = worst.max((y[c] / x[c] - 1.0).abs());
+            }
+        }
+        let (la, lb) = (
+            a["luminance_cd_m2"].as_f64().unwrap(),
+            b["luminance_cd_m2"].as_f64().unwrap(),
+        );
+        worst = worst.max((lb / la - 1.0).abs());
+    }
+    eprintln!("XYZ against sRGB bakes: worst {:.3} %", 100.0 * worst);
+    assert!(
+        worst < 0.06,
+        "the channel kinds disagree by {:.2} %",
+        100.0 * worst
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// The README's picture command (`sky-bake render --tables … --out
 /// sky.png`, its default 1024 × 512 panorama, where the sun disk lands
 /// on pixels) and other sizes and views give lit pictures: automatic
