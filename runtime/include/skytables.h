@@ -16,8 +16,12 @@
  * bad argument (a NULL pointer); skytables_last_error() then tells why.
  * After a successful open no query can fail on finite or non-finite
  * inputs: NaN, infinite, zero or below-ground inputs give finite, clamped
- * answers. Handles may be shared between threads for queries; the last
- * error is per thread.
+ * answers. Clamping: a position with a NaN component reads as the ground
+ * at the north pole; one below the ground as on the ground; one farther
+ * out than 1e9 m from the planet's centre (1e20, or +infinity on a
+ * component) as at 1e9 m along its own direction, in space; zero or NaN
+ * directions as straight up. Handles may be shared between threads for
+ * queries; the last error is per thread.
  */
 #ifndef SKYTABLES_H
 #define SKYTABLES_H

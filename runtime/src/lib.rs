@@ -13,10 +13,14 @@
 //! luminance in cd m⁻². The `local_*` calls take the viewer's altitude (m)
 //! and directions in its east-north-up frame instead.
 //!
-//! **Inputs are never trusted.** NaN or infinite positions read as the
-//! ground below the origin's north pole; positions below the ground as on
-//! the ground; zero, NaN or unnormalised directions are normalised, a zero
-//! direction reads as straight up. Every output is finite.
+//! **Inputs are never trusted.** Positions with a NaN component read as
+//! the ground at the north pole; positions below the ground as on the
+//! ground; positions farther out than [`FAR_RADIUS_M`] (10⁹ m), however
+//! far, infinite components included, as at that radius along their own
+//! direction: in space, where a viewer sees the planet and its limb from
+//! afar (`local_*` altitudes likewise: NaN and negative as the ground,
+//! +∞ as far out). Zero, NaN or unnormalised directions are normalised, a
+//! zero direction reads as straight up. Every output is finite.
 //!
 //! **Calls.** Sky radiance ([`Sky::radiance`] and colour variants, batch),
 //! the sun disk with limb darkening ([`Sky::sun_disk`]), transmittance to
@@ -54,6 +58,7 @@ pub use lut::{SkyLut, sky_lut_len};
 pub use view::{SkyView, sky_view_len};
 
 pub use load::{LoadError, Sky};
+pub use query::FAR_RADIUS_M;
 
 #[cfg(feature = "std")]
 mod mapped;

@@ -68,6 +68,36 @@ pub(crate) fn phase_value(code: u32, g: f32, nu: f32) -> f32 {
     }
 }
 
+/// The radius, m, a viewer farther out is brought in to along its own
+/// direction from the planet's centre: 157 Earth radii, where the planet
+/// spans 0.7° and f32 still resolves a ray's entry into the atmosphere to
+/// 0.2 % (r² − R² keeps its digits), so any finite or infinite distance
+/// reads as far out in space.
+pub const FAR_RADIUS_M: f32 = 1.0e9;
+
+/// A position whose radius is beyond [`FAR_RADIUS_M`], overflows f32 or
+/// is not a number: NaN anywhere reads as the ground at the north pole
+/// (no direction to keep); otherwise the position moves to
+/// [`FAR_RADIUS_M`] along its direction (an infinite component gives the
+/// direction alone: +∞ on z is straight above the pole).
+#[cold]
+fn far_position(p: Vec3, planet_radius_m: f32) -> (Vec3, f32) {
+    if p.is_nan() {
+        return (Vec3::new(0.0, 0.0, planet_radius_m), planet_radius_m);
+    }
+    let direction = if p.is_finite() {
+        // Scaled first so that the length does not overflow.
+        p / p.abs().max_element()
+    } else {
+        Vec3::from_array(
+            p.to_array()
+                .map(|x| if x.is_infinite() { x.signum() } else { 0.0 }),
+        )
+    };
+    let unit_direction = direction / direction.length();
+    (unit_direction * FAR_RADIUS_M, FAR_RADIUS_M)
+}
+
 impl Sky<'_> {
     /// A finite position on or above the ground (see the crate docs).
     #[inline]
@@ -80,8 +110,8 @@ impl Sky<'_> {
     pub(crate) fn position_radius(&self, p: Vec3) -> (Vec3, f32) {
         let rg = self.planet_radius_m;
         let r = p.length();
-        if !(r.is_finite()) {
-            return (Vec3::new(0.0, 0.0, rg), rg);
+        if !(r.is_finite() && r <= FAR_RADIUS_M) {
+            return far_position(p, rg);
         }
         if r < rg {
             // On the ground below: exactly at the ground's radius along an
@@ -173,10 +203,12 @@ impl Sky<'_> {
     /// [`Sky::radiance_xyz`] for a viewer at `altitude_m` above the ground,
     /// with `view` and `to_sun` in the viewer's east-north-up frame.
     pub fn local_radiance_xyz(&self, altitude_m: f32, view: Vec3, to_sun: Vec3) -> Vec3 {
-        let h = if altitude_m.is_finite() {
-            altitude_m.max(0.0)
-        } else {
+        // NaN and negative altitudes read as the ground; +∞ (and anything
+        // past FAR_RADIUS_M) as far out in space (`position_radius`).
+        let h = if altitude_m.is_nan() {
             0.0
+        } else {
+            altitude_m.max(0.0)
         };
         self.radiance_xyz(Vec3::new(0.0, 0.0, self.planet_radius_m + h), view, to_sun)
     }

@@ -171,6 +171,53 @@ fn hostile_inputs_give_finite_results() {
     assert_eq!(sky.transmittance_to_top(p, -Vec3::Z), Vec3::ZERO);
 }
 
+/// A viewer far above the atmosphere is in space whatever the input's
+/// magnitude (issue 18: `--altitude-m 1e30` and positions of 1e20 or +∞
+/// used to read as the ground): looking away from the planet it sees
+/// black, looking at it the same lit disc as from `FAR_RADIUS_M` on the
+/// same line; a NaN position still reads as the ground.
+#[test]
+fn far_viewers_are_in_space_whatever_the_magnitude() {
+    use skytables_runtime::FAR_RADIUS_M;
+    let sky = Sky::from_bytes(bytes()).unwrap();
+    let r = sky.planet_radius_m();
+    let sun = Vec3::new(0.6, 0.0, 0.8);
+    let ground_up = sky.local_radiance_xyz(0.0, Vec3::Z, sun);
+    assert!(ground_up.y > 0.0);
+    let far_down = sky.radiance_xyz(Vec3::new(0.0, 0.0, FAR_RADIUS_M), -Vec3::Z, sun);
+    assert!(far_down.y > 0.0, "the lit planet below");
+    for altitude in [2.0e7, 1.0e9, 1.0e20, 1.0e30, f32::MAX, f32::INFINITY] {
+        let up = sky.local_radiance_xyz(altitude, Vec3::Z, sun);
+        assert_eq!(up, Vec3::ZERO, "altitude {altitude}: space above");
+        let down = sky.local_radiance_xyz(altitude, -Vec3::Z, sun);
+        if altitude >= 1.0e9 {
+            assert_eq!(down, far_down, "altitude {altitude}");
+        } else {
+            assert!(down.y > 0.0, "altitude {altitude}: the planet below");
+        }
+    }
+    for p in [
+        Vec3::new(0.0, 0.0, 1.0e20),
+        Vec3::new(0.0, 0.0, f32::INFINITY),
+        Vec3::new(0.0, 0.0, f32::MAX),
+    ] {
+        assert_eq!(sky.radiance_xyz(p, Vec3::Z, sun), Vec3::ZERO, "{p}: space");
+        assert_eq!(sky.radiance_xyz(p, -Vec3::Z, sun), far_down, "{p}");
+    }
+    // Overflowing components keep their direction: 1e30 on x and y is the
+    // diagonal, as 1e9 m along it.
+    let diagonal = Vec3::new(1.0, 1.0, 0.0).normalize();
+    assert_eq!(
+        sky.radiance_xyz(Vec3::new(1e30, 1e30, 0.0), -diagonal, sun),
+        sky.radiance_xyz(diagonal * FAR_RADIUS_M, -diagonal, sun)
+    );
+    // NaN: no direction to keep, the ground at the pole.
+    assert_eq!(
+        sky.radiance_xyz(Vec3::new(f32::NAN, 0.0, 1e30), Vec3::Z, sun),
+        sky.radiance_xyz(Vec3::new(0.0, 0.0, r), Vec3::Z, sun)
+    );
+}
+
 #[test]
 fn queries_never_allocate() {
     let sky = Sky::from_bytes(bytes()).unwrap();
