@@ -403,6 +403,19 @@ pub enum LayoutError {
         /// Value read.
         value: u64,
     },
+    /// The file is shorter or longer than its header's `file_size`.
+    FileSize {
+        /// Bytes the header promises.
+        promised: u64,
+        /// Bytes the file has.
+        len: usize,
+    },
+    /// The header's checksum (format 1.1) does not match its bytes: the
+    /// header is damaged.
+    DamagedHeader,
+    /// The directory's checksum (format 1.1, in the header) does not match
+    /// the directory's bytes: the directory is damaged.
+    DamagedDirectory,
     /// Unknown flag bits are set.
     UnknownFlags {
         /// The unknown bits.
@@ -481,6 +494,34 @@ impl fmt::Display for LayoutError {
             BadHeaderField { field, value } => {
                 write!(f, "header field {field} has the invalid value {value}")
             }
+            FileSize { promised, len } => {
+                if (len as u64) < promised {
+                    write!(
+                        f,
+                        "the file is truncated: its header (file_size) promises {promised} bytes, \
+                         the file has {len} (an interrupted copy or download?)"
+                    )
+                } else {
+                    write!(
+                        f,
+                        "the file has {len} bytes, {} more than its header (file_size) promises \
+                         ({promised}): bytes were appended or the header is damaged",
+                        len as u64 - promised
+                    )
+                }
+            }
+            DamagedHeader => write!(
+                f,
+                "the header is damaged: its checksum (bytes {HEADER_CHECKSUM_AT}..{}) does not \
+                 match bytes 0..{HEADER_CHECKSUM_AT}; rebake or copy the file again",
+                HEADER_CHECKSUM_AT + 8
+            ),
+            DamagedDirectory => write!(
+                f,
+                "the section directory is damaged: its checksum (header bytes \
+                 {DIRECTORY_CHECKSUM_AT}..{}) does not match; rebake or copy the file again",
+                DIRECTORY_CHECKSUM_AT + 8
+            ),
             UnknownFlags { bits } => write!(
                 f,
                 "header flags {bits:#x} are not defined in this format version (unsupported)"
@@ -545,7 +586,8 @@ fn f64_at(b: &[u8], at: usize) -> f64 {
     f64::from_bits(u64_at(b, at))
 }
 
-/// Decodes and checks the header (magic, endianness, version, sizes, flags).
+/// Decodes and checks the header (magic, endianness, version, its own and
+/// the directory's checksums when sealed, sizes, flags).
 pub fn parse_header(bytes: &[u8]) -> Result<Header, LayoutError> {
     if bytes.len() < HEADER_SIZE {
         return Err(LayoutError::TooShort { len: bytes.len() });
@@ -567,6 +609,12 @@ pub fn parse_header(bytes: &[u8]) -> Result<Header, LayoutError> {
             value: 0,
         });
     }
+    // Format 1.1 seals the header: a damaged byte in it says so before any
+    // field it garbles is read (1.0 files, and unsealed ones, store 0).
+    let stored = u64_at(bytes, HEADER_CHECKSUM_AT);
+    if !(stored == 0 && minor == 0) && fnv1a64(&bytes[..HEADER_CHECKSUM_AT]) != stored {
+        return Err(LayoutError::DamagedHeader);
+    }
     let header_size = u32_at(bytes, 16);
     if header_size as usize != HEADER_SIZE {
         return Err(LayoutError::BadHeaderField {
@@ -584,9 +632,9 @@ pub fn parse_header(bytes: &[u8]) -> Result<Header, LayoutError> {
     let directory_offset = u64_at(bytes, 24);
     let file_size = u64_at(bytes, 32);
     if file_size != bytes.len() as u64 {
-        return Err(LayoutError::BadHeaderField {
-            field: "file_size",
-            value: file_size,
+        return Err(LayoutError::FileSize {
+            promised: file_size,
+            len: bytes.len(),
         });
     }
     let flags = u64_at(bytes, 40);
@@ -607,6 +655,12 @@ pub fn parse_header(bytes: &[u8]) -> Result<Header, LayoutError> {
             end: dir_end,
             len: bytes.len(),
         });
+    }
+    let stored_directory = u64_at(bytes, DIRECTORY_CHECKSUM_AT);
+    if !(stored == 0 && stored_directory == 0 && minor == 0)
+        && fnv1a64(&bytes[directory_offset as usize..dir_end as usize]) != stored_directory
+    {
+        return Err(LayoutError::DamagedDirectory);
     }
     Ok(Header {
         major,

@@ -385,6 +385,27 @@ fn open_edited(edit: impl FnOnce(&mut [u8])) -> Result<(), LoadError> {
     Sky::from_bytes(skytab::aligned_bytes(&w, n)).map(|_| ())
 }
 
+/// [`open_edited`] with the checksums recomputed after the edit, as a
+/// hand-made hostile file would have them, so that the structure checks
+/// behind them are reached: the directory's where the header still
+/// locates it, then the header's.
+fn open_edited_sealed(edit: impl FnOnce(&mut [u8])) -> Result<(), LoadError> {
+    open_edited(|b| {
+        edit(b);
+        let at = |o: usize| u64::from_le_bytes(b[o..o + 8].try_into().unwrap());
+        let (dir, count) = (at(24), u32::from_le_bytes(b[20..24].try_into().unwrap()));
+        let end = (count as u64)
+            .checked_mul(layout::ENTRY_SIZE as u64)
+            .and_then(|e| e.checked_add(dir));
+        if let Some(end) = end.filter(|&e| e <= b.len() as u64 && dir <= e) {
+            let d = layout::fnv1a64(&b[dir as usize..end as usize]);
+            b[layout::DIRECTORY_CHECKSUM_AT..][..8].copy_from_slice(&d.to_le_bytes());
+        }
+        let h = layout::fnv1a64(&b[..layout::HEADER_CHECKSUM_AT]);
+        b[layout::HEADER_CHECKSUM_AT..][..8].copy_from_slice(&h.to_le_bytes());
+    })
+}
+
 fn put_u32(b: &mut [u8], at: usize, v: u32) {
     b[at..at + 4].copy_from_slice(&v.to_le_bytes());
 }
@@ -393,6 +414,37 @@ fn put_u64(b: &mut [u8], at: usize, v: u64) {
 }
 fn put_f64(b: &mut [u8], at: usize, v: f64) {
     b[at..at + 8].copy_from_slice(&v.to_le_bytes());
+}
+
+/// A truncated file says it is truncated (the header's promise and the
+/// file's length), a file with bytes appended says so, and a flipped bit
+/// in the header or the directory says which is damaged, instead of
+/// naming whatever field the damage garbled (issue 18: `file_size has the
+/// invalid value …`, a flipped `section_count` as "rebake with this
+/// version").
+#[test]
+fn truncated_and_damaged_files_say_so() {
+    let (words, n) = tiny();
+    let full = skytab::aligned_bytes(words, *n);
+    let text = |r: Result<Sky<'_>, LoadError>| r.map(|_| ()).expect_err("refused").to_string();
+    let cut = text(Sky::from_bytes(&full[..n - 100]));
+    assert!(
+        cut.contains("truncated")
+            && cut.contains(&n.to_string())
+            && cut.contains(&(n - 100).to_string()),
+        "{cut}"
+    );
+    let mut longer = words.clone();
+    longer.extend([0u32; 16]);
+    let long = text(Sky::from_bytes(skytab::aligned_bytes(&longer, n + 64)));
+    assert!(long.contains("64 more"), "{long}");
+    // A flipped bit in section_count, in the file size, in the directory.
+    let dir = skytab::parse(full).unwrap().header.directory_offset as usize;
+    for (at, part) in [(20, "header"), (33, "header"), (dir + 3, "directory")] {
+        let (w, m) = edited(|b| b[at] ^= 1);
+        let e = text(Sky::from_bytes(skytab::aligned_bytes(&w, m)));
+        assert!(e.contains(&format!("{part} is damaged")), "byte {at}: {e}");
+    }
 }
 
 #[test]
@@ -534,7 +586,7 @@ fn hand_made_hostile_headers_give_typed_errors() {
     ];
     let mut count = 0;
     for (name, edit, needle) in &cases {
-        let e = open_edited(|b| edit(b)).expect_err(name);
+        let e = open_edited_sealed(|b| edit(b)).expect_err(name);
         let text = e.to_string().to_lowercase();
         assert!(
             text.contains(needle),
@@ -543,10 +595,10 @@ fn hand_made_hostile_headers_give_typed_errors() {
         count += 1;
     }
     // An unknown section kind is skipped (newer minor versions add kinds).
-    let unknown = open_edited(|b| put_u32(b, entry(0), 200));
+    let unknown = open_edited_sealed(|b| put_u32(b, entry(0), 200));
     assert!(unknown.is_ok(), "{unknown:?}");
     // The layout errors name the section and the byte offsets.
-    match open_edited(|b| put_u64(b, second + 24, (u64::MAX / 2) & !63)) {
+    match open_edited_sealed(|b| put_u64(b, second + 24, (u64::MAX / 2) & !63)) {
         Err(LoadError::Layout {
             error: LayoutError::SectionOutOfRange { section, .. },
             ..
