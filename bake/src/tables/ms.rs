@@ -1985,30 +1985,9 @@ pub fn precompute_multiple_summed(
             && remaining >= tolerance
             && remaining <= EXTRAPOLATED_SHARE_MAX
             && estimate.misprediction < tolerance;
-        // Per node and wavelength: 1, or 1 + the node's own r/(1 − r)
-        // (the order's sum over the node's lines against the order
-        // before's), the whole order's where the node's light did not
-        // shrink.
-        let node_sums: Vec<f64> = g_order
-            .chunks(m * nw)
-            .flat_map(|g| (0..nw).map(move |w| g.chunks(nw).map(|l| l[w]).sum::<f64>()))
-            .collect();
+        let node_sums = node_sums(&g_order, m, nw);
         let scale: Vec<f64> = if extrapolate {
-            node_sums
-                .iter()
-                .zip(&prev_node_sums)
-                .enumerate()
-                .map(|(q, (this, prev))| {
-                    let ratio = this / prev;
-                    if *this <= 0.0 {
-                        1.0
-                    } else if *prev > 0.0 && ratio < 1.0 {
-                        1.0 / (1.0 - ratio)
-                    } else {
-                        1.0 + estimate.factors[q % nw]
-                    }
-                })
-                .collect()
+            tail_scale(&node_sums, &prev_node_sums, &estimate.factors)
         } else {
             vec![1.0; n_nodes * nw]
         };
@@ -2087,27 +2066,7 @@ pub fn precompute_multiple_summed(
         let n = field.order_shares.len();
         let grows = n >= 3 && field.order_shares[n - 1] >= field.order_shares[n - 2];
         if extrapolate && !grows {
-            // The source of the orders after this one, S′ of this order
-            // (the one its marches read) times the same factors.
-            // [radius][sun][μ][cos φ][w]: each row takes its node's factors.
-            let per_node = (sizes.source_mu * sizes.source_azimuth) as usize;
-            for (row, (chunk_t, chunk_c)) in field
-                .source_ms
-                .chunks_mut(nws)
-                .zip(field.source_current.chunks(nws))
-                .enumerate()
-            {
-                let ji = row / per_node;
-                let (j, i) = (ji / sizes.sun as usize, ji % sizes.sun as usize);
-                let node = i * sizes.radius as usize + j;
-                for ((t, c), k) in chunk_t
-                    .iter_mut()
-                    .zip(chunk_c)
-                    .zip(&scale[node * nw..(node + 1) * nw])
-                {
-                    *t += (*c as f64 * (k - 1.0)) as f32;
-                }
-            }
+            add_source_tail(&mut field, &sizes, &scale);
             field.extrapolated_share = scale_luminance(&scale, &g_order, &y_fold, m) - lum;
             running += field.extrapolated_share;
             field.convergence = Convergence::Extrapolated {
@@ -2171,6 +2130,64 @@ pub fn precompute_multiple_summed(
     field.order_shares.iter_mut().for_each(|s| *s /= total);
     field.extrapolated_share /= total;
     field
+}
+
+/// Each node's sum over its `lines` lines of `order` (`[node][line][w]`),
+/// per wavelength: `[node][w]`.
+fn node_sums(order: &[f64], lines: usize, nw: usize) -> Vec<f64> {
+    order
+        .chunks(lines * nw)
+        .flat_map(|g| (0..nw).map(move |w| g.chunks(nw).map(|l| l[w]).sum::<f64>()))
+        .collect()
+}
+
+/// The geometric tail's factor per node and wavelength (`[node][w]`):
+/// 1/(1 − r), r the node's own ratio of this order's light (`this`) to
+/// the order before's (`before`); where the node's light did not shrink,
+/// 1 + the whole order's factor r/(1 − r) (`factors`, per wavelength);
+/// 1 where it is dark.
+fn tail_scale(this: &[f64], before: &[f64], factors: &[f64]) -> Vec<f64> {
+    let nw = factors.len();
+    this.iter()
+        .zip(before)
+        .enumerate()
+        .map(|(q, (this, before))| {
+            let ratio = this / before;
+            if *this <= 0.0 {
+                1.0
+            } else if *before > 0.0 && ratio < 1.0 {
+                1.0 / (1.0 - ratio)
+            } else {
+                1.0 + factors[q % nw]
+            }
+        })
+        .collect()
+}
+
+/// Adds the orders after the last one computed to the field's source of
+/// orders ≥ 2: that order's S′ (`source_current`, the one its marches
+/// read) times each node's `scale` − 1 ([`tail_scale`]); the source's
+/// rows are `[radius][sun][μ][φ][w]`, the scale's `[sun][radius][w]`.
+fn add_source_tail(field: &mut MsField, sizes: &MsSizes, scale: &[f64]) {
+    let nw = field.nw;
+    let per_node = (sizes.source_mu * sizes.source_azimuth) as usize;
+    for (row, (total, last)) in field
+        .source_ms
+        .chunks_mut(field.nw_stride)
+        .zip(field.source_current.chunks(field.nw_stride))
+        .enumerate()
+    {
+        let ji = row / per_node;
+        let (j, i) = (ji / sizes.sun as usize, ji % sizes.sun as usize);
+        let node = i * sizes.radius as usize + j;
+        for ((t, c), k) in total
+            .iter_mut()
+            .zip(last)
+            .zip(&scale[node * nw..(node + 1) * nw])
+        {
+            *t += (*c as f64 * (k - 1.0)) as f32;
+        }
+    }
 }
 
 /// The luminance of `order` ([node][line][w], `lines` per node) with each
