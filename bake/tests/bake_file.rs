@@ -160,8 +160,16 @@ fn exr_atlases_open_in_an_independent_reader() {
         .map(|o| o.status.success())
         .unwrap_or(false);
     if !python_has_openexr {
+        // Under CI (CI=true, which .ci/run sets) the check must run.
+        let ci = std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "false" && v != "0");
+        assert!(
+            !ci,
+            "CI is set and python3 with the OpenEXR package is not installed: the \
+             independent EXR check cannot run (.ci/run installs it)"
+        );
         eprintln!(
-            "SKIPPED: python3 with the OpenEXR package is not installed (.ci/run installs it)"
+            "SKIPPED: python3 with the OpenEXR package is not installed (.ci/run installs it; \
+             under CI=true this fails)"
         );
         return;
     }
