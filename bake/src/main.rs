@@ -549,7 +549,7 @@ fn read_batch(
     allowed: &[&str],
 ) -> Result<Vec<Vec<(String, f64)>>, Failure> {
     let text = std::fs::read_to_string(path)
-        .map_err(|e| Failure::Input(format!("batch file {}: {e}", path.display())))?;
+        .map_err(|e| Failure::Io(format!("cannot read batch file {}: {e}", path.display())))?;
     let mut lines = text
         .lines()
         .enumerate()
@@ -1018,7 +1018,7 @@ fn check_convergence(
 fn run_inspect(a: InspectArgs) -> Result<(), Failure> {
     use skytables_formats::layout::{AxisMapping, ChannelLayout, ElementType, SectionKind};
     let bytes = std::fs::read(&a.file)
-        .map_err(|e| Failure::Input(format!("cannot read {}: {e}", a.file.display())))?;
+        .map_err(|e| Failure::Io(format!("cannot read {}: {e}", a.file.display())))?;
     let parsed = skytables_bake::skytab::parse(&bytes)
         .map_err(|e| Failure::Input(format!("{}: {e}", a.file.display())))?;
     let h = &parsed.header;
@@ -1157,7 +1157,7 @@ fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
     let mut all_tables = Vec::new();
     for path in &a.tables {
         let bytes = std::fs::read(path)
-            .map_err(|e| Failure::Input(format!("cannot read {}: {e}", path.display())))?;
+            .map_err(|e| Failure::Io(format!("cannot read {}: {e}", path.display())))?;
         let t = skytables_bake::tables::eval::TableSky::from_bytes(&bytes)
             .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
         let file = accuracy::Coverage::of_file(&bytes);
@@ -1183,7 +1183,7 @@ fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
     let reference = match &a.reference_csv {
         Some(path) => {
             let text = std::fs::read_to_string(path)
-                .map_err(|e| Failure::Input(format!("cannot read {}: {e}", path.display())))?;
+                .map_err(|e| Failure::Io(format!("cannot read {}: {e}", path.display())))?;
             accuracy::reference_from_csv(&probes, &text, settings.paths_per_wavelength)
                 .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?
         }
@@ -1285,7 +1285,7 @@ fn stats_median_se(r: &skytables_bake::accuracy::Reference) -> f64 {
 /// casts f32 sections in place) and the buffer f16 tables widen into.
 fn read_aligned(path: &std::path::Path) -> Result<skytables_bake::skytab::Loaded, Failure> {
     let bytes = std::fs::read(path)
-        .map_err(|e| Failure::Input(format!("cannot read {}: {e}", path.display())))?;
+        .map_err(|e| Failure::Io(format!("cannot read {}: {e}", path.display())))?;
     Ok(skytables_bake::skytab::Loaded::new(&bytes))
 }
 
@@ -1571,7 +1571,7 @@ fn run_evaluate(a: EvaluateArgs) -> Result<(), Failure> {
         .step_by(a.stride.max(1))
         .collect();
     let text = std::fs::read_to_string(&a.reference_csv)
-        .map_err(|e| Failure::Input(format!("cannot read {}: {e}", a.reference_csv.display())))?;
+        .map_err(|e| Failure::Io(format!("cannot read {}: {e}", a.reference_csv.display())))?;
     let reference = accuracy::reference_from_csv(&probes, &text, 0)
         .map_err(|e| Failure::Input(format!("{}: {e}", a.reference_csv.display())))?;
     std::fs::create_dir_all(&a.out)

@@ -301,3 +301,41 @@ fn a_bake_that_does_not_converge_exits_1_and_writes_nothing() {
     assert!(text.contains("orders truncated at 3 as asked"), "{text}");
     assert!(dir.join("tables/earth.skytab").is_file());
 }
+
+/// A file that cannot be read is an I/O failure, exit 3 as the README's
+/// table says (it used to exit 1, the code for invalid contents), and the
+/// message names the file; invalid contents stay exit 1.
+#[test]
+fn unreadable_files_exit_3_naming_them() {
+    let dir = tmpdir("unreadable");
+    let absent = dir.join("absent.skytab");
+    let absent_csv = dir.join("absent.csv");
+    let (t, c) = (absent.to_str().unwrap(), absent_csv.to_str().unwrap());
+    for args in [
+        vec!["query", "--tables", t],
+        vec!["query-fog", "--tables", t],
+        vec!["inspect", t],
+        vec!["render", "--tables", t, "--out", "x.png"],
+        vec!["probe", "--batch", c],
+        vec!["accuracy", "--tables", t],
+    ] {
+        let out = run(&args);
+        assert_eq!(
+            out.status.code(),
+            Some(3),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("cannot read") && err.contains("absent."),
+            "{args:?}: {err}"
+        );
+    }
+    // Contents that are not a table file: invalid input, exit 1.
+    let junk = dir.join("junk.skytab");
+    std::fs::write(&junk, b"not a table").unwrap();
+    let out = run(&["query", "--tables", junk.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    std::fs::remove_dir_all(&dir).ok();
+}
