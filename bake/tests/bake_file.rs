@@ -415,6 +415,23 @@ fn query_and_query_fog_agree_across_channel_kinds() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Runs `sky-bake render --tables TABLES --out PNG ARGS` in `dir` and
+/// asserts it succeeded.
+fn render_png(dir: &Path, tables: &Path, png: &Path, args: &[&str]) {
+    let out = bin()
+        .current_dir(dir)
+        .args(["render", "--tables", tables.to_str().unwrap()])
+        .args(["--out", png.to_str().unwrap()])
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 /// The README's picture command (`sky-bake render --tables … --out
 /// sky.png`, its default 1024 × 512 panorama, where the sun disk lands
 /// on pixels) and other sizes and views give lit pictures: automatic
@@ -445,17 +462,7 @@ fn the_readme_render_and_other_sizes_are_lit() {
     .enumerate()
     {
         let png = dir.join(format!("sky{i}.png"));
-        let out = bin()
-            .args(["render", "--tables", tables.to_str().unwrap()])
-            .args(["--out", png.to_str().unwrap()])
-            .args(&extra)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        render_png(&dir, &tables, &png, &extra);
         let img = image::open(&png).unwrap().to_rgb8();
         // The fisheye's disc fills π/4 of a square frame and π/8 of the
         // README's 2:1 one; outside it the pixels are exactly black.
@@ -504,24 +511,8 @@ fn render_writes_pictures_and_refuses_bad_sizes() {
         ),
     ] {
         let png = dir.join(format!("{view}.png"));
-        let out = bin()
-            .current_dir(&dir)
-            .args([
-                "render",
-                "--tables",
-                tables.to_str().unwrap(),
-                "--view",
-                view,
-            ])
-            .args(["--size", "48x24", "--out", png.to_str().unwrap()])
-            .args(&extra)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        let args = [&["--view", view, "--size", "48x24"][..], &extra[..]].concat();
+        render_png(&dir, &tables, &png, &args);
         assert_eq!(png_size(&png), (48, 24));
         // Not a blank picture.
         let img = std::fs::read(&png).unwrap();

@@ -610,9 +610,8 @@ pub fn parse_header(bytes: &[u8]) -> Result<Header, LayoutError> {
         });
     }
     // Format 1.1 seals the header: a damaged byte in it says so before any
-    // field it garbles is read (1.0 files, and unsealed ones, store 0).
-    let stored = u64_at(bytes, HEADER_CHECKSUM_AT);
-    if !(stored == 0 && minor == 0) && fnv1a64(&bytes[..HEADER_CHECKSUM_AT]) != stored {
+    // field it garbles is read.
+    if !header_seal_holds(bytes, minor) {
         return Err(LayoutError::DamagedHeader);
     }
     let header_size = u32_at(bytes, 16);
@@ -656,10 +655,7 @@ pub fn parse_header(bytes: &[u8]) -> Result<Header, LayoutError> {
             len: bytes.len(),
         });
     }
-    let stored_directory = u64_at(bytes, DIRECTORY_CHECKSUM_AT);
-    if !(stored == 0 && stored_directory == 0 && minor == 0)
-        && fnv1a64(&bytes[directory_offset as usize..dir_end as usize]) != stored_directory
-    {
+    if !directory_seal_holds(bytes, minor, directory_offset as usize, dir_end as usize) {
         return Err(LayoutError::DamagedDirectory);
     }
     Ok(Header {
@@ -871,25 +867,43 @@ pub fn seal(bytes: &mut [u8], directory_offset: usize, section_count: usize) {
     bytes[HEADER_CHECKSUM_AT..HEADER_CHECKSUM_AT + 8].copy_from_slice(&h.to_le_bytes());
 }
 
+/// Whether a 1.0 file (minor 0) left both checksums out (0): not checked.
+fn unsealed(bytes: &[u8], minor: u16) -> bool {
+    minor == 0
+        && u64_at(bytes, HEADER_CHECKSUM_AT) == 0
+        && u64_at(bytes, DIRECTORY_CHECKSUM_AT) == 0
+}
+
+/// The header checksum written by [`seal`] matches bytes 0..80 (or the
+/// file is an unsealed 1.0 one). `bytes` holds at least the header.
+fn header_seal_holds(bytes: &[u8], minor: u16) -> bool {
+    unsealed(bytes, minor)
+        || fnv1a64(&bytes[0..HEADER_CHECKSUM_AT]) == u64_at(bytes, HEADER_CHECKSUM_AT)
+}
+
+/// The directory checksum written by [`seal`] matches the directory at
+/// `start..end` (or the file is an unsealed 1.0 one).
+fn directory_seal_holds(bytes: &[u8], minor: u16, start: usize, end: usize) -> bool {
+    unsealed(bytes, minor)
+        || bytes
+            .get(start..end)
+            .is_some_and(|d| fnv1a64(d) == u64_at(bytes, DIRECTORY_CHECKSUM_AT))
+}
+
 /// Checks the header and directory checksums written by [`seal`]; files
 /// without them (format 1.0, both zero) pass. `Err` names which failed.
+/// ([`parse_header`] checks both already; this is for bytes whose header
+/// was parsed elsewhere.)
 pub fn check_seal(bytes: &[u8], header: &Header) -> Result<(), &'static str> {
-    if bytes.len() < HEADER_SIZE {
-        return Err("header");
-    }
-    let stored_h = u64_at(bytes, HEADER_CHECKSUM_AT);
-    let stored_d = u64_at(bytes, DIRECTORY_CHECKSUM_AT);
-    if stored_h == 0 && stored_d == 0 && header.minor == 0 {
-        return Ok(());
-    }
-    if fnv1a64(&bytes[0..HEADER_CHECKSUM_AT]) != stored_h {
+    if bytes.len() < HEADER_SIZE || !header_seal_holds(bytes, header.minor) {
         return Err("header");
     }
     let start = header.directory_offset as usize;
     let end = start.saturating_add(header.section_count as usize * ENTRY_SIZE);
-    match bytes.get(start..end) {
-        Some(d) if fnv1a64(d) == stored_d => Ok(()),
-        _ => Err("directory"),
+    if directory_seal_holds(bytes, header.minor, start, end) {
+        Ok(())
+    } else {
+        Err("directory")
     }
 }
 

@@ -866,12 +866,10 @@ impl<'a> Sky<'a> {
     /// every section's: `Err(section index)` for the first mismatch,
     /// `Err(u32::MAX)` for the header or the directory.
     pub fn verify(&self) -> Result<(), u32> {
+        // parse_header checks the header's and the directory's checksums.
         let Ok(header) = layout::parse_header(self.bytes) else {
             return Err(u32::MAX);
         };
-        if layout::check_seal(self.bytes, &header).is_err() {
-            return Err(u32::MAX);
-        }
         for i in 0..header.section_count {
             let Ok(e) = layout::parse_entry(self.bytes, &header, i) else {
                 return Err(i);
