@@ -20,6 +20,7 @@ pub mod density;
 pub mod evaluate;
 pub mod exr_out;
 pub mod fastmath;
+pub mod flags;
 pub mod geometry;
 pub mod mc;
 pub mod optics;

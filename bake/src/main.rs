@@ -480,9 +480,9 @@ enum Failure {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     if let Some(n) = cli.threads {
-        if n == 0 {
-            eprintln!("sky-bake: --threads must be at least 1");
-            return ExitCode::from(2);
+        if let Err(Failure::Input(msg)) = check_flag("threads", n as f64) {
+            eprintln!("sky-bake: {msg}");
+            return ExitCode::from(EXIT_INVALID_INPUT);
         }
         let _ = rayon::ThreadPoolBuilder::new()
             .num_threads(n)
@@ -596,6 +596,9 @@ fn read_batch(
                         i + 1
                     ))
                 })?;
+            let source = format!("batch file {} line {}: column `{c}`", path.display(), i + 1);
+            let v = skytables_bake::flags::check(&c.replace('_', "-"), &source, v)
+                .map_err(Failure::Input)?;
             row.push((c.clone(), v));
         }
         rows.push(row);
@@ -644,23 +647,28 @@ fn apply_fog_row(g: &mut FogGeometry, row: Vec<(String, f64)>) {
     }
 }
 
-fn check_finite(name: &str, v: f64) -> Result<f64, Failure> {
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(Failure::Input(format!(
-            "--{name} must be a finite number, got {v}"
-        )))
+/// `v` if it lies in flag `name`'s range ([`skytables_bake::flags`]), else
+/// an input failure naming the flag, the value and the range.
+fn check_flag(name: &str, v: f64) -> Result<f64, Failure> {
+    skytables_bake::flags::check(name, &format!("--{name}"), v).map_err(Failure::Input)
+}
+
+/// As [`check_flag`] for a count flag given (or not).
+fn check_count(name: &str, v: Option<impl Into<f64> + Copy>) -> Result<(), Failure> {
+    if let Some(v) = v {
+        check_flag(name, v.into())?;
     }
+    Ok(())
 }
 
 fn run_probe(a: ProbeArgs) -> Result<(), Failure> {
+    check_flag("samples", a.common.samples as f64)?;
     let atm = load(&a.common)?;
     let base = ProbeGeometry {
-        altitude_m: check_finite("altitude-m", a.altitude_m)?,
-        sun_zenith_deg: check_finite("sun-zenith-deg", a.sun_zenith_deg)?,
-        view_zenith_deg: check_finite("view-zenith-deg", a.view_zenith_deg)?,
-        azimuth_deg: check_finite("azimuth-deg", a.azimuth_deg)?,
+        altitude_m: check_flag("altitude-m", a.altitude_m)?,
+        sun_zenith_deg: check_flag("sun-zenith-deg", a.sun_zenith_deg)?,
+        view_zenith_deg: check_flag("view-zenith-deg", a.view_zenith_deg)?,
+        azimuth_deg: check_flag("azimuth-deg", a.azimuth_deg)?,
     };
     let (m, s) = (method(&a.common), settings(&a.common));
     if let Some(path) = &a.common.batch {
@@ -683,13 +691,14 @@ fn run_probe(a: ProbeArgs) -> Result<(), Failure> {
 }
 
 fn run_fog(a: FogArgs) -> Result<(), Failure> {
+    check_flag("samples", a.common.samples as f64)?;
     let atm = load(&a.common)?;
     let base = FogGeometry {
-        camera_altitude_m: check_finite("camera-altitude-m", a.camera_altitude_m)?,
-        distance_m: check_finite("distance-m", a.distance_m)?,
-        azimuth_deg: check_finite("azimuth-deg", a.azimuth_deg)?,
-        sun_zenith_deg: check_finite("sun-zenith-deg", a.sun_zenith_deg)?,
-        target_altitude_m: check_finite("target-altitude-m", a.target_altitude_m)?,
+        camera_altitude_m: check_flag("camera-altitude-m", a.camera_altitude_m)?,
+        distance_m: check_flag("distance-m", a.distance_m)?,
+        azimuth_deg: check_flag("azimuth-deg", a.azimuth_deg)?,
+        sun_zenith_deg: check_flag("sun-zenith-deg", a.sun_zenith_deg)?,
+        target_altitude_m: check_flag("target-altitude-m", a.target_altitude_m)?,
     };
     let (m, s) = (method(&a.common), settings(&a.common));
     if let Some(path) = &a.common.batch {
@@ -747,13 +756,13 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
     let file = &atm.scene;
     let d = scene_defaults.map(|s| s.scene).unwrap_or_default();
     let scene = Scene {
-        max_altitude_m: check_finite(
+        max_altitude_m: check_flag(
             "max-altitude-m",
             a.max_altitude_m
                 .or(file.max_altitude_m.filter(|_| scene_defaults.is_none()))
                 .unwrap_or(d.max_altitude_m),
         )?,
-        min_sun_elevation_deg: check_finite(
+        min_sun_elevation_deg: check_flag(
             "min-sun-elevation-deg",
             a.min_sun_elevation_deg
                 .or(file
@@ -761,40 +770,28 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
                     .filter(|_| scene_defaults.is_none()))
                 .unwrap_or(d.min_sun_elevation_deg),
         )?,
-        fog_distance_m: check_finite(
+        fog_distance_m: check_flag(
             "fog-distance-m",
             a.fog_distance_m
                 .or(file.fog_distance_m)
                 .unwrap_or(d.fog_distance_m),
         )?,
-        tolerance: check_finite(
+        tolerance: check_flag(
             "tolerance",
             a.tolerance.or(file.tolerance).unwrap_or(d.tolerance),
         )?,
     };
-    if !(scene.tolerance > 0.0) {
-        return Err(Failure::Input(format!(
-            "--tolerance must be positive, got {}",
-            scene.tolerance
-        )));
-    }
-    if !(scene.max_altitude_m > 0.0) {
-        return Err(Failure::Input(format!(
-            "--max-altitude-m must be positive, got {}",
-            scene.max_altitude_m
-        )));
-    }
-    if !(-90.0..90.0).contains(&scene.min_sun_elevation_deg) {
-        return Err(Failure::Input(format!(
-            "--min-sun-elevation-deg must be in [-90, 90), got {}",
-            scene.min_sun_elevation_deg
-        )));
-    }
-    if let Some(m) = a.directions
-        && !(2..=1024).contains(&m)
+    check_count("directions", a.directions)?;
+    check_count("lines-per-direction", a.lines_per_direction)?;
+    check_count("late-lines-per-direction", a.late_lines_per_direction)?;
+    check_count("max-order", a.max_order)?;
+    check_count("spectral-bins", a.spectral_bins)?;
+    if let Some(n) = a.spectral_bins
+        && n as usize > atm.wavelengths.len()
     {
         return Err(Failure::Input(format!(
-            "--directions must be in 2..=1024, got {m}"
+            "--spectral-bins must be at most the atmosphere's {} wavelength samples (or 0: the samples themselves), got {n}",
+            atm.wavelengths.len()
         )));
     }
     let resolution = match a.resolution {
@@ -808,7 +805,7 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
         resolution.ms.directions = m;
     }
     if let Some(l) = a.lines_per_direction {
-        resolution.ms.lines_per_direction = l.clamp(1, 64);
+        resolution.ms.lines_per_direction = l;
     }
     match a.sun_columns {
         Some(SunColumnsArg::ShadowTable) => resolution.sun_columns = bake::SunColumns::ShadowTable,
@@ -821,12 +818,7 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
         None => {}
     }
     if let Some(l) = a.late_lines_per_direction {
-        resolution.ms.late_lines_per_direction = l.clamp(1, 64);
-    }
-    if a.max_order == Some(0) {
-        return Err(Failure::Input(
-            "--max-order must be at least 1 (1: single scattering only), got 0".into(),
-        ));
+        resolution.ms.late_lines_per_direction = l;
     }
     // A scene that leaves out orders truncates them on purpose; so does an
     // explicit --max-order. Otherwise the orders must converge.
@@ -1134,6 +1126,14 @@ fn run_inspect(a: InspectArgs) -> Result<(), Failure> {
 
 fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
     use skytables_bake::accuracy;
+    check_flag("samples", a.samples as f64)?;
+    check_flag("stride", a.stride as f64)?;
+    if let Some(v) = a.max_altitude_m {
+        check_flag("max-altitude-m", v)?;
+    }
+    if let Some(v) = a.min_sun_elevation_deg {
+        check_flag("min-sun-elevation-deg", v)?;
+    }
     let atm = Atmosphere::load(&a.atmosphere).map_err(|e| Failure::Input(e.to_string()))?;
     if a.single_speed {
         let s = accuracy::single_speed(&atm, 40);
@@ -1295,10 +1295,10 @@ fn run_query(a: QueryArgs) -> Result<(), Failure> {
         .sky()
         .map_err(|e| Failure::Input(format!("{}: {e}", a.tables.display())))?;
     let base = ProbeGeometry {
-        altitude_m: check_finite("altitude-m", a.altitude_m)?,
-        sun_zenith_deg: check_finite("sun-zenith-deg", a.sun_zenith_deg)?,
-        view_zenith_deg: check_finite("view-zenith-deg", a.view_zenith_deg)?,
-        azimuth_deg: check_finite("azimuth-deg", a.azimuth_deg)?,
+        altitude_m: check_flag("altitude-m", a.altitude_m)?,
+        sun_zenith_deg: check_flag("sun-zenith-deg", a.sun_zenith_deg)?,
+        view_zenith_deg: check_flag("view-zenith-deg", a.view_zenith_deg)?,
+        azimuth_deg: check_flag("azimuth-deg", a.azimuth_deg)?,
     };
     let answer = |g: &ProbeGeometry| {
         let v = skytables_bake::probe::view_direction(
@@ -1349,11 +1349,11 @@ fn run_query_fog(a: QueryFogArgs) -> Result<(), Failure> {
         .map_err(|e| Failure::Input(format!("{}: {e}", a.tables.display())))?;
     let atm_radius = sky.planet_radius_m() as f64;
     let base = FogGeometry {
-        camera_altitude_m: check_finite("camera-altitude-m", a.camera_altitude_m)?,
-        distance_m: check_finite("distance-m", a.distance_m)?,
-        azimuth_deg: check_finite("azimuth-deg", a.azimuth_deg)?,
-        sun_zenith_deg: check_finite("sun-zenith-deg", a.sun_zenith_deg)?,
-        target_altitude_m: check_finite("target-altitude-m", a.target_altitude_m)?,
+        camera_altitude_m: check_flag("camera-altitude-m", a.camera_altitude_m)?,
+        distance_m: check_flag("distance-m", a.distance_m)?,
+        azimuth_deg: check_flag("azimuth-deg", a.azimuth_deg)?,
+        sun_zenith_deg: check_flag("sun-zenith-deg", a.sun_zenith_deg)?,
+        target_altitude_m: check_flag("target-altitude-m", a.target_altitude_m)?,
     };
     let answer = |g: &FogGeometry| {
         // The same geometry as probe-fog, on this file's planet.
@@ -1405,12 +1405,13 @@ fn run_query_fog(a: QueryFogArgs) -> Result<(), Failure> {
 }
 
 /// Writes 8-bit RGB pixels (row-major) as a PNG.
-fn save_png(
-    path: &std::path::Path,
-    rgb: &[u8],
-    width: usize,
-    height: usize,
-) -> Result<(), Failure> {
+/// The I/O failure of an output that could not be written, named by its
+/// final path (not the staged one).
+fn cannot_write(path: &std::path::Path) -> impl Fn(String) -> Failure + '_ {
+    move |e| Failure::Io(format!("cannot write {}: {e}", path.display()))
+}
+
+fn save_png(path: &std::path::Path, rgb: &[u8], width: usize, height: usize) -> Result<(), String> {
     image::save_buffer(
         path,
         rgb,
@@ -1418,26 +1419,71 @@ fn save_png(
         height as u32,
         image::ExtendedColorType::Rgb8,
     )
-    .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))
+    .map_err(|e| e.to_string())
+}
+
+/// Outputs written beside their final names and moved into place only once
+/// every one of them is written: a command that fails part way leaves none
+/// of its outputs (the temporary files are removed when this is dropped).
+#[derive(Default)]
+struct StagedOutputs {
+    /// (temporary, final) paths, in the order staged.
+    moves: Vec<(std::path::PathBuf, std::path::PathBuf)>,
+}
+
+impl StagedOutputs {
+    /// A temporary path beside `path` with the same extension (the image
+    /// writers choose the format by it).
+    fn stage(&mut self, path: &std::path::Path) -> std::path::PathBuf {
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let ext = path
+            .extension()
+            .map(|e| format!(".{}", e.to_string_lossy()))
+            .unwrap_or_default();
+        let temp = path.with_file_name(format!(".{stem}.partial-{}{ext}", std::process::id()));
+        self.moves.push((temp.clone(), path.to_path_buf()));
+        temp
+    }
+
+    /// Moves every staged output to its final name.
+    fn commit(mut self) -> Result<(), Failure> {
+        for (temp, path) in std::mem::take(&mut self.moves) {
+            std::fs::rename(&temp, &path).map_err(|e| {
+                let _ = std::fs::remove_file(&temp);
+                Failure::Io(format!("cannot write {}: {e}", path.display()))
+            })?;
+        }
+        Ok(())
+    }
+}
+
+impl Drop for StagedOutputs {
+    fn drop(&mut self) {
+        for (temp, _) in &self.moves {
+            let _ = std::fs::remove_file(temp);
+        }
+    }
 }
 
 fn run_render(a: RenderArgs) -> Result<(), Failure> {
     use skytables_bake::render::{self, Projection, Scene};
-    let mut loaded = read_aligned(&a.tables)?;
-    let sky = loaded
-        .sky()
-        .map_err(|e| Failure::Input(format!("{}: {e}", a.tables.display())))?;
     let size = a
         .size
         .split_once('x')
         .and_then(|(w, h)| Some((w.parse::<usize>().ok()?, h.parse::<usize>().ok()?)))
-        .filter(|&(w, h)| (1..=16384).contains(&w) && (1..=16384).contains(&h))
         .ok_or_else(|| {
             Failure::Input(format!(
-                "--size must be WIDTHxHEIGHT with each 1 to 16384, got `{}`",
+                "--size must be WIDTHxHEIGHT in pixels (e.g. 1024x512), got `{}`",
                 a.size
             ))
         })?;
+    for (name, v) in [("width", size.0), ("height", size.1)] {
+        skytables_bake::flags::check(name, &format!("--size's {name}"), v as f64)
+            .map_err(Failure::Input)?;
+    }
     for (name, v) in [
         ("altitude-m", a.altitude_m),
         ("sun-elevation-deg", a.sun_elevation_deg),
@@ -1445,15 +1491,17 @@ fn run_render(a: RenderArgs) -> Result<(), Failure> {
         ("fov-deg", a.fov_deg),
         ("yaw-deg", a.yaw_deg),
         ("pitch-deg", a.pitch_deg),
+        ("samples", a.samples as f64),
     ] {
-        check_finite(name, v)?;
+        check_flag(name, v)?;
     }
-    if !(a.fov_deg > 0.0 && a.fov_deg < 180.0) {
-        return Err(Failure::Input(format!(
-            "--fov-deg must be in (0, 180), got {}",
-            a.fov_deg
-        )));
+    if let Some(e) = a.exposure {
+        check_flag("exposure", e)?;
     }
+    let mut loaded = read_aligned(&a.tables)?;
+    let sky = loaded
+        .sky()
+        .map_err(|e| Failure::Input(format!("{}: {e}", a.tables.display())))?;
     let projection = match a.view {
         ViewArg::Fisheye => Projection::Fisheye,
         ViewArg::Panorama => Projection::Panorama,
@@ -1473,19 +1521,15 @@ fn run_render(a: RenderArgs) -> Result<(), Failure> {
     };
     let hdr = render::render(&sky, &scene);
     let exposure = match a.exposure {
-        Some(e) if e.is_finite() && e > 0.0 => e as f32,
-        Some(e) => {
-            return Err(Failure::Input(format!(
-                "--exposure must be positive, got {e}"
-            )));
-        }
+        Some(e) => e as f32,
         None => render::auto_exposure(&hdr),
     };
     let pixels = render::tone_map(&hdr, exposure);
-    save_png(&a.out, &pixels, size.0, size.1)?;
+    let mut outputs = StagedOutputs::default();
+    save_png(&outputs.stage(&a.out), &pixels, size.0, size.1).map_err(cannot_write(&a.out))?;
     if let Some(path) = &a.exr {
-        skytables_bake::exr_out::write_rgb(path, size.0, size.1, &hdr)
-            .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))?;
+        skytables_bake::exr_out::write_rgb(&outputs.stage(path), size.0, size.1, &hdr)
+            .map_err(cannot_write(path))?;
     }
     if let Some(ref_path) = &a.reference_out {
         let atm = skytables_bake::Atmosphere::load(&a.atmosphere)
@@ -1497,14 +1541,16 @@ fn run_render(a: RenderArgs) -> Result<(), Failure> {
         let reference = render::reference_picture(&atm, &sky_only, a.samples.max(1), 1);
         let tables = render::tables_picture(&sky, &sky_only);
         save_png(
-            ref_path,
+            &outputs.stage(ref_path),
             &render::tone_map(&reference, exposure),
             size.0,
             size.1,
-        )?;
+        )
+        .map_err(cannot_write(ref_path))?;
         if let Some(err_path) = &a.error_out {
             let (pixels, median, p99) = render::error_picture(&tables, &reference, size, 0.10);
-            save_png(err_path, &pixels, size.0, size.1 + 6)?;
+            save_png(&outputs.stage(err_path), &pixels, size.0, size.1 + 6)
+                .map_err(cannot_write(err_path))?;
             eprintln!(
                 "sky-bake render: tables against the reference ({} paths per wavelength per pixel): luminance error median {:.2} %, p99 {:.2} %",
                 a.samples,
@@ -1513,6 +1559,7 @@ fn run_render(a: RenderArgs) -> Result<(), Failure> {
             );
         }
     }
+    outputs.commit()?;
     eprintln!(
         "sky-bake render: wrote {} ({}x{}, exposure {:.4})",
         a.out.display(),
@@ -1566,6 +1613,8 @@ fn run_scenes(a: ScenesArgs) -> Result<(), Failure> {
 
 fn run_evaluate(a: EvaluateArgs) -> Result<(), Failure> {
     use skytables_bake::{accuracy, evaluate};
+    check_flag("stride", a.stride as f64)?;
+    check_count("limit", a.limit.map(|n| n as f64))?;
     let probes: Vec<_> = accuracy::probe_set()
         .into_iter()
         .step_by(a.stride.max(1))

@@ -484,6 +484,40 @@ fn the_readme_render_and_other_sizes_are_lit() {
             "{extra:?}: median lit pixel {median} of 255: the picture is dark"
         );
     }
+    // A render whose EXR cannot be written fails with exit 3 naming it and
+    // leaves no PNG behind (nor any staged file).
+    let png = dir.join("failed.png");
+    let exr = dir.join("no-such-folder").join("sky.exr");
+    let out = bin()
+        .current_dir(&dir)
+        .args([
+            "render",
+            "--tables",
+            tables.to_str().unwrap(),
+            "--size",
+            "32x16",
+        ])
+        .args([
+            "--out",
+            png.to_str().unwrap(),
+            "--exr",
+            exr.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("cannot write") && err.contains("sky.exr"),
+        "{err}"
+    );
+    assert!(!png.exists(), "the PNG of a failed render was left behind");
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("partial"))
+        .collect();
+    assert!(left.is_empty(), "staged files left: {left:?}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

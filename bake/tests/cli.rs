@@ -339,3 +339,142 @@ fn unreadable_files_exit_3_naming_them() {
     assert_eq!(out.status.code(), Some(1));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Every numeric flag's range (`skytables_bake::flags::FLAG_RANGES`, the
+/// README's table): a value just past either end is refused with exit 1,
+/// a message naming the flag, the value and the range, and nothing
+/// written; the examples among them (`--altitude-m 1e30`,
+/// `--max-order 0`, `--spectral-bins 100000`, `--fog-distance-m 1e30`).
+#[test]
+fn flags_outside_their_ranges_are_refused_naming_flag_value_and_range() {
+    use skytables_bake::flags::FLAG_RANGES;
+    let dir = tmpdir("ranges");
+    let out_dir = dir.join("out");
+    let out = out_dir.to_str().unwrap().to_string();
+    let png = dir.join("x.png").to_str().unwrap().to_string();
+    let tables = dir.join("absent.skytab").to_str().unwrap().to_string();
+    // The command line that carries `flag` with `value`.
+    let command = |flag: &str, value: &str| -> Vec<String> {
+        let f = format!("--{flag}");
+        let v = value.to_string();
+        let s = |x: &[&str]| x.iter().map(|a| a.to_string()).collect::<Vec<_>>();
+        match flag {
+            "altitude-m" | "sun-zenith-deg" | "view-zenith-deg" | "azimuth-deg" | "samples" => {
+                s(&["probe", "--method", "single", &f, &v])
+            }
+            "camera-altitude-m" | "target-altitude-m" | "distance-m" => {
+                s(&["probe-fog", "--method", "single", &f, &v])
+            }
+            "stride" => s(&["accuracy", "--tables", &tables, &f, &v]),
+            "limit" => s(&["evaluate", "--out", &out, &f, &v]),
+            "sun-elevation-deg" | "sun-azimuth-deg" | "fov-deg" | "yaw-deg" | "pitch-deg"
+            | "exposure" => s(&["render", "--tables", &tables, "--out", &png, &f, &v]),
+            "width" => s(&[
+                "render",
+                "--tables",
+                &tables,
+                "--out",
+                &png,
+                "--size",
+                &format!("{v}x16"),
+            ]),
+            "height" => s(&[
+                "render",
+                "--tables",
+                &tables,
+                "--out",
+                &png,
+                "--size",
+                &format!("16x{v}"),
+            ]),
+            _ => s(&["--resolution", "small", "--no-exr", "--out", &out, &f, &v]),
+        }
+    };
+    let mut cases: Vec<(String, String)> = Vec::new();
+    for r in FLAG_RANGES {
+        let below = if r.lo_open { r.lo } else { r.lo - 1.0 };
+        let above = if r.hi_open { r.hi } else { r.hi * 2.0 + 1.0 };
+        for v in [below, above] {
+            let counts = [
+                "max-order",
+                "directions",
+                "lines-per-direction",
+                "late-lines-per-direction",
+                "spectral-bins",
+                "threads",
+                "samples",
+                "stride",
+                "limit",
+                "width",
+                "height",
+            ];
+            // Unsigned counts cannot be written below 0: clap refuses them (exit 2).
+            if counts.contains(&r.flag) && v < 0.0 {
+                continue;
+            }
+            cases.push((r.flag.to_string(), format!("{v}")));
+        }
+    }
+    for extra in [
+        ("altitude-m", "1e30"),
+        ("view-zenith-deg", "1e30"),
+        ("max-order", "0"),
+        ("spectral-bins", "100000"),
+        ("fog-distance-m", "1e30"),
+    ] {
+        cases.push((extra.0.to_string(), extra.1.to_string()));
+    }
+    for (flag, value) in cases {
+        let args = command(&flag, &value);
+        let o = bin().args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        let range = skytables_bake::flags::range_of(&flag).unwrap().interval();
+        let named = match flag.as_str() {
+            "width" | "height" => format!("--size's {flag}"),
+            f => format!("--{f}"),
+        };
+        assert!(
+            err.contains(&named) && err.contains(&range) && err.contains("got "),
+            "{args:?}: {err}"
+        );
+        assert!(
+            !out_dir.exists() && !dir.join("x.png").exists(),
+            "{args:?} wrote an output"
+        );
+    }
+    // Within the atmosphere: more bins than its 41 samples.
+    let o = run(&[
+        "--resolution",
+        "small",
+        "--no-exr",
+        "--out",
+        &out,
+        "--spectral-bins",
+        "42",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("41 wavelength samples") && err.contains("got 42"),
+        "{err}"
+    );
+    // A batch row outside a range names the file, the line and the column.
+    let csv = dir.join("rows.csv");
+    std::fs::write(&csv, "altitude_m,view_zenith_deg\n0,45\n0,400\n").unwrap();
+    let o = run(&[
+        "probe",
+        "--method",
+        "single",
+        "--batch",
+        csv.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("line 3") && err.contains("view_zenith_deg") && err.contains("[0, 180]"),
+        "{err}"
+    );
+    assert!(o.stdout.is_empty(), "no row answered before the refusal");
+    std::fs::remove_dir_all(&dir).ok();
+}
