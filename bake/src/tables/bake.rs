@@ -301,19 +301,17 @@ impl Default for Resolution {
             },
             ms: MsSizes {
                 radius: 24,
-                // Measured (session 9, docs/where-methods-fail.md): the
-                // field's sun axis is Bruneton's, dense near the horizon,
-                // and at 30 nodes its last interval spans the sun from 41°
-                // to the zenith. The scattered light is interpolated
-                // between sun nodes at a fixed direction, so its aureole
-                // was a blend of two aureoles 41° apart: optical depth 2,
-                // 32° from the sun 40° up, −11 %. 38 nodes: that probe
-                // −2 %, optical depth 2's day p99 11.2 → 8.8 %, the clear
-                // twilight median 2.10 → 1.44 % (`earth-hazy` 3.18 →
-                // 1.85 %), for 14 % more field time (the default bake
-                // 13.5 → 14.2 s, fastest of three); 44 nodes gained little
-                // more.
-                sun: 38,
+                // Bruneton's sun mapping: at 30 nodes the last interval
+                // spans the sun from 41° from the zenith to the zenith,
+                // which blurs the hazy aureole of S′ (τ 2, 32° from the sun
+                // 40° up: −11 %). 38 nodes fix that probe (−2 %) and the
+                // twilight medians, but move the stability suite's τ 1
+                // horizon toward the sun from −6.5 % to −7.9 % (orders ≥ 3
+                // 15 % low between the late lines), and tripling the late
+                // lines to hold it costs τ 2 a third more bake time
+                // (docs/accuracy.md, session 9). Kept at 30 until the late
+                // orders' horizon is fixed.
+                sun: 30,
                 source_mu: 16,
                 source_azimuth: 8,
                 // Measured: 12 steps from order 3 on keep the day median
