@@ -195,9 +195,11 @@ enum Command {
 #[derive(Args)]
 struct EvaluateArgs {
     /// The reference: an accuracy run's per-probe CSV (its probes are the
-    /// probe set taken with --stride).
-    #[arg(long, default_value = "docs/data/accuracy-probes-default.csv")]
-    reference_csv: std::path::PathBuf,
+    /// probe set taken with --stride) [default: the copy of
+    /// docs/data/accuracy-probes-default.csv built into the binary, so an
+    /// installed sky-bake evaluates anywhere].
+    #[arg(long)]
+    reference_csv: Option<std::path::PathBuf>,
     /// The stride of the reference CSV's probes.
     #[arg(long, default_value_t = 2)]
     stride: usize,
@@ -1611,6 +1613,9 @@ fn run_scenes(a: ScenesArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+/// `evaluate`'s default reference (stride 2, 2 048 paths, refined), built in.
+const DEFAULT_REFERENCE_CSV: &str = include_str!("../../docs/data/accuracy-probes-default.csv");
+
 fn run_evaluate(a: EvaluateArgs) -> Result<(), Failure> {
     use skytables_bake::{accuracy, evaluate};
     check_flag("stride", a.stride as f64)?;
@@ -1619,10 +1624,19 @@ fn run_evaluate(a: EvaluateArgs) -> Result<(), Failure> {
         .into_iter()
         .step_by(a.stride.max(1))
         .collect();
-    let text = std::fs::read_to_string(&a.reference_csv)
-        .map_err(|e| Failure::Io(format!("cannot read {}: {e}", a.reference_csv.display())))?;
+    let (text, name) = match &a.reference_csv {
+        Some(path) => (
+            std::fs::read_to_string(path)
+                .map_err(|e| Failure::Io(format!("cannot read {}: {e}", path.display())))?,
+            path.display().to_string(),
+        ),
+        None => (
+            DEFAULT_REFERENCE_CSV.to_string(),
+            "the built-in docs/data/accuracy-probes-default.csv".to_string(),
+        ),
+    };
     let reference = accuracy::reference_from_csv(&probes, &text, 0)
-        .map_err(|e| Failure::Input(format!("{}: {e}", a.reference_csv.display())))?;
+        .map_err(|e| Failure::Input(format!("{name}: {e}")))?;
     std::fs::create_dir_all(&a.out)
         .map_err(|e| Failure::Io(format!("cannot create {}: {e}", a.out.display())))?;
     let mut settings = evaluate::settings();

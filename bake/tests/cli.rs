@@ -478,3 +478,34 @@ fn flags_outside_their_ranges_are_refused_naming_flag_value_and_range() {
     assert!(o.stdout.is_empty(), "no row answered before the refusal");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `evaluate` outside the repository (as an installed `sky-bake` runs)
+/// takes its built-in reference: from an empty folder it gets past the
+/// reference to the output folder (here one that cannot be made, so the
+/// test stops there, exit 3 naming it) instead of failing to read
+/// `docs/data/…`.
+#[test]
+fn evaluate_runs_outside_the_repository() {
+    let dir = tmpdir("evaluate-anywhere");
+    let blocker = dir.join("file");
+    std::fs::write(&blocker, b"").unwrap();
+    let out_dir = blocker.join("out");
+    let o = bin()
+        .current_dir(&dir)
+        .args([
+            "evaluate",
+            "--limit",
+            "1",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("cannot create") && !err.contains("cannot read"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -44,6 +44,18 @@
 
 pub use skytables_formats::{colour, phase};
 
+/// The `glam` the API takes and returns (0.34), re-exported so callers
+/// need not match its version in their own manifest:
+///
+/// ```
+/// use skytables_runtime::Vec3;
+/// let up: Vec3 = skytables_runtime::glam::Vec3::Z;
+/// assert_eq!(up, Vec3::new(0.0, 0.0, 1.0));
+/// ```
+pub use glam;
+/// The vector type of every position, direction and colour (`glam::Vec3`).
+pub use glam::Vec3;
+
 mod fog;
 mod fog_lut;
 mod load;

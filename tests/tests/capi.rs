@@ -286,3 +286,117 @@ fn c_program_gets_the_rust_answers() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The library as C and C++ projects find it: `scripts/install-c-library.sh
+/// PREFIX` installs the header, the static and the shared library and two
+/// pkg-config files; `runtime/examples/query.c` built with
+/// `pkg-config --cflags --libs skytables` (shared) and `skytables-static`
+/// runs and answers as the Rust call does.
+#[test]
+fn the_installed_library_is_found_through_pkg_config() {
+    let ws = workspace();
+    let dir = std::env::temp_dir().join(format!("skytables-install-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let prefix = dir.join("prefix");
+    std::fs::create_dir_all(&dir).unwrap();
+    let tables = dir.join("small.skytab");
+    std::fs::write(&tables, common::small_bake()).unwrap();
+    let out = Command::new("sh")
+        .arg(ws.join("scripts").join("install-c-library.sh"))
+        .arg(&prefix)
+        .env("CARGO_TARGET_DIR", ws.join("target"))
+        .output()
+        .expect("run sh");
+    assert!(
+        out.status.success(),
+        "the install script failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "include/skytables.h",
+        "lib/libskytables.a",
+        "lib/libskytables.so",
+        "lib/libskytables.so.0",
+        "lib/pkgconfig/skytables.pc",
+        "lib/pkgconfig/skytables-static.pc",
+    ] {
+        assert!(prefix.join(f).exists(), "{f} not installed");
+    }
+    let pkg_config = |package: &str| -> Vec<String> {
+        let out = Command::new("pkg-config")
+            .args(["--cflags", "--libs", package])
+            .env("PKG_CONFIG_PATH", prefix.join("lib").join("pkgconfig"))
+            .output()
+            .unwrap_or_else(|e| panic!("pkg-config is needed for this test: {e}"));
+        assert!(
+            out.status.success(),
+            "pkg-config {package}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout)
+            .unwrap()
+            .split_whitespace()
+            .map(str::to_string)
+            .collect()
+    };
+    let sky = Sky::from_bytes(common::small_bake()).unwrap();
+    let rg = sky.planet_radius_m();
+    let (d, z) = (std::f64::consts::PI / 180.0, Vec3::new(0.0, 0.0, rg));
+    let v = glam::DVec3::new(0.0, (45.0 * d).sin(), (45.0 * d).cos()).as_vec3();
+    let s = glam::DVec3::new((30.0 * d).sin(), 0.0, (30.0 * d).cos()).as_vec3();
+    let want = sky.luminance(z, v, s) as f64;
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    for package in ["skytables", "skytables-static"] {
+        let exe = dir.join(format!("query-{package}"));
+        let out = Command::new(&cc)
+            .args(["-std=c99", "-Wall", "-Wextra", "-Werror"])
+            .arg(ws.join("runtime").join("examples").join("query.c"))
+            .args(pkg_config(package))
+            // query.c's own sin and cos.
+            .arg("-lm")
+            .arg("-o")
+            .arg(&exe)
+            .output()
+            .unwrap_or_else(|e| panic!("the C compiler `{cc}` is needed for this test: {e}"));
+        assert!(
+            out.status.success(),
+            "{package}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        // The shared build finds the library at run time through the
+        // loader's path, as an installed library under a custom prefix is.
+        let out = Command::new(&exe)
+            .arg(&tables)
+            .env("LD_LIBRARY_PATH", prefix.join("lib"))
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{package}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8(out.stdout).unwrap();
+        let luminance: f64 = text
+            .lines()
+            .find_map(|l| l.strip_prefix("luminance"))
+            .and_then(|l| l.split_whitespace().next())
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(
+            (luminance - want).abs() < 1e-4 * want,
+            "{package}: {luminance} vs {want}"
+        );
+    }
+    // The shared build really is dynamic: it fails without the library.
+    let out = Command::new(dir.join("query-skytables"))
+        .arg(&tables)
+        .env_remove("LD_LIBRARY_PATH")
+        .output()
+        .unwrap();
+    assert!(
+        !out.status.success(),
+        "the shared build ran without its library"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
