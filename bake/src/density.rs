@@ -6,7 +6,9 @@
 //! user input) every profile reads as at altitude 0.
 
 /// A density profile ρ(h), dimensionless, h in metres above the ground.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+/// Serialised as the atmosphere file writes it: `{"kind": "kebab-name", fields…}`.
+#[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum DensityProfile {
     /// ρ = exp(−h / H) (paper §4.1: ρ = ρ₀ exp(−h/H)).
     Exponential {

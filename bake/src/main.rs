@@ -1009,6 +1009,56 @@ fn check_convergence(
     }
 }
 
+/// One axis as `inspect` prints it: its node count and what it spans, in
+/// its own quantity and units (cosines with their angles, radii as
+/// altitudes), not the raw `lo`/`hi` parameters (radii on cosine axes).
+/// `planet_top`: the file's planet and top radii, m.
+fn axis_range_text(
+    count: u32,
+    mapping: skytables_formats::layout::AxisMapping,
+    lo: f64,
+    hi: f64,
+    planet_top: Option<(f64, f64)>,
+) -> String {
+    use skytables_formats::layout::AxisMapping::*;
+    let km = |m: f64| format!("{:.3} km", m / 1000.0);
+    let altitude = |r: f64| match planet_top {
+        Some((planet, _)) => km(r - planet),
+        None => format!("r = {r} m"),
+    };
+    let elevation = |mu: f64| 90.0 - mu.clamp(-1.0, 1.0).acos().to_degrees();
+    let what = match mapping {
+        Linear => format!("linear from {lo} to {hi}"),
+        Radius => format!(
+            "altitude {} to {} (uniform in sqrt(r² − R²))",
+            km(0.0),
+            km(hi - lo)
+        ),
+        ViewCosineSplit => "view zenith cosine −1 to 1, half the nodes rays that meet the ground, half rays that do not (split at the horizon)".to_string(),
+        SunCosine => format!(
+            "sun zenith cosine {lo:.4} to {hi} (sun elevation {:.1}° to 90°; Bruneton's, dense near the horizon)",
+            elevation(lo)
+        ),
+        TransmittanceCosine => {
+            "zenith cosine from the horizon to straight up, uniform in the distance to the top"
+                .to_string()
+        }
+        ShadowRadius => format!(
+            "distance from the sun axis {} to {} (quadratic about the planet radius)",
+            km(0.0),
+            km(hi)
+        ),
+        ShadowHeight => format!(
+            "position along the sun axis, quadratic in altitude from the chord's lowest point up to {}",
+            altitude(hi)
+        ),
+        Index => format!("index 0 to {}", count.saturating_sub(1)),
+        DistanceQuadratic => format!("distance 0 to {} (quadratic)", km(hi)),
+        CosineQuadratic => "view zenith cosine −1 to 1, crowded toward the horizontal (μ = sign(u) u²)".to_string(),
+    };
+    format!("{count} × {what}")
+}
+
 fn run_inspect(a: InspectArgs) -> Result<(), Failure> {
     use skytables_formats::layout::{AxisMapping, ChannelLayout, ElementType, SectionKind};
     let bytes = std::fs::read(&a.file)
@@ -1030,6 +1080,13 @@ fn run_inspect(a: InspectArgs) -> Result<(), Failure> {
     }
     let mut sections = Vec::new();
     let mut description = serde_json::Value::Null;
+    // The planet and top radii (every sky section's view axis carries them).
+    let planet_top = parsed.entries.iter().find_map(|e| {
+        e.axes[..e.axis_count as usize]
+            .iter()
+            .find(|ax| ax.mapping == AxisMapping::ViewCosineSplit)
+            .map(|ax| (ax.lo, ax.hi))
+    });
     for (i, e) in parsed.entries.iter().enumerate() {
         let kind = SectionKind::from_code(e.kind);
         let data = &bytes[e.offset as usize..(e.offset + e.length) as usize];
@@ -1053,6 +1110,7 @@ fn run_inspect(a: InspectArgs) -> Result<(), Failure> {
                 "mapping": AxisMapping::name(ax.mapping),
                 "lo": ax.lo,
                 "hi": ax.hi,
+                "range": axis_range_text(ax.count, ax.mapping, ax.lo, ax.hi, planet_top),
             })).collect::<Vec<_>>(),
             "offset": e.offset,
             "length": e.length,
@@ -1089,15 +1147,7 @@ fn run_inspect(a: InspectArgs) -> Result<(), Failure> {
             .as_array()
             .unwrap()
             .iter()
-            .map(|ax| {
-                format!(
-                    "{} {} [{}, {}]",
-                    ax["count"],
-                    ax["mapping"].as_str().unwrap_or(""),
-                    ax["lo"],
-                    ax["hi"]
-                )
-            })
+            .map(|ax| ax["range"].as_str().unwrap_or("").to_string())
             .collect();
         t.push_str(&format!(
             "  [{}] {} (tag {}) {} x {} ({}) at {} len {} checksum {}{}\n      axes: {}\n",

@@ -6,7 +6,9 @@
 use skytables_formats::phase as shared;
 
 /// A constituent's phase function.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+/// Serialised as the atmosphere file writes it: `{"kind": "kebab-name", fields…}`.
+#[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum Phase {
     /// Rayleigh, 3/(16π)(1 + μ²).
     Rayleigh,

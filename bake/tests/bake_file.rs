@@ -118,11 +118,33 @@ fn main_job_writes_a_file_that_inspect_reads_back() {
             .iter()
             .all(|s| s["checksum_ok"] == true)
     );
+    // The atmosphere is described as data, in the atmosphere file's own
+    // words: phase and density are `{"kind": …, fields}`, not debug text.
+    let species = &v["description"]["atmosphere"]["species"];
+    assert_eq!(species[0]["phase"], serde_json::json!({"kind": "rayleigh"}));
+    assert_eq!(
+        species[0]["density"],
+        serde_json::json!({"kind": "exponential", "scale_height_m": 8000.0})
+    );
+    assert_eq!(species[1]["phase"]["kind"], "cornette-shanks");
+    assert_eq!(species[2]["density"]["kind"], "tent");
     let text = bin()
         .args(["inspect", dir.join("earth.skytab").to_str().unwrap()])
         .output()
         .unwrap();
-    assert!(String::from_utf8_lossy(&text.stdout).contains("summed shadow table"));
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(text.contains("summed shadow table"));
+    // Each axis in its own quantity and units: no radii on cosine axes.
+    assert!(
+        text.contains("sun zenith cosine -0.1736 to 1 (sun elevation -10.0° to 90°")
+            && text.contains("altitude 0.000 km to 100.000 km")
+            && text.contains("view zenith cosine −1 to 1")
+            && !text
+                .lines()
+                .filter(|l| l.trim_start().starts_with("axes:"))
+                .any(|l| l.contains("6360000")),
+        "{text}"
+    );
     // One EXR per table.
     let exrs = std::fs::read_dir(&dir)
         .unwrap()

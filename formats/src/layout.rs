@@ -254,8 +254,9 @@ pub enum AxisMapping {
     /// nodes are rays that hit the ground, the second half rays that do not
     /// (Bruneton 2017); `lo`/`hi` are the planet and top radii.
     ViewCosineSplit = 3,
-    /// Sun zenith cosine, uniform in the sun's zenith angle from 0 to
-    /// acos(`lo`) (`hi` = 1).
+    /// Sun zenith cosine from `lo` (μ_s,min) to `hi` = 1, Bruneton 2017's
+    /// mapping through the distance to the top toward the sun: dense near
+    /// the horizon (`mapping::sun_coord`).
     SunCosine = 4,
     /// Zenith cosine for transmittance: uniform in the distance to the top
     /// between its minimum and maximum (`lo`/`hi` = planet/top radii).
@@ -300,7 +301,7 @@ impl AxisMapping {
             Linear => "linear",
             Radius => "radius (uniform in sqrt(r^2 - R^2))",
             ViewCosineSplit => "view cosine, horizon split",
-            SunCosine => "sun cosine (uniform in angle)",
+            SunCosine => "sun cosine (Bruneton's, dense near the horizon)",
             TransmittanceCosine => "transmittance cosine (uniform in distance to top)",
             ShadowRadius => "shadow cylinder radius",
             ShadowHeight => "shadow height along the sun axis",

@@ -439,8 +439,8 @@ pub fn describe_atmosphere(atm: &Atmosphere) -> serde_json::Value {
         "sun_angular_radius_rad": atm.sun_angular_radius_rad,
         "species": atm.species.iter().map(|s| json!({
             "name": s.name,
-            "phase": format!("{:?}", s.phase),
-            "density": format!("{:?}", s.density),
+            "phase": s.phase,
+            "density": &s.density,
             "scattering_per_m": s.scattering_per_m,
             "absorption_per_m": s.absorption_per_m,
         })).collect::<Vec<_>>(),
