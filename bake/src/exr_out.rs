@@ -90,8 +90,78 @@ pub fn write_section(
         .zip(planes)
         .map(|(n, p)| AnyChannel::new(n.as_str(), FlatSamples::F32(p)))
         .collect();
-    let image = Image::from_channels((w, h), AnyChannels::sort(list.into()));
+    let mut image = Image::from_channels((w, h), AnyChannels::sort(list.into()));
+    let attributes = &mut image.layer_data.attributes.other;
+    for (name, value) in axis_attributes(s, &counts) {
+        attributes.insert(Text::from(name.as_str()), value);
+    }
     image.write().to_file(path).map_err(|e| e.to_string())
+}
+
+/// The header attributes that say what a section's image holds, for a
+/// reader that wants the table back as a texture (`skytables:` names; read
+/// back by the independent OpenEXR reader in the tests):
+/// `skytables:section` (its name), `skytables:kind` and `skytables:tag`
+/// (the file's section kind and tag), `skytables:file_encoding` (`ln` when
+/// the `.skytab` stores the natural log of the values, `linear` otherwise;
+/// the image always holds the values themselves),
+/// `skytables:axes` (the axis count), and per axis `n` (slowest first)
+/// `skytables:axisN:count`, `:mapping` (data-schema.md's mapping name),
+/// `:lo`, `:hi` (its range parameters as stored) and `:pixel` (`x` or `y`
+/// and the axis's stride in pixels along it: the tiling of this module's
+/// doc, the two fastest axes one tile, the third repeating tiles across,
+/// the fourth down, a fifth across again).
+pub fn axis_attributes(s: &SectionData, counts: &[u32]) -> Vec<(String, AttributeValue)> {
+    let mut out = vec![
+        (
+            "skytables:section".to_string(),
+            AttributeValue::Text(Text::from(s.name.as_str())),
+        ),
+        (
+            "skytables:kind".to_string(),
+            AttributeValue::I32(s.kind as i32),
+        ),
+        (
+            "skytables:tag".to_string(),
+            AttributeValue::I32(s.tag as i32),
+        ),
+        (
+            "skytables:file_encoding".to_string(),
+            AttributeValue::Text(Text::from(if s.log { "ln" } else { "linear" })),
+        ),
+        (
+            "skytables:axes".to_string(),
+            AttributeValue::I32(s.axes.len() as i32),
+        ),
+    ];
+    let n = counts.len();
+    let (mut sx, mut sy) = (1usize, 1usize);
+    let mut strides = vec![(' ', 0usize); n];
+    for a in (0..n).rev() {
+        if (n - 1 - a) % 2 == 0 {
+            strides[a] = ('x', sx);
+            sx *= counts[a] as usize;
+        } else {
+            strides[a] = ('y', sy);
+            sy *= counts[a] as usize;
+        }
+    }
+    for (i, ax) in s.axes.iter().enumerate() {
+        let key = |f: &str| format!("skytables:axis{i}:{f}");
+        out.push((key("count"), AttributeValue::I32(ax.count as i32)));
+        out.push((
+            key("mapping"),
+            AttributeValue::Text(Text::from(ax.mapping.name())),
+        ));
+        out.push((key("lo"), AttributeValue::F64(ax.lo)));
+        out.push((key("hi"), AttributeValue::F64(ax.hi)));
+        let (along, stride) = strides[i];
+        out.push((
+            key("pixel"),
+            AttributeValue::Text(Text::from(format!("{along} stride {stride}").as_str())),
+        ));
+    }
+    out
 }
 
 /// Writes linear RGB pixels (row-major, top row first) as an uncompressed

@@ -231,21 +231,65 @@ fn exr_atlases_open_in_an_independent_reader() {
             values[at + c]
         );
     }
-    // A 4-D sky table opens too (tiled atlas).
-    let out = Command::new("python3")
-        .args([
-            script,
-            dir.join("earth.sky_multiple.exr").to_str().unwrap(),
-            "0",
-            "0",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    // A 4-D sky table opens too (tiled atlas), and its header says what
+    // each axis is and where its nodes lie: a reader that knows only the
+    // attributes finds node (i0, i1, i2, i3) at x = Σ i·stride over the x
+    // axes, y likewise, and reads the file's value there.
+    let e = parsed.entries.iter().find(|e| e.kind == 5).unwrap();
+    let values = skytab::section_f32(&bytes, e);
+    let counts: Vec<usize> = (0..e.axis_count as usize)
+        .map(|a| e.axes[a].count as usize)
+        .collect();
+    let read = |x: usize, y: usize| -> Value {
+        let out = Command::new("python3")
+            .args([
+                script,
+                dir.join("earth.sky_multiple.exr").to_str().unwrap(),
+                &x.to_string(),
+                &y.to_string(),
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let header = read(0, 0)["attributes"].clone();
+    assert_eq!(header["skytables:section"], "sky_multiple");
+    assert_eq!(header["skytables:kind"], 5);
+    // The file stores the natural log; the image the values themselves.
+    assert_eq!(header["skytables:file_encoding"], "ln");
+    assert_eq!(header["skytables:axes"], 4);
+    let node = [counts[0] / 2, counts[1] / 3, counts[2] - 2, 1];
+    let (mut x, mut y) = (0usize, 0usize);
+    for (a, &i) in node.iter().enumerate() {
+        let key = |f: &str| format!("skytables:axis{a}:{f}");
+        assert_eq!(header[key("count")], counts[a], "{header}");
+        assert_eq!(header[key("lo")].as_f64(), Some(e.axes[a].lo), "{header}");
+        assert_eq!(header[key("hi")].as_f64(), Some(e.axes[a].hi), "{header}");
+        let mapping = e.axes[a].mapping.name();
+        assert_eq!(header[key("mapping")], mapping);
+        let pixel = header[key("pixel")].as_str().unwrap().to_string();
+        let (along, stride) = pixel.split_once(" stride ").unwrap();
+        let stride: usize = stride.parse().unwrap();
+        match along {
+            "x" => x += i * stride,
+            _ => y += i * stride,
+        }
+    }
+    let v = read(x, y);
+    let flat = ((node[0] * counts[1] + node[1]) * counts[2] + node[2]) * counts[3] + node[3];
+    for (c, name) in ["X", "Y", "Z"].iter().enumerate() {
+        let got = v["pixel"][name].as_f64().unwrap();
+        let want = (values[flat * 3 + c] as f64).exp();
+        assert!(
+            (got - want).abs() <= 1e-6 * want.abs().max(1e-30),
+            "{name}: {got} vs {want}"
+        );
+    }
 }
 
 #[test]

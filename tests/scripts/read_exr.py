@@ -1,5 +1,6 @@
 """Reads an EXR with the independent OpenEXR package and prints its channels,
-size and one pixel as JSON. Usage: read_exr.py FILE X Y"""
+size, one pixel and its `skytables:` header attributes as JSON.
+Usage: read_exr.py FILE X Y"""
 import json
 import sys
 
@@ -17,4 +18,13 @@ with OpenEXR.File(path) as f:
     for name in names:
         pix = channels[name].pixels
         pixel[name] = float(pix[y][x]) if pix.ndim == 2 else float(pix[y][x][0])
-print(json.dumps({"width": width, "height": height, "channels": names, "pixel": pixel}))
+    attributes = {}
+    for key, value in header.items():
+        if key.startswith("skytables:"):
+            if hasattr(value, "tolist"):  # numpy scalars and arrays
+                value = value.tolist()
+            if isinstance(value, list) and len(value) == 1:
+                value = value[0]
+            attributes[key] = value if isinstance(value, (int, float, str)) else str(value)
+print(json.dumps({"width": width, "height": height, "channels": names, "pixel": pixel,
+                  "attributes": attributes}))
