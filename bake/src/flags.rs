@@ -53,13 +53,8 @@ const fn open_low(
     why: &'static str,
 ) -> FlagRange {
     FlagRange {
-        flag,
-        lo,
-        hi,
         lo_open: true,
-        hi_open: false,
-        commands,
-        why,
+        ..closed(flag, lo, hi, commands, why)
     }
 }
 

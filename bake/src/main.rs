@@ -1059,6 +1059,52 @@ fn axis_range_text(
     format!("{count} × {what}")
 }
 
+/// `inspect`'s text report from its JSON report `v`: the header line, each
+/// section with its axes, the description.
+fn inspect_text(v: &serde_json::Value) -> String {
+    let mut t = format!(
+        "{}: skytab {} , {} bytes, {} sections, made by {}, description hash {}\n",
+        v["file"].as_str().unwrap_or(""),
+        v["format_version"].as_str().unwrap_or(""),
+        v["bytes"],
+        v["section_count"],
+        v["bake_tool_version"].as_str().unwrap_or(""),
+        v["description_hash"].as_str().unwrap_or("")
+    );
+    for s in v["sections"].as_array().unwrap() {
+        let axes: Vec<String> = s["axes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|ax| ax["range"].as_str().unwrap_or("").to_string())
+            .collect();
+        t.push_str(&format!(
+            "  [{}] {} (tag {}) {} x {} ({}) at {} len {} checksum {}{}\n      axes: {}\n",
+            s["index"],
+            s["kind"].as_str().unwrap_or(""),
+            s["tag"],
+            s["element"].as_str().unwrap_or(""),
+            s["channels"],
+            s["channel_layout"].as_str().unwrap_or(""),
+            s["offset"],
+            s["length"],
+            s["checksum"].as_str().unwrap_or(""),
+            match s["checksum_ok"].as_bool() {
+                Some(true) => " ok",
+                Some(false) => " MISMATCH",
+                None => "",
+            },
+            if axes.is_empty() {
+                "none".to_string()
+            } else {
+                axes.join("; ")
+            }
+        ));
+    }
+    t.push_str(&format!("description: {}\n", v["description"]));
+    t
+}
+
 fn run_inspect(a: InspectArgs) -> Result<(), Failure> {
     use skytables_formats::layout::{AxisMapping, ChannelLayout, ElementType, SectionKind};
     let bytes = std::fs::read(&a.file)
@@ -1133,47 +1179,7 @@ fn run_inspect(a: InspectArgs) -> Result<(), Failure> {
     if a.json {
         return emit(&v.to_string());
     }
-    let mut t = format!(
-        "{}: skytab {} , {} bytes, {} sections, made by {}, description hash {}\n",
-        a.file.display(),
-        v["format_version"].as_str().unwrap_or(""),
-        bytes.len(),
-        h.section_count,
-        version,
-        v["description_hash"].as_str().unwrap_or("")
-    );
-    for s in v["sections"].as_array().unwrap() {
-        let axes: Vec<String> = s["axes"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|ax| ax["range"].as_str().unwrap_or("").to_string())
-            .collect();
-        t.push_str(&format!(
-            "  [{}] {} (tag {}) {} x {} ({}) at {} len {} checksum {}{}\n      axes: {}\n",
-            s["index"],
-            s["kind"].as_str().unwrap_or(""),
-            s["tag"],
-            s["element"].as_str().unwrap_or(""),
-            s["channels"],
-            s["channel_layout"].as_str().unwrap_or(""),
-            s["offset"],
-            s["length"],
-            s["checksum"].as_str().unwrap_or(""),
-            match s["checksum_ok"].as_bool() {
-                Some(true) => " ok",
-                Some(false) => " MISMATCH",
-                None => "",
-            },
-            if axes.is_empty() {
-                "none".to_string()
-            } else {
-                axes.join("; ")
-            }
-        ));
-    }
-    t.push_str(&format!("description: {}\n", v["description"]));
-    emit(t.trim_end())
+    emit(inspect_text(&v).trim_end())
 }
 
 fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
@@ -1520,8 +1526,9 @@ impl Drop for StagedOutputs {
     }
 }
 
-fn run_render(a: RenderArgs) -> Result<(), Failure> {
-    use skytables_bake::render::{self, Projection, Scene};
+/// `render`'s picture size from `--size` and the check of every numeric
+/// flag against its range, before any table is read.
+fn render_size(a: &RenderArgs) -> Result<(usize, usize), Failure> {
     let size = a
         .size
         .split_once('x')
@@ -1550,6 +1557,12 @@ fn run_render(a: RenderArgs) -> Result<(), Failure> {
     if let Some(e) = a.exposure {
         check_flag("exposure", e)?;
     }
+    Ok(size)
+}
+
+fn run_render(a: RenderArgs) -> Result<(), Failure> {
+    use skytables_bake::render::{self, Projection, Scene};
+    let size = render_size(&a)?;
     let mut loaded = read_aligned(&a.tables)?;
     let sky = loaded
         .sky()

@@ -204,21 +204,26 @@ fn exr_atlases_open_in_an_independent_reader() {
     let values = skytab::section_f32(&bytes, e);
     let (nr, nmu) = (e.axes[0].count as usize, e.axes[1].count as usize);
     let (ix, iy) = (nmu / 3, nr / 2);
-    let out = Command::new("python3")
-        .args([
-            script,
-            dir.join("earth.transmittance.exr").to_str().unwrap(),
-            &ix.to_string(),
-            &iy.to_string(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    // The independent reader's view of one EXR: size, channels, the pixel
+    // at (x, y) and the `skytables:` attributes.
+    let read = |file: &str, x: usize, y: usize| -> Value {
+        let out = Command::new("python3")
+            .args([
+                script,
+                dir.join(file).to_str().unwrap(),
+                &x.to_string(),
+                &y.to_string(),
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let v = read("earth.transmittance.exr", ix, iy);
     assert_eq!(v["width"], nmu);
     assert_eq!(v["height"], nr);
     assert_eq!(v["channels"], serde_json::json!(["X", "Y", "Z"]));
@@ -240,24 +245,7 @@ fn exr_atlases_open_in_an_independent_reader() {
     let counts: Vec<usize> = (0..e.axis_count as usize)
         .map(|a| e.axes[a].count as usize)
         .collect();
-    let read = |x: usize, y: usize| -> Value {
-        let out = Command::new("python3")
-            .args([
-                script,
-                dir.join("earth.sky_multiple.exr").to_str().unwrap(),
-                &x.to_string(),
-                &y.to_string(),
-            ])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        serde_json::from_slice(&out.stdout).unwrap()
-    };
-    let header = read(0, 0)["attributes"].clone();
+    let header = read("earth.sky_multiple.exr", 0, 0)["attributes"].clone();
     assert_eq!(header["skytables:section"], "sky_multiple");
     assert_eq!(header["skytables:kind"], 5);
     // The file stores the natural log; the image the values themselves.
@@ -280,7 +268,7 @@ fn exr_atlases_open_in_an_independent_reader() {
             _ => y += i * stride,
         }
     }
-    let v = read(x, y);
+    let v = read("earth.sky_multiple.exr", x, y);
     let flat = ((node[0] * counts[1] + node[1]) * counts[2] + node[2]) * counts[3] + node[3];
     for (c, name) in ["X", "Y", "Z"].iter().enumerate() {
         let got = v["pixel"][name].as_f64().unwrap();

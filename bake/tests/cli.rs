@@ -369,24 +369,16 @@ fn flags_outside_their_ranges_are_refused_naming_flag_value_and_range() {
             "limit" => s(&["evaluate", "--out", &out, &f, &v]),
             "sun-elevation-deg" | "sun-azimuth-deg" | "fov-deg" | "yaw-deg" | "pitch-deg"
             | "exposure" => s(&["render", "--tables", &tables, "--out", &png, &f, &v]),
-            "width" => s(&[
-                "render",
-                "--tables",
-                &tables,
-                "--out",
-                &png,
-                "--size",
-                &format!("{v}x16"),
-            ]),
-            "height" => s(&[
-                "render",
-                "--tables",
-                &tables,
-                "--out",
-                &png,
-                "--size",
-                &format!("16x{v}"),
-            ]),
+            "width" | "height" => {
+                let size = if flag == "width" {
+                    format!("{v}x16")
+                } else {
+                    format!("16x{v}")
+                };
+                s(&[
+                    "render", "--tables", &tables, "--out", &png, "--size", &size,
+                ])
+            }
             _ => s(&["--resolution", "small", "--no-exr", "--out", &out, &f, &v]),
         }
     };

@@ -262,10 +262,18 @@ fn c_program_gets_the_rust_answers() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let out = Command::new(&example).arg(&tables).output().unwrap();
+    example_agrees_with_rust(Command::new(&example).arg(&tables), &sky, "static");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Runs `runtime/examples/query.c`'s build (`command`, its tables given)
+/// and checks the luminance it prints against the Rust call's for the
+/// same view (ground, 45° from the zenith, sun 30° from it).
+fn example_agrees_with_rust(command: &mut Command, sky: &Sky<'_>, build: &str) {
+    let out = command.output().unwrap();
     assert!(
         out.status.success(),
-        "{}",
+        "{build}: {}",
         String::from_utf8_lossy(&out.stderr)
     );
     let text = String::from_utf8(out.stdout).unwrap();
@@ -276,15 +284,15 @@ fn c_program_gets_the_rust_answers() {
         .unwrap()
         .parse()
         .unwrap();
+    let rg = sky.planet_radius_m();
     let (d, z) = (std::f64::consts::PI / 180.0, Vec3::new(0.0, 0.0, rg));
     let v = glam::DVec3::new(0.0, (45.0 * d).sin(), (45.0 * d).cos()).as_vec3();
     let s = glam::DVec3::new((30.0 * d).sin(), 0.0, (30.0 * d).cos()).as_vec3();
     let want = sky.luminance(z, v, s) as f64;
     assert!(
         (luminance - want).abs() < 1e-4 * want,
-        "{luminance} vs {want}"
+        "{build}: {luminance} vs {want}"
     );
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// The library as C and C++ projects find it: `scripts/install-c-library.sh
@@ -340,11 +348,6 @@ fn the_installed_library_is_found_through_pkg_config() {
             .collect()
     };
     let sky = Sky::from_bytes(common::small_bake()).unwrap();
-    let rg = sky.planet_radius_m();
-    let (d, z) = (std::f64::consts::PI / 180.0, Vec3::new(0.0, 0.0, rg));
-    let v = glam::DVec3::new(0.0, (45.0 * d).sin(), (45.0 * d).cos()).as_vec3();
-    let s = glam::DVec3::new((30.0 * d).sin(), 0.0, (30.0 * d).cos()).as_vec3();
-    let want = sky.luminance(z, v, s) as f64;
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
     for package in ["skytables", "skytables-static"] {
         let exe = dir.join(format!("query-{package}"));
@@ -365,27 +368,12 @@ fn the_installed_library_is_found_through_pkg_config() {
         );
         // The shared build finds the library at run time through the
         // loader's path, as an installed library under a custom prefix is.
-        let out = Command::new(&exe)
-            .arg(&tables)
-            .env("LD_LIBRARY_PATH", prefix.join("lib"))
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{package}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let text = String::from_utf8(out.stdout).unwrap();
-        let luminance: f64 = text
-            .lines()
-            .find_map(|l| l.strip_prefix("luminance"))
-            .and_then(|l| l.split_whitespace().next())
-            .unwrap()
-            .parse()
-            .unwrap();
-        assert!(
-            (luminance - want).abs() < 1e-4 * want,
-            "{package}: {luminance} vs {want}"
+        example_agrees_with_rust(
+            Command::new(&exe)
+                .arg(&tables)
+                .env("LD_LIBRARY_PATH", prefix.join("lib")),
+            &sky,
+            package,
         );
     }
     // The shared build really is dynamic: it fails without the library.
