@@ -302,16 +302,13 @@ impl Default for Resolution {
             ms: MsSizes {
                 radius: 24,
                 // Bruneton's sun mapping: at 30 nodes the last interval
-                // spans the sun from 41° from the zenith to the zenith,
-                // which blurs the hazy aureole of S′ (τ 2, 32° from the sun
-                // 40° up: −11 %). 38 nodes fix that probe (−2 %) and the
-                // twilight medians, but move the stability suite's τ 1
-                // horizon toward the sun from −6.5 % to −7.9 % (orders ≥ 3
-                // 15 % low between the late lines), and tripling the late
-                // lines to hold it costs τ 2 a third more bake time
-                // (docs/accuracy.md, session 9). Kept at 30 until the late
-                // orders' horizon is fixed.
-                sun: 30,
+                // spanned the sun from 41° from the zenith to the zenith,
+                // which blurred the hazy aureole of S′ (τ 2, 32° from the
+                // sun 40° up: −11 %); 38 nodes take that probe to −2 % and
+                // the twilight medians of `earth` 2.10 → 1.45 % and
+                // `earth-hazy` 3.18 → 1.57 %, for 14 % more field time
+                // (docs/accuracy.md, sessions 9 and 10).
+                sun: 38,
                 source_mu: 16,
                 source_azimuth: 8,
                 // Measured: 12 steps from order 3 on keep the day median

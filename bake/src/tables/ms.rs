@@ -929,6 +929,83 @@ pub(crate) fn uniform_lines(n: usize) -> Vec<UniformLine> {
         .collect()
 }
 
+/// About `n` lines on rings of elevation (local frame, z up) whose edges
+/// lie on the horizon and crowd toward it, each line standing for its ring
+/// sector, so no line's part straddles the horizontal plane. The upper
+/// hemisphere's `rings` edges are at 90° × (i / rings)^[`RING_EDGE_POWER`]
+/// of elevation, the top ring a single zenith cap; the lower hemisphere
+/// mirrors it. A ring's sectors (evenly spaced in azimuth from the sun's,
+/// the first centred on it) number its solid angle over the mean part's,
+/// at least [`RING_MIN_SECTORS`]. Each line lies at its sector's centre
+/// (mid-elevation, mid-azimuth) and its part is a grid of equal-area
+/// samples (`RING_SAMPLES` × `RING_SAMPLES`). (Measured: lines at their
+/// parts' centres of area, which integrate |μ| exactly, gave τ 2's day
+/// median 2.20 % against 1.91 %, and every hazy load's a little worse.)
+pub(crate) fn ring_lines(n: usize, rings: usize) -> Vec<UniformLine> {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    if n == 0 || rings == 0 {
+        return Vec::new();
+    }
+    let edge = |i: usize| FRAC_PI_2 * (i as f64 / rings as f64).powf(RING_EDGE_POWER);
+    let mean_part = 4.0 * PI / n as f64;
+    let mut out = Vec::new();
+    for sign in [1.0, -1.0] {
+        for ring in 0..rings {
+            let (e0, e1) = (edge(ring), edge(ring + 1));
+            let (s0, s1) = (e0.sin(), e1.sin());
+            let ring_omega = 2.0 * PI * (s1 - s0);
+            let sectors = if ring + 1 == rings {
+                1
+            } else {
+                ((ring_omega / mean_part).round() as usize).max(RING_MIN_SECTORS)
+            };
+            let d_phi = 2.0 * PI / sectors as f64;
+            let at = |sin_e: f64, phi: f64| {
+                let cos_e = (1.0 - sin_e * sin_e).max(0.0).sqrt();
+                DVec3::new(cos_e * phi.cos(), cos_e * phi.sin(), sign * sin_e)
+            };
+            let d_omega = ring_omega / (sectors * RING_SAMPLES * RING_SAMPLES) as f64;
+            for j in 0..sectors {
+                let phi_c = d_phi * j as f64;
+                let dir = if sectors == 1 {
+                    DVec3::new(0.0, 0.0, sign)
+                } else {
+                    at((0.5 * (e0 + e1)).sin(), phi_c)
+                };
+                let mut samples = Vec::with_capacity(RING_SAMPLES * RING_SAMPLES);
+                for a in 0..RING_SAMPLES {
+                    let sin_e = s0 + (s1 - s0) * (a as f64 + 0.5) / RING_SAMPLES as f64;
+                    for b in 0..RING_SAMPLES {
+                        let phi = phi_c + d_phi * ((b as f64 + 0.5) / RING_SAMPLES as f64 - 0.5);
+                        samples.push((at(sin_e, phi), d_omega));
+                    }
+                }
+                out.push(UniformLine { dir, samples });
+            }
+        }
+    }
+    out
+}
+
+/// Rings per hemisphere of the late lines ([`ring_lines`]). Measured
+/// (session 10, against the Fibonacci set of the same count): the ground's
+/// horizon toward a sun 30° up, aerosol optical depth 1, −6.5 % → −1.1 %
+/// (orders ≥ 3 had been 15 % low: a Fibonacci line's part straddling the
+/// horizon gave the bright sky's radiance to the dark ground or the
+/// reverse); τ 2 there −10 % → −3 %; the day medians of `earth-hazy` 0.95
+/// → 0.84 % and τ 1 1.50 → 1.25 %, the clear sky's unchanged. On rings
+/// for the first two orders as well, every load's median was worse
+/// (`earth` 0.48 → 0.64 %, `earth-hazy` 0.88 → 1.34 %): their sun's cap
+/// and aureole want the Fibonacci set's even coverage.
+const LATE_RINGS: usize = 8;
+/// Edge exponent of [`ring_lines`]: above 1 the rings thin toward the
+/// horizon.
+const RING_EDGE_POWER: f64 = 1.5;
+/// Fewest sectors of a ring below the zenith cap ([`ring_lines`]).
+const RING_MIN_SECTORS: usize = 4;
+/// Samples per sector and axis ([`ring_lines`]).
+const RING_SAMPLES: usize = 6;
+
 /// The lines of one sun node and the sphere partitioned among them.
 pub(crate) struct LineSet {
     /// Per line: local direction, owning cell, weight in its cell's mean
@@ -1826,8 +1903,11 @@ pub fn precompute_multiple_summed(
     // The uniform lines: the cells' count times the lines per cell (none
     // with one line per cell: the cells' own directions).
     let uniform_count = |lpd: u32| if lpd > 1 { m * lpd as usize } else { 0 };
+    // The first two orders' uniform lines are a Fibonacci set (with the
+    // sun's cap); the later orders' lie on rings of elevation bounded by
+    // the horizon ([`ring_lines`]).
     let uniform_early = uniform_lines(uniform_count(sizes.lines_per_direction));
-    let uniform_late = uniform_lines(uniform_count(late_lpd));
+    let uniform_late = ring_lines(uniform_count(late_lpd), LATE_RINGS);
     let line_sets_early = line_sets(&cells, m, &uniform_early, Some(&sun_local));
     let line_sets_late = line_sets(&cells, m, &uniform_late, None);
     let lines: Vec<Vec<(DVec3, usize, f64, f64)>> =
@@ -2381,13 +2461,68 @@ mod energy {
     /// |μ| integrated over one hemisphere (`down`: the lower) by the uniform
     /// lines' quadrature, relative to its exact value π: the quadrature's
     /// own error for a smooth radiance.
-    fn hemisphere_quadrature_error(lines: usize, down: bool) -> f64 {
-        let sum: f64 = uniform_lines(lines)
+    fn hemisphere_quadrature_error(lines: &[UniformLine], down: bool) -> f64 {
+        let sum: f64 = lines
             .iter()
             .filter(|u| (u.dir.z < 0.0) == down)
             .map(|u| u.dir.z.abs() * u.samples.iter().map(|s| s.1).sum::<f64>())
             .sum();
         (sum / std::f64::consts::PI - 1.0).abs()
+    }
+
+    /// The late lines' rings partition the sphere: their samples' solid
+    /// angles sum to 4π, no part crosses the horizontal plane (each sample
+    /// lies on its line's side of it, so no line's radiance stands for the
+    /// ground and the sky at once), each line lies inside its part's
+    /// elevation range, the set is mirror-symmetric across the sun's
+    /// vertical plane (as the field is), and it integrates |μ| over each
+    /// hemisphere to within 1 % of π (0.75 % measured: the lines stand at
+    /// mid-elevation, not at their parts' centres of area; the energy test
+    /// takes this error into its bound).
+    #[test]
+    fn ring_lines_partition_the_sphere_at_the_horizon() {
+        for n in [52, 104, 208] {
+            let lines = ring_lines(n, LATE_RINGS);
+            assert!(
+                lines.len() as f64 > 0.8 * n as f64 && (lines.len() as f64) < 1.3 * n as f64,
+                "{n} asked, {} made",
+                lines.len()
+            );
+            let total: f64 = lines
+                .iter()
+                .flat_map(|l| l.samples.iter().map(|s| s.1))
+                .sum();
+            assert!(
+                (total / (4.0 * std::f64::consts::PI) - 1.0).abs() < 1e-12,
+                "{total}"
+            );
+            for l in &lines {
+                let (lo, hi) = l.samples.iter().fold((1.0f64, -1.0f64), |(lo, hi), s| {
+                    assert!(
+                        s.0.z * l.dir.z > 0.0,
+                        "{:?} in the part of {:?}",
+                        s.0,
+                        l.dir
+                    );
+                    (lo.min(s.0.z), hi.max(s.0.z))
+                });
+                assert!(l.dir.z >= lo - 1e-12 && l.dir.z <= hi + 1e-12 || l.dir.z.abs() == 1.0);
+                let mirror = DVec3::new(l.dir.x, -l.dir.y, l.dir.z);
+                assert!(
+                    lines.iter().any(|o| (o.dir - mirror).length() < 1e-9),
+                    "{:?} has no mirror",
+                    l.dir
+                );
+            }
+            for down in [false, true] {
+                let e = hemisphere_quadrature_error(&lines, down);
+                eprintln!(
+                    "{n} asked, {} lines: |μ| quadrature error {e:.2e}",
+                    lines.len()
+                );
+                assert!(e < 0.01, "{e}");
+            }
+        }
     }
 
     /// A conservative atmosphere (no absorption) over a white ground keeps
@@ -2426,9 +2561,16 @@ mod energy {
         let node = ((sizes.sun - 1) * sizes.radius + sizes.radius - 1) as usize;
         assert!((f.mu_s(sizes.sun - 1) - 1.0).abs() < 1e-12);
         assert!((f.radius(sizes.radius - 1) - atm.top_radius_m).abs() < 1e-6);
-        let m = (sizes.directions * sizes.lines_per_direction) as usize;
-        let quadrature =
-            hemisphere_quadrature_error(m, true) + hemisphere_quadrature_error(m, false);
+        // The first two orders' lines and the later orders' rings: the
+        // larger of their quadrature errors.
+        let m = sizes.directions as usize;
+        let quadrature = [
+            uniform_lines(m * sizes.lines_per_direction as usize),
+            ring_lines(m * sizes.late_lines_per_direction as usize, LATE_RINGS),
+        ]
+        .iter()
+        .map(|l| hemisphere_quadrature_error(l, true) + hemisphere_quadrature_error(l, false))
+        .fold(0.0, f64::max);
         let bounces = 1.0 / f.order_shares[0];
         let bound = quadrature * bounces + tolerance;
         let mut worst = 0.0f64;
