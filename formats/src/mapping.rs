@@ -93,35 +93,18 @@ pub fn radius_value(n: u32, planet: f64, top: f64, x: f64) -> f64 {
 /// caller interpolates within that half only.
 #[inline]
 pub fn view_split_coord<T: Real>(n: u32, planet: T, top: T, r: T, mu: T) -> (T, bool) {
-    let zero = T::from_f64(0.0);
-    let one = T::from_f64(1.0);
     let r = clamp(r, planet, top);
-    let mu = clamp(mu, -one, one);
-    let half = n / 2;
-    let h = (top * top - planet * planet).sqrt();
-    let rho = max0(r * r - planet * planet).sqrt();
-    let r_mu = r * mu;
-    let disc = r_mu * r_mu - r * r + planet * planet;
-    if mu < zero && disc > zero {
-        let d = -r_mu - max0(disc).sqrt();
-        let d_min = r - planet;
-        let d_max = rho;
-        let x = if d_max > d_min {
-            clamp((d - d_min) / (d_max - d_min), zero, one)
-        } else {
-            zero
-        };
-        (x * T::from_f64((half - 1) as f64), true)
-    } else {
-        let d = -r_mu + max0(disc + h * h).sqrt();
-        let d_min = top - r;
-        let d_max = rho + h;
-        let x = clamp((d - d_min) / (d_max - d_min), zero, one);
-        (
-            T::from_f64(half as f64) + (one - x) * T::from_f64((n - 1 - half) as f64),
-            false,
-        )
-    }
+    let rho2 = max0((r - planet) * (r + planet));
+    let (ground, x) = view_split_fraction(
+        &Shell::of(planet, top),
+        planet,
+        top,
+        r,
+        rho2,
+        rho2.sqrt(),
+        mu,
+    );
+    (split_half_coord(n, ground, x), ground)
 }
 
 /// View zenith cosine at node `j` of a horizon-split axis at radius `r`.
@@ -185,17 +168,14 @@ pub fn distance_to_top<T: Real>(r: T, mu: T, top: T) -> T {
 /// axis (Bruneton 2017): dense near the horizon, down to `mu_s_min`.
 #[inline]
 pub fn sun_coord<T: Real>(n: u32, planet: T, top: T, mu_s_min: T, mu_s: T) -> T {
-    let one = T::from_f64(1.0);
-    let mu_s = clamp(mu_s, mu_s_min, one);
-    let h = (top * top - planet * planet).sqrt();
-    let d_min = top - planet;
-    let d_max = h;
-    let d = distance_to_top(planet, mu_s, top);
-    let a = (d - d_min) / (d_max - d_min);
-    let big_d = distance_to_top(planet, mu_s_min, top);
-    let big_a = (big_d - d_min) / (d_max - d_min);
-    let u = max0(one - a / big_a) / (one + a);
-    clamp(u, T::from_f64(0.0), one) * T::from_f64((n - 1) as f64)
+    let shell = Shell::of(planet, top);
+    let big_a = sun_fraction(&shell, planet, mu_s_min);
+    let inv_big_a = if big_a > T::from_f64(0.0) {
+        T::from_f64(1.0) / big_a
+    } else {
+        T::from_f64(0.0)
+    };
+    sun_coord_from_fraction(sun_fraction(&shell, planet, mu_s), inv_big_a, n)
 }
 
 /// Sun zenith cosine at node coordinate `x` of a sun axis.
@@ -328,6 +308,209 @@ pub fn shadow_height_value(n: u32, planet: f64, top: f64, rc: f64, x: f64) -> Op
     Some(if v < 0.0 { -z } else { z })
 }
 
+/// Query forms of the mappings: the same axes as the functions above,
+/// written for callers that compute a ray's ρ = √(r² − R²), ρ² and r μ
+/// once and read several tables with them (the runtime's single calls,
+/// views and LUTs). Distances are taken in cancellation-free forms (the
+/// near root of a quadratic through its conjugate), so grazing rays keep
+/// their precision in f32. The value forms above ([`sun_coord`],
+/// [`view_split_coord`], [`radius_coord`], [`transmittance_mu_coord`]) are
+/// these with the constants computed on the spot.
+///
+/// Constants of a planet and its atmosphere for the query forms, in the
+/// caller's precision, computed once from the f64 radii (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shell<T> {
+    /// H = √(top² − R²), m: the distance from the ground to the top along
+    /// the horizon.
+    pub h: T,
+    /// H², m².
+    pub h2: T,
+    /// top − R, m.
+    pub thickness: T,
+    /// 1/(H − (top − R)), m⁻¹: the sun axis' distance span.
+    pub inv_sun_span: T,
+}
+
+impl<T: Real> Shell<T> {
+    /// [`Shell::new`] computed in the caller's precision (the value forms
+    /// of the mappings, which take the radii as `T`).
+    #[inline]
+    pub fn of(planet: T, top: T) -> Self {
+        let h2 = (top - planet) * (top + planet);
+        let h = h2.sqrt();
+        let thickness = top - planet;
+        Shell {
+            h,
+            h2,
+            thickness,
+            inv_sun_span: T::from_f64(1.0) / (h - thickness),
+        }
+    }
+
+    /// The constants of a planet of radius `planet` under an atmosphere
+    /// whose top is at radius `top` (m, top > planet).
+    pub fn new(planet: f64, top: f64) -> Self {
+        let h2 = (top - planet) * (top + planet);
+        let h = libm::sqrt(h2);
+        Shell {
+            h: T::from_f64(h),
+            h2: T::from_f64(h2),
+            thickness: T::from_f64(top - planet),
+            inv_sun_span: T::from_f64(1.0 / (h - (top - planet))),
+        }
+    }
+}
+
+/// Distance (m) from radius r to the top sphere along a ray that does not
+/// meet the ground, from r μ and ρ² = r² − R² (`shell` the planet's
+/// constants): √((rμ)² + H² − ρ²) − rμ, through its conjugate
+/// (H² − ρ²)/(rμ + √…) when the ray rises.
+#[inline(always)]
+pub fn distance_to_top_rmu<T: Real>(shell: &Shell<T>, r_mu: T, rho2: T) -> T {
+    let zero = T::from_f64(0.0);
+    let root = max0(r_mu * r_mu + shell.h2 - rho2).sqrt();
+    if r_mu > zero {
+        max0(shell.h2 - rho2) / (r_mu + root)
+    } else {
+        root - r_mu
+    }
+}
+
+/// Bruneton's a(μ_s) of a sun axis: the distance from the ground to the
+/// top toward a sun of zenith cosine `mu_s`, as a fraction of its span
+/// from straight up (0) to the horizon (1); above 1 for a sun below the
+/// horizon.
+#[inline(always)]
+pub fn sun_fraction<T: Real>(shell: &Shell<T>, planet: T, mu_s: T) -> T {
+    let one = T::from_f64(1.0);
+    let mu_s = clamp(mu_s, -one, one);
+    let r_mu = planet * mu_s;
+    let root = (r_mu * r_mu + shell.h2).sqrt();
+    let d = if mu_s > T::from_f64(0.0) {
+        shell.h2 / (r_mu + root)
+    } else {
+        root - r_mu
+    };
+    (d - shell.thickness) * shell.inv_sun_span
+}
+
+/// 1/A of a sun axis running down to `mu_s_min` (A = a(μ_s,min),
+/// [`sun_fraction`]), computed once in f64; 0 for an axis that does not
+/// reach below the zenith.
+pub fn sun_inverse_span(planet: f64, top: f64, mu_s_min: f64) -> f64 {
+    let big_a = sun_fraction(&Shell::<f64>::new(planet, top), planet, mu_s_min);
+    if big_a > 0.0 { 1.0 / big_a } else { 0.0 }
+}
+
+/// Node coordinate on a sun axis of `n` nodes from a = [`sun_fraction`]
+/// and 1/A ([`sun_inverse_span`]): u = max(1 − a/A, 0)/(1 + a) (Bruneton
+/// 2017), node 0 at μ_s,min and node n − 1 at the zenith.
+#[inline(always)]
+pub fn sun_coord_from_fraction<T: Real>(a: T, inv_big_a: T, n: u32) -> T {
+    let one = T::from_f64(1.0);
+    let u = max0(one - a * inv_big_a) / (one + a);
+    clamp(u, T::from_f64(0.0), one) * T::from_f64(n.saturating_sub(1) as f64)
+}
+
+/// Node coordinate on a radius axis of `n` nodes running up to r_max, from
+/// ρ = √(r² − R²) and 1/√(r_max² − R²).
+#[inline(always)]
+pub fn radius_coord_from_rho<T: Real>(rho: T, inv_rho_max: T, n: u32) -> T {
+    let one = T::from_f64(1.0);
+    let x = rho * inv_rho_max;
+    (if x < one { x } else { one }) * T::from_f64(n.saturating_sub(1) as f64)
+}
+
+/// Node coordinate on a linear cos φ axis of `n` nodes running from
+/// cos φ = 1 (node 0, toward the sun's azimuth) to −1.
+#[inline(always)]
+pub fn cos_phi_coord<T: Real>(cos_phi: T, n: u32) -> T {
+    let one = T::from_f64(1.0);
+    clamp((one - cos_phi) * T::from_f64(0.5), T::from_f64(0.0), one)
+        * T::from_f64(n.saturating_sub(1) as f64)
+}
+
+/// Where a view ray of zenith cosine `mu` from radius `r` (in the shell;
+/// ρ² = r² − R² and ρ given) falls on a horizon-split view axis: whether it
+/// meets the ground, and its position within its half in [0, 1] (ground
+/// half: 0 straight down, 1 grazing; sky half: 0 straight up, 1 grazing;
+/// both uniform in the distance to where the ray ends). [`split_half_coord`]
+/// turns it into a node coordinate.
+#[inline(always)]
+pub fn view_split_fraction<T: Real>(
+    shell: &Shell<T>,
+    planet: T,
+    top: T,
+    r: T,
+    rho2: T,
+    rho: T,
+    mu: T,
+) -> (bool, T) {
+    let zero = T::from_f64(0.0);
+    let one = T::from_f64(1.0);
+    let mu = clamp(mu, -one, one);
+    let r_mu = r * mu;
+    let disc = r_mu * r_mu - rho2;
+    if mu < zero && disc > zero {
+        // Near root of the ground sphere, through its conjugate.
+        let d = rho2 / (-r_mu + disc.sqrt());
+        let (d_min, d_max) = (r - planet, rho);
+        let x = if d_max > d_min {
+            clamp((d - d_min) / (d_max - d_min), zero, one)
+        } else {
+            zero
+        };
+        (true, x)
+    } else {
+        let root = max0(disc + shell.h2).sqrt();
+        let d = if mu > zero {
+            max0(shell.h2 - rho2) / (r_mu + root)
+        } else {
+            root - r_mu
+        };
+        let (d_min, d_max) = (top - r, rho + shell.h);
+        (false, clamp((d - d_min) / (d_max - d_min), zero, one))
+    }
+}
+
+/// The node coordinate on a horizon-split axis of `n` nodes (even, ≥ 4)
+/// of a position `x` within a half ([`view_split_fraction`]): ground rays
+/// on nodes 0 to n/2 − 1, sky rays on n/2 to n − 1 (the sky half runs
+/// from grazing at n/2 to straight up at n − 1).
+#[inline(always)]
+pub fn split_half_coord<T: Real>(n: u32, ground: bool, x: T) -> T {
+    let half = n / 2;
+    if ground {
+        x * T::from_f64(half.saturating_sub(1) as f64)
+    } else {
+        T::from_f64(half as f64)
+            + (T::from_f64(1.0) - x) * T::from_f64(n.saturating_sub(1 + half) as f64)
+    }
+}
+
+/// The transmittance table's node coordinate on its
+/// [`TransmittanceCosine`](crate::layout::AxisMapping::TransmittanceCosine)
+/// axis of `n` nodes, for a ray from radius r (in the shell; r μ, ρ², ρ
+/// given) that does not meet the ground: uniform in the distance to the
+/// top between straight up and the horizon.
+#[inline(always)]
+pub fn transmittance_cosine_coord<T: Real>(
+    shell: &Shell<T>,
+    top: T,
+    r: T,
+    r_mu: T,
+    rho2: T,
+    rho: T,
+    n: u32,
+) -> T {
+    let zero = T::from_f64(0.0);
+    let one = T::from_f64(1.0);
+    let d = distance_to_top_rmu(shell, r_mu, rho2);
+    let (d_min, d_max) = (top - r, rho + shell.h);
+    clamp((d - d_min) / (d_max - d_min), zero, one) * T::from_f64(n.saturating_sub(1) as f64)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -359,9 +542,15 @@ mod tests {
                     continue;
                 }
                 if j == n / 2 - 1 || j == n / 2 {
-                    // Both grazing nodes hold the horizon cosine; the exact
-                    // tangent counts as not hitting (as in `geometry`).
-                    assert!(x >= (n / 2 - 1) as f64 - 1e-6 && x <= (n / 2) as f64 + 1e-6);
+                    // Both grazing nodes hold the horizon cosine, and the
+                    // tangent may land in either half. There the distance
+                    // is √-singular in the discriminant: μ's last bit
+                    // (10⁻¹⁹ at 1 m) moves (rμ)² by 10⁻⁹ m² and the
+                    // distance by its root, 10⁻⁴·⁵ m: 10⁻⁶–10⁻⁵ of a node.
+                    assert!(
+                        x >= (n / 2 - 1) as f64 - 1e-4 && x <= (n / 2) as f64 + 1e-4,
+                        "r {r} j {j} mu {mu} x {x} ground {ground}"
+                    );
                     continue;
                 }
                 assert_eq!(ground, want_ground, "r {r} j {j} mu {mu}");
@@ -436,6 +625,92 @@ mod tests {
         let (b, gb) = view_split_coord(128u32, R, T, R + 1500.0, 0.1);
         assert_eq!(ga, gb);
         assert!((a as f64 - b).abs() < 1e-2);
+    }
+
+    /// The query forms (what the runtime calls, with the shell's constants
+    /// computed once) hit every node of the value forms' inverses, are
+    /// monotone along each axis (the split view axis within each half),
+    /// and in f32 (constants from f64, as the
+    /// runtime opens a file) stay within a small fraction of a node of f64.
+    #[test]
+    fn query_forms_round_trip_are_monotone_and_hold_in_f32() {
+        let shell = Shell::<f64>::new(R, T);
+        let shell32 = Shell::<f32>::new(R, T);
+        // Sun axis, down to 10° below the horizon.
+        let (n, mu_min) = (32, -(10f64.to_radians().sin()));
+        let inv = sun_inverse_span(R, T, mu_min);
+        let mut last = -1.0;
+        for i in 0..n {
+            let mu_s = sun_value(n, R, T, mu_min, i as f64);
+            let x = sun_coord_from_fraction(sun_fraction(&shell, R, mu_s), inv, n);
+            assert!((x - i as f64).abs() < 1e-9, "sun node {i}: {x}");
+            let x32 = sun_coord_from_fraction(
+                sun_fraction(&shell32, R as f32, mu_s as f32),
+                inv as f32,
+                n,
+            );
+            assert!((x32 as f64 - x).abs() < 2e-3, "sun node {i} in f32: {x32}");
+            assert!(x > last);
+            last = x;
+        }
+        // Radius and azimuth axes.
+        let inv_h = 1.0 / shell.h;
+        for i in 0..24 {
+            let r = radius_value(24, R, T, i as f64);
+            let rho = ((r - R) * (r + R)).max(0.0).sqrt();
+            assert!((radius_coord_from_rho(rho, inv_h, 24) - i as f64).abs() < 1e-9);
+            let cos_phi = 1.0 - 2.0 * i as f64 / 23.0;
+            assert!((cos_phi_coord(cos_phi, 24) - i as f64).abs() < 1e-9);
+        }
+        // The split view axis and the transmittance axis at several radii:
+        // nodes round trip, coordinates grow with μ within each half.
+        for &r in &[R + 1.0, R + 1000.0, R + 30_000.0, T - 1.0] {
+            let rho2 = (r - R) * (r + R);
+            let rho = rho2.sqrt();
+            let nv = 96;
+            for j in (1..nv / 2 - 1).chain(nv / 2 + 1..nv) {
+                let mu = view_split_value(nv, R, T, r, j as f64);
+                let (ground, x) = view_split_fraction(&shell, R, T, r, rho2, rho, mu);
+                assert_eq!(ground, j < nv / 2, "r {r} node {j}");
+                let c = split_half_coord(nv, ground, x);
+                assert!((c - j as f64).abs() < 1e-6, "r {r} node {j}: {c}");
+                let (g32, x32) = view_split_fraction(
+                    &shell32,
+                    R as f32,
+                    T as f32,
+                    r as f32,
+                    rho2 as f32,
+                    rho as f32,
+                    mu as f32,
+                );
+                if g32 == ground {
+                    let c32 = split_half_coord(nv, g32, x32) as f64;
+                    assert!((c32 - c).abs() < 0.05, "r {r} node {j} in f32: {c32}");
+                }
+            }
+            let nt = 64;
+            for j in 0..nt {
+                let mu = transmittance_mu_value(nt, R, T, r, j as f64);
+                let c = transmittance_cosine_coord(&shell, T, r, r * mu, rho2, rho, nt);
+                assert!(
+                    (c - j as f64).abs() < 1e-6,
+                    "r {r} transmittance node {j}: {c}"
+                );
+            }
+            let (mut last_ground, mut last_sky) = (-1.0, -1.0);
+            for k in 0..=2000 {
+                let mu = -1.0 + k as f64 / 1000.0;
+                let (ground, x) = view_split_fraction(&shell, R, T, r, rho2, rho, mu);
+                let c = split_half_coord(nv, ground, x);
+                let last = if ground {
+                    &mut last_ground
+                } else {
+                    &mut last_sky
+                };
+                assert!(c >= *last, "r {r} μ {mu}: {c} after {last}");
+                *last = c;
+            }
+        }
     }
 }
 

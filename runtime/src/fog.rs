@@ -9,7 +9,7 @@
 //! order).
 
 use crate::load::{Sky, Table3, Table5};
-use crate::query::{cos_phi_from, phase_value, phi_x, sun_x, unit};
+use crate::query::{cos_phi_from, phase_value, unit};
 use crate::simd::{Corners, Row6, decode4, first_stage, first_stage_block, xyz};
 use glam::{Vec3, Vec4, Vec4Swizzles};
 use skytables_formats::interp::AxisCoord;
@@ -113,8 +113,8 @@ impl Sky<'_> {
         let n = [a[0].count, a[1].count, a[2].count, a[3].count, a[4].count];
         let ra = r.max(rg);
         let rho = ((ra - rg) * (ra + rg)).max(0.0).sqrt();
-        let cs = sun_x(self.sun_a(mu_s), t.k.sun_inv_big_a, n[0]);
-        let cr = (rho * t.k.radius_inv_h).min(1.0) * (n[1] - 1) as f32;
+        let cs = mapping::sun_coord_from_fraction(self.sun_a(mu_s), t.k.sun_inv_big_a, n[0]);
+        let cr = mapping::radius_coord_from_rho(rho, t.k.radius_inv_h, n[1]);
         let (i0, g0) = pair(AxisCoord::full(cs, n[0]));
         let (i1, g1) = pair(AxisCoord::full(cr, n[1]));
         let s1 = 3 * (n[2] * n[3] * n[4]) as usize;
@@ -130,7 +130,7 @@ impl Sky<'_> {
         let seg_r = r.max(rg);
         let seg_rho2 = ((seg_r - rg) * (seg_r + rg)).max(0.0);
         let seg_h = (seg_r - rg).min(a[0].hi as f32 - rg);
-        let cr = ((seg_rho2.sqrt() * t.radius_inv_h).min(1.0)) * (a[0].count - 1) as f32;
+        let cr = mapping::radius_coord_from_rho(seg_rho2.sqrt(), t.radius_inv_h, a[0].count);
         let (ir, gr) = pair(AxisCoord::full(cr, a[0].count));
         let s0 = 3 * (a[1].count * a[2].count) as usize;
         let segment = Corners {
@@ -322,7 +322,7 @@ fn aerial_target(t: &Table5<'_>, mu: f32, cos_phi: f32, d: f32) -> ([usize; 4], 
     let a = &t.axes;
     let n = [a[2].count, a[3].count, a[4].count];
     let cm = mapping::cosine_quadratic_coord(n[0], mu);
-    let cp = phi_x(cos_phi, n[1]);
+    let cp = mapping::cos_phi_coord(cos_phi, n[1]);
     let d_max = a[4].hi as f32;
     let cd = (d / d_max).clamp(0.0, 1.0).sqrt() * (n[2] - 1) as f32;
     let (im, gm) = pair(AxisCoord::full(cm, n[0]));

@@ -9,6 +9,7 @@ use skytables_formats::layout::{
     self, Axis, AxisMapping, ChannelLayout, ElementType, LayoutError, SectionEntry, SectionKind,
     ValueEncoding,
 };
+use skytables_formats::mapping;
 
 /// Constituents whose single scattering the runtime can hold.
 pub const MAX_SCATTERERS: usize = 8;
@@ -144,50 +145,16 @@ pub(crate) struct AxisConsts {
 /// The constants for a sun axis from `mu_s_min` and a radius axis up to
 /// `r_max`, for a planet of radius `planet` and atmosphere top `top` (m).
 pub(crate) fn axis_consts(planet: f64, top: f64, mu_s_min: f64, r_max: f64) -> AxisConsts {
-    let h = ((top - planet) * (top + planet)).max(0.0).sqrt();
-    let d_min = top - planet;
-    let big_d = {
-        let disc = planet * planet * (mu_s_min * mu_s_min - 1.0) + top * top;
-        (-planet * mu_s_min + disc.max(0.0).sqrt()).max(0.0)
-    };
-    let big_a = (big_d - d_min) / (h - d_min);
     let h_r = ((r_max - planet) * (r_max + planet)).max(0.0).sqrt();
     AxisConsts {
-        sun_inv_big_a: if big_a > 0.0 {
-            (1.0 / big_a) as f32
-        } else {
-            0.0
-        },
+        sun_inv_big_a: mapping::sun_inverse_span(planet, top, mu_s_min) as f32,
         radius_inv_h: if h_r > 0.0 { (1.0 / h_r) as f32 } else { 0.0 },
     }
 }
 
 /// Constants of the planet and atmosphere for the mappings (f32, from
-/// f64 at open).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct PlanetConsts {
-    /// H = √(top² − R²), m.
-    pub h: f32,
-    /// H², m².
-    pub h2: f32,
-    /// top − R, m.
-    pub thickness: f32,
-    /// 1/(H − (top − R)): the sun axis' distance span.
-    pub inv_sun_span: f32,
-}
-
-impl PlanetConsts {
-    fn new(planet: f64, top: f64) -> Self {
-        let h2 = (top - planet) * (top + planet);
-        let h = h2.sqrt();
-        PlanetConsts {
-            h: h as f32,
-            h2: h2 as f32,
-            thickness: (top - planet) as f32,
-            inv_sun_span: (1.0 / (h - (top - planet))) as f32,
-        }
-    }
-}
+/// f64 at open): the coordinate module's [`mapping::Shell`].
+pub(crate) type PlanetConsts = mapping::Shell<f32>;
 
 const NO_CONSTS: AxisConsts = AxisConsts {
     sun_inv_big_a: 0.0,
@@ -229,8 +196,9 @@ pub(crate) struct Table3<'a> {
 /// compute them): H² and H of the atmosphere, r_max² − R² of the radius axis.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct TransmittanceConsts {
-    pub h2: f32,
-    pub h: f32,
+    /// The shell's constants in f32 from the table's f32 radii (H, H²;
+    /// the sun-axis fields are unused).
+    pub shell: mapping::Shell<f32>,
     /// 1/√(r_max² − R²) of the table's radius axis, m⁻¹.
     pub inv_h_r: f32,
 }
@@ -238,11 +206,9 @@ pub(crate) struct TransmittanceConsts {
 impl TransmittanceConsts {
     fn new(t: &Table2<'_>) -> Self {
         let (planet, top) = (t.axes[1].lo as f32, t.axes[1].hi as f32);
-        let h2 = (top - planet) * (top + planet);
         let r_max = t.axes[0].hi as f32;
         TransmittanceConsts {
-            h2,
-            h: h2.sqrt(),
+            shell: mapping::Shell::of(planet, top),
             inv_h_r: 1.0 / ((r_max - planet) * (r_max + planet)).max(1.0).sqrt(),
         }
     }

@@ -501,7 +501,8 @@ impl Sky<'_> {
         let a = &t.axes;
         let planet = self.planet_radius_m;
         let nn = [a[0].count, a[1].count];
-        let cs = sun_x(self.sun_a(mu_s), self.irradiance_sh_inv_big_a, nn[0]);
+        let cs =
+            mapping::sun_coord_from_fraction(self.sun_a(mu_s), self.irradiance_sh_inv_big_a, nn[0]);
         let cr = mapping::radius_coord(nn[1], planet, a[1].hi as f32, r);
         let coords = [AxisCoord::full(cs, nn[0]), AxisCoord::full(cr, nn[1])];
         let y = skytables_formats::sh::basis(nl.x, nl.y, nl.z);
@@ -682,20 +683,11 @@ impl Sky<'_> {
     }
 
     /// Bruneton's a(μ_s) = (d − d_min)/(d_max − d_min) of the ground
-    /// point's distance d to the top toward the sun.
+    /// point's distance d to the top toward the sun
+    /// ([`mapping::sun_fraction`]).
     #[inline(always)]
     pub(crate) fn sun_a(&self, mu_s: f32) -> f32 {
-        let g = &self.geo;
-        let rg = self.planet_radius_m;
-        let mu_s = mu_s.clamp(-1.0, 1.0);
-        let r_mu = rg * mu_s;
-        let root = (r_mu * r_mu + g.h2).sqrt();
-        let d = if mu_s > 0.0 {
-            g.h2 / (r_mu + root)
-        } else {
-            root - r_mu
-        };
-        (d - g.thickness) * g.inv_sun_span
+        mapping::sun_fraction(&self.geo, self.planet_radius_m, mu_s)
     }
 
     #[inline(always)]
@@ -716,49 +708,20 @@ impl Sky<'_> {
 
     /// Where a view ray of zenith cosine `mu` from radius `r` (clamped to
     /// the atmosphere; ρ² = r² − R², ρ) falls on the split view axis:
-    /// (meets the ground, position within its half in [0, 1]).
+    /// (meets the ground, position within its half in [0, 1])
+    /// ([`mapping::view_split_fraction`]).
     #[inline(always)]
     pub(crate) fn view_split(&self, r: f32, rho2: f32, rho: f32, mu: f32) -> (bool, f32) {
-        let g = &self.geo;
-        let (rg, top) = (self.planet_radius_m, self.top_radius_m);
-        let mu = mu.clamp(-1.0, 1.0);
-        let r_mu = r * mu;
-        let disc = r_mu * r_mu - rho2;
-        if mu < 0.0 && disc > 0.0 {
-            // Near root of the ground sphere, through its conjugate.
-            let d = rho2 / (-r_mu + disc.sqrt());
-            let (d_min, d_max) = (r - rg, rho);
-            let x = if d_max > d_min {
-                ((d - d_min) / (d_max - d_min)).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            (true, x)
-        } else {
-            let root = (disc + g.h2).max(0.0).sqrt();
-            let d = if mu > 0.0 {
-                (g.h2 - rho2).max(0.0) / (r_mu + root)
-            } else {
-                root - r_mu
-            };
-            let (d_min, d_max) = (top - r, rho + g.h);
-            (false, ((d - d_min) / (d_max - d_min)).clamp(0.0, 1.0))
-        }
+        mapping::view_split_fraction(
+            &self.geo,
+            self.planet_radius_m,
+            self.top_radius_m,
+            r,
+            rho2,
+            rho,
+            mu,
+        )
     }
-}
-
-/// Sun-axis node coordinate from a(μ_s) (Bruneton 2017:
-/// u = max(1 − a/A, 0)/(1 + a)).
-#[inline]
-pub(crate) fn sun_x(a: f32, inv_big_a: f32, n: u32) -> f32 {
-    let u = (1.0 - a * inv_big_a).max(0.0) / (1.0 + a);
-    u.clamp(0.0, 1.0) * (n - 1) as f32
-}
-
-/// Node coordinate on the linear cos φ axis running from 1 to −1.
-#[inline]
-pub(crate) fn phi_x(cos_phi: f32, n: u32) -> f32 {
-    ((1.0 - cos_phi) * 0.5).clamp(0.0, 1.0) * (n - 1) as f32
 }
 
 /// The transmittance table (radius, Bruneton's transmittance cosine) at
@@ -814,17 +777,8 @@ fn transmittance_coords(
 ) -> (f32, f32) {
     let a = &t.axes;
     let top = a[1].hi as f32;
-    let n = [a[0].count, a[1].count];
-    let (h2, h) = (k.h2, k.h);
-    let cr = (rho * k.inv_h_r).min(1.0) * (n[0] - 1) as f32;
-    let root = (r_mu * r_mu + h2 - rho2).max(0.0).sqrt();
-    let d = if r_mu > 0.0 {
-        (h2 - rho2).max(0.0) / (r_mu + root)
-    } else {
-        root - r_mu
-    };
-    let (d_min, d_max) = (top - r, rho + h);
-    let cm = ((d - d_min) / (d_max - d_min)).clamp(0.0, 1.0) * (n[1] - 1) as f32;
+    let cr = mapping::radius_coord_from_rho(rho, k.inv_h_r, a[0].count);
+    let cm = mapping::transmittance_cosine_coord(&k.shell, top, r, r_mu, rho2, rho, a[1].count);
     (cr, cm)
 }
 

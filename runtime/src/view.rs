@@ -5,7 +5,8 @@
 //! pixel with a 2-D lookup, with results identical to [`Sky::radiance`].
 
 use crate::load::{Sky, Table4};
-use crate::query::{SkyGeometry, cos_phi_from, phase_value, phi_x, sun_x, unit};
+use crate::query::{SkyGeometry, cos_phi_from, phase_value, unit};
+use skytables_formats::mapping;
 
 /// Views per [`SkyView::radiance_lanes`] call.
 pub(crate) const LANES: usize = 4;
@@ -36,8 +37,8 @@ pub(crate) struct ViewPhi {
 pub(crate) fn sun_radius(t: &Table4<'_>, g: &SkyGeometry) -> SunRadius {
     let a = &t.axes;
     let n = [a[0].count, a[1].count, a[2].count, a[3].count];
-    let cs = sun_x(g.sun_a, t.k.sun_inv_big_a, n[0]);
-    let cr = (g.rho * t.k.radius_inv_h).min(1.0) * (n[1] - 1) as f32;
+    let cs = mapping::sun_coord_from_fraction(g.sun_a, t.k.sun_inv_big_a, n[0]);
+    let cr = mapping::radius_coord_from_rho(g.rho, t.k.radius_inv_h, n[1]);
     let (i0, f0) = AxisCoord::full(cs, n[0]).split();
     let (i1, f1) = AxisCoord::full(cr, n[1]).split();
     let s1 = 3 * n[3] as usize * n[2] as usize;
@@ -70,7 +71,7 @@ pub(crate) fn view_phi(t: &Table4<'_>, g: &SkyGeometry) -> ViewPhi {
         }
     };
     let (i2, f2) = view.split();
-    let (i3, f3) = AxisCoord::full(phi_x(g.cos_phi, np), np).split();
+    let (i3, f3) = AxisCoord::full(mapping::cos_phi_coord(g.cos_phi, np), np).split();
     let s2 = 3 * np as usize;
     let o = i2 as usize * s2 + i3 as usize * 3;
     ViewPhi {
@@ -103,7 +104,7 @@ fn view_phi_lanes(t: &Table4<'_>, g: &[SkyGeometry; LANES]) -> [ViewPhi; LANES] 
     }
     let mut x3 = [0f32; LANES];
     for l in 0..LANES {
-        x3[l] = phi_x(g[l].cos_phi, np);
+        x3[l] = mapping::cos_phi_coord(g[l].cos_phi, np);
     }
     let (i2, f2) = split_lanes(x2, lo2, hi2);
     let (i3, f3) = split_lanes(x3, [0; LANES], [np.saturating_sub(1); LANES]);
