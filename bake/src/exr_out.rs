@@ -95,6 +95,9 @@ pub fn write_section(
     for (name, value) in axis_attributes(s, &counts) {
         attributes.insert(Text::from(name.as_str()), value);
     }
+    // Blocks in increasing order: the parallel compressor's completion
+    // order otherwise reorders the file's blocks from run to run.
+    image.layer_data.encoding.line_order = LineOrder::Increasing;
     image.write().to_file(path).map_err(|e| e.to_string())
 }
 
@@ -164,17 +167,20 @@ pub fn axis_attributes(s: &SectionData, counts: &[u32]) -> Vec<(String, Attribut
     out
 }
 
-/// Writes linear RGB pixels (row-major, top row first) as an uncompressed
-/// f32 OpenEXR image with channels R, G, B.
+/// Writes linear RGB pixels (row-major, top row first) as an f32 OpenEXR
+/// image with channels R, G, B (losslessly compressed, its blocks in
+/// increasing order so the same pixels give the same bytes).
 pub fn write_rgb(
     path: &Path,
     width: usize,
     height: usize,
     pixels: &[glam::Vec3],
 ) -> std::result::Result<(), String> {
-    write_rgb_file(path, width, height, |x, y| {
-        let p = pixels[y * width + x];
+    let channels = SpecificChannels::rgb(|at: Vec2<usize>| {
+        let p = pixels[at.y() * width + at.x()];
         (p.x, p.y, p.z)
-    })
-    .map_err(|e| e.to_string())
+    });
+    let mut image = Image::from_channels((width, height), channels);
+    image.layer_data.encoding.line_order = LineOrder::Increasing;
+    image.write().to_file(path).map_err(|e| e.to_string())
 }
