@@ -23,3 +23,6 @@ pub mod real;
 pub mod sh;
 
 pub use real::Real;
+/// The lane types of the mappings' lane forms ([`mapping::x4`],
+/// [`mapping::x8`]), re-exported so callers use the same `wide`.
+pub use wide;

@@ -511,6 +511,122 @@ pub fn transmittance_cosine_coord<T: Real>(
     clamp((d - d_min) / (d_max - d_min), zero, one) * T::from_f64(n.saturating_sub(1) as f64)
 }
 
+/// Node coordinate on a [`DistanceQuadratic`](crate::layout::AxisMapping::DistanceQuadratic)
+/// axis of `n` nodes from 0 to `d_max` (m): d = d_max u², so the coordinate
+/// is √(d/d_max)(n − 1).
+#[inline(always)]
+pub fn distance_quadratic_coord<T: Real>(d: T, d_max: T, n: u32) -> T {
+    clamp(d / d_max, T::from_f64(0.0), T::from_f64(1.0)).sqrt()
+        * T::from_f64(n.saturating_sub(1) as f64)
+}
+
+/// The lane forms of the query forms, four ([`x4`]) and eight ([`x8`])
+/// lanes wide through the `wide` crate (safe, no_std; one instruction per
+/// square root where the target has it). Each lane computes exactly what
+/// the scalar form computes for it: the same IEEE operations in the same
+/// order, both branches evaluated and blended, NaN clamped to the low end
+/// as in the scalar `clamp` (the test
+/// `lane_forms_equal_the_scalar_forms_lane_by_lane` holds them to the
+/// bit).
+macro_rules! lane_forms {
+    ($name:ident, $lanes:ty, $doc:literal) => {
+        #[doc = $doc]
+        pub mod $name {
+            use super::Shell;
+            use wide::{CmpGt, CmpLt};
+
+            /// The lane type.
+            pub type Lanes = $lanes;
+
+            #[inline(always)]
+            fn clamp(x: Lanes, lo: Lanes, hi: Lanes) -> Lanes {
+                let high = x.cmp_gt(hi).blend(hi, x);
+                x.cmp_gt(lo).blend(high, lo)
+            }
+
+            #[inline(always)]
+            fn max0(x: Lanes) -> Lanes {
+                let zero = Lanes::splat(0.0);
+                x.cmp_gt(zero).blend(x, zero)
+            }
+
+            /// [`super::view_split_fraction`] per lane: the mask of the
+            /// lanes whose rays meet the ground (all bits set) and each
+            /// lane's position within its half.
+            #[inline(always)]
+            pub fn view_split_fraction(
+                shell: &Shell<f32>,
+                planet: f32,
+                top: f32,
+                r: f32,
+                rho2: f32,
+                rho: f32,
+                mu: Lanes,
+            ) -> (Lanes, Lanes) {
+                let zero = Lanes::splat(0.0);
+                let one = Lanes::splat(1.0);
+                let mu = clamp(mu, -one, one);
+                let (r, rho2, rho) = (Lanes::splat(r), Lanes::splat(rho2), Lanes::splat(rho));
+                let r_mu = r * mu;
+                let disc = r_mu * r_mu - rho2;
+                let ground = mu.cmp_lt(zero) & disc.cmp_gt(zero);
+                // The ground branch (its lanes only are kept).
+                let d = rho2 / (-r_mu + disc.sqrt());
+                let (d_min, d_max) = (r - Lanes::splat(planet), rho);
+                let x_ground = d_max
+                    .cmp_gt(d_min)
+                    .blend(clamp((d - d_min) / (d_max - d_min), zero, one), zero);
+                // The sky branch.
+                let h2 = Lanes::splat(shell.h2);
+                let root = max0(disc + h2).sqrt();
+                let d = mu
+                    .cmp_gt(zero)
+                    .blend(max0(h2 - rho2) / (r_mu + root), root - r_mu);
+                let (d_min, d_max) = (Lanes::splat(top) - r, rho + Lanes::splat(shell.h));
+                let x_sky = clamp((d - d_min) / (d_max - d_min), zero, one);
+                (ground, ground.blend(x_ground, x_sky))
+            }
+
+            /// [`super::cos_phi_coord`] per lane.
+            #[inline(always)]
+            pub fn cos_phi_coord(cos_phi: Lanes, n: u32) -> Lanes {
+                let one = Lanes::splat(1.0);
+                clamp((one - cos_phi) * Lanes::splat(0.5), Lanes::splat(0.0), one)
+                    * Lanes::splat(n.saturating_sub(1) as f32)
+            }
+
+            /// [`super::cosine_quadratic_coord`] per lane.
+            #[inline(always)]
+            pub fn cosine_quadratic_coord(n: u32, mu: Lanes) -> Lanes {
+                let zero = Lanes::splat(0.0);
+                let one = Lanes::splat(1.0);
+                let mu = clamp(mu, -one, one);
+                let u = mu.cmp_lt(zero).blend(-(-mu).sqrt(), mu.sqrt());
+                clamp(
+                    (u + one) * Lanes::splat((0.5 * n.saturating_sub(1) as f64) as f32),
+                    zero,
+                    Lanes::splat(n.saturating_sub(1) as f32),
+                )
+            }
+
+            /// [`super::distance_quadratic_coord`] per lane.
+            #[inline(always)]
+            pub fn distance_quadratic_coord(d: Lanes, d_max: f32, n: u32) -> Lanes {
+                clamp(
+                    d / Lanes::splat(d_max),
+                    Lanes::splat(0.0),
+                    Lanes::splat(1.0),
+                )
+                .sqrt()
+                    * Lanes::splat(n.saturating_sub(1) as f32)
+            }
+        }
+    };
+}
+
+lane_forms!(x4, wide::f32x4, "Four-lane forms (`wide::f32x4`).");
+lane_forms!(x8, wide::f32x8, "Eight-lane forms (`wide::f32x8`).");
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -625,6 +741,82 @@ mod tests {
         let (b, gb) = view_split_coord(128u32, R, T, R + 1500.0, 0.1);
         assert_eq!(ga, gb);
         assert!((a as f64 - b).abs() < 1e-2);
+    }
+
+    /// The lane forms give, lane by lane, the scalar forms' bits: over
+    /// radii from the ground to the top, view cosines across the sphere
+    /// crowded at each radius' horizon (where the split view axis changes
+    /// half), the ends, ±0, NaN and values outside [−1, 1], four and eight
+    /// lanes wide.
+    #[test]
+    fn lane_forms_equal_the_scalar_forms_lane_by_lane() {
+        let shell = Shell::<f32>::new(R, T);
+        let (rg, top) = (R as f32, T as f32);
+        for &r in &[R, R + 0.5, R + 1.0, R + 1000.0, R + 30_000.0, T - 1.0, T] {
+            let r = r as f32;
+            let rho2 = ((r - rg) * (r + rg)).max(0.0);
+            let rho = rho2.sqrt();
+            let horizon = -rho / r;
+            // 401 across the sphere and beyond, 7 special values, 41 about
+            // the horizon, padded to whole eights (no_std: a fixed array).
+            let mut all = [0.5f32; 456];
+            for (k, v) in all.iter_mut().take(401).enumerate() {
+                *v = -1.2 + 2.4 * k as f32 / 400.0;
+            }
+            let special = [
+                0.0,
+                -0.0,
+                1.0,
+                -1.0,
+                f32::NAN,
+                f32::INFINITY,
+                f32::NEG_INFINITY,
+            ];
+            all[401..408].copy_from_slice(&special);
+            for k in 0..41 {
+                all[408 + k] = horizon + (k as f32 - 20.0) * 1e-7 * horizon.abs().max(1e-3);
+            }
+            for chunk in all.chunks_exact(8) {
+                let mu8 = wide::f32x8::new(chunk.try_into().unwrap());
+                let (g8, x8v) = x8::view_split_fraction(&shell, rg, top, r, rho2, rho, mu8);
+                let (g8, x8v) = (g8.to_array(), x8v.to_array());
+                let cp8 = x8::cos_phi_coord(mu8, 8).to_array();
+                let cq8 = x8::cosine_quadratic_coord(16, mu8).to_array();
+                let dq8 =
+                    x8::distance_quadratic_coord(mu8 * wide::f32x8::splat(1e5), 1e5, 12).to_array();
+                for half in 0..2 {
+                    let four: [f32; 4] = chunk[4 * half..4 * half + 4].try_into().unwrap();
+                    let mu4 = wide::f32x4::new(four);
+                    let (g4, x4v) = x4::view_split_fraction(&shell, rg, top, r, rho2, rho, mu4);
+                    let (g4, x4v) = (g4.to_array(), x4v.to_array());
+                    let cp4 = x4::cos_phi_coord(mu4, 8).to_array();
+                    let cq4 = x4::cosine_quadratic_coord(16, mu4).to_array();
+                    for l in 0..4 {
+                        let mu = four[l];
+                        let (ground, x) = view_split_fraction(&shell, rg, top, r, rho2, rho, mu);
+                        let k = 4 * half + l;
+                        let lane_ground = g4[l].to_bits() != 0;
+                        assert_eq!(lane_ground, ground, "r {r} μ {mu}");
+                        assert_eq!(g8[k].to_bits() != 0, ground, "r {r} μ {mu} (8 lanes)");
+                        assert_eq!(
+                            x4v[l].to_bits(),
+                            x.to_bits(),
+                            "r {r} μ {mu}: {} vs {x}",
+                            x4v[l]
+                        );
+                        assert_eq!(x8v[k].to_bits(), x.to_bits(), "r {r} μ {mu} (8 lanes)");
+                        let cp = cos_phi_coord(mu, 8);
+                        assert_eq!(cp4[l].to_bits(), cp.to_bits(), "cos φ {mu}");
+                        assert_eq!(cp8[k].to_bits(), cp.to_bits(), "cos φ {mu} (8 lanes)");
+                        let cq = cosine_quadratic_coord(16, mu);
+                        assert_eq!(cq4[l].to_bits(), cq.to_bits(), "cosine quadratic {mu}");
+                        assert_eq!(cq8[k].to_bits(), cq.to_bits(), "cosine quadratic {mu} (8)");
+                        let dq = distance_quadratic_coord(mu * 1e5, 1e5, 12);
+                        assert_eq!(dq8[k].to_bits(), dq.to_bits(), "distance {mu}");
+                    }
+                }
+            }
+        }
     }
 
     /// The query forms (what the runtime calls, with the shell's constants

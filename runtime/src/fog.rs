@@ -323,8 +323,7 @@ fn aerial_target(t: &Table5<'_>, mu: f32, cos_phi: f32, d: f32) -> ([usize; 4], 
     let n = [a[2].count, a[3].count, a[4].count];
     let cm = mapping::cosine_quadratic_coord(n[0], mu);
     let cp = mapping::cos_phi_coord(cos_phi, n[1]);
-    let d_max = a[4].hi as f32;
-    let cd = (d / d_max).clamp(0.0, 1.0).sqrt() * (n[2] - 1) as f32;
+    let cd = mapping::distance_quadratic_coord(d, a[4].hi as f32, n[2]);
     let (im, gm) = pair(AxisCoord::full(cm, n[0]));
     let (ip, gp) = pair(AxisCoord::full(cp, n[1]));
     let (id, fd) = AxisCoord::full(cd, n[2]).split();

@@ -14,6 +14,7 @@ use crate::view::LANES;
 use crate::{FogView, fog_view_len};
 use glam::{Vec3, Vec4, Vec4Swizzles};
 use skytables_formats::layout::ChannelLayout;
+use skytables_formats::{mapping, wide};
 // `sqrt` through `Real` (libm) in no_std builds; with the `std` feature
 // std's inherent float methods shadow it.
 #[allow(unused_imports)]
@@ -192,11 +193,18 @@ impl<'a, 'b> FogLut<'a, 'b> {
         // azimuth (linear in cos φ), distance (quadratic from 0).
         let [nm, np, nd] = k.aerial_n.map(|n| n as f32);
         let da = d.min(Vec4::splat(k.aerial_d_max));
-        let u = mu.abs().sqrt();
-        let u = Vec4::select(mu.cmplt(zero), -u, u);
-        let xm = ((u + one) * (0.5 * (nm - 1.0))).clamp(zero, Vec4::splat(nm - 1.0));
-        let xp = ((one - cos_phi) * 0.5).clamp(zero, one) * (np - 1.0);
-        let xd = (da / k.aerial_d_max).clamp(zero, one).sqrt() * (nd - 1.0);
+        let lanes = |v: Vec4| wide::f32x4::new(v.to_array());
+        let vec4 = |v: wide::f32x4| Vec4::from_array(v.to_array());
+        let xm = vec4(mapping::x4::cosine_quadratic_coord(
+            k.aerial_n[0],
+            lanes(mu),
+        ));
+        let xp = vec4(mapping::x4::cos_phi_coord(lanes(cos_phi), k.aerial_n[1]));
+        let xd = vec4(mapping::x4::distance_quadratic_coord(
+            lanes(da),
+            k.aerial_d_max,
+            k.aerial_n[2],
+        ));
         let (im, ip, id) = (
             lower_node(xm, Vec4::splat(nm - 1.0)),
             lower_node(xp, Vec4::splat(np - 1.0)),

@@ -19,6 +19,7 @@ use crate::simd::{exp2_fast4, lower_node, padded, phase4, positive_finite, view_
 use crate::view::{LANES, SkyView, plane_encoded, sky_view_len, view_phi};
 use glam::{Vec3, Vec4, Vec4Swizzles};
 use skytables_formats::layout::ChannelLayout;
+use skytables_formats::{mapping, wide};
 
 /// Views per block of [`SkyLut::radiance_xyz_batch`]: their cells are
 /// computed first, then read.
@@ -112,22 +113,8 @@ pub struct SkyLut<'a, 'b> {
     single_log: [bool; MAX_SCATTERERS],
     /// The file's channels are linear sRGB (converted to XYZ per view).
     srgb: bool,
-    /// The frame's constants of the view mapping.
-    split: SplitConsts,
     /// The LUT was filled; otherwise every query goes through the view.
     ready: bool,
-}
-
-/// The frame's constants of [`Sky::view_split`]: the ground-hitting
-/// rays' distance span (d_min, 1/(d_max − d_min), 0 if empty), the sky
-/// rays', and H² − ρ² (clamped at 0, m²).
-#[derive(Debug, Clone, Copy, Default)]
-struct SplitConsts {
-    ground_min: f32,
-    ground_inv_span: f32,
-    sky_min: f32,
-    sky_inv_span: f32,
-    h2_minus_rho2: f32,
 }
 
 impl<'a, 'b> SkyLut<'a, 'b> {
@@ -160,7 +147,6 @@ impl<'a, 'b> SkyLut<'a, 'b> {
             multiple_log: sky.multiple.log,
             single_log,
             srgb: sky.layout == ChannelLayout::LinearSrgb,
-            split: SplitConsts::default(),
             ready: false,
         };
         let need = shape.floats();
@@ -169,21 +155,6 @@ impl<'a, 'b> SkyLut<'a, 'b> {
         }
         let rest = &mut rest[..need];
         fill(&lut.view, &shape, rest);
-        let f = &lut.view.frame;
-        let (rg, top) = (sky.planet_radius_m, sky.top_radius_m);
-        let (ground_min, ground_max) = (f.r - rg, f.rho);
-        let (sky_min, sky_max) = (top - f.r, f.rho + sky.geo.h);
-        lut.split = SplitConsts {
-            ground_min,
-            ground_inv_span: if ground_max > ground_min {
-                1.0 / (ground_max - ground_min)
-            } else {
-                0.0
-            },
-            sky_min,
-            sky_inv_span: 1.0 / (sky_max - sky_min),
-            h2_minus_rho2: (sky.geo.h2 - f.rho2).max(0.0),
-        };
         let rest: &'b [f32] = rest;
         (lut.multiple, lut.single) = rest.split_at(shape.multiple_floats().min(rest.len()));
         lut.ready = true;
@@ -291,7 +262,6 @@ impl<'a, 'b> SkyLut<'a, 'b> {
     #[inline(always)]
     fn cells<const S: usize>(&self, views: &[Vec3; LANES]) -> Cells<S> {
         let f = &self.view.frame;
-        let k = &self.split;
         let x = Vec4::new(views[0].x, views[1].x, views[2].x, views[3].x);
         let y = Vec4::new(views[0].y, views[1].y, views[2].y, views[3].y);
         let z = Vec4::new(views[0].z, views[1].z, views[2].z, views[3].z);
@@ -301,27 +271,30 @@ impl<'a, 'b> SkyLut<'a, 'b> {
         let x = Vec4::select(ok, x / len, Vec4::ZERO);
         let y = Vec4::select(ok, y / len, Vec4::ZERO);
         let z = Vec4::select(ok, z / len, Vec4::ONE);
-        let one = Vec4::ONE;
         let (mu, nu, cos_phi) = view_cosines4((x, y, z), f.up, f.to_sun, f.mu_s);
-        // Sky::view_split: the distance to the ground or to the top along
-        // the ray, as a position within its half of the view axis.
-        let r_mu = mu * f.r;
-        let disc = r_mu * r_mu - Vec4::splat(f.rho2);
-        let ground = mu.cmplt(Vec4::ZERO) & disc.cmpgt(Vec4::ZERO);
-        let d_ground = Vec4::splat(f.rho2) / (disc.max(Vec4::ZERO).sqrt() - r_mu);
-        let x_ground =
-            ((d_ground - Vec4::splat(k.ground_min)) * k.ground_inv_span).clamp(Vec4::ZERO, one);
-        let root = (disc + Vec4::splat(self.view.sky.geo.h2))
-            .max(Vec4::ZERO)
-            .sqrt();
-        let d_sky = Vec4::select(
-            mu.cmpgt(Vec4::ZERO),
-            Vec4::splat(k.h2_minus_rho2) / (r_mu + root),
-            root - r_mu,
+        // Sky::view_split's lane form: where each view falls within its
+        // half of the view axis (the same bits as the single call).
+        let sky = self.view.sky;
+        let (g4, x4) = mapping::x4::view_split_fraction(
+            &sky.geo,
+            sky.planet_radius_m,
+            sky.top_radius_m,
+            f.r,
+            f.rho2,
+            f.rho,
+            wide::f32x4::new(mu.to_array()),
         );
-        let x_sky = ((d_sky - Vec4::splat(k.sky_min)) * k.sky_inv_span).clamp(Vec4::ZERO, one);
-        let view_x = Vec4::select(ground, x_ground, x_sky);
-        let azimuth_x = ((one - cos_phi) * 0.5).clamp(Vec4::ZERO, one);
+        let g4 = g4.to_array();
+        let ground = glam::BVec4A::new(
+            g4[0].to_bits() != 0,
+            g4[1].to_bits() != 0,
+            g4[2].to_bits() != 0,
+            g4[3].to_bits() != 0,
+        );
+        let view_x = Vec4::from_array(x4.to_array());
+        let azimuth_x = Vec4::from_array(
+            mapping::x4::cos_phi_coord(wide::f32x4::new(cos_phi.to_array()), 2).to_array(),
+        );
         let mut phase = [[0f32; LANES]; S];
         for (p, (code, g)) in phase.iter_mut().zip(&self.phases) {
             *p = phase4(*code, *g, nu).to_array();
