@@ -1,23 +1,23 @@
-//! Query speed on the default bake, beside the methods a user would
-//! otherwise use: the paper's direct computation (single scattering
-//! ray-marched through the summed shadow table), the reference solver's
-//! single scattering (adaptive quadrature), and the Hosek–Wilkie analytic
-//! sky (`hw-skymodel`, RGB).
+//! Query speed on the default bake, beside the analytic sky a user would
+//! otherwise use: Hosek–Wilkie (`hw-skymodel`, RGB). The paper's direct
+//! computation and the reference solver's single scattering are timed by
+//! the bake's own bench (`cargo bench -p skytables-bake --bench direct`),
+//! since the runtime does not depend on the bake.
 //!
-//! `cargo bench -p skytables-runtime --bench queries`, then
-//! `python3 runtime/benches/summary.py` for the medians and ratios
+//! `cargo bench -p skytables-runtime --features std --bench queries`,
+//! then `python3 runtime/benches/summary.py` for the medians and ratios
 //! (docs/performance.md). The tables: `$SKYTABLES_BENCH_FILE`, else
-//! `tables/earth.skytab`, else a default bake made once into
-//! `target/bench/earth.skytab`.
+//! `tables/earth.skytab` (the README's quick start writes it:
+//! `cargo run --release --bin sky-bake -- --out tables`).
 //!
 //! Views: a 1920×1080 pinhole camera (90° horizontal field of view, 10° up)
 //! on the ground, in scan-line order (coherent), and the same count of
 //! seeded random directions, positions (0–15 km) and suns (random
 //! access). Throughput is per query.
 
-use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
-use glam::{DVec3, Vec3};
-use skytables_runtime::Sky;
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use glam::Vec3;
+use skytables_runtime::{MappedSky, Sky};
 use std::hint::black_box;
 use std::path::PathBuf;
 
@@ -31,43 +31,24 @@ fn workspace() -> PathBuf {
         .to_path_buf()
 }
 
-/// The default tables' bytes in an aligned buffer.
-fn default_tables() -> (Vec<u32>, usize) {
+/// The default tables, memory-mapped (the runtime's `std` feature).
+fn default_tables() -> MappedSky {
     let ws = workspace();
     let candidates = [
         std::env::var_os("SKYTABLES_BENCH_FILE").map(PathBuf::from),
         Some(ws.join("tables").join("earth.skytab")),
-        Some(ws.join("target").join("bench").join("earth.skytab")),
     ];
     for path in candidates.iter().flatten() {
-        if let Ok(bytes) = std::fs::read(path) {
-            if Sky::from_bytes(skytables_bake::skytab::aligned_bytes(
-                &skytables_bake::skytab::aligned_words(&bytes),
-                bytes.len(),
-            ))
-            .is_ok()
-            {
-                eprintln!("bench tables: {}", path.display());
-                return (skytables_bake::skytab::aligned_words(&bytes), bytes.len());
-            }
+        if let Ok(mapped) = MappedSky::open(path) {
+            eprintln!("bench tables: {}", path.display());
+            return mapped;
         }
     }
-    use skytables_bake::tables::bake::{BakeSettings, Resolution, Scene, bake};
-    eprintln!("bench tables: baking the default atmosphere once (about 10 s)");
-    let atm = skytables_bake::Atmosphere::load("earth").unwrap();
-    let scene = Scene::default();
-    let settings = BakeSettings {
-        resolution: Resolution::default().fitted(&atm, &scene),
-        scene,
-        channels: skytables_bake::tables::fold::Channels::Xyz,
-        storage: Default::default(),
-    };
-    let baked = bake(&atm, &settings, &mut |_| {});
-    let bytes = skytables_bake::skytab::encode(&baked.sections, &baked.description);
-    let path = ws.join("target").join("bench").join("earth.skytab");
-    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
-    std::fs::write(&path, &bytes).unwrap();
-    (skytables_bake::skytab::aligned_words(&bytes), bytes.len())
+    panic!(
+        "no tables to time: bake the default ones first \
+         (cargo run --release --bin sky-bake -- --out tables) \
+         or set SKYTABLES_BENCH_FILE to a .skytab file"
+    );
 }
 
 /// xorshift64*, seeded: uniform in [0, 1).
@@ -131,9 +112,9 @@ fn random_queries(planet: f32, n: usize) -> Random {
 }
 
 fn bench(c: &mut Criterion) {
-    let (words, len) = default_tables();
-    let bytes = skytables_bake::skytab::aligned_bytes(&words, len);
-    let sky = Sky::from_bytes(bytes).unwrap();
+    let mapped = default_tables();
+    let sky = mapped.sky();
+    let bytes = mapped.bytes();
     let planet = sky.planet_radius_m();
     let ground = Vec3::new(0.0, 0.0, planet + 2.0);
     let sun = Vec3::new(0.0, 40f32.to_radians().sin(), 40f32.to_radians().cos()).normalize();
@@ -367,77 +348,6 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             for i in 0..4096 {
                 black_box(sky.irradiance(random.positions[i], random.views[i], random.suns[i]));
-            }
-        })
-    });
-    g.finish();
-
-    // The paper's direct method and the reference single scattering, on
-    // 64 of the scan-line views (every 32 400th), per query.
-    let atm = skytables_bake::Atmosphere::load("earth").unwrap();
-    let shadow = skytables_bake::tables::shadow::ShadowTable::build(&atm, 513, 513);
-    let fold = skytables_bake::spectrum::ColourFold::new(&atm.wavelengths);
-    let few: Vec<DVec3> = views
-        .iter()
-        .step_by(views.len() / 64)
-        .map(|v| v.as_dvec3())
-        .collect();
-    let x = DVec3::new(0.0, 0.0, atm.planet_radius_m + 2.0);
-    let s = sun.as_dvec3();
-    let mut g = c.benchmark_group("direct");
-    g.sample_size(10);
-    g.throughput(Throughput::Elements(few.len() as u64));
-    let nw = atm.wavelengths.len();
-    g.bench_function("paper_single_through_shadow_table", |b| {
-        b.iter_batched_ref(
-            || (Vec::new(), vec![vec![0.0; nw]; atm.species.len()]),
-            |(nodes, acc)| {
-                for v in &few {
-                    let span = skytables_bake::geometry::shell_span(
-                        x,
-                        *v,
-                        atm.planet_radius_m,
-                        atm.top_radius_m,
-                    )
-                    .unwrap();
-                    skytables_bake::tables::sky::integrate_single_with(
-                        &atm,
-                        &|y| shadow.columns(y, s),
-                        x,
-                        *v,
-                        span.t_end,
-                        span.hits_ground,
-                        40,
-                        nodes,
-                        acc,
-                    );
-                    // Phase and fold, as a renderer would need.
-                    let nu = v.dot(s);
-                    let spec: Vec<f64> = (0..nw)
-                        .map(|w| {
-                            atm.species
-                                .iter()
-                                .enumerate()
-                                .map(|(k, sp)| {
-                                    acc[k][w]
-                                        * sp.scattering_per_m[w]
-                                        * sp.phase.eval(nu)
-                                        * atm.sun_irradiance[w]
-                                })
-                                .sum()
-                        })
-                        .collect();
-                    black_box(fold.xyz(&spec));
-                }
-            },
-            BatchSize::SmallInput,
-        )
-    });
-    g.bench_function("reference_single_quadrature", |b| {
-        b.iter(|| {
-            for v in &few {
-                let q = skytables_bake::single::compute_single_scattering(&atm, x, *v, s, None);
-                black_box(fold.xyz(&q.inscatter));
             }
         })
     });

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Medians per query from criterion's output of the `queries` bench, and the
 ratios docs/performance.md reports. Run after
-`cargo bench -p skytables-runtime --bench queries`:
+`cargo bench -p skytables-runtime --features std --bench queries` (and
+`cargo bench -p skytables-bake --bench direct` for the direct/* rows):
 
     python3 runtime/benches/summary.py [target/criterion]
 """

@@ -4,7 +4,7 @@
 //! seeded directions from the ground.
 
 use glam::Vec3;
-use skytables_runtime::Sky;
+use skytables_runtime::MappedSky;
 use std::hint::black_box;
 
 fn main() {
@@ -13,10 +13,8 @@ fn main() {
         .next()
         .expect("usage: profile_queries FILE [sky|view|viewbatch|lutbatch|nonebatch|fog|fogview|fogviewbatch|foglutbatch|tbatch|transmittance|none]");
     let what = args.next().unwrap_or_else(|| "sky".into());
-    let bytes = std::fs::read(&path).expect("read the file");
-    let words = skytables_bake::skytab::aligned_words(&bytes);
-    let aligned = skytables_bake::skytab::aligned_bytes(&words, bytes.len());
-    let sky = Sky::from_bytes(aligned).expect("open");
+    let mapped = MappedSky::open(&path).expect("open the file");
+    let sky = mapped.sky();
     let p = Vec3::new(0.0, 0.0, sky.planet_radius_m() + 2.0);
     let sun = Vec3::new(0.0, 0.64, 0.77).normalize();
     let mut state = 0x1234_5678_9abc_def1u64;

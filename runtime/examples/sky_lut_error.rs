@@ -1,5 +1,5 @@
 //! How far a [`SkyLut`] answer is from the single call's, on a table file:
-//! `cargo run --release -p skytables-runtime --example sky_lut_error -- FILE`.
+//! `cargo run --release -p skytables-runtime --features std --example sky_lut_error -- FILE`.
 //! Viewers from 2 m to 99 km, suns from 60° to −8° elevation; per viewer
 //! and sun 20 000 seeded directions over the sphere, 4 000 within 2° of
 //! the horizon and 4 000 within 5° of the sun. Prints the median, 99th
@@ -8,14 +8,12 @@
 //! 10⁻⁶ of the frame's brightest.
 
 use glam::Vec3;
-use skytables_runtime::{Sky, SkyLut, sky_lut_len};
+use skytables_runtime::{MappedSky, SkyLut, sky_lut_len};
 
 fn main() {
     let path = std::env::args().nth(1).expect("usage: sky_lut_error FILE");
-    let bytes = std::fs::read(&path).expect("read the file");
-    let words = skytables_bake::skytab::aligned_words(&bytes);
-    let aligned = skytables_bake::skytab::aligned_bytes(&words, bytes.len());
-    let sky = Sky::from_bytes(aligned).expect("open");
+    let mapped = MappedSky::open(&path).expect("open the file");
+    let sky = mapped.sky();
     let rg = sky.planet_radius_m();
     let mut state = 0x1234_5678_9abc_def1u64;
     let mut next = move || {

@@ -79,6 +79,12 @@ impl MappedSky {
         self.sky
     }
 
+    /// The mapped file's bytes, page-aligned (what [`Sky::from_bytes`]
+    /// reads; the benches time opening with them).
+    pub fn bytes(&self) -> &[u8] {
+        &self.map
+    }
+
     /// The mapped file's size, bytes.
     pub fn len(&self) -> usize {
         self.map.len()

@@ -1,6 +1,6 @@
 //! Renders a synthetic terrain seen from 1 000 m and 4 000 m with the sun at
 //! 50° and 2° elevation (the scenes of the paper's Fig. 5), lit and fogged
-//! entirely from the baked tables through this crate's public API: sky
+//! entirely from the baked tables through the runtime's public API: sky
 //! radiance and the sun disk for sky pixels; for terrain, the sun's
 //! irradiance (with terrain shadows), the skylight on the tilted surface
 //! (irradiance harmonics) and the aerial perspective between camera and
@@ -9,7 +9,7 @@
 //!
 //! ```sh
 //! cargo run --release --bin sky-bake -- --out tables/
-//! cargo run --release -p skytables-runtime --features std --example terrain -- tables/earth.skytab out/
+//! cargo run --release -p skytables-bake --example terrain -- tables/earth.skytab out/
 //! ```
 //! writes `out/terrain-<altitude>m-sun<elevation>.png` (960 × 540).
 
