@@ -74,7 +74,6 @@ fn bench(c: &mut Criterion) {
                         x,
                         *v,
                         span.t_end,
-                        span.hits_ground,
                         40,
                         nodes,
                         acc,

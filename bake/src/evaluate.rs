@@ -175,13 +175,8 @@ pub fn settings() -> Vec<Setting> {
 /// the least disturbed by the machine's other tenants).
 pub fn query_ns(sky: &skytables_runtime::Sky<'_>) -> f64 {
     let rg = sky.planet_radius_m();
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
-    };
+    let mut rng = crate::rng::Rng::new(0x9e37_79b9_7f4a_7c15, 0, 0);
+    let mut next = move || (rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0;
     let n = 100_000;
     let q: Vec<(Vec3, Vec3, Vec3)> = (0..n)
         .map(|_| {

@@ -852,8 +852,8 @@ fn fog_transmittance_falls_with_distance() {
         "fog transmittance along a ray: largest relative rise {:.4} %",
         100.0 * worst
     );
-    // Measured 0.52 % on this small bake (16 end nodes), within the
-    // segment table's own accuracy.
+    // Measured 0.48 % on this small bake (16 end nodes; 0.52 % with the
+    // earlier xorshift draws), within the segment table's own accuracy.
     assert!(worst < 0.01, "{worst}");
 }
 

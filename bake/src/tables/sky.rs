@@ -184,8 +184,9 @@ pub struct RayIntegrals {
 }
 
 /// Integrates single scattering (without phase, sun irradiance and β_s)
-/// along the ray from `x` in direction `v` of length `t_end`, ending on the
-/// ground or not.
+/// along the ray from `x` in direction `v` of length `t_end` (m), whether
+/// it ends on the ground or at the top: the light the ground reflects is
+/// not single scattering (the multiple-scattering table holds it).
 #[allow(clippy::too_many_arguments)]
 pub fn integrate_single(
     atm: &Atmosphere,
@@ -194,7 +195,6 @@ pub fn integrate_single(
     v: DVec3,
     to_sun: DVec3,
     t_end: f64,
-    ground: bool,
     steps: u32,
     nodes: &mut Vec<(f64, f64)>,
     acc: &mut [Vec<f64>],
@@ -205,7 +205,6 @@ pub fn integrate_single(
         x,
         v,
         t_end,
-        ground,
         steps,
         nodes,
         acc,
@@ -221,12 +220,10 @@ pub fn integrate_single_with(
     x: DVec3,
     v: DVec3,
     t_end: f64,
-    ground: bool,
     steps: u32,
     nodes: &mut Vec<(f64, f64)>,
     acc: &mut [Vec<f64>],
 ) {
-    let _ = ground;
     let mut ray = ViewRay::default();
     let r = x.length();
     let ext = SpeciesExtinction::new(atm);
@@ -568,16 +565,14 @@ mod tests {
             (40_000.0, 0.9, 128, 127, 0.0),
         ] {
             let r = atm.planet_radius_m + h;
-            let (mu, t_end, ground) =
+            let (mu, t_end, _) =
                 mapping::view_split_ray(n_view, atm.planet_radius_m, atm.top_radius_m, r, j);
             let x = DVec3::new(0.0, 0.0, r);
             let sin_v = (1.0 - mu * mu).sqrt();
             let sin_phi = (1.0f64 - cos_phi * cos_phi).sqrt();
             let v = DVec3::new(sin_v * cos_phi, sin_v * sin_phi, mu);
             let sun = DVec3::new((1.0f64 - mu_s * mu_s).sqrt(), 0.0, mu_s);
-            integrate_single(
-                &atm, &shadow, x, v, sun, t_end, ground, 48, &mut nodes, &mut acc,
-            );
+            integrate_single(&atm, &shadow, x, v, sun, t_end, 48, &mut nodes, &mut acc);
             let q = compute_single_scattering(&atm, x, v, sun, Some(t_end * (1.0 - 1e-12)));
             for w in [0usize, 17, 40] {
                 let table: f64 = (0..atm.species.len())

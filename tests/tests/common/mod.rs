@@ -30,17 +30,12 @@ pub fn small_bake() -> &'static [u8] {
     skytab::aligned_bytes(w, *n)
 }
 
-/// The tests' seeded generator (xorshift64, the top 24 bits): uniform in
-/// [0, 1).
+/// The tests' seeded generator (the bake's xoshiro256++, one stream; the
+/// top 24 bits, so exactly representable in f32): uniform in [0, 1).
 #[allow(dead_code)] // not every test binary draws seeded numbers
 pub fn uniform(seed: u64) -> impl FnMut() -> f32 {
-    let mut state = seed;
-    move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 40) as f32 / (1u64 << 24) as f32
-    }
+    let mut rng = skytables_bake::rng::Rng::new(seed, 0, 0);
+    move || (rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32
 }
 
 /// [`uniform`] mapped to [−1, 1) (u · 2 − 1).
