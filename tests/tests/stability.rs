@@ -481,3 +481,120 @@ fn aerosol_loads_against_the_reference() {
         });
     }
 }
+
+/// `earth-hazy`'s tables order by order against the reference's per-order
+/// tallies (issue 19's third energy test): at the stability suite's
+/// aerosol probes, order 1 is a bake limited to single scattering, order 2
+/// the difference of bakes limited to two orders and one, orders ≥ 3 the
+/// converged bake less the two-order one; the reference's tallies (orders
+/// 1, 2, 3 and 4+ per wavelength, `docs/data/stability-earth-hazy-reference.jsonl`)
+/// are folded to luminance with the bake's own ȳ weights. Totals can
+/// agree while orders err in opposite directions; this holds each order.
+/// The bounds are what the tables achieve (session 10, measured: day
+/// orders 1, 2 and ≥ 3 within 6.3, 6.0 and 6.6 %; twilight 6, 3, 13 %
+/// against standard errors near 11 %) plus 3 of each order's standard
+/// errors (the per-wavelength ones in quadrature: each wavelength's paths
+/// are drawn on their own; orders 3 and 4+ added, as they share paths).
+#[test]
+fn earth_hazy_orders_against_the_reference_tallies() {
+    let atm = Atmosphere::load("earth-hazy").unwrap();
+    let probes = include_str!("../../docs/data/stability-aerosol-probes.csv");
+    let reference = include_str!("../../docs/data/stability-earth-hazy-reference.jsonl");
+    let bake_orders = |max_order: u32| {
+        let scene = Scene::default();
+        let mut resolution = Resolution::default().fitted(&atm, &scene);
+        resolution.ms.max_order = max_order;
+        let settings = BakeSettings {
+            scene,
+            resolution,
+            channels: Channels::Xyz,
+            storage: Default::default(),
+        };
+        let baked = bake(&atm, &settings, &mut |_| {});
+        let bytes = skytab::encode_baked(&baked);
+        (skytab::aligned_words(&bytes), bytes.len())
+    };
+    let (w1, n1) = bake_orders(1);
+    let (w2, n2) = bake_orders(2);
+    let (wf, nf) = default_resolution_bake(&atm);
+    let skies = [
+        Sky::from_bytes(skytab::aligned_bytes(&w1, n1)).unwrap(),
+        Sky::from_bytes(skytab::aligned_bytes(&w2, n2)).unwrap(),
+        Sky::from_bytes(skytab::aligned_bytes(&wf, nf)).unwrap(),
+    ];
+    let y = &skytables_bake::spectrum::ColourFold::new(&atm.wavelengths).weights[1];
+    let fold = |v: &serde_json::Value| -> Vec<f64> {
+        let a = v.as_array().unwrap();
+        assert_eq!(a.len(), y.len());
+        a.iter().map(|x| x.as_f64().unwrap()).collect()
+    };
+    let dot = |a: &[f64]| a.iter().zip(y).map(|(a, y)| a * y).sum::<f64>();
+    let mut rows = 0;
+    for (line, json) in probes.lines().skip(1).zip(reference.lines()) {
+        let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let g = skytables_bake::probe::ProbeGeometry {
+            altitude_m: f[0],
+            sun_zenith_deg: f[1],
+            view_zenith_deg: f[2],
+            azimuth_deg: f[3],
+        };
+        let v: serde_json::Value = serde_json::from_str(json).unwrap();
+        assert_eq!(
+            v["geometry"]["view_zenith_deg"].as_f64(),
+            Some(f[2]),
+            "{line}"
+        );
+        // The reference's orders as luminance, by their share of its total.
+        let total = dot(&fold(&v["radiance"]));
+        let luminance = v["luminance_cd_m2"].as_f64().unwrap();
+        let to_cd = luminance / total;
+        let order = |k: &str| dot(&fold(&v["orders"][k])) * to_cd;
+        // Each wavelength's paths are drawn on their own: its errors add
+        // in quadrature.
+        let order_se = |k: &str| {
+            fold(&v["orders_std_error"][k])
+                .iter()
+                .zip(y)
+                .map(|(s, y)| (s * y).powi(2))
+                .sum::<f64>()
+                .sqrt()
+                * to_cd
+        };
+        let want = [order("1"), order("2"), order("3") + order("4+")];
+        let se = [order_se("1"), order_se("2"), order_se("3") + order_se("4+")];
+        let (p, d, s) = g.vectors(&atm);
+        let l: Vec<f64> = skies
+            .iter()
+            .map(|sky| sky.luminance(p.as_vec3(), d.as_vec3(), s.as_vec3()) as f64)
+            .collect();
+        let got = [l[0], l[1] - l[0], l[2] - l[1]];
+        let twilight = f[1] > 90.0;
+        let bounds = if twilight {
+            [0.10, 0.10, 0.20]
+        } else {
+            [0.07, 0.07, 0.08]
+        };
+        for (k, name) in ["order 1", "order 2", "orders ≥ 3"].iter().enumerate() {
+            let rel = got[k] / want[k] - 1.0;
+            eprintln!(
+                "earth-hazy {line} {name:<10}: tables {:.4e} reference {:.4e} ± {:.2} %: {:+.2} %",
+                got[k],
+                want[k],
+                100.0 * se[k] / want[k],
+                100.0 * rel
+            );
+            assert!(
+                rel.abs() <= bounds[k] + 3.0 * se[k] / want[k],
+                "earth-hazy {line} {name}: {:+.2} % beyond {:.0} % + 3 se",
+                100.0 * rel,
+                100.0 * bounds[k]
+            );
+        }
+        rows += 1;
+    }
+    assert_eq!(
+        rows,
+        probes.lines().count() - 1,
+        "every probe has a reference"
+    );
+}
