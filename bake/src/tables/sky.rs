@@ -176,6 +176,90 @@ pub fn ray_nodes(r: f64, mu: f64, t_end: f64, n: u32, out: &mut Vec<(f64, f64)>)
     }
 }
 
+/// How far the single-scattering rays' nodes follow the optical depth
+/// ([`depth_spread_nodes`]). Measured (session 10, the six aerosol loads'
+/// references): at 0.5 the day medians of `earth` 0.48 → 0.44 %, aerosol
+/// × 10 0.72 → 0.65 %, τ 1 1.24 → 1.05 %, the twilight medians 0.1–0.3
+/// points lower, the bake's time unchanged; single scattering at
+/// `earth-hazy`'s low-sun horizon (1 km, sun 0.5° up) +10.4 → +6.9 % (as
+/// 56 steps instead of 32 do). 0.7 moved the hazy p99 6.0 → 6.3 %.
+pub const DEPTH_SPREAD: f64 = 0.5;
+
+/// Moves a ray's quadrature nodes (from [`ray_nodes`]) so they are
+/// uniform in (1 − `alpha`) × their index plus `alpha` × the fraction of
+/// the ray's extinction optical depth (at the middle wavelength sample)
+/// reached: the steps through thick air (the haze along a grazing ray,
+/// where the sun's attenuation changes fastest) get more of the nodes. The
+/// depth is integrated on 8 pieces per original step; the first and last
+/// nodes stay. Weights are trapezoid weights (m), as [`ray_nodes`]'s.
+fn depth_spread_nodes(
+    atm: &Atmosphere,
+    ext: &SpeciesExtinction,
+    r: f64,
+    mu: f64,
+    alpha: f64,
+    nodes: &mut [(f64, f64)],
+) {
+    let n = nodes.len();
+    if n < 3 {
+        return;
+    }
+    let w = atm.wavelengths.len() / 2;
+    let sigma = |t: f64| {
+        let radius = (r * r + t * (2.0 * r * mu + t)).max(0.0).sqrt();
+        let rho = optics::densities_at_radius(atm, radius);
+        (0..atm.species.len())
+            .map(|j| ext.0[j][w] as f64 * rho[j])
+            .sum::<f64>()
+    };
+    // The optical depth at a fine grid: 8 pieces per step, trapezoid.
+    let fine = 8;
+    let mut ts = Vec::with_capacity((n - 1) * fine + 1);
+    for i in 0..n - 1 {
+        for q in 0..fine {
+            let f = q as f64 / fine as f64;
+            ts.push(nodes[i].0 + f * (nodes[i + 1].0 - nodes[i].0));
+        }
+    }
+    ts.push(nodes[n - 1].0);
+    let mut tau = vec![0.0; ts.len()];
+    let mut prev = sigma(ts[0]);
+    for q in 1..ts.len() {
+        let here = sigma(ts[q]);
+        tau[q] = tau[q - 1] + 0.5 * (prev + here) * (ts[q] - ts[q - 1]);
+        prev = here;
+    }
+    let total = tau[ts.len() - 1];
+    if !(total > 0.0) {
+        return;
+    }
+    let coord: Vec<f64> = (0..ts.len())
+        .map(|q| (1.0 - alpha) * q as f64 / (ts.len() - 1) as f64 + alpha * tau[q] / total)
+        .collect();
+    let mut out: Vec<f64> = Vec::with_capacity(n);
+    let mut q = 0;
+    for k in 0..n {
+        let c = k as f64 / (n - 1) as f64;
+        while q + 1 < ts.len() - 1 && coord[q + 1] < c {
+            q += 1;
+        }
+        let (c0, c1) = (coord[q], coord[q + 1]);
+        let f = if c1 > c0 {
+            ((c - c0) / (c1 - c0)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        out.push(ts[q] + f * (ts[q + 1] - ts[q]));
+    }
+    out[0] = nodes[0].0;
+    out[n - 1] = nodes[n - 1].0;
+    for (i, node) in nodes.iter_mut().enumerate() {
+        let left = if i > 0 { out[i] - out[i - 1] } else { 0.0 };
+        let right = if i + 1 < n { out[i + 1] - out[i] } else { 0.0 };
+        *node = (out[i], 0.5 * (left + right));
+    }
+}
+
 /// Per-wavelength integrals along one view ray: for each scattering
 /// constituent k, ∫ ρ_k T_view T_sun ds (m), and the view ray's columns.
 pub struct RayIntegrals {
@@ -318,6 +402,7 @@ impl ViewRay {
         let k = atm.species.len();
         let nw = atm.wavelengths.len();
         ray_nodes(r, mu, t_end, steps, &mut self.nodes);
+        depth_spread_nodes(atm, ext, r, mu, DEPTH_SPREAD, &mut self.nodes);
         self.rho.clear();
         let origin = DVec3::new(0.0, 0.0, r);
         let dir = DVec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
