@@ -177,7 +177,7 @@ pub fn ray_nodes(r: f64, mu: f64, t_end: f64, n: u32, out: &mut Vec<(f64, f64)>)
 }
 
 /// How far the single-scattering rays' nodes follow the optical depth
-/// ([`depth_spread_nodes`]). Measured (session 10, the six aerosol loads'
+/// (`depth_spread_nodes`). Measured (session 10, the six aerosol loads'
 /// references): at 0.5 the day medians of `earth` 0.48 → 0.44 %, aerosol
 /// × 10 0.72 → 0.65 %, τ 1 1.24 → 1.05 %, the twilight medians 0.1–0.3
 /// points lower, the bake's time unchanged; single scattering at
