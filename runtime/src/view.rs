@@ -204,8 +204,11 @@ pub fn sky_view_len(sky: &Sky<'_>) -> usize {
 #[derive(Debug)]
 pub struct SkyView<'a, 'b> {
     pub(crate) sky: Sky<'a>,
-    /// The position as given (the fallback answers as `Sky::radiance` does).
+    /// The position and sun as given (the fallback answers as
+    /// `Sky::radiance` does: normalising the sun twice can move its last
+    /// bit).
     position: Vec3,
+    to_sun: Vec3,
     pub(crate) planes: &'b [f32],
     /// The viewer's frame and radius terms, as a query computes them.
     pub(crate) frame: Frame,
@@ -230,6 +233,7 @@ impl<'a, 'b> SkyView<'a, 'b> {
         let mut view = SkyView {
             sky: *sky,
             position,
+            to_sun,
             planes: &[],
             ready: false,
             frame: Frame {
@@ -305,7 +309,7 @@ impl<'a, 'b> SkyView<'a, 'b> {
     #[inline]
     pub fn radiance(&self, view: Vec3) -> [f32; 3] {
         if !self.ready {
-            return self.sky.radiance(self.position, view, self.frame.to_sun);
+            return self.sky.radiance(self.position, view, self.to_sun);
         }
         let sky = &self.sky;
         let v = unit(view, Vec3::Z);
