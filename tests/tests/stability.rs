@@ -269,23 +269,49 @@ fn fog_extremes_and_out_of_range_points() {
 /// A default-resolution bake of `atm` over the default scene, which must
 /// converge: (bytes as words, length).
 fn default_resolution_bake(atm: &Atmosphere) -> (Vec<u32>, usize) {
+    let (words, len, baked_converged) = bake_default_resolution(atm, None);
+    assert!(baked_converged.0, "{}: {}", atm.name, baked_converged.1);
+    (words, len)
+}
+
+/// The default resolution's bake of `atm`, its orders limited to
+/// `max_order` if given: the file's aligned words and length, and whether
+/// the orders converged (with the convergence and shares, for messages).
+fn bake_default_resolution(
+    atm: &Atmosphere,
+    max_order: Option<u32>,
+) -> (Vec<u32>, usize, (bool, String)) {
     let scene = Scene::default();
+    let mut resolution = Resolution::default().fitted(atm, &scene);
+    if let Some(m) = max_order {
+        resolution.ms.max_order = m;
+    }
     let settings = BakeSettings {
         scene,
-        resolution: Resolution::default().fitted(atm, &scene),
+        resolution,
         channels: Channels::Xyz,
         storage: Default::default(),
     };
     let baked = bake(atm, &settings, &mut |_| {});
-    assert!(
+    let converged = (
         baked.convergence.converged(),
-        "{}: {:?}, orders {:?}",
-        atm.name,
-        baked.convergence,
-        baked.order_shares
+        format!("{:?}, orders {:?}", baked.convergence, baked.order_shares),
     );
     let bytes = skytab::encode_baked(&baked);
-    (skytab::aligned_words(&bytes), bytes.len())
+    (skytab::aligned_words(&bytes), bytes.len(), converged)
+}
+
+/// One probe CSV row (altitude, sun zenith, view zenith, azimuth): its
+/// numbers and its geometry.
+fn probe_row(line: &str) -> (Vec<f64>, skytables_bake::probe::ProbeGeometry) {
+    let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+    let g = skytables_bake::probe::ProbeGeometry {
+        altitude_m: f[0],
+        sun_zenith_deg: f[1],
+        view_zenith_deg: f[2],
+        azimuth_deg: f[3],
+    };
+    (f, g)
 }
 
 /// Compares `sky` with a stored Monte Carlo reference: `probes` (CSV:
@@ -303,13 +329,7 @@ fn against_reference(
 ) {
     let mut rows = 0;
     for (line, json) in probes.lines().skip(1).zip(reference.lines()) {
-        let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
-        let g = skytables_bake::probe::ProbeGeometry {
-            altitude_m: f[0],
-            sun_zenith_deg: f[1],
-            view_zenith_deg: f[2],
-            azimuth_deg: f[3],
-        };
+        let (f, g) = probe_row(line);
         let v: serde_json::Value = serde_json::from_str(json).unwrap();
         let geometry = &v["geometry"];
         assert_eq!(geometry["altitude_m"].as_f64(), Some(f[0]), "{line}");
@@ -501,18 +521,8 @@ fn earth_hazy_orders_against_the_reference_tallies() {
     let probes = include_str!("../../docs/data/stability-aerosol-probes.csv");
     let reference = include_str!("../../docs/data/stability-earth-hazy-reference.jsonl");
     let bake_orders = |max_order: u32| {
-        let scene = Scene::default();
-        let mut resolution = Resolution::default().fitted(&atm, &scene);
-        resolution.ms.max_order = max_order;
-        let settings = BakeSettings {
-            scene,
-            resolution,
-            channels: Channels::Xyz,
-            storage: Default::default(),
-        };
-        let baked = bake(&atm, &settings, &mut |_| {});
-        let bytes = skytab::encode_baked(&baked);
-        (skytab::aligned_words(&bytes), bytes.len())
+        let (words, len, _) = bake_default_resolution(&atm, Some(max_order));
+        (words, len)
     };
     let (w1, n1) = bake_orders(1);
     let (w2, n2) = bake_orders(2);
@@ -531,13 +541,7 @@ fn earth_hazy_orders_against_the_reference_tallies() {
     let dot = |a: &[f64]| a.iter().zip(y).map(|(a, y)| a * y).sum::<f64>();
     let mut rows = 0;
     for (line, json) in probes.lines().skip(1).zip(reference.lines()) {
-        let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
-        let g = skytables_bake::probe::ProbeGeometry {
-            altitude_m: f[0],
-            sun_zenith_deg: f[1],
-            view_zenith_deg: f[2],
-            azimuth_deg: f[3],
-        };
+        let (f, g) = probe_row(line);
         let v: serde_json::Value = serde_json::from_str(json).unwrap();
         assert_eq!(
             v["geometry"]["view_zenith_deg"].as_f64(),
