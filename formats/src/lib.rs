@@ -4,7 +4,9 @@
 //! "Rules of the house"): the `*.skytab` file layout ([`layout`]), the table
 //! parameterisations with their inverses ([`mapping`]), the interpolation
 //! the runtime applies ([`interp`]), the phase functions applied at query
-//! time ([`phase`]) and the colour folds ([`colour`]).
+//! time ([`phase`]), the colour folds ([`colour`]) and each section kind's
+//! shape, the file contract the bake writes and the runtime checks
+//! ([`spec`]).
 //!
 //! `no_std`, no allocation, `forbid(unsafe_code)`. Functions are generic over
 //! [`Real`] (implemented for `f32` and `f64`) so the bake can work in `f64`
@@ -21,6 +23,7 @@ pub mod mapping;
 pub mod phase;
 pub mod real;
 pub mod sh;
+pub mod spec;
 
 pub use real::Real;
 /// The lane types of the mappings' lane forms ([`mapping::x4`],

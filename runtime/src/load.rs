@@ -10,6 +10,7 @@ use skytables_formats::layout::{
     ValueEncoding,
 };
 use skytables_formats::mapping;
+use skytables_formats::spec::{self, AerialTag, Channels};
 
 /// Constituents whose single scattering the runtime can hold.
 pub const MAX_SCATTERERS: usize = 8;
@@ -45,6 +46,17 @@ pub enum LoadError {
         kind: &'static str,
         /// What is wrong.
         reason: &'static str,
+    },
+    /// A section does not meet its kind's spec (the file contract,
+    /// `skytables_formats::spec`): the field, the value and what the spec
+    /// wants are in `mismatch`.
+    Contract {
+        /// Section index.
+        section: u32,
+        /// Its name.
+        kind: &'static str,
+        /// What does not match.
+        mismatch: skytables_formats::spec::Mismatch,
     },
     /// The file stores f16 tables and no (or too small an) expansion
     /// buffer was given: see [`Sky::from_bytes_expanded`].
@@ -88,6 +100,11 @@ impl fmt::Display for LoadError {
                 kind,
                 reason,
             } => write!(f, "section {section} ({kind}): {reason}"),
+            LoadError::Contract {
+                section,
+                kind,
+                mismatch,
+            } => write!(f, "section {section} ({kind}): {mismatch}"),
             LoadError::NeedsExpansion {
                 section,
                 kind,
@@ -252,6 +269,450 @@ pub struct Sky<'a> {
     bytes: &'a [u8],
 }
 
+/// The structure every entry must have whatever its kind
+/// ([`layout::parse_header`], [`layout::parse_entry`], no overlaps): the
+/// header.
+fn check_structure(bytes: &[u8]) -> Result<layout::Header, LoadError> {
+    let header = layout::parse_header(bytes).map_err(|error| layout_error(bytes, error))?;
+    let entry = |i: u32| layout::parse_entry(bytes, &header, i);
+    for i in 0..header.section_count {
+        entry(i).map_err(|error| layout_error(bytes, error))?;
+    }
+    layout::check_no_overlap(&header, |i| {
+        entry(i).unwrap_or(SectionEntry {
+            kind: 0,
+            element: 0,
+            channels_layout: 0,
+            channel_count: 1,
+            axis_count: 0,
+            tag: 0,
+            encoding: 0,
+            offset: 0,
+            length: 0,
+            checksum: 0,
+            axes: [Axis {
+                count: 1,
+                mapping: AxisMapping::Index,
+                lo: 0.0,
+                hi: 0.0,
+            }; 5],
+        })
+    })
+    .map_err(|error| layout_error(bytes, error))?;
+    Ok(header)
+}
+
+/// A layout error with the kind of the section it names, read from the
+/// directory when it can be.
+fn layout_error(bytes: &[u8], error: LayoutError) -> LoadError {
+    let kind = section_of(&error).and_then(|i| {
+        let at = layout::HEADER_SIZE + i as usize * layout::ENTRY_SIZE;
+        bytes
+            .get(at..at + 4)
+            .and_then(|b| SectionKind::from_code(u32::from_le_bytes([b[0], b[1], b[2], b[3]])))
+    });
+    LoadError::Layout { error, kind }
+}
+
+/// Section `i`'s values as f32: in place for f32, widened into the next
+/// part of `spare` for f16 (`available_len`: the whole buffer's length,
+/// for the refusal).
+fn section_values<'a>(
+    bytes: &'a [u8],
+    e: &SectionEntry,
+    i: u32,
+    kind: SectionKind,
+    spare: &mut &'a mut [f32],
+    available_len: usize,
+) -> Result<&'a [f32], LoadError> {
+    match ElementType::from_code(e.element) {
+        Some(ElementType::F32) => f32s(bytes, e, i),
+        Some(ElementType::F16) => {
+            let n = (e.length / 2) as usize;
+            if spare.len() < n {
+                return Err(LoadError::NeedsExpansion {
+                    section: i,
+                    kind: kind.name(),
+                    needed: Sky::expanded_len(bytes)?,
+                    available: available_len,
+                });
+            }
+            let (head, tail) = core::mem::take(spare).split_at_mut(n);
+            *spare = tail;
+            // parse_entry has checked offset + length against the file.
+            let raw = bytes
+                .get(e.offset as usize..(e.offset + e.length) as usize)
+                .unwrap_or(&[]);
+            for (v, h) in head.iter_mut().zip(raw.chunks_exact(2)) {
+                *v = skytables_formats::half::f16_to_f32(u16::from_le_bytes([h[0], h[1]]));
+            }
+            Ok(head)
+        }
+        _ => Err(LoadError::BadShape {
+            section: i,
+            kind: kind.name(),
+            reason: "tables must be f32 or f16",
+        }),
+    }
+}
+
+/// The sections read from a file, before they are tied together.
+#[derive(Default)]
+struct Found<'a> {
+    single: [Option<(Table4<'a>, u32, f32)>; MAX_SCATTERERS],
+    n_single: usize,
+    multiple: Option<Table4<'a>>,
+    transmittance: Option<Table2<'a>>,
+    direct: Option<Table2<'a>>,
+    diffuse: Option<Table2<'a>>,
+    sun: Option<[f32; 3]>,
+    sun_disk: Option<SunDisk>,
+    phases: Option<&'a [f32]>,
+    aerial_single: [Option<(Table5<'a>, u32, f32)>; MAX_SCATTERERS],
+    n_aerial: usize,
+    aerial_multiple: Option<Table5<'a>>,
+    segment_depth: Option<Table3<'a>>,
+    irradiance_sh: Option<(Table2<'a>, u32)>,
+    voxels: Option<(&'a [f32], SectionEntry)>,
+    voxel_dirs: Option<(&'a [f32], SectionEntry, u32)>,
+    layout_kind: Option<ChannelLayout>,
+}
+
+impl<'a> Found<'a> {
+    /// Keeps section `i` (of `kind`, its entry `e` already checked against
+    /// its `spec`, its values `data`) where the queries will read it.
+    fn take(
+        &mut self,
+        i: u32,
+        kind: SectionKind,
+        spec: &spec::SectionSpec,
+        e: &SectionEntry,
+        data: &'a [f32],
+    ) -> Result<(), LoadError> {
+        let log = e.encoding == ValueEncoding::Log as u32;
+        if spec.channels == Channels::Colour {
+            expect(
+                matches!(
+                    ChannelLayout::from_code(e.channels_layout),
+                    Some(ChannelLayout::Xyz | ChannelLayout::LinearSrgb)
+                ),
+                i,
+                kind,
+                "this runtime answers 3-channel colour files (XYZ or linear sRGB); a spectral file does not open yet",
+            )?;
+        }
+        match kind {
+            SectionKind::SkySingle | SectionKind::SkyMultiple => {
+                let t = Table4 {
+                    data,
+                    axes: [e.axes[0], e.axes[1], e.axes[2], e.axes[3]],
+                    log,
+                    k: NO_CONSTS,
+                };
+                self.layout_kind = ChannelLayout::from_code(e.channels_layout);
+                if kind == SectionKind::SkyMultiple {
+                    self.multiple = Some(t);
+                } else {
+                    expect(
+                        self.n_single < MAX_SCATTERERS,
+                        i,
+                        kind,
+                        "more than 8 single-scattering tables",
+                    )?;
+                    self.single[self.n_single] = Some((t, e.tag, 0.0));
+                    self.n_single += 1;
+                }
+            }
+            SectionKind::Transmittance => {
+                self.transmittance = Some(Table2 {
+                    data,
+                    axes: [e.axes[0], e.axes[1]],
+                });
+            }
+            SectionKind::IrradianceDirect | SectionKind::IrradianceDiffuse => {
+                let t = Table2 {
+                    data,
+                    axes: [e.axes[0], e.axes[1]],
+                };
+                if kind == SectionKind::IrradianceDirect {
+                    self.direct = Some(t);
+                } else {
+                    self.diffuse = Some(t);
+                }
+            }
+            SectionKind::AerialPerspective => {
+                let t = Table5 {
+                    data,
+                    axes: e.axes,
+                    log,
+                    k: NO_CONSTS,
+                };
+                match AerialTag::from_code(e.tag) {
+                    Some(AerialTag::Multiple) => self.aerial_multiple = Some(t),
+                    // Format 1.0 readers take the transmittance here;
+                    // this runtime reads the segment table (kind 14).
+                    Some(AerialTag::OpticalDepth) | None => {}
+                    Some(AerialTag::Single(k)) => {
+                        expect(
+                            self.n_aerial < MAX_SCATTERERS,
+                            i,
+                            kind,
+                            "more than 8 single-scattering tables",
+                        )?;
+                        self.aerial_single[self.n_aerial] = Some((t, k, 0.0));
+                        self.n_aerial += 1;
+                    }
+                }
+            }
+            SectionKind::Voxels => self.voxels = Some((data, *e)),
+            SectionKind::VoxelDirections => self.voxel_dirs = Some((data, *e, i)),
+            SectionKind::Sun => {
+                // The spec's shape: no axes, 3 channels.
+                let clean = |x: f32| if x.is_finite() && x > 0.0 { x } else { 0.0 };
+                let v = |c: usize| clean(data.get(c).copied().unwrap_or(0.0));
+                self.sun = Some([v(0), v(1), v(2)]);
+            }
+            SectionKind::SegmentDepth => {
+                self.segment_depth = Some(Table3 {
+                    data,
+                    axes: [e.axes[0], e.axes[1], e.axes[2]],
+                    radius_inv_h: 0.0,
+                });
+            }
+            SectionKind::IrradianceSh => {
+                self.irradiance_sh = Some((
+                    Table2 {
+                        data,
+                        axes: [e.axes[0], e.axes[1]],
+                    },
+                    e.axes[2].count,
+                ));
+            }
+            SectionKind::SunDisk => self.sun_disk = Some(sun_disk(data, i)?),
+            SectionKind::Phases => self.phases = Some(data),
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// Each single-scattering table's phase function (kind, g) from the
+    /// phases section, by its constituent tag; unknown kinds and g outside
+    /// (−1, 1) read as no scattering and g = 0.
+    fn fill_phases(&mut self) -> Result<(), LoadError> {
+        let phases = self.phases.ok_or(LoadError::MissingSection {
+            kind: "phase functions",
+        })?;
+        let fill_phase = |tag: u32| -> (u32, f32) {
+            let at = tag as usize * 2;
+            let (code, g) = match phases.get(at..at + 2) {
+                Some(p) => (p[0], p[1]),
+                None => (0.0, 0.0),
+            };
+            let code = spec::PhaseKind::from_field(code).map_or(0, |k| k as u32);
+            let g = if g.is_finite() && g > -1.0 && g < 1.0 {
+                g
+            } else {
+                0.0
+            };
+            (code, g)
+        };
+        for s in self.aerial_single.iter_mut().flatten() {
+            (s.1, s.2) = fill_phase(s.1);
+        }
+        for s in self.single.iter_mut().flatten() {
+            (s.1, s.2) = fill_phase(s.1);
+        }
+        Ok(())
+    }
+
+    /// The voxels with their directions, which must have the voxels'
+    /// direction and sun counts.
+    fn voxels(&self) -> Result<Voxels<'a>, LoadError> {
+        let (vox_data, vox_entry) = self.voxels.ok_or(LoadError::MissingSection {
+            kind: "directional transmittance voxels",
+        })?;
+        let (dir_data, dir_entry, dir_index) =
+            self.voxel_dirs.ok_or(LoadError::MissingSection {
+                kind: "voxel directions",
+            })?;
+        if dir_entry.axes[1].count != vox_entry.axes[0].count
+            || dir_entry.axes[0].count != vox_entry.axes[1].count
+        {
+            return Err(LoadError::BadShape {
+                section: dir_index,
+                kind: "voxel directions",
+                reason: "direction and sun counts differ from the voxels'",
+            });
+        }
+        Ok(Voxels {
+            data: vox_data,
+            dirs: dir_data,
+            m: vox_entry.axes[0].count,
+            sun_axis: vox_entry.axes[1],
+            radius_axis: vox_entry.axes[2],
+        })
+    }
+
+    /// The planet's and the atmosphere's radii (m), from the multiple sky
+    /// table's view axis; every sky table must be on them (the shared
+    /// stencils need it), the single-scattering tables alike. Sets the sky
+    /// tables' query-time constants.
+    fn sky_tables(&mut self) -> Result<(f64, f64), LoadError> {
+        let multiple = self.multiple.as_mut().ok_or(LoadError::MissingSection {
+            kind: "sky multiple scattering",
+        })?;
+        let (planet, top) = (multiple.axes[2].lo, multiple.axes[2].hi);
+        if !(planet > 0.0 && top > planet && top < 1e12) {
+            return Err(LoadError::BadShape {
+                section: 0,
+                kind: "sky multiple scattering",
+                reason: "planet and top radii are not 0 < R < R_top",
+            });
+        }
+        let consts = |axes: &[Axis]| axis_consts(planet, top, axes[0].lo, axes[1].hi);
+        let sky_ok = |a: &[Axis; 4]| {
+            a[2].lo == planet && a[2].hi == top && a[1].lo == planet && a[1].hi <= top
+        };
+        if !sky_ok(&multiple.axes) {
+            return Err(LoadError::BadShape {
+                section: 0,
+                kind: "sky multiple scattering",
+                reason: "the radius axis does not start at the planet or ends above the top",
+            });
+        }
+        multiple.k = consts(&multiple.axes);
+        let mut first_single: Option<[Axis; 4]> = None;
+        for s in self.single.iter_mut().flatten() {
+            let same = *first_single.get_or_insert(s.0.axes) == s.0.axes;
+            if !same || !sky_ok(&s.0.axes) {
+                return Err(LoadError::BadShape {
+                    section: 0,
+                    kind: "sky single scattering",
+                    reason: "the single-scattering tables differ in shape or do not span the planet to the top",
+                });
+            }
+            s.0.k = consts(&s.0.axes);
+        }
+        Ok((planet, top))
+    }
+
+    /// The aerial tables and the segment table on the planet `planet` and
+    /// top `top` (m), the aerial tables all of one shape; sets their
+    /// query-time constants.
+    fn fog_tables(&mut self, planet: f64, top: f64) -> Result<(), LoadError> {
+        let aerial_multiple = self
+            .aerial_multiple
+            .as_mut()
+            .ok_or(LoadError::MissingSection {
+                kind: "aerial perspective (multiple scattering)",
+            })?;
+        let segment_depth = self
+            .segment_depth
+            .as_mut()
+            .ok_or(LoadError::MissingSection {
+                kind: "segment optical depth",
+            })?;
+        let sa = segment_depth.axes;
+        if !(sa[0].lo == planet && sa[0].hi <= top && sa[0].hi > planet) {
+            return Err(LoadError::BadShape {
+                section: 0,
+                kind: "segment optical depth",
+                reason: "the radius axis does not start at the planet or leaves the atmosphere",
+            });
+        }
+        segment_depth.radius_inv_h = axis_consts(planet, top, 0.0, sa[0].hi).radius_inv_h;
+        let aerial_axes = aerial_multiple.axes;
+        let aerial_same = self
+            .aerial_single
+            .iter()
+            .flatten()
+            .all(|s| s.0.axes == aerial_axes)
+            && aerial_axes[1].lo == planet
+            && aerial_axes[1].hi <= top;
+        if !aerial_same {
+            return Err(LoadError::BadShape {
+                section: 0,
+                kind: "aerial perspective",
+                reason: "the aerial tables differ in shape or their radius axis leaves the atmosphere",
+            });
+        }
+        let k = axis_consts(planet, top, aerial_axes[0].lo, aerial_axes[1].hi);
+        aerial_multiple.k = k;
+        for s in self.aerial_single.iter_mut().flatten() {
+            s.0.k = k;
+        }
+        Ok(())
+    }
+
+    /// Ties the sections together ([`Found::fill_phases`],
+    /// [`Found::voxels`], [`Found::sky_tables`], [`Found::fog_tables`]):
+    /// every one the queries need is there, on one planet; the [`Sky`].
+    fn assemble(mut self, bytes: &'a [u8], header: &layout::Header) -> Result<Sky<'a>, LoadError> {
+        self.fill_phases()?;
+        let voxels = self.voxels()?;
+        let (planet, top) = self.sky_tables()?;
+        self.fog_tables(planet, top)?;
+        let missing = |kind: &'static str| LoadError::MissingSection { kind };
+        let transmittance = self.transmittance.ok_or(missing("transmittance"))?;
+        let mut sky = Sky {
+            single: self.single,
+            multiple: self.multiple.ok_or(missing("sky multiple scattering"))?,
+            transmittance_k: TransmittanceConsts::new(&transmittance),
+            irradiance_sh_inv_big_a: 0.0,
+            transmittance,
+            irradiance_direct: self.direct.ok_or(missing("direct irradiance"))?,
+            irradiance_diffuse: self.diffuse.ok_or(missing("diffuse irradiance"))?,
+            sun: self.sun.ok_or(missing("sun"))?,
+            sun_disk: self.sun_disk.ok_or(missing("sun disk"))?,
+            aerial_single: self.aerial_single,
+            voxels,
+            aerial_multiple: self
+                .aerial_multiple
+                .ok_or(missing("aerial perspective (multiple scattering)"))?,
+            segment_depth: self.segment_depth.ok_or(missing("segment optical depth"))?,
+            irradiance_sh: self.irradiance_sh.ok_or(missing("irradiance harmonics"))?,
+            layout: self.layout_kind.unwrap_or(ChannelLayout::Xyz),
+            planet_radius_m: planet as f32,
+            geo: PlanetConsts::new(planet, top),
+            top_radius_m: top as f32,
+            description_hash: header.description_hash,
+            bytes,
+        };
+        // The harmonics' sun-axis 1/A, with the query's own a(μ_s).
+        let a = sky.sun_a(sky.irradiance_sh.0.axes[0].lo as f32);
+        sky.irradiance_sh_inv_big_a = if a > 0.0 { 1.0 / a } else { 0.0 };
+        Ok(sky)
+    }
+}
+
+/// The sun disk section's values (its spec's shape: 7 rows, the angular
+/// radius then the coefficients of μ⁰…μ⁵, × 3 channels): the radius must be
+/// in (0, 0.2) rad, non-finite coefficients read as 0.
+fn sun_disk(data: &[f32], i: u32) -> Result<SunDisk, LoadError> {
+    // The spec's shape: 7 rows (the angular radius, then
+    // the coefficients of μ⁰…μ⁵) × 3 channels.
+    let at = |k: usize| data.get(k).copied().unwrap_or(0.0);
+    let radius = at(0);
+    expect(
+        radius > 0.0 && radius < 0.2,
+        i,
+        SectionKind::SunDisk,
+        "the angular radius is not in (0, 0.2) rad",
+    )?;
+    let mut coefficients = [[0f32; 3]; 6];
+    for (k, row) in coefficients.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            let x = at(3 + 3 * k + c);
+            *v = if x.is_finite() { x } else { 0.0 };
+        }
+    }
+    Ok(SunDisk {
+        cos_radius: libm::cosf(radius),
+        sin_radius: libm::sinf(radius),
+        coefficients,
+    })
+}
+
 fn f32s<'a>(bytes: &'a [u8], e: &SectionEntry, index: u32) -> Result<&'a [f32], LoadError> {
     // parse_entry has checked offset + length against the file.
     let slice = bytes
@@ -275,19 +736,6 @@ fn expect(
             reason,
         })
     }
-}
-
-fn sky_axes_ok(e: &SectionEntry) -> bool {
-    e.axis_count == 4
-        && e.axes[0].mapping == AxisMapping::SunCosine
-        && e.axes[1].mapping == AxisMapping::Radius
-        && e.axes[2].mapping == AxisMapping::ViewCosineSplit
-        && e.axes[2].count >= 4
-        && e.axes[2].count % 2 == 0
-        && e.axes[3].mapping == AxisMapping::Linear
-        && e.axes.iter().take(4).all(|a| a.count >= 2)
-        && e.axes[0].lo >= -1.0
-        && e.axes[0].lo < 1.0
 }
 
 impl<'a> Sky<'a> {
@@ -333,499 +781,28 @@ impl<'a> Sky<'a> {
         if cfg!(target_endian = "big") {
             return Err(LoadError::BigEndianHost);
         }
-        let layout_err = |error: LayoutError| {
-            let kind = section_of(&error).and_then(|i| {
-                let at = layout::HEADER_SIZE + i as usize * layout::ENTRY_SIZE;
-                bytes.get(at..at + 4).and_then(|b| {
-                    SectionKind::from_code(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-                })
-            });
-            LoadError::Layout { error, kind }
-        };
-        let header = layout::parse_header(bytes).map_err(layout_err)?;
-        let entry = |i: u32| layout::parse_entry(bytes, &header, i);
-        for i in 0..header.section_count {
-            entry(i).map_err(layout_err)?;
-        }
-        layout::check_no_overlap(&header, |i| {
-            entry(i).unwrap_or(SectionEntry {
-                kind: 0,
-                element: 0,
-                channels_layout: 0,
-                channel_count: 1,
-                axis_count: 0,
-                tag: 0,
-                encoding: 0,
-                offset: 0,
-                length: 0,
-                checksum: 0,
-                axes: [Axis {
-                    count: 1,
-                    mapping: AxisMapping::Index,
-                    lo: 0.0,
-                    hi: 0.0,
-                }; 5],
-            })
-        })
-        .map_err(layout_err)?;
-
+        let header = check_structure(bytes)?;
         let available_len = expanded.len();
         let mut spare: &'a mut [f32] = expanded;
-        let mut single: [Option<(Table4<'a>, u32, f32)>; MAX_SCATTERERS] = [None; MAX_SCATTERERS];
-        let mut n_single = 0;
-        let mut multiple = None;
-        let mut transmittance = None;
-        let mut direct = None;
-        let mut diffuse = None;
-        let mut sun = None;
-        let mut sun_disk = None;
-        let mut phases: Option<&[f32]> = None;
-        let mut aerial_single: [Option<(Table5<'a>, u32, f32)>; MAX_SCATTERERS] =
-            [None; MAX_SCATTERERS];
-        let mut n_aerial = 0;
-        let mut aerial_multiple = None;
-        let mut segment_depth = None;
-        let mut irradiance_sh = None;
-        let mut voxels: Option<(&'a [f32], SectionEntry)> = None;
-        let mut voxel_dirs: Option<(&'a [f32], SectionEntry, u32)> = None;
-        let mut layout_kind = None;
+        let mut found = Found::default();
         for i in 0..header.section_count {
-            let e = entry(i).map_err(layout_err)?;
+            let e = layout::parse_entry(bytes, &header, i)
+                .map_err(|error| layout_error(bytes, error))?;
             let Some(kind) = SectionKind::from_code(e.kind) else {
                 continue; // newer minor versions may add kinds
             };
+            let spec = spec::check(kind, &e).map_err(|mismatch| LoadError::Contract {
+                section: i,
+                kind: kind.name(),
+                mismatch,
+            })?;
             if kind == SectionKind::Metadata {
                 continue;
             }
-            let data: &'a [f32] = match ElementType::from_code(e.element) {
-                Some(ElementType::F32) => f32s(bytes, &e, i)?,
-                Some(ElementType::F16) => {
-                    let n = (e.length / 2) as usize;
-                    if spare.len() < n {
-                        return Err(LoadError::NeedsExpansion {
-                            section: i,
-                            kind: kind.name(),
-                            needed: Self::expanded_len(bytes)?,
-                            available: available_len,
-                        });
-                    }
-                    let (head, tail) = core::mem::take(&mut spare).split_at_mut(n);
-                    spare = tail;
-                    // parse_entry has checked offset + length against the file.
-                    let raw = bytes
-                        .get(e.offset as usize..(e.offset + e.length) as usize)
-                        .unwrap_or(&[]);
-                    for (v, h) in head.iter_mut().zip(raw.chunks_exact(2)) {
-                        *v = skytables_formats::half::f16_to_f32(u16::from_le_bytes([h[0], h[1]]));
-                    }
-                    head
-                }
-                _ => {
-                    return Err(LoadError::BadShape {
-                        section: i,
-                        kind: kind.name(),
-                        reason: "tables must be f32 or f16",
-                    });
-                }
-            };
-            let log = e.encoding == ValueEncoding::Log as u32;
-            let colour = matches!(
-                ChannelLayout::from_code(e.channels_layout),
-                Some(ChannelLayout::Xyz) | Some(ChannelLayout::LinearSrgb)
-            );
-            match kind {
-                SectionKind::SkySingle | SectionKind::SkyMultiple => {
-                    expect(
-                        sky_axes_ok(&e),
-                        i,
-                        kind,
-                        "axes are not (sun cosine, radius, split view cosine, cos phi)",
-                    )?;
-                    expect(
-                        colour && e.channel_count == 3,
-                        i,
-                        kind,
-                        "the runtime reads 3-channel colour tables",
-                    )?;
-                    let t = Table4 {
-                        data,
-                        axes: [e.axes[0], e.axes[1], e.axes[2], e.axes[3]],
-                        log,
-                        k: NO_CONSTS,
-                    };
-                    layout_kind = ChannelLayout::from_code(e.channels_layout);
-                    if kind == SectionKind::SkyMultiple {
-                        multiple = Some(t);
-                    } else {
-                        expect(
-                            n_single < MAX_SCATTERERS,
-                            i,
-                            kind,
-                            "more than 8 single-scattering tables",
-                        )?;
-                        single[n_single] = Some((t, e.tag, 0.0));
-                        n_single += 1;
-                    }
-                }
-                SectionKind::Transmittance => {
-                    expect(
-                        e.axis_count == 2
-                            && e.axes[0].mapping == AxisMapping::Radius
-                            && e.axes[1].mapping == AxisMapping::TransmittanceCosine
-                            && e.axes[0].count >= 2
-                            && e.axes[1].count >= 2
-                            && colour
-                            && e.channel_count == 3,
-                        i,
-                        kind,
-                        "expected (radius, transmittance cosine) × 3 channels",
-                    )?;
-                    transmittance = Some(Table2 {
-                        data,
-                        axes: [e.axes[0], e.axes[1]],
-                    });
-                }
-                SectionKind::IrradianceDirect | SectionKind::IrradianceDiffuse => {
-                    expect(
-                        e.axis_count == 2
-                            && e.axes[0].mapping == AxisMapping::SunCosine
-                            && e.axes[1].mapping == AxisMapping::Radius
-                            && e.axes[0].count >= 2
-                            && e.axes[1].count >= 2
-                            && colour
-                            && e.channel_count == 3,
-                        i,
-                        kind,
-                        "expected (sun cosine, radius) × 3 channels",
-                    )?;
-                    let t = Table2 {
-                        data,
-                        axes: [e.axes[0], e.axes[1]],
-                    };
-                    if kind == SectionKind::IrradianceDirect {
-                        direct = Some(t);
-                    } else {
-                        diffuse = Some(t);
-                    }
-                }
-                SectionKind::AerialPerspective => {
-                    expect(
-                        e.axis_count == 5
-                            && e.axes[0].mapping == AxisMapping::SunCosine
-                            && e.axes[1].mapping == AxisMapping::Radius
-                            && e.axes[2].mapping == AxisMapping::CosineQuadratic
-                            && e.axes[3].mapping == AxisMapping::Linear
-                            && e.axes[4].mapping == AxisMapping::DistanceQuadratic
-                            && e.axes.iter().all(|a| a.count >= 2)
-                            && e.axes[4].hi > 0.0
-                            && colour
-                            && e.channel_count == 3,
-                        i,
-                        kind,
-                        "axes are not (sun cosine, radius, view cosine, cos phi, distance) × 3 channels",
-                    )?;
-                    let t = Table5 {
-                        data,
-                        axes: e.axes,
-                        log,
-                        k: NO_CONSTS,
-                    };
-                    match e.tag {
-                        1000 => aerial_multiple = Some(t),
-                        // Development files of 1.1 had the optical depth
-                        // here; the segment table replaces it.
-                        1001 => {}
-                        _ => {
-                            expect(
-                                n_aerial < MAX_SCATTERERS,
-                                i,
-                                kind,
-                                "more than 8 single-scattering tables",
-                            )?;
-                            aerial_single[n_aerial] = Some((t, e.tag, 0.0));
-                            n_aerial += 1;
-                        }
-                    }
-                }
-                SectionKind::Voxels => {
-                    expect(
-                        e.axis_count == 3
-                            && e.axes[0].mapping == AxisMapping::Index
-                            && e.axes[1].mapping == AxisMapping::SunCosine
-                            && e.axes[2].mapping == AxisMapping::Radius
-                            && e.axes[1].count >= 2
-                            && e.axes[2].count >= 2
-                            && colour
-                            && e.channel_count == 3,
-                        i,
-                        kind,
-                        "expected (direction, sun cosine, radius) × 3 channels",
-                    )?;
-                    voxels = Some((data, e));
-                }
-                SectionKind::VoxelDirections => {
-                    expect(
-                        e.axis_count == 2
-                            && e.axes[0].mapping == AxisMapping::SunCosine
-                            && e.axes[1].mapping == AxisMapping::Index
-                            && e.channel_count == 4,
-                        i,
-                        kind,
-                        "expected (sun cosine, direction) × [x, y, z, solid angle]",
-                    )?;
-                    voxel_dirs = Some((data, e, i));
-                }
-                SectionKind::Sun => {
-                    expect(
-                        e.channel_count == 3 && data.len() == 3,
-                        i,
-                        kind,
-                        "expected 3 channels",
-                    )?;
-                    let clean = |x: f32| if x.is_finite() && x > 0.0 { x } else { 0.0 };
-                    sun = Some([clean(data[0]), clean(data[1]), clean(data[2])]);
-                }
-                SectionKind::SegmentDepth => {
-                    expect(
-                        e.axis_count == 3
-                            && e.axes[0].mapping == AxisMapping::Radius
-                            && e.axes[1].mapping == AxisMapping::Linear
-                            && e.axes[1].lo == 0.0
-                            && e.axes[1].hi == 1.0
-                            && e.axes[2].mapping == AxisMapping::DistanceQuadratic
-                            && e.axes.iter().take(3).all(|a| a.count >= 2)
-                            && e.axes[2].hi > 0.0
-                            && colour
-                            && e.channel_count == 3,
-                        i,
-                        kind,
-                        "axes are not (radius, segment end, distance) × 3 channels",
-                    )?;
-                    segment_depth = Some(Table3 {
-                        data,
-                        axes: [e.axes[0], e.axes[1], e.axes[2]],
-                        radius_inv_h: 0.0,
-                    });
-                }
-                SectionKind::IrradianceSh => {
-                    expect(
-                        e.axis_count == 3
-                            && e.axes[0].mapping == AxisMapping::SunCosine
-                            && e.axes[1].mapping == AxisMapping::Radius
-                            && e.axes[2].mapping == AxisMapping::Index
-                            && e.axes[0].count >= 2
-                            && e.axes[1].count >= 2
-                            && matches!(e.axes[2].count, 9 | 25)
-                            && colour
-                            && e.channel_count == 3,
-                        i,
-                        kind,
-                        "expected (sun cosine, radius, 9 or 25 coefficients) × 3 channels",
-                    )?;
-                    irradiance_sh = Some((
-                        Table2 {
-                            data,
-                            axes: [e.axes[0], e.axes[1]],
-                        },
-                        e.axes[2].count,
-                    ));
-                }
-                SectionKind::SunDisk => {
-                    expect(
-                        e.channel_count == 3 && data.len() == 21,
-                        i,
-                        kind,
-                        "expected 7 rows (angular radius, 6 coefficients) × 3 channels",
-                    )?;
-                    let radius = data[0];
-                    expect(
-                        radius > 0.0 && radius < 0.2,
-                        i,
-                        kind,
-                        "the angular radius is not in (0, 0.2) rad",
-                    )?;
-                    let mut coefficients = [[0f32; 3]; 6];
-                    for (k, row) in coefficients.iter_mut().enumerate() {
-                        for (c, v) in row.iter_mut().enumerate() {
-                            let x = data[3 + 3 * k + c];
-                            *v = if x.is_finite() { x } else { 0.0 };
-                        }
-                    }
-                    sun_disk = Some(SunDisk {
-                        cos_radius: libm::cosf(radius),
-                        sin_radius: libm::sinf(radius),
-                        coefficients,
-                    });
-                }
-                SectionKind::Phases => {
-                    expect(
-                        e.channel_count == 2 && e.axis_count == 1,
-                        i,
-                        kind,
-                        "expected [kind, g] per constituent",
-                    )?;
-                    phases = Some(data);
-                }
-                _ => {}
-            }
+            let data = section_values(bytes, &e, i, kind, &mut spare, available_len)?;
+            found.take(i, kind, spec, &e, data)?;
         }
-        let multiple = multiple.ok_or(LoadError::MissingSection {
-            kind: "sky multiple scattering",
-        })?;
-        let phases = phases.ok_or(LoadError::MissingSection {
-            kind: "phase functions",
-        })?;
-        let fill_phase = |tag: u32| -> (u32, f32) {
-            let at = tag as usize * 2;
-            let (code, g) = match phases.get(at..at + 2) {
-                Some(p) => (p[0], p[1]),
-                None => (0.0, 0.0),
-            };
-            let code = if (0.0..=4.0).contains(&code) {
-                code as u32
-            } else {
-                0
-            };
-            let g = if g.is_finite() && g > -1.0 && g < 1.0 {
-                g
-            } else {
-                0.0
-            };
-            (code, g)
-        };
-        for s in aerial_single.iter_mut().flatten() {
-            (s.1, s.2) = fill_phase(s.1);
-        }
-        for s in single.iter_mut().flatten() {
-            (s.1, s.2) = fill_phase(s.1);
-        }
-        let (vox_data, vox_entry) = voxels.ok_or(LoadError::MissingSection {
-            kind: "directional transmittance voxels",
-        })?;
-        let (dir_data, dir_entry, dir_index) = voxel_dirs.ok_or(LoadError::MissingSection {
-            kind: "voxel directions",
-        })?;
-        if dir_entry.axes[1].count != vox_entry.axes[0].count
-            || dir_entry.axes[0].count != vox_entry.axes[1].count
-        {
-            return Err(LoadError::BadShape {
-                section: dir_index,
-                kind: "voxel directions",
-                reason: "direction and sun counts differ from the voxels'",
-            });
-        }
-        let voxels = Voxels {
-            data: vox_data,
-            dirs: dir_data,
-            m: vox_entry.axes[0].count,
-            sun_axis: vox_entry.axes[1],
-            radius_axis: vox_entry.axes[2],
-        };
-        let (planet, top) = (multiple.axes[2].lo, multiple.axes[2].hi);
-        if !(planet > 0.0 && top > planet && top < 1e12) {
-            return Err(LoadError::BadShape {
-                section: 0,
-                kind: "sky multiple scattering",
-                reason: "planet and top radii are not 0 < R < R_top",
-            });
-        }
-        // Query-time constants, and the shapes the shared stencils need:
-        // every sky table on this planet and atmosphere, the single-
-        // scattering tables alike, the aerial tables alike.
-        let consts = |axes: &[Axis]| axis_consts(planet, top, axes[0].lo, axes[1].hi);
-        let mut multiple = multiple;
-        let sky_ok = |a: &[Axis; 4]| {
-            a[2].lo == planet && a[2].hi == top && a[1].lo == planet && a[1].hi <= top
-        };
-        if !sky_ok(&multiple.axes) {
-            return Err(LoadError::BadShape {
-                section: 0,
-                kind: "sky multiple scattering",
-                reason: "the radius axis does not start at the planet or ends above the top",
-            });
-        }
-        multiple.k = consts(&multiple.axes);
-        let mut first_single: Option<[Axis; 4]> = None;
-        for s in single.iter_mut().flatten() {
-            let same = *first_single.get_or_insert(s.0.axes) == s.0.axes;
-            if !same || !sky_ok(&s.0.axes) {
-                return Err(LoadError::BadShape {
-                    section: 0,
-                    kind: "sky single scattering",
-                    reason: "the single-scattering tables differ in shape or do not span the planet to the top",
-                });
-            }
-            s.0.k = consts(&s.0.axes);
-        }
-        let mut aerial_multiple = aerial_multiple.ok_or(LoadError::MissingSection {
-            kind: "aerial perspective (multiple scattering)",
-        })?;
-        let mut segment_depth = segment_depth.ok_or(LoadError::MissingSection {
-            kind: "segment optical depth",
-        })?;
-        let sa = segment_depth.axes;
-        if !(sa[0].lo == planet && sa[0].hi <= top && sa[0].hi > planet) {
-            return Err(LoadError::BadShape {
-                section: 0,
-                kind: "segment optical depth",
-                reason: "the radius axis does not start at the planet or leaves the atmosphere",
-            });
-        }
-        segment_depth.radius_inv_h = axis_consts(planet, top, 0.0, sa[0].hi).radius_inv_h;
-        let aerial_axes = aerial_multiple.axes;
-        let aerial_same = aerial_single
-            .iter()
-            .flatten()
-            .all(|s| s.0.axes == aerial_axes)
-            && aerial_axes[1].lo == planet
-            && aerial_axes[1].hi <= top;
-        if !aerial_same {
-            return Err(LoadError::BadShape {
-                section: 0,
-                kind: "aerial perspective",
-                reason: "the aerial tables differ in shape or their radius axis leaves the atmosphere",
-            });
-        }
-        let k = consts(&aerial_axes);
-        aerial_multiple.k = k;
-        for s in aerial_single.iter_mut().flatten() {
-            s.0.k = k;
-        }
-        let transmittance = transmittance.ok_or(LoadError::MissingSection {
-            kind: "transmittance",
-        })?;
-        let mut sky = Sky {
-            single,
-            multiple,
-            transmittance_k: TransmittanceConsts::new(&transmittance),
-            irradiance_sh_inv_big_a: 0.0,
-            transmittance,
-            irradiance_direct: direct.ok_or(LoadError::MissingSection {
-                kind: "direct irradiance",
-            })?,
-            irradiance_diffuse: diffuse.ok_or(LoadError::MissingSection {
-                kind: "diffuse irradiance",
-            })?,
-            sun: sun.ok_or(LoadError::MissingSection { kind: "sun" })?,
-            sun_disk: sun_disk.ok_or(LoadError::MissingSection { kind: "sun disk" })?,
-            aerial_single,
-            voxels,
-            aerial_multiple,
-            segment_depth,
-            irradiance_sh: irradiance_sh.ok_or(LoadError::MissingSection {
-                kind: "irradiance harmonics",
-            })?,
-            layout: layout_kind.unwrap_or(ChannelLayout::Xyz),
-            planet_radius_m: planet as f32,
-            geo: PlanetConsts::new(planet, top),
-            top_radius_m: top as f32,
-            description_hash: header.description_hash,
-            bytes,
-        };
-        // The harmonics' sun-axis 1/A, with the query's own a(μ_s).
-        let a = sky.sun_a(sky.irradiance_sh.0.axes[0].lo as f32);
-        sky.irradiance_sh_inv_big_a = if a > 0.0 { 1.0 / a } else { 0.0 };
-        Ok(sky)
+        found.assemble(bytes, &header)
     }
 
     /// Checks the header's and the directory's checksums (format 1.1), then

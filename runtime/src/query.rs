@@ -9,6 +9,7 @@ use skytables_formats::interp::{AxisCoord, apply, stencil};
 use skytables_formats::layout::ChannelLayout;
 // `sqrt` through `Real` (libm) in no_std builds; with the `std` feature
 // std's inherent float methods shadow it and the import goes unused.
+use skytables_formats::spec::PhaseKind;
 #[allow(unused_imports)]
 use skytables_formats::{Real, mapping, phase};
 
@@ -55,15 +56,19 @@ pub(crate) fn cos_phi_from(sines2: f32, nu: f32, mu: f32, mu_s: f32) -> f32 {
     if sines2 > 1e-12 { c } else { 1.0 }
 }
 
-/// A constituent's phase function (code as stored in the phases section)
-/// at scattering cosine `nu`, sr⁻¹.
+/// A constituent's phase function (its [`PhaseKind`] code as stored in
+/// the phases section) at scattering cosine `nu`, sr⁻¹.
 #[inline(always)]
 pub(crate) fn phase_value(code: u32, g: f32, nu: f32) -> f32 {
+    const RAYLEIGH: u32 = PhaseKind::Rayleigh as u32;
+    const HENYEY_GREENSTEIN: u32 = PhaseKind::HenyeyGreenstein as u32;
+    const CORNETTE_SHANKS: u32 = PhaseKind::CornetteShanks as u32;
+    const ISOTROPIC: u32 = PhaseKind::Isotropic as u32;
     match code {
-        1 => phase::rayleigh(nu),
-        2 => phase::henyey_greenstein(g, nu),
-        3 => phase::cornette_shanks(g, nu),
-        4 => phase::isotropic(),
+        RAYLEIGH => phase::rayleigh(nu),
+        HENYEY_GREENSTEIN => phase::henyey_greenstein(g, nu),
+        CORNETTE_SHANKS => phase::cornette_shanks(g, nu),
+        ISOTROPIC => phase::isotropic(),
         _ => 0.0,
     }
 }

@@ -575,6 +575,31 @@ fn hand_made_hostile_headers_give_typed_errors() {
             }),
             "element",
         ),
+        // The file contract (formats::spec): each names the field, the
+        // value found and what the spec wants.
+        (
+            "a sky table's view axis with another known mapping",
+            Box::new(move |b: &mut [u8]| put_u32(b, second + 48 + 2 * 24 + 4, 5)),
+            "axis 2 (split view cosine) has mapping code 5, the spec wants 3",
+        ),
+        (
+            "a sky table whose channels are fields",
+            Box::new(move |b: &mut [u8]| {
+                b[second + 6] = 5;
+                b[second + 7] = 0
+            }),
+            "channel_layout is 5, the spec wants 1 (xyz), 2 (linear srgb) or 3 (spectral)",
+        ),
+        (
+            "a sky table's tag past the constituents",
+            Box::new(move |b: &mut [u8]| put_u32(b, second + 16, 4000)),
+            "tag is 4000, the spec wants a constituent index below 8",
+        ),
+        (
+            "a sky table's value encoding unknown",
+            Box::new(move |b: &mut [u8]| put_u32(b, second + 20, 7)),
+            "value_encoding",
+        ),
         (
             "f16 tables (not read by this runtime)",
             Box::new(move |b: &mut [u8]| {

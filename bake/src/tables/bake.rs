@@ -10,6 +10,7 @@ use serde::Serialize;
 use serde_json::json;
 use skytables_formats::layout::{Axis, AxisMapping, ChannelLayout, SectionKind};
 use skytables_formats::mapping;
+use skytables_formats::spec::{AerialTag, Channels as Channels_, PhaseKind};
 use std::time::Instant;
 
 /// What the bake must cover (DESIGN.md: "a bake models no more than its
@@ -403,6 +404,68 @@ pub struct SectionData {
     pub name: String,
 }
 
+impl SectionData {
+    /// A table or constants section of `kind`, shaped by its spec
+    /// (`skytables_formats::spec`): the axes must have the spec's mapping
+    /// kinds, counts and ranges, the channels its rule. A section that
+    /// does not is a bug in the bake, stopped here before a file is written
+    /// (the runtime would refuse it, naming the field).
+    #[allow(clippy::too_many_arguments)]
+    pub fn table(
+        kind: SectionKind,
+        layout: ChannelLayout,
+        channels: u32,
+        tag: u32,
+        log: bool,
+        axes: impl Into<Vec<Axis>>,
+        values: Vec<f32>,
+        name: impl Into<String>,
+    ) -> Self {
+        let axes: Vec<Axis> = axes.into();
+        let spec = skytables_formats::spec::spec_of(kind);
+        let name = name.into();
+        assert_eq!(
+            axes.len(),
+            spec.axes.len(),
+            "{name}: axis count against the spec"
+        );
+        for (i, (a, want)) in axes.iter().zip(spec.axes).enumerate() {
+            assert!(
+                a.mapping == want.mapping
+                    && want.count.allows(a.count)
+                    && want.range.allows(a.lo, a.hi),
+                "{name}: axis {i} ({}) {a:?} does not meet the spec {want:?}",
+                want.name
+            );
+        }
+        let layout_ok = match spec.channels {
+            Channels_::Colour => matches!(
+                layout,
+                ChannelLayout::Xyz | ChannelLayout::LinearSrgb | ChannelLayout::Spectral
+            ),
+            Channels_::PerConstituent => layout == ChannelLayout::LogColumnDensity,
+            Channels_::Fields(k) => layout == ChannelLayout::Fields && channels == k,
+            Channels_::Bytes => false,
+        };
+        assert!(
+            layout_ok,
+            "{name}: channels {layout:?} × {channels} against the spec {:?}",
+            spec.channels
+        );
+        SectionData {
+            kind,
+            layout,
+            channels,
+            tag,
+            log,
+            axes,
+            values,
+            bytes: Vec::new(),
+            name,
+        }
+    }
+}
+
 /// A finished bake.
 pub struct Baked {
     /// Sections in file order (metadata first).
@@ -444,16 +507,18 @@ pub fn describe_atmosphere(atm: &Atmosphere) -> serde_json::Value {
     })
 }
 
-/// Phase function codes stored in the phases section.
+/// The phases section's fields of a phase function: its kind
+/// ([`PhaseKind`], stored as f32) and its asymmetry g.
 pub fn phase_code(p: &crate::phase::Phase) -> (f32, f32) {
-    use crate::phase::Phase::*;
-    match *p {
-        Rayleigh => (1.0, 0.0),
-        HenyeyGreenstein { g } => (2.0, g as f32),
-        CornetteShanks { g } => (3.0, g as f32),
-        Isotropic => (4.0, 0.0),
-        None => (0.0, 0.0),
-    }
+    use crate::phase::Phase;
+    let (kind, g) = match *p {
+        Phase::Rayleigh => (PhaseKind::Rayleigh, 0.0),
+        Phase::HenyeyGreenstein { g } => (PhaseKind::HenyeyGreenstein, g as f32),
+        Phase::CornetteShanks { g } => (PhaseKind::CornetteShanks, g as f32),
+        Phase::Isotropic => (PhaseKind::Isotropic, 0.0),
+        Phase::None => (PhaseKind::None, 0.0),
+    };
+    (kind as u32 as f32, g)
 }
 
 fn index_axis(count: u32) -> Axis {
@@ -613,52 +678,49 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         Fold::apply(&fold.matrix, &atm.sun_irradiance, &mut out);
         out
     };
-    sections.push(SectionData {
-        kind: SectionKind::Sun,
+    sections.push(SectionData::table(
+        SectionKind::Sun,
         layout,
-        channels: nc,
-        tag: 0,
-        log: false,
-        axes: Vec::new(),
-        values: sun,
-        bytes: Vec::new(),
-        name: "sun".into(),
-    });
+        nc,
+        0,
+        false,
+        Vec::new(),
+        sun,
+        "sun",
+    ));
     sections.push(sun_disk_section(atm, &fold, layout, nc));
     let mut phases = Vec::new();
     for s in &atm.species {
         let (code, g) = phase_code(&s.phase);
         phases.extend_from_slice(&[code, g]);
     }
-    sections.push(SectionData {
-        kind: SectionKind::Phases,
-        layout: ChannelLayout::Fields,
-        channels: 2,
-        tag: 0,
-        log: false,
-        axes: vec![index_axis(atm.species.len() as u32)],
-        values: phases,
-        bytes: Vec::new(),
-        name: "phases".into(),
-    });
-    sections.push(SectionData {
-        kind: SectionKind::ShadowTable,
-        layout: ChannelLayout::LogColumnDensity,
-        channels: atm.species.len() as u32,
-        tag: 0,
-        log: false,
-        axes: shadow.axes().to_vec(),
-        values: shadow.data.clone(),
-        bytes: Vec::new(),
-        name: "shadow".into(),
-    });
-    sections.push(SectionData {
-        kind: SectionKind::Transmittance,
+    sections.push(SectionData::table(
+        SectionKind::Phases,
+        ChannelLayout::Fields,
+        2,
+        0,
+        false,
+        vec![index_axis(atm.species.len() as u32)],
+        phases,
+        "phases",
+    ));
+    sections.push(SectionData::table(
+        SectionKind::ShadowTable,
+        ChannelLayout::LogColumnDensity,
+        atm.species.len() as u32,
+        0,
+        false,
+        shadow.axes().to_vec(),
+        shadow.data.clone(),
+        "shadow",
+    ));
+    sections.push(SectionData::table(
+        SectionKind::Transmittance,
         layout,
-        channels: nc,
-        tag: 0,
-        log: false,
-        axes: vec![
+        nc,
+        0,
+        false,
+        vec![
             Axis {
                 count: tr_r,
                 mapping: AxisMapping::Radius,
@@ -672,56 +734,51 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
                 hi: rt,
             },
         ],
-        values: transmittance,
-        bytes: Vec::new(),
-        name: "transmittance".into(),
-    });
+        transmittance,
+        "transmittance",
+    ));
     for (k, data) in single {
-        sections.push(SectionData {
-            kind: SectionKind::SkySingle,
+        sections.push(SectionData::table(
+            SectionKind::SkySingle,
             layout,
-            channels: nc,
-            tag: k as u32,
-            log: log_sky,
-            axes: domain.axes(&res.sky).to_vec(),
-            values: data,
-            bytes: Vec::new(),
-            name: format!("sky_single_{}", atm.species[k].name),
-        });
+            nc,
+            k as u32,
+            log_sky,
+            domain.axes(&res.sky).to_vec(),
+            data,
+            format!("sky_single_{}", atm.species[k].name),
+        ));
     }
-    sections.push(SectionData {
-        kind: SectionKind::SkyMultiple,
+    sections.push(SectionData::table(
+        SectionKind::SkyMultiple,
         layout,
-        channels: nc,
-        tag: 0,
-        log: log_sky,
-        axes: domain.axes(&res.sky_multiple).to_vec(),
-        values: sky_ms,
-        bytes: Vec::new(),
-        name: "sky_multiple".into(),
-    });
-    sections.push(SectionData {
-        kind: SectionKind::IrradianceDirect,
+        nc,
+        0,
+        log_sky,
+        domain.axes(&res.sky_multiple).to_vec(),
+        sky_ms,
+        "sky_multiple",
+    ));
+    sections.push(SectionData::table(
+        SectionKind::IrradianceDirect,
         layout,
-        channels: nc,
-        tag: 0,
-        log: false,
-        axes: ms_field_axes(None),
-        values: direct,
-        bytes: Vec::new(),
-        name: "irradiance_direct".into(),
-    });
-    sections.push(SectionData {
-        kind: SectionKind::IrradianceDiffuse,
+        nc,
+        0,
+        false,
+        ms_field_axes(None),
+        direct,
+        "irradiance_direct",
+    ));
+    sections.push(SectionData::table(
+        SectionKind::IrradianceDiffuse,
         layout,
-        channels: nc,
-        tag: 0,
-        log: false,
-        axes: ms_field_axes(None),
-        values: diffuse,
-        bytes: Vec::new(),
-        name: "irradiance_diffuse".into(),
-    });
+        nc,
+        0,
+        false,
+        ms_field_axes(None),
+        diffuse,
+        "irradiance_diffuse",
+    ));
     // Irradiance harmonics: [μ_s][r][k][channel], folded per coefficient.
     let n_sh = ms::IRRADIANCE_SH_COUNT;
     let nw = atm.wavelengths.len();
@@ -732,36 +789,34 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
     }
     let mut sh_axes = ms_field_axes(None);
     sh_axes.push(index_axis(n_sh as u32));
-    sections.push(SectionData {
-        kind: SectionKind::IrradianceSh,
+    sections.push(SectionData::table(
+        SectionKind::IrradianceSh,
         layout,
-        channels: nc,
-        tag: 0,
-        log: false,
-        axes: sh_axes,
-        values: sh_values,
-        bytes: Vec::new(),
-        name: "irradiance_harmonics".into(),
-    });
+        nc,
+        0,
+        false,
+        sh_axes,
+        sh_values,
+        "irradiance_harmonics",
+    ));
     let m = field.directions[0].len() as u32;
-    sections.push(SectionData {
-        kind: SectionKind::Voxels,
+    sections.push(SectionData::table(
+        SectionKind::Voxels,
         layout,
-        channels: nc,
-        tag: 0,
-        log: false,
-        axes: ms_field_axes(Some(index_axis(m))),
-        values: voxels,
-        bytes: Vec::new(),
-        name: "voxels".into(),
-    });
-    sections.push(SectionData {
-        kind: SectionKind::VoxelDirections,
-        layout: ChannelLayout::Fields,
-        channels: 4,
-        tag: 0,
-        log: false,
-        axes: vec![
+        nc,
+        0,
+        false,
+        ms_field_axes(Some(index_axis(m))),
+        voxels,
+        "voxels",
+    ));
+    sections.push(SectionData::table(
+        SectionKind::VoxelDirections,
+        ChannelLayout::Fields,
+        4,
+        0,
+        false,
+        vec![
             Axis {
                 count: res.ms.sun,
                 mapping: AxisMapping::SunCosine,
@@ -770,58 +825,53 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
             },
             index_axis(m),
         ],
-        values: voxel_dirs,
-        bytes: Vec::new(),
-        name: "voxel_directions".into(),
-    });
+        voxel_dirs,
+        "voxel_directions",
+    ));
     for (k, data) in aerial.single {
-        sections.push(SectionData {
-            kind: SectionKind::AerialPerspective,
+        sections.push(SectionData::table(
+            SectionKind::AerialPerspective,
             layout,
-            channels: nc,
-            tag: k as u32,
-            log: log_sky,
-            axes: aerial.axes.to_vec(),
-            values: data,
-            bytes: Vec::new(),
-            name: format!("aerial_single_{}", atm.species[k].name),
-        });
+            nc,
+            k as u32,
+            log_sky,
+            aerial.axes.to_vec(),
+            data,
+            format!("aerial_single_{}", atm.species[k].name),
+        ));
     }
-    sections.push(SectionData {
-        kind: SectionKind::AerialPerspective,
+    sections.push(SectionData::table(
+        SectionKind::AerialPerspective,
         layout,
-        channels: nc,
-        tag: 1000,
-        log: log_sky,
-        axes: aerial.axes.to_vec(),
-        values: aerial.multiple,
-        bytes: Vec::new(),
-        name: "aerial_multiple".into(),
-    });
+        nc,
+        AerialTag::Multiple.code(),
+        log_sky,
+        aerial.axes.to_vec(),
+        aerial.multiple,
+        "aerial_multiple",
+    ));
     // Kept for 1.0 readers (minor versions only add); 1.1 readers use the
     // segment table below for the transmittance.
-    sections.push(SectionData {
-        kind: SectionKind::AerialPerspective,
+    sections.push(SectionData::table(
+        SectionKind::AerialPerspective,
         layout,
-        channels: nc,
-        tag: 1001,
-        log: false,
-        axes: aerial.axes.to_vec(),
-        values: aerial.depth,
-        bytes: Vec::new(),
-        name: "aerial_optical_depth".into(),
-    });
-    sections.push(SectionData {
-        kind: SectionKind::SegmentDepth,
+        nc,
+        AerialTag::OpticalDepth.code(),
+        false,
+        aerial.axes.to_vec(),
+        aerial.depth,
+        "aerial_optical_depth",
+    ));
+    sections.push(SectionData::table(
+        SectionKind::SegmentDepth,
         layout,
-        channels: nc,
-        tag: 0,
-        log: false,
-        axes: segment_axes.to_vec(),
-        values: segment_depth,
-        bytes: Vec::new(),
-        name: "segment_optical_depth".into(),
-    });
+        nc,
+        0,
+        false,
+        segment_axes.to_vec(),
+        segment_depth,
+        "segment_optical_depth",
+    ));
     // Irradiance harmonics from the sky tables themselves (the voxel
     // field's 64 lines undersample the aureole: measured 13 % off on
     // sun-facing walls), for colour bakes the runtime can open; spectral
@@ -873,15 +923,63 @@ fn sun_disk_section(atm: &Atmosphere, fold: &Fold, layout: ChannelLayout, nc: u3
         Fold::apply(&fold.matrix, spectrum, &mut out);
         values.extend_from_slice(&out);
     }
-    SectionData {
-        kind: SectionKind::SunDisk,
+    SectionData::table(
+        SectionKind::SunDisk,
         layout,
-        channels: nc,
-        tag: 0,
-        log: false,
-        axes: vec![index_axis(7)],
+        nc,
+        0,
+        false,
+        vec![index_axis(7)],
         values,
-        bytes: Vec::new(),
-        name: "sun_disk".into(),
+        "sun_disk",
+    )
+}
+
+#[cfg(test)]
+mod contract {
+    use super::*;
+    use skytables_formats::layout;
+
+    /// Every section a bake writes meets its kind's spec in `formats`
+    /// (the contract the runtime's loader checks), for colour and
+    /// spectral channels, f32 and f16.
+    #[test]
+    fn every_section_meets_its_spec() {
+        let atm = Atmosphere::load("earth").unwrap().resampled(5);
+        for (channels, storage) in [
+            (Channels::Xyz, Storage::F32),
+            (Channels::Spectral, Storage::F16),
+        ] {
+            let settings = BakeSettings {
+                scene: Scene::default(),
+                resolution: Resolution::small(),
+                channels,
+                storage,
+            };
+            let baked = bake(&atm, &settings, &mut |_| {});
+            let bytes = crate::skytab::encode_baked(&baked);
+            let header = layout::parse_header(&bytes).unwrap();
+            let mut seen = Vec::new();
+            for i in 0..header.section_count {
+                let e = layout::parse_entry(&bytes, &header, i).unwrap();
+                let kind = SectionKind::from_code(e.kind).unwrap();
+                if let Err(m) = skytables_formats::spec::check(kind, &e) {
+                    panic!("{channels:?}: section {i} ({}): {m}", kind.name());
+                }
+                if skytables_formats::spec::spec_of(kind).channels
+                    == skytables_formats::spec::Channels::Colour
+                {
+                    let want = match channels {
+                        Channels::Spectral => atm.wavelengths.len() as u32,
+                        _ => 3,
+                    };
+                    assert_eq!(e.channel_count, want, "{}", kind.name());
+                }
+                seen.push(kind);
+            }
+            for s in skytables_formats::spec::SPECS.iter().filter(|s| s.required) {
+                assert!(seen.contains(&s.kind), "{channels:?}: no {}", s.kind.name());
+            }
+        }
     }
 }
