@@ -602,3 +602,55 @@ fn earth_hazy_orders_against_the_reference_tallies() {
         "every probe has a reference"
     );
 }
+
+/// Single-scattering fog over long grazing segments, the tables against the
+/// converged quadrature (`probe-fog --method single`, error 1e-6): from a
+/// camera at 1 km to the ground 50 and 100 km away, the sun 30° and 60°
+/// from the zenith, toward, across and away from it, in the clear and the
+/// hazy preset. Before session 11 the aerial tables held the per-metre
+/// in-scatter of a ray beyond the ground where it met it, so a segment
+/// between a node ray that hits the ground and one that does not grew
+/// linearly with its length: at 100 km +17 to +28 % (clear) and +100 to
+/// +108 % (`earth-hazy`). With the ray carried on through the air at the
+/// ground (and `earth-hazy`'s fog radius axis doubled): −1.5 to −5.9 %
+/// (clear), −0.4 to −1.8 % (hazy). The bound, 10 %, lies between the worst
+/// error now and the smallest the held values made at 100 km.
+#[test]
+fn long_grazing_fog_segments_against_the_quadrature() {
+    for name in ["earth", "earth-hazy"] {
+        let atm = Atmosphere::load(name).unwrap();
+        let (words, len, _) = bake_default_resolution(&atm, Some(1));
+        let sky = Sky::from_bytes(skytab::aligned_bytes(&words, len)).unwrap();
+        let fold = skytables_bake::spectrum::ColourFold::new(&atm.wavelengths);
+        let mut worst = 0.0f64;
+        for distance_m in [50_000.0, 100_000.0] {
+            for sun_zenith_deg in [30.0, 60.0] {
+                for azimuth_deg in [0.0, 90.0, 180.0] {
+                    let g = skytables_bake::probe::FogGeometry {
+                        camera_altitude_m: 1000.0,
+                        distance_m,
+                        azimuth_deg,
+                        sun_zenith_deg,
+                        target_altitude_m: 0.0,
+                    };
+                    let (want, _) = skytables_bake::probe::probe_fog(
+                        &atm,
+                        &g,
+                        skytables_bake::probe::Method::Single,
+                        Default::default(),
+                    );
+                    let want = fold.xyz(&want.radiance)[1];
+                    let (c, t, s) = g.vectors(&atm);
+                    let (got, _) = sky.fog_xyz(c.as_vec3(), t.as_vec3(), s.as_vec3());
+                    let e = got.y as f64 / want - 1.0;
+                    eprintln!(
+                        "{name}: {distance_m} m, sun zenith {sun_zenith_deg}°, azimuth {azimuth_deg}°: {:+.2} %",
+                        100.0 * e
+                    );
+                    worst = worst.max(e.abs());
+                }
+            }
+        }
+        assert!(worst < 0.10, "{name}: worst {:.1} %", 100.0 * worst);
+    }
+}

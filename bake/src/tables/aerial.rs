@@ -29,8 +29,6 @@ type Slab = (Vec<Vec<f32>>, Vec<f32>, Vec<f32>);
 /// The previous sample: (distance, densities, multiple integrand, single
 /// integrands).
 type Sample = (f64, [f64; MAX_SPECIES], Vec<f64>, Vec<Vec<f64>>);
-/// Per-metre values held beyond the ground: (single, multiple, depth).
-type Held = (Vec<Vec<f64>>, Vec<f64>, Vec<f64>);
 
 /// Node counts of the aerial-perspective table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -180,49 +178,25 @@ pub fn precompute_aerial(
                     acc_m.iter_mut().for_each(|x| *x = 0.0);
                     let mut cv = [0.0f64; MAX_SPECIES];
                     let mut prev: Option<Sample> = None;
-                    let mut stopped = false;
-                    // Per-metre values where the ray met the ground, held
-                    // beyond it (the terrain cannot lie there; holding keeps
-                    // the table smooth for interpolation).
-                    let mut held: Option<Held> = None;
                     let n_steps = (nd - 1) * sizes.substeps as usize;
                     for step in 0..=n_steps {
                         let u = step as f64 / n_steps as f64;
                         let t = fog_distance_m * u * u;
+                        // Beyond the ground (no terrain lies there, but a
+                        // segment between two view nodes interpolates the
+                        // node rays at its own length) the ray goes on
+                        // through the air at the ground: the point is taken
+                        // onto the ground sphere. The segment that hits the
+                        // ground a little farther than a node ray then reads
+                        // about the light of its own last metres, and a long
+                        // grazing one the saturated in-scatter (held per
+                        // metre instead, the in-scatter grew linearly with d
+                        // beyond the ground: +100 % at 100 km from 1 km in
+                        // earth-hazy's single scattering).
                         let y = x + v * t;
-                        if y.length() < rg && !stopped {
-                            stopped = true;
-                            if let Some((tp, _, pm, ps)) = &prev {
-                                let tp = *tp;
-                                let hold_s = (0..scatterers.len())
-                                    .map(|si| {
-                                        if tp > 0.0 {
-                                            acc_s[si].iter().map(|a| a / tp).collect()
-                                        } else {
-                                            ps[si].clone()
-                                        }
-                                    })
-                                    .collect();
-                                let hold_m = if tp > 0.0 {
-                                    acc_m.iter().map(|a| a / tp).collect()
-                                } else {
-                                    pm.clone()
-                                };
-                                let hold_t: Vec<f64> = (0..nc)
-                                    .map(|c| {
-                                        let tc: f64 = sun_fold[c]
-                                            .iter()
-                                            .zip(&tr)
-                                            .map(|(f, t)| f * t)
-                                            .sum::<f64>()
-                                            / sun_norm[c].max(1e-300);
-                                        -tc.max(1e-300).ln() / tp.max(1e-9)
-                                    })
-                                    .collect();
-                                held = Some((hold_s, hold_m, hold_t));
-                            }
-                        }
-                        if !stopped {
+                        let ry = y.length();
+                        let y = if ry < rg { y * (rg / ry) } else { y };
+                        {
                             let rho = optics::densities_at(atm, y);
                             // Integrand at y per wavelength: single sources and multiple.
                             let sun_c = shadow.columns(y, DVec3::Z);
@@ -268,26 +242,6 @@ pub fn precompute_aerial(
                         if step % sizes.substeps as usize == 0 {
                             let dk = step / sizes.substeps as usize;
                             let at = (ray * nd + dk) * nc;
-                            if let (true, Some((hs, hm, ht))) = (stopped, &held) {
-                                for si in 0..scatterers.len() {
-                                    Fold::apply(
-                                        &single_fold[si],
-                                        &hs[si],
-                                        &mut single[si][at..at + nc],
-                                    );
-                                }
-                                Fold::apply(&fold.matrix, hm, &mut multiple[at..at + nc]);
-                                for c in 0..nc {
-                                    depth[at + c] = if ht[c] > 0.0
-                                        && prev.as_ref().is_some_and(|p| p.0 > 0.0)
-                                    {
-                                        ht[c] as f32
-                                    } else {
-                                        local_depth[c]
-                                    };
-                                }
-                                continue;
-                            }
                             // Per metre; at d = 0 the local source itself.
                             let per_m = |acc: &[f64], local: &[f64]| -> Vec<f64> {
                                 if t > 0.0 {

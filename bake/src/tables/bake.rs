@@ -209,6 +209,12 @@ impl Resolution {
             self.sky_multiple.radius = self.sky_multiple.radius * 3 / 2;
             self.ms.lines_per_direction *= 2;
             self.ms.late_lines_per_direction *= 2;
+            // The fog's camera radius axis (uniform in ρ: nodes at 0,
+            // 0.41, 1.63, 3.67 km with 8) interpolates an in-scatter that
+            // falls with the aerosol's 1.2 km scale height: measured on the
+            // 90 fog segments of `earth-hazy`, 9.6 % median against the
+            // Monte Carlo with 8 nodes, 5.9 % with 16 (+8 MiB, +0.2 s).
+            self.aerial.radius *= 2;
         }
         self
     }
