@@ -2,7 +2,9 @@
 //! accuracy"): for each setting, the bake's seconds, the file's bytes, the
 //! runtime's nanoseconds per sky query and the error against the stored
 //! Monte Carlo reference on the fixed probe set; the Pareto front of error
-//! against query time and against bake time.
+//! against query time and against bake time. Every setting is measured in
+//! the clear default atmosphere and in the hazy preset ([`ATMOSPHERES`]),
+//! each against its own stored reference.
 
 use crate::Atmosphere;
 use crate::accuracy::{self, Reference};
@@ -11,6 +13,19 @@ use crate::tables::fold::Channels;
 use glam::Vec3;
 use serde::Serialize;
 
+mod chart;
+pub use chart::{png, svg};
+
+/// The atmospheres every setting is measured in: the built-in presets'
+/// names. `earth` is the default; `earth-hazy` (aerosol optical depth 0.44
+/// at 550 nm) is where multiple scattering carries most and the methods
+/// fail first (issue 19).
+pub const ATMOSPHERES: [&str; 2] = ["earth", "earth-hazy"];
+
+/// The wavelength line every preset in [`ATMOSPHERES`] has, which the
+/// wavelength variants replace.
+const PRESET_WAVELENGTHS: &str = "wavelengths_nm = { start = 380.0, end = 780.0, step = 10.0 }";
+
 /// One bake setting.
 #[derive(Debug, Clone)]
 pub struct Setting {
@@ -18,21 +33,44 @@ pub struct Setting {
     pub name: String,
     /// What is varied.
     pub family: &'static str,
-    /// The atmosphere's TOML (the wavelength variants change it).
-    pub atmosphere_toml: String,
+    /// The TOML line that replaces the preset's `wavelengths_nm` line (the
+    /// wavelength variants), or `None` to keep the preset's 41 samples.
+    pub wavelengths: Option<&'static str>,
     /// The resolution.
     pub resolution: Resolution,
     /// Storage precision.
     pub storage: crate::tables::bake::Storage,
 }
 
-/// One measured point.
+impl Setting {
+    /// The TOML of the built-in preset `preset` with this setting's
+    /// changes to the atmosphere.
+    pub fn atmosphere_toml(&self, preset: &str) -> Result<String, String> {
+        let toml = crate::config::preset_toml(preset)
+            .ok_or(format!("no built-in atmosphere `{preset}`"))?;
+        match self.wavelengths {
+            None => Ok(toml.to_string()),
+            Some(line) if toml.contains(PRESET_WAVELENGTHS) => {
+                Ok(toml.replace(PRESET_WAVELENGTHS, line))
+            }
+            Some(_) => Err(format!(
+                "setting {}: the preset `{preset}` has no line `{PRESET_WAVELENGTHS}` to replace",
+                self.name
+            )),
+        }
+    }
+}
+
+/// One measured point: one setting baked for one atmosphere.
 #[derive(Debug, Clone, Serialize)]
 pub struct Point {
     /// Setting name.
     pub name: String,
     /// Family.
     pub family: String,
+    /// The atmosphere (a name from [`ATMOSPHERES`]); errors are against its
+    /// own reference.
+    pub atmosphere: String,
     /// Wall seconds of the bake (this machine, all cores).
     pub bake_seconds: f64,
     /// File bytes.
@@ -63,14 +101,11 @@ pub struct Point {
 /// converged; small, default and large tables; 3 wavelengths (as RGB), 15
 /// bins (the default) and the atmosphere's 41 samples folded to colour.
 pub fn settings() -> Vec<Setting> {
-    let earth = crate::config::preset_toml("earth")
-        .unwrap_or_default()
-        .to_string();
     let d = Resolution::default();
     let mut v = vec![Setting {
         name: "default".into(),
         family: "default",
-        atmosphere_toml: earth.clone(),
+        wavelengths: None,
         resolution: d,
         storage: Default::default(),
     }];
@@ -88,7 +123,7 @@ pub fn settings() -> Vec<Setting> {
                 format!("M={m}")
             },
             family: "directions",
-            atmosphere_toml: earth.clone(),
+            wavelengths: None,
             resolution: r,
             storage: Default::default(),
         });
@@ -99,7 +134,7 @@ pub fn settings() -> Vec<Setting> {
         v.push(Setting {
             name: format!("orders<={o}"),
             family: "orders",
-            atmosphere_toml: earth.clone(),
+            wavelengths: None,
             resolution: r,
             storage: Default::default(),
         });
@@ -111,7 +146,7 @@ pub fn settings() -> Vec<Setting> {
         v.push(Setting {
             name: name.into(),
             family: "resolution",
-            atmosphere_toml: earth.clone(),
+            wavelengths: None,
             resolution: r,
             storage: Default::default(),
         });
@@ -121,10 +156,7 @@ pub fn settings() -> Vec<Setting> {
     v.push(Setting {
         name: "3 wavelengths".into(),
         family: "wavelengths",
-        atmosphere_toml: earth.replace(
-            "wavelengths_nm = { start = 380.0, end = 780.0, step = 10.0 }",
-            "wavelengths_nm = [440.0, 550.0, 680.0]",
-        ),
+        wavelengths: Some("wavelengths_nm = [440.0, 550.0, 680.0]"),
         resolution: d,
         storage: Default::default(),
     });
@@ -133,7 +165,7 @@ pub fn settings() -> Vec<Setting> {
     v.push(Setting {
         name: "41 wavelengths".into(),
         family: "wavelengths",
-        atmosphere_toml: earth.clone(),
+        wavelengths: None,
         resolution: all,
         storage: Default::default(),
     });
@@ -155,7 +187,7 @@ pub fn settings() -> Vec<Setting> {
         v.push(Setting {
             name: name.into(),
             family: "sun transmittance",
-            atmosphere_toml: earth.clone(),
+            wavelengths: None,
             resolution: r,
             storage: Default::default(),
         });
@@ -163,7 +195,7 @@ pub fn settings() -> Vec<Setting> {
     v.push(Setting {
         name: "f16".into(),
         family: "storage",
-        atmosphere_toml: earth.clone(),
+        wavelengths: None,
         resolution: d,
         storage: crate::tables::bake::Storage::F16,
     });
@@ -215,9 +247,9 @@ pub struct FogReference {
 }
 
 impl FogReference {
-    /// Computes it for the default atmosphere (about 35 s on 2 cores).
-    pub fn compute() -> Result<Self, String> {
-        let atm = Atmosphere::load("earth").map_err(|e| e.to_string())?;
+    /// Computes it for the atmosphere `atm` (about 35 s on 2 cores for
+    /// the default one).
+    pub fn compute(atm: &Atmosphere) -> Result<Self, String> {
         let fold = crate::spectrum::ColourFold::new(&atm.wavelengths);
         let sun_y = fold.xyz(&atm.sun_irradiance)[1];
         let text = include_str!("../../docs/data/fog-segments.csv");
@@ -247,9 +279,9 @@ impl FogReference {
                 target_altitude_m: f[4],
             };
             let (r, t) =
-                crate::probe::probe_fog(&atm, &g, crate::probe::Method::Reference, settings);
+                crate::probe::probe_fog(atm, &g, crate::probe::Method::Reference, settings);
             let weighted: Vec<f64> = (0..t.len()).map(|w| t[w] * atm.sun_irradiance[w]).collect();
-            let (c, tg, s) = g.vectors(&atm);
+            let (c, tg, s) = g.vectors(atm);
             out.segments.push((c.as_vec3(), tg.as_vec3(), s.as_vec3()));
             out.inscatter_y.push(fold.xyz(&r.radiance)[1]);
             out.transmittance_y.push(fold.xyz(&weighted)[1] / sun_y);
@@ -270,12 +302,39 @@ impl FogReference {
     }
 }
 
-/// Bakes and measures one setting against `reference` and `fog`.
-pub fn measure(s: &Setting, reference: &Reference, fog: &FogReference) -> Result<Point, String> {
-    let atm = Atmosphere::from_toml(&s.name, &s.atmosphere_toml).map_err(|e| e.to_string())?;
-    // Errors are against the default atmosphere's physics (41 wavelengths):
-    // the reference does not change with the setting.
-    let truth = Atmosphere::load("earth").map_err(|e| e.to_string())?;
+/// One atmosphere's truth: its physics (the preset's 41 wavelengths), the
+/// stored Monte Carlo reference on the probe set, and the fog reference.
+pub struct Truth {
+    /// The preset's name (one of [`ATMOSPHERES`]).
+    pub name: &'static str,
+    /// The preset as built in.
+    pub atmosphere: Atmosphere,
+    /// The sky reference on the probe set.
+    pub reference: Reference,
+    /// The fog reference on the 90 segments.
+    pub fog: FogReference,
+}
+
+/// The stored sky reference of each of [`ATMOSPHERES`] (260 probes: the
+/// probe set at stride 2), built into the binary.
+pub fn builtin_reference_csv(atmosphere: &str) -> Option<&'static str> {
+    match atmosphere {
+        "earth" => Some(include_str!("../../docs/data/accuracy-probes-default.csv")),
+        "earth-hazy" => Some(include_str!(
+            "../../docs/data/accuracy-probes-earth-hazy.csv"
+        )),
+        _ => None,
+    }
+}
+
+/// Bakes and measures one setting in `truth`'s atmosphere (with the
+/// setting's changes) against its references.
+pub fn measure(s: &Setting, truth: &Truth) -> Result<Point, String> {
+    let toml = s.atmosphere_toml(truth.name)?;
+    let atm = Atmosphere::from_toml(truth.name, &toml).map_err(|e| e.to_string())?;
+    // Errors are against the preset's own physics (41 wavelengths): the
+    // reference does not change with the setting.
+    let (reference, fog) = (&truth.reference, &truth.fog);
     let settings = BakeSettings {
         scene: Scene::default(),
         resolution: s.resolution.fitted(&atm, &Scene::default()),
@@ -289,17 +348,24 @@ pub fn measure(s: &Setting, reference: &Reference, fog: &FogReference) -> Result
     for _ in 0..2 {
         let t = std::time::Instant::now();
         let baked = bake(&atm, &settings, &mut |_| {});
+        if let crate::tables::ms::Convergence::Growing { order } = baked.convergence {
+            return Err(format!(
+                "setting {} in {}: scattering order {order} carries as much light as the one before",
+                s.name, truth.name
+            ));
+        }
         bytes = crate::skytab::encode_baked(&baked);
         bake_seconds = bake_seconds.min(t.elapsed().as_secs_f64());
     }
     let tables = crate::tables::eval::TableSky::from_bytes(&bytes).map_err(|e| e.to_string())?;
-    let report = accuracy::compare(&truth, &tables, reference);
+    let report = accuracy::compare(&truth.atmosphere, &tables, reference);
     let mut loaded = crate::skytab::Loaded::new(&bytes);
     let sky = loaded.sky().map_err(|e| e.to_string())?;
     let (fog_inscatter_median, fog_transmittance_median) = fog.errors(&sky);
     Ok(Point {
         name: s.name.clone(),
         family: s.family.to_string(),
+        atmosphere: truth.name.to_string(),
         bake_seconds,
         bytes: bytes.len(),
         query_ns: query_ns(&sky),
@@ -316,9 +382,10 @@ pub fn measure(s: &Setting, reference: &Reference, fog: &FogReference) -> Result
 }
 
 /// Marks the Pareto fronts, by day median and by day p99 error (the bake
-/// issue's two daytime goals): a point is on a front when no other point has
-/// both a lower (or equal) error and a lower (or equal) cost, one strictly,
-/// beyond the measurement's resolution (below).
+/// issue's two daytime goals), within each atmosphere: a point is on a
+/// front when no other point of its atmosphere has both a lower (or equal)
+/// error and a lower (or equal) cost, one strictly, beyond the
+/// measurement's resolution (below).
 pub fn mark_fronts(points: &mut [Point]) {
     let n = points.len();
     for i in 0..n {
@@ -332,6 +399,7 @@ pub fn mark_fronts(points: &mut [Point]) {
                 (0..n).any(|j| {
                     let (ej, cj) = (error(&points[j]), cost(&points[j]));
                     j != i
+                        && points[j].atmosphere == points[i].atmosphere
                         && ej <= ei * 1.03
                         && cj <= ci * (1.0 + slack)
                         && (ej < ei / 1.03 || cj < ci / (1.0 + slack))
@@ -357,23 +425,17 @@ pub fn mark_fronts(points: &mut [Point]) {
     }
 }
 
-/// Escapes text for SVG.
-fn xml_escape(t: &str) -> String {
-    t.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
-
 /// The CSV of the points.
 pub fn csv(points: &[Point]) -> String {
     let mut t = String::from(
-        "name,family,bake_seconds,bytes,query_ns,day_median_error,day_p99_error,twilight_median_error,fog_inscatter_median_error,fog_transmittance_median_error,front_query,front_bake,front_query_p99,front_bake_p99\n",
+        "name,family,atmosphere,bake_seconds,bytes,query_ns,day_median_error,day_p99_error,twilight_median_error,fog_inscatter_median_error,fog_transmittance_median_error,front_query,front_bake,front_query_p99,front_bake_p99\n",
     );
     for p in points {
         t.push_str(&format!(
-            "{},{},{:.2},{},{:.1},{:.5},{:.5},{:.5},{:.5},{:.5},{},{},{},{}\n",
-            p.name,
+            "{},{},{},{:.2},{},{:.1},{:.5},{:.5},{:.5},{:.5},{:.5},{},{},{},{}\n",
+            csv_field(&p.name),
             p.family,
+            p.atmosphere,
             p.bake_seconds,
             p.bytes,
             p.query_ns,
@@ -391,234 +453,88 @@ pub fn csv(points: &[Point]) -> String {
     t
 }
 
-/// The chart as SVG: day median error (log) against query time (left) and
-/// against bake time (right), one labelled point per setting, the Pareto
-/// front drawn. Written by hand (a few lines of SVG, no font needed); the
-/// PNG copy ([`png`]) is drawn with plotters.
-pub fn svg(points: &[Point]) -> String {
-    let (w, h, pad) = (1000.0, 460.0, 60.0);
-    let panel_w = (w - 3.0 * pad) / 2.0;
-    let panel_h = h - 2.0 * pad;
-    let err: Vec<f64> = points.iter().map(|p| p.day_median.max(1e-4)).collect();
-    let (emin, emax) = (
-        err.iter()
-            .cloned()
-            .fold(f64::INFINITY, f64::min)
-            .log10()
-            .floor(),
-        err.iter().cloned().fold(0.0, f64::max).log10().ceil(),
-    );
-    let mut s = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
-    );
-    for (k, (label, cost)) in [
-        (
-            "sky query, ns (this machine)",
-            Box::new(|p: &Point| p.query_ns) as Box<dyn Fn(&Point) -> f64>,
-        ),
-        ("bake, s (2 cores)", Box::new(|p: &Point| p.bake_seconds)),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        let x0 = pad + k as f64 * (panel_w + pad);
-        let costs: Vec<f64> = points.iter().map(&cost).collect();
-        let cmax = costs.iter().cloned().fold(0.0, f64::max) * 1.1;
-        let px = |c: f64| x0 + c / cmax * panel_w;
-        let py = |e: f64| pad + (emax - e.max(1e-4).log10()) / (emax - emin) * panel_h;
-        s.push_str(&format!(
-            "<rect x=\"{x0}\" y=\"{pad}\" width=\"{panel_w}\" height=\"{panel_h}\" fill=\"none\" stroke=\"black\"/>\n<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{label}</text>\n",
-            x0 + panel_w / 2.0,
-            h - pad / 3.0
-        ));
-        let mut decade = emin;
-        while decade <= emax {
-            let y = py(10f64.powf(decade));
-            s.push_str(&format!(
-                "<line x1=\"{x0}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\" stroke=\"#ddd\"/><text x=\"{}\" y=\"{}\" text-anchor=\"end\">{}%</text>\n",
-                x0 + panel_w,
-                x0 - 4.0,
-                y + 4.0,
-                100.0 * 10f64.powf(decade)
-            ));
-            decade += 1.0;
-        }
-        // The front: sorted by cost, through the non-dominated points.
-        let mut front: Vec<&Point> = points
-            .iter()
-            .filter(|p| if k == 0 { p.front_query } else { p.front_bake })
-            .collect();
-        front.sort_by(|a, b| cost(a).total_cmp(&cost(b)));
-        let path: Vec<String> = front
-            .iter()
-            .map(|p| format!("{:.1},{:.1}", px(cost(p)), py(p.day_median)))
-            .collect();
-        s.push_str(&format!(
-            "<polyline points=\"{}\" fill=\"none\" stroke=\"#c33\" stroke-width=\"1.5\"/>\n",
-            path.join(" ")
-        ));
-        for p in points {
-            let (x, y) = (px(cost(p)), py(p.day_median));
-            let fill = if p.name == "default" { "#c33" } else { "#36c" };
-            s.push_str(&format!(
-                "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"4\" fill=\"{fill}\"/><text x=\"{:.1}\" y=\"{:.1}\">{}</text>\n",
-                x + 6.0,
-                y - 4.0,
-                xml_escape(&p.name)
-            ));
-        }
+/// A CSV field, quoted when it holds a comma or a quote (RFC 4180).
+fn csv_field(t: &str) -> String {
+    if t.contains(',') || t.contains('"') {
+        format!("\"{}\"", t.replace('"', "\"\""))
+    } else {
+        t.to_string()
     }
-    s.push_str(&format!(
-        "<text x=\"{}\" y=\"20\" text-anchor=\"middle\" font-size=\"13\">daytime luminance error (median, log) against query time and bake time; red line: Pareto front</text>\n</svg>\n",
-        w / 2.0
-    ));
-    s
 }
 
-/// TrueType fonts tried for the PNG chart's text, in order (the
-/// `SKYTABLES_CHART_FONT` variable names another).
-pub const CHART_FONTS: [&str; 4] = [
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-];
-
-/// Registers a system TrueType font as plotters' "sans-serif" (once per
-/// process); the path used, or why none could be.
-fn chart_font() -> Result<&'static str, String> {
-    static FONT: std::sync::OnceLock<Result<String, String>> = std::sync::OnceLock::new();
-    FONT.get_or_init(|| {
-        let env = std::env::var("SKYTABLES_CHART_FONT").ok();
-        let candidates: Vec<String> = env
-            .into_iter()
-            .chain(CHART_FONTS.iter().map(|s| s.to_string()))
-            .collect();
-        for path in &candidates {
-            if let Ok(bytes) = std::fs::read(path) {
-                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-                if plotters::style::register_font(
-                    "sans-serif",
-                    plotters::style::FontStyle::Normal,
-                    bytes,
-                )
-                .is_ok()
-                {
-                    return Ok(path.clone());
-                }
+/// The fields of one CSV line, RFC 4180 quotes undone.
+fn csv_fields(line: &str) -> Vec<String> {
+    let (mut out, mut cur, mut quoted) = (Vec::new(), String::new(), false);
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
             }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(std::mem::take(&mut cur)),
+            _ => cur.push(c),
         }
-        Err(format!(
-            "no TrueType font for the chart's text (tried {}; set SKYTABLES_CHART_FONT or install fonts-dejavu-core)",
-            candidates.join(", ")
-        ))
-    })
-    .as_ref()
-    .map(|s| s.as_str())
-    .map_err(|e| e.clone())
+    }
+    out.push(cur);
+    out
 }
 
-/// The chart as PNG (plotters, 1200 × 520): the same two panels as
-/// [`svg`], day median error (log) against query time and against bake
-/// time, points labelled, the default in red, the Pareto front drawn.
-pub fn png(points: &[Point]) -> Result<Vec<u8>, String> {
-    use plotters::prelude::*;
-    chart_font()?;
-    let (w, h) = (1200u32, 520u32);
-    let mut rgb = vec![0u8; (w * h * 3) as usize];
-    let err = |e: &dyn std::fmt::Debug| format!("drawing the chart: {e:?}");
-    {
-        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(&e))?;
-        let root = root
-            .titled(
-                "daytime luminance error (median) against query time and bake time; red line: Pareto front",
-                ("sans-serif", 17),
-            )
-            .map_err(|e| err(&e))?;
-        let (left, right) = root.split_horizontally(w / 2);
-        let emin = points
+/// The points of an `evaluation.csv` ([`csv`]'s output), to redraw the
+/// chart without measuring again (`sky-bake evaluate --chart-from`).
+pub fn points_from_csv(text: &str) -> Result<Vec<Point>, String> {
+    let mut lines = text.lines();
+    let header = csv_fields(lines.next().ok_or("empty CSV")?);
+    let col = |name: &str| {
+        header
             .iter()
-            .map(|p| p.day_median)
-            .fold(f64::INFINITY, f64::min)
-            .max(1e-4);
-        let emax = points.iter().map(|p| p.day_median).fold(0.0, f64::max);
-        type Cost = Box<dyn Fn(&Point) -> f64>;
-        let panels: [(&str, Cost, bool); 2] = [
-            (
-                "sky query, ns (this machine)",
-                Box::new(|p: &Point| p.query_ns),
-                true,
-            ),
-            (
-                "bake, s (2 cores)",
-                Box::new(|p: &Point| p.bake_seconds),
-                false,
-            ),
-        ];
-        for (area, (label, cost, by_query)) in [left, right].into_iter().zip(panels) {
-            let cmax = points.iter().map(&cost).fold(0.0, f64::max) * 1.15;
-            let mut chart = ChartBuilder::on(&area)
-                .margin(12)
-                .x_label_area_size(40)
-                .y_label_area_size(60)
-                .build_cartesian_2d(0.0..cmax, (emin * 0.8..emax * 1.25).log_scale())
-                .map_err(|e| err(&e))?;
-            chart
-                .configure_mesh()
-                .x_desc(label)
-                .y_desc("day median error")
-                .y_label_formatter(&|v| format!("{:.2} %", 100.0 * v))
-                .light_line_style(WHITE)
-                .label_style(("sans-serif", 13))
-                .draw()
-                .map_err(|e| err(&e))?;
-            let mut front: Vec<&Point> = points
-                .iter()
-                .filter(|p| {
-                    if by_query {
-                        p.front_query
-                    } else {
-                        p.front_bake
-                    }
-                })
-                .collect();
-            front.sort_by(|a, b| cost(a).total_cmp(&cost(b)));
-            chart
-                .draw_series(LineSeries::new(
-                    front.iter().map(|p| (cost(p), p.day_median)),
-                    RGBColor(204, 51, 51).stroke_width(2),
-                ))
-                .map_err(|e| err(&e))?;
-            for p in points {
-                let colour = if p.name == "default" {
-                    RGBColor(204, 51, 51)
-                } else {
-                    RGBColor(51, 102, 204)
-                };
-                let at = (cost(p), p.day_median);
-                chart
-                    .draw_series(std::iter::once(Circle::new(at, 5, colour.filled())))
-                    .map_err(|e| err(&e))?;
-                chart
-                    .draw_series(std::iter::once(
-                        Text::new(p.name.clone(), at, ("sans-serif", 13)).into_dyn(),
-                    ))
-                    .map_err(|e| err(&e))?;
-            }
-        }
-        root.present().map_err(|e| err(&e))?;
+            .position(|h| h == name)
+            .ok_or(format!("no `{name}` column"))
+    };
+    let names = [
+        "name",
+        "family",
+        "atmosphere",
+        "bake_seconds",
+        "bytes",
+        "query_ns",
+        "day_median_error",
+        "day_p99_error",
+        "twilight_median_error",
+        "fog_inscatter_median_error",
+        "fog_transmittance_median_error",
+    ];
+    let cols: Vec<usize> = names.iter().map(|n| col(n)).collect::<Result<_, _>>()?;
+    let mut points = Vec::new();
+    for (i, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+        let f = csv_fields(line);
+        let text = |k: usize| f.get(cols[k]).cloned().unwrap_or_default();
+        let num = |k: usize| {
+            text(k)
+                .parse::<f64>()
+                .map_err(|e| format!("row {}: {}: {e}", i + 2, names[k]))
+        };
+        points.push(Point {
+            name: text(0),
+            family: text(1),
+            atmosphere: text(2),
+            bake_seconds: num(3)?,
+            bytes: num(4)? as usize,
+            query_ns: num(5)?,
+            day_median: num(6)?,
+            day_p99: num(7)?,
+            twilight_median: num(8)?,
+            fog_inscatter_median: num(9)?,
+            fog_transmittance_median: num(10)?,
+            front_query: false,
+            front_bake: false,
+            front_query_p99: false,
+            front_bake_p99: false,
+        });
     }
-    let mut out = Vec::new();
-    image::ImageEncoder::write_image(
-        image::codecs::png::PngEncoder::new(&mut out),
-        &rgb,
-        w,
-        h,
-        image::ExtendedColorType::Rgb8,
-    )
-    .map_err(|e| format!("encoding the chart: {e}"))?;
-    Ok(out)
+    mark_fronts(&mut points);
+    Ok(points)
 }
 
 #[cfg(test)]
@@ -629,6 +545,7 @@ mod tests {
         Point {
             name: name.into(),
             family: "t".into(),
+            atmosphere: "earth".into(),
             bake_seconds: b,
             bytes: 1,
             query_ns: q,
@@ -658,8 +575,29 @@ mod tests {
         assert_eq!(q, [true, true, false, true]);
         // "middle" bakes slower than "slow-exact" and is less exact.
         assert_eq!(b, [true, true, false, false]);
+        // A point of another atmosphere is on its own fronts and moves
+        // no other point off theirs.
+        let mut other = p("hazy-best", 0.001, 1.0, 0.1);
+        other.atmosphere = "earth-hazy".into();
+        pts.push(other);
+        mark_fronts(&mut pts);
+        let q: Vec<bool> = pts.iter().map(|p| p.front_query).collect();
+        assert_eq!(q, [true, true, false, true, true]);
+        pts.pop();
+        pts[1].name = "a, \"quoted\" name".into();
         let text = csv(&pts);
         assert_eq!(text.lines().count(), 5);
+        // The CSV reads back to the same points and fronts.
+        let back = points_from_csv(&text).unwrap();
+        assert_eq!(back.len(), pts.len());
+        for (a, b) in back.iter().zip(&pts) {
+            assert_eq!(
+                (&a.name, &a.atmosphere, a.front_query, a.front_bake),
+                (&b.name, &b.atmosphere, b.front_query, b.front_bake)
+            );
+            assert!((a.day_median - b.day_median).abs() < 1e-5);
+        }
+        pts[1].name = "slow-exact".into();
         assert!(svg(&pts).contains("<polyline"));
         // The PNG needs a system font (like the EXR test needs its reader).
         match png(&pts) {
@@ -686,7 +624,10 @@ mod tests {
         }
         // The wavelength variants really change the atmosphere.
         let three = s.iter().find(|x| x.name == "3 wavelengths").unwrap();
-        let atm = Atmosphere::from_toml("t", &three.atmosphere_toml).unwrap();
-        assert_eq!(atm.wavelengths.len(), 3);
+        for preset in ATMOSPHERES {
+            let atm = Atmosphere::from_toml("t", &three.atmosphere_toml(preset).unwrap()).unwrap();
+            assert_eq!(atm.wavelengths.len(), 3, "{preset}");
+            assert!(builtin_reference_csv(preset).is_some(), "{preset}");
+        }
     }
 }

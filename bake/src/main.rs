@@ -194,12 +194,17 @@ enum Command {
 
 #[derive(Args)]
 struct EvaluateArgs {
-    /// The reference: an accuracy run's per-probe CSV (its probes are the
-    /// probe set taken with --stride) [default: the copy of
+    /// The clear (`earth`) reference: an accuracy run's per-probe CSV (its
+    /// probes are the probe set taken with --stride) [default: the copy of
     /// docs/data/accuracy-probes-default.csv built into the binary, so an
-    /// installed sky-bake evaluates anywhere].
+    /// installed sky-bake evaluates anywhere; `earth-hazy`'s is always the
+    /// built-in docs/data/accuracy-probes-earth-hazy.csv].
     #[arg(long)]
     reference_csv: Option<std::path::PathBuf>,
+    /// The atmospheres to measure every setting in, comma-separated, from
+    /// the built-in `earth` and `earth-hazy` [default: both].
+    #[arg(long, value_delimiter = ',', default_values_t = ["earth".to_string(), "earth-hazy".to_string()])]
+    atmospheres: Vec<String>,
     /// The stride of the reference CSV's probes.
     #[arg(long, default_value_t = 2)]
     stride: usize,
@@ -209,6 +214,10 @@ struct EvaluateArgs {
     /// Only the first N settings (quick checks).
     #[arg(long)]
     limit: Option<usize>,
+    /// Redraw evaluation.svg and evaluation.png in --out from this
+    /// evaluation.csv instead of measuring (nothing is baked).
+    #[arg(long)]
+    chart_from: Option<std::path::PathBuf>,
 }
 
 #[derive(Args)]
@@ -1640,27 +1649,33 @@ fn run_scenes(a: ScenesArgs) -> Result<(), Failure> {
     std::fs::create_dir_all(&a.out)
         .map_err(|e| Failure::Io(format!("cannot create {}: {e}", a.out.display())))?;
     let start = std::time::Instant::now();
-    let table = scenes::measure(&mut |stage| {
-        eprintln!(
-            "sky-bake scenes: {stage} ({:.0} s)",
-            start.elapsed().as_secs_f64()
-        )
-    })
-    .map_err(Failure::Input)?;
+    let mut tables = Vec::new();
+    for preset in scenes::ATMOSPHERES {
+        tables.push(
+            scenes::measure(preset, &mut |stage| {
+                eprintln!(
+                    "sky-bake scenes: {preset}: {stage} ({:.0} s)",
+                    start.elapsed().as_secs_f64()
+                )
+            })
+            .map_err(Failure::Input)?,
+        );
+    }
     let write = |name: &str, body: String| {
         let path = a.out.join(name);
         std::fs::write(&path, body)
             .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))
     };
-    write("scenes.csv", scenes::csv(&table))?;
-    let md = scenes::markdown(&table);
+    write("scenes.csv", scenes::csv(&tables))?;
+    let md: Vec<String> = tables.iter().map(scenes::markdown).collect();
+    let md = md.join("\n");
     write("scenes.md", md.clone())?;
     println!("{md}");
-    let differs: Vec<String> = table
-        .cells
+    let differs: Vec<String> = tables
         .iter()
-        .filter(|c| c.keep != c.default_keeps)
-        .map(|c| format!("{} / {}", c.scene, c.feature.name()))
+        .flat_map(|t| t.cells.iter().map(move |c| (t, c)))
+        .filter(|(_, c)| c.keep != c.default_keeps)
+        .map(|(t, c)| format!("{}: {} / {}", t.atmosphere, c.scene, c.feature.name()))
         .collect();
     if differs.is_empty() {
         println!(
@@ -1676,8 +1691,25 @@ fn run_scenes(a: ScenesArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// `evaluate`'s default reference (stride 2, 2 048 paths, refined), built in.
-const DEFAULT_REFERENCE_CSV: &str = include_str!("../../docs/data/accuracy-probes-default.csv");
+/// Writes the evaluation chart (SVG, and PNG when a font is found) to `out`.
+fn write_evaluation_charts(
+    out: &std::path::Path,
+    points: &[skytables_bake::evaluate::Point],
+) -> Result<(), Failure> {
+    use skytables_bake::evaluate;
+    let path = out.join("evaluation.svg");
+    std::fs::write(&path, evaluate::svg(points))
+        .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))?;
+    match evaluate::png(points) {
+        Ok(png) => {
+            let path = out.join("evaluation.png");
+            std::fs::write(&path, png)
+                .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))?;
+        }
+        Err(e) => eprintln!("sky-bake evaluate: evaluation.png not written: {e}"),
+    }
+    Ok(())
+}
 
 fn run_evaluate(a: EvaluateArgs) -> Result<(), Failure> {
     use skytables_bake::{accuracy, evaluate};
@@ -1687,36 +1719,68 @@ fn run_evaluate(a: EvaluateArgs) -> Result<(), Failure> {
         .into_iter()
         .step_by(a.stride.max(1))
         .collect();
-    let (text, name) = match &a.reference_csv {
-        Some(path) => (
-            std::fs::read_to_string(path)
-                .map_err(|e| Failure::Io(format!("cannot read {}: {e}", path.display())))?,
-            path.display().to_string(),
-        ),
-        None => (
-            DEFAULT_REFERENCE_CSV.to_string(),
-            "the built-in docs/data/accuracy-probes-default.csv".to_string(),
-        ),
-    };
-    let reference = accuracy::reference_from_csv(&probes, &text, 0)
-        .map_err(|e| Failure::Input(format!("{name}: {e}")))?;
     std::fs::create_dir_all(&a.out)
         .map_err(|e| Failure::Io(format!("cannot create {}: {e}", a.out.display())))?;
+    if let Some(path) = &a.chart_from {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Failure::Io(format!("cannot read {}: {e}", path.display())))?;
+        let points = evaluate::points_from_csv(&text)
+            .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
+        return write_evaluation_charts(&a.out, &points);
+    }
     let mut settings = evaluate::settings();
     if let Some(n) = a.limit {
         settings.truncate(n);
     }
-    eprintln!("sky-bake evaluate: the fog reference (90 segments, Monte Carlo)");
-    let fog = evaluate::FogReference::compute().map_err(Failure::Input)?;
+    let mut truths = Vec::new();
+    for atm_name in &a.atmospheres {
+        let Some(&name) = evaluate::ATMOSPHERES
+            .iter()
+            .find(|n| **n == atm_name.as_str())
+        else {
+            return Err(Failure::Input(format!(
+                "--atmospheres: `{atm_name}` is not one of {}",
+                evaluate::ATMOSPHERES.join(", ")
+            )));
+        };
+        let (text, source) = match (&a.reference_csv, name) {
+            (Some(path), "earth") => (
+                std::fs::read_to_string(path)
+                    .map_err(|e| Failure::Io(format!("cannot read {}: {e}", path.display())))?,
+                path.display().to_string(),
+            ),
+            _ => (
+                evaluate::builtin_reference_csv(name)
+                    .unwrap_or_default()
+                    .to_string(),
+                format!("the built-in reference of {name}"),
+            ),
+        };
+        let reference = accuracy::reference_from_csv(&probes, &text, 0)
+            .map_err(|e| Failure::Input(format!("{source}: {e}")))?;
+        let atmosphere =
+            skytables_bake::Atmosphere::load(name).map_err(|e| Failure::Input(e.to_string()))?;
+        eprintln!("sky-bake evaluate: the fog reference of {name} (90 segments, Monte Carlo)");
+        let fog = evaluate::FogReference::compute(&atmosphere).map_err(Failure::Input)?;
+        truths.push(evaluate::Truth {
+            name,
+            atmosphere,
+            reference,
+            fog,
+        });
+    }
     let mut points = Vec::new();
-    for (i, s) in settings.iter().enumerate() {
-        eprintln!(
-            "sky-bake evaluate: {}/{}: {}",
-            i + 1,
-            settings.len(),
-            s.name
-        );
-        points.push(evaluate::measure(s, &reference, &fog).map_err(Failure::Input)?);
+    for truth in &truths {
+        for (i, s) in settings.iter().enumerate() {
+            eprintln!(
+                "sky-bake evaluate: {}: {}/{}: {}",
+                truth.name,
+                i + 1,
+                settings.len(),
+                s.name
+            );
+            points.push(evaluate::measure(s, truth).map_err(Failure::Input)?);
+        }
     }
     evaluate::mark_fronts(&mut points);
     let write = |name: &str, body: String| {
@@ -1725,21 +1789,14 @@ fn run_evaluate(a: EvaluateArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))
     };
     write("evaluation.csv", evaluate::csv(&points))?;
-    write("evaluation.svg", evaluate::svg(&points))?;
-    match evaluate::png(&points) {
-        Ok(png) => {
-            let path = a.out.join("evaluation.png");
-            std::fs::write(&path, png)
-                .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))?;
-        }
-        Err(e) => eprintln!("sky-bake evaluate: evaluation.png not written: {e}"),
-    }
+    write_evaluation_charts(&a.out, &points)?;
     let mut t = String::from(
-        "setting            bake s    MiB  query ns  day median  day p99  twilight median  fog in-scatter  fog transmittance  front(query, bake)\n",
+        "atmosphere  setting            bake s    MiB  query ns  day median  day p99  twilight median  fog in-scatter  fog transmittance  front(query, bake)\n",
     );
     for p in &points {
         t.push_str(&format!(
-            "{:<18} {:>6.1} {:>6.1} {:>9.0} {:>10.2}% {:>7.2}% {:>15.2}% {:>14.2}% {:>17.3}%  {} {}\n",
+            "{:<11} {:<18} {:>6.1} {:>6.1} {:>9.0} {:>10.2}% {:>7.2}% {:>15.2}% {:>14.2}% {:>17.3}%  {} {}\n",
+            p.atmosphere,
             p.name,
             p.bake_seconds,
             p.bytes as f64 / 1048576.0,

@@ -187,13 +187,15 @@ pub fn defaults(name: &str) -> Option<SceneDefaults> {
 }
 
 /// The atmosphere and settings of a bake that keeps the features `keep`
-/// (per [`Feature::ALL`]) of `atmosphere_toml`, over `scene`.
+/// (per [`Feature::ALL`]) of `atmosphere_toml` (named `source`), over
+/// `scene`.
 pub fn configure(
+    source: &str,
     atmosphere_toml: &str,
     scene: Scene,
     keep: [bool; 6],
 ) -> Result<(Atmosphere, BakeSettings), String> {
-    let atm = configure_atmosphere("earth", atmosphere_toml, keep)?;
+    let atm = configure_atmosphere(source, atmosphere_toml, keep)?;
     let has = |f: Feature| keep[f.index()];
     let mut resolution = Resolution::default().fitted(&atm, &scene);
     if !has(Feature::MultipleScattering) {
@@ -356,9 +358,12 @@ pub struct SceneBake {
     pub delta_e_p99: f64,
 }
 
-/// The whole measurement.
+/// The whole measurement in one atmosphere.
 #[derive(Debug, Clone, Serialize)]
 pub struct Table {
+    /// The built-in atmosphere measured (its full default bake is the
+    /// reference).
+    pub atmosphere: String,
     /// Per scene and feature.
     pub cells: Vec<Cell>,
     /// Per scene, its `--scene` bake.
@@ -416,13 +421,20 @@ fn compare(probes: &[Probe], want: &[[f32; 3]], got: &[[f32; 3]]) -> (f64, f64, 
     (lm, l99, dm, d99)
 }
 
-/// Measures every scene and feature (7 default-resolution bakes), then
-/// each scene's `--scene` bake. `progress` gets a line per bake.
-pub fn measure(progress: &mut dyn FnMut(&str)) -> Result<Table, String> {
-    let earth = crate::config::preset_toml("earth").ok_or("no earth preset")?;
+/// The built-in atmospheres `sky-bake scenes` measures: the default and
+/// the hazy preset (aerosol optical depth 0.44), where multiple scattering
+/// and its higher orders carry most.
+pub const ATMOSPHERES: [&str; 2] = ["earth", "earth-hazy"];
+
+/// Measures every scene and feature in the built-in atmosphere `preset`
+/// (7 default-resolution bakes), then each scene's `--scene` bake.
+/// `progress` gets a line per bake.
+pub fn measure(preset: &str, progress: &mut dyn FnMut(&str)) -> Result<Table, String> {
+    let earth =
+        crate::config::preset_toml(preset).ok_or(format!("no built-in atmosphere `{preset}`"))?;
     let all = [true; 6];
     let full_scene = Scene::default();
-    let (atm, settings) = configure(earth, full_scene, all)?;
+    let (atm, settings) = configure(preset, earth, full_scene, all)?;
     let specs = specs();
     let scene_probes: Vec<Vec<Probe>> = specs
         .iter()
@@ -439,7 +451,7 @@ pub fn measure(progress: &mut dyn FnMut(&str)) -> Result<Table, String> {
         progress(&format!("without {}", feature.name()));
         let mut keep = all;
         keep[fi] = false;
-        let (atm, settings) = configure(earth, full_scene, keep)?;
+        let (atm, settings) = configure(preset, earth, full_scene, keep)?;
         let bytes = crate::skytab::encode_baked(&bake(&atm, &settings, &mut |_| {}));
         for (si, spec) in specs.iter().enumerate() {
             let got = answers(&bytes, &scene_probes[si])?;
@@ -462,7 +474,7 @@ pub fn measure(progress: &mut dyn FnMut(&str)) -> Result<Table, String> {
     for (si, spec) in specs.iter().enumerate() {
         progress(&format!("--scene {}", spec.name));
         let d = defaults(spec.name).ok_or("scene without defaults")?;
-        let (atm, settings) = configure(earth, d.scene, d.keep)?;
+        let (atm, settings) = configure(preset, earth, d.scene, d.keep)?;
         let t = std::time::Instant::now();
         let bytes = crate::skytab::encode_baked(&bake(&atm, &settings, &mut |_| {}));
         let bake_seconds = t.elapsed().as_secs_f64();
@@ -479,6 +491,7 @@ pub fn measure(progress: &mut dyn FnMut(&str)) -> Result<Table, String> {
         });
     }
     Ok(Table {
+        atmosphere: preset.to_string(),
         cells,
         scene_bakes,
         probes: specs
@@ -489,14 +502,18 @@ pub fn measure(progress: &mut dyn FnMut(&str)) -> Result<Table, String> {
     })
 }
 
-/// The table as CSV (one row per scene and feature).
-pub fn csv(t: &Table) -> String {
+/// The tables as CSV (one row per atmosphere, scene and feature).
+pub fn csv(tables: &[Table]) -> String {
     let mut s = String::from(
-        "scene,feature_left_out,luminance_median,luminance_p99,delta_e_median,delta_e_p99,measured_keep,default_keeps\n",
+        "atmosphere,scene,feature_left_out,luminance_median,luminance_p99,delta_e_median,delta_e_p99,measured_keep,default_keeps\n",
     );
-    for c in &t.cells {
+    for (t, c) in tables
+        .iter()
+        .flat_map(|t| t.cells.iter().map(move |c| (t, c)))
+    {
         s.push_str(&format!(
-            "{},{},{:.5},{:.5},{:.3},{:.3},{},{}\n",
+            "{},{},{},{:.5},{:.5},{:.3},{:.3},{},{}\n",
+            t.atmosphere,
             c.scene,
             c.feature.name(),
             c.luminance_median,
@@ -510,10 +527,11 @@ pub fn csv(t: &Table) -> String {
     s
 }
 
-/// The table as Markdown: scenes × features, "luminance p99 · ΔE₀₀ p99",
-/// and the decision; then each scene's own bake.
+/// The table as Markdown: a heading naming the atmosphere, scenes ×
+/// features, "luminance p99 · ΔE₀₀ p99", and the decision; then each
+/// scene's own bake.
 pub fn markdown(t: &Table) -> String {
-    let mut s = String::new();
+    let mut s = format!("### {}\n\n", t.atmosphere);
     s.push_str("| scene (probes) |");
     for f in Feature::ALL {
         s.push_str(&format!(" {} |", f.name()));
@@ -591,6 +609,7 @@ mod tests {
         assert!(a.ground_albedo.iter().all(|&x| x == 0.0));
         assert_eq!(a.wavelengths.centers_nm, vec![440.0, 550.0, 680.0]);
         let (_, s) = configure(
+            "earth",
             earth,
             Scene::default(),
             [true, false, true, true, true, false],
@@ -599,6 +618,7 @@ mod tests {
         assert_eq!(s.resolution.ms.max_order, 2);
         assert_eq!(s.storage, Storage::F16);
         let (_, s) = configure(
+            "earth",
             earth,
             Scene::default(),
             [true, true, true, false, true, true],
