@@ -191,6 +191,11 @@ impl Resolution {
     /// in the angle, the tables as baked. An optical depth of 2 then
     /// bakes in about twice the default's time.)
     ///
+    /// Haze also gives the fog tables twice their camera radii (aerial
+    /// in-scatter) and four times (segment transmittance): the aerosol's
+    /// 1.2 km scale height falls between the ρ-uniform radius nodes
+    /// (session 11, docs/where-methods-fail.md "Fog beyond the ground").
+    ///
     /// A sharp forward peak (g ≥ [`SHARP_PEAK_G`] above
     /// [`SHARP_PEAK_OPTICAL_DEPTH`]) doubles the source table's directions
     /// even in thin air: the light it scatters a second time stays within
@@ -215,6 +220,13 @@ impl Resolution {
             // 90 fog segments of `earth-hazy`, 9.6 % median against the
             // Monte Carlo with 8 nodes, 5.9 % with 16 (+8 MiB, +0.2 s).
             self.aerial.radius *= 2;
+            // The fog's transmittance (the segment table) has the same
+            // radius axis: `earth-hazy`'s 90 segments, Y transmittance
+            // median against the direct integration, 0.75 % with 12 radii,
+            // 0.37 % with 24, 0.27 % with 36, 0.094 % with 48 (+1 MiB,
+            // +0.6 s; the clear sky's 12 give 0.052 %). The worst segments
+            // left are transmittances below 10⁻⁵.
+            self.segment.radius *= 4;
         }
         self
     }
