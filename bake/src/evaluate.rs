@@ -354,7 +354,7 @@ pub fn measure(s: &Setting, truth: &Truth) -> Result<Point, String> {
                 s.name, truth.name
             ));
         }
-        bytes = crate::skytab::encode_baked(&baked);
+        bytes = crate::tables::bake::encode_baked(&baked);
         bake_seconds = bake_seconds.min(t.elapsed().as_secs_f64());
     }
     let tables = crate::tables::eval::TableSky::from_bytes(&bytes).map_err(|e| e.to_string())?;

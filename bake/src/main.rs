@@ -900,7 +900,7 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
         atm.name.clone()
     };
     let truncated_note = check_convergence(&name, &baked, &settings, truncation_asked)?;
-    let bytes = skytables_bake::skytab::encode_baked(&baked);
+    let bytes = skytables_bake::tables::bake::encode_baked(&baked);
     let path = a.out.join(format!("{name}.skytab"));
     bar.set_message("writing");
     skytables_bake::skytab::write_atomic(&path, &bytes)

@@ -441,7 +441,7 @@ pub fn measure(preset: &str, progress: &mut dyn FnMut(&str)) -> Result<Table, St
         .map(|s| probes(s, atm.planet_radius_m, atm.top_radius_m))
         .collect();
     progress("full default bake (the reference)");
-    let full = crate::skytab::encode_baked(&bake(&atm, &settings, &mut |_| {}));
+    let full = crate::tables::bake::encode_baked(&bake(&atm, &settings, &mut |_| {}));
     let full_answers: Vec<Vec<[f32; 3]>> = scene_probes
         .iter()
         .map(|p| answers(&full, p))
@@ -452,7 +452,7 @@ pub fn measure(preset: &str, progress: &mut dyn FnMut(&str)) -> Result<Table, St
         let mut keep = all;
         keep[fi] = false;
         let (atm, settings) = configure(preset, earth, full_scene, keep)?;
-        let bytes = crate::skytab::encode_baked(&bake(&atm, &settings, &mut |_| {}));
+        let bytes = crate::tables::bake::encode_baked(&bake(&atm, &settings, &mut |_| {}));
         for (si, spec) in specs.iter().enumerate() {
             let got = answers(&bytes, &scene_probes[si])?;
             let (lm, l99, dm, d99) = compare(&scene_probes[si], &full_answers[si], &got);
@@ -476,7 +476,7 @@ pub fn measure(preset: &str, progress: &mut dyn FnMut(&str)) -> Result<Table, St
         let d = defaults(spec.name).ok_or("scene without defaults")?;
         let (atm, settings) = configure(preset, earth, d.scene, d.keep)?;
         let t = std::time::Instant::now();
-        let bytes = crate::skytab::encode_baked(&bake(&atm, &settings, &mut |_| {}));
+        let bytes = crate::tables::bake::encode_baked(&bake(&atm, &settings, &mut |_| {}));
         let bake_seconds = t.elapsed().as_secs_f64();
         let got = answers(&bytes, &scene_probes[si])?;
         let (lm, l99, dm, d99) = compare(&scene_probes[si], &full_answers[si], &got);

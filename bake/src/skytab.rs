@@ -1,11 +1,13 @@
 //! Writing `*.skytab` files (layout in `skytables_formats::layout` and
 //! `data-schema.md`) atomically, and reading them back for `inspect`.
 
-use crate::tables::bake::{SectionData, Storage};
+use serde::Serialize;
 use skytables_formats::layout::{
     self, ElementType, FORMAT_MAJOR, FORMAT_MINOR, HEADER_SIZE, Header, MAX_AXES, SECTION_ALIGN,
     SectionEntry,
 };
+use skytables_formats::layout::{Axis, ChannelLayout, SectionKind};
+use skytables_formats::spec::Channels as SpecChannels;
 use std::io::Write;
 use std::path::Path;
 
@@ -18,13 +20,106 @@ pub fn tool_version() -> [u8; 16] {
     v
 }
 
-fn align(x: usize) -> usize {
-    x.div_ceil(SECTION_ALIGN) * SECTION_ALIGN
+/// Storage precision of a file's grid tables.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Storage {
+    /// Every table in f32.
+    #[default]
+    F32,
+    /// Grid tables whose stored values fit binary16's normal range (or are
+    /// zero) in f16, half the bytes; the rest (constants, directions, and
+    /// grids with values f16 would flush to subnormals) stay f32.
+    F16,
 }
 
-/// Serialises a finished bake with the storage precision it asked for.
-pub fn encode_baked(baked: &crate::tables::bake::Baked) -> Vec<u8> {
-    encode_with(&baked.sections, &baked.description, baked.storage)
+/// One table ready to write.
+#[derive(Debug, Clone)]
+pub struct SectionData {
+    /// Kind.
+    pub kind: SectionKind,
+    /// Channel layout.
+    pub layout: ChannelLayout,
+    /// Channels per node.
+    pub channels: u32,
+    /// Kind-specific tag.
+    pub tag: u32,
+    /// Store ln(max(v, LOG_FLOOR)) instead of v (values stay linear here).
+    pub log: bool,
+    /// Axes, slowest first.
+    pub axes: Vec<Axis>,
+    /// f32 values (empty for metadata).
+    pub values: Vec<f32>,
+    /// Bytes (metadata only).
+    pub bytes: Vec<u8>,
+    /// Short name (EXR file name).
+    pub name: String,
+}
+
+impl SectionData {
+    /// A table or constants section of `kind`, shaped by its spec
+    /// (`skytables_formats::spec`): the axes must have the spec's mapping
+    /// kinds, counts and ranges, the channels its rule. A section that
+    /// does not is a bug in the bake, stopped here before a file is written
+    /// (the runtime would refuse it, naming the field).
+    #[allow(clippy::too_many_arguments)]
+    pub fn table(
+        kind: SectionKind,
+        layout: ChannelLayout,
+        channels: u32,
+        tag: u32,
+        log: bool,
+        axes: impl Into<Vec<Axis>>,
+        values: Vec<f32>,
+        name: impl Into<String>,
+    ) -> Self {
+        let axes: Vec<Axis> = axes.into();
+        let spec = skytables_formats::spec::spec_of(kind);
+        let name = name.into();
+        assert_eq!(
+            axes.len(),
+            spec.axes.len(),
+            "{name}: axis count against the spec"
+        );
+        for (i, (a, want)) in axes.iter().zip(spec.axes).enumerate() {
+            assert!(
+                a.mapping == want.mapping
+                    && want.count.allows(a.count)
+                    && want.range.allows(a.lo, a.hi),
+                "{name}: axis {i} ({}) {a:?} does not meet the spec {want:?}",
+                want.name
+            );
+        }
+        let layout_ok = match spec.channels {
+            SpecChannels::Colour => matches!(
+                layout,
+                ChannelLayout::Xyz | ChannelLayout::LinearSrgb | ChannelLayout::Spectral
+            ),
+            SpecChannels::PerConstituent => layout == ChannelLayout::LogColumnDensity,
+            SpecChannels::Fields(k) => layout == ChannelLayout::Fields && channels == k,
+            SpecChannels::Bytes => false,
+        };
+        assert!(
+            layout_ok,
+            "{name}: channels {layout:?} × {channels} against the spec {:?}",
+            spec.channels
+        );
+        SectionData {
+            kind,
+            layout,
+            channels,
+            tag,
+            log,
+            axes,
+            values,
+            bytes: Vec::new(),
+            name,
+        }
+    }
+}
+
+fn align(x: usize) -> usize {
+    x.div_ceil(SECTION_ALIGN) * SECTION_ALIGN
 }
 
 /// Serialises sections into the bytes of a file, every table in f32.
@@ -41,20 +136,8 @@ pub fn encode(sections: &[SectionData], description: &str) -> Vec<u8> {
 /// relative rounding everywhere; smaller values would become subnormals
 /// and lose their relative precision, so such tables stay f32).
 fn stored_f16(kind: layout::SectionKind, log: bool, stored: &[f32]) -> bool {
-    use layout::SectionKind::*;
-    let grid = matches!(
-        kind,
-        ShadowTable
-            | Transmittance
-            | SkySingle
-            | SkyMultiple
-            | IrradianceDirect
-            | IrradianceDiffuse
-            | Voxels
-            | AerialPerspective
-            | SegmentDepth
-            | IrradianceSh
-    );
+    let grid =
+        skytables_formats::spec::spec_of(kind).storage == skytables_formats::spec::Storage::Grid;
     if !grid {
         return false;
     }

@@ -8,8 +8,8 @@
 //! results identical to [`Sky::fog`] (the same operations in the same
 //! order).
 
+use crate::coords::{cos_phi_from, phase_value, unit};
 use crate::load::{Sky, Table3, Table5};
-use crate::query::{cos_phi_from, phase_value, unit};
 use crate::simd::{Corners, Row6, decode4, first_stage, first_stage_block, xyz};
 use glam::{Vec3, Vec4, Vec4Swizzles};
 use skytables_formats::interp::AxisCoord;

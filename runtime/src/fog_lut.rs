@@ -70,7 +70,7 @@ impl<'a, 'b> FogLut<'a, 'b> {
     pub fn new(sky: &Sky<'a>, camera: Vec3, to_sun: Vec3, buffer: &'b mut [f32]) -> Self {
         let frame = sky.fog_frame(
             sky.position_radius(camera),
-            crate::query::unit(to_sun, Vec3::Z),
+            crate::coords::unit(to_sun, Vec3::Z),
         );
         let mut log = [false; MAX_SCATTERERS + 1];
         let mut phases = [(0u32, 0f32); MAX_SCATTERERS];

@@ -56,6 +56,7 @@ pub use glam;
 /// The vector type of every position, direction and colour (`glam::Vec3`).
 pub use glam::Vec3;
 
+mod coords;
 mod fog;
 mod fog_lut;
 mod load;

@@ -13,8 +13,8 @@
 //! `sky_lut_matches_single_calls` and in docs/accuracy.md. Where the
 //! single calls' bits are needed, use [`SkyView`].
 
+use crate::coords::SkyGeometry;
 use crate::load::{MAX_SCATTERERS, Sky, Table4};
-use crate::query::SkyGeometry;
 use crate::simd::{exp2_fast4, lower_node, padded, phase4, positive_finite, view_cosines4};
 use crate::view::{LANES, SkyView, plane_encoded, sky_view_len, view_phi};
 use glam::{Vec3, Vec4, Vec4Swizzles};

@@ -308,7 +308,7 @@ mod tests {
         for code in 1..=5u32 {
             for g in [0.0f32, 0.5, 0.8, -0.3] {
                 for nu in [-1.0f32, -0.4, 0.0, 0.7, 0.999, 1.0] {
-                    let want = crate::query::phase_value(code, g, nu);
+                    let want = crate::coords::phase_value(code, g, nu);
                     let got = phase4(code, g, Vec4::splat(nu)).x;
                     assert!(
                         (got - want).abs() <= 1e-6 * want.abs() + 1e-12,

@@ -4,8 +4,8 @@
 //! first stage once per frame for every view node and so answers each
 //! pixel with a 2-D lookup, with results identical to [`Sky::radiance`].
 
+use crate::coords::{SkyGeometry, cos_phi_from, phase_value, unit};
 use crate::load::{Sky, Table4};
-use crate::query::{SkyGeometry, cos_phi_from, phase_value, unit};
 use skytables_formats::mapping;
 
 /// Views per [`SkyView::radiance_lanes`] call.

@@ -65,7 +65,7 @@ fn tiny_with(storage: skytables_bake::tables::bake::Storage) -> (Vec<u32>, usize
             storage,
         };
         let baked = bake(&atm, &settings, &mut |_| {});
-        let bytes = skytab::encode_baked(&baked);
+        let bytes = skytables_bake::tables::bake::encode_baked(&baked);
         (skytab::aligned_words(&bytes), bytes.len())
     }
 }

@@ -868,7 +868,7 @@ fn small_f16() -> &'static (Vec<u32>, usize) {
             channels: Channels::Xyz,
             storage: skytables_bake::tables::bake::Storage::F16,
         };
-        let bytes = skytab::encode_baked(&bake(&atm, &settings, &mut |_| {}));
+        let bytes = skytables_bake::tables::bake::encode_baked(&bake(&atm, &settings, &mut |_| {}));
         (skytab::aligned_words(&bytes), bytes.len())
     })
 }

@@ -297,7 +297,7 @@ fn bake_default_resolution(
         baked.convergence.converged(),
         format!("{:?}, orders {:?}", baked.convergence, baked.order_shares),
     );
-    let bytes = skytab::encode_baked(&baked);
+    let bytes = skytables_bake::tables::bake::encode_baked(&baked);
     (skytab::aligned_words(&bytes), bytes.len(), converged)
 }
 

@@ -10,7 +10,9 @@ use serde::Serialize;
 use serde_json::json;
 use skytables_formats::layout::{Axis, AxisMapping, ChannelLayout, SectionKind};
 use skytables_formats::mapping;
-use skytables_formats::spec::{AerialTag, Channels as Channels_, PhaseKind};
+
+pub use crate::skytab::{SectionData, Storage};
+use skytables_formats::spec::{AerialTag, PhaseKind};
 use std::time::Instant;
 
 /// What the bake must cover (DESIGN.md: "a bake models no more than its
@@ -382,106 +384,13 @@ pub struct BakeSettings {
     pub storage: Storage,
 }
 
-/// Storage precision of a file's grid tables.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Storage {
-    /// Every table in f32.
-    #[default]
-    F32,
-    /// Grid tables whose stored values fit binary16's normal range (or are
-    /// zero) in f16, half the bytes; the rest (constants, directions, and
-    /// grids with values f16 would flush to subnormals) stay f32.
-    F16,
-}
-
 fn channels_name<S: serde::Serializer>(c: &Channels, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_str(c.name())
 }
 
-/// One table ready to write.
-#[derive(Debug, Clone)]
-pub struct SectionData {
-    /// Kind.
-    pub kind: SectionKind,
-    /// Channel layout.
-    pub layout: ChannelLayout,
-    /// Channels per node.
-    pub channels: u32,
-    /// Kind-specific tag.
-    pub tag: u32,
-    /// Store ln(max(v, LOG_FLOOR)) instead of v (values stay linear here).
-    pub log: bool,
-    /// Axes, slowest first.
-    pub axes: Vec<Axis>,
-    /// f32 values (empty for metadata).
-    pub values: Vec<f32>,
-    /// Bytes (metadata only).
-    pub bytes: Vec<u8>,
-    /// Short name (EXR file name).
-    pub name: String,
-}
-
-impl SectionData {
-    /// A table or constants section of `kind`, shaped by its spec
-    /// (`skytables_formats::spec`): the axes must have the spec's mapping
-    /// kinds, counts and ranges, the channels its rule. A section that
-    /// does not is a bug in the bake, stopped here before a file is written
-    /// (the runtime would refuse it, naming the field).
-    #[allow(clippy::too_many_arguments)]
-    pub fn table(
-        kind: SectionKind,
-        layout: ChannelLayout,
-        channels: u32,
-        tag: u32,
-        log: bool,
-        axes: impl Into<Vec<Axis>>,
-        values: Vec<f32>,
-        name: impl Into<String>,
-    ) -> Self {
-        let axes: Vec<Axis> = axes.into();
-        let spec = skytables_formats::spec::spec_of(kind);
-        let name = name.into();
-        assert_eq!(
-            axes.len(),
-            spec.axes.len(),
-            "{name}: axis count against the spec"
-        );
-        for (i, (a, want)) in axes.iter().zip(spec.axes).enumerate() {
-            assert!(
-                a.mapping == want.mapping
-                    && want.count.allows(a.count)
-                    && want.range.allows(a.lo, a.hi),
-                "{name}: axis {i} ({}) {a:?} does not meet the spec {want:?}",
-                want.name
-            );
-        }
-        let layout_ok = match spec.channels {
-            Channels_::Colour => matches!(
-                layout,
-                ChannelLayout::Xyz | ChannelLayout::LinearSrgb | ChannelLayout::Spectral
-            ),
-            Channels_::PerConstituent => layout == ChannelLayout::LogColumnDensity,
-            Channels_::Fields(k) => layout == ChannelLayout::Fields && channels == k,
-            Channels_::Bytes => false,
-        };
-        assert!(
-            layout_ok,
-            "{name}: channels {layout:?} × {channels} against the spec {:?}",
-            spec.channels
-        );
-        SectionData {
-            kind,
-            layout,
-            channels,
-            tag,
-            log,
-            axes,
-            values,
-            bytes: Vec::new(),
-            name,
-        }
-    }
+/// Serialises a finished bake with the storage precision it asked for.
+pub fn encode_baked(baked: &Baked) -> Vec<u8> {
+    crate::skytab::encode_with(&baked.sections, &baked.description, baked.storage)
 }
 
 /// A finished bake.
@@ -975,7 +884,7 @@ mod contract {
                 storage,
             };
             let baked = bake(&atm, &settings, &mut |_| {});
-            let bytes = crate::skytab::encode_baked(&baked);
+            let bytes = encode_baked(&baked);
             let header = layout::parse_header(&bytes).unwrap();
             let mut seen = Vec::new();
             for i in 0..header.section_count {
