@@ -645,6 +645,14 @@ fn mismatch(field: Field, value: f64, expected: &'static str) -> Mismatch {
 /// [`crate::layout::parse_entry`]'s.)
 pub fn check(kind: SectionKind, e: &SectionEntry) -> Result<&'static SectionSpec, Mismatch> {
     let s = spec_of(kind);
+    check_axes(s, e)?;
+    check_channels(s, e)?;
+    check_storage(s, e)?;
+    Ok(s)
+}
+
+/// The axis count and each axis's mapping, node count and range.
+fn check_axes(s: &SectionSpec, e: &SectionEntry) -> Result<(), Mismatch> {
     if e.axis_count as usize != s.axes.len() {
         return Err(mismatch(
             Field::AxisCount,
@@ -684,6 +692,11 @@ pub fn check(kind: SectionKind, e: &SectionEntry) -> Result<&'static SectionSpec
             return Err(at(Field::AxisRange(i), a.lo, a.hi, want.range.describe()));
         }
     }
+    Ok(())
+}
+
+/// The channel layout and count.
+fn check_channels(s: &SectionSpec, e: &SectionEntry) -> Result<(), Mismatch> {
     let layout = ChannelLayout::from_code(e.channels_layout);
     let n = e.channel_count;
     let (layout_ok, count_ok, layout_wants, count_wants) = match s.channels {
@@ -727,6 +740,11 @@ pub fn check(kind: SectionKind, e: &SectionEntry) -> Result<&'static SectionSpec
     if !count_ok {
         return Err(mismatch(Field::ChannelCount, n as f64, count_wants));
     }
+    Ok(())
+}
+
+/// The element type, the value encoding and the tag.
+fn check_storage(s: &SectionSpec, e: &SectionEntry) -> Result<(), Mismatch> {
     let element = ElementType::from_code(e.element);
     let element_ok = match s.storage {
         Storage::Bytes => element == Some(ElementType::Bytes),
@@ -779,7 +797,7 @@ pub fn check(kind: SectionKind, e: &SectionEntry) -> Result<&'static SectionSpec
             },
         ));
     }
-    Ok(s)
+    Ok(())
 }
 
 impl SectionSpec {

@@ -248,8 +248,6 @@ pub(crate) fn layout(points: &[Point]) -> (f64, f64, Vec<Shape>) {
                 ROW_HEIGHT - MARGIN[2] - MARGIN[3],
             );
             let cmax = mine.iter().map(|p| cost(p)).fold(0.0, f64::max) * 1.1;
-            let px = |c: f64| x0 + if cmax > 0.0 { c / cmax * pw } else { 0.0 };
-            let py = |e: f64| y0 + (hi - e.max(1e-4).log10()) / (hi - lo) * ph;
             shapes.push(Shape::Text {
                 x: x0 + pw / 2.0,
                 y: top + MARGIN[2] / 2.0,
@@ -258,97 +256,156 @@ pub(crate) fn layout(points: &[Point]) -> (f64, f64, Vec<Shape>) {
                 anchor: Anchor::Middle,
                 rgb: BLACK,
             });
-            for (t, major) in log_ticks(lo, hi) {
-                let y = py(t);
-                shapes.push(Shape::Line {
-                    points: vec![(x0, y), (x0 + pw, y)],
-                    rgb: GRID,
-                    width: if major { 1.0 } else { 0.5 },
-                });
-                shapes.push(Shape::Text {
-                    x: x0 - 5.0,
-                    y,
-                    text: percent_text(t),
-                    size: 12.0,
-                    anchor: Anchor::End,
-                    rgb: if major { BLACK } else { GREY },
-                });
-            }
-            for t in linear_ticks(cmax) {
-                let x = px(t);
-                shapes.push(Shape::Line {
-                    points: vec![(x, y0 + ph), (x, y0 + ph + 4.0)],
-                    rgb: BLACK,
-                    width: 1.0,
-                });
-                shapes.push(Shape::Text {
-                    x,
-                    y: y0 + ph + 13.0,
-                    text: tick_text(t),
-                    size: 12.0,
-                    anchor: Anchor::Middle,
-                    rgb: BLACK,
-                });
-            }
-            shapes.push(Shape::Text {
-                x: x0 + pw / 2.0,
-                y: y0 + ph + 33.0,
-                text: (*axis).to_string(),
-                size: 13.0,
-                anchor: Anchor::Middle,
-                rgb: BLACK,
-            });
-            shapes.push(Shape::Frame {
-                x: x0,
-                y: y0,
+            let panel = Panel {
+                x0,
+                y0,
                 w: pw,
                 h: ph,
-            });
-            let mut front: Vec<&&Point> = mine.iter().filter(|p| on_front(p)).collect();
-            front.sort_by(|a, b| cost(a).total_cmp(&cost(b)));
-            shapes.push(Shape::Line {
-                points: front
-                    .iter()
-                    .map(|p| (px(cost(p)), py(p.day_median)))
-                    .collect(),
-                rgb: RED,
-                width: 1.5,
-            });
-            let dots: Vec<(f64, f64)> = mine
-                .iter()
-                .map(|p| (px(cost(p)), py(p.day_median)))
-                .collect();
-            let names: Vec<String> = mine.iter().map(|p| p.name.clone()).collect();
-            let placed = place_labels(
-                &dots,
-                &names,
-                (x0 + 1.0, y0 + 1.0, x0 + pw - 1.0, y0 + ph - 1.0),
-            );
-            for (i, p) in mine.iter().enumerate() {
-                let (x, y) = dots[i];
-                let (b, leader) = placed[i];
-                let rgb = if p.name == "default" { RED } else { BLUE };
-                if leader {
-                    let lx = if b.0 > x { b.0 } else { b.2 };
-                    shapes.push(Shape::Line {
-                        points: vec![(x, y), (lx, (b.1 + b.3) / 2.0)],
-                        rgb: GREY,
-                        width: 0.75,
-                    });
-                }
-                shapes.push(Shape::Dot { x, y, rgb });
-                shapes.push(Shape::Text {
-                    x: b.0,
-                    y: (b.1 + b.3) / 2.0,
-                    text: p.name.clone(),
-                    size: LABEL_SIZE,
-                    anchor: Anchor::Start,
-                    rgb: BLACK,
-                });
-            }
+                lo,
+                hi,
+                cmax,
+            };
+            panel_axes(&mut shapes, &panel, axis);
+            panel_points(&mut shapes, &panel, &mine, *cost, *on_front);
         }
     }
     (WIDTH, height, shapes)
+}
+
+/// A panel's plot area (pixels), its error range (log10) and its largest
+/// cost.
+struct Panel {
+    x0: f64,
+    y0: f64,
+    w: f64,
+    h: f64,
+    lo: f64,
+    hi: f64,
+    cmax: f64,
+}
+
+impl Panel {
+    fn px(&self, c: f64) -> f64 {
+        self.x0
+            + if self.cmax > 0.0 {
+                c / self.cmax * self.w
+            } else {
+                0.0
+            }
+    }
+    fn py(&self, e: f64) -> f64 {
+        self.y0 + (self.hi - e.max(1e-4).log10()) / (self.hi - self.lo) * self.h
+    }
+}
+
+/// A panel's grid, ticks, axis name and frame.
+fn panel_axes(shapes: &mut Vec<Shape>, panel: &Panel, axis: &str) {
+    let (x0, y0, pw, ph, lo, hi, cmax) = (
+        panel.x0, panel.y0, panel.w, panel.h, panel.lo, panel.hi, panel.cmax,
+    );
+    let py = |e: f64| panel.py(e);
+    let px = |c: f64| panel.px(c);
+    for (t, major) in log_ticks(lo, hi) {
+        let y = py(t);
+        shapes.push(Shape::Line {
+            points: vec![(x0, y), (x0 + pw, y)],
+            rgb: GRID,
+            width: if major { 1.0 } else { 0.5 },
+        });
+        shapes.push(Shape::Text {
+            x: x0 - 5.0,
+            y,
+            text: percent_text(t),
+            size: 12.0,
+            anchor: Anchor::End,
+            rgb: if major { BLACK } else { GREY },
+        });
+    }
+    for t in linear_ticks(cmax) {
+        let x = px(t);
+        shapes.push(Shape::Line {
+            points: vec![(x, y0 + ph), (x, y0 + ph + 4.0)],
+            rgb: BLACK,
+            width: 1.0,
+        });
+        shapes.push(Shape::Text {
+            x,
+            y: y0 + ph + 13.0,
+            text: tick_text(t),
+            size: 12.0,
+            anchor: Anchor::Middle,
+            rgb: BLACK,
+        });
+    }
+    shapes.push(Shape::Text {
+        x: x0 + pw / 2.0,
+        y: y0 + ph + 33.0,
+        text: axis.to_string(),
+        size: 13.0,
+        anchor: Anchor::Middle,
+        rgb: BLACK,
+    });
+    shapes.push(Shape::Frame {
+        x: x0,
+        y: y0,
+        w: pw,
+        h: ph,
+    });
+}
+
+/// A panel's points, their labels and the Pareto front through them.
+fn panel_points(
+    shapes: &mut Vec<Shape>,
+    panel: &Panel,
+    mine: &[&Point],
+    cost: fn(&Point) -> f64,
+    on_front: fn(&Point) -> bool,
+) {
+    let (x0, y0, pw, ph) = (panel.x0, panel.y0, panel.w, panel.h);
+    let py = |e: f64| panel.py(e);
+    let px = |c: f64| panel.px(c);
+    let mut front: Vec<&&Point> = mine.iter().filter(|p| on_front(p)).collect();
+    front.sort_by(|a, b| cost(a).total_cmp(&cost(b)));
+    shapes.push(Shape::Line {
+        points: front
+            .iter()
+            .map(|p| (px(cost(p)), py(p.day_median)))
+            .collect(),
+        rgb: RED,
+        width: 1.5,
+    });
+    let dots: Vec<(f64, f64)> = mine
+        .iter()
+        .map(|p| (px(cost(p)), py(p.day_median)))
+        .collect();
+    let names: Vec<String> = mine.iter().map(|p| p.name.clone()).collect();
+    let placed = place_labels(
+        &dots,
+        &names,
+        (x0 + 1.0, y0 + 1.0, x0 + pw - 1.0, y0 + ph - 1.0),
+    );
+    for (i, p) in mine.iter().enumerate() {
+        let (x, y) = dots[i];
+        let (b, leader) = placed[i];
+        let rgb = if p.name == "default" { RED } else { BLUE };
+        if leader {
+            let lx = if b.0 > x { b.0 } else { b.2 };
+            shapes.push(Shape::Line {
+                points: vec![(x, y), (lx, (b.1 + b.3) / 2.0)],
+                rgb: GREY,
+                width: 0.75,
+            });
+        }
+        shapes.push(Shape::Dot { x, y, rgb });
+        shapes.push(Shape::Text {
+            x: b.0,
+            y: (b.1 + b.3) / 2.0,
+            text: p.name.clone(),
+            size: LABEL_SIZE,
+            anchor: Anchor::Start,
+            rgb: BLACK,
+        });
+    }
 }
 
 /// Escapes text for SVG.
