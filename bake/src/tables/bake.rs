@@ -457,10 +457,106 @@ fn index_axis(count: u32) -> Axis {
     }
 }
 
+/// The bake's stages in order, each timed into `laps`: the summed shadow
+/// table (paper §4.2), single scattering (eq. 1–3), the voxel field of
+/// all orders (§5, eqs. 6–8), the multiple sky table's gather, the
+/// transmittance, irradiance and voxel tables, the fog tables.
+fn compute(
+    atm: &Atmosphere,
+    settings: &BakeSettings,
+    domain: &SkyDomain,
+    fold: &Fold,
+    progress: &mut dyn FnMut(&str),
+    laps: &mut Laps,
+) -> (Tables, ms::MsField) {
+    let res = settings.resolution;
+    let (rg, max_r, mu_s_min) = (atm.planet_radius_m, domain.max_radius_m, domain.mu_s_min);
+    let (stages, timer) = (&mut laps.stages, &mut laps.timer);
+    let lap = |name: &str, stages: &mut Vec<(String, f64)>, timer: &mut Instant| {
+        stages.push((name.to_string(), timer.elapsed().as_secs_f64()));
+        *timer = Instant::now();
+    };
+    progress("summed shadow table");
+    let shadow = ShadowTable::build(atm, res.shadow, res.shadow);
+    lap("summed shadow table", stages, timer);
+
+    let single = match res.sun_columns {
+        SunColumns::ShadowTable => {
+            progress("single scattering");
+            sky::precompute_single(atm, &shadow, domain, &res.sky, fold)
+        }
+        SunColumns::RMu { radius, mu } => {
+            progress("(r, mu) column table");
+            let t = super::rmu::RMuColumns::build(atm, radius.max(2), mu.max(2));
+            lap("(r, mu) column table", stages, timer);
+            progress("single scattering");
+            sky::precompute_single_with(atm, &|y, s| t.columns(y, s), domain, &res.sky, fold)
+        }
+    };
+    lap("single scattering (sky table)", stages, timer);
+
+    progress("multiple scattering");
+    let field = ms::precompute_multiple(atm, &shadow, res.ms, settings.scene.tolerance);
+    lap("multiple scattering (voxels, all orders)", stages, timer);
+
+    progress("multiple-scattering sky table");
+    let sky_ms =
+        derived::precompute_sky_multiple(atm, &shadow, &field, domain, &res.sky_multiple, fold);
+    lap("multiple scattering (sky table gather)", stages, timer);
+
+    progress("transmittance and irradiance");
+    let (tr_r, tr_mu) = res.transmittance;
+    let transmittance = derived::precompute_transmittance(atm, &shadow, tr_r, tr_mu, fold);
+    let (direct, diffuse) = derived::precompute_irradiance(atm, &shadow, &field, fold);
+    let (voxels, voxel_dirs) = derived::voxel_tables(atm, &field, fold);
+    lap("transmittance, irradiance, voxels", stages, timer);
+
+    progress("aerial perspective");
+    // Fog is for cameras looking at terrain: the aerial tables cover camera
+    // altitudes up to 20 km (or the scene's maximum if lower).
+    let fog_max_r = max_r.min(rg + FOG_MAX_ALTITUDE_M);
+    let aerial = super::aerial::precompute_aerial(
+        atm,
+        &shadow,
+        &field,
+        res.aerial,
+        mu_s_min,
+        fog_max_r,
+        settings.scene.fog_distance_m.max(1.0),
+        fold,
+    );
+    let (segment_depth, segment_axes) = super::aerial::precompute_segment_depth(
+        atm,
+        res.segment,
+        fog_max_r,
+        settings.scene.fog_distance_m.max(1.0),
+        fold,
+    );
+    lap("aerial perspective", stages, timer);
+    let tables = Tables {
+        shadow,
+        single,
+        sky_ms,
+        transmittance,
+        direct,
+        diffuse,
+        voxels,
+        voxel_dirs,
+        aerial,
+        segment_depth,
+        segment_axes,
+    };
+    (tables, field)
+}
+
+/// Stage timings: (stage, seconds) so far, and the clock since the last.
+struct Laps {
+    stages: Vec<(String, f64)>,
+    timer: Instant,
+}
+
 /// Runs the bake. `progress(stage)` is called as each stage starts.
 pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(&str)) -> Baked {
-    let mut stages = Vec::new();
-    let mut timer = Instant::now();
     let lap = |name: &str, stages: &mut Vec<(String, f64)>, timer: &mut Instant| {
         stages.push((name.to_string(), timer.elapsed().as_secs_f64()));
         *timer = Instant::now();
@@ -483,71 +579,12 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         mu_s_min,
     };
 
-    progress("summed shadow table");
-    let shadow = ShadowTable::build(atm, res.shadow, res.shadow);
-    lap("summed shadow table", &mut stages, &mut timer);
-
-    let single = match res.sun_columns {
-        SunColumns::ShadowTable => {
-            progress("single scattering");
-            sky::precompute_single(atm, &shadow, &domain, &res.sky, &fold)
-        }
-        SunColumns::RMu { radius, mu } => {
-            progress("(r, mu) column table");
-            let t = super::rmu::RMuColumns::build(atm, radius.max(2), mu.max(2));
-            lap("(r, mu) column table", &mut stages, &mut timer);
-            progress("single scattering");
-            sky::precompute_single_with(atm, &|y, s| t.columns(y, s), &domain, &res.sky, &fold)
-        }
+    let mut laps = Laps {
+        stages: Vec::new(),
+        timer: Instant::now(),
     };
-    lap("single scattering (sky table)", &mut stages, &mut timer);
-
-    progress("multiple scattering");
-    let field = ms::precompute_multiple(atm, &shadow, res.ms, settings.scene.tolerance);
-    lap(
-        "multiple scattering (voxels, all orders)",
-        &mut stages,
-        &mut timer,
-    );
-
-    progress("multiple-scattering sky table");
-    let sky_ms =
-        derived::precompute_sky_multiple(atm, &shadow, &field, &domain, &res.sky_multiple, &fold);
-    lap(
-        "multiple scattering (sky table gather)",
-        &mut stages,
-        &mut timer,
-    );
-
-    progress("transmittance and irradiance");
-    let (tr_r, tr_mu) = res.transmittance;
-    let transmittance = derived::precompute_transmittance(atm, &shadow, tr_r, tr_mu, &fold);
-    let (direct, diffuse) = derived::precompute_irradiance(atm, &shadow, &field, &fold);
-    let (voxels, voxel_dirs) = derived::voxel_tables(atm, &field, &fold);
-    lap("transmittance, irradiance, voxels", &mut stages, &mut timer);
-
-    progress("aerial perspective");
-    // Fog is for cameras looking at terrain: the aerial tables cover camera
-    // altitudes up to 20 km (or the scene's maximum if lower).
-    let fog_max_r = max_r.min(rg + FOG_MAX_ALTITUDE_M);
-    let aerial = super::aerial::precompute_aerial(
-        atm,
-        &shadow,
-        &field,
-        res.aerial,
-        mu_s_min,
-        fog_max_r,
-        settings.scene.fog_distance_m.max(1.0),
-        &fold,
-    );
-    let (segment_depth, segment_axes) = super::aerial::precompute_segment_depth(
-        atm,
-        res.segment,
-        fog_max_r,
-        settings.scene.fog_distance_m.max(1.0),
-        &fold,
-    );
-    lap("aerial perspective", &mut stages, &mut timer);
+    let (mut tables, field) = compute(atm, settings, &domain, &fold, progress, &mut laps);
+    let (mut stages, mut timer) = (laps.stages, laps.timer);
 
     let order_shares = field.order_shares.clone();
     let convergence = field.convergence;
@@ -561,34 +598,22 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         "orders_used": order_shares.len(),
         "order_shares": order_shares,
         "convergence": convergence,
-        "species_sections": single.iter().map(|(k, _)| atm.species[*k].name.clone()).collect::<Vec<_>>(),
+        "species_sections": tables.single.iter().map(|(k, _)| atm.species[*k].name.clone()).collect::<Vec<_>>(),
     }))
     .expect("serialisable");
 
-    let ms_field_axes = |extra: Option<Axis>| {
-        let mut v = Vec::new();
-        if let Some(e) = extra {
-            v.push(e);
-        }
-        v.push(Axis {
-            count: res.ms.sun,
-            mapping: AxisMapping::SunCosine,
-            lo: ms::MS_MU_S_MIN,
-            hi: 1.0,
-        });
-        v.push(Axis {
-            count: res.ms.radius,
-            mapping: AxisMapping::Radius,
-            lo: rg,
-            hi: rt,
-        });
-        v
+    let shape = Shape {
+        atm,
+        fold: &fold,
+        res,
+        domain: &domain,
+        layout: settings.channels.layout(),
+        nc,
+        // Sky tables interpolate in log space (measured: twilight median
+        // error 10.9 % linear, 4.5 % log); sRGB channels can be negative,
+        // so they stay linear.
+        log_sky: settings.channels != Channels::LinearSrgb,
     };
-    let layout = settings.channels.layout();
-    // Sky tables interpolate in log space (measured: twilight median error
-    // 10.9 % linear, 4.5 % log); sRGB channels can be negative, so they stay
-    // linear.
-    let log_sky = settings.channels != Channels::LinearSrgb;
     let mut sections = vec![SectionData {
         kind: SectionKind::Metadata,
         layout: ChannelLayout::None,
@@ -600,6 +625,97 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         bytes: description.clone().into_bytes(),
         name: "metadata".into(),
     }];
+    sections.extend(constant_sections(&shape));
+    sections.extend(sky_sections(&shape, &mut tables));
+    sections.extend(field_sections(&shape, &field, &mut tables));
+    sections.extend(fog_sections(&shape, tables));
+    // Irradiance harmonics from the sky tables themselves (the voxel
+    // field's 64 lines undersample the aureole: measured 13 % off on
+    // sun-facing walls), for colour bakes the runtime can open; spectral
+    // bakes keep the line projection.
+    if nc == 3 {
+        progress("irradiance harmonics");
+        let bytes = crate::skytab::encode(&sections, &description);
+        let field_axes = shape.field_axes(None);
+        let (sun_axis, radius_axis) = (field_axes[0], field_axes[1]);
+        if let Some(v) = derived::irradiance_harmonics_from_tables(&bytes, sun_axis, radius_axis) {
+            if let Some(s) = sections
+                .iter_mut()
+                .find(|s| s.kind == SectionKind::IrradianceSh)
+            {
+                s.values = v;
+            }
+        }
+        lap("irradiance harmonics", &mut stages, &mut timer);
+    }
+    lap("assemble", &mut stages, &mut timer);
+    Baked {
+        sections,
+        stage_seconds: stages,
+        order_shares,
+        order_seconds,
+        convergence,
+        description,
+        storage: settings.storage,
+    }
+}
+
+/// What the bake's stages computed, before it becomes sections.
+struct Tables {
+    shadow: ShadowTable,
+    single: Vec<(usize, Vec<f32>)>,
+    sky_ms: Vec<f32>,
+    transmittance: Vec<f32>,
+    direct: Vec<f32>,
+    diffuse: Vec<f32>,
+    voxels: Vec<f32>,
+    voxel_dirs: Vec<f32>,
+    aerial: super::aerial::Aerial,
+    segment_depth: Vec<f32>,
+    segment_axes: [Axis; 3],
+}
+
+/// What every section of one bake shares: the (resampled) atmosphere, the
+/// fold to channels, the resolution and the sky tables' domain, the
+/// channel layout and count, whether the in-scatter tables are
+/// log-encoded.
+struct Shape<'a> {
+    atm: &'a Atmosphere,
+    fold: &'a Fold,
+    res: Resolution,
+    domain: &'a SkyDomain,
+    layout: ChannelLayout,
+    nc: u32,
+    log_sky: bool,
+}
+
+impl Shape<'_> {
+    /// The voxel field's (sun cosine, radius) axes, after `extra` if given.
+    fn field_axes(&self, extra: Option<Axis>) -> Vec<Axis> {
+        let mut v = Vec::new();
+        if let Some(e) = extra {
+            v.push(e);
+        }
+        v.push(Axis {
+            count: self.res.ms.sun,
+            mapping: AxisMapping::SunCosine,
+            lo: ms::MS_MU_S_MIN,
+            hi: 1.0,
+        });
+        v.push(Axis {
+            count: self.res.ms.radius,
+            mapping: AxisMapping::Radius,
+            lo: self.atm.planet_radius_m,
+            hi: self.atm.top_radius_m,
+        });
+        v
+    }
+}
+
+/// The sun, its disk and the phase functions.
+fn constant_sections(c: &Shape<'_>) -> Vec<SectionData> {
+    let (atm, fold, layout, nc) = (c.atm, c.fold, c.layout, c.nc);
+    let mut sections = Vec::new();
     let sun: Vec<f32> = {
         let mut out = vec![0f32; nc as usize];
         Fold::apply(&fold.matrix, &atm.sun_irradiance, &mut out);
@@ -615,7 +731,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         sun,
         "sun",
     ));
-    sections.push(sun_disk_section(atm, &fold, layout, nc));
+    sections.push(sun_disk_section(atm, fold, layout, nc));
     let mut phases = Vec::new();
     for s in &atm.species {
         let (code, g) = phase_code(&s.phase);
@@ -631,14 +747,25 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         phases,
         "phases",
     ));
+    sections
+}
+
+/// The summed shadow table, the transmittance and the sky tables (single
+/// scattering per constituent, multiple scattering).
+fn sky_sections(c: &Shape<'_>, t: &mut Tables) -> Vec<SectionData> {
+    let (atm, layout, nc, res, domain, log_sky) =
+        (c.atm, c.layout, c.nc, c.res, c.domain, c.log_sky);
+    let (rg, rt) = (atm.planet_radius_m, atm.top_radius_m);
+    let (tr_r, tr_mu) = res.transmittance;
+    let mut sections = Vec::new();
     sections.push(SectionData::table(
         SectionKind::ShadowTable,
         ChannelLayout::LogColumnDensity,
         atm.species.len() as u32,
         0,
         false,
-        shadow.axes().to_vec(),
-        shadow.data.clone(),
+        t.shadow.axes().to_vec(),
+        t.shadow.data.clone(),
         "shadow",
     ));
     sections.push(SectionData::table(
@@ -661,10 +788,10 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
                 hi: rt,
             },
         ],
-        transmittance,
+        std::mem::take(&mut t.transmittance),
         "transmittance",
     ));
-    for (k, data) in single {
+    for (k, data) in std::mem::take(&mut t.single) {
         sections.push(SectionData::table(
             SectionKind::SkySingle,
             layout,
@@ -683,9 +810,18 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         0,
         log_sky,
         domain.axes(&res.sky_multiple).to_vec(),
-        sky_ms,
+        std::mem::take(&mut t.sky_ms),
         "sky_multiple",
     ));
+    sections
+}
+
+/// The voxel field's tables: irradiance (direct, diffuse, harmonics), the
+/// voxels and their directions.
+fn field_sections(c: &Shape<'_>, field: &ms::MsField, t: &mut Tables) -> Vec<SectionData> {
+    let (atm, fold, layout, nc, res) = (c.atm, c.fold, c.layout, c.nc, c.res);
+    let ms_field_axes = |extra: Option<Axis>| c.field_axes(extra);
+    let mut sections = Vec::new();
     sections.push(SectionData::table(
         SectionKind::IrradianceDirect,
         layout,
@@ -693,7 +829,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         0,
         false,
         ms_field_axes(None),
-        direct,
+        std::mem::take(&mut t.direct),
         "irradiance_direct",
     ));
     sections.push(SectionData::table(
@@ -703,7 +839,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         0,
         false,
         ms_field_axes(None),
-        diffuse,
+        std::mem::take(&mut t.diffuse),
         "irradiance_diffuse",
     ));
     // Irradiance harmonics: [μ_s][r][k][channel], folded per coefficient.
@@ -734,7 +870,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         0,
         false,
         ms_field_axes(Some(index_axis(m))),
-        voxels,
+        std::mem::take(&mut t.voxels),
         "voxels",
     ));
     sections.push(SectionData::table(
@@ -752,9 +888,18 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
             },
             index_axis(m),
         ],
-        voxel_dirs,
+        std::mem::take(&mut t.voxel_dirs),
         "voxel_directions",
     ));
+    sections
+}
+
+/// The fog's tables: aerial perspective (single per constituent, multiple,
+/// the 1.0 readers' optical depth) and the segment optical depth.
+fn fog_sections(c: &Shape<'_>, t: Tables) -> Vec<SectionData> {
+    let (atm, layout, nc, log_sky) = (c.atm, c.layout, c.nc, c.log_sky);
+    let (aerial, segment_depth, segment_axes) = (t.aerial, t.segment_depth, t.segment_axes);
+    let mut sections = Vec::new();
     for (k, data) in aerial.single {
         sections.push(SectionData::table(
             SectionKind::AerialPerspective,
@@ -799,35 +944,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         segment_depth,
         "segment_optical_depth",
     ));
-    // Irradiance harmonics from the sky tables themselves (the voxel
-    // field's 64 lines undersample the aureole: measured 13 % off on
-    // sun-facing walls), for colour bakes the runtime can open; spectral
-    // bakes keep the line projection.
-    if nc == 3 {
-        progress("irradiance harmonics");
-        let bytes = crate::skytab::encode(&sections, &description);
-        let sun_axis = ms_field_axes(None)[0];
-        let radius_axis = ms_field_axes(None)[1];
-        if let Some(v) = derived::irradiance_harmonics_from_tables(&bytes, sun_axis, radius_axis) {
-            if let Some(s) = sections
-                .iter_mut()
-                .find(|s| s.kind == SectionKind::IrradianceSh)
-            {
-                s.values = v;
-            }
-        }
-        lap("irradiance harmonics", &mut stages, &mut timer);
-    }
-    lap("assemble", &mut stages, &mut timer);
-    Baked {
-        sections,
-        stage_seconds: stages,
-        order_shares,
-        order_seconds,
-        convergence,
-        description,
-        storage: settings.storage,
-    }
+    sections
 }
 
 /// The sun disk section: the angular radius, then the disk radiance
