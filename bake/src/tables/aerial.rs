@@ -72,10 +72,9 @@ pub fn precompute_aerial(
     fog_distance_m: f64,
     fold: &Fold,
 ) -> Aerial {
-    let (rg, rt) = (atm.planet_radius_m, atm.top_radius_m);
+    let rg = atm.planet_radius_m;
     let nw = atm.wavelengths.len();
     let k = atm.species.len();
-    let nc = fold.count();
     let scatterers: Vec<usize> = (0..k)
         .filter(|&j| atm.species[j].scattering_per_m.iter().any(|&b| b > 0.0))
         .collect();
@@ -122,9 +121,6 @@ pub fn precompute_aerial(
             hi: fog_distance_m,
         },
     ];
-    let nd = sizes.distance as usize;
-    let per_ray = nd * nc;
-    let rays_per_slab = (sizes.view * sizes.azimuth) as usize;
     let ext: Vec<Vec<f64>> = (0..k)
         .map(|j| {
             (0..nw)
@@ -132,151 +128,22 @@ pub fn precompute_aerial(
                 .collect()
         })
         .collect();
+    let ctx = RayMarch {
+        atm,
+        shadow,
+        field,
+        fold,
+        sizes,
+        fog_distance_m,
+        ext: &ext,
+        scatterers: &scatterers,
+        single_fold: &single_fold,
+        sun_fold: &sun_fold,
+        sun_norm: &sun_norm,
+    };
     let slabs: Vec<Slab> = (0..sizes.sun * sizes.radius)
         .into_par_iter()
-        .map(|ij| {
-            let (i, j) = (ij / sizes.radius, ij % sizes.radius);
-            let mu_s = mapping::sun_value(sizes.sun, rg, rt, mu_s_min, i as f64);
-            let r = mapping::radius_value(sizes.radius, rg, max_radius_m, j as f64);
-            // Field frame: sun along +Z.
-            let x = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * r;
-            let up = x / r;
-            let (e_sun, e_y) = crate::geometry::sun_azimuth_frame(up);
-            // Extinction per metre at the camera, per channel (sunlight-
-            // weighted): the d = 0 value of the optical-depth table.
-            let rho_x = optics::densities_at(atm, x);
-            let local_depth: Vec<f32> = (0..nc)
-                .map(|c| {
-                    let e: f64 = sun_fold[c]
-                        .iter()
-                        .enumerate()
-                        .map(|(w, f)| f * (0..k).map(|q| ext[q][w] * rho_x[q]).sum::<f64>())
-                        .sum();
-                    (e / sun_norm[c].max(1e-300)) as f32
-                })
-                .collect();
-            let mut single = vec![vec![0f32; rays_per_slab * per_ray]; scatterers.len()];
-            let mut multiple = vec![0f32; rays_per_slab * per_ray];
-            let mut depth = vec![0f32; rays_per_slab * per_ray];
-            let mut acc_s = vec![vec![0.0f64; nw]; scatterers.len()];
-            let mut acc_m = vec![0.0f64; nw];
-            let mut src = vec![0.0f64; nw];
-            let mut src_scratch = vec![0.0f64; nw];
-            let mut tr = vec![0.0f64; nw];
-            for a in 0..sizes.view {
-                let mu = mapping::cosine_quadratic_value(sizes.view, a as f64);
-                let sin_v = (1.0 - mu * mu).max(0.0).sqrt();
-                for b in 0..sizes.azimuth {
-                    let cos_phi = mapping::linear_value(sizes.azimuth, 1.0, -1.0, b as f64);
-                    let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
-                    let v =
-                        (e_sun * (sin_v * cos_phi) + e_y * (sin_v * sin_phi) + up * mu).normalize();
-                    let ray = (a * sizes.azimuth + b) as usize;
-                    acc_s
-                        .iter_mut()
-                        .for_each(|s| s.iter_mut().for_each(|x| *x = 0.0));
-                    acc_m.iter_mut().for_each(|x| *x = 0.0);
-                    let mut cv = [0.0f64; MAX_SPECIES];
-                    let mut prev: Option<Sample> = None;
-                    let n_steps = (nd - 1) * sizes.substeps as usize;
-                    for step in 0..=n_steps {
-                        let u = step as f64 / n_steps as f64;
-                        let t = fog_distance_m * u * u;
-                        // Beyond the ground (no terrain lies there, but a
-                        // segment between two view nodes interpolates the
-                        // node rays at its own length) the ray goes on
-                        // through the air at the ground: the point is taken
-                        // onto the ground sphere. The segment that hits the
-                        // ground a little farther than a node ray then reads
-                        // about the light of its own last metres, and a long
-                        // grazing one the saturated in-scatter (held per
-                        // metre instead, the in-scatter grew linearly with d
-                        // beyond the ground: +100 % at 100 km from 1 km in
-                        // earth-hazy's single scattering).
-                        let y = x + v * t;
-                        let ry = y.length();
-                        let y = if ry < rg { y * (rg / ry) } else { y };
-                        {
-                            let rho = optics::densities_at(atm, y);
-                            // Integrand at y per wavelength: single sources and multiple.
-                            let sun_c = shadow.columns(y, DVec3::Z);
-                            if let Some((tp, rp, _, _)) = &prev {
-                                for q in 0..k {
-                                    cv[q] += 0.5 * (rp[q] + rho[q]) * (t - tp);
-                                }
-                            }
-                            for w in 0..nw {
-                                let mut tau = 0.0;
-                                for q in 0..k {
-                                    tau += ext[q][w] * cv[q];
-                                }
-                                tr[w] = exp_neg(-tau);
-                            }
-                            let mut f_single = vec![vec![0.0; nw]; scatterers.len()];
-                            if let Some(c) = sun_c {
-                                for w in 0..nw {
-                                    let mut tau = 0.0;
-                                    for q in 0..k {
-                                        tau += ext[q][w] * c[q];
-                                    }
-                                    let ts = exp_neg(-tau) * tr[w];
-                                    for (si, &q) in scatterers.iter().enumerate() {
-                                        f_single[si][w] = rho[q] * ts;
-                                    }
-                                }
-                            }
-                            src.iter_mut().for_each(|s| *s = 0.0);
-                            field.add_source(atm, y, v, &mut src_scratch, &mut src);
-                            let f_ms: Vec<f64> = (0..nw).map(|w| src[w] * tr[w]).collect();
-                            if let Some((tp, _, pm, ps)) = &prev {
-                                let h = 0.5 * (t - tp);
-                                for w in 0..nw {
-                                    acc_m[w] += h * (pm[w] + f_ms[w]);
-                                    for si in 0..scatterers.len() {
-                                        acc_s[si][w] += h * (ps[si][w] + f_single[si][w]);
-                                    }
-                                }
-                            }
-                            prev = Some((t, rho, f_ms, f_single));
-                        }
-                        if step % sizes.substeps as usize == 0 {
-                            let dk = step / sizes.substeps as usize;
-                            let at = (ray * nd + dk) * nc;
-                            // Per metre; at d = 0 the local source itself.
-                            let per_m = |acc: &[f64], local: &[f64]| -> Vec<f64> {
-                                if t > 0.0 {
-                                    acc.iter().map(|a| a / t).collect()
-                                } else {
-                                    local.to_vec()
-                                }
-                            };
-                            if let Some((_, _, pm, ps)) = &prev {
-                                for si in 0..scatterers.len() {
-                                    let v = per_m(&acc_s[si], &ps[si]);
-                                    Fold::apply(&single_fold[si], &v, &mut single[si][at..at + nc]);
-                                }
-                                let v = per_m(&acc_m, pm);
-                                Fold::apply(&fold.matrix, &v, &mut multiple[at..at + nc]);
-                            }
-                            // Optical depth per metre per channel.
-                            for c in 0..nc {
-                                let tc: f64 =
-                                    sun_fold[c].iter().zip(&tr).map(|(f, t)| f * t).sum::<f64>()
-                                        / sun_norm[c].max(1e-300);
-                                let tau_c = -tc.max(1e-300).ln();
-                                let local = local_depth[c] as f64;
-                                depth[at + c] = if t > 0.0 {
-                                    (tau_c / t) as f32
-                                } else {
-                                    local as f32
-                                };
-                            }
-                        }
-                    }
-                }
-            }
-            (single, multiple, depth)
-        })
+        .map(|ij| ctx.slab(ij / sizes.radius, ij % sizes.radius, mu_s_min, max_radius_m))
         .collect();
     let mut out = Aerial {
         single: scatterers.iter().map(|&q| (q, Vec::new())).collect(),
@@ -292,6 +159,272 @@ pub fn precompute_aerial(
         out.depth.extend_from_slice(&d);
     }
     out
+}
+
+/// What every ray of the aerial tables shares: the atmosphere, its shadow
+/// table and voxel field, the fold to channels, the sizes and range, the
+/// extinction per constituent and wavelength, the scattering constituents
+/// and their folds (single scattering's β_s E per channel), the sunlight
+/// fold and its norms.
+struct RayMarch<'a> {
+    atm: &'a Atmosphere,
+    shadow: &'a ShadowTable,
+    field: &'a MsField,
+    fold: &'a Fold,
+    sizes: AerialSizes,
+    fog_distance_m: f64,
+    ext: &'a [Vec<f64>],
+    scatterers: &'a [usize],
+    single_fold: &'a [Vec<Vec<f64>>],
+    sun_fold: &'a [Vec<f64>],
+    sun_norm: &'a [f64],
+}
+
+/// One ray's rows of the three tables (`distance × channels` each; single
+/// scattering per scatterer).
+struct RayOut<'o, 's> {
+    single: &'o mut [&'s mut [f32]],
+    multiple: &'o mut [f32],
+    depth: &'o mut [f32],
+}
+
+/// Per-wavelength accumulators and scratch of one ray, reused across rays.
+struct RayScratch {
+    acc_s: Vec<Vec<f64>>,
+    acc_m: Vec<f64>,
+    src: Vec<f64>,
+    src_scratch: Vec<f64>,
+    tr: Vec<f64>,
+}
+
+impl RayMarch<'_> {
+    /// The rays of one (sun node `i`, camera radius node `j`) slab, the
+    /// sun axis from `mu_s_min` and the radius axis up to `max_radius_m`:
+    /// (single per scatterer, multiple, optical depth), `[μ][cos φ][d][c]`.
+    fn slab(&self, i: u32, j: u32, mu_s_min: f64, max_radius_m: f64) -> Slab {
+        let (atm, sizes, fold) = (self.atm, self.sizes, self.fold);
+        let (ext, scatterers, sun_fold, sun_norm) =
+            (self.ext, self.scatterers, self.sun_fold, self.sun_norm);
+        let (rg, rt) = (atm.planet_radius_m, atm.top_radius_m);
+        let (k, nw, nc) = (atm.species.len(), atm.wavelengths.len(), fold.count());
+        let per_ray = sizes.distance as usize * nc;
+        let rays_per_slab = (sizes.view * sizes.azimuth) as usize;
+        let ctx = self;
+        let mu_s = mapping::sun_value(sizes.sun, rg, rt, mu_s_min, i as f64);
+        let r = mapping::radius_value(sizes.radius, rg, max_radius_m, j as f64);
+        // Field frame: sun along +Z.
+        let x = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * r;
+        let up = x / r;
+        let (e_sun, e_y) = crate::geometry::sun_azimuth_frame(up);
+        // Extinction per metre at the camera, per channel (sunlight-
+        // weighted): the d = 0 value of the optical-depth table.
+        let rho_x = optics::densities_at(atm, x);
+        let local_depth: Vec<f32> = (0..nc)
+            .map(|c| {
+                let e: f64 = sun_fold[c]
+                    .iter()
+                    .enumerate()
+                    .map(|(w, f)| f * (0..k).map(|q| ext[q][w] * rho_x[q]).sum::<f64>())
+                    .sum();
+                (e / sun_norm[c].max(1e-300)) as f32
+            })
+            .collect();
+        let mut single = vec![vec![0f32; rays_per_slab * per_ray]; scatterers.len()];
+        let mut multiple = vec![0f32; rays_per_slab * per_ray];
+        let mut depth = vec![0f32; rays_per_slab * per_ray];
+        let mut scratch = RayScratch {
+            acc_s: vec![vec![0.0f64; nw]; scatterers.len()],
+            acc_m: vec![0.0f64; nw],
+            src: vec![0.0f64; nw],
+            src_scratch: vec![0.0f64; nw],
+            tr: vec![0.0f64; nw],
+        };
+        for a in 0..sizes.view {
+            let mu = mapping::cosine_quadratic_value(sizes.view, a as f64);
+            let sin_v = (1.0 - mu * mu).max(0.0).sqrt();
+            for b in 0..sizes.azimuth {
+                let cos_phi = mapping::linear_value(sizes.azimuth, 1.0, -1.0, b as f64);
+                let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
+                let v = (e_sun * (sin_v * cos_phi) + e_y * (sin_v * sin_phi) + up * mu).normalize();
+                let ray = (a * sizes.azimuth + b) as usize;
+                let at = ray * per_ray;
+                let mut out_single: Vec<&mut [f32]> = single
+                    .iter_mut()
+                    .map(|s| &mut s[at..at + per_ray])
+                    .collect();
+                ctx.march_ray(
+                    x,
+                    v,
+                    &local_depth,
+                    RayOut {
+                        single: &mut out_single,
+                        multiple: &mut multiple[at..at + per_ray],
+                        depth: &mut depth[at..at + per_ray],
+                    },
+                    &mut scratch,
+                );
+            }
+        }
+        (single, multiple, depth)
+    }
+
+    /// Writes one distance node's row (`at`: its first channel in the
+    /// ray's rows) at distance `t` (m): the in-scatter accumulated so far
+    /// per metre (`acc`: single per scatterer, multiple; at d = 0 the local
+    /// integrands `local`), and the optical depth per metre from the
+    /// transmittance `tr` (at d = 0 the local extinction `local_depth`).
+    #[allow(clippy::too_many_arguments)]
+    fn write_node(
+        &self,
+        t: f64,
+        at: usize,
+        (acc_s, acc_m): (&[Vec<f64>], &[f64]),
+        (ps, pm): (&[Vec<f64>], &[f64]),
+        tr: &[f64],
+        local_depth: &[f32],
+        out: &mut RayOut<'_, '_>,
+    ) {
+        let nc = self.fold.count();
+        // Per metre; at d = 0 the local source itself.
+        let per_m = |acc: &[f64], local: &[f64]| -> Vec<f64> {
+            if t > 0.0 {
+                acc.iter().map(|a| a / t).collect()
+            } else {
+                local.to_vec()
+            }
+        };
+        {
+            for si in 0..self.scatterers.len() {
+                let v = per_m(&acc_s[si], &ps[si]);
+                Fold::apply(&self.single_fold[si], &v, &mut out.single[si][at..at + nc]);
+            }
+            let v = per_m(acc_m, pm);
+            Fold::apply(&self.fold.matrix, &v, &mut out.multiple[at..at + nc]);
+        }
+        // Optical depth per metre per channel.
+        for c in 0..nc {
+            let tc: f64 = self.sun_fold[c]
+                .iter()
+                .zip(tr.iter())
+                .map(|(f, t)| f * t)
+                .sum::<f64>()
+                / self.sun_norm[c].max(1e-300);
+            let tau_c = -tc.max(1e-300).ln();
+            let local = local_depth[c] as f64;
+            out.depth[at + c] = if t > 0.0 {
+                (tau_c / t) as f32
+            } else {
+                local as f32
+            };
+        }
+    }
+
+    /// Marches the ray from the camera at `x` (field frame, m) along unit
+    /// `v` to the fog distance, the trapezoid over `substeps` samples per
+    /// distance node: at each node the in-scatter per metre (single per
+    /// scatterer without its phase, eq. 1's integrand; the field's orders
+    /// ≥ 2, eq. 6's source) and the optical depth per metre, folded to
+    /// channels (`local_depth`: the d = 0 extinction).
+    fn march_ray(
+        &self,
+        x: DVec3,
+        v: DVec3,
+        local_depth: &[f32],
+        mut out: RayOut<'_, '_>,
+        scratch: &mut RayScratch,
+    ) {
+        let (atm, shadow, field, fold, sizes) =
+            (self.atm, self.shadow, self.field, self.fold, self.sizes);
+        let (ext, scatterers, fog_distance_m) = (self.ext, self.scatterers, self.fog_distance_m);
+        let (rg, k, nw, nc) = (
+            atm.planet_radius_m,
+            atm.species.len(),
+            atm.wavelengths.len(),
+            fold.count(),
+        );
+        let nd = sizes.distance as usize;
+        let RayScratch {
+            acc_s,
+            acc_m,
+            src,
+            src_scratch,
+            tr,
+        } = scratch;
+        acc_s
+            .iter_mut()
+            .for_each(|s| s.iter_mut().for_each(|x| *x = 0.0));
+        acc_m.iter_mut().for_each(|x| *x = 0.0);
+        let mut cv = [0.0f64; MAX_SPECIES];
+        let mut prev: Option<Sample> = None;
+        let n_steps = (nd - 1) * sizes.substeps as usize;
+        for step in 0..=n_steps {
+            let u = step as f64 / n_steps as f64;
+            let t = fog_distance_m * u * u;
+            // Beyond the ground (no terrain lies there, but a
+            // segment between two view nodes interpolates the
+            // node rays at its own length) the ray goes on
+            // through the air at the ground: the point is taken
+            // onto the ground sphere. The segment that hits the
+            // ground a little farther than a node ray then reads
+            // about the light of its own last metres, and a long
+            // grazing one the saturated in-scatter (held per
+            // metre instead, the in-scatter grew linearly with d
+            // beyond the ground: +100 % at 100 km from 1 km in
+            // earth-hazy's single scattering).
+            let y = x + v * t;
+            let ry = y.length();
+            let y = if ry < rg { y * (rg / ry) } else { y };
+            {
+                let rho = optics::densities_at(atm, y);
+                // Integrand at y per wavelength: single sources and multiple.
+                let sun_c = shadow.columns(y, DVec3::Z);
+                if let Some((tp, rp, _, _)) = &prev {
+                    for q in 0..k {
+                        cv[q] += 0.5 * (rp[q] + rho[q]) * (t - tp);
+                    }
+                }
+                for w in 0..nw {
+                    let mut tau = 0.0;
+                    for q in 0..k {
+                        tau += ext[q][w] * cv[q];
+                    }
+                    tr[w] = exp_neg(-tau);
+                }
+                let mut f_single = vec![vec![0.0; nw]; scatterers.len()];
+                if let Some(c) = sun_c {
+                    for w in 0..nw {
+                        let mut tau = 0.0;
+                        for q in 0..k {
+                            tau += ext[q][w] * c[q];
+                        }
+                        let ts = exp_neg(-tau) * tr[w];
+                        for (si, &q) in scatterers.iter().enumerate() {
+                            f_single[si][w] = rho[q] * ts;
+                        }
+                    }
+                }
+                src.iter_mut().for_each(|s| *s = 0.0);
+                field.add_source(atm, y, v, src_scratch, src);
+                let f_ms: Vec<f64> = (0..nw).map(|w| src[w] * tr[w]).collect();
+                if let Some((tp, _, pm, ps)) = &prev {
+                    let h = 0.5 * (t - tp);
+                    for w in 0..nw {
+                        acc_m[w] += h * (pm[w] + f_ms[w]);
+                        for si in 0..scatterers.len() {
+                            acc_s[si][w] += h * (ps[si][w] + f_single[si][w]);
+                        }
+                    }
+                }
+                prev = Some((t, rho, f_ms, f_single));
+            }
+            if step % sizes.substeps as usize == 0 {
+                let at = step / sizes.substeps as usize * nc;
+                if let Some((_, _, pm, ps)) = &prev {
+                    self.write_node(t, at, (acc_s, acc_m), (ps, pm), tr, local_depth, &mut out);
+                }
+            }
+        }
+    }
 }
 
 /// Node counts of the segment optical-depth table.
