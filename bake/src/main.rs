@@ -732,10 +732,62 @@ fn run_fog(a: FogArgs) -> Result<(), Failure> {
 }
 
 fn run_bake(a: BakeArgs) -> Result<(), Failure> {
-    use skytables_bake::scenes::{self, Feature};
-    use skytables_bake::tables::bake::{self, BakeSettings, Resolution, Scene};
-    use skytables_bake::tables::fold::Channels;
-    let scene_defaults = match &a.scene {
+    use skytables_bake::tables::bake;
+    let scene_defaults = bake_scene_defaults(&a)?;
+    let atm = bake_atmosphere(&a, scene_defaults.as_ref())?;
+    let scene = bake_scene(&a, &atm, scene_defaults.as_ref())?;
+    let (settings, truncation_asked) = bake_settings(&a, &atm, scene, scene_defaults.as_ref())?;
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| Failure::Io(format!("cannot create {}: {e}", a.out.display())))?;
+    let bar = if a.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::new_spinner();
+        b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        b.enable_steady_tick(std::time::Duration::from_millis(120));
+        b
+    };
+    let start = std::time::Instant::now();
+    let baked = bake::bake(&atm, &settings, &mut |stage| {
+        bar.set_message(stage.to_string())
+    });
+    let name = if atm.name.is_empty() {
+        "atmosphere".to_string()
+    } else {
+        atm.name.clone()
+    };
+    let truncated_note = check_convergence(&name, &baked, &settings, truncation_asked)?;
+    let bytes = skytables_bake::tables::bake::encode_baked(&baked);
+    let path = a.out.join(format!("{name}.skytab"));
+    bar.set_message("writing");
+    skytables_bake::skytab::write_atomic(&path, &bytes)
+        .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))?;
+    let mut exr_files = Vec::new();
+    if !a.no_exr {
+        let species: Vec<String> = atm.species.iter().map(|s| s.name.clone()).collect();
+        for s in baked.sections.iter().filter(|s| !s.values.is_empty()) {
+            let file = a.out.join(format!("{name}.{}.exr", s.name));
+            let names =
+                skytables_bake::exr_out::channel_names(s, &atm.wavelengths.centers_nm, &species);
+            skytables_bake::exr_out::write_section(&file, s, &names)
+                .map_err(|e| Failure::Io(format!("cannot write {}: {e}", file.display())))?;
+            exr_files.push(file.display().to_string());
+        }
+    }
+    bar.finish_and_clear();
+    let total = start.elapsed().as_secs_f64();
+    if a.quiet {
+        return Ok(());
+    }
+    bake_summary(&a, &path, &bytes, &exr_files, total, &baked, truncated_note)
+}
+
+/// The defaults of `--scene NAME` (`None` without the flag).
+fn bake_scene_defaults(
+    a: &BakeArgs,
+) -> Result<Option<skytables_bake::scenes::SceneDefaults>, Failure> {
+    use skytables_bake::scenes;
+    Ok(match &a.scene {
         None => None,
         Some(name) => Some(scenes::defaults(name).ok_or_else(|| {
             Failure::Input(format!(
@@ -747,8 +799,17 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
                     .join(", ")
             ))
         })?),
-    };
-    let atm = match &scene_defaults {
+    })
+}
+
+/// The atmosphere to bake: `--atmosphere` (a preset or a TOML file), with
+/// the features a `--scene` leaves out removed.
+fn bake_atmosphere(
+    a: &BakeArgs,
+    scene_defaults: Option<&skytables_bake::scenes::SceneDefaults>,
+) -> Result<Atmosphere, Failure> {
+    use skytables_bake::scenes;
+    Ok(match scene_defaults {
         None => Atmosphere::load(&a.atmosphere).map_err(|e| Failure::Input(e.to_string()))?,
         Some(sd) => {
             let text = match skytables_bake::config::preset_toml(&a.atmosphere) {
@@ -763,10 +824,21 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
             }
             atm
         }
-    };
+    })
+}
+
+/// The scene (altitudes, suns, fog distance, tolerance): each from its
+/// flag, else the atmosphere file's `[scene]` (without `--scene`), else
+/// the scene's defaults.
+fn bake_scene(
+    a: &BakeArgs,
+    atm: &Atmosphere,
+    scene_defaults: Option<&skytables_bake::scenes::SceneDefaults>,
+) -> Result<skytables_bake::tables::bake::Scene, Failure> {
+    use skytables_bake::tables::bake::Scene;
     let file = &atm.scene;
     let d = scene_defaults.map(|s| s.scene).unwrap_or_default();
-    let scene = Scene {
+    Ok(Scene {
         max_altitude_m: check_flag(
             "max-altitude-m",
             a.max_altitude_m
@@ -791,7 +863,23 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
             "tolerance",
             a.tolerance.or(file.tolerance).unwrap_or(d.tolerance),
         )?,
-    };
+    })
+}
+
+/// The bake settings from the flags, the atmosphere file and the scene's
+/// defaults: the resolution fitted to the atmosphere and scene, the
+/// channels, the storage; and the order truncation asked for (by
+/// `--max-order` or the scene), if any.
+fn bake_settings(
+    a: &BakeArgs,
+    atm: &Atmosphere,
+    scene: skytables_bake::tables::bake::Scene,
+    scene_defaults: Option<&skytables_bake::scenes::SceneDefaults>,
+) -> Result<(skytables_bake::tables::bake::BakeSettings, Option<u32>), Failure> {
+    use skytables_bake::scenes::Feature;
+    use skytables_bake::tables::bake::{self, BakeSettings, Resolution};
+    use skytables_bake::tables::fold::Channels;
+    let file = &atm.scene;
     check_count("directions", a.directions)?;
     check_count("lines-per-direction", a.lines_per_direction)?;
     check_count("late-lines-per-direction", a.late_lines_per_direction)?;
@@ -811,7 +899,7 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
         ResolutionArg::Large => Resolution::large(),
     };
     let resolution_full = resolution;
-    let mut resolution = resolution_full.fitted(&atm, &scene);
+    let mut resolution = resolution_full.fitted(atm, &scene);
     if let Some(m) = a.directions {
         resolution.ms.directions = m;
     }
@@ -880,48 +968,21 @@ fn run_bake(a: BakeArgs) -> Result<(), Failure> {
         channels,
         storage,
     };
-    std::fs::create_dir_all(&a.out)
-        .map_err(|e| Failure::Io(format!("cannot create {}: {e}", a.out.display())))?;
-    let bar = if a.quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        let b = indicatif::ProgressBar::new_spinner();
-        b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-        b.enable_steady_tick(std::time::Duration::from_millis(120));
-        b
-    };
-    let start = std::time::Instant::now();
-    let baked = bake::bake(&atm, &settings, &mut |stage| {
-        bar.set_message(stage.to_string())
-    });
-    let name = if atm.name.is_empty() {
-        "atmosphere".to_string()
-    } else {
-        atm.name.clone()
-    };
-    let truncated_note = check_convergence(&name, &baked, &settings, truncation_asked)?;
-    let bytes = skytables_bake::tables::bake::encode_baked(&baked);
-    let path = a.out.join(format!("{name}.skytab"));
-    bar.set_message("writing");
-    skytables_bake::skytab::write_atomic(&path, &bytes)
-        .map_err(|e| Failure::Io(format!("cannot write {}: {e}", path.display())))?;
-    let mut exr_files = Vec::new();
-    if !a.no_exr {
-        let species: Vec<String> = atm.species.iter().map(|s| s.name.clone()).collect();
-        for s in baked.sections.iter().filter(|s| !s.values.is_empty()) {
-            let file = a.out.join(format!("{name}.{}.exr", s.name));
-            let names =
-                skytables_bake::exr_out::channel_names(s, &atm.wavelengths.centers_nm, &species);
-            skytables_bake::exr_out::write_section(&file, s, &names)
-                .map_err(|e| Failure::Io(format!("cannot write {}: {e}", file.display())))?;
-            exr_files.push(file.display().to_string());
-        }
-    }
-    bar.finish_and_clear();
-    let total = start.elapsed().as_secs_f64();
-    if a.quiet {
-        return Ok(());
-    }
+    Ok((settings, truncation_asked))
+}
+
+/// Prints the bake's summary (JSON with `--json`): the file, its bytes,
+/// the stages' seconds, the orders' shares and seconds, the note on the
+/// orders' tail or truncation, the EXR files.
+fn bake_summary(
+    a: &BakeArgs,
+    path: &std::path::Path,
+    bytes: &[u8],
+    exr_files: &[String],
+    total: f64,
+    baked: &skytables_bake::tables::bake::Baked,
+    truncated_note: Option<String>,
+) -> Result<(), Failure> {
     let summary = serde_json::json!({
         "file": path.display().to_string(),
         "bytes": bytes.len(),
