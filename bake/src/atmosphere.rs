@@ -110,176 +110,11 @@ impl Atmosphere {
         }
         let centers = v.wavelengths(&cfg.wavelengths_nm)?;
         let wavelengths = Wavelengths::from_centers(centers);
-        let n = wavelengths.len();
 
-        let ground_albedo = v.spectral("ground_albedo", &cfg.ground_albedo, &wavelengths, None)?;
-        for (i, a) in ground_albedo.iter().enumerate() {
-            if !(0.0..=1.0).contains(a) {
-                return Err(v.err(
-                    "ground_albedo",
-                    format!(
-                        "albedo {a} at {} nm is outside [0, 1]",
-                        wavelengths.centers_nm[i]
-                    ),
-                ));
-            }
-        }
-
-        let sun_irradiance = match &cfg.sun.irradiance {
-            IrradianceConfig::Constant(c) => {
-                v.non_negative("sun.irradiance", *c)?;
-                vec![*c; n]
-            }
-            IrradianceConfig::List(list) => {
-                v.list_len("sun.irradiance", list.len(), n)?;
-                for x in list {
-                    v.non_negative("sun.irradiance", *x)?;
-                }
-                list.clone()
-            }
-            IrradianceConfig::Named(name) => match name.as_str() {
-                "astm-g173" | "astm-g173-etr" => {
-                    let data = spectrum::solar_astm_g173();
-                    v.inside_data(
-                        "sun.irradiance",
-                        &wavelengths,
-                        data.range_nm(),
-                        "ASTM G-173",
-                    )?;
-                    wavelengths.bin_average_linear(data)
-                }
-                other => {
-                    return Err(v.err(
-                        "sun.irradiance",
-                        format!(
-                            "unknown spectrum \"{other}\": expected a number, a list, or \"astm-g173\""
-                        ),
-                    ));
-                }
-            },
-        };
-        let radius_deg = cfg.sun.angular_radius_deg;
-        if !(radius_deg.is_finite() && radius_deg > 0.0 && radius_deg <= 10.0) {
-            return Err(v.err(
-                "sun.angular_radius_deg",
-                format!("must be in (0°, 10°], got {radius_deg}"),
-            ));
-        }
-
-        if cfg.species.is_empty() {
-            return Err(v.err("species", "at least one species is required".into()));
-        }
-        if cfg.species.len() > MAX_SPECIES {
-            return Err(v.err(
-                "species",
-                format!(
-                    "{} species given; at most {MAX_SPECIES} are supported",
-                    cfg.species.len()
-                ),
-            ));
-        }
-        let mut species = Vec::new();
-        for (k, s) in cfg.species.iter().enumerate() {
-            let p = |f: &str| format!("species[{k}].{f}");
-            if s.name.trim().is_empty() {
-                return Err(v.err(&p("name"), "must not be empty".into()));
-            }
-            if cfg.species[..k].iter().any(|o| o.name == s.name) {
-                return Err(v.err(
-                    &p("name"),
-                    format!("species name \"{}\" is used twice", s.name),
-                ));
-            }
-            let phase = match &s.phase {
-                PhaseConfig::Rayleigh => Phase::Rayleigh,
-                PhaseConfig::Isotropic => Phase::Isotropic,
-                PhaseConfig::None => Phase::None,
-                PhaseConfig::HenyeyGreenstein { g } => {
-                    v.asymmetry(&p("phase.g"), *g)?;
-                    Phase::HenyeyGreenstein { g: *g }
-                }
-                PhaseConfig::CornetteShanks { g } => {
-                    v.asymmetry(&p("phase.g"), *g)?;
-                    Phase::CornetteShanks { g: *g }
-                }
-            };
-            let density = v.density(&p("density"), &s.density)?;
-            let top_altitude = cfg.top_radius_m - cfg.planet_radius_m;
-            let column_m = density.vertical_column_m(0.0, top_altitude);
-            let scattering = v.spectral(
-                &p("scattering_per_m"),
-                &s.scattering_per_m,
-                &wavelengths,
-                Some(column_m),
-            )?;
-            let absorption = v.spectral(
-                &p("absorption_per_m"),
-                &s.absorption_per_m,
-                &wavelengths,
-                Some(column_m),
-            )?;
-            for (f, vals) in [
-                ("scattering_per_m", &scattering),
-                ("absorption_per_m", &absorption),
-            ] {
-                if let Some(x) = vals.iter().find(|x| !(**x >= 0.0)) {
-                    return Err(v.err(&p(f), format!("coefficients must be ≥ 0, got {x}")));
-                }
-            }
-            if phase == Phase::None && scattering.iter().any(|&x| x > 0.0) {
-                return Err(v.err(
-                    &p("scattering_per_m"),
-                    "a species with phase kind \"none\" absorbs only: its scattering must be 0"
-                        .into(),
-                ));
-            }
-            species.push(Species {
-                name: s.name.clone(),
-                phase,
-                density,
-                scattering_per_m: scattering,
-                absorption_per_m: absorption,
-            });
-        }
-
-        let scene = cfg.scene.clone().unwrap_or_default();
-        if let Some(h) = scene.max_altitude_m {
-            v.positive("scene.max_altitude_m", h)?;
-        }
-        if let Some(e) = scene.min_sun_elevation_deg {
-            v.finite("scene.min_sun_elevation_deg", e)?;
-            if !(-90.0..90.0).contains(&e) {
-                return Err(v.err(
-                    "scene.min_sun_elevation_deg",
-                    format!("must be in [-90, 90), got {e}"),
-                ));
-            }
-        }
-        if let Some(d) = scene.fog_distance_m {
-            v.positive("scene.fog_distance_m", d)?;
-        }
-        if let Some(t) = scene.tolerance {
-            v.positive("scene.tolerance", t)?;
-        }
-        if let Some(c) = &scene.channels {
-            if !["xyz", "srgb", "spectral"].contains(&c.as_str()) {
-                return Err(v.err(
-                    "scene.channels",
-                    format!("unknown channels \"{c}\": expected \"xyz\", \"srgb\" or \"spectral\""),
-                ));
-            }
-        }
-        if let Some(p) = &scene.precision {
-            match p.as_str() {
-                "f32" | "f16" => {}
-                other => {
-                    return Err(v.err(
-                        "scene.precision",
-                        format!("unknown precision \"{other}\": expected \"f32\" or \"f16\""),
-                    ));
-                }
-            }
-        }
+        let ground_albedo = v.ground_albedo(&cfg.ground_albedo, &wavelengths)?;
+        let (sun_irradiance, radius_deg) = v.sun(cfg, &wavelengths)?;
+        let species = v.species(cfg, &wavelengths)?;
+        let scene = v.scene(cfg)?;
         Ok(Atmosphere {
             scene,
             name: cfg.name.clone().unwrap_or_default(),
@@ -365,6 +200,207 @@ impl Atmosphere {
     /// per unit solar irradiance).
     pub fn unit_sun(&self) -> bool {
         self.sun_irradiance.iter().all(|&e| e == 1.0)
+    }
+}
+
+impl Validator<'_> {
+    /// The ground's albedo per wavelength, each in [0, 1].
+    fn ground_albedo(
+        &self,
+        cfg: &SpectralConfig,
+        wavelengths: &Wavelengths,
+    ) -> Result<Vec<f64>, ConfigError> {
+        let v = self;
+        let ground_albedo = v.spectral("ground_albedo", cfg, wavelengths, None)?;
+        for (i, a) in ground_albedo.iter().enumerate() {
+            if !(0.0..=1.0).contains(a) {
+                return Err(v.err(
+                    "ground_albedo",
+                    format!(
+                        "albedo {a} at {} nm is outside [0, 1]",
+                        wavelengths.centers_nm[i]
+                    ),
+                ));
+            }
+        }
+        Ok(ground_albedo)
+    }
+
+    /// The sun: its irradiance at the top per wavelength (W m⁻² nm⁻¹) and
+    /// its angular radius (degrees, in (0°, 10°]).
+    fn sun(
+        &self,
+        cfg: &AtmosphereConfig,
+        wavelengths: &Wavelengths,
+    ) -> Result<(Vec<f64>, f64), ConfigError> {
+        let v = self;
+        let n = wavelengths.len();
+        let sun_irradiance = match &cfg.sun.irradiance {
+            IrradianceConfig::Constant(c) => {
+                v.non_negative("sun.irradiance", *c)?;
+                vec![*c; n]
+            }
+            IrradianceConfig::List(list) => {
+                v.list_len("sun.irradiance", list.len(), n)?;
+                for x in list {
+                    v.non_negative("sun.irradiance", *x)?;
+                }
+                list.clone()
+            }
+            IrradianceConfig::Named(name) => match name.as_str() {
+                "astm-g173" | "astm-g173-etr" => {
+                    let data = spectrum::solar_astm_g173();
+                    v.inside_data("sun.irradiance", wavelengths, data.range_nm(), "ASTM G-173")?;
+                    wavelengths.bin_average_linear(data)
+                }
+                other => {
+                    return Err(v.err(
+                        "sun.irradiance",
+                        format!(
+                            "unknown spectrum \"{other}\": expected a number, a list, or \"astm-g173\""
+                        ),
+                    ));
+                }
+            },
+        };
+        let radius_deg = cfg.sun.angular_radius_deg;
+        if !(radius_deg.is_finite() && radius_deg > 0.0 && radius_deg <= 10.0) {
+            return Err(v.err(
+                "sun.angular_radius_deg",
+                format!("must be in (0°, 10°], got {radius_deg}"),
+            ));
+        }
+        Ok((sun_irradiance, radius_deg))
+    }
+
+    /// The constituents: 1 to [`MAX_SPECIES`], named once each, their phase
+    /// functions, density profiles and coefficients (m⁻¹, ≥ 0).
+    fn species(
+        &self,
+        cfg: &AtmosphereConfig,
+        wavelengths: &Wavelengths,
+    ) -> Result<Vec<Species>, ConfigError> {
+        let v = self;
+        if cfg.species.is_empty() {
+            return Err(v.err("species", "at least one species is required".into()));
+        }
+        if cfg.species.len() > MAX_SPECIES {
+            return Err(v.err(
+                "species",
+                format!(
+                    "{} species given; at most {MAX_SPECIES} are supported",
+                    cfg.species.len()
+                ),
+            ));
+        }
+        let mut species = Vec::new();
+        for (k, s) in cfg.species.iter().enumerate() {
+            let p = |f: &str| format!("species[{k}].{f}");
+            if s.name.trim().is_empty() {
+                return Err(v.err(&p("name"), "must not be empty".into()));
+            }
+            if cfg.species[..k].iter().any(|o| o.name == s.name) {
+                return Err(v.err(
+                    &p("name"),
+                    format!("species name \"{}\" is used twice", s.name),
+                ));
+            }
+            let phase = match &s.phase {
+                PhaseConfig::Rayleigh => Phase::Rayleigh,
+                PhaseConfig::Isotropic => Phase::Isotropic,
+                PhaseConfig::None => Phase::None,
+                PhaseConfig::HenyeyGreenstein { g } => {
+                    v.asymmetry(&p("phase.g"), *g)?;
+                    Phase::HenyeyGreenstein { g: *g }
+                }
+                PhaseConfig::CornetteShanks { g } => {
+                    v.asymmetry(&p("phase.g"), *g)?;
+                    Phase::CornetteShanks { g: *g }
+                }
+            };
+            let density = v.density(&p("density"), &s.density)?;
+            let top_altitude = cfg.top_radius_m - cfg.planet_radius_m;
+            let column_m = density.vertical_column_m(0.0, top_altitude);
+            let scattering = v.spectral(
+                &p("scattering_per_m"),
+                &s.scattering_per_m,
+                wavelengths,
+                Some(column_m),
+            )?;
+            let absorption = v.spectral(
+                &p("absorption_per_m"),
+                &s.absorption_per_m,
+                wavelengths,
+                Some(column_m),
+            )?;
+            for (f, vals) in [
+                ("scattering_per_m", &scattering),
+                ("absorption_per_m", &absorption),
+            ] {
+                if let Some(x) = vals.iter().find(|x| !(**x >= 0.0)) {
+                    return Err(v.err(&p(f), format!("coefficients must be ≥ 0, got {x}")));
+                }
+            }
+            if phase == Phase::None && scattering.iter().any(|&x| x > 0.0) {
+                return Err(v.err(
+                    &p("scattering_per_m"),
+                    "a species with phase kind \"none\" absorbs only: its scattering must be 0"
+                        .into(),
+                ));
+            }
+            species.push(Species {
+                name: s.name.clone(),
+                phase,
+                density,
+                scattering_per_m: scattering,
+                absorption_per_m: absorption,
+            });
+        }
+        Ok(species)
+    }
+
+    /// The file's `[scene]`: every value given in range.
+    fn scene(&self, cfg: &AtmosphereConfig) -> Result<crate::config::SceneConfig, ConfigError> {
+        let v = self;
+        let scene = cfg.scene.clone().unwrap_or_default();
+        if let Some(h) = scene.max_altitude_m {
+            v.positive("scene.max_altitude_m", h)?;
+        }
+        if let Some(e) = scene.min_sun_elevation_deg {
+            v.finite("scene.min_sun_elevation_deg", e)?;
+            if !(-90.0..90.0).contains(&e) {
+                return Err(v.err(
+                    "scene.min_sun_elevation_deg",
+                    format!("must be in [-90, 90), got {e}"),
+                ));
+            }
+        }
+        if let Some(d) = scene.fog_distance_m {
+            v.positive("scene.fog_distance_m", d)?;
+        }
+        if let Some(t) = scene.tolerance {
+            v.positive("scene.tolerance", t)?;
+        }
+        if let Some(c) = &scene.channels {
+            if !["xyz", "srgb", "spectral"].contains(&c.as_str()) {
+                return Err(v.err(
+                    "scene.channels",
+                    format!("unknown channels \"{c}\": expected \"xyz\", \"srgb\" or \"spectral\""),
+                ));
+            }
+        }
+        if let Some(p) = &scene.precision {
+            match p.as_str() {
+                "f32" | "f16" => {}
+                other => {
+                    return Err(v.err(
+                        "scene.precision",
+                        format!("unknown precision \"{other}\": expected \"f32\" or \"f16\""),
+                    ));
+                }
+            }
+        }
+        Ok(scene)
     }
 }
 
