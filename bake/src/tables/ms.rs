@@ -1619,6 +1619,108 @@ struct OrderPass<'a> {
     ground_radiance: &'a (dyn Fn(DVec3, &mut [f64]) + Sync),
 }
 
+/// Order 1's scattering of the sunlight toward a line with scattering
+/// cosine `cos` (the sun is +Z in the field frame), per constituent and
+/// wavelength: β_s,k p_k(cos) E_sun (W m⁻² nm⁻¹ sr⁻¹ per unit density, in
+/// f32 for the march's inner loops), the phase averaged over the line's
+/// cap ring when it has one (eq. 1's source; [`ring_mean_phase`]).
+fn sun_scattering(
+    atm: &Atmosphere,
+    coef: &Coefficients,
+    ring_phase: &[Vec<f64>],
+    ring: Option<usize>,
+    cos: f64,
+) -> Vec<Vec<f32>> {
+    let nw = atm.wavelengths.len();
+    atm.species
+        .iter()
+        .enumerate()
+        .map(|(kk, s)| {
+            let ph = match ring {
+                Some(ring) => ring_phase[kk][ring],
+                None => s.phase.eval(cos),
+            };
+            (0..nw)
+                .map(|w| (coef.scat[w][kk] * ph * coef.sun[w]) as f32)
+                .collect()
+        })
+        .collect()
+}
+
+/// Turns a node's cell sums into means: weighted by the lines' solid
+/// angles, or plain where a cell's only line has weight 0 (cells with no
+/// line stay 0). `out`'s first `count.len()` × `nw` values are the cells'.
+fn cell_means(out: &mut [f64], plain: &[f64], weight_sum: &[f64], count: &[u32], nw: usize) {
+    let m = count.len();
+    for l in 0..m {
+        let cell = l * nw..(l + 1) * nw;
+        if weight_sum[l] > 0.0 {
+            let ws = weight_sum[l];
+            out[cell].iter_mut().for_each(|v| *v /= ws);
+        } else if count[l] > 0 {
+            let c = count[l] as f64;
+            for (o, p) in out[cell.clone()].iter_mut().zip(&plain[cell]) {
+                *o = p / c;
+            }
+        }
+    }
+}
+
+/// A node's running sums while its lines are marched ([`march_node`]'s
+/// output layout in `out`; the cells' plain sums, weights and counts).
+struct NodeSums<'s> {
+    out: &'s mut [f64],
+    plain: &'s mut [f64],
+    weight_sum: &'s mut [f64],
+    count: &'s mut [u32],
+}
+
+/// Adds line `q` of cell `l` (local direction `dl`, its cell weight and its
+/// quadrature weight) with radiance `g` (per wavelength) to a node's sums:
+/// its cell's weighted and plain means, the horizontal irradiance from
+/// above (uniform lines) and from below, the spherical-harmonic projection
+/// and the line's own radiance. `layout`: (cells, wavelengths, the
+/// projection's and the lines' offsets in `out`, whether the lines are a
+/// uniform set).
+fn add_line(
+    sums: &mut NodeSums<'_>,
+    (m, nw, sh_at, lines_at, uniform_lines): (usize, usize, usize, usize, bool),
+    (q, l, dl, line_weight, quad_weight): (usize, usize, DVec3, f64, f64),
+    g: &[f64],
+) {
+    for w in 0..nw {
+        sums.out[l * nw + w] += g[w] * line_weight;
+        sums.plain[l * nw + w] += g[w];
+    }
+    sums.out[lines_at + q * nw..lines_at + (q + 1) * nw].copy_from_slice(g);
+    sums.weight_sum[l] += line_weight;
+    sums.count[l] += 1;
+    if uniform_lines && dl.z > 0.0 {
+        for w in 0..nw {
+            sums.out[m * nw + w] += g[w] * dl.z * quad_weight;
+        }
+    }
+    if dl.z < 0.0 {
+        for w in 0..nw {
+            sums.out[(m + 1) * nw + w] -= g[w] * dl.z * quad_weight;
+        }
+    }
+    // The projection: the uniform lines as a quadrature of
+    // the sphere (the cap's lines only refine the cell
+    // means), or (one line per cell, the paper's) the cells'
+    // solid angles.
+    let weight = quad_weight;
+    if weight > 0.0 {
+        let y = skytables_formats::sh::basis(dl.x as f32, dl.y as f32, dl.z as f32);
+        for kq in 0..IRRADIANCE_SH_COUNT {
+            let f = y[kq] as f64 * weight;
+            for w in 0..nw {
+                sums.out[sh_at + kq * nw + w] += g[w] * f;
+            }
+        }
+    }
+}
+
 /// Marches every line of field node `node` ([sun][radius] order) for one
 /// order. Returns the node's cell means of G (m × nw), the horizontal
 /// irradiance from above and from below (nw each), the radiance's
@@ -1682,22 +1784,13 @@ fn march_node(ctx: &OrderPass<'_>, node: usize, own: &mut Vec<LineTrace>) -> Vec
         // +Z), so β_s,k p_k E is folded per line; the
         // wavelength loops run in f32 over contiguous arrays.
         // (Built for order 1 only: later orders read the table.)
-        let cos = d.dot(DVec3::Z);
         let n1 = if order == 1 { nw } else { 0 };
-        let mut scat_sun = vec![vec![0.0f32; n1]; k];
-        for (kk, s) in atm.species.iter().enumerate() {
-            if n1 == 0 {
-                break;
-            }
+        let scat_sun = if order == 1 {
             let ring = if late { None } else { cap_rings[i as usize][q] };
-            let ph = match ring {
-                Some(ring) => ring_phase[kk][ring],
-                None => s.phase.eval(cos),
-            };
-            for w in 0..nw {
-                scat_sun[kk][w] = (coef_ref.scat[w][kk] * ph * coef_ref.sun[w]) as f32;
-            }
-        }
+            sun_scattering(atm, coef_ref, ring_phase, ring, d.dot(DVec3::Z))
+        } else {
+            vec![Vec::new(); k]
+        };
         let scratch = std::cell::RefCell::new((vec![0.0f32; n1], vec![0.0f32; n1]));
         // Order 1's emission J at y: the sunlight scattered
         // toward −d per metre.
@@ -1774,50 +1867,19 @@ fn march_node(ctx: &OrderPass<'_>, node: usize, own: &mut Vec<LineTrace>) -> Vec
             }
             _ => continue,
         }
-        for w in 0..nw {
-            out[l * nw + w] += g[w] * line_weight;
-            plain[l * nw + w] += g[w];
-        }
-        out[lines_at + q * nw..lines_at + (q + 1) * nw].copy_from_slice(&g);
-        weight_sum[l] += line_weight;
-        count[l] += 1;
-        if uniform_lines && dl.z > 0.0 {
-            for w in 0..nw {
-                out[m * nw + w] += g[w] * dl.z * quad_weight;
-            }
-        }
-        if dl.z < 0.0 {
-            for w in 0..nw {
-                out[(m + 1) * nw + w] -= g[w] * dl.z * quad_weight;
-            }
-        }
-        // The projection: the uniform lines as a quadrature of
-        // the sphere (the cap's lines only refine the cell
-        // means), or (one line per cell, the paper's) the cells'
-        // solid angles.
-        let weight = quad_weight;
-        if weight > 0.0 {
-            let y = skytables_formats::sh::basis(dl.x as f32, dl.y as f32, dl.z as f32);
-            for kq in 0..IRRADIANCE_SH_COUNT {
-                let f = y[kq] as f64 * weight;
-                for w in 0..nw {
-                    out[sh_at + kq * nw + w] += g[w] * f;
-                }
-            }
-        }
+        add_line(
+            &mut NodeSums {
+                out: &mut out,
+                plain: &mut plain,
+                weight_sum: &mut weight_sum,
+                count: &mut count,
+            },
+            (m, nw, sh_at, lines_at, uniform_lines),
+            (q, l, dl, line_weight, quad_weight),
+            &g,
+        );
     }
-    for l in 0..m {
-        let cell = l * nw..(l + 1) * nw;
-        if weight_sum[l] > 0.0 {
-            let ws = weight_sum[l];
-            out[cell].iter_mut().for_each(|v| *v /= ws);
-        } else if count[l] > 0 {
-            let c = count[l] as f64;
-            for (o, p) in out[cell.clone()].iter_mut().zip(&plain[cell]) {
-                *o = p / c;
-            }
-        }
-    }
+    cell_means(&mut out, &plain, &weight_sum, &count, nw);
     out
 }
 
