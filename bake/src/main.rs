@@ -1252,36 +1252,41 @@ fn run_inspect(a: InspectArgs) -> Result<(), Failure> {
     emit(inspect_text(&v).trim_end())
 }
 
-fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
+/// `accuracy --single-speed`: paper §4's shadow-table single scattering
+/// timed and measured against direct integration of the sun's path.
+fn run_single_speed(atm: &Atmosphere, json: bool) -> Result<(), Failure> {
+    let s = skytables_bake::accuracy::single_speed(atm, 40);
+    let v = serde_json::to_value(&s).expect("serialisable");
+    if json {
+        return emit(&v.to_string());
+    }
+    emit(&format!(
+        "single scattering, {} daytime rays, {} samples each: shadow table {:.1} us/ray (median error {:.3}%, p99 {:.3}%), direct sun integration {:.1} us/ray (median error {:.3}%, p99 {:.3}%): speed-up {:.1}x",
+        s.rays,
+        s.steps,
+        s.table_us_per_ray,
+        100.0 * s.table_error.median,
+        100.0 * s.table_error.p99,
+        s.direct_us_per_ray,
+        100.0 * s.direct_error.median,
+        100.0 * s.direct_error.p99,
+        s.speedup
+    ))
+}
+
+/// Each `--tables` file read for the comparison, with the scene it covers
+/// (narrowed by `--max-altitude-m` / `--min-sun-elevation-deg`).
+fn accuracy_tables(
+    a: &AccuracyArgs,
+) -> Result<
+    Vec<(
+        std::path::PathBuf,
+        skytables_bake::tables::eval::TableSky,
+        skytables_bake::accuracy::Coverage,
+    )>,
+    Failure,
+> {
     use skytables_bake::accuracy;
-    check_flag("samples", a.samples as f64)?;
-    check_flag("stride", a.stride as f64)?;
-    if let Some(v) = a.max_altitude_m {
-        check_flag("max-altitude-m", v)?;
-    }
-    if let Some(v) = a.min_sun_elevation_deg {
-        check_flag("min-sun-elevation-deg", v)?;
-    }
-    let atm = Atmosphere::load(&a.atmosphere).map_err(|e| Failure::Input(e.to_string()))?;
-    if a.single_speed {
-        let s = accuracy::single_speed(&atm, 40);
-        let v = serde_json::to_value(&s).expect("serialisable");
-        if a.json {
-            return emit(&v.to_string());
-        }
-        return emit(&format!(
-            "single scattering, {} daytime rays, {} samples each: shadow table {:.1} us/ray (median error {:.3}%, p99 {:.3}%), direct sun integration {:.1} us/ray (median error {:.3}%, p99 {:.3}%): speed-up {:.1}x",
-            s.rays,
-            s.steps,
-            s.table_us_per_ray,
-            100.0 * s.table_error.median,
-            100.0 * s.table_error.p99,
-            s.direct_us_per_ray,
-            100.0 * s.direct_error.median,
-            100.0 * s.direct_error.p99,
-            s.speedup
-        ));
-    }
     let mut all_tables = Vec::new();
     for path in &a.tables {
         let bytes = std::fs::read(path)
@@ -1299,6 +1304,47 @@ fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
         };
         all_tables.push((path.clone(), t, coverage));
     }
+    Ok(all_tables)
+}
+
+/// The per-probe CSV of an accuracy report.
+fn write_accuracy_csv(
+    csv: &std::path::Path,
+    report: &skytables_bake::accuracy::Report,
+) -> Result<(), Failure> {
+    let mut t = String::from(
+        "altitude_m,sun_zenith_deg,view_zenith_deg,azimuth_deg,ref_X,ref_Y,ref_Z,ref_Y_std_error,table_X,table_Y,table_Z,rel_err_X,rel_err_Y,rel_err_Z\n",
+    );
+    for p in &report.probes {
+        let g = &p.geometry;
+        t.push_str(&format!(
+            "{},{},{:.4},{:.4},{:.6e},{:.6e},{:.6e},{:.3e},{:.6e},{:.6e},{:.6e},{:.4e},{:.4e},{:.4e}\n",
+            g.altitude_m, g.sun_zenith_deg, g.view_zenith_deg, g.azimuth_deg,
+            p.reference_xyz[0], p.reference_xyz[1], p.reference_xyz[2], p.reference_xyz_std_error[1],
+            p.table_xyz[0], p.table_xyz[1], p.table_xyz[2],
+            p.relative_error[0], p.relative_error[1], p.relative_error[2]
+        ));
+    }
+    std::fs::write(csv, t)
+        .map_err(|e| Failure::Io(format!("cannot write {}: {e}", csv.display())))?;
+    Ok(())
+}
+
+fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
+    use skytables_bake::accuracy;
+    check_flag("samples", a.samples as f64)?;
+    check_flag("stride", a.stride as f64)?;
+    if let Some(v) = a.max_altitude_m {
+        check_flag("max-altitude-m", v)?;
+    }
+    if let Some(v) = a.min_sun_elevation_deg {
+        check_flag("min-sun-elevation-deg", v)?;
+    }
+    let atm = Atmosphere::load(&a.atmosphere).map_err(|e| Failure::Input(e.to_string()))?;
+    if a.single_speed {
+        return run_single_speed(&atm, a.json);
+    }
+    let all_tables = accuracy_tables(&a)?;
     let probes: Vec<_> = accuracy::probe_set()
         .into_iter()
         .step_by(a.stride.max(1))
@@ -1334,21 +1380,7 @@ fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
             } else {
                 csv.clone()
             };
-            let mut t = String::from(
-                "altitude_m,sun_zenith_deg,view_zenith_deg,azimuth_deg,ref_X,ref_Y,ref_Z,ref_Y_std_error,table_X,table_Y,table_Z,rel_err_X,rel_err_Y,rel_err_Z\n",
-            );
-            for p in &report.probes {
-                let g = &p.geometry;
-                t.push_str(&format!(
-                    "{},{},{:.4},{:.4},{:.6e},{:.6e},{:.6e},{:.3e},{:.6e},{:.6e},{:.6e},{:.4e},{:.4e},{:.4e}\n",
-                    g.altitude_m, g.sun_zenith_deg, g.view_zenith_deg, g.azimuth_deg,
-                    p.reference_xyz[0], p.reference_xyz[1], p.reference_xyz[2], p.reference_xyz_std_error[1],
-                    p.table_xyz[0], p.table_xyz[1], p.table_xyz[2],
-                    p.relative_error[0], p.relative_error[1], p.relative_error[2]
-                ));
-            }
-            std::fs::write(&csv, t)
-                .map_err(|e| Failure::Io(format!("cannot write {}: {e}", csv.display())))?;
+            write_accuracy_csv(&csv, &report)?;
         }
         summaries.push(serde_json::json!({
             "tables": path.display().to_string(),
