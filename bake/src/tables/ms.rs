@@ -1922,31 +1922,7 @@ pub fn precompute_multiple_summed(
     let k = atm.species.len();
     let coef = Coefficients::new(atm);
     let set = DirectionSet::for_count(sizes.directions);
-    let mut field = MsField {
-        sizes,
-        directions: Vec::new(),
-        solid_angles: Vec::new(),
-        g_total: Vec::new(),
-        sky_irradiance: vec![0.0; (sizes.sun * sizes.radius) as usize * nw],
-        upward_irradiance: vec![0.0; (sizes.sun * sizes.radius) as usize * nw],
-        irradiance_sh: Vec::new(),
-        source_ms: vec![
-            0.0;
-            (sizes.radius * sizes.sun * sizes.source_mu * sizes.source_azimuth) as usize
-                * nw.div_ceil(SOURCE_LANES)
-                * SOURCE_LANES
-        ],
-        source_current: Vec::new(),
-        order_shares: Vec::new(),
-        extrapolated_share: 0.0,
-        order_seconds: Vec::new(),
-        convergence: Convergence::Converged,
-        planet_radius_m: atm.planet_radius_m,
-        top_radius_m: atm.top_radius_m,
-        nw,
-        nw_stride: nw.div_ceil(SOURCE_LANES) * SOURCE_LANES,
-    };
-    let nws = field.nw_stride;
+    let mut field = MsField::empty(atm, sizes);
     let cells: Vec<Cells> = (0..sizes.sun)
         .map(|i| Cells::new(set.directions(field.mu_s(i))))
         .collect();
@@ -1996,22 +1972,7 @@ pub fn precompute_multiple_summed(
 
     // Ground irradiance of the previous order, per sun node at r = R
     // (order 0: the direct sun).
-    let mut prev_ground_irradiance: Vec<Vec<f64>> = (0..sizes.sun)
-        .map(|i| {
-            let mu_s = field.mu_s(i);
-            let p =
-                DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * atm.planet_radius_m;
-            match shadow.columns(p, DVec3::Z) {
-                Some(c) if mu_s > 0.0 => (0..nw)
-                    .map(|w| {
-                        let tau: f64 = (0..k).map(|j| coef.ext[w][j] * c[j]).sum();
-                        coef.sun[w] * mu_s * (-tau).exp()
-                    })
-                    .collect(),
-                _ => vec![0.0; nw],
-            }
-        })
-        .collect();
+    let mut prev_ground_irradiance = direct_ground_irradiance(atm, shadow, &coef, &field);
     // F̄_k,l(ω) at every source direction, per sun node (it does not depend
     // on the radius): [sun][(a, b)][species][l].
     let scat_species: Vec<usize> = (0..k)
@@ -2110,7 +2071,6 @@ pub fn precompute_multiple_summed(
             .collect();
         let uniform_lines = order_lpd > 1;
         let mut line_irradiance = vec![0.0; n_nodes * nw];
-        let n_sh = IRRADIANCE_SH_COUNT * nw;
         for (node, r) in results.iter().enumerate() {
             g_order[node * m * nw..(node + 1) * m * nw].copy_from_slice(&r[..m * nw]);
             line_irradiance[node * nw..(node + 1) * nw].copy_from_slice(&r[m * nw..(m + 1) * nw]);
@@ -2137,25 +2097,7 @@ pub fn precompute_multiple_summed(
         for (v, sc) in line_irradiance.iter_mut().zip(&scale) {
             *v *= sc;
         }
-        for (node, r) in results.iter().enumerate() {
-            let scale = &scale[node * nw..(node + 1) * nw];
-            for ((u, v), sc) in field.upward_irradiance[node * nw..(node + 1) * nw]
-                .iter_mut()
-                .zip(&r[(m + 1) * nw..(m + 2) * nw])
-                .zip(scale)
-            {
-                *u += v * sc;
-            }
-            // Radiance coefficients times the clamped-cosine weights.
-            for kq in 0..IRRADIANCE_SH_COUNT {
-                let a =
-                    skytables_formats::sh::cosine_lobe_weight(skytables_formats::sh::degree(kq));
-                for w in 0..nw {
-                    field.irradiance_sh[node * n_sh + kq * nw + w] +=
-                        a * r[(m + 2) * nw + kq * nw + w] * scale[w];
-                }
-            }
-        }
+        add_order_irradiance_lines(&mut field, &results, &scale, m);
         // Luminance share of this order.
         let lum: f64 = g_order
             .chunks(nw)
@@ -2163,42 +2105,14 @@ pub fn precompute_multiple_summed(
             .sum();
         running += lum;
         field.order_shares.push(lum);
-        for (t, (sc, o)) in field
-            .g_total
-            .chunks_mut(nw)
-            .zip(g_order.chunks(nw).enumerate())
-        {
-            let node = sc / m;
-            for ((t, o), k) in t.iter_mut().zip(o).zip(&scale[node * nw..(node + 1) * nw]) {
-                *t += o * k;
-            }
-        }
-        // Irradiance of this order on horizontal surfaces (and at the ground
-        // for the next order's reflection).
-        let mut ground_irr = vec![vec![0.0; nw]; sizes.sun as usize];
-        for i in 0..sizes.sun as usize {
-            for j in 0..sizes.radius as usize {
-                let node = i * sizes.radius as usize + j;
-                for w in 0..nw {
-                    // With a uniform set of lines the irradiance comes from
-                    // the lines themselves (the bright horizon and aureole
-                    // of a low sun are too sharp for cell means); with one
-                    // line per direction (the paper), from the cells.
-                    let e = if uniform_lines {
-                        line_irradiance[node * nw + w]
-                    } else {
-                        (0..m)
-                            .map(|l| cells[i].cos_up[l] * g_order[(node * m + l) * nw + w])
-                            .sum::<f64>()
-                            * scale[node * nw + w]
-                    };
-                    field.sky_irradiance[node * nw + w] += e;
-                    if j == 0 {
-                        ground_irr[i][w] += e;
-                    }
-                }
-            }
-        }
+        let ground_irr = add_order_radiance(
+            &mut field,
+            &cells,
+            &g_order,
+            &line_irradiance,
+            &scale,
+            uniform_lines,
+        );
         prev_ground_irradiance = ground_irr;
         let last = order == sizes.max_order.max(1);
         let converged = order > 1 && remaining < tolerance;
@@ -2231,13 +2145,7 @@ pub fn precompute_multiple_summed(
             field.order_seconds.push(t_order.elapsed().as_secs_f64());
             break;
         }
-        // Scattered radiance of the next order: S′ = J/σ_s with
-        // J = Σ_k σ_s,k Σ_l F̄_k,l(ω) G_l (eq. 6) and σ_s the scattering
-        // coefficient at the node's radius (S′ is smooth in the radius; J
-        // and J/σ_t are not).
-        let s = sizes;
-        let lines_at = (m + 2 + IRRADIANCE_SH_COUNT) * nw;
-        let order_kernels: Vec<&[f32]> = (0..s.sun as usize)
+        let order_kernels: Vec<&[f32]> = (0..sizes.sun as usize)
             .map(|i| {
                 if late {
                     &late_kernel[..]
@@ -2246,32 +2154,200 @@ pub fn precompute_multiple_summed(
                 }
             })
             .collect();
-        let slabs = next_order_source(
+        set_next_source(
+            &mut field,
             atm,
-            &field,
             &coef,
             &scat_species,
             &results,
-            lines_at,
             &order_kernels,
         );
-        // Marches of the next order read only its own source; the sky
-        // gather reads the sum of all orders ≥ 2.
-        let per = (s.source_mu * s.source_azimuth) as usize * nws;
-        let mut current = vec![0f32; field.source_ms.len()];
-        for (ji, slab) in slabs.iter().enumerate() {
-            current[ji * per..(ji + 1) * per].copy_from_slice(slab);
-        }
-        for (t, c) in field.source_ms.iter_mut().zip(&current) {
-            *t += c;
-        }
-        field.source_current = current;
         field.order_seconds.push(t_order.elapsed().as_secs_f64());
     }
     let total = running.max(1e-300);
     field.order_shares.iter_mut().for_each(|s| *s /= total);
     field.extrapolated_share /= total;
     field
+}
+
+/// Adds one order's line-based irradiance from below (`results`' upward
+/// part) and its spherical-harmonic projection, convolved with the clamped
+/// cosine, to the field, each node's values times its tail `scale`.
+fn add_order_irradiance_lines(field: &mut MsField, results: &[Vec<f64>], scale: &[f64], m: usize) {
+    let nw = field.nw;
+    let n_sh = IRRADIANCE_SH_COUNT * nw;
+    for (node, r) in results.iter().enumerate() {
+        let scale = &scale[node * nw..(node + 1) * nw];
+        for ((u, v), sc) in field.upward_irradiance[node * nw..(node + 1) * nw]
+            .iter_mut()
+            .zip(&r[(m + 1) * nw..(m + 2) * nw])
+            .zip(scale)
+        {
+            *u += v * sc;
+        }
+        // Radiance coefficients times the clamped-cosine weights.
+        for kq in 0..IRRADIANCE_SH_COUNT {
+            let a = skytables_formats::sh::cosine_lobe_weight(skytables_formats::sh::degree(kq));
+            for w in 0..nw {
+                field.irradiance_sh[node * n_sh + kq * nw + w] +=
+                    a * r[(m + 2) * nw + kq * nw + w] * scale[w];
+            }
+        }
+    }
+}
+
+/// Adds one order's cell radiances (`g_order`, each node's times its tail
+/// `scale`) to the field's total, and its irradiance on horizontal
+/// surfaces: from the uniform lines (`line_irradiance`) when they are a
+/// uniform set, else from the cells (the paper's). Returns the irradiance
+/// at the ground per sun node, which the next order reflects.
+fn add_order_radiance(
+    field: &mut MsField,
+    cells: &[Cells],
+    g_order: &[f64],
+    line_irradiance: &[f64],
+    scale: &[f64],
+    uniform_lines: bool,
+) -> Vec<Vec<f64>> {
+    let (nw, sizes) = (field.nw, field.sizes);
+    let m = cells[0].dirs.len();
+    for (t, (sc, o)) in field
+        .g_total
+        .chunks_mut(nw)
+        .zip(g_order.chunks(nw).enumerate())
+    {
+        let node = sc / m;
+        for ((t, o), k) in t.iter_mut().zip(o).zip(&scale[node * nw..(node + 1) * nw]) {
+            *t += o * k;
+        }
+    }
+    // Irradiance of this order on horizontal surfaces (and at the ground
+    // for the next order's reflection).
+    let mut ground_irr = vec![vec![0.0; nw]; sizes.sun as usize];
+    for i in 0..sizes.sun as usize {
+        for j in 0..sizes.radius as usize {
+            let node = i * sizes.radius as usize + j;
+            for w in 0..nw {
+                // With a uniform set of lines the irradiance comes from
+                // the lines themselves (the bright horizon and aureole
+                // of a low sun are too sharp for cell means); with one
+                // line per direction (the paper), from the cells.
+                let e = if uniform_lines {
+                    line_irradiance[node * nw + w]
+                } else {
+                    (0..m)
+                        .map(|l| cells[i].cos_up[l] * g_order[(node * m + l) * nw + w])
+                        .sum::<f64>()
+                        * scale[node * nw + w]
+                };
+                field.sky_irradiance[node * nw + w] += e;
+                if j == 0 {
+                    ground_irr[i][w] += e;
+                }
+            }
+        }
+    }
+    ground_irr
+}
+
+/// Sets the field's next-order source from this order's line radiances
+/// (`results`) and each sun node's line kernels: the scattered radiance
+/// S′ = J/σ_s with J = Σ_k σ_s,k Σ_l F̄_k,l(ω) G_l (eq. 6) and σ_s the
+/// scattering coefficient at the node's radius (S′ is smooth in the
+/// radius; J and J/σ_t are not), and adds it to the sum of all orders ≥ 2
+/// that the sky gather reads.
+fn set_next_source(
+    field: &mut MsField,
+    atm: &Atmosphere,
+    coef: &Coefficients,
+    scat_species: &[usize],
+    results: &[Vec<f64>],
+    order_kernels: &[&[f32]],
+) {
+    let (nw, nws, s) = (field.nw, field.nw_stride, field.sizes);
+    let m = field.directions[0].len();
+    let lines_at = (m + 2 + IRRADIANCE_SH_COUNT) * nw;
+    let slabs = next_order_source(
+        atm,
+        field,
+        coef,
+        scat_species,
+        results,
+        lines_at,
+        order_kernels,
+    );
+    // Marches of the next order read only its own source; the sky
+    // gather reads the sum of all orders ≥ 2.
+    let per = (s.source_mu * s.source_azimuth) as usize * nws;
+    let mut current = vec![0f32; field.source_ms.len()];
+    for (ji, slab) in slabs.iter().enumerate() {
+        current[ji * per..(ji + 1) * per].copy_from_slice(slab);
+    }
+    for (t, c) in field.source_ms.iter_mut().zip(&current) {
+        *t += c;
+    }
+    field.source_current = current;
+}
+
+impl MsField {
+    /// A field with no orders yet: its sizes, the atmosphere's radii and
+    /// wavelengths, zeroed sums and source tables.
+    fn empty(atm: &Atmosphere, sizes: MsSizes) -> Self {
+        let nw = atm.wavelengths.len();
+        MsField {
+            sizes,
+            directions: Vec::new(),
+            solid_angles: Vec::new(),
+            g_total: Vec::new(),
+            sky_irradiance: vec![0.0; (sizes.sun * sizes.radius) as usize * nw],
+            upward_irradiance: vec![0.0; (sizes.sun * sizes.radius) as usize * nw],
+            irradiance_sh: Vec::new(),
+            source_ms: vec![
+                0.0;
+                (sizes.radius * sizes.sun * sizes.source_mu * sizes.source_azimuth)
+                    as usize
+                    * nw.div_ceil(SOURCE_LANES)
+                    * SOURCE_LANES
+            ],
+            source_current: Vec::new(),
+            order_shares: Vec::new(),
+            extrapolated_share: 0.0,
+            order_seconds: Vec::new(),
+            convergence: Convergence::Converged,
+            planet_radius_m: atm.planet_radius_m,
+            top_radius_m: atm.top_radius_m,
+            nw,
+            nw_stride: nw.div_ceil(SOURCE_LANES) * SOURCE_LANES,
+        }
+    }
+}
+
+/// The direct sun's irradiance on the ground per field sun node and
+/// wavelength (W m⁻² nm⁻¹): E μ_s T_sun where the sun is up, the first
+/// order's ground light (order 0 of the ground's reflection).
+fn direct_ground_irradiance(
+    atm: &Atmosphere,
+    shadow: &ShadowTable,
+    coef: &Coefficients,
+    field: &MsField,
+) -> Vec<Vec<f64>> {
+    let (nw, k) = (atm.wavelengths.len(), atm.species.len());
+    (0..field.sizes.sun)
+        .map(|i| {
+            let mu_s = field.mu_s(i);
+            let p =
+                DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * atm.planet_radius_m;
+            match shadow.columns(p, DVec3::Z) {
+                Some(c) if mu_s > 0.0 => (0..nw)
+                    .map(|w| {
+                        let tau: f64 = (0..k).map(|j| coef.ext[w][j] * c[j]).sum();
+                        coef.sun[w] * mu_s * (-tau).exp()
+                    })
+                    .collect(),
+                _ => vec![0.0; nw],
+            }
+        })
+        .collect()
 }
 
 /// Each node's sum over its `lines` lines of `order` (`[node][line][w]`),
