@@ -1921,48 +1921,21 @@ pub fn precompute_multiple_summed(
     let nw = atm.wavelengths.len();
     let k = atm.species.len();
     let coef = Coefficients::new(atm);
-    let set = DirectionSet::for_count(sizes.directions);
     let mut field = MsField::empty(atm, sizes);
-    let cells: Vec<Cells> = (0..sizes.sun)
-        .map(|i| Cells::new(set.directions(field.mu_s(i))))
-        .collect();
-    let m = cells[0].dirs.len();
-    // Lines per sun node: (local direction, owning cell), for the first
-    // two orders and (fewer) for the later ones.
-    let sun_local: Vec<DVec3> = (0..sizes.sun)
-        .map(|i| {
-            let mu_s = field.mu_s(i);
-            DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s)
-        })
-        .collect();
-    let late_lpd = sizes
-        .late_lines_per_direction
-        .clamp(1, sizes.lines_per_direction.max(1));
-    // The uniform lines: the cells' count times the lines per cell (none
-    // with one line per cell: the cells' own directions).
-    let uniform_count = |lpd: u32| if lpd > 1 { m * lpd as usize } else { 0 };
-    // The first two orders' uniform lines are a Fibonacci set (with the
-    // sun's cap); the later orders' lie on rings of elevation bounded by
-    // the horizon ([`ring_lines`]).
-    let uniform_early = uniform_lines(uniform_count(sizes.lines_per_direction));
-    let uniform_late = ring_lines(uniform_count(late_lpd), LATE_RINGS);
-    let line_sets_early = line_sets(&cells, m, &uniform_early, Some(&sun_local));
-    let line_sets_late = line_sets(&cells, m, &uniform_late, None);
-    let lines: Vec<Vec<(DVec3, usize, f64, f64)>> =
-        line_sets_early.iter().map(|l| l.lines.clone()).collect();
-    let cap_rings: Vec<Vec<Option<usize>>> =
-        line_sets_early.iter().map(|l| l.cap_ring.clone()).collect();
-    let ring_phase: Vec<Vec<f64>> = atm
-        .species
-        .iter()
-        .map(|s| {
-            (0..SUN_CAP_RING_LINES.len())
-                .map(|ring| ring_mean_phase(&s.phase, ring))
-                .collect()
-        })
-        .collect();
-    let lines_late: Vec<Vec<(DVec3, usize, f64, f64)>> =
-        line_sets_late.iter().map(|l| l.lines.clone()).collect();
+    let FieldLines {
+        cells,
+        m,
+        lines,
+        lines_late,
+        cap_rings,
+        ring_phase,
+        late_lpd,
+        uniform_early,
+        uniform_late,
+        line_sets_early,
+        line_sets_late,
+        sun_local,
+    } = field_lines(atm, &field);
     field.directions = cells.iter().map(|c| c.dirs.clone()).collect();
     field.solid_angles = cells.iter().map(|c| c.solid_angle.clone()).collect();
     let n_nodes = (sizes.sun * sizes.radius) as usize;
@@ -1987,26 +1960,12 @@ pub fn precompute_multiple_summed(
         &sun_local,
         uniform_early.is_empty(),
     );
-    // The uniform lines' traces, per radius (shared by the sun nodes): the
-    // first lines of every node's set are the same Fibonacci set.
     let ext32: Vec<Vec<f32>> = (0..k)
         .map(|j| (0..nw).map(|w| coef.ext[w][j] as f32).collect())
         .collect();
-    let build_traces = |uniform: &[UniformLine], steps: u32| -> Vec<Vec<Option<LineTrace>>> {
-        let dirs: Vec<DVec3> = uniform.iter().map(|u| u.dir).collect();
-        (0..sizes.radius)
-            .into_par_iter()
-            .map(|j| {
-                let r = field.radius(j);
-                dirs.iter()
-                    .map(|&dl| LineTrace::new(atm, shadow, &ext32, r, dl, steps))
-                    .collect()
-            })
-            .collect()
-    };
     let late_steps = sizes.late_steps.clamp(1, sizes.steps.max(1));
-    let traces = build_traces(&uniform_early, sizes.steps);
-    let traces_late = build_traces(&uniform_late, late_steps);
+    let traces = line_traces(atm, shadow, &field, &ext32, &uniform_early, sizes.steps);
+    let traces_late = line_traces(atm, shadow, &field, &ext32, &uniform_late, late_steps);
     let mut running = 0.0;
     let mut tails = ColourTails::new(&atm.wavelengths);
     let mut g_order: Vec<f64> = vec![0.0; n_nodes * m * nw];
@@ -2346,6 +2305,112 @@ fn direct_ground_irradiance(
                     .collect(),
                 _ => vec![0.0; nw],
             }
+        })
+        .collect()
+}
+
+/// The lines of the voxel field's marches, per sun node: the cells
+/// (sampling directions), the first two orders' lines (a Fibonacci set
+/// with the sun's cap) and the later orders' (rings bounded by the
+/// horizon), each line's cap ring, the phase averaged over each ring per
+/// constituent, the later orders' lines per cell, the uniform sets
+/// themselves (their traces are shared by every sun node) and the line
+/// sets they came from (the kernels' partitions).
+struct FieldLines {
+    cells: Vec<Cells>,
+    m: usize,
+    lines: Vec<Vec<(DVec3, usize, f64, f64)>>,
+    lines_late: Vec<Vec<(DVec3, usize, f64, f64)>>,
+    cap_rings: Vec<Vec<Option<usize>>>,
+    ring_phase: Vec<Vec<f64>>,
+    late_lpd: u32,
+    uniform_early: Vec<UniformLine>,
+    uniform_late: Vec<UniformLine>,
+    line_sets_early: Vec<LineSet>,
+    line_sets_late: Vec<LineSet>,
+    /// The sun's direction in each sun node's local frame.
+    sun_local: Vec<DVec3>,
+}
+
+/// [`FieldLines`] for `field`'s sizes and sun nodes.
+fn field_lines(atm: &Atmosphere, field: &MsField) -> FieldLines {
+    let sizes = field.sizes;
+    let set = DirectionSet::for_count(sizes.directions);
+    let cells: Vec<Cells> = (0..sizes.sun)
+        .map(|i| Cells::new(set.directions(field.mu_s(i))))
+        .collect();
+    let m = cells[0].dirs.len();
+    // Lines per sun node: (local direction, owning cell), for the first
+    // two orders and (fewer) for the later ones.
+    let sun_local: Vec<DVec3> = (0..sizes.sun)
+        .map(|i| {
+            let mu_s = field.mu_s(i);
+            DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s)
+        })
+        .collect();
+    let late_lpd = sizes
+        .late_lines_per_direction
+        .clamp(1, sizes.lines_per_direction.max(1));
+    // The uniform lines: the cells' count times the lines per cell (none
+    // with one line per cell: the cells' own directions).
+    let uniform_count = |lpd: u32| if lpd > 1 { m * lpd as usize } else { 0 };
+    // The first two orders' uniform lines are a Fibonacci set (with the
+    // sun's cap); the later orders' lie on rings of elevation bounded by
+    // the horizon ([`ring_lines`]).
+    let uniform_early = uniform_lines(uniform_count(sizes.lines_per_direction));
+    let uniform_late = ring_lines(uniform_count(late_lpd), LATE_RINGS);
+    let line_sets_early = line_sets(&cells, m, &uniform_early, Some(&sun_local));
+    let line_sets_late = line_sets(&cells, m, &uniform_late, None);
+    let lines: Vec<Vec<(DVec3, usize, f64, f64)>> =
+        line_sets_early.iter().map(|l| l.lines.clone()).collect();
+    let cap_rings: Vec<Vec<Option<usize>>> =
+        line_sets_early.iter().map(|l| l.cap_ring.clone()).collect();
+    let ring_phase: Vec<Vec<f64>> = atm
+        .species
+        .iter()
+        .map(|s| {
+            (0..SUN_CAP_RING_LINES.len())
+                .map(|ring| ring_mean_phase(&s.phase, ring))
+                .collect()
+        })
+        .collect();
+    let lines_late: Vec<Vec<(DVec3, usize, f64, f64)>> =
+        line_sets_late.iter().map(|l| l.lines.clone()).collect();
+    FieldLines {
+        cells,
+        m,
+        lines,
+        lines_late,
+        cap_rings,
+        ring_phase,
+        late_lpd,
+        uniform_early,
+        uniform_late,
+        line_sets_early,
+        line_sets_late,
+        sun_local,
+    }
+}
+
+/// Each uniform line's trace from every radius node of `field` (the
+/// view-side columns and weights, shared by the sun nodes), `steps` per
+/// line: `[radius][line]`.
+fn line_traces(
+    atm: &Atmosphere,
+    shadow: &ShadowTable,
+    field: &MsField,
+    ext32: &[Vec<f32>],
+    uniform: &[UniformLine],
+    steps: u32,
+) -> Vec<Vec<Option<LineTrace>>> {
+    let dirs: Vec<DVec3> = uniform.iter().map(|u| u.dir).collect();
+    (0..field.sizes.radius)
+        .into_par_iter()
+        .map(|j| {
+            let r = field.radius(j);
+            dirs.iter()
+                .map(|&dl| LineTrace::new(atm, shadow, ext32, r, dl, steps))
+                .collect()
         })
         .collect()
 }
