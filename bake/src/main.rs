@@ -1804,27 +1804,14 @@ fn write_evaluation_charts(
     Ok(())
 }
 
-fn run_evaluate(a: EvaluateArgs) -> Result<(), Failure> {
+/// Each `--atmospheres` preset's truth for `evaluate`: its physics, its
+/// stored sky reference on `probes` (`--reference-csv` for `earth`) and
+/// its fog reference, computed here.
+fn evaluation_truths(
+    a: &EvaluateArgs,
+    probes: &[skytables_bake::probe::ProbeGeometry],
+) -> Result<Vec<skytables_bake::evaluate::Truth>, Failure> {
     use skytables_bake::{accuracy, evaluate};
-    check_flag("stride", a.stride as f64)?;
-    check_count("limit", a.limit.map(|n| n as f64))?;
-    let probes: Vec<_> = accuracy::probe_set()
-        .into_iter()
-        .step_by(a.stride.max(1))
-        .collect();
-    std::fs::create_dir_all(&a.out)
-        .map_err(|e| Failure::Io(format!("cannot create {}: {e}", a.out.display())))?;
-    if let Some(path) = &a.chart_from {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Failure::Io(format!("cannot read {}: {e}", path.display())))?;
-        let points = evaluate::points_from_csv(&text)
-            .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
-        return write_evaluation_charts(&a.out, &points);
-    }
-    let mut settings = evaluate::settings();
-    if let Some(n) = a.limit {
-        settings.truncate(n);
-    }
     let mut truths = Vec::new();
     for atm_name in &a.atmospheres {
         let Some(&name) = evaluate::ATMOSPHERES
@@ -1849,7 +1836,7 @@ fn run_evaluate(a: EvaluateArgs) -> Result<(), Failure> {
                 format!("the built-in reference of {name}"),
             ),
         };
-        let reference = accuracy::reference_from_csv(&probes, &text, 0)
+        let reference = accuracy::reference_from_csv(probes, &text, 0)
             .map_err(|e| Failure::Input(format!("{source}: {e}")))?;
         let atmosphere =
             skytables_bake::Atmosphere::load(name).map_err(|e| Failure::Input(e.to_string()))?;
@@ -1862,6 +1849,31 @@ fn run_evaluate(a: EvaluateArgs) -> Result<(), Failure> {
             fog,
         });
     }
+    Ok(truths)
+}
+
+fn run_evaluate(a: EvaluateArgs) -> Result<(), Failure> {
+    use skytables_bake::{accuracy, evaluate};
+    check_flag("stride", a.stride as f64)?;
+    check_count("limit", a.limit.map(|n| n as f64))?;
+    let probes: Vec<_> = accuracy::probe_set()
+        .into_iter()
+        .step_by(a.stride.max(1))
+        .collect();
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| Failure::Io(format!("cannot create {}: {e}", a.out.display())))?;
+    if let Some(path) = &a.chart_from {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Failure::Io(format!("cannot read {}: {e}", path.display())))?;
+        let points = evaluate::points_from_csv(&text)
+            .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
+        return write_evaluation_charts(&a.out, &points);
+    }
+    let mut settings = evaluate::settings();
+    if let Some(n) = a.limit {
+        settings.truncate(n);
+    }
+    let truths = evaluation_truths(&a, &probes)?;
     let mut points = Vec::new();
     for truth in &truths {
         for (i, s) in settings.iter().enumerate() {

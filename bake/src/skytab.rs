@@ -83,22 +83,14 @@ impl SectionData {
         );
         for (i, (a, want)) in axes.iter().zip(spec.axes).enumerate() {
             assert!(
-                a.mapping == want.mapping
-                    && want.count.allows(a.count)
-                    && want.range.allows(a.lo, a.hi),
+                want.allows(a),
                 "{name}: axis {i} ({}) {a:?} does not meet the spec {want:?}",
                 want.name
             );
         }
-        let layout_ok = match spec.channels {
-            SpecChannels::Colour => matches!(
-                layout,
-                ChannelLayout::Xyz | ChannelLayout::LinearSrgb | ChannelLayout::Spectral
-            ),
-            SpecChannels::PerConstituent => layout == ChannelLayout::LogColumnDensity,
-            SpecChannels::Fields(k) => layout == ChannelLayout::Fields && channels == k,
-            SpecChannels::Bytes => false,
-        };
+        let layout_ok = spec.channels != SpecChannels::Bytes
+            && spec.channels.allows_layout(Some(layout))
+            && spec.channels.allows_count(Some(layout), channels);
         assert!(
             layout_ok,
             "{name}: channels {layout:?} × {channels} against the spec {:?}",

@@ -133,6 +133,41 @@ pub enum Channels {
     Fields(u32),
 }
 
+impl Channels {
+    /// Whether a section of these channels may have `layout`.
+    pub fn allows_layout(self, layout: Option<ChannelLayout>) -> bool {
+        match self {
+            Channels::Bytes => true,
+            Channels::Colour => matches!(
+                layout,
+                Some(ChannelLayout::Xyz | ChannelLayout::LinearSrgb | ChannelLayout::Spectral)
+            ),
+            Channels::PerConstituent => layout == Some(ChannelLayout::LogColumnDensity),
+            Channels::Fields(_) => layout == Some(ChannelLayout::Fields),
+        }
+    }
+
+    /// Whether `n` channels in `layout` satisfy these channels' count.
+    pub fn allows_count(self, layout: Option<ChannelLayout>, n: u32) -> bool {
+        match self {
+            Channels::Bytes => true,
+            Channels::Colour => match layout {
+                Some(ChannelLayout::Spectral) => (1..=MAX_CHANNELS).contains(&n),
+                _ => n == 3,
+            },
+            Channels::PerConstituent => (1..=8).contains(&n),
+            Channels::Fields(k) => n == k,
+        }
+    }
+}
+
+impl AxisSpec {
+    /// Whether `a` has this axis' mapping, an allowed count and range.
+    pub fn allows(&self, a: &Axis) -> bool {
+        a.mapping == self.mapping && self.count.allows(a.count) && self.range.allows(a.lo, a.hi)
+    }
+}
+
 /// What a section's values are stored as.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Storage {
@@ -699,29 +734,19 @@ fn check_axes(s: &SectionSpec, e: &SectionEntry) -> Result<(), Mismatch> {
 fn check_channels(s: &SectionSpec, e: &SectionEntry) -> Result<(), Mismatch> {
     let layout = ChannelLayout::from_code(e.channels_layout);
     let n = e.channel_count;
-    let (layout_ok, count_ok, layout_wants, count_wants) = match s.channels {
-        Channels::Bytes => (true, true, "", ""),
+    let layout_ok = s.channels.allows_layout(layout);
+    let count_ok = s.channels.allows_count(layout, n);
+    let (layout_wants, count_wants) = match s.channels {
+        Channels::Bytes => ("", ""),
         Channels::Colour => (
-            matches!(
-                layout,
-                Some(ChannelLayout::Xyz | ChannelLayout::LinearSrgb | ChannelLayout::Spectral)
-            ),
-            match layout {
-                Some(ChannelLayout::Spectral) => (1..=MAX_CHANNELS).contains(&n),
-                _ => n == 3,
-            },
             "the spec wants 1 (XYZ), 2 (linear sRGB) or 3 (spectral)",
             "the spec wants 3 for XYZ and sRGB, 1 to 128 for spectral",
         ),
         Channels::PerConstituent => (
-            layout == Some(ChannelLayout::LogColumnDensity),
-            (1..=8).contains(&n),
             "the spec wants 4 (log column density)",
             "the spec wants 1 to 8 (one per constituent)",
         ),
         Channels::Fields(k) => (
-            layout == Some(ChannelLayout::Fields),
-            n == k,
             "the spec wants 5 (fields)",
             if k == 4 {
                 "the spec wants 4 fields"
