@@ -2661,6 +2661,17 @@ mod energy {
         atm
     }
 
+    /// `earth-hazy` in `bins` spectral bins with no absorption (aerosol and
+    /// ozone) over a white ground.
+    fn conservative_hazy(bins: usize) -> Atmosphere {
+        let mut hazy = Atmosphere::load("earth-hazy").unwrap().resampled(bins);
+        for s in &mut hazy.species {
+            s.absorption_per_m.iter_mut().for_each(|a| *a = 0.0);
+        }
+        hazy.ground_albedo.iter_mut().for_each(|a| *a = 1.0);
+        hazy
+    }
+
     /// |μ| integrated over one hemisphere (`down`: the lower) by the uniform
     /// lines' quadrature, relative to its exact value π: the quadrature's
     /// own error for a smooth radiance.
@@ -2747,16 +2758,43 @@ mod energy {
     /// balance holds in), with the same 100 km of air.
     #[test]
     fn a_conservative_atmosphere_over_a_white_ground_returns_the_sunlight() {
-        let mut atm = rayleigh(0.0, 1.0, 5);
-        let thickness = atm.top_radius_m - atm.planet_radius_m;
-        atm.planet_radius_m *= 1000.0;
-        atm.top_radius_m = atm.planet_radius_m + thickness;
-        let shadow = ShadowTable::build(&atm, 257, 257);
+        let rayleigh = rayleigh(0.0, 1.0, 5);
         let sizes = MsSizes {
             radius: 12,
             sun: 12,
             ..sizes()
         };
+        assert_returns_the_sunlight(rayleigh, sizes);
+    }
+
+    /// The same balance with `earth-hazy`'s aerosol (optical depth 0.44,
+    /// a forward peak the line kernels integrate over each line's part)
+    /// made conservative: its absorption, and the ozone's, set to zero,
+    /// over a white ground, at the resolution the bake fits to that
+    /// aerosol. Measured: 0.26–0.41 % lost (the bound, 4.6 %, is the rings'
+    /// quadrature error times the 3 bounces light makes in this haze).
+    #[test]
+    fn a_conservative_hazy_atmosphere_over_a_white_ground_returns_the_sunlight() {
+        let hazy = conservative_hazy(5);
+        let sizes = MsSizes {
+            radius: 12,
+            sun: 12,
+            ..crate::tables::bake::Resolution::default()
+                .for_aerosol(&hazy)
+                .ms
+        };
+        assert_returns_the_sunlight(hazy, sizes);
+    }
+
+    /// Bakes `atm` on a planet a thousand times the Earth's radius (the
+    /// same air above it) and holds the irradiance sent up through the top
+    /// with the sun at the zenith to the sunlight that came in, within the
+    /// bound the doc comment above derives.
+    fn assert_returns_the_sunlight(mut atm: Atmosphere, sizes: MsSizes) {
+        let thickness = atm.top_radius_m - atm.planet_radius_m;
+        atm.planet_radius_m *= 1000.0;
+        atm.top_radius_m = atm.planet_radius_m + thickness;
+        let shadow = ShadowTable::build(&atm, 257, 257);
         let tolerance = 1e-4;
         let f = precompute_multiple(&atm, &shadow, sizes, tolerance);
         assert!(f.convergence.converged(), "{:?}", f.convergence);
@@ -2895,21 +2933,46 @@ mod energy {
     /// on; the first is single scattering, which differs in kind), and in an
     /// atmosphere that absorbs a fifth of what it meets (ω₀ = 0.8) over a
     /// black ground, each order keeps at most ω₀ of the one before: a
-    /// scattering event keeps ω₀ of the light, and some escapes.
+    /// scattering event keeps ω₀ of the light, and some escapes. The same
+    /// holds in a conservative `earth-hazy` over a white ground (ratio 1),
+    /// at the resolution the bake fits to its aerosol: the atmosphere whose
+    /// orders grew before session 7.
     #[test]
     fn orders_shrink_by_at_least_the_single_scattering_albedo() {
-        for (absorption, ground, ratio) in [(0.0, 1.0, 1.0), (0.25, 0.0, 0.8)] {
-            let atm = rayleigh(absorption, ground, 3);
+        let hazy = conservative_hazy(3);
+        let hazy_sizes = crate::tables::bake::Resolution::default()
+            .for_aerosol(&hazy)
+            .ms;
+        for (name, atm, base, ratio) in [
+            (
+                "rayleigh, white ground",
+                rayleigh(0.0, 1.0, 3),
+                sizes(),
+                1.0,
+            ),
+            (
+                "rayleigh, ω₀ 0.8, black ground",
+                rayleigh(0.25, 0.0, 3),
+                sizes(),
+                0.8,
+            ),
+            (
+                "conservative earth-hazy, white ground",
+                hazy,
+                hazy_sizes,
+                1.0,
+            ),
+        ] {
             let shadow = ShadowTable::build(&atm, 257, 257);
             let sizes = MsSizes {
                 radius: 8,
                 sun: 10,
                 max_order: 8,
-                ..sizes()
+                ..base
             };
             let f = precompute_multiple(&atm, &shadow, sizes, 0.0);
             let s = &f.order_shares;
-            eprintln!("absorption {absorption}, ground {ground}: shares {s:?}");
+            eprintln!("{name}: shares {s:?}");
             assert_eq!(s.len(), 8);
             for n in 2..s.len() {
                 assert!(
