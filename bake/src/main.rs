@@ -1449,6 +1449,14 @@ fn read_aligned(path: &std::path::Path) -> Result<skytables_bake::skytab::Loaded
     Ok(skytables_bake::skytab::Loaded::new(&bytes))
 }
 
+/// A spectral file's channel wavelengths (centres, nm); `None` for a
+/// colour file.
+fn wavelengths_nm(sky: &skytables_runtime::Sky<'_>) -> Option<Vec<f32>> {
+    (0..sky.channel_count())
+        .map(|c| sky.channel_wavelength_nm(c).map(|w| w.0))
+        .collect()
+}
+
 fn run_query(a: QueryArgs) -> Result<(), Failure> {
     let mut loaded = read_aligned(&a.tables)?;
     let sky = loaded
@@ -1470,7 +1478,7 @@ fn run_query(a: QueryArgs) -> Result<(), Failure> {
         let sun = glam::Vec3::new(s.x as f32, s.y as f32, s.z as f32);
         let xyz = sky.local_radiance_xyz(g.altitude_m as f32, view, sun);
         let rgb = skytables_formats::colour::xyz_to_linear_srgb(xyz.to_array());
-        serde_json::json!({
+        let mut v = serde_json::json!({
             "tables": a.tables.display().to_string(),
             "method": "tables (runtime)",
             "geometry": g,
@@ -1478,7 +1486,17 @@ fn run_query(a: QueryArgs) -> Result<(), Failure> {
             "srgb_linear": rgb,
             "luminance_cd_m2": skytables_formats::colour::luminance_cd_m2(xyz.y),
             "units": {"xyz": "W m^-2 sr^-1 (CIE 1931)", "srgb_linear": "W m^-2 sr^-1", "luminance_cd_m2": "cd m^-2"},
-        })
+        });
+        if let Some(wavelengths) = wavelengths_nm(&sky) {
+            // A spectral file: per channel too, as `probe` prints it.
+            let position = glam::Vec3::new(0.0, 0.0, sky.planet_radius_m() + g.altitude_m as f32);
+            let mut radiance = vec![0f32; sky.channel_count()];
+            sky.radiance_channels(position, view, sun, &mut radiance);
+            v["wavelengths_nm"] = serde_json::json!(wavelengths);
+            v["radiance"] = serde_json::json!(radiance);
+            v["units"]["radiance"] = serde_json::json!("W m^-2 sr^-1 nm^-1");
+        }
+        v
     };
     if let Some(path) = &a.batch {
         let rows = read_batch(path, &PROBE_COLUMNS)?;
@@ -1526,9 +1544,10 @@ fn run_query_fog(a: QueryFogArgs) -> Result<(), Failure> {
         let sun = skytables_bake::probe::sun_direction(g.sun_zenith_deg.to_radians());
         // In-scatter as XYZ whatever the file's channels (an sRGB bake's
         // are converted, as `query` does; issue 18).
-        let (l, t) = sky.fog_xyz(camera.as_vec3(), target.as_vec3(), sun.as_vec3());
+        let (camera, target, sun) = (camera.as_vec3(), target.as_vec3(), sun.as_vec3());
+        let (l, t) = sky.fog_xyz(camera, target, sun);
         let rgb = skytables_formats::colour::xyz_to_linear_srgb(l.to_array());
-        serde_json::json!({
+        let mut v = serde_json::json!({
             "tables": a.tables.display().to_string(),
             "method": "tables (runtime)",
             "geometry": g,
@@ -1538,8 +1557,24 @@ fn run_query_fog(a: QueryFogArgs) -> Result<(), Failure> {
             "srgb_linear": rgb,
             "luminance_cd_m2": skytables_formats::colour::luminance_cd_m2(l.y),
             "transmittance": t.to_array(),
+            "transmittance_xyz": t.to_array(),
             "units": {"xyz": "W m^-2 sr^-1 (CIE 1931)", "transmittance": "per channel, sunlight-weighted"},
-        })
+        });
+        if let Some(wavelengths) = wavelengths_nm(&sky) {
+            // A spectral file: per channel, as `probe-fog` prints it; the
+            // XYZ transmittance stays sunlight-weighted.
+            let n = sky.channel_count();
+            let (mut inscatter, mut transmittance) = (vec![0f32; n], vec![0f32; n]);
+            sky.fog_channels(camera, target, sun, &mut inscatter, &mut transmittance);
+            v["wavelengths_nm"] = serde_json::json!(wavelengths);
+            v["inscatter"] = serde_json::json!(inscatter);
+            v["transmittance"] = serde_json::json!(transmittance);
+            v["units"]["inscatter"] = serde_json::json!("W m^-2 sr^-1 nm^-1");
+            v["units"]["transmittance"] = serde_json::json!("per channel, at its wavelength");
+            v["units"]["transmittance_xyz"] =
+                serde_json::json!("per XYZ channel, sunlight-weighted");
+        }
+        v
     };
     if let Some(path) = &a.batch {
         let rows = read_batch(path, &FOG_COLUMNS)?;

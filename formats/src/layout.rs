@@ -17,7 +17,7 @@ pub const ENDIAN_MARKER: u32 = 0x0102_0304;
 /// Major format version written by this code. A reader refuses newer majors.
 pub const FORMAT_MAJOR: u16 = 1;
 /// Minor format version written by this code. Minor versions only add.
-pub const FORMAT_MINOR: u16 = 1;
+pub const FORMAT_MINOR: u16 = 2;
 /// Size of the fixed header, bytes.
 pub const HEADER_SIZE: usize = 128;
 /// Size of one section directory entry, bytes.
@@ -86,6 +86,12 @@ pub enum SectionKind {
     /// (μ_s, r, k), W m⁻² per channel; from the voxel field's lines (sky
     /// and ground light, all orders, without the direct sun).
     IrradianceSh = 15,
+    /// The channels of a spectral file (format 1.2), over (channel): per
+    /// channel its wavelength sample's centre and bin edges (nm) and the
+    /// CIE 1931 colour-matching functions x̄, ȳ, z̄ integrated over its bin
+    /// (nm), so that X = Σ_c x̄_c L_c (likewise Y, Z) folds the channels to
+    /// colour. Required in spectral files, absent in colour files.
+    SpectralChannels = 16,
 }
 
 impl SectionKind {
@@ -108,6 +114,7 @@ impl SectionKind {
             13 => SunDisk,
             14 => SegmentDepth,
             15 => IrradianceSh,
+            16 => SpectralChannels,
             _ => return None,
         })
     }
@@ -131,6 +138,7 @@ impl SectionKind {
             SunDisk => "sun disk",
             SegmentDepth => "segment optical depth",
             IrradianceSh => "irradiance harmonics",
+            SpectralChannels => "spectral channels",
         }
     }
 }

@@ -18,6 +18,11 @@ use crate::layout::{MAX_AXES, ValueEncoding};
 /// XYZ and sRGB have 3, a spectral bake one per wavelength sample or bin.
 pub const MAX_CHANNELS: u32 = 128;
 
+/// The fields per channel of the spectral-channels section: the
+/// wavelength sample's centre, its bin's lower and upper edge (nm), and
+/// x̄, ȳ, z̄ integrated over the bin (nm).
+pub const SPECTRAL_CHANNEL_FIELDS: u32 = 6;
+
 /// How many nodes an axis may have.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Count {
@@ -361,7 +366,7 @@ use Encodings::{Linear, LinearOrLog};
 use Storage::{F32, Grid};
 
 /// Every section kind's spec, in kind order (kind k is `SPECS[k − 1]`).
-pub const SPECS: [SectionSpec; 15] = [
+pub const SPECS: [SectionSpec; 16] = [
     spec(
         SectionKind::Metadata,
         &[],
@@ -566,6 +571,20 @@ pub const SPECS: [SectionSpec; 15] = [
         Tag::Zero,
         true,
     ),
+    spec(
+        SectionKind::SpectralChannels,
+        &[axis(
+            "channel",
+            AxisMapping::Index,
+            Count::AtLeast(1),
+            Range::Unchecked,
+        )],
+        Fields(SPECTRAL_CHANNEL_FIELDS),
+        F32,
+        Linear,
+        Tag::Zero,
+        false,
+    ),
 ];
 
 /// The spec of `kind`.
@@ -748,10 +767,10 @@ fn check_channels(s: &SectionSpec, e: &SectionEntry) -> Result<(), Mismatch> {
         ),
         Channels::Fields(k) => (
             "the spec wants 5 (fields)",
-            if k == 4 {
-                "the spec wants 4 fields"
-            } else {
-                "the spec wants 2 fields"
+            match k {
+                4 => "the spec wants 4 fields",
+                6 => "the spec wants 6 fields",
+                _ => "the spec wants 2 fields",
             },
         ),
     };

@@ -44,7 +44,7 @@ fn the_schema_table_matches_the_specs() {
         let code: u32 = code.parse().unwrap();
         let kind = SectionKind::from_code(code).expect("a known kind");
         let spec = spec_of(kind);
-        let name = name.trim_end_matches(" (1.1)");
+        let name = name.trim_end_matches(" (1.1)").trim_end_matches(" (1.2)");
         assert_eq!(name, kind.name(), "kind {code}'s name");
         let written = if let Some(k) = axes.strip_prefix("same axes as ") {
             let k: usize = k.split(',').next().unwrap().trim().parse().unwrap();

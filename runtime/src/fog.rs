@@ -265,6 +265,13 @@ impl Sky<'_> {
     /// Distances beyond the baked fog distance read as at it; cameras above
     /// the tables' highest radius as at it.
     pub fn fog(&self, camera: Vec3, target: Vec3, to_sun: Vec3) -> (Vec3, Vec3) {
+        if let Some(sp) = &self.spectral {
+            let (i, t) = self.fold_pair(sp, |s| {
+                let (i, t) = s.fog(camera, target, to_sun);
+                (i.to_array(), t.to_array())
+            });
+            return (Vec3::from_array(i), Vec3::from_array(t));
+        }
         let f = self.fog_frame(self.position_radius(camera), unit(to_sun, Vec3::Z));
         self.fog_in_frame(&f, FromTables, target)
     }
@@ -278,6 +285,12 @@ impl Sky<'_> {
         to_sun: Vec3,
         out: &mut [(Vec3, Vec3)],
     ) {
+        if self.spectral.is_some() {
+            for (o, t) in out.iter_mut().zip(targets) {
+                *o = self.fog(camera, *t, to_sun);
+            }
+            return;
+        }
         let f = self.fog_frame(self.position_radius(camera), unit(to_sun, Vec3::Z));
         for (o, t) in out.iter_mut().zip(targets) {
             *o = self.fog_in_frame(&f, FromTables, *t);
@@ -372,6 +385,9 @@ pub fn fog_view_len(sky: &Sky<'_>) -> usize {
 #[derive(Debug)]
 pub struct FogView<'a, 'b> {
     sky: Sky<'a>,
+    /// The camera and sun as given (a spectral file answers through
+    /// [`Sky::fog`]).
+    given: (Vec3, Vec3),
     frame: FogFrame,
     planes: &'b [f32],
     /// The buffer was large enough; otherwise every query reads the
@@ -387,9 +403,10 @@ impl<'a, 'b> FogView<'a, 'b> {
     pub fn new(sky: &Sky<'a>, camera: Vec3, to_sun: Vec3, buffer: &'b mut [f32]) -> Self {
         let frame = sky.fog_frame(sky.position_radius(camera), unit(to_sun, Vec3::Z));
         let need = fog_view_len(sky);
-        if buffer.len() < need {
+        if buffer.len() < need || sky.spectral.is_some() {
             return FogView {
                 sky: *sky,
+                given: (camera, to_sun),
                 frame,
                 planes: buffer,
                 ready: false,
@@ -398,6 +415,7 @@ impl<'a, 'b> FogView<'a, 'b> {
         fill_fog_planes(sky, &frame, &mut buffer[..need]);
         FogView {
             sky: *sky,
+            given: (camera, to_sun),
             frame,
             planes: buffer,
             ready: true,
@@ -409,6 +427,9 @@ impl<'a, 'b> FogView<'a, 'b> {
     /// transmittance per channel).
     #[inline]
     pub fn fog(&self, target: Vec3) -> (Vec3, Vec3) {
+        if self.sky.spectral.is_some() {
+            return self.sky.fog(self.given.0, target, self.given.1);
+        }
         match self.rows() {
             Some(rows) => self.sky.fog_in_frame(&self.frame, rows, target),
             None => self.sky.fog_in_frame(&self.frame, FromTables, target),
@@ -436,6 +457,9 @@ impl<'a, 'b> FogView<'a, 'b> {
     /// identical to the single calls; writes `min(targets.len(),
     /// out.len())` results.
     pub fn fog_batch(&self, targets: &[Vec3], out: &mut [(Vec3, Vec3)]) {
+        if self.sky.spectral.is_some() {
+            return self.sky.fog_batch(self.given.0, targets, self.given.1, out);
+        }
         match self.rows() {
             Some(rows) => {
                 for (o, t) in out.iter_mut().zip(targets) {

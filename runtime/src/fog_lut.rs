@@ -95,7 +95,8 @@ impl<'a, 'b> FogLut<'a, 'b> {
             ready: false,
         };
         let need = fog_view_len(sky);
-        if buffer.len() < need {
+        // A spectral file answers through the single calls (FogView).
+        if buffer.len() < need || sky.spectral.is_some() {
             return lut;
         }
         let block = aerial_block(&sky.aerial_multiple);

@@ -63,6 +63,7 @@ mod load;
 mod lut;
 mod query;
 mod simd;
+mod spectral;
 mod view;
 
 pub use fog::{FogView, fog_view_len};

@@ -12,6 +12,8 @@ use skytables_formats::layout::{
 use skytables_formats::mapping;
 use skytables_formats::spec::{self, AerialTag, Channels};
 
+use crate::spectral::Spectral;
+
 /// Constituents whose single scattering the runtime can hold.
 pub const MAX_SCATTERERS: usize = 8;
 
@@ -58,10 +60,11 @@ pub enum LoadError {
         /// What does not match.
         mismatch: skytables_formats::spec::Mismatch,
     },
-    /// The file stores f16 tables and no (or too small an) expansion
-    /// buffer was given: see [`Sky::from_bytes_expanded`].
+    /// The file stores f16 tables, or is spectral (its channels are
+    /// regrouped three by three at open), and no (or too small an)
+    /// expansion buffer was given: see [`Sky::from_bytes_expanded`].
     NeedsExpansion {
-        /// The first f16 section that did not fit.
+        /// The first section that did not fit.
         section: u32,
         /// Its name.
         kind: &'static str,
@@ -112,7 +115,7 @@ impl fmt::Display for LoadError {
                 available,
             } => write!(
                 f,
-                "section {section} ({kind}) stores f16 values: open the file with Sky::from_bytes_expanded and a buffer of {needed} f32 (Sky::expanded_len; this one holds {available}), or with MappedSky::open"
+                "section {section} ({kind}) stores f16 values or spectral channels: open the file with Sky::from_bytes_expanded and a buffer of {needed} f32 (Sky::expanded_len; this one holds {available}), or with MappedSky::open"
             ),
         }
     }
@@ -261,6 +264,10 @@ pub struct Sky<'a> {
     pub(crate) transmittance_k: TransmittanceConsts,
     pub(crate) voxels: Voxels<'a>,
     pub(crate) layout: ChannelLayout,
+    /// A spectral file's channels (`None` for XYZ and sRGB files): every
+    /// colour table then holds its channels in groups of three, and the
+    /// tables above are group 0's (see `spectral.rs`).
+    pub(crate) spectral: Option<Spectral<'a>>,
     pub(crate) planet_radius_m: f32,
     pub(crate) top_radius_m: f32,
     /// Planet constants for the query-time mappings.
@@ -317,6 +324,40 @@ fn layout_error(bytes: &[u8], error: LayoutError) -> LoadError {
 /// Section `i`'s values as f32: in place for f32, widened into the next
 /// part of `spare` for f16 (`available_len`: the whole buffer's length,
 /// for the refusal).
+/// The channels a colour section is regrouped into at open: a spectral
+/// section of `n` ≠ 3 channels is stored in the expansion buffer as
+/// ⌈n/3⌉ groups, each a 3-channel table of the section's shape (channel
+/// 3g + c of a node at channel c of group g's node; channels past n are 0),
+/// so every query path reads one group as it reads an XYZ table. `None`:
+/// read as stored.
+fn regrouped_channels(kind: SectionKind, e: &SectionEntry) -> Option<u32> {
+    let spectral = ChannelLayout::from_code(e.channels_layout) == Some(ChannelLayout::Spectral);
+    (spectral && spec::spec_of(kind).channels == Channels::Colour && e.channel_count != 3)
+        .then_some(e.channel_count)
+}
+
+/// The f32 values section `e` needs in the expansion buffer: its f16
+/// values widened, or its spectral channels regrouped
+/// ([`regrouped_channels`]); 0 if it is read in place.
+fn expanded_values(kind: SectionKind, e: &SectionEntry) -> usize {
+    let element = ElementType::from_code(e.element);
+    let stored = match element {
+        Some(ElementType::F16) => (e.length / 2) as usize,
+        Some(ElementType::F32) => (e.length / 4) as usize,
+        _ => return 0,
+    };
+    match regrouped_channels(kind, e) {
+        Some(n) if n > 0 => {
+            let nodes = stored / n as usize;
+            nodes
+                .saturating_mul(3)
+                .saturating_mul(n.div_ceil(3) as usize)
+        }
+        _ if element == Some(ElementType::F16) => stored,
+        _ => 0,
+    }
+}
+
 fn section_values<'a>(
     bytes: &'a [u8],
     e: &SectionEntry,
@@ -325,35 +366,63 @@ fn section_values<'a>(
     spare: &mut &'a mut [f32],
     available_len: usize,
 ) -> Result<&'a [f32], LoadError> {
-    match ElementType::from_code(e.element) {
-        Some(ElementType::F32) => f32s(bytes, e, i),
-        Some(ElementType::F16) => {
-            let n = (e.length / 2) as usize;
-            if spare.len() < n {
-                return Err(LoadError::NeedsExpansion {
-                    section: i,
-                    kind: kind.name(),
-                    needed: Sky::expanded_len(bytes)?,
-                    available: available_len,
-                });
-            }
-            let (head, tail) = core::mem::take(spare).split_at_mut(n);
-            *spare = tail;
-            // parse_entry has checked offset + length against the file.
-            let raw = bytes
-                .get(e.offset as usize..(e.offset + e.length) as usize)
-                .unwrap_or(&[]);
-            for (v, h) in head.iter_mut().zip(raw.chunks_exact(2)) {
-                *v = skytables_formats::half::f16_to_f32(u16::from_le_bytes([h[0], h[1]]));
-            }
-            Ok(head)
-        }
-        _ => Err(LoadError::BadShape {
+    let element = ElementType::from_code(e.element);
+    if !matches!(element, Some(ElementType::F32 | ElementType::F16)) {
+        return Err(LoadError::BadShape {
             section: i,
             kind: kind.name(),
             reason: "tables must be f32 or f16",
-        }),
+        });
     }
+    let n = expanded_values(kind, e);
+    if n == 0 {
+        return f32s(bytes, e, i);
+    }
+    if spare.len() < n {
+        return Err(LoadError::NeedsExpansion {
+            section: i,
+            kind: kind.name(),
+            needed: Sky::expanded_len(bytes)?,
+            available: available_len,
+        });
+    }
+    let (head, tail) = core::mem::take(spare).split_at_mut(n);
+    *spare = tail;
+    // parse_entry has checked offset + length against the file.
+    let raw = bytes
+        .get(e.offset as usize..(e.offset + e.length) as usize)
+        .unwrap_or(&[]);
+    let value = |k: usize| -> f32 {
+        if element == Some(ElementType::F16) {
+            raw.get(2 * k..2 * k + 2).map_or(0.0, |h| {
+                skytables_formats::half::f16_to_f32(u16::from_le_bytes([h[0], h[1]]))
+            })
+        } else {
+            raw.get(4 * k..4 * k + 4)
+                .map_or(0.0, |b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        }
+    };
+    match regrouped_channels(kind, e) {
+        Some(channels) => {
+            let channels = channels as usize;
+            let nodes = head.len() / 3 / channels.div_ceil(3).max(1);
+            for (at, v) in head.iter_mut().enumerate() {
+                let (group, rest) = (at / (3 * nodes), at % (3 * nodes));
+                let (node, c) = (rest / 3, 3 * group + rest % 3);
+                *v = if c < channels {
+                    value(node * channels + c)
+                } else {
+                    0.0
+                };
+            }
+        }
+        None => {
+            for (k, v) in head.iter_mut().enumerate() {
+                *v = value(k);
+            }
+        }
+    }
+    Ok(head)
 }
 
 /// The sections read from a file, before they are tied together.
@@ -376,6 +445,13 @@ struct Found<'a> {
     voxels: Option<(&'a [f32], SectionEntry)>,
     voxel_dirs: Option<(&'a [f32], SectionEntry, u32)>,
     layout_kind: Option<ChannelLayout>,
+    /// The colour sections' layout and channel count (every one the same).
+    colour: Option<(ChannelLayout, u32)>,
+    /// A spectral file's sun and sun-disk values (regrouped) and its
+    /// channels section with the channel count it lists.
+    sun_values: &'a [f32],
+    sun_disk_values: &'a [f32],
+    spectral_channels: Option<(&'a [f32], u32, u32)>,
 }
 
 impl<'a> Found<'a> {
@@ -391,14 +467,17 @@ impl<'a> Found<'a> {
     ) -> Result<(), LoadError> {
         let log = e.encoding == ValueEncoding::Log as u32;
         if spec.channels == Channels::Colour {
+            // The spec allows the layout and count; every colour section
+            // must have the first one's.
+            let here = (
+                ChannelLayout::from_code(e.channels_layout).unwrap_or(ChannelLayout::Xyz),
+                e.channel_count,
+            );
             expect(
-                matches!(
-                    ChannelLayout::from_code(e.channels_layout),
-                    Some(ChannelLayout::Xyz | ChannelLayout::LinearSrgb)
-                ),
+                *self.colour.get_or_insert(here) == here,
                 i,
                 kind,
-                "this runtime answers 3-channel colour files (XYZ or linear sRGB); a spectral file does not open yet",
+                "its channel layout or count differs from the file's other colour sections",
             )?;
         }
         match kind {
@@ -471,6 +550,10 @@ impl<'a> Found<'a> {
                 let clean = |x: f32| if x.is_finite() && x > 0.0 { x } else { 0.0 };
                 let v = |c: usize| clean(data.get(c).copied().unwrap_or(0.0));
                 self.sun = Some([v(0), v(1), v(2)]);
+                self.sun_values = data;
+            }
+            SectionKind::SpectralChannels => {
+                self.spectral_channels = Some((data, e.axes[0].count, i));
             }
             SectionKind::SegmentDepth => {
                 self.segment_depth = Some(Table3 {
@@ -488,7 +571,10 @@ impl<'a> Found<'a> {
                     e.axes[2].count,
                 ));
             }
-            SectionKind::SunDisk => self.sun_disk = Some(sun_disk(data, i)?),
+            SectionKind::SunDisk => {
+                self.sun_disk = Some(sun_disk(data, i)?);
+                self.sun_disk_values = data;
+            }
             SectionKind::Phases => self.phases = Some(data),
             _ => {}
         }
@@ -672,6 +758,7 @@ impl<'a> Found<'a> {
             segment_depth: self.segment_depth.ok_or(missing("segment optical depth"))?,
             irradiance_sh: self.irradiance_sh.ok_or(missing("irradiance harmonics"))?,
             layout: self.layout_kind.unwrap_or(ChannelLayout::Xyz),
+            spectral: None,
             planet_radius_m: planet as f32,
             geo: PlanetConsts::new(planet, top),
             top_radius_m: top as f32,
@@ -681,14 +768,39 @@ impl<'a> Found<'a> {
         // The harmonics' sun-axis 1/A, with the query's own a(μ_s).
         let a = sky.sun_a(sky.irradiance_sh.0.axes[0].lo as f32);
         sky.irradiance_sh_inv_big_a = if a > 0.0 { 1.0 / a } else { 0.0 };
+        sky.spectral = self.spectral()?;
         Ok(sky)
+    }
+
+    /// A spectral file's channels ([`Spectral`]): its channels section must
+    /// list as many channels as its colour sections hold. `None` for a
+    /// colour file.
+    fn spectral(&self) -> Result<Option<Spectral<'a>>, LoadError> {
+        let Some((ChannelLayout::Spectral, n)) = self.colour else {
+            return Ok(None);
+        };
+        let (fields, listed, i) = self.spectral_channels.ok_or(LoadError::MissingSection {
+            kind: "spectral channels",
+        })?;
+        expect(
+            listed == n,
+            i,
+            SectionKind::SpectralChannels,
+            "it lists a channel count other than the colour sections'",
+        )?;
+        Ok(Some(Spectral::new(
+            n,
+            fields,
+            self.sun_values,
+            self.sun_disk_values,
+        )))
     }
 }
 
 /// The sun disk section's values (its spec's shape: 7 rows, the angular
 /// radius then the coefficients of μ⁰…μ⁵, × 3 channels): the radius must be
 /// in (0, 0.2) rad, non-finite coefficients read as 0.
-fn sun_disk(data: &[f32], i: u32) -> Result<SunDisk, LoadError> {
+pub(crate) fn sun_disk(data: &[f32], i: u32) -> Result<SunDisk, LoadError> {
     // The spec's shape: 7 rows (the angular radius, then
     // the coefficients of μ⁰…μ⁵) × 3 channels.
     let at = |k: usize| data.get(k).copied().unwrap_or(0.0);
@@ -751,7 +863,8 @@ impl<'a> Sky<'a> {
     }
 
     /// The number of f32 values [`Sky::from_bytes_expanded`] needs to
-    /// expand this file's f16 tables (0 for an all-f32 file). Checks the
+    /// expand this file's f16 tables and regroup a spectral file's
+    /// channels three by three (0 for an all-f32 colour file). Checks the
     /// header and directory only.
     pub fn expanded_len(bytes: &[u8]) -> Result<usize, LoadError> {
         let header =
@@ -760,20 +873,21 @@ impl<'a> Sky<'a> {
         for i in 0..header.section_count {
             let e = layout::parse_entry(bytes, &header, i)
                 .map_err(|error| LoadError::Layout { error, kind: None })?;
-            if ElementType::from_code(e.element) == Some(ElementType::F16)
-                && SectionKind::from_code(e.kind).is_some()
-            {
-                n = n.saturating_add((e.length / 2) as usize);
+            if let Some(kind) = SectionKind::from_code(e.kind) {
+                n = n.saturating_add(expanded_values(kind, &e));
             }
         }
         Ok(n)
     }
 
-    /// [`Sky::from_bytes`] for files that store tables in f16: each f16
-    /// section is widened once (exactly) into the next part of `expanded`,
-    /// which must hold at least [`Sky::expanded_len`] values; f32 sections
-    /// are still read in place. Queries then cost what they cost on an f32
-    /// file. No allocation: the caller owns the buffer.
+    /// [`Sky::from_bytes`] for files that store tables in f16, and for
+    /// spectral files: each f16 section is widened once (exactly) into the
+    /// next part of `expanded`, and each colour section of a spectral file
+    /// with other than 3 channels is stored there as groups of three
+    /// channels (so every query reads a group as it reads an XYZ table);
+    /// `expanded` must hold at least [`Sky::expanded_len`] values. Other
+    /// f32 sections are read in place. No allocation: the caller owns the
+    /// buffer.
     pub fn from_bytes_expanded(
         bytes: &'a [u8],
         expanded: &'a mut [f32],

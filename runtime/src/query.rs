@@ -98,6 +98,9 @@ impl Sky<'_> {
     /// the tables' highest radius read as at it; viewers in space see the
     /// atmosphere from where their ray enters it (0 if it misses).
     pub fn radiance(&self, position: Vec3, view: Vec3, to_sun: Vec3) -> [f32; 3] {
+        if let Some(sp) = &self.spectral {
+            return self.fold_xyz(sp, |s| s.radiance(position, view, to_sun));
+        }
         let (p, r) = self.position_radius(position);
         let v = unit(view, Vec3::Z);
         let s = unit(to_sun, Vec3::Z);
@@ -172,6 +175,10 @@ impl Sky<'_> {
     /// the ray meets the ground. Viewers in space: from where the ray
     /// enters the atmosphere (1 if it misses it).
     pub fn transmittance_to_top(&self, position: Vec3, dir: Vec3) -> Vec3 {
+        if let Some(sp) = &self.spectral {
+            let t = self.fold_sunlit(sp, |s| s.transmittance_to_top(position, dir).to_array());
+            return Vec3::from_array(t);
+        }
         let d = unit(dir, Vec3::Z);
         let (p, r) = self.position_radius(position);
         if r > self.top_radius_m {
@@ -193,6 +200,13 @@ impl Sky<'_> {
         let n = positions.len().min(out.len());
         let d = unit(dir, Vec3::Z);
         let mut i = 0;
+        if self.spectral.is_some() {
+            // Each group's tables through the single calls.
+            i = n;
+            for k in 0..n {
+                out[k] = self.transmittance_to_top(positions[k], dir);
+            }
+        }
         while i + LANES <= n {
             let mut p = [Vec3::ZERO; LANES];
             p.copy_from_slice(&positions[i..i + LANES]);
@@ -293,6 +307,10 @@ impl Sky<'_> {
     /// rays' transmittances, T(ground → top)/T(position → top) along the
     /// reversed direction.
     pub fn transmittance(&self, position: Vec3, dir: Vec3) -> Vec3 {
+        if let Some(sp) = &self.spectral {
+            let t = self.fold_sunlit(sp, |s| s.transmittance(position, dir).to_array());
+            return Vec3::from_array(t);
+        }
         let d = unit(dir, Vec3::Z);
         let Some(p) = self.enter_atmosphere(self.position(position), d) else {
             return Vec3::ONE;
@@ -350,6 +368,9 @@ impl Sky<'_> {
     /// [`Sky::radiance`] for pixels that see the sun. Integrated over the
     /// disk it gives [`Sky::sun_irradiance`] (to 1e-4 at the top).
     pub fn sun_disk(&self, position: Vec3, view: Vec3, to_sun: Vec3) -> [f32; 3] {
+        if let Some(sp) = &self.spectral {
+            return self.fold_xyz(sp, |s| s.sun_disk(position, view, to_sun));
+        }
         let v = unit(view, Vec3::Z);
         let s = unit(to_sun, Vec3::Z);
         let disk = &self.sun_disk;
@@ -386,6 +407,10 @@ impl Sky<'_> {
     /// Solar irradiance at `position` on a surface facing the sun (W m⁻²
     /// per channel, XYZ unless baked sRGB): the sun's colour there.
     pub fn sun_irradiance(&self, position: Vec3, to_sun: Vec3) -> Vec3 {
+        if let Some(sp) = &self.spectral {
+            let e = self.fold_xyz(sp, |s| s.sun_irradiance(position, to_sun).to_array());
+            return Vec3::from_array(e);
+        }
         Vec3::from_array(self.sun) * self.transmittance_to_top(position, to_sun)
     }
 
@@ -399,6 +424,12 @@ impl Sky<'_> {
     /// `positions[i]`, up to the shorter slice, identical to the single
     /// calls (through [`Sky::transmittance_to_top_batch`]).
     pub fn sun_irradiance_xyz_batch(&self, positions: &[Vec3], to_sun: Vec3, out: &mut [Vec3]) {
+        if self.spectral.is_some() {
+            for (o, p) in out.iter_mut().zip(positions) {
+                *o = self.sun_irradiance_xyz(*p, to_sun);
+            }
+            return;
+        }
         self.transmittance_to_top_batch(positions, to_sun, out);
         let sun = Vec3::from_array(self.sun);
         for o in out.iter_mut().take(positions.len()) {
@@ -434,6 +465,12 @@ impl Sky<'_> {
     /// horizontal surface it agrees with [`Sky::irradiance_horizontal`]
     /// (measured in the tests).
     pub fn sky_irradiance(&self, position: Vec3, normal: Vec3, to_sun: Vec3) -> Vec3 {
+        if let Some(sp) = &self.spectral {
+            let e = self.fold_xyz(sp, |s| {
+                s.sky_irradiance(position, normal, to_sun).to_array()
+            });
+            return Vec3::from_array(e);
+        }
         let p = self.position(position);
         let s = unit(to_sun, Vec3::Z);
         let r = p.length();
@@ -472,6 +509,12 @@ impl Sky<'_> {
     /// direction. Coarse with the paper's 8 cells (up to 45 % off on
     /// horizontal surfaces, measured); kept for comparison.
     pub fn sky_irradiance_cells(&self, position: Vec3, normal: Vec3, to_sun: Vec3) -> Vec3 {
+        if let Some(sp) = &self.spectral {
+            let e = self.fold_xyz(sp, |s| {
+                s.sky_irradiance_cells(position, normal, to_sun).to_array()
+            });
+            return Vec3::from_array(e);
+        }
         let p = self.position(position);
         let s = unit(to_sun, Vec3::Z);
         let r = p.length();
@@ -541,8 +584,8 @@ impl Sky<'_> {
         let mut i = 0;
         // Inside the atmosphere every view starts from the same frame: four
         // views at a time (a viewer in space enters it at a different point
-        // per view, so takes the single calls).
-        if r <= self.top_radius_m {
+        // per view, so takes the single calls, as a spectral file does).
+        if r <= self.top_radius_m && self.spectral.is_none() {
             let (frame, g) = self.frame(p, r, unit(to_sun, Vec3::Z));
             let single = match &self.single[0] {
                 Some((first, _, _)) => sun_radius(first, &g),
@@ -570,6 +613,17 @@ impl Sky<'_> {
     /// Horizontal irradiance at `position` (W m⁻² per channel): (direct sun,
     /// sky). Read from the irradiance tables.
     pub fn irradiance_horizontal(&self, position: Vec3, to_sun: Vec3) -> (Vec3, Vec3) {
+        if let Some(sp) = &self.spectral {
+            let (direct, sky) = (
+                self.fold_xyz(sp, |s| {
+                    s.irradiance_horizontal(position, to_sun).0.to_array()
+                }),
+                self.fold_xyz(sp, |s| {
+                    s.irradiance_horizontal(position, to_sun).1.to_array()
+                }),
+            );
+            return (Vec3::from_array(direct), Vec3::from_array(sky));
+        }
         let p = self.position(position);
         let s = unit(to_sun, Vec3::Z);
         let r = p.length();

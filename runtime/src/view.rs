@@ -247,7 +247,9 @@ impl<'a, 'b> SkyView<'a, 'b> {
             },
             plane_m: 0,
         };
-        if !inside || buffer.len() < need {
+        // A spectral file answers through the single calls, each channel
+        // group's tables in turn (`spectral.rs`).
+        if !inside || buffer.len() < need || sky.spectral.is_some() {
             view.planes = buffer;
             return view;
         }

@@ -12,7 +12,8 @@ use skytables_formats::layout::{Axis, AxisMapping, ChannelLayout, SectionKind};
 use skytables_formats::mapping;
 
 pub use crate::skytab::{SectionData, Storage};
-use skytables_formats::spec::{AerialTag, PhaseKind};
+use crate::spectrum::ColourFold;
+use skytables_formats::spec::{AerialTag, PhaseKind, SPECTRAL_CHANNEL_FIELDS};
 use std::time::Instant;
 
 /// What the bake must cover (DESIGN.md: "a bake models no more than its
@@ -747,7 +748,43 @@ fn constant_sections(c: &Shape<'_>) -> Vec<SectionData> {
         phases,
         "phases",
     ));
+    if layout == ChannelLayout::Spectral {
+        sections.push(spectral_channels_section(atm));
+    }
     sections
+}
+
+/// A spectral file's channels (section kind 16): per wavelength sample its
+/// centre and bin edges (nm) and x̄, ȳ, z̄ integrated over its bin (nm),
+/// the weights [`ColourFold`] folds a binned spectrum to XYZ with.
+fn spectral_channels_section(atm: &Atmosphere) -> SectionData {
+    let w = &atm.wavelengths;
+    let cmf = ColourFold::new(w);
+    let mut fields = Vec::with_capacity(w.len() * SPECTRAL_CHANNEL_FIELDS as usize);
+    for i in 0..w.len() {
+        let (lo, hi) = w.bin(i);
+        fields.extend(
+            [
+                w.centers_nm[i],
+                lo,
+                hi,
+                cmf.weights[0][i],
+                cmf.weights[1][i],
+                cmf.weights[2][i],
+            ]
+            .map(|x| x as f32),
+        );
+    }
+    SectionData::table(
+        SectionKind::SpectralChannels,
+        ChannelLayout::Fields,
+        SPECTRAL_CHANNEL_FIELDS,
+        0,
+        false,
+        vec![index_axis(w.len() as u32)],
+        fields,
+        "spectral_channels",
+    )
 }
 
 /// The summed shadow table, the transmittance and the sky tables (single
