@@ -106,7 +106,11 @@ fn main_job_writes_a_file_that_inspect_reads_back() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["format_version"], "1.1");
+    use skytables_formats::layout::{FORMAT_MAJOR, FORMAT_MINOR};
+    assert_eq!(
+        v["format_version"],
+        format!("{FORMAT_MAJOR}.{FORMAT_MINOR}")
+    );
     assert_eq!(
         v["sections"].as_array().unwrap().len(),
         parsed.entries.len()

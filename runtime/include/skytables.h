@@ -125,6 +125,46 @@ int skytables_irradiance(const SkyTables *tables, const float position[3],
                          const float normal[3], const float to_sun[3],
                          float out_sky_xyz[3], float out_sun_xyz[3]);
 
+/* Channels. Every call above answers colour (CIE XYZ, or linear sRGB
+ * where named); a spectral file folds its channels to colour with the
+ * weights it stores. The calls below answer each of the file's channels:
+ * 3 for an XYZ or sRGB file, one per wavelength for a spectral file
+ * (W m^-2 sr^-1 nm^-1 for radiance, W m^-2 nm^-1 for irradiance). Each
+ * writes min(count, skytables_channel_count) floats to its output(s)
+ * and returns that number, or 0 for a NULL argument. */
+size_t skytables_channel_count(const SkyTables *tables);
+/* A spectral file's channel: its wavelength's centre and its bin's lower
+ * and upper edge, nm. -1 for a colour file or a channel past the count. */
+int skytables_channel_wavelength_nm(const SkyTables *tables, size_t channel,
+                                    float out_nm[3]);
+size_t skytables_radiance_channels(const SkyTables *tables,
+                                   const float position[3],
+                                   const float view[3], const float to_sun[3],
+                                   float *out, size_t count);
+size_t skytables_sun_disk_channels(const SkyTables *tables,
+                                   const float position[3],
+                                   const float view[3], const float to_sun[3],
+                                   float *out, size_t count);
+size_t skytables_sun_irradiance_channels(const SkyTables *tables,
+                                         const float position[3],
+                                         const float to_sun[3], float *out,
+                                         size_t count);
+/* Per channel at its wavelength (a spectral file's are not
+ * sunlight-weighted; skytables_transmittance's XYZ are). */
+size_t skytables_transmittance_channels(const SkyTables *tables,
+                                        const float position[3],
+                                        const float dir[3], float *out,
+                                        size_t count);
+size_t skytables_sky_irradiance_channels(const SkyTables *tables,
+                                         const float position[3],
+                                         const float normal[3],
+                                         const float to_sun[3], float *out,
+                                         size_t count);
+size_t skytables_fog_channels(const SkyTables *tables, const float camera[3],
+                              const float target[3], const float to_sun[3],
+                              float *out_inscatter, float *out_transmittance,
+                              size_t count);
+
 /* Per-frame lookup tables of one camera and sun (a SkyLut and a FogLut,
  * about 60 us to make for the default file): for renderers that query a
  * frame in many batches (tiles, scan lines, several threads at once; a

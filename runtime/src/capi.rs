@@ -736,6 +736,261 @@ pub unsafe extern "C" fn skytables_top_radius_m(tables: *const SkyTables) -> f32
     unsafe { tables.as_ref() }.map_or(0.0, |t| t.sky().top_radius_m())
 }
 
+/// The file's channel count: 3 for XYZ and linear sRGB files, one per
+/// wavelength for a spectral file (0 for a NULL handle). The
+/// `*_channels` calls write this many floats.
+///
+/// # Safety
+/// `tables` NULL or open.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_channel_count(tables: *const SkyTables) -> usize {
+    // SAFETY: per the contract.
+    unsafe { tables.as_ref() }.map_or(0, |t| t.sky().channel_count())
+}
+
+/// A spectral file's channel `channel`: its wavelength's centre and its
+/// bin's lower and upper edge (nm) into `out_nm`. Returns 0, or -1 for a
+/// NULL argument, a colour file or a channel past the count.
+///
+/// # Safety
+/// `tables` NULL or open; `out_nm` NULL or 3 writable floats.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_channel_wavelength_nm(
+    tables: *const SkyTables,
+    channel: usize,
+    out_nm: *mut f32,
+) -> c_int {
+    // SAFETY: per the contract.
+    let t = unsafe { tables.as_ref() };
+    let (Some(t), false) = (t, out_nm.is_null()) else {
+        set_error("skytables_channel_wavelength_nm: tables or out_nm is NULL");
+        return BAD_ARGUMENT;
+    };
+    let Some((centre, lo, hi)) = t.sky().channel_wavelength_nm(channel) else {
+        set_error(&std::format!(
+            "skytables_channel_wavelength_nm: channel {channel} is not a spectral channel of these tables ({} channels, {:?})",
+            t.sky().channel_count(),
+            t.sky().channel_layout()
+        ));
+        return BAD_ARGUMENT;
+    };
+    // SAFETY: checked non-null; 3 floats per the contract.
+    unsafe { write3(out_nm, Vec3::new(centre, lo, hi)) };
+    OK
+}
+
+/// Common argument handling of the `*_channels` calls: the handle, three
+/// input vectors and `count` output floats at each of `outs` (the second
+/// may be NULL when the call has one output); runs `f` on them and
+/// returns the channels written (0 on a NULL argument, with the error
+/// set).
+///
+/// # Safety
+/// Pointers are NULL or valid as the header documents; each non-NULL
+/// output holds `count` writable, aligned floats.
+unsafe fn call_channels(
+    name: &str,
+    tables: *const SkyTables,
+    inputs: [*const f32; 3],
+    outs: [*mut f32; 2],
+    count: usize,
+    two_outputs: bool,
+    f: impl FnOnce(Sky<'_>, [Vec3; 3], &mut [f32], &mut [f32]) -> usize,
+) -> usize {
+    // SAFETY: per the contract.
+    let t = unsafe { tables.as_ref() };
+    let (Some(t), false, false) = (t, outs[0].is_null(), two_outputs && outs[1].is_null()) else {
+        set_error(&std::format!("{name}: tables or an output is NULL"));
+        return 0;
+    };
+    // SAFETY: per the contract.
+    let v = unsafe { [read3(inputs[0]), read3(inputs[1]), read3(inputs[2])] };
+    let [Some(a), Some(b), Some(c)] = v else {
+        set_error(&std::format!("{name}: an input vector is NULL"));
+        return 0;
+    };
+    // SAFETY: non-null, `count` writable aligned floats per the contract.
+    let first = unsafe { core::slice::from_raw_parts_mut(outs[0], count) };
+    let second: &mut [f32] = if two_outputs {
+        // SAFETY: as `first`; checked non-null above.
+        unsafe { core::slice::from_raw_parts_mut(outs[1], count) }
+    } else {
+        &mut []
+    };
+    f(t.sky(), [a, b, c], first, second)
+}
+
+/// Sky radiance per channel (W m⁻² sr⁻¹ per channel; a spectral file's in
+/// W m⁻² sr⁻¹ nm⁻¹ at each channel's wavelength) into `out`, which holds
+/// `count` floats. Returns the channels written, min(count,
+/// skytables_channel_count), or 0 for a NULL argument.
+///
+/// # Safety
+/// `tables` NULL or open; vectors NULL or 3 floats each; `out` NULL or
+/// `count` floats.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_radiance_channels(
+    tables: *const SkyTables,
+    position: *const f32,
+    view: *const f32,
+    to_sun: *const f32,
+    out: *mut f32,
+    count: usize,
+) -> usize {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call_channels(
+            "skytables_radiance_channels",
+            tables,
+            [position, view, to_sun],
+            [out, core::ptr::null_mut()],
+            count,
+            false,
+            |s, [p, v, l], o, _| s.radiance_channels(p, v, l, o),
+        )
+    }
+}
+
+/// The sun disk per channel, as `skytables_radiance_channels`.
+///
+/// # Safety
+/// As `skytables_radiance_channels`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_sun_disk_channels(
+    tables: *const SkyTables,
+    position: *const f32,
+    view: *const f32,
+    to_sun: *const f32,
+    out: *mut f32,
+    count: usize,
+) -> usize {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call_channels(
+            "skytables_sun_disk_channels",
+            tables,
+            [position, view, to_sun],
+            [out, core::ptr::null_mut()],
+            count,
+            false,
+            |s, [p, v, l], o, _| s.sun_disk_channels(p, v, l, o),
+        )
+    }
+}
+
+/// Solar irradiance on a surface facing the sun, per channel (W m⁻² per
+/// channel; spectral W m⁻² nm⁻¹), as `skytables_radiance_channels`.
+///
+/// # Safety
+/// As `skytables_radiance_channels`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_sun_irradiance_channels(
+    tables: *const SkyTables,
+    position: *const f32,
+    to_sun: *const f32,
+    out: *mut f32,
+    count: usize,
+) -> usize {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call_channels(
+            "skytables_sun_irradiance_channels",
+            tables,
+            [position, to_sun, to_sun],
+            [out, core::ptr::null_mut()],
+            count,
+            false,
+            |s, [p, l, _], o, _| s.sun_irradiance_channels(p, l, o),
+        )
+    }
+}
+
+/// Transmittance along `dir` to the ground or the top, per channel (a
+/// spectral file's at each wavelength), as `skytables_radiance_channels`.
+///
+/// # Safety
+/// As `skytables_radiance_channels`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_transmittance_channels(
+    tables: *const SkyTables,
+    position: *const f32,
+    dir: *const f32,
+    out: *mut f32,
+    count: usize,
+) -> usize {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call_channels(
+            "skytables_transmittance_channels",
+            tables,
+            [position, dir, dir],
+            [out, core::ptr::null_mut()],
+            count,
+            false,
+            |s, [p, d, _], o, _| s.transmittance_channels(p, d, o),
+        )
+    }
+}
+
+/// Sky irradiance on a surface with unit `normal` per channel (no direct
+/// sun), as `skytables_radiance_channels`.
+///
+/// # Safety
+/// As `skytables_radiance_channels`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_sky_irradiance_channels(
+    tables: *const SkyTables,
+    position: *const f32,
+    normal: *const f32,
+    to_sun: *const f32,
+    out: *mut f32,
+    count: usize,
+) -> usize {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call_channels(
+            "skytables_sky_irradiance_channels",
+            tables,
+            [position, normal, to_sun],
+            [out, core::ptr::null_mut()],
+            count,
+            false,
+            |s, [p, n, l], o, _| s.sky_irradiance_channels(p, n, l, o),
+        )
+    }
+}
+
+/// Aerial perspective per channel: the in-scattered radiance into
+/// `out_inscatter` and the transmittance into `out_transmittance`, each
+/// `count` floats. Returns the channels written to each, or 0 for a NULL
+/// argument.
+///
+/// # Safety
+/// As `skytables_radiance_channels`; both outputs `count` floats.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn skytables_fog_channels(
+    tables: *const SkyTables,
+    camera: *const f32,
+    target: *const f32,
+    to_sun: *const f32,
+    out_inscatter: *mut f32,
+    out_transmittance: *mut f32,
+    count: usize,
+) -> usize {
+    // SAFETY: forwarded contract.
+    unsafe {
+        call_channels(
+            "skytables_fog_channels",
+            tables,
+            [camera, target, to_sun],
+            [out_inscatter, out_transmittance],
+            count,
+            true,
+            |s, [c, t, l], i, tr| s.fog_channels(c, t, l, i, tr),
+        )
+    }
+}
+
 /// One camera's and sun's per-frame lookup tables (opaque to C): a
 /// [`crate::SkyLut`] and a [`crate::FogLut`] over buffers the frame owns,
 /// reading the tables of the [`SkyTables`] it was made from. Immutable

@@ -80,10 +80,13 @@ impl<'a> Spectral<'a> {
         if v.is_finite() { v } else { 0.0 }
     }
 
-    /// x̄ (k = 0), ȳ (1) or z̄ (2) integrated over channel `c`'s bin, nm.
+    /// x̄ (k = 0), ȳ (1) or z̄ (2) integrated over channel `c`'s bin, nm
+    /// (the colour-matching functions are non-negative: a negative stored
+    /// weight reads as 0, so colours stay non-negative whatever the file
+    /// holds).
     #[inline]
     fn weight(&self, c: usize, k: usize) -> f32 {
-        self.field(c, 3 + k)
+        self.field(c, 3 + k).max(0.0)
     }
 
     /// The sun's top-of-atmosphere irradiance in channel `c`, W m⁻² nm⁻¹.

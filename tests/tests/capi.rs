@@ -388,3 +388,149 @@ fn the_installed_library_is_found_through_pkg_config() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A spectral file from C (`tests/c/spectral_check.c`): its channel count
+/// and wavelengths, every per-channel call (radiance, the sun disk, the
+/// sun's irradiance, transmittance, sky irradiance, fog) and the colour
+/// calls on it equal the Rust calls bit for bit; the error paths (NULL
+/// arguments, a colour file's wavelengths, a channel past the count) are
+/// refused. The file has 7 channels (the small bake of `earth` resampled
+/// to 7 bins): three groups, the last holding one channel.
+#[test]
+fn spectral_files_answer_per_channel_from_c() {
+    use skytables_bake::tables::bake::{BakeSettings, Resolution, Scene, bake, encode_baked};
+    let dir = std::env::temp_dir().join(format!("skytables-capi-spectral-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let atm = skytables_bake::Atmosphere::load("earth")
+        .unwrap()
+        .resampled(7);
+    let settings = BakeSettings {
+        scene: Scene::default(),
+        resolution: Resolution::small(),
+        channels: skytables_bake::tables::fold::Channels::Spectral,
+        storage: Default::default(),
+    };
+    let bytes = encode_baked(&bake(&atm, &settings, &mut |_| {}));
+    let (spectral, colour) = (dir.join("spectral.skytab"), dir.join("colour.skytab"));
+    std::fs::write(&spectral, &bytes).unwrap();
+    std::fs::write(&colour, common::small_bake()).unwrap();
+    let lib = static_library();
+    let exe = dir.join("spectral_check");
+    let ws = workspace();
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let out = Command::new(&cc)
+        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-O1", "-I"])
+        .arg(ws.join("runtime").join("include"))
+        .arg(ws.join("tests").join("c").join("spectral_check.c"))
+        .arg(&lib)
+        .args(["-lpthread", "-ldl", "-lm", "-o"])
+        .arg(&exe)
+        .output()
+        .unwrap_or_else(|e| panic!("the C compiler `{cc}` is needed for this test: {e}"));
+    assert!(
+        out.status.success(),
+        "compiling the C test failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+
+    let mapped = skytables_runtime::MappedSky::open(&spectral).unwrap();
+    let sky = mapped.sky();
+    let n = sky.channel_count();
+    assert_eq!(n, 7);
+    let rg = sky.planet_radius_m();
+    let mut next = common::signed(0x5eed_0fc0_1005);
+    let mut input = String::new();
+    let mut want = vec![format!("channels {n}")];
+    for c in 0..n {
+        let (centre, lo, hi) = sky.channel_wavelength_nm(c).unwrap();
+        want.push(format!("wavelength {c} {centre} {lo} {hi}"));
+    }
+    let line = |tag: &str, v: &[f32]| {
+        let values: Vec<String> = v.iter().map(|x| x.to_string()).collect();
+        format!("{tag} {}", values.join(" "))
+    };
+    let (mut a, mut b) = (vec![0f32; n], vec![0f32; n]);
+    for i in 0..120 {
+        let p = Vec3::new(0.0, 0.0, rg + 6000.0 * (next() + 1.0));
+        let d = Vec3::new(next(), next(), next());
+        let s = Vec3::new(next(), next(), next() + 0.5);
+        let op = ["radiance", "disk", "sun", "trans", "irr", "fog"][i % 6];
+        let (d, s) = if op == "disk" { (s, s) } else { (d, s) };
+        let d_in = if op == "fog" { p + d * 20_000.0 } else { d };
+        input.push_str(&format!(
+            "{op} {} {} {} {} {} {} {} {} {}\n",
+            p.x, p.y, p.z, d_in.x, d_in.y, d_in.z, s.x, s.y, s.z
+        ));
+        match op {
+            "radiance" => {
+                sky.radiance_channels(p, d, s, &mut a);
+                want.push(line(op, &a));
+                want.push(fmt3("xyz", sky.radiance_xyz(p, d, s)));
+            }
+            "disk" => {
+                sky.sun_disk_channels(p, d, s, &mut a);
+                want.push(line(op, &a));
+            }
+            "sun" => {
+                sky.sun_irradiance_channels(p, s, &mut a);
+                want.push(line(op, &a));
+            }
+            "trans" => {
+                sky.transmittance_channels(p, d, &mut a);
+                want.push(line(op, &a));
+            }
+            "irr" => {
+                sky.sky_irradiance_channels(p, d, s, &mut a);
+                want.push(line(op, &a));
+            }
+            _ => {
+                sky.fog_channels(p, d_in, s, &mut a, &mut b);
+                want.push(line("fog", &a));
+                want.push(line("fogt", &b));
+                want.push(fmt3("fogxyz", sky.fog_xyz(p, d_in, s).0));
+            }
+        }
+    }
+    let mut child = Command::new(&exe)
+        .arg(&spectral)
+        .arg(&colour)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "spectral_check exited with {:?}: {}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let got: Vec<String> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(str::to_string)
+        .collect();
+    assert_eq!(got.len(), want.len(), "line count");
+    let mut nonzero = 0;
+    for (g, w) in got.iter().zip(&want) {
+        let (gt, gv) = parse(g);
+        let (wt, wv) = parse(w);
+        assert_eq!((&gt, gv.len()), (&wt, wv.len()), "C `{g}` vs Rust `{w}`");
+        for c in 0..gv.len() {
+            assert!(
+                gv[c].to_bits() == wv[c].to_bits() || (gv[c] == 0.0 && wv[c] == 0.0),
+                "C `{g}` vs Rust `{w}`"
+            );
+        }
+        nonzero += gv.iter().any(|x| *x != 0.0) as usize;
+    }
+    assert!(nonzero > want.len() / 2, "{nonzero} of {}", want.len());
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -17,18 +17,32 @@ use std::sync::OnceLock;
 /// every byte can be truncated and flipped.
 fn tiny() -> &'static (Vec<u32>, usize) {
     static T: OnceLock<(Vec<u32>, usize)> = OnceLock::new();
-    T.get_or_init(|| tiny_with(Default::default()))
+    T.get_or_init(|| tiny_with(Default::default(), Channels::Xyz))
 }
 
 /// The tiny bake with its grid tables in f16.
 fn tiny_f16() -> &'static (Vec<u32>, usize) {
     static T: OnceLock<(Vec<u32>, usize)> = OnceLock::new();
-    T.get_or_init(|| tiny_with(skytables_bake::tables::bake::Storage::F16))
+    T.get_or_init(|| tiny_with(skytables_bake::tables::bake::Storage::F16, Channels::Xyz))
 }
 
-fn tiny_with(storage: skytables_bake::tables::bake::Storage) -> (Vec<u32>, usize) {
+/// The tiny bake as a spectral file of 5 channels (`earth` in 5 bins): two
+/// channel groups at open, the second padded.
+fn tiny_spectral() -> &'static (Vec<u32>, usize) {
+    static T: OnceLock<(Vec<u32>, usize)> = OnceLock::new();
+    T.get_or_init(|| tiny_with(Default::default(), Channels::Spectral))
+}
+
+fn tiny_with(
+    storage: skytables_bake::tables::bake::Storage,
+    channels: Channels,
+) -> (Vec<u32>, usize) {
     {
         let atm = Atmosphere::load("earth").unwrap();
+        let atm = match channels {
+            Channels::Spectral => atm.resampled(5),
+            _ => atm,
+        };
         let mut r = Resolution::small();
         r.shadow = 33;
         r.sky.sun = 4;
@@ -61,7 +75,7 @@ fn tiny_with(storage: skytables_bake::tables::bake::Storage) -> (Vec<u32>, usize
         let settings = BakeSettings {
             scene: Scene::default(),
             resolution: r,
-            channels: Channels::Xyz,
+            channels,
             storage,
         };
         let baked = bake(&atm, &settings, &mut |_| {});
@@ -98,7 +112,7 @@ fn exercise(sky: &Sky<'_>) -> f64 {
         Vec3::new(1e-40, -1e-40, 1e-44),
         Vec3::new(1e30, 1e30, -1e30),
     ];
-    let mut sum = 0.0f64;
+    let (mut sum, mut channels) = (0.0f64, 0.0f64);
     let mut check = |v: Vec3, what: &str| {
         assert!(v.is_finite(), "{what}: {v}");
         sum += (v.x + v.y + v.z) as f64;
@@ -172,9 +186,69 @@ fn exercise(sky: &Sky<'_>) -> f64 {
                 let (h1, h2) = sky.irradiance_horizontal(p, s);
                 check(h1, "horizontal direct");
                 check(h2, "horizontal diffuse");
+                channels += exercise_channels(sky, p, d, s);
             }
         }
     }
+    sum + channels
+}
+
+/// The per-channel calls at one geometry: every channel finite and
+/// non-negative, transmittances in [0, 1], as many channels as the file
+/// has. Returns their sum.
+fn exercise_channels(sky: &Sky<'_>, p: Vec3, d: Vec3, s: Vec3) -> f64 {
+    let n = sky.channel_count();
+    let (mut a, mut b) = ([0f32; 128], [0f32; 128]);
+    let mut sum = 0.0f64;
+    let mut check = |written: usize, v: &[f32], unit: bool, what: &str| {
+        assert_eq!(written, n, "{what}");
+        for x in &v[..n] {
+            assert!(
+                x.is_finite() && *x >= 0.0 && (!unit || *x <= 1.0),
+                "{what}: {x}"
+            );
+            sum += *x as f64;
+        }
+    };
+    check(
+        sky.radiance_channels(p, d, s, &mut a),
+        &a,
+        false,
+        "radiance channels",
+    );
+    check(
+        sky.sun_disk_channels(p, d, s, &mut a),
+        &a,
+        false,
+        "sun disk channels",
+    );
+    check(
+        sky.sun_irradiance_channels(p, s, &mut a),
+        &a,
+        false,
+        "sun channels",
+    );
+    check(
+        sky.transmittance_channels(p, d, &mut a),
+        &a,
+        true,
+        "transmittance channels",
+    );
+    check(
+        sky.transmittance_to_top_channels(p, d, &mut a),
+        &a,
+        true,
+        "to-top channels",
+    );
+    check(
+        sky.sky_irradiance_channels(p, d, s, &mut a),
+        &a,
+        false,
+        "sky irradiance channels",
+    );
+    let written = sky.fog_channels(p, p + d * 5000.0, s, &mut a, &mut b);
+    check(written, &a, false, "fog channels");
+    check(written, &b, true, "fog transmittance channels");
     sum
 }
 
@@ -266,19 +340,55 @@ fn a_bit_flip_at_every_byte_is_refused_or_harmless() {
 #[test]
 fn f16_files_truncated_or_flipped_are_refused_or_harmless() {
     let (words, n) = tiny_f16();
-    let bytes = skytab::aligned_bytes(words, *n);
-    let need = Sky::expanded_len(bytes).unwrap();
-    assert!(need > 0, "the f16 tiny bake has f16 sections");
-    let parsed = skytab::parse(bytes).unwrap();
+    let parsed = skytab::parse(skytab::aligned_bytes(words, *n)).unwrap();
     assert!(
         parsed
             .entries
             .iter()
             .any(|e| layout::ElementType::from_code(e.element) == Some(layout::ElementType::F16))
     );
+    expanded_file_truncated_or_flipped("f16 tiny bake", words, *n, 1);
+}
+
+/// The spectral variant (5 channels, regrouped three by three into the
+/// expansion buffer at open): truncation at every byte and a bit flip at
+/// every byte of the header, the directory and the constant sections (the
+/// spectral channels, the sun, the sun disk, the phases), and at every
+/// 8th byte of the grid tables' values (a value flip anywhere in a table
+/// is the same kind of damage; every byte took 6× the f16 sweep's time),
+/// are refused or harmless, and every query, per channel too, stays
+/// finite.
+#[test]
+fn spectral_files_truncated_or_flipped_are_refused_or_harmless() {
+    let (words, n) = tiny_spectral();
+    let sky_bytes = skytab::aligned_bytes(words, *n);
+    let mut buffer = vec![0f32; Sky::expanded_len(sky_bytes).unwrap()];
+    let sky = Sky::from_bytes_expanded(sky_bytes, &mut buffer).unwrap();
+    assert_eq!(sky.channel_count(), 5);
+    expanded_file_truncated_or_flipped("spectral tiny bake", words, *n, 8);
+}
+
+/// Every truncation and a bit flip at every byte of a file that opens
+/// through the expansion buffer (inside grid tables' values at every
+/// `table_stride`-th byte): refused, or opened and answering every query
+/// finitely ([`exercise`]).
+fn expanded_file_truncated_or_flipped(name: &str, words: &[u32], n: usize, table_stride: u64) {
+    let bytes = skytab::aligned_bytes(words, n);
+    let parsed = skytab::parse(bytes).unwrap();
+    let in_table_at = |i: u64| {
+        parsed.entries.iter().find_map(|e| {
+            let grid = layout::SectionKind::from_code(e.kind).is_some_and(|k| {
+                skytables_formats::spec::spec_of(k).storage
+                    == skytables_formats::spec::Storage::Grid
+            });
+            (grid && (e.offset..e.offset + e.length).contains(&i)).then_some(i - e.offset)
+        })
+    };
+    let need = Sky::expanded_len(bytes).unwrap();
+    assert!(need > 0, "the {name} needs the expansion buffer");
     let mut buffer = vec![0f32; need];
     let (mut refused, mut opened) = (0, 0);
-    for len in 0..*n {
+    for len in 0..n {
         match Sky::from_bytes_expanded(&bytes[..len], &mut buffer) {
             Err(e) => {
                 assert!(!e.to_string().is_empty());
@@ -287,11 +397,14 @@ fn f16_files_truncated_or_flipped_are_refused_or_harmless() {
             Ok(_) => panic!("a file truncated to {len} of {n} bytes opened"),
         }
     }
-    let mut w = words.clone();
-    for i in 0..*n {
+    let mut w = words.to_vec();
+    for i in 0..n {
+        if in_table_at(i as u64).is_some_and(|k| k % table_stride != 0) {
+            continue;
+        }
         let flip = |w: &mut Vec<u32>| w[i / 4] ^= 1 << (8 * (i % 4) as u32 + (i % 8) as u32);
         flip(&mut w);
-        let b = skytab::aligned_bytes(&w, *n);
+        let b = skytab::aligned_bytes(&w, n);
         // A flip may change the needed length: size the buffer per file.
         let mut buf = vec![0f32; Sky::expanded_len(b).unwrap_or(0)];
         match Sky::from_bytes_expanded(b, &mut buf) {
@@ -307,7 +420,7 @@ fn f16_files_truncated_or_flipped_are_refused_or_harmless() {
         flip(&mut w);
     }
     eprintln!(
-        "f16 tiny bake ({n} bytes, {need} widened values): truncations and flips refused {refused}, flips opened and answered finitely {opened}"
+        "{name} ({n} bytes, {need} expanded values): truncations and flips refused {refused}, flips opened and answered finitely {opened}"
     );
 }
 
@@ -680,6 +793,16 @@ mod hostile_floats {
         fn every_query_is_finite_near_the_planet((p, v, s) in near_planet()) {
             let sky = Sky::from_bytes(tiny_bytes()).unwrap();
             check_all(&sky, p, v, s);
+        }
+
+        #[test]
+        fn every_query_on_a_spectral_file_is_finite_for_any_floats(p in any_vec3(), v in any_vec3(), s in any_vec3()) {
+            let (w, n) = tiny_spectral();
+            let bytes = skytab::aligned_bytes(w, *n);
+            let mut buffer = vec![0f32; Sky::expanded_len(bytes).unwrap()];
+            let sky = Sky::from_bytes_expanded(bytes, &mut buffer).unwrap();
+            check_all(&sky, p, v, s);
+            exercise_channels(&sky, p, v, s);
         }
 
     }
