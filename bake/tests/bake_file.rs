@@ -391,7 +391,10 @@ fn spectral_and_srgb_bakes_carry_their_channels() {
 /// logarithms, sRGB linearly, since it can be negative), so between nodes
 /// they interpolate differently: measured at these small tables 0.6 % for
 /// the sky and 3.1 % (4.1 % in sRGB's R) for the fog, whose distance axis
-/// has 8 nodes; bound 6 %, five times under the bug's smallest error.
+/// has 8 nodes; bound 6 %, five times under the bug's smallest error. A
+/// spectral bake (its 41 channels folded to colour in the runtime) agrees
+/// as closely, and prints each channel with its wavelength; so does a
+/// three-wavelength one.
 #[test]
 fn query_and_query_fog_agree_across_channel_kinds() {
     let dir = tmpdir("channels-colour");
@@ -445,9 +448,39 @@ fn query_and_query_fog_agree_across_channel_kinds() {
         ),
     ];
     let mut worst = 0.0f64;
-    for (what, geometry) in &cases {
+    let spectral_dir = dir.join("spectral");
+    bake_small(&spectral_dir, 2, &["--no-exr", "--channels", "spectral"]);
+    let example_dir = dir.join("example");
+    let ex = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/examples/example.toml");
+    bake_small(
+        &example_dir,
+        2,
+        &["--no-exr", "--atmosphere", ex, "--spectral"],
+    );
+    let others = [&srgb_dir, &spectral_dir];
+    for ((what, geometry), b) in cases.iter().flat_map(|c| others.map(|o| (c, o))) {
         let a = run(&xyz_dir.join("earth.skytab"), what, geometry);
-        let b = run(&srgb_dir.join("earth.skytab"), what, geometry);
+        let b = run(&b.join("earth.skytab"), what, geometry);
+        // A spectral file also answers per channel, with its wavelengths,
+        // as `probe` and `probe-fog` print them.
+        if let Some(wavelengths) = b["wavelengths_nm"].as_array() {
+            assert_eq!(wavelengths.len(), 41);
+            let per_channel: &[&str] = match *what {
+                "query" => &["radiance"],
+                _ => &["inscatter", "transmittance"],
+            };
+            for key in per_channel {
+                let v = b[*key].as_array().unwrap_or_else(|| panic!("{key} in {b}"));
+                assert_eq!(v.len(), 41, "{what} {key}");
+                assert!(
+                    v.iter().all(|x| x.as_f64().unwrap() > 0.0),
+                    "{what} {key}: {b}"
+                );
+            }
+            let example = run(&example_dir.join("example.skytab"), what, geometry);
+            let three = example["wavelengths_nm"].as_array().unwrap();
+            assert_eq!(three.len(), 3, "the example's three wavelengths: {example}");
+        }
         for key in ["xyz", "srgb_linear"] {
             let (x, y) = (triple(&a, key), triple(&b, key));
             for c in 0..3 {
@@ -464,7 +497,10 @@ fn query_and_query_fog_agree_across_channel_kinds() {
         );
         worst = worst.max((lb / la - 1.0).abs());
     }
-    eprintln!("XYZ against sRGB bakes: worst {:.3} %", 100.0 * worst);
+    eprintln!(
+        "XYZ against sRGB and spectral bakes: worst {:.3} %",
+        100.0 * worst
+    );
     assert!(
         worst < 0.06,
         "the channel kinds disagree by {:.2} %",

@@ -32,7 +32,17 @@
 //! with the single calls' bits at a fraction of their cost; [`SkyLut`]
 //! and [`FogLut`] keep the same per-frame grids in the tables' own
 //! encoding and read them four wide, faster again and within 5·10⁻⁵
-//! (sky) and 2·10⁻⁴ (fog) of the single calls instead of bit-identical. Feature `std`:
+//! (sky) and 2·10⁻⁴ (fog) of the single calls instead of bit-identical.
+//!
+//! **Channels.** Every call above answers colour: the file's channels for
+//! an XYZ or sRGB file, CIE XYZ for a spectral file (one channel per
+//! wavelength, up to 128), folded in the runtime with the colour-matching
+//! weights the file stores. The `*_channels` calls
+//! ([`Sky::radiance_channels`], [`Sky::fog_channels`], …) answer each of
+//! the file's [`Sky::channel_count`] channels into a caller's slice,
+//! [`Sky::channel_wavelength_nm`] names a spectral channel's wavelength. A
+//! spectral file opens through [`Sky::from_bytes_expanded`] (or
+//! `MappedSky`), which regroups its channels three by three. Feature `std`:
 //! `MappedSky` (memory-mapped files). Feature `capi`: the C ABI
 //! (`include/skytables.h`).
 #![no_std]

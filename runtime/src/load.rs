@@ -12,8 +12,6 @@ use skytables_formats::layout::{
 use skytables_formats::mapping;
 use skytables_formats::spec::{self, AerialTag, Channels};
 
-use crate::spectral::Spectral;
-
 /// Constituents whose single scattering the runtime can hold.
 pub const MAX_SCATTERERS: usize = 8;
 
@@ -239,6 +237,26 @@ impl TransmittanceConsts {
 pub(crate) struct Table2<'a> {
     pub data: &'a [f32],
     pub axes: [Axis; 2],
+}
+
+/// A spectral file's channels (its methods and the queries on channel
+/// groups are in `spectral.rs`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Spectral<'a> {
+    /// Channels (1 to [`spec::MAX_CHANNELS`]).
+    pub channels: u32,
+    /// Groups of three channels, ⌈channels / 3⌉.
+    pub groups: u32,
+    /// Section kind 16: per channel [centre, lower edge, upper edge (nm),
+    /// x̄, ȳ, z̄ over the bin (nm)].
+    pub fields: &'a [f32],
+    /// The sun section's values, grouped: [group][3], W m⁻² nm⁻¹.
+    pub sun: &'a [f32],
+    /// The sun disk section's values, grouped: [group][7 rows][3].
+    pub sun_disk: &'a [f32],
+    /// Σ_c f̄_c E_c for f̄ = x̄, ȳ, z̄: a sunlight-weighted fold's
+    /// denominators, W m⁻².
+    pub sunlight: [f32; 3],
 }
 
 /// An opened table file. Borrowed from the bytes; cheap to copy around.

@@ -20,28 +20,9 @@
 //! colour bake stores them: T_X = Σ_c x̄_c E_c T_c / Σ_c x̄_c E_c, E the
 //! sun section's top-of-atmosphere irradiance per channel.
 
-use crate::load::{Sky, sun_disk};
+use crate::load::{Sky, Spectral, sun_disk};
 use glam::Vec3;
 use skytables_formats::spec::{MAX_CHANNELS, SPECTRAL_CHANNEL_FIELDS};
-
-/// A spectral file's channels.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Spectral<'a> {
-    /// Channels (1 to [`MAX_CHANNELS`]).
-    pub channels: u32,
-    /// Groups of three channels, ⌈channels / 3⌉.
-    pub groups: u32,
-    /// Section kind 16: per channel [centre, lower edge, upper edge (nm),
-    /// x̄, ȳ, z̄ over the bin (nm)].
-    pub fields: &'a [f32],
-    /// The sun section's values, grouped: [group][3], W m⁻² nm⁻¹.
-    pub sun: &'a [f32],
-    /// The sun disk section's values, grouped: [group][7 rows][3].
-    pub sun_disk: &'a [f32],
-    /// Σ_c f̄_c E_c for f̄ = x̄, ȳ, z̄: a sunlight-weighted fold's
-    /// denominators, W m⁻².
-    pub sunlight: [f32; 3],
-}
 
 impl<'a> Spectral<'a> {
     pub(crate) fn new(

@@ -134,12 +134,36 @@ fn spectral_files_open_and_list_their_channels() {
 /// weights the bake folds with, recomputed here): radiances, the sun disk
 /// and irradiances Σ_c f̄_c v_c, transmittances sunlight-weighted
 /// Σ_c f̄_c E_c T_c / Σ_c f̄_c E_c, to float rounding of 41 terms
-/// (2·10⁻⁵ relative, or 10⁻⁷ of the brightest value); and the per-channel
-/// calls of a colour file answer its three channels.
+/// (2·10⁻⁵ relative, or 10⁻⁷ of the brightest value), for the 41-channel
+/// file (regrouped) and the 3-channel one (read in place); and the
+/// per-channel calls of a colour file answer its three channels.
 #[test]
 fn colour_answers_are_the_fold_of_the_channels() {
+    let (three_atm, three) = three_wavelengths();
+    for (sky, atm) in [
+        (spectral(), Atmosphere::load("earth").unwrap()),
+        (three, three_atm),
+    ] {
+        assert_folds(sky, &atm);
+    }
+    // Fewer outputs than channels: as many as fit.
     let sky = spectral();
-    let atm = Atmosphere::load("earth").unwrap();
+    let (p, v, s) = geometries(&sky)[7];
+    let mut few = [0f32; 5];
+    assert_eq!(sky.radiance_channels(p, v, s, &mut few), 5);
+    let mut a = vec![0f32; sky.channel_count()];
+    sky.radiance_channels(p, v, s, &mut a);
+    assert_eq!(few, a[..5]);
+    // A colour file: its three channels.
+    let colour = Sky::from_bytes(common::small_bake()).unwrap();
+    let mut three = [0f32; 8];
+    assert_eq!(colour.radiance_channels(p, v, s, &mut three), 3);
+    assert_eq!(three[..3], colour.radiance(p, v, s));
+}
+
+/// [`colour_answers_are_the_fold_of_the_channels`] for one spectral file
+/// of `atm`'s wavelengths.
+fn assert_folds(sky: Sky<'_>, atm: &Atmosphere) {
     let fold = ColourFold::new(&atm.wavelengths);
     let sun: Vec<f64> = atm.sun_irradiance.clone();
     let n = sky.channel_count();
@@ -197,17 +221,6 @@ fn colour_answers_are_the_fold_of_the_channels() {
         close(i, fold_plain(&a), "fog in-scatter");
         close(t, fold_sunlit(&b), "fog transmittance");
     }
-    // Fewer outputs than channels: as many as fit.
-    let (p, v, s) = geometries(&sky)[7];
-    let mut few = [0f32; 5];
-    assert_eq!(sky.radiance_channels(p, v, s, &mut few), 5);
-    sky.radiance_channels(p, v, s, &mut a);
-    assert_eq!(few, a[..5]);
-    // A colour file: its three channels.
-    let colour = Sky::from_bytes(common::small_bake()).unwrap();
-    let mut three = [0f32; 8];
-    assert_eq!(colour.radiance_channels(p, v, s, &mut three), 3);
-    assert_eq!(three[..3], colour.radiance(p, v, s));
 }
 
 /// The views, LUTs and batches of a spectral file answer through the
