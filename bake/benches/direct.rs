@@ -41,7 +41,7 @@ fn scanline_views() -> Vec<Vec3> {
 fn bench(c: &mut Criterion) {
     let atm = skytables_bake::Atmosphere::load("earth").unwrap();
     let shadow = skytables_bake::tables::shadow::ShadowTable::build(&atm, 513, 513);
-    let fold = skytables_bake::spectrum::ColourFold::new(&atm.wavelengths);
+    let fold = skytables_bake::physics::spectrum::ColourFold::new(&atm.wavelengths);
     let views = scanline_views();
     let few: Vec<DVec3> = views
         .iter()
@@ -61,7 +61,7 @@ fn bench(c: &mut Criterion) {
             || (Vec::new(), vec![vec![0.0; nw]; atm.species.len()]),
             |(nodes, acc)| {
                 for v in &few {
-                    let span = skytables_bake::geometry::shell_span(
+                    let span = skytables_bake::physics::geometry::shell_span(
                         x,
                         *v,
                         atm.planet_radius_m,
@@ -103,7 +103,9 @@ fn bench(c: &mut Criterion) {
     g.bench_function("reference_single_quadrature", |b| {
         b.iter(|| {
             for v in &few {
-                let q = skytables_bake::single::compute_single_scattering(&atm, x, *v, s, None);
+                let q = skytables_bake::solvers::single::compute_single_scattering(
+                    &atm, x, *v, s, None,
+                );
                 black_box(fold.xyz(&q.inscatter));
             }
         })

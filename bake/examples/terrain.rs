@@ -4,7 +4,7 @@
 //! radiance and the sun disk for sky pixels; for terrain, the sun's
 //! irradiance (with terrain shadows), the skylight on the tilted surface
 //! (irradiance harmonics) and the aerial perspective between camera and
-//! terrain. The renderer is `skytables_bake::render` (bake/src/render.rs,
+//! terrain. The renderer is `skytables_bake::tools::render` (bake/src/tools/render.rs,
 //! also behind `sky-bake render`), which uses only `skytables_runtime`.
 //!
 //! ```sh
@@ -13,7 +13,7 @@
 //! ```
 //! writes `out/terrain-<altitude>m-sun<elevation>.png` (960 × 540).
 
-use skytables_bake::render::{Projection, Scene, auto_exposure, render, tone_map};
+use skytables_bake::tools::render::{Projection, Scene, auto_exposure, render, tone_map};
 use skytables_runtime::MappedSky;
 use std::path::PathBuf;
 

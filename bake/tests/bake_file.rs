@@ -4,7 +4,7 @@
 //! close to the reference.
 
 use serde_json::Value;
-use skytables_bake::skytab;
+use skytables_bake::writers::skytab;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -333,17 +333,23 @@ fn small_bake_stays_close_to_the_reference() {
     let bytes = bake_small(&dir, 2, &["--no-exr"]);
     let atm = skytables_bake::Atmosphere::load("earth").unwrap();
     let tables = skytables_bake::tables::eval::TableSky::from_bytes(&bytes).unwrap();
-    let probes: Vec<_> = skytables_bake::accuracy::probe_set()
+    let probes: Vec<_> = skytables_bake::tools::accuracy::probe_set()
         .into_iter()
         .filter(|g| g.sun_zenith_deg <= 85.0)
         .step_by(13)
         .collect();
-    let settings = skytables_bake::mc::McSettings {
+    let settings = skytables_bake::solvers::mc::McSettings {
         paths_per_wavelength: 512,
         seed: 9,
     };
-    let report =
-        skytables_bake::accuracy::evaluate(&atm, &tables, &probes, settings, false, &mut |_| {});
+    let report = skytables_bake::tools::accuracy::evaluate(
+        &atm,
+        &tables,
+        &probes,
+        settings,
+        false,
+        &mut |_| {},
+    );
     let day = report.day[0];
     eprintln!(
         "small bake, {} day probes: luminance median {:.2}% p99 {:.2}%, reference median σ {:.2}%",

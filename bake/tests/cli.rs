@@ -340,14 +340,14 @@ fn unreadable_files_exit_3_naming_them() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// Every numeric flag's range (`skytables_bake::flags::FLAG_RANGES`, the
+/// Every numeric flag's range (`skytables_bake::cli::flags::FLAG_RANGES`, the
 /// README's table): a value just past either end is refused with exit 1,
 /// a message naming the flag, the value and the range, and nothing
 /// written; the examples among them (`--altitude-m 1e30`,
 /// `--max-order 0`, `--spectral-bins 100000`, `--fog-distance-m 1e30`).
 #[test]
 fn flags_outside_their_ranges_are_refused_naming_flag_value_and_range() {
-    use skytables_bake::flags::FLAG_RANGES;
+    use skytables_bake::cli::flags::FLAG_RANGES;
     let dir = tmpdir("ranges");
     let out_dir = dir.join("out");
     let out = out_dir.to_str().unwrap().to_string();
@@ -421,7 +421,9 @@ fn flags_outside_their_ranges_are_refused_naming_flag_value_and_range() {
         let o = bin().args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
-        let range = skytables_bake::flags::range_of(&flag).unwrap().interval();
+        let range = skytables_bake::cli::flags::range_of(&flag)
+            .unwrap()
+            .interval();
         let named = match flag.as_str() {
             "width" | "height" => format!("--size's {flag}"),
             f => format!("--{f}"),

@@ -3,8 +3,8 @@
 //! names the field and the reason.
 
 use skytables_bake::Atmosphere;
-use skytables_bake::density::DensityProfile;
-use skytables_bake::phase::Phase;
+use skytables_bake::physics::density::DensityProfile;
+use skytables_bake::physics::phase::Phase;
 
 const EXAMPLE: &str = include_str!("../../docs/examples/example.toml");
 

@@ -34,8 +34,11 @@ fn bake_args(dir: &Path, order: &str) -> Vec<String> {
 
 /// Whether `bytes` open as tables and pass every checksum.
 fn loads(bytes: &[u8]) -> bool {
-    let words = skytables_bake::skytab::aligned_words(bytes);
-    match Sky::from_bytes(skytables_bake::skytab::aligned_bytes(&words, bytes.len())) {
+    let words = skytables_bake::writers::skytab::aligned_words(bytes);
+    match Sky::from_bytes(skytables_bake::writers::skytab::aligned_bytes(
+        &words,
+        bytes.len(),
+    )) {
         Ok(sky) => sky.verify().is_ok(),
         Err(_) => false,
     }

@@ -1,9 +1,9 @@
 //! Phase functions: normalisation over the sphere and samplers against
 //! their densities (χ² goodness of fit, fixed seeds).
 
-use skytables_bake::optics::gauss_legendre_8;
-use skytables_bake::phase::Phase;
-use skytables_bake::rng::Rng;
+use skytables_bake::physics::optics::gauss_legendre_8;
+use skytables_bake::physics::phase::Phase;
+use skytables_bake::solvers::rng::Rng;
 
 fn phases() -> Vec<Phase> {
     vec![

@@ -483,42 +483,12 @@ impl<'a> Found<'a> {
         e: &SectionEntry,
         data: &'a [f32],
     ) -> Result<(), LoadError> {
-        let log = e.encoding == ValueEncoding::Log as u32;
         if spec.channels == Channels::Colour {
-            // The spec allows the layout and count; every colour section
-            // must have the first one's.
-            let here = (
-                ChannelLayout::from_code(e.channels_layout).unwrap_or(ChannelLayout::Xyz),
-                e.channel_count,
-            );
-            expect(
-                *self.colour.get_or_insert(here) == here,
-                i,
-                kind,
-                "its channel layout or count differs from the file's other colour sections",
-            )?;
+            self.same_colour(i, kind, e)?;
         }
         match kind {
             SectionKind::SkySingle | SectionKind::SkyMultiple => {
-                let t = Table4 {
-                    data,
-                    axes: [e.axes[0], e.axes[1], e.axes[2], e.axes[3]],
-                    log,
-                    k: NO_CONSTS,
-                };
-                self.layout_kind = ChannelLayout::from_code(e.channels_layout);
-                if kind == SectionKind::SkyMultiple {
-                    self.multiple = Some(t);
-                } else {
-                    expect(
-                        self.n_single < MAX_SCATTERERS,
-                        i,
-                        kind,
-                        "more than 8 single-scattering tables",
-                    )?;
-                    self.single[self.n_single] = Some((t, e.tag, 0.0));
-                    self.n_single += 1;
-                }
+                self.sky_table(i, kind, e, data)?
             }
             SectionKind::Transmittance => {
                 self.transmittance = Some(Table2 {
@@ -537,30 +507,7 @@ impl<'a> Found<'a> {
                     self.diffuse = Some(t);
                 }
             }
-            SectionKind::AerialPerspective => {
-                let t = Table5 {
-                    data,
-                    axes: e.axes,
-                    log,
-                    k: NO_CONSTS,
-                };
-                match AerialTag::from_code(e.tag) {
-                    Some(AerialTag::Multiple) => self.aerial_multiple = Some(t),
-                    // Format 1.0 readers take the transmittance here;
-                    // this runtime reads the segment table (kind 14).
-                    Some(AerialTag::OpticalDepth) | None => {}
-                    Some(AerialTag::Single(k)) => {
-                        expect(
-                            self.n_aerial < MAX_SCATTERERS,
-                            i,
-                            kind,
-                            "more than 8 single-scattering tables",
-                        )?;
-                        self.aerial_single[self.n_aerial] = Some((t, k, 0.0));
-                        self.n_aerial += 1;
-                    }
-                }
-            }
+            SectionKind::AerialPerspective => self.aerial_table(i, kind, e, data)?,
             SectionKind::Voxels => self.voxels = Some((data, *e)),
             SectionKind::VoxelDirections => self.voxel_dirs = Some((data, *e, i)),
             SectionKind::Sun => {
@@ -595,6 +542,76 @@ impl<'a> Found<'a> {
             }
             SectionKind::Phases => self.phases = Some(data),
             _ => {}
+        }
+        Ok(())
+    }
+
+    /// Every colour section must have the first one's channel layout and
+    /// count (the spec allows each).
+    fn same_colour(
+        &mut self,
+        i: u32,
+        kind: SectionKind,
+        e: &SectionEntry,
+    ) -> Result<(), LoadError> {
+        let here = (
+            ChannelLayout::from_code(e.channels_layout).unwrap_or(ChannelLayout::Xyz),
+            e.channel_count,
+        );
+        expect(
+            *self.colour.get_or_insert(here) == here,
+            i,
+            kind,
+            "its channel layout or count differs from the file's other colour sections",
+        )
+    }
+
+    /// A sky table: the multiple one, or one constituent's single
+    /// scattering (at most [`MAX_SCATTERERS`]).
+    fn sky_table(
+        &mut self,
+        i: u32,
+        kind: SectionKind,
+        e: &SectionEntry,
+        data: &'a [f32],
+    ) -> Result<(), LoadError> {
+        let t = Table4 {
+            data,
+            axes: [e.axes[0], e.axes[1], e.axes[2], e.axes[3]],
+            log: e.encoding == ValueEncoding::Log as u32,
+            k: NO_CONSTS,
+        };
+        self.layout_kind = ChannelLayout::from_code(e.channels_layout);
+        if kind == SectionKind::SkyMultiple {
+            self.multiple = Some(t);
+            return Ok(());
+        }
+        push_single(&mut self.single, &mut self.n_single, (t, e.tag), i, kind)
+    }
+
+    /// An aerial table, by its tag ([`AerialTag`]): the multiple
+    /// scattering, a constituent's single scattering, or the format-1.0
+    /// optical depth, which this runtime does not read (it takes the
+    /// segment table, kind 14).
+    fn aerial_table(
+        &mut self,
+        i: u32,
+        kind: SectionKind,
+        e: &SectionEntry,
+        data: &'a [f32],
+    ) -> Result<(), LoadError> {
+        let t = Table5 {
+            data,
+            axes: e.axes,
+            log: e.encoding == ValueEncoding::Log as u32,
+            k: NO_CONSTS,
+        };
+        match AerialTag::from_code(e.tag) {
+            Some(AerialTag::Multiple) => self.aerial_multiple = Some(t),
+            Some(AerialTag::OpticalDepth) | None => {}
+            Some(AerialTag::Single(k)) => {
+                push_single(&mut self.aerial_single, &mut self.n_aerial, (t, k), i, kind)?;
+            }
         }
         Ok(())
     }
@@ -813,6 +830,27 @@ impl<'a> Found<'a> {
             self.sun_disk_values,
         )))
     }
+}
+
+/// Keeps a constituent's single-scattering table `(table, constituent)`
+/// in the next of `slots` (its phase function filled in later); at most
+/// [`MAX_SCATTERERS`].
+fn push_single<T>(
+    slots: &mut [Option<(T, u32, f32)>; MAX_SCATTERERS],
+    count: &mut usize,
+    (table, constituent): (T, u32),
+    i: u32,
+    kind: SectionKind,
+) -> Result<(), LoadError> {
+    expect(
+        *count < MAX_SCATTERERS,
+        i,
+        kind,
+        "more than 8 single-scattering tables",
+    )?;
+    slots[*count] = Some((table, constituent, 0.0));
+    *count += 1;
+    Ok(())
 }
 
 /// The sun disk section's values (its spec's shape: 7 rows, the angular

@@ -394,16 +394,26 @@ fn the_installed_library_is_found_through_pkg_config() {
 /// sun's irradiance, transmittance, sky irradiance, fog) and the colour
 /// calls on it equal the Rust calls bit for bit; the error paths (NULL
 /// arguments, a colour file's wavelengths, a channel past the count) are
-/// refused. The file has 7 channels (the small bake of `earth` resampled
-/// to 7 bins): three groups, the last holding one channel.
+/// refused. Two files: 7 channels (the small bake of `earth` resampled to
+/// 7 bins: three groups at open, the last holding one channel) and 3
+/// channels (3 bins, read in place).
 #[test]
 fn spectral_files_answer_per_channel_from_c() {
+    for bins in [7, 3] {
+        spectral_file_from_c(bins);
+    }
+}
+
+fn spectral_file_from_c(bins: usize) {
     use skytables_bake::tables::bake::{BakeSettings, Resolution, Scene, bake, encode_baked};
-    let dir = std::env::temp_dir().join(format!("skytables-capi-spectral-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!(
+        "skytables-capi-spectral-{bins}-{}",
+        std::process::id()
+    ));
     std::fs::create_dir_all(&dir).unwrap();
     let atm = skytables_bake::Atmosphere::load("earth")
         .unwrap()
-        .resampled(7);
+        .resampled(bins);
     let settings = BakeSettings {
         scene: Scene::default(),
         resolution: Resolution::small(),
@@ -436,7 +446,7 @@ fn spectral_files_answer_per_channel_from_c() {
     let mapped = skytables_runtime::MappedSky::open(&spectral).unwrap();
     let sky = mapped.sky();
     let n = sky.channel_count();
-    assert_eq!(n, 7);
+    assert_eq!(n, bins);
     let rg = sky.planet_radius_m();
     let mut next = common::signed(0x5eed_0fc0_1005);
     let mut input = String::new();

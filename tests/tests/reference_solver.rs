@@ -3,11 +3,11 @@
 //! the Monte Carlo standard error the solver reports; seeds are fixed.
 
 use glam::DVec3;
-use skytables_bake::geometry::direction_about;
-use skytables_bake::mc::{self, McSettings, PathStart};
-use skytables_bake::probe::{ProbeGeometry, sun_direction, view_direction};
-use skytables_bake::rng::Rng;
-use skytables_bake::single::compute_single_scattering;
+use skytables_bake::physics::geometry::direction_about;
+use skytables_bake::solvers::mc::{self, McSettings, PathStart};
+use skytables_bake::solvers::probe::{ProbeGeometry, sun_direction, view_direction};
+use skytables_bake::solvers::rng::Rng;
+use skytables_bake::solvers::single::compute_single_scattering;
 use skytables_tests::{atmosphere, example};
 
 const R: f64 = 6_360_000.0;
@@ -59,7 +59,7 @@ fn optically_thin_limit_matches_closed_form() {
         let s = compute_single_scattering(&atm, viewer, view, sun, None);
         let r = R + alt;
         let mu = view.z;
-        let chord = skytables_bake::geometry::distance_to_sphere_exit(r, mu, 6_460_000.0);
+        let chord = skytables_bake::physics::geometry::distance_to_sphere_exit(r, mu, 6_460_000.0);
         let want = sigma * skytables_formats::phase::rayleigh(view.dot(sun)) * chord;
         let rel = (s.inscatter[0] - want).abs() / want;
         eprintln!("thin limit, constant density, {g:?}: relative error {rel:.2e}");
@@ -395,7 +395,7 @@ fn views_from_space() {
     assert!(miss.inscatter.iter().all(|&x| x == 0.0));
     let view = view_direction(3.0, 0.0);
     let far = compute_single_scattering(&atm, viewer, view, sun, None).radiance();
-    let span = skytables_bake::geometry::shell_span(viewer, view, R, 6_460_000.0).unwrap();
+    let span = skytables_bake::physics::geometry::shell_span(viewer, view, R, 6_460_000.0).unwrap();
     let entry = viewer + view * span.t_start;
     let near = compute_single_scattering(&atm, entry, view, sun, None).radiance();
     for w in 0..3 {

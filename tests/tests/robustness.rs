@@ -6,9 +6,9 @@
 
 use glam::Vec3;
 use skytables_bake::Atmosphere;
-use skytables_bake::skytab;
 use skytables_bake::tables::bake::{BakeSettings, Resolution, Scene, bake};
 use skytables_bake::tables::fold::Channels;
+use skytables_bake::writers::skytab;
 use skytables_formats::layout::{self, LayoutError};
 use skytables_runtime::{LoadError, Sky};
 use std::sync::OnceLock;

@@ -6,9 +6,9 @@ mod common;
 
 use glam::Vec3;
 use skytables_bake::Atmosphere;
-use skytables_bake::skytab;
 use skytables_bake::tables::bake::{BakeSettings, Resolution, Scene, bake};
 use skytables_bake::tables::fold::Channels;
+use skytables_bake::writers::skytab;
 use skytables_runtime::{LoadError, Sky};
 #[path = "common/counting.rs"]
 mod counting;
@@ -79,17 +79,17 @@ fn single_scattering_through_the_runtime_matches_the_quadrature() {
         storage: Default::default(),
     };
     let baked = bake(&atm, &settings, &mut |_| {});
-    let bytes = skytables_bake::skytab::encode(&baked.sections, &baked.description);
+    let bytes = skytables_bake::writers::skytab::encode(&baked.sections, &baked.description);
     let w = skytab::aligned_words(&bytes);
     let sky = Sky::from_bytes(skytab::aligned_bytes(&w, bytes.len())).unwrap();
-    let fold = skytables_bake::spectrum::ColourFold::new(&atm.wavelengths);
+    let fold = skytables_bake::physics::spectrum::ColourFold::new(&atm.wavelengths);
     let mut errs = Vec::new();
-    for g in skytables_bake::accuracy::probe_set()
+    for g in skytables_bake::tools::accuracy::probe_set()
         .iter()
         .filter(|g| g.sun_zenith_deg < 85.0 && g.view_zenith_deg < 88.0)
     {
         let (x, v, s) = g.vectors(&atm);
-        let q = skytables_bake::single::compute_single_scattering(&atm, x, v, s, None);
+        let q = skytables_bake::solvers::single::compute_single_scattering(&atm, x, v, s, None);
         let want = fold.xyz(&q.inscatter)[1];
         let got = sky.radiance_xyz(x.as_vec3(), v.as_vec3(), s.as_vec3()).y as f64;
         errs.push((got - want).abs() / want);
@@ -410,10 +410,13 @@ fn tilted_irradiance_from_the_voxels() {
 
 /// Sunlight-weighted Y transmittance along a segment by direct integration.
 fn reference_y_transmittance(atm: &Atmosphere, p: glam::DVec3, d: glam::DVec3, t: f64) -> f64 {
-    let fold = skytables_bake::spectrum::ColourFold::new(&atm.wavelengths);
-    let c = skytables_bake::optics::column_densities(atm, p, d, 0.0, t);
+    let fold = skytables_bake::physics::spectrum::ColourFold::new(&atm.wavelengths);
+    let c = skytables_bake::physics::optics::column_densities(atm, p, d, 0.0, t);
     let attenuated: Vec<f64> = (0..atm.wavelengths.len())
-        .map(|w| atm.sun_irradiance[w] * (-skytables_bake::optics::optical_depth(atm, &c, w)).exp())
+        .map(|w| {
+            atm.sun_irradiance[w]
+                * (-skytables_bake::physics::optics::optical_depth(atm, &c, w)).exp()
+        })
         .collect();
     fold.xyz(&attenuated)[1] / fold.xyz(&atm.sun_irradiance)[1]
 }
@@ -433,11 +436,11 @@ fn transmittance_to_the_top_and_to_the_ground() {
             let z = zenith_deg.to_radians();
             let d = glam::DVec3::new(z.sin(), 0.0, z.cos());
             let (r, mu) = (rg + h, z.cos());
-            let ground = skytables_bake::geometry::ray_hits_sphere(r, mu, rg);
+            let ground = skytables_bake::physics::geometry::ray_hits_sphere(r, mu, rg);
             let t = if ground {
-                skytables_bake::geometry::distance_to_sphere_entry(r, mu, rg).unwrap()
+                skytables_bake::physics::geometry::distance_to_sphere_entry(r, mu, rg).unwrap()
             } else {
-                skytables_bake::geometry::distance_to_sphere_exit(r, mu, atm.top_radius_m)
+                skytables_bake::physics::geometry::distance_to_sphere_exit(r, mu, atm.top_radius_m)
             };
             let want = reference_y_transmittance(&atm, p, d, t);
             let got = sky.transmittance(p.as_vec3(), d.as_vec3()).y as f64;
@@ -561,12 +564,12 @@ fn mapped_file_answers_like_the_bytes() {
 fn fog_transmittance_matches_direct_integration() {
     let atm = Atmosphere::load("earth").unwrap();
     let sky = Sky::from_bytes(bytes()).unwrap();
-    let fold = skytables_bake::spectrum::ColourFold::new(&atm.wavelengths);
+    let fold = skytables_bake::physics::spectrum::ColourFold::new(&atm.wavelengths);
     let csv = include_str!("../../docs/data/fog-segments.csv");
     let mut errs = Vec::new();
     for line in csv.lines().skip(1) {
         let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
-        let g = skytables_bake::probe::FogGeometry {
+        let g = skytables_bake::solvers::probe::FogGeometry {
             camera_altitude_m: f[0],
             distance_m: f[1],
             azimuth_deg: f[2],
@@ -574,7 +577,7 @@ fn fog_transmittance_matches_direct_integration() {
             target_altitude_m: f[4],
         };
         let (camera, target, sun) = g.vectors(&atm);
-        let t = skytables_bake::mc::segment_transmittance(&atm, camera, target);
+        let t = skytables_bake::solvers::mc::segment_transmittance(&atm, camera, target);
         let weighted: Vec<f64> = (0..t.len()).map(|w| t[w] * atm.sun_irradiance[w]).collect();
         let want = fold.xyz(&weighted)[1] / fold.xyz(&atm.sun_irradiance)[1];
         let got = sky
@@ -583,7 +586,7 @@ fn fog_transmittance_matches_direct_integration() {
             .y as f64;
         errs.push((got - want).abs() / want);
     }
-    let s = skytables_bake::accuracy::stats(errs);
+    let s = skytables_bake::tools::accuracy::stats(errs);
     eprintln!(
         "fog transmittance (Y), {} segments: median {:.3} %, p99 {:.3} %, worst {:.3} %",
         s.count,

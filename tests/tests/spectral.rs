@@ -12,10 +12,10 @@ mod counting;
 use counting::allocations;
 use glam::Vec3;
 use skytables_bake::Atmosphere;
-use skytables_bake::skytab;
-use skytables_bake::spectrum::ColourFold;
+use skytables_bake::physics::spectrum::ColourFold;
 use skytables_bake::tables::bake::{BakeSettings, Resolution, Scene, bake, encode_baked};
 use skytables_bake::tables::fold::Channels;
+use skytables_bake::writers::skytab;
 use skytables_runtime::{LoadError, Sky};
 use std::sync::OnceLock;
 
@@ -415,7 +415,7 @@ fn a_three_wavelength_bake_against_the_reference_per_channel() {
     let mut rows = 0;
     for (line, json) in probes.lines().skip(1).zip(reference.lines()) {
         let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
-        let g = skytables_bake::probe::ProbeGeometry {
+        let g = skytables_bake::solvers::probe::ProbeGeometry {
             altitude_m: f[0],
             sun_zenith_deg: f[1],
             view_zenith_deg: f[2],
@@ -454,7 +454,7 @@ fn a_three_wavelength_bake_against_the_reference_per_channel() {
     let mut rows = 0;
     for (line, json) in segments.lines().skip(1).zip(reference.lines()) {
         let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
-        let g = skytables_bake::probe::FogGeometry {
+        let g = skytables_bake::solvers::probe::FogGeometry {
             camera_altitude_m: f[0],
             distance_m: f[1],
             azimuth_deg: f[2],

@@ -10,9 +10,9 @@ mod common;
 
 use glam::Vec3;
 use skytables_bake::Atmosphere;
-use skytables_bake::skytab;
 use skytables_bake::tables::bake::{BakeSettings, Resolution, Scene, bake};
 use skytables_bake::tables::fold::Channels;
+use skytables_bake::writers::skytab;
 use skytables_runtime::Sky;
 
 fn sky() -> Sky<'static> {
@@ -35,7 +35,7 @@ fn bake_toml(toml: &str) -> (Vec<u32>, usize, Vec<f64>) {
 }
 
 fn earth_toml() -> String {
-    skytables_bake::config::preset_toml("earth")
+    skytables_bake::physics::config::preset_toml("earth")
         .unwrap()
         .to_string()
 }
@@ -303,9 +303,9 @@ fn bake_default_resolution(
 
 /// One probe CSV row (altitude, sun zenith, view zenith, azimuth): its
 /// numbers and its geometry.
-fn probe_row(line: &str) -> (Vec<f64>, skytables_bake::probe::ProbeGeometry) {
+fn probe_row(line: &str) -> (Vec<f64>, skytables_bake::solvers::probe::ProbeGeometry) {
     let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
-    let g = skytables_bake::probe::ProbeGeometry {
+    let g = skytables_bake::solvers::probe::ProbeGeometry {
         altitude_m: f[0],
         sun_zenith_deg: f[1],
         view_zenith_deg: f[2],
@@ -532,7 +532,7 @@ fn earth_hazy_orders_against_the_reference_tallies() {
         Sky::from_bytes(skytab::aligned_bytes(&w2, n2)).unwrap(),
         Sky::from_bytes(skytab::aligned_bytes(&wf, nf)).unwrap(),
     ];
-    let y = &skytables_bake::spectrum::ColourFold::new(&atm.wavelengths).weights[1];
+    let y = &skytables_bake::physics::spectrum::ColourFold::new(&atm.wavelengths).weights[1];
     let fold = |v: &serde_json::Value| -> Vec<f64> {
         let a = v.as_array().unwrap();
         assert_eq!(a.len(), y.len());
@@ -621,22 +621,22 @@ fn long_grazing_fog_segments_against_the_quadrature() {
         let atm = Atmosphere::load(name).unwrap();
         let (words, len, _) = bake_default_resolution(&atm, Some(1));
         let sky = Sky::from_bytes(skytab::aligned_bytes(&words, len)).unwrap();
-        let fold = skytables_bake::spectrum::ColourFold::new(&atm.wavelengths);
+        let fold = skytables_bake::physics::spectrum::ColourFold::new(&atm.wavelengths);
         let mut worst = 0.0f64;
         for distance_m in [50_000.0, 100_000.0] {
             for sun_zenith_deg in [30.0, 60.0] {
                 for azimuth_deg in [0.0, 90.0, 180.0] {
-                    let g = skytables_bake::probe::FogGeometry {
+                    let g = skytables_bake::solvers::probe::FogGeometry {
                         camera_altitude_m: 1000.0,
                         distance_m,
                         azimuth_deg,
                         sun_zenith_deg,
                         target_altitude_m: 0.0,
                     };
-                    let (want, _) = skytables_bake::probe::probe_fog(
+                    let (want, _) = skytables_bake::solvers::probe::probe_fog(
                         &atm,
                         &g,
-                        skytables_bake::probe::Method::Single,
+                        skytables_bake::solvers::probe::Method::Single,
                         Default::default(),
                     );
                     let want = fold.xyz(&want.radiance)[1];

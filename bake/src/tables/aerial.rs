@@ -15,9 +15,9 @@
 use super::fold::Fold;
 use super::ms::MsField;
 use super::shadow::ShadowTable;
-use crate::atmosphere::{Atmosphere, MAX_SPECIES};
-use crate::fastmath::exp_neg;
-use crate::optics;
+use crate::physics::atmosphere::{Atmosphere, MAX_SPECIES};
+use crate::physics::fastmath::exp_neg;
+use crate::physics::optics;
 use glam::DVec3;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -215,7 +215,7 @@ impl RayMarch<'_> {
         // Field frame: sun along +Z.
         let x = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * r;
         let up = x / r;
-        let (e_sun, e_y) = crate::geometry::sun_azimuth_frame(up);
+        let (e_sun, e_y) = crate::physics::geometry::sun_azimuth_frame(up);
         // Extinction per metre at the camera, per channel (sunlight-
         // weighted): the d = 0 value of the optical-depth table.
         let rho_x = optics::densities_at(atm, x);

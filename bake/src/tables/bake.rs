@@ -5,14 +5,14 @@ use super::fold::{Channels, Fold};
 use super::ms::{self, MsSizes};
 use super::shadow::ShadowTable;
 use super::sky::{self, SkyDomain, SkySizes};
-use crate::atmosphere::Atmosphere;
+use crate::physics::atmosphere::Atmosphere;
 use serde::Serialize;
 use serde_json::json;
 use skytables_formats::layout::{Axis, AxisMapping, ChannelLayout, SectionKind};
 use skytables_formats::mapping;
 
-pub use crate::skytab::{SectionData, Storage};
-use crate::spectrum::ColourFold;
+use crate::physics::spectrum::ColourFold;
+pub use crate::writers::skytab::{SectionData, Storage};
 use skytables_formats::spec::{AerialTag, PhaseKind, SPECTRAL_CHANNEL_FIELDS};
 use std::time::Instant;
 
@@ -122,10 +122,10 @@ pub const SHARP_PEAK_G: f64 = 0.9;
 /// constituents whose Henyey–Greenstein or Cornette–Shanks asymmetry is at
 /// least `g_min`, dimensionless.
 fn peaked_depth(atm: &Atmosphere, g_min: f64) -> f64 {
-    use crate::phase::Phase;
+    use crate::physics::phase::Phase;
     let w = atm.wavelengths.len() / 2;
     let ground = glam::DVec3::new(0.0, 0.0, atm.planet_radius_m);
-    let columns = crate::optics::column_densities(
+    let columns = crate::physics::optics::column_densities(
         atm,
         ground,
         glam::DVec3::Z,
@@ -391,7 +391,7 @@ fn channels_name<S: serde::Serializer>(c: &Channels, s: S) -> Result<S::Ok, S::E
 
 /// Serialises a finished bake with the storage precision it asked for.
 pub fn encode_baked(baked: &Baked) -> Vec<u8> {
-    crate::skytab::encode_with(&baked.sections, &baked.description, baked.storage)
+    crate::writers::skytab::encode_with(&baked.sections, &baked.description, baked.storage)
 }
 
 /// A finished bake.
@@ -437,8 +437,8 @@ pub fn describe_atmosphere(atm: &Atmosphere) -> serde_json::Value {
 
 /// The phases section's fields of a phase function: its kind
 /// ([`PhaseKind`], stored as f32) and its asymmetry g.
-pub fn phase_code(p: &crate::phase::Phase) -> (f32, f32) {
-    use crate::phase::Phase;
+pub fn phase_code(p: &crate::physics::phase::Phase) -> (f32, f32) {
+    use crate::physics::phase::Phase;
     let (kind, g) = match *p {
         Phase::Rayleigh => (PhaseKind::Rayleigh, 0.0),
         Phase::HenyeyGreenstein { g } => (PhaseKind::HenyeyGreenstein, g as f32),
@@ -636,7 +636,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
     // bakes keep the line projection.
     if nc == 3 {
         progress("irradiance harmonics");
-        let bytes = crate::skytab::encode(&sections, &description);
+        let bytes = crate::writers::skytab::encode(&sections, &description);
         let field_axes = shape.field_axes(None);
         let (sun_axis, radius_axis) = (field_axes[0], field_axes[1]);
         if let Some(v) = derived::irradiance_harmonics_from_tables(&bytes, sun_axis, radius_axis) {
@@ -992,8 +992,9 @@ fn sun_disk_section(atm: &Atmosphere, fold: &Fold, layout: ChannelLayout, nc: u3
     let nw = atm.wavelengths.len();
     let mut per_power = vec![vec![0f64; nw]; 6];
     for w in 0..nw {
-        let a = crate::sun::limb_darkening_coefficients(atm.wavelengths.centers_nm[w]);
-        let centre = atm.sun_irradiance[w] * crate::sun::centre_radiance_per_irradiance(&a, alpha);
+        let a = crate::physics::sun::limb_darkening_coefficients(atm.wavelengths.centers_nm[w]);
+        let centre =
+            atm.sun_irradiance[w] * crate::physics::sun::centre_radiance_per_irradiance(&a, alpha);
         for k in 0..6 {
             per_power[k][w] = centre * a[k];
         }

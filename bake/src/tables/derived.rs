@@ -8,7 +8,7 @@ use super::fold::Fold;
 use super::ms::{LineTrace, MS_MU_S_MIN, MsField, Source, march_traced};
 use super::shadow::ShadowTable;
 use super::sky::{SkyDomain, SkySizes};
-use crate::atmosphere::{Atmosphere, MAX_SPECIES};
+use crate::physics::atmosphere::{Atmosphere, MAX_SPECIES};
 use glam::DVec3;
 use rayon::prelude::*;
 use skytables_formats::mapping;
@@ -105,7 +105,7 @@ pub fn precompute_sky_multiple(
             // Field frame: the sun along +Z, the viewer in the x–z plane.
             let x = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * r;
             let up = x / r;
-            let (e_sun, e_y) = crate::geometry::sun_azimuth_frame(up);
+            let (e_sun, e_y) = crate::physics::geometry::sun_azimuth_frame(up);
             let mut slab = vec![0f32; per_slab];
             let mut g = vec![0.0; nw];
             let mut scratch = vec![0.0; nw];
@@ -279,9 +279,12 @@ pub fn irradiance_harmonics_from_tables(
     radius_axis: skytables_formats::layout::Axis,
 ) -> Option<Vec<f32>> {
     use skytables_formats::sh;
-    let words = crate::skytab::aligned_words(bytes);
-    let sky = skytables_runtime::Sky::from_bytes(crate::skytab::aligned_bytes(&words, bytes.len()))
-        .ok()?;
+    let words = crate::writers::skytab::aligned_words(bytes);
+    let sky = skytables_runtime::Sky::from_bytes(crate::writers::skytab::aligned_bytes(
+        &words,
+        bytes.len(),
+    ))
+    .ok()?;
     let (planet, top) = (sky.planet_radius_m() as f64, sky.top_radius_m() as f64);
     let n_sh = super::ms::IRRADIANCE_SH_COUNT;
     let weights: Vec<f64> = (0..n_sh)

@@ -14,9 +14,9 @@ impl TableSky {
     /// Copies and validates the bytes of a file (f16 tables widened to
     /// f32 once, exactly: the runtime does the same at open).
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, String> {
-        let bytes = crate::skytab::widen_f16(bytes).map_err(|e| e.to_string())?;
+        let bytes = crate::writers::skytab::widen_f16(bytes).map_err(|e| e.to_string())?;
         let t = TableSky {
-            words: crate::skytab::aligned_words(&bytes),
+            words: crate::writers::skytab::aligned_words(&bytes),
             len: bytes.len(),
         };
         t.sky().map_err(|e| e.to_string())?;
@@ -24,7 +24,7 @@ impl TableSky {
     }
 
     fn sky(&self) -> Result<Sky<'_>, skytables_runtime::LoadError> {
-        Sky::from_bytes(crate::skytab::aligned_bytes(&self.words, self.len))
+        Sky::from_bytes(crate::writers::skytab::aligned_bytes(&self.words, self.len))
     }
 
     /// Radiance in the file's channels seen from `viewer` (planet-centred,

@@ -2,8 +2,8 @@
 //! fold of the binned spectrum), linear sRGB (XYZ then the Rec. 709
 //! matrix), or one channel per wavelength.
 
-use crate::atmosphere::Atmosphere;
-use crate::spectrum::ColourFold;
+use crate::physics::atmosphere::Atmosphere;
+use crate::physics::spectrum::ColourFold;
 use skytables_formats::colour::XYZ_TO_LINEAR_SRGB;
 use skytables_formats::layout::ChannelLayout;
 

@@ -34,8 +34,8 @@
 
 use super::shadow::ShadowTable;
 use super::sky::ray_nodes;
-use crate::atmosphere::{Atmosphere, MAX_SPECIES};
-use crate::optics;
+use crate::physics::atmosphere::{Atmosphere, MAX_SPECIES};
+use crate::physics::optics;
 use glam::DVec3;
 use rayon::prelude::*;
 use skytables_formats::mapping;
@@ -166,7 +166,12 @@ impl Cells {
 
     /// F̄_k,l(ω) = ∫_cell l p_k(ω'·ω) dω' for every cell, for phase `phase`
     /// (eq. 6's F̄_l, here with the 1/(4π) inside p).
-    pub fn phase_integrals(&self, phase: &crate::phase::Phase, omega: DVec3, out: &mut [f64]) {
+    pub fn phase_integrals(
+        &self,
+        phase: &crate::physics::phase::Phase,
+        omega: DVec3,
+        out: &mut [f64],
+    ) {
         let d_omega = 4.0 * std::f64::consts::PI / CELL_SAMPLES as f64;
         out.iter_mut().for_each(|o| *o = 0.0);
         for (q, l) in &self.samples {
@@ -349,7 +354,7 @@ pub const EXTRAPOLATED_SHARE_MAX: f64 = 0.01;
 #[inline]
 fn local_frame(p: DVec3) -> (DVec3, DVec3, DVec3) {
     let up = p.normalize();
-    let (e_sun, e_y) = crate::geometry::sun_azimuth_frame(up);
+    let (e_sun, e_y) = crate::physics::geometry::sun_azimuth_frame(up);
     (e_sun, e_y, up)
 }
 
@@ -604,7 +609,8 @@ impl LineTrace {
     ) -> Option<Self> {
         let x = DVec3::new(0.0, 0.0, r);
         let d = dl.normalize();
-        let span = crate::geometry::shell_span(x, d, atm.planet_radius_m, atm.top_radius_m)?;
+        let span =
+            crate::physics::geometry::shell_span(x, d, atm.planet_radius_m, atm.top_radius_m)?;
         Some(Self::along(
             atm,
             shadow,
@@ -1154,7 +1160,7 @@ fn line_sets(
 /// forward peak narrower than its sector (g = 0.99: 0.6° wide inside the
 /// 1° disc) as if it filled the sector (measured: +10 % sky 8° from the
 /// sun from the second order on).
-pub(crate) fn ring_mean_phase(phase: &crate::phase::Phase, ring: usize) -> f64 {
+pub(crate) fn ring_mean_phase(phase: &crate::physics::phase::Phase, ring: usize) -> f64 {
     let (t0, t1) = (
         SUN_CAP_RINGS_DEG[ring].to_radians(),
         SUN_CAP_RINGS_DEG[ring + 1].to_radians(),
@@ -1184,7 +1190,7 @@ impl PhaseTable {
     const NODES: usize = 2048;
 
     /// Tabulates `phase`.
-    pub fn new(phase: &crate::phase::Phase) -> Self {
+    pub fn new(phase: &crate::physics::phase::Phase) -> Self {
         let values = (0..Self::NODES)
             .map(|i| {
                 let u = i as f64 / (Self::NODES - 1) as f64;
@@ -1203,7 +1209,7 @@ impl PhaseTable {
     /// the uniform lines' samples) without missing it or hitting it.
     /// Beyond ten cap radii from forward the point value (the peak is
     /// resolved there).
-    pub fn cap_mean(phase: &crate::phase::Phase, solid_angle: f64) -> Self {
+    pub fn cap_mean(phase: &crate::physics::phase::Phase, solid_angle: f64) -> Self {
         let cos_rho = (1.0 - solid_angle / (2.0 * std::f64::consts::PI)).clamp(-1.0, 1.0);
         let rho = cos_rho.acos();
         // Radial: 4 pieces even in the cosine from the centre (area-uniform),
@@ -1306,7 +1312,7 @@ struct SampleKernels {
 }
 
 impl SampleKernels {
-    fn new(phases: &[&crate::phase::Phase], sets: &[&LineSet]) -> Self {
+    fn new(phases: &[&crate::physics::phase::Phase], sets: &[&LineSet]) -> Self {
         let mut solid_angles: Vec<f64> = sets
             .iter()
             .flat_map(|s| s.samples.iter().map(|x| x.2))
@@ -1356,7 +1362,7 @@ fn line_kernels_per_sun_node(
     uniform_lines_empty: bool,
 ) -> (Vec<f32>, Vec<Vec<f32>>) {
     let phase_tables = {
-        let phases: Vec<&crate::phase::Phase> = scat_species
+        let phases: Vec<&crate::physics::phase::Phase> = scat_species
             .iter()
             .map(|&kk| &atm.species[kk].phase)
             .collect();
@@ -1517,10 +1523,10 @@ struct TailEstimate {
 }
 
 impl ColourTails {
-    fn new(wavelengths: &crate::spectrum::Wavelengths) -> Self {
+    fn new(wavelengths: &crate::physics::spectrum::Wavelengths) -> Self {
         let nw = wavelengths.len();
         ColourTails {
-            fold: crate::spectrum::ColourFold::new(wavelengths).weights,
+            fold: crate::physics::spectrum::ColourFold::new(wavelengths).weights,
             running: vec![0.0; nw],
             last: vec![0.0; nw],
             predicted: vec![f64::INFINITY; nw],
@@ -1771,7 +1777,12 @@ fn march_node(ctx: &OrderPass<'_>, node: usize, own: &mut Vec<LineTrace>) -> Vec
         let span = match trace {
             Some(_) => None,
             None => {
-                let s = crate::geometry::shell_span(x, d, atm.planet_radius_m, atm.top_radius_m);
+                let s = crate::physics::geometry::shell_span(
+                    x,
+                    d,
+                    atm.planet_radius_m,
+                    atm.top_radius_m,
+                );
                 let Some(s) = s else { continue };
                 Some(s)
             }
@@ -1815,7 +1826,7 @@ fn march_node(ctx: &OrderPass<'_>, node: usize, own: &mut Vec<LineTrace>) -> Vec
                 }
             }
             for ((o, t), v) in out.iter_mut().zip(tr.iter()).zip(val.iter()) {
-                *o += (v * crate::fastmath::exp_neg_f32(*t)) as f64;
+                *o += (v * crate::physics::fastmath::exp_neg_f32(*t)) as f64;
             }
         };
         let tabulated = |y: DVec3, out: &mut [f64]| {
@@ -1941,7 +1952,7 @@ pub fn precompute_multiple_summed(
     let n_nodes = (sizes.sun * sizes.radius) as usize;
     field.g_total = vec![0.0; n_nodes * m * nw];
     field.irradiance_sh = vec![0.0; n_nodes * IRRADIANCE_SH_COUNT * nw];
-    let y_fold = crate::spectrum::ColourFold::new(&atm.wavelengths).weights[1].clone();
+    let y_fold = crate::physics::spectrum::ColourFold::new(&atm.wavelengths).weights[1].clone();
 
     // Ground irradiance of the previous order, per sun node at r = R
     // (order 0: the direct sun).
@@ -2533,9 +2544,13 @@ mod tests {
                     let Some(trace) = LineTrace::new(&atm, &shadow, &ext32, r, dl, 24) else {
                         continue;
                     };
-                    let span =
-                        crate::geometry::shell_span(x, d, atm.planet_radius_m, atm.top_radius_m)
-                            .unwrap();
+                    let span = crate::physics::geometry::shell_span(
+                        x,
+                        d,
+                        atm.planet_radius_m,
+                        atm.top_radius_m,
+                    )
+                    .unwrap();
                     assert_eq!(span.hits_ground, trace.ground);
                     grounds += trace.ground as usize;
                     let (mut a, mut b, mut scratch) = (vec![0.0; nw], vec![0.0; nw], vec![0.0; nw]);
@@ -2606,7 +2621,7 @@ mod tests {
         };
         let f = precompute_multiple(&atm, &shadow, sizes, 1e-3);
         let nw = atm.wavelengths.len();
-        let fold = crate::spectrum::ColourFold::new(&atm.wavelengths);
+        let fold = crate::physics::spectrum::ColourFold::new(&atm.wavelengths);
         let m = f.directions[0].len();
         let mut worst = 0.0f64;
         for i in [2u32, 5, 8] {
@@ -2618,7 +2633,13 @@ mod tests {
                 for l in 0..m {
                     let dl = f.directions[i as usize][l];
                     let d = (e_sun * dl.x + e_y * dl.y + up * dl.z).normalize();
-                    let q = crate::single::compute_single_scattering(&atm, x, d, DVec3::Z, None);
+                    let q = crate::solvers::single::compute_single_scattering(
+                        &atm,
+                        x,
+                        d,
+                        DVec3::Z,
+                        None,
+                    );
                     let node = (i * sizes.radius + j) as usize;
                     let g = &f.g_total[(node * m + l) * nw..(node * m + l + 1) * nw];
                     let (gy, qy) = (fold.xyz(g)[1], fold.xyz(&q.radiance())[1]);
@@ -2879,7 +2900,7 @@ mod energy {
             // points along high viewers' rays, where the light is 1e-10
             // of the day's).
             let first = every(1, 0.0);
-            let y = crate::spectrum::ColourFold::new(&atm.wavelengths).weights[1].clone();
+            let y = crate::physics::spectrum::ColourFold::new(&atm.wavelengths).weights[1].clone();
             let lowest_sun = -(10f64.to_radians().sin());
             let multiple_luminance = |f: &MsField, node: usize| -> f64 {
                 let range = node * m * nw..(node + 1) * m * nw;
@@ -3019,7 +3040,7 @@ mod consistency {
         );
         let all = precompute_multiple(&atm, &shadow, sizes, 0.0);
         let nw = atm.wavelengths.len();
-        let fold = crate::spectrum::ColourFold::new(&atm.wavelengths);
+        let fold = crate::physics::spectrum::ColourFold::new(&atm.wavelengths);
         let ext = Coefficients::new(&atm).ext;
         let m = all.directions[0].len();
         for (i, j) in [(8u32, 0u32), (6, 0), (6, 3)] {
@@ -3033,8 +3054,13 @@ mod consistency {
                     continue;
                 }
                 let d = (e_sun * dl.x + e_y * dl.y + up * dl.z).normalize();
-                let span = crate::geometry::shell_span(x, d, atm.planet_radius_m, atm.top_radius_m)
-                    .unwrap();
+                let span = crate::physics::geometry::shell_span(
+                    x,
+                    d,
+                    atm.planet_radius_m,
+                    atm.top_radius_m,
+                )
+                .unwrap();
                 let mut g = vec![0.0; nw];
                 let src = |y: DVec3, o: &mut [f64]| all.add_source_function(y, d, o);
                 let none = |_: DVec3, o: &mut [f64]| o.iter_mut().for_each(|v| *v = 0.0);

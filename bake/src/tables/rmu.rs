@@ -11,8 +11,8 @@
 //! ray's own (r, μ). Both give the sun's attenuation at a point, which is
 //! what single scattering needs at every sample of every view ray.
 
-use crate::atmosphere::{Atmosphere, MAX_SPECIES};
-use crate::optics::{self, Columns};
+use crate::physics::atmosphere::{Atmosphere, MAX_SPECIES};
+use crate::physics::optics::{self, Columns};
 use glam::DVec3;
 use rayon::prelude::*;
 use skytables_formats::mapping;
@@ -96,7 +96,7 @@ impl RMuColumns {
                 * ((1.0 - fy) * self.data[at(i, m) + s] + fy * self.data[at(i, m + 1) + s])
                 + fx * ((1.0 - fy) * self.data[at(i + 1, m) + s]
                     + fy * self.data[at(i + 1, m + 1) + s]);
-            *o = crate::fastmath::exp_m1_pos(v.max(0.0));
+            *o = crate::physics::fastmath::exp_m1_pos(v.max(0.0));
         }
         Some(out)
     }
@@ -121,7 +121,7 @@ mod tests {
         );
         for mu in [1.0f64, 0.5, 0.1, 0.02] {
             let d = DVec3::new((1.0 - mu * mu).sqrt(), 0.0, mu);
-            let want = crate::optics::column_densities(
+            let want = crate::physics::optics::column_densities(
                 &atm,
                 p,
                 d,

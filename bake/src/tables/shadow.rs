@@ -20,8 +20,8 @@
 //! about that direction, the same table gives view-side columns too:
 //! C(x→y) = S(x; v) − S(y; v) along a ray v that stays above the ground.
 
-use crate::atmosphere::{Atmosphere, MAX_SPECIES};
-use crate::optics::{self, Columns};
+use crate::physics::atmosphere::{Atmosphere, MAX_SPECIES};
+use crate::physics::optics::{self, Columns};
 use glam::DVec3;
 use rayon::prelude::*;
 use skytables_formats::layout::{Axis, AxisMapping};
@@ -176,7 +176,7 @@ impl ShadowTable {
             return None;
         }
         for o in out.iter_mut().take(k) {
-            *o = crate::fastmath::exp_m1_pos(o.max(0.0));
+            *o = crate::physics::fastmath::exp_m1_pos(o.max(0.0));
         }
         Some(out)
     }
@@ -222,7 +222,7 @@ fn catmull_rom(x: f64, lo: i64, hi: i64) -> ([i64; 4], [f64; 4]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::in_planet_shadow;
+    use crate::physics::geometry::in_planet_shadow;
 
     /// Table transmittance against direct integration over a dense grid of
     /// points (radii from the ground to the top, sun angles including

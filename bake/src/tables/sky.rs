@@ -9,9 +9,9 @@
 
 use super::fold::Fold;
 use super::shadow::ShadowTable;
-use crate::atmosphere::{Atmosphere, MAX_SPECIES};
-use crate::fastmath::exp_neg_f32;
-use crate::optics;
+use crate::physics::atmosphere::{Atmosphere, MAX_SPECIES};
+use crate::physics::fastmath::exp_neg_f32;
+use crate::physics::optics;
 use glam::DVec3;
 use rayon::prelude::*;
 use skytables_formats::layout::{Axis, AxisMapping};
@@ -300,7 +300,7 @@ pub fn integrate_single(
 #[allow(clippy::too_many_arguments)]
 pub fn integrate_single_with(
     atm: &Atmosphere,
-    sun_columns: &dyn Fn(DVec3) -> Option<crate::optics::Columns>,
+    sun_columns: &dyn Fn(DVec3) -> Option<crate::physics::optics::Columns>,
     x: DVec3,
     v: DVec3,
     t_end: f64,
@@ -454,7 +454,7 @@ impl ViewRay {
         scratch: &mut RayScratch,
         atm: &Atmosphere,
         ext: &SpeciesExtinction,
-        sun_columns: &dyn Fn(DVec3) -> Option<crate::optics::Columns>,
+        sun_columns: &dyn Fn(DVec3) -> Option<crate::physics::optics::Columns>,
         x: DVec3,
         v: DVec3,
         acc: &mut [Vec<f64>],
@@ -537,7 +537,7 @@ pub fn precompute_single(
 /// shadow table (the paper's) or the (r, μ) table of the ablation.
 pub fn precompute_single_with(
     atm: &Atmosphere,
-    sun_columns_at: &(dyn Fn(DVec3, DVec3) -> Option<crate::optics::Columns> + Sync),
+    sun_columns_at: &(dyn Fn(DVec3, DVec3) -> Option<crate::physics::optics::Columns> + Sync),
     domain: &SkyDomain,
     sizes: &SkySizes,
     fold: &Fold,
@@ -624,7 +624,7 @@ pub fn precompute_single_with(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::single::compute_single_scattering;
+    use crate::solvers::single::compute_single_scattering;
 
     /// The ray integral through the shadow table against the converged
     /// quadrature of eq. (1), at table nodes (no interpolation).

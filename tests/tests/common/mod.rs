@@ -2,9 +2,9 @@
 //! binary, in a 4-byte-aligned buffer.
 
 use skytables_bake::Atmosphere;
-use skytables_bake::skytab;
 use skytables_bake::tables::bake::{BakeSettings, Resolution, Scene, bake};
 use skytables_bake::tables::fold::Channels;
+use skytables_bake::writers::skytab;
 use std::sync::OnceLock;
 
 /// The small bake's bytes as u32 words, and the byte length.
@@ -34,7 +34,7 @@ pub fn small_bake() -> &'static [u8] {
 /// top 24 bits, so exactly representable in f32): uniform in [0, 1).
 #[allow(dead_code)] // not every test binary draws seeded numbers
 pub fn uniform(seed: u64) -> impl FnMut() -> f32 {
-    let mut rng = skytables_bake::rng::Rng::new(seed, 0, 0);
+    let mut rng = skytables_bake::solvers::rng::Rng::new(seed, 0, 0);
     move || (rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32
 }
 

@@ -10,8 +10,8 @@
 //! integrand is not smooth: the ray's closest approach to the planet centre
 //! and the altitudes where a profile has a kink.
 
-use crate::atmosphere::{Atmosphere, MAX_SPECIES};
-use crate::geometry::{self, in_planet_shadow};
+use crate::physics::atmosphere::{Atmosphere, MAX_SPECIES};
+use crate::physics::geometry::{self, in_planet_shadow};
 use glam::DVec3;
 
 /// Column densities per constituent, m (unused entries 0).

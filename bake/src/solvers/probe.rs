@@ -7,10 +7,10 @@
 //! azimuth φ (0 = toward the sun's azimuth) is
 //! `(sin θ_v cos φ, sin θ_v sin φ, cos θ_v)`.
 
-use crate::atmosphere::Atmosphere;
-use crate::mc::{self, McEstimate, McSettings};
-use crate::single::{self, SingleScattering};
-use crate::spectrum::ColourFold;
+use crate::physics::atmosphere::Atmosphere;
+use crate::physics::spectrum::ColourFold;
+use crate::solvers::mc::{self, McEstimate, McSettings};
+use crate::solvers::single::{self, SingleScattering};
 use glam::DVec3;
 use serde_json::{Value, json};
 use skytables_formats::colour;
@@ -298,7 +298,7 @@ pub fn radiance_json(
     v["radiance"] = json!(r.radiance);
     let (viewer, view, _) = g.vectors(atm);
     v["view_hits_ground"] = json!(
-        crate::geometry::shell_span(viewer, view, atm.planet_radius_m, atm.top_radius_m)
+        crate::physics::geometry::shell_span(viewer, view, atm.planet_radius_m, atm.top_radius_m)
             .is_some_and(|s| s.hits_ground)
     );
     v
@@ -331,7 +331,7 @@ pub fn fog_json(
     v["segment_length_m"] = json!((target - camera).length());
     let dir = (target - camera).try_normalize().unwrap_or(DVec3::Z);
     v["target_hidden_by_ground"] = json!(
-        crate::geometry::shell_span(camera, dir, atm.planet_radius_m, atm.top_radius_m)
+        crate::physics::geometry::shell_span(camera, dir, atm.planet_radius_m, atm.top_radius_m)
             .is_some_and(|s| s.hits_ground && s.t_end < (target - camera).length() - 1.0)
     );
     v

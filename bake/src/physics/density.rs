@@ -44,7 +44,7 @@ impl DensityProfile {
         let h = if altitude_m > 0.0 { altitude_m } else { 0.0 };
         match self {
             DensityProfile::Exponential { scale_height_m } => {
-                crate::fastmath::exp_neg(-h / scale_height_m)
+                crate::physics::fastmath::exp_neg(-h / scale_height_m)
             }
             DensityProfile::Tent {
                 bottom_m,

@@ -30,18 +30,18 @@
 //!
 //! An *order* is the number of interactions (atmospheric scatterings and
 //! ground reflections) on the light's way from the sun to the viewer; order
-//! 1 is what [`crate::single`] integrates.
+//! 1 is what [`crate::solvers::single`] integrates.
 //!
 //! Each wavelength is traced independently; paths are grouped in chunks of
 //! [`CHUNK`] with a random stream keyed by (seed, wavelength, chunk), and
 //! chunk sums are added in a fixed order, so a result depends only on the
 //! seed and the sample count, never on the number of threads.
 
-use crate::atmosphere::{Atmosphere, MAX_SPECIES};
-use crate::geometry::{self, direction_about, shell_span};
-use crate::optics;
-use crate::phase::Phase;
-use crate::rng::Rng;
+use crate::physics::atmosphere::{Atmosphere, MAX_SPECIES};
+use crate::physics::geometry::{self, direction_about, shell_span};
+use crate::physics::optics;
+use crate::physics::phase::Phase;
+use crate::solvers::rng::Rng;
 use glam::DVec3;
 use rayon::prelude::*;
 use std::time::Instant;

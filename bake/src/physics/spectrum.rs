@@ -131,7 +131,7 @@ pub fn solar_astm_g173() -> &'static Curve {
     static DATA: OnceLock<Curve> = OnceLock::new();
     DATA.get_or_init(|| {
         let c = parse_csv(
-            include_str!("../data/solar_irradiance_astm_g173_etr.csv"),
+            include_str!("../../data/solar_irradiance_astm_g173_etr.csv"),
             2,
         );
         Curve {
@@ -146,7 +146,7 @@ pub fn solar_astm_g173() -> &'static Curve {
 pub fn cie_1931() -> &'static [Curve; 3] {
     static DATA: OnceLock<[Curve; 3]> = OnceLock::new();
     DATA.get_or_init(|| {
-        let c = parse_csv(include_str!("../data/cie1931_2deg_cmf.csv"), 4);
+        let c = parse_csv(include_str!("../../data/cie1931_2deg_cmf.csv"), 4);
         let mk = |i: usize| Curve {
             x_nm: c[0].clone(),
             y: c[i].clone(),
@@ -160,7 +160,7 @@ pub fn cie_1931() -> &'static [Curve; 3] {
 pub fn ozone_cross_section() -> &'static Curve {
     static DATA: OnceLock<Curve> = OnceLock::new();
     DATA.get_or_init(|| {
-        let c = parse_csv(include_str!("../data/ozone_cross_section_233k.csv"), 2);
+        let c = parse_csv(include_str!("../../data/ozone_cross_section_233k.csv"), 2);
         Curve {
             x_nm: c[0].clone(),
             y: c[1].clone(),
@@ -172,7 +172,7 @@ pub fn ozone_cross_section() -> &'static Curve {
 pub fn cie_d65() -> &'static Curve {
     static DATA: OnceLock<Curve> = OnceLock::new();
     DATA.get_or_init(|| {
-        let c = parse_csv(include_str!("../data/cie_d65.csv"), 2);
+        let c = parse_csv(include_str!("../../data/cie_d65.csv"), 2);
         Curve {
             x_nm: c[0].clone(),
             y: c[1].clone(),

@@ -353,7 +353,7 @@ mod tests {
 
     #[test]
     fn the_readme_lists_every_range() {
-        let readme = include_str!("../../README.md");
+        let readme = include_str!("../../../README.md");
         assert!(
             readme.contains(&markdown_table()),
             "README.md's flag-range table differs from flags::FLAG_RANGES; paste this:\n{}",

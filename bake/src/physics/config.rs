@@ -1,5 +1,5 @@
 //! The atmosphere description file (TOML, read with serde) and its
-//! validation into an [`Atmosphere`](crate::atmosphere::Atmosphere).
+//! validation into an [`Atmosphere`](crate::physics::atmosphere::Atmosphere).
 //!
 //! Every rejection is one [`ConfigError`] naming the field (a path such as
 //! `species[1].density.scale_height_m`) and the reason. Parsing does no I/O
@@ -353,9 +353,9 @@ pub const PRESETS: [&str; 3] = ["earth", "earth-hazy", "rayleigh"];
 /// The TOML text of a built-in atmosphere.
 pub fn preset_toml(name: &str) -> Option<&'static str> {
     match name {
-        "earth" => Some(include_str!("../presets/earth.toml")),
-        "earth-hazy" => Some(include_str!("../presets/earth-hazy.toml")),
-        "rayleigh" => Some(include_str!("../presets/rayleigh.toml")),
+        "earth" => Some(include_str!("../../presets/earth.toml")),
+        "earth-hazy" => Some(include_str!("../../presets/earth-hazy.toml")),
+        "rayleigh" => Some(include_str!("../../presets/rayleigh.toml")),
         _ => None,
     }
 }

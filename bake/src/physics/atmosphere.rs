@@ -1,13 +1,13 @@
 //! The validated, resolved atmosphere: every spectral quantity evaluated at
 //! the bake's wavelength samples, SI units throughout.
 
-use crate::config::{
+use crate::physics::config::{
     self, AtmosphereConfig, ConfigError, DensityConfig, IrradianceConfig, PhaseConfig,
     SpectralConfig, SpectralModel, WavelengthsConfig,
 };
-use crate::density::DensityProfile;
-use crate::phase::Phase;
-use crate::spectrum::{self, Wavelengths};
+use crate::physics::density::DensityProfile;
+use crate::physics::phase::Phase;
+use crate::physics::spectrum::{self, Wavelengths};
 use std::path::Path;
 
 /// Most constituents an atmosphere may have (fixed-size arrays in the solvers).
@@ -360,7 +360,10 @@ impl Validator<'_> {
     }
 
     /// The file's `[scene]`: every value given in range.
-    fn scene(&self, cfg: &AtmosphereConfig) -> Result<crate::config::SceneConfig, ConfigError> {
+    fn scene(
+        &self,
+        cfg: &AtmosphereConfig,
+    ) -> Result<crate::physics::config::SceneConfig, ConfigError> {
         let v = self;
         let scene = cfg.scene.clone().unwrap_or_default();
         if let Some(h) = scene.max_altitude_m {

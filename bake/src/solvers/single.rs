@@ -17,9 +17,9 @@
 //! by adaptive 8-point Gauss–Legendre until each wavelength's estimate
 //! changes by less than 1e-6 of its total (the requirement is 1e-4).
 
-use crate::atmosphere::{Atmosphere, MAX_SPECIES};
-use crate::geometry::{shadow_crossings, shell_span};
-use crate::optics::{self, Columns, GL8_W, GL8_X};
+use crate::physics::atmosphere::{Atmosphere, MAX_SPECIES};
+use crate::physics::geometry::{shadow_crossings, shell_span};
+use crate::physics::optics::{self, Columns, GL8_W, GL8_X};
 use glam::DVec3;
 
 /// Result of [`compute_single_scattering`]; per wavelength sample, spectral

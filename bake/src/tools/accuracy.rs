@@ -3,10 +3,10 @@
 //! elevations −6° to 90°, views over the whole sphere and the horizon band).
 
 use crate::Atmosphere;
-use crate::mc::{self, McSettings};
-use crate::probe::ProbeGeometry;
-use crate::rng::Rng;
-use crate::spectrum::ColourFold;
+use crate::physics::spectrum::ColourFold;
+use crate::solvers::mc::{self, McSettings};
+use crate::solvers::probe::ProbeGeometry;
+use crate::solvers::rng::Rng;
 use crate::tables::eval::TableSky;
 use serde::Serialize;
 
@@ -267,7 +267,7 @@ impl Coverage {
     /// The scene stored in a file's bake description (`settings.scene`);
     /// [`Coverage::ALL`] when it has none.
     pub fn of_file(bytes: &[u8]) -> Coverage {
-        let scene = crate::skytab::description(bytes)
+        let scene = crate::writers::skytab::description(bytes)
             .map(|d| d["settings"]["scene"].clone())
             .unwrap_or_default();
         Coverage {
@@ -416,11 +416,12 @@ pub fn single_speed(atm: &Atmosphere, steps: u32) -> SingleSpeed {
     let mut times = (0.0, 0.0);
     for g in &probes {
         let (x, v, s) = g.vectors(atm);
-        let Some(span) = crate::geometry::shell_span(x, v, atm.planet_radius_m, atm.top_radius_m)
+        let Some(span) =
+            crate::physics::geometry::shell_span(x, v, atm.planet_radius_m, atm.top_radius_m)
         else {
             continue;
         };
-        let q = crate::single::compute_single_scattering(
+        let q = crate::solvers::single::compute_single_scattering(
             atm,
             x,
             v,
@@ -444,7 +445,7 @@ pub fn single_speed(atm: &Atmosphere, steps: u32) -> SingleSpeed {
         let t1 = Instant::now();
         integrate_single_with(
             atm,
-            &|y| crate::optics::sun_columns(atm, y, s),
+            &|y| crate::physics::optics::sun_columns(atm, y, s),
             x,
             v,
             span.t_end,

@@ -16,9 +16,9 @@
 //! scenes` re-measures and says whether every decision still holds.
 
 use crate::Atmosphere;
-use crate::render::tone_map_pixel;
 use crate::tables::bake::{BakeSettings, Resolution, Scene, Storage, bake};
 use crate::tables::fold::Channels;
+use crate::tools::render::tone_map_pixel;
 use glam::Vec3;
 use serde::Serialize;
 
@@ -228,16 +228,18 @@ pub fn configure_atmosphere(
     atmosphere_toml: &str,
     keep: [bool; 6],
 ) -> Result<Atmosphere, String> {
-    let mut cfg = crate::config::parse_toml(source, atmosphere_toml).map_err(|e| e.to_string())?;
+    let mut cfg =
+        crate::physics::config::parse_toml(source, atmosphere_toml).map_err(|e| e.to_string())?;
     let has = |f: Feature| keep[f.index()];
     if !has(Feature::Ozone) {
         cfg.species.retain(|s| s.name != "ozone");
     }
     if !has(Feature::GroundAlbedo) {
-        cfg.ground_albedo = crate::config::SpectralConfig::Constant(0.0);
+        cfg.ground_albedo = crate::physics::config::SpectralConfig::Constant(0.0);
     }
     if !has(Feature::SpectralFolding) {
-        cfg.wavelengths_nm = crate::config::WavelengthsConfig::List(vec![440.0, 550.0, 680.0]);
+        cfg.wavelengths_nm =
+            crate::physics::config::WavelengthsConfig::List(vec![440.0, 550.0, 680.0]);
     }
     Atmosphere::from_config(source, &cfg).map_err(|e| e.to_string())
 }
@@ -297,7 +299,7 @@ fn probes(spec: &SceneSpec, planet_radius_m: f64, top_radius_m: f64) -> Vec<Prob
 
 /// Linear sRGB answers of a file's tables at the probes.
 fn answers(bytes: &[u8], probes: &[Probe]) -> Result<Vec<[f32; 3]>, String> {
-    let mut loaded = crate::skytab::Loaded::new(bytes);
+    let mut loaded = crate::writers::skytab::Loaded::new(bytes);
     let sky = loaded.sky().map_err(|e| e.to_string())?;
     let rg = sky.planet_radius_m() as f64;
     Ok(probes
@@ -412,7 +414,7 @@ fn compare(probes: &[Probe], want: &[[f32; 3]], got: &[[f32; 3]]) -> (f64, f64, 
             }
             let a = tone_map_pixel(want[k], exposure as f32);
             let b = tone_map_pixel(got[k], exposure as f32);
-            de.push(crate::delta_e::delta_e_srgb(a, b));
+            de.push(crate::tools::delta_e::delta_e_srgb(a, b));
         }
         i = j;
     }
@@ -430,8 +432,8 @@ pub const ATMOSPHERES: [&str; 2] = ["earth", "earth-hazy"];
 /// (7 default-resolution bakes), then each scene's `--scene` bake.
 /// `progress` gets a line per bake.
 pub fn measure(preset: &str, progress: &mut dyn FnMut(&str)) -> Result<Table, String> {
-    let earth =
-        crate::config::preset_toml(preset).ok_or(format!("no built-in atmosphere `{preset}`"))?;
+    let earth = crate::physics::config::preset_toml(preset)
+        .ok_or(format!("no built-in atmosphere `{preset}`"))?;
     let all = [true; 6];
     let full_scene = Scene::default();
     let (atm, settings) = configure(preset, earth, full_scene, all)?;
@@ -597,7 +599,7 @@ mod tests {
 
     #[test]
     fn leaving_features_out_changes_the_atmosphere() {
-        let earth = crate::config::preset_toml("earth").unwrap();
+        let earth = crate::physics::config::preset_toml("earth").unwrap();
         let full = configure_atmosphere("earth", earth, [true; 6]).unwrap();
         assert!(full.species.iter().any(|s| s.name == "ozone"));
         let mut keep = [true; 6];

@@ -7,9 +7,9 @@
 //! each against its own stored reference.
 
 use crate::Atmosphere;
-use crate::accuracy::{self, Reference};
 use crate::tables::bake::{BakeSettings, Resolution, Scene, bake};
 use crate::tables::fold::Channels;
+use crate::tools::accuracy::{self, Reference};
 use glam::Vec3;
 use serde::Serialize;
 
@@ -46,7 +46,7 @@ impl Setting {
     /// The TOML of the built-in preset `preset` with this setting's
     /// changes to the atmosphere.
     pub fn atmosphere_toml(&self, preset: &str) -> Result<String, String> {
-        let toml = crate::config::preset_toml(preset)
+        let toml = crate::physics::config::preset_toml(preset)
             .ok_or(format!("no built-in atmosphere `{preset}`"))?;
         match self.wavelengths {
             None => Ok(toml.to_string()),
@@ -207,7 +207,7 @@ pub fn settings() -> Vec<Setting> {
 /// the least disturbed by the machine's other tenants).
 pub fn query_ns(sky: &skytables_runtime::Sky<'_>) -> f64 {
     let rg = sky.planet_radius_m();
-    let mut rng = crate::rng::Rng::new(0x9e37_79b9_7f4a_7c15, 0, 0);
+    let mut rng = crate::solvers::rng::Rng::new(0x9e37_79b9_7f4a_7c15, 0, 0);
     let mut next = move || (rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0;
     let n = 100_000;
     let q: Vec<(Vec3, Vec3, Vec3)> = (0..n)
@@ -250,10 +250,10 @@ impl FogReference {
     /// Computes it for the atmosphere `atm` (about 35 s on 2 cores for
     /// the default one).
     pub fn compute(atm: &Atmosphere) -> Result<Self, String> {
-        let fold = crate::spectrum::ColourFold::new(&atm.wavelengths);
+        let fold = crate::physics::spectrum::ColourFold::new(&atm.wavelengths);
         let sun_y = fold.xyz(&atm.sun_irradiance)[1];
-        let text = include_str!("../../docs/data/fog-segments.csv");
-        let settings = crate::mc::McSettings {
+        let text = include_str!("../../../docs/data/fog-segments.csv");
+        let settings = crate::solvers::mc::McSettings {
             paths_per_wavelength: 1024,
             seed: 1,
         };
@@ -271,15 +271,19 @@ impl FogReference {
                         .map_err(|e| format!("fog-segments.csv: {e}"))
                 })
                 .collect::<Result<_, _>>()?;
-            let g = crate::probe::FogGeometry {
+            let g = crate::solvers::probe::FogGeometry {
                 camera_altitude_m: f[0],
                 distance_m: f[1],
                 azimuth_deg: f[2],
                 sun_zenith_deg: f[3],
                 target_altitude_m: f[4],
             };
-            let (r, t) =
-                crate::probe::probe_fog(atm, &g, crate::probe::Method::Reference, settings);
+            let (r, t) = crate::solvers::probe::probe_fog(
+                atm,
+                &g,
+                crate::solvers::probe::Method::Reference,
+                settings,
+            );
             let weighted: Vec<f64> = (0..t.len()).map(|w| t[w] * atm.sun_irradiance[w]).collect();
             let (c, tg, s) = g.vectors(atm);
             out.segments.push((c.as_vec3(), tg.as_vec3(), s.as_vec3()));
@@ -319,9 +323,11 @@ pub struct Truth {
 /// probe set at stride 2), built into the binary.
 pub fn builtin_reference_csv(atmosphere: &str) -> Option<&'static str> {
     match atmosphere {
-        "earth" => Some(include_str!("../../docs/data/accuracy-probes-default.csv")),
+        "earth" => Some(include_str!(
+            "../../../docs/data/accuracy-probes-default.csv"
+        )),
         "earth-hazy" => Some(include_str!(
-            "../../docs/data/accuracy-probes-earth-hazy.csv"
+            "../../../docs/data/accuracy-probes-earth-hazy.csv"
         )),
         _ => None,
     }
@@ -359,7 +365,7 @@ pub fn measure(s: &Setting, truth: &Truth) -> Result<Point, String> {
     }
     let tables = crate::tables::eval::TableSky::from_bytes(&bytes).map_err(|e| e.to_string())?;
     let report = accuracy::compare(&truth.atmosphere, &tables, reference);
-    let mut loaded = crate::skytab::Loaded::new(&bytes);
+    let mut loaded = crate::writers::skytab::Loaded::new(&bytes);
     let sky = loaded.sky().map_err(|e| e.to_string())?;
     let (fog_inscatter_median, fog_transmittance_median) = fog.errors(&sky);
     Ok(Point {

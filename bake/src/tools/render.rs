@@ -334,7 +334,7 @@ pub fn reference_picture(
     seed: u64,
 ) -> Vec<Vec3> {
     use rayon::prelude::*;
-    let fold = crate::spectrum::ColourFold::new(&atm.wavelengths);
+    let fold = crate::physics::spectrum::ColourFold::new(&atm.wavelengths);
     let rg = atm.planet_radius_m;
     let viewer = glam::DVec3::new(0.0, 0.0, rg + scene.altitude_m.max(0.0) as f64);
     let to_sun = direction(
@@ -350,11 +350,11 @@ pub fn reference_picture(
             let Some(dir) = pixel_direction(scene.projection, scene.size, k % w, k / w) else {
                 return Vec3::ZERO;
             };
-            let settings = crate::mc::McSettings {
+            let settings = crate::solvers::mc::McSettings {
                 paths_per_wavelength: samples,
                 seed: seed ^ (k as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15),
             };
-            let e = crate::mc::reference_radiance(
+            let e = crate::solvers::mc::reference_radiance(
                 atm,
                 viewer,
                 dir.as_dvec3().normalize(),
