@@ -1921,6 +1921,70 @@ pub enum Summation {
     ExtrapolateTail,
 }
 
+/// The Lambert-reflected radiance at ground point `g` (planet-centred,
+/// m) that lines starting on the ground carry into the next order (the
+/// paper's §5 ground term, the initial value of eq. (8)): albedo/π times
+/// the previous order's ground irradiance, interpolated in μ_s over the
+/// field's `sun_nodes` (`prev[sun][w]`, W m⁻² nm⁻¹), into `out[w]`
+/// (W m⁻² sr⁻¹ nm⁻¹).
+fn lambert_ground(
+    atm: &Atmosphere,
+    coef: &Coefficients,
+    sun_nodes: u32,
+    prev: &[Vec<f64>],
+    g: DVec3,
+    out: &mut [f64],
+) {
+    let mu_s = g.z / g.length();
+    let cs = mapping::sun_coord(
+        sun_nodes,
+        atm.planet_radius_m,
+        atm.top_radius_m,
+        MS_MU_S_MIN,
+        mu_s,
+    );
+    let i = (cs as usize).min(sun_nodes as usize - 2);
+    let f = cs - i as f64;
+    for (w, o) in out.iter_mut().enumerate().take(atm.wavelengths.len()) {
+        *o = coef.albedo[w] / std::f64::consts::PI * ((1.0 - f) * prev[i][w] + f * prev[i + 1][w]);
+    }
+}
+
+/// Whether the series of orders ends after `order` (of at most
+/// `max_order`), and how: extrapolated (`extrapolate`: the rest added as
+/// the geometric tail of this order), grown (an order from the third on
+/// carries as much light as the one before it, `shares` by luminance: the
+/// method gains energy, the bake is refused), converged (the rest,
+/// `remaining`, is under `tolerance`), truncated at `max_order`; `None`:
+/// go on.
+fn series_end(
+    shares: &[f64],
+    order: u32,
+    max_order: u32,
+    remaining: f64,
+    tolerance: f64,
+    extrapolate: bool,
+) -> Option<Convergence> {
+    let n = shares.len();
+    let grows = n >= 3 && shares[n - 1] >= shares[n - 2];
+    let converged = order > 1 && remaining < tolerance;
+    if extrapolate && !grows {
+        return Some(Convergence::Extrapolated {
+            order,
+            tail_share: remaining,
+        });
+    }
+    if grows {
+        return Some(Convergence::Growing { order });
+    }
+    if converged || order == 1 && order == max_order {
+        return Some(Convergence::Converged);
+    }
+    (order == max_order).then_some(Convergence::Truncated {
+        remaining_share: remaining,
+    })
+}
+
 /// [`precompute_multiple`] with the series ended as `summation` says.
 pub fn precompute_multiple_summed(
     atm: &Atmosphere,
@@ -1988,24 +2052,8 @@ pub fn precompute_multiple_summed(
     let mut own_traces_late: Vec<Vec<LineTrace>> = (0..n_nodes).map(|_| Vec::new()).collect();
     for order in 1..=sizes.max_order.max(1) {
         let t_order = std::time::Instant::now();
-        // Ground radiance for lines starting on the ground: albedo/π times
-        // the previous order's irradiance, interpolated in μ_s.
-        let prev = &prev_ground_irradiance;
         let ground_radiance = |g: DVec3, out: &mut [f64]| {
-            let mu_s = g.z / g.length();
-            let cs = mapping::sun_coord(
-                sizes.sun,
-                atm.planet_radius_m,
-                atm.top_radius_m,
-                MS_MU_S_MIN,
-                mu_s,
-            );
-            let i = (cs as usize).min(sizes.sun as usize - 2);
-            let f = cs - i as f64;
-            for w in 0..nw {
-                out[w] = coef.albedo[w] / std::f64::consts::PI
-                    * ((1.0 - f) * prev[i][w] + f * prev[i + 1][w]);
-            }
+            lambert_ground(atm, &coef, sizes.sun, &prev_ground_irradiance, g, out)
         };
         let field_ref = &field;
         let coef_ref = &coef;
@@ -2084,34 +2132,21 @@ pub fn precompute_multiple_summed(
             uniform_lines,
         );
         prev_ground_irradiance = ground_irr;
-        let last = order == sizes.max_order.max(1);
-        let converged = order > 1 && remaining < tolerance;
-        // An order that carries as much light as the one before it (from
-        // order 3 on, where the sun's direct light no longer feeds it) means
-        // the method gains energy: stop and say so.
-        let n = field.order_shares.len();
-        let grows = n >= 3 && field.order_shares[n - 1] >= field.order_shares[n - 2];
-        if extrapolate && !grows {
-            add_source_tail(&mut field, &sizes, &scale);
-            field.extrapolated_share = scale_luminance(&scale, &g_order, &y_fold, m) - lum;
-            running += field.extrapolated_share;
-            field.convergence = Convergence::Extrapolated {
-                order,
-                tail_share: remaining,
-            };
-            field.order_seconds.push(t_order.elapsed().as_secs_f64());
-            break;
-        }
-        if last || converged || grows {
-            field.convergence = if grows {
-                Convergence::Growing { order }
-            } else if converged || order == 1 {
-                Convergence::Converged
-            } else {
-                Convergence::Truncated {
-                    remaining_share: remaining,
-                }
-            };
+        let end = series_end(
+            &field.order_shares,
+            order,
+            sizes.max_order.max(1),
+            remaining,
+            tolerance,
+            extrapolate,
+        );
+        if let Some(convergence) = end {
+            if matches!(convergence, Convergence::Extrapolated { .. }) {
+                add_source_tail(&mut field, &sizes, &scale);
+                field.extrapolated_share = scale_luminance(&scale, &g_order, &y_fold, m) - lum;
+                running += field.extrapolated_share;
+            }
+            field.convergence = convergence;
             field.order_seconds.push(t_order.elapsed().as_secs_f64());
             break;
         }
