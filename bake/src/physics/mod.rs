@@ -9,6 +9,7 @@ pub mod config;
 pub mod density;
 pub mod fastmath;
 pub mod geometry;
+pub mod ground;
 pub mod optics;
 pub mod phase;
 pub mod spectrum;

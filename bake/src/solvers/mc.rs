@@ -39,6 +39,7 @@
 
 use crate::physics::atmosphere::{Atmosphere, MAX_SPECIES};
 use crate::physics::geometry::{self, direction_about, shell_span};
+use crate::physics::ground::lambert_radiance;
 use crate::physics::optics;
 use crate::physics::phase::Phase;
 use crate::solvers::rng::Rng;
@@ -388,7 +389,7 @@ impl<'a> Tracer<'a> {
                 if cos_sun > 0.0 {
                     let t_sun = self.sun_transmittance(p);
                     out[order.min(ORDER_BINS) - 1] +=
-                        beta * self.albedo / std::f64::consts::PI * cos_sun * t_sun * self.sun;
+                        beta * lambert_radiance(self.albedo, cos_sun * t_sun * self.sun);
                 }
                 beta *= self.albedo;
                 if !(beta > 0.0) {

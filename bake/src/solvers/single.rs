@@ -19,6 +19,7 @@
 
 use crate::physics::atmosphere::{Atmosphere, MAX_SPECIES};
 use crate::physics::geometry::{shadow_crossings, shell_span};
+use crate::physics::ground::lambert_radiance;
 use crate::physics::optics::{self, Columns, GL8_W, GL8_X};
 use glam::DVec3;
 
@@ -200,11 +201,9 @@ pub fn compute_single_scattering(
         if cos_sun > 0.0 {
             let t_sun = optics::sun_transmittance(atm, p, to_sun);
             for w in 0..nw {
-                result.ground[w] = atm.sun_irradiance[w] * atm.ground_albedo[w]
-                    / std::f64::consts::PI
-                    * cos_sun
-                    * t_sun[w]
-                    * result.transmittance[w];
+                let irradiance = atm.sun_irradiance[w] * cos_sun * t_sun[w];
+                result.ground[w] =
+                    lambert_radiance(atm.ground_albedo[w], irradiance) * result.transmittance[w];
             }
         }
     }

@@ -9,6 +9,7 @@ use super::ms::{LineTrace, MS_MU_S_MIN, MsField, Source, march_traced};
 use super::shadow::ShadowTable;
 use super::sky::{SkyDomain, SkySizes};
 use crate::physics::atmosphere::{Atmosphere, MAX_SPECIES};
+use crate::physics::ground::lambert_radiance;
 use glam::DVec3;
 use rayon::prelude::*;
 use skytables_formats::mapping;
@@ -118,8 +119,7 @@ pub fn precompute_sky_multiple(
                     sun_irradiance_at(atm, shadow, n * atm.planet_radius_m, DVec3::Z, &mut sun);
                 }
                 for w in 0..nw {
-                    out[w] = atm.ground_albedo[w] / std::f64::consts::PI
-                        * (sun[w] * n.z.max(0.0) + sky[w]);
+                    out[w] = lambert_radiance(atm.ground_albedo[w], sun[w] * n.z.max(0.0) + sky[w]);
                 }
             };
             for ray in super::sky::slab_rays(domain, sizes, r) {

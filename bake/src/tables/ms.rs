@@ -35,6 +35,7 @@
 use super::shadow::ShadowTable;
 use super::sky::ray_nodes;
 use crate::physics::atmosphere::{Atmosphere, MAX_SPECIES};
+use crate::physics::ground::lambert_radiance;
 use crate::physics::optics;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -1946,7 +1947,7 @@ fn lambert_ground(
     let i = (cs as usize).min(sun_nodes as usize - 2);
     let f = cs - i as f64;
     for (w, o) in out.iter_mut().enumerate().take(atm.wavelengths.len()) {
-        *o = coef.albedo[w] / std::f64::consts::PI * ((1.0 - f) * prev[i][w] + f * prev[i + 1][w]);
+        *o = lambert_radiance(coef.albedo[w], (1.0 - f) * prev[i][w] + f * prev[i + 1][w]);
     }
 }
 
