@@ -609,6 +609,62 @@ macro_rules! lane_forms {
                 )
             }
 
+            /// [`super::sun_fraction`] per lane (sun zenith cosines
+            /// `mu_s`).
+            #[inline(always)]
+            pub fn sun_fraction(shell: &Shell<f32>, planet: f32, mu_s: Lanes) -> Lanes {
+                let one = Lanes::splat(1.0);
+                let mu_s = clamp(mu_s, -one, one);
+                let r_mu = Lanes::splat(planet) * mu_s;
+                let h2 = Lanes::splat(shell.h2);
+                let root = (r_mu * r_mu + h2).sqrt();
+                let d = mu_s
+                    .cmp_gt(Lanes::splat(0.0))
+                    .blend(h2 / (r_mu + root), root - r_mu);
+                (d - Lanes::splat(shell.thickness)) * Lanes::splat(shell.inv_sun_span)
+            }
+
+            /// [`super::sun_coord_from_fraction`] per lane.
+            #[inline(always)]
+            pub fn sun_coord_from_fraction(a: Lanes, inv_big_a: f32, n: u32) -> Lanes {
+                let one = Lanes::splat(1.0);
+                let u = max0(one - a * Lanes::splat(inv_big_a)) / (one + a);
+                clamp(u, Lanes::splat(0.0), one) * Lanes::splat(n.saturating_sub(1) as f32)
+            }
+
+            /// [`super::radius_coord_from_rho`] per lane.
+            #[inline(always)]
+            pub fn radius_coord_from_rho(rho: Lanes, inv_rho_max: f32, n: u32) -> Lanes {
+                let one = Lanes::splat(1.0);
+                let x = rho * Lanes::splat(inv_rho_max);
+                x.cmp_lt(one).blend(x, one) * Lanes::splat(n.saturating_sub(1) as f32)
+            }
+
+            /// [`super::distance_to_top_rmu`] per lane.
+            #[inline(always)]
+            pub fn distance_to_top_rmu(shell: &Shell<f32>, r_mu: Lanes, rho2: Lanes) -> Lanes {
+                let h2 = Lanes::splat(shell.h2);
+                let root = max0(r_mu * r_mu + h2 - rho2).sqrt();
+                r_mu.cmp_gt(Lanes::splat(0.0))
+                    .blend(max0(h2 - rho2) / (r_mu + root), root - r_mu)
+            }
+
+            /// [`super::transmittance_cosine_coord`] per lane (each lane
+            /// its own radius and ray).
+            #[inline(always)]
+            pub fn transmittance_cosine_coord(
+                shell: &Shell<f32>,
+                top: f32,
+                (r, r_mu, rho2, rho): (Lanes, Lanes, Lanes, Lanes),
+                n: u32,
+            ) -> Lanes {
+                let (zero, one) = (Lanes::splat(0.0), Lanes::splat(1.0));
+                let d = distance_to_top_rmu(shell, r_mu, rho2);
+                let (d_min, d_max) = (Lanes::splat(top) - r, rho + Lanes::splat(shell.h));
+                clamp((d - d_min) / (d_max - d_min), zero, one)
+                    * Lanes::splat(n.saturating_sub(1) as f32)
+            }
+
             /// [`super::distance_quadratic_coord`] per lane.
             #[inline(always)]
             pub fn distance_quadratic_coord(d: Lanes, d_max: f32, n: u32) -> Lanes {
@@ -743,8 +799,10 @@ mod tests {
         assert!((a as f64 - b).abs() < 1e-2);
     }
 
-    /// The lane forms give, lane by lane, the scalar forms' bits: over
-    /// radii from the ground to the top, view cosines across the sphere
+    /// The lane forms give, lane by lane, the scalar forms' bits (the split
+    /// view axis, cos φ, the cosine- and distance-quadratic axes, the sun
+    /// axis's fraction and coordinate, the radius axis, the transmittance
+    /// cosine): over radii from the ground to the top, cosines across the sphere
     /// crowded at each radius' horizon (where the split view axis changes
     /// half), the ends, ±0, NaN and values outside [−1, 1], four and eight
     /// lanes wide.
@@ -752,6 +810,9 @@ mod tests {
     fn lane_forms_equal_the_scalar_forms_lane_by_lane() {
         let shell = Shell::<f32>::new(R, T);
         let (rg, top) = (R as f32, T as f32);
+        // A sun axis down to 10° below the horizon, a radius axis to 20 km.
+        let inv_a = sun_inverse_span(R, T, -(10f64.to_radians().sin())) as f32;
+        let inv_rho = (1.0 / (((R + 20_000.0) * (R + 20_000.0)) - R * R).sqrt()) as f32;
         for &r in &[R, R + 0.5, R + 1.0, R + 1000.0, R + 30_000.0, T - 1.0, T] {
             let r = r as f32;
             let rho2 = ((r - rg) * (r + rg)).max(0.0);
@@ -784,6 +845,14 @@ mod tests {
                 let cq8 = x8::cosine_quadratic_coord(16, mu8).to_array();
                 let dq8 =
                     x8::distance_quadratic_coord(mu8 * wide::f32x8::splat(1e5), 1e5, 12).to_array();
+                let sf8v = x8::sun_fraction(&shell, rg, mu8);
+                let sf8 = sf8v.to_array();
+                let sc8 = x8::sun_coord_from_fraction(sf8v, inv_a, 24).to_array();
+                let rho8 = (mu8 + wide::f32x8::splat(1.2)) * wide::f32x8::splat(6e5);
+                let rc8 = x8::radius_coord_from_rho(rho8, inv_rho, 16).to_array();
+                let s8 = wide::f32x8::splat;
+                let ray8 = (s8(r), s8(r) * mu8, s8(rho2), s8(rho));
+                let tc8 = x8::transmittance_cosine_coord(&shell, top, ray8, 32).to_array();
                 for half in 0..2 {
                     let four: [f32; 4] = chunk[4 * half..4 * half + 4].try_into().unwrap();
                     let mu4 = wide::f32x4::new(four);
@@ -791,6 +860,14 @@ mod tests {
                     let (g4, x4v) = (g4.to_array(), x4v.to_array());
                     let cp4 = x4::cos_phi_coord(mu4, 8).to_array();
                     let cq4 = x4::cosine_quadratic_coord(16, mu4).to_array();
+                    let sf4v = x4::sun_fraction(&shell, rg, mu4);
+                    let sf4 = sf4v.to_array();
+                    let sc4 = x4::sun_coord_from_fraction(sf4v, inv_a, 24).to_array();
+                    let rho4 = (mu4 + wide::f32x4::splat(1.2)) * wide::f32x4::splat(6e5);
+                    let rc4 = x4::radius_coord_from_rho(rho4, inv_rho, 16).to_array();
+                    let s4 = wide::f32x4::splat;
+                    let ray4 = (s4(r), s4(r) * mu4, s4(rho2), s4(rho));
+                    let tc4 = x4::transmittance_cosine_coord(&shell, top, ray4, 32).to_array();
                     for l in 0..4 {
                         let mu = four[l];
                         let (ground, x) = view_split_fraction(&shell, rg, top, r, rho2, rho, mu);
@@ -813,6 +890,21 @@ mod tests {
                         assert_eq!(cq8[k].to_bits(), cq.to_bits(), "cosine quadratic {mu} (8)");
                         let dq = distance_quadratic_coord(mu * 1e5, 1e5, 12);
                         assert_eq!(dq8[k].to_bits(), dq.to_bits(), "distance {mu}");
+                        // The sun axis at μ_s = μ, the radius axis at
+                        // ρ = (μ + 1.2) · 600 km, the transmittance
+                        // cosine of this ray.
+                        let sf = sun_fraction(&shell, rg, mu);
+                        assert_eq!(sf4[l].to_bits(), sf.to_bits(), "sun fraction {mu}");
+                        assert_eq!(sf8[k].to_bits(), sf.to_bits(), "sun fraction {mu} (8)");
+                        let sc = sun_coord_from_fraction(sf, inv_a, 24);
+                        assert_eq!(sc4[l].to_bits(), sc.to_bits(), "sun coordinate {mu}");
+                        assert_eq!(sc8[k].to_bits(), sc.to_bits(), "sun coordinate {mu} (8)");
+                        let rc = radius_coord_from_rho((mu + 1.2) * 6e5, inv_rho, 16);
+                        assert_eq!(rc4[l].to_bits(), rc.to_bits(), "radius {mu}");
+                        assert_eq!(rc8[k].to_bits(), rc.to_bits(), "radius {mu} (8)");
+                        let tc = transmittance_cosine_coord(&shell, top, r, r * mu, rho2, rho, 32);
+                        assert_eq!(tc4[l].to_bits(), tc.to_bits(), "transmittance {mu}");
+                        assert_eq!(tc8[k].to_bits(), tc.to_bits(), "transmittance {mu} (8)");
                     }
                 }
             }
