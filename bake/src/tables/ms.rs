@@ -1626,6 +1626,51 @@ struct OrderPass<'a> {
     ground_radiance: &'a (dyn Fn(DVec3, &mut [f64]) + Sync),
 }
 
+/// Order 1's emission along a line: the sunlight scattered toward −d per
+/// metre at a point, J(y) = Σ_k β_s,k ρ_k(y) p_k E_sun T_sun(y) (eq. (1)'s
+/// integrand; T_sun from the summed shadow table's columns toward the sun,
+/// +Z in the field frame), with `scat_sun` from [`sun_scattering`] for the
+/// line's direction; the wavelength loops in f32 over contiguous arrays.
+struct SunEmission<'a> {
+    atm: &'a Atmosphere,
+    shadow: &'a ShadowTable,
+    /// Extinction per constituent and wavelength, m⁻¹ (f32).
+    ext32: &'a [Vec<f32>],
+    /// β_s,k p_k E_sun per constituent and wavelength.
+    scat_sun: Vec<Vec<f32>>,
+    /// (optical depth, emission) per wavelength, reused per point.
+    scratch: std::cell::RefCell<(Vec<f32>, Vec<f32>)>,
+}
+
+impl SunEmission<'_> {
+    /// Adds J(y) to `out` (per wavelength, W m⁻³ sr⁻¹ nm⁻¹ per unit sun);
+    /// nothing in the planet's shadow.
+    fn add(&self, y: DVec3, out: &mut [f64]) {
+        let Some(c) = self.shadow.columns(y, DVec3::Z) else {
+            return;
+        };
+        let rho = optics::densities_at(self.atm, y);
+        let mut guard = self.scratch.borrow_mut();
+        let (tr, val) = &mut *guard;
+        tr.iter_mut().for_each(|v| *v = 0.0);
+        val.iter_mut().for_each(|v| *v = 0.0);
+        for j in 0..self.atm.species.len() {
+            let (cj, rj) = (c[j] as f32, rho[j] as f32);
+            for ((t, v), (e, sc)) in tr
+                .iter_mut()
+                .zip(val.iter_mut())
+                .zip(self.ext32[j].iter().zip(&self.scat_sun[j]))
+            {
+                *t -= e * cj;
+                *v += sc * rj;
+            }
+        }
+        for ((o, t), v) in out.iter_mut().zip(tr.iter()).zip(val.iter()) {
+            *o += (v * crate::physics::fastmath::exp_neg_f32(*t)) as f64;
+        }
+    }
+}
+
 /// Order 1's scattering of the sunlight toward a line with scattering
 /// cosine `cos` (the sun is +Z in the field frame), per constituent and
 /// wavelength: β_s,k p_k(cos) E_sun (W m⁻² nm⁻¹ sr⁻¹ per unit density, in
@@ -1774,62 +1819,49 @@ fn march_node(ctx: &OrderPass<'_>, node: usize, own: &mut Vec<LineTrace>) -> Vec
     let mut src_scratch = vec![0.0; nw];
     for (q, &(dl, l, line_weight, quad_weight)) in order_lines[i as usize].iter().enumerate() {
         let d = (e_sun * dl.x + e_y * dl.y + up * dl.z).normalize();
-        let trace = node_traces.get(q);
-        let span = match trace {
-            Some(_) => None,
+        // The line's trace: the radius's shared one, or the node's own
+        // (the cap's and cell centres' lines turn with the sun), made the
+        // first time an order marches it; none if the line leaves at once.
+        let trace = match node_traces.get(q) {
+            Some(Some(t)) => t,
+            Some(None) => continue,
             None => {
-                let s = crate::physics::geometry::shell_span(
-                    x,
-                    d,
-                    atm.planet_radius_m,
-                    atm.top_radius_m,
-                );
-                let Some(s) = s else { continue };
-                Some(s)
+                let shell = (atm.planet_radius_m, atm.top_radius_m);
+                let Some(span) = crate::physics::geometry::shell_span(x, d, shell.0, shell.1)
+                else {
+                    continue;
+                };
+                if own.len() == own_line {
+                    let ends = (span.t_end, span.hits_ground);
+                    own.push(LineTrace::at(
+                        atm, shadow, ext32, x, d, ends.0, ends.1, steps,
+                    ));
+                }
+                own_line += 1;
+                &own[own_line - 1]
             }
         };
-        if matches!(trace, Some(None)) {
-            continue;
-        }
         // Order 1: the sun's light scattered once toward -d. The
         // phase functions depend only on the line (the sun is
         // +Z), so β_s,k p_k E is folded per line; the
         // wavelength loops run in f32 over contiguous arrays.
         // (Built for order 1 only: later orders read the table.)
-        let n1 = if order == 1 { nw } else { 0 };
-        let scat_sun = if order == 1 {
-            let ring = if late { None } else { cap_rings[i as usize][q] };
-            sun_scattering(atm, coef_ref, ring_phase, ring, d.dot(DVec3::Z))
-        } else {
-            vec![Vec::new(); k]
+        let emission = SunEmission {
+            atm,
+            shadow,
+            ext32,
+            scat_sun: if order == 1 {
+                let ring = if late { None } else { cap_rings[i as usize][q] };
+                sun_scattering(atm, coef_ref, ring_phase, ring, d.dot(DVec3::Z))
+            } else {
+                vec![Vec::new(); k]
+            },
+            scratch: std::cell::RefCell::new((
+                vec![0.0f32; if order == 1 { nw } else { 0 }],
+                vec![0.0f32; if order == 1 { nw } else { 0 }],
+            )),
         };
-        let scratch = std::cell::RefCell::new((vec![0.0f32; n1], vec![0.0f32; n1]));
-        // Order 1's emission J at y: the sunlight scattered
-        // toward −d per metre.
-        let single = |y: DVec3, out: &mut [f64]| {
-            let Some(c) = shadow.columns(y, DVec3::Z) else {
-                return;
-            };
-            let rho = optics::densities_at(atm, y);
-            let mut guard = scratch.borrow_mut();
-            let (tr, val) = &mut *guard;
-            tr.iter_mut().for_each(|v| *v = 0.0);
-            val.iter_mut().for_each(|v| *v = 0.0);
-            for j in 0..k {
-                let (cj, rj) = (c[j] as f32, rho[j] as f32);
-                for ((t, v), (e, sc)) in tr
-                    .iter_mut()
-                    .zip(val.iter_mut())
-                    .zip(ext32[j].iter().zip(&scat_sun[j]))
-                {
-                    *t -= e * cj;
-                    *v += sc * rj;
-                }
-            }
-            for ((o, t), v) in out.iter_mut().zip(tr.iter()).zip(val.iter()) {
-                *o += (v * crate::physics::fastmath::exp_neg_f32(*t)) as f64;
-            }
-        };
+        let single = |y: DVec3, out: &mut [f64]| emission.add(y, out);
         let tabulated = |y: DVec3, out: &mut [f64]| {
             field_ref.add_source_in(&field_ref.source_current, y, d, 1.0, out);
         };
@@ -1839,46 +1871,16 @@ fn march_node(ctx: &OrderPass<'_>, node: usize, own: &mut Vec<LineTrace>) -> Vec
         } else {
             Source::Function
         };
-        match (trace, span) {
-            (Some(Some(t)), _) => {
-                march_traced(
-                    t,
-                    x,
-                    d,
-                    kind,
-                    source,
-                    &ground_radiance,
-                    &mut src_scratch,
-                    &mut g,
-                );
-            }
-            (_, Some(span)) => {
-                if own.len() == own_line {
-                    own.push(LineTrace::at(
-                        atm,
-                        shadow,
-                        ext32,
-                        x,
-                        d,
-                        span.t_end,
-                        span.hits_ground,
-                        steps,
-                    ));
-                }
-                march_traced(
-                    &own[own_line],
-                    x,
-                    d,
-                    kind,
-                    source,
-                    &ground_radiance,
-                    &mut src_scratch,
-                    &mut g,
-                );
-                own_line += 1;
-            }
-            _ => continue,
-        }
+        march_traced(
+            trace,
+            x,
+            d,
+            kind,
+            source,
+            &ground_radiance,
+            &mut src_scratch,
+            &mut g,
+        );
         add_line(
             &mut NodeSums {
                 out: &mut out,
