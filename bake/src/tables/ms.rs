@@ -1988,6 +1988,97 @@ fn series_end(
     })
 }
 
+/// What every order of the field reads and none changes.
+struct OrderInputs {
+    /// The constituents that scatter.
+    scat_species: Vec<usize>,
+    /// The late orders' line kernels F̄ (eq. 6), one set for every sun node.
+    late_kernel: Vec<f32>,
+    /// The first two orders' line kernels per sun node.
+    kernels: Vec<Vec<f32>>,
+    /// Extinction per constituent and wavelength, m⁻¹ (f32).
+    ext32: Vec<Vec<f32>>,
+    /// March steps of the late orders' lines.
+    late_steps: u32,
+    /// The shared lines' traces per radius, first two orders.
+    traces: Vec<Vec<Option<LineTrace>>>,
+    /// The same for the late orders.
+    traces_late: Vec<Vec<Option<LineTrace>>>,
+}
+
+/// [`OrderInputs`] of a field: F̄_k,l(ω) at every source direction per
+/// sun node (it does not depend on the radius: [sun][(a, b)][species][l],
+/// [`line_kernels_per_sun_node`]) and the lines' traces per radius
+/// ([`line_traces`]: the densities a line crosses do not depend on the
+/// sun).
+fn order_inputs(
+    atm: &Atmosphere,
+    shadow: &ShadowTable,
+    coef: &Coefficients,
+    field: &MsField,
+    lines: &FieldLines,
+) -> OrderInputs {
+    let (nw, k, sizes) = (atm.wavelengths.len(), atm.species.len(), field.sizes);
+    let scat_species: Vec<usize> = (0..k)
+        .filter(|&kk| atm.species[kk].scattering_per_m.iter().any(|&b| b > 0.0))
+        .collect();
+    let (late_kernel, kernels) = line_kernels_per_sun_node(
+        atm,
+        &scat_species,
+        &sizes,
+        &lines.line_sets_early,
+        &lines.line_sets_late,
+        &lines.sun_local,
+        lines.uniform_early.is_empty(),
+    );
+    let ext32: Vec<Vec<f32>> = (0..k)
+        .map(|j| (0..nw).map(|w| coef.ext[w][j] as f32).collect())
+        .collect();
+    let late_steps = sizes.late_steps.clamp(1, sizes.steps.max(1));
+    let traces = line_traces(
+        atm,
+        shadow,
+        field,
+        &ext32,
+        &lines.uniform_early,
+        sizes.steps,
+    );
+    let traces_late = line_traces(atm, shadow, field, &ext32, &lines.uniform_late, late_steps);
+    OrderInputs {
+        scat_species,
+        late_kernel,
+        kernels,
+        ext32,
+        late_steps,
+        traces,
+        traces_late,
+    }
+}
+
+/// Each node's result of an order's march ([`march_node`]: its cell means
+/// of G, m × nw, then its line-based horizontal irradiance, nw) into the
+/// order's G, `[node][l][w]`, and horizontal irradiance, `[node][w]`.
+fn split_node_results(
+    results: &[Vec<f64>],
+    m: usize,
+    nw: usize,
+    g_order: &mut [f64],
+    line_irradiance: &mut [f64],
+) {
+    for (node, r) in results.iter().enumerate() {
+        g_order[node * m * nw..(node + 1) * m * nw].copy_from_slice(&r[..m * nw]);
+        line_irradiance[node * nw..(node + 1) * nw].copy_from_slice(&r[m * nw..(m + 1) * nw]);
+    }
+}
+
+/// The luminance (ȳ-weighted, `y_fold[w]`) of radiances `[…][w]`,
+/// summed: an order's share before normalisation.
+fn luminance_sum(g: &[f64], y_fold: &[f64]) -> f64 {
+    g.chunks(y_fold.len())
+        .map(|g| g.iter().zip(y_fold).map(|(a, b)| a * b).sum::<f64>())
+        .sum()
+}
+
 /// [`precompute_multiple`] with the series ended as `summation` says.
 pub fn precompute_multiple_summed(
     atm: &Atmosphere,
@@ -1997,9 +2088,18 @@ pub fn precompute_multiple_summed(
     summation: Summation,
 ) -> MsField {
     let nw = atm.wavelengths.len();
-    let k = atm.species.len();
     let coef = Coefficients::new(atm);
     let mut field = MsField::empty(atm, sizes);
+    let field_lines = field_lines(atm, &field);
+    let OrderInputs {
+        scat_species,
+        late_kernel,
+        kernels,
+        ext32,
+        late_steps,
+        traces,
+        traces_late,
+    } = order_inputs(atm, shadow, &coef, &field, &field_lines);
     let FieldLines {
         cells,
         m,
@@ -2008,12 +2108,8 @@ pub fn precompute_multiple_summed(
         cap_rings,
         ring_phase,
         late_lpd,
-        uniform_early,
-        uniform_late,
-        line_sets_early,
-        line_sets_late,
-        sun_local,
-    } = field_lines(atm, &field);
+        ..
+    } = field_lines;
     field.directions = cells.iter().map(|c| c.dirs.clone()).collect();
     field.solid_angles = cells.iter().map(|c| c.solid_angle.clone()).collect();
     let n_nodes = (sizes.sun * sizes.radius) as usize;
@@ -2024,26 +2120,6 @@ pub fn precompute_multiple_summed(
     // Ground irradiance of the previous order, per sun node at r = R
     // (order 0: the direct sun).
     let mut prev_ground_irradiance = direct_ground_irradiance(atm, shadow, &coef, &field);
-    // F̄_k,l(ω) at every source direction, per sun node (it does not depend
-    // on the radius): [sun][(a, b)][species][l].
-    let scat_species: Vec<usize> = (0..k)
-        .filter(|&kk| atm.species[kk].scattering_per_m.iter().any(|&b| b > 0.0))
-        .collect();
-    let (late_kernel, kernels) = line_kernels_per_sun_node(
-        atm,
-        &scat_species,
-        &sizes,
-        &line_sets_early,
-        &line_sets_late,
-        &sun_local,
-        uniform_early.is_empty(),
-    );
-    let ext32: Vec<Vec<f32>> = (0..k)
-        .map(|j| (0..nw).map(|w| coef.ext[w][j] as f32).collect())
-        .collect();
-    let late_steps = sizes.late_steps.clamp(1, sizes.steps.max(1));
-    let traces = line_traces(atm, shadow, &field, &ext32, &uniform_early, sizes.steps);
-    let traces_late = line_traces(atm, shadow, &field, &ext32, &uniform_late, late_steps);
     let mut running = 0.0;
     let mut tails = ColourTails::new(&atm.wavelengths);
     let mut g_order: Vec<f64> = vec![0.0; n_nodes * m * nw];
@@ -2092,10 +2168,7 @@ pub fn precompute_multiple_summed(
             .collect();
         let uniform_lines = order_lpd > 1;
         let mut line_irradiance = vec![0.0; n_nodes * nw];
-        for (node, r) in results.iter().enumerate() {
-            g_order[node * m * nw..(node + 1) * m * nw].copy_from_slice(&r[..m * nw]);
-            line_irradiance[node * nw..(node + 1) * nw].copy_from_slice(&r[m * nw..(m + 1) * nw]);
-        }
+        split_node_results(&results, m, nw, &mut g_order, &mut line_irradiance);
         let estimate = tails.add(&g_order);
         let remaining = estimate.remaining;
         // Once the orders fall off as one geometric series (the previous
@@ -2120,10 +2193,7 @@ pub fn precompute_multiple_summed(
         }
         add_order_irradiance_lines(&mut field, &results, &scale, m);
         // Luminance share of this order.
-        let lum: f64 = g_order
-            .chunks(nw)
-            .map(|g| g.iter().zip(&y_fold).map(|(a, b)| a * b).sum::<f64>())
-            .sum();
+        let lum = luminance_sum(&g_order, &y_fold);
         running += lum;
         field.order_shares.push(lum);
         let ground_irr = add_order_radiance(
