@@ -2134,25 +2134,21 @@ pub fn precompute_multiple_summed(
         let ground_radiance = |g: DVec3, out: &mut [f64]| {
             lambert_ground(atm, &coef, sizes.sun, &prev_ground_irradiance, g, out)
         };
-        let field_ref = &field;
-        let coef_ref = &coef;
-        let ext32 = &ext32;
         let late = order >= 3;
         let (order_lines, order_lpd, caches, order_traces) = if late {
             (&lines_late, late_lpd, &mut own_traces_late, &traces_late)
         } else {
             (&lines, sizes.lines_per_direction, &mut own_traces, &traces)
         };
-        let steps = if late { late_steps } else { sizes.steps };
         let pass = OrderPass {
             atm,
             shadow,
-            field: field_ref,
-            coef: coef_ref,
-            ext32,
+            field: &field,
+            coef: &coef,
+            ext32: &ext32,
             order,
             late,
-            steps,
+            steps: if late { late_steps } else { sizes.steps },
             m,
             lines: order_lines,
             lines_per_direction: order_lpd,
