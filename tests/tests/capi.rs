@@ -394,12 +394,12 @@ fn the_installed_library_is_found_through_pkg_config() {
 /// sun's irradiance, transmittance, sky irradiance, fog) and the colour
 /// calls on it equal the Rust calls bit for bit; the error paths (NULL
 /// arguments, a colour file's wavelengths, a channel past the count) are
-/// refused. Two files: 7 channels (the small bake of `earth` resampled to
-/// 7 bins: three groups at open, the last holding one channel) and 3
+/// refused. Two files: 41 channels (the small bake of `earth`, its 41
+/// samples: fourteen groups at open, the last holding two channels) and 3
 /// channels (3 bins, read in place).
 #[test]
 fn spectral_files_answer_per_channel_from_c() {
-    for bins in [7, 3] {
+    for bins in [41, 3] {
         spectral_file_from_c(bins);
     }
 }

@@ -260,6 +260,157 @@ impl<'a> Tracer<'a> {
         }
     }
 
+    /// The first flight's collision, forced (escaping gives nothing): the
+    /// collision sampled on [t0, t_end] conditioned on happening, and the
+    /// path weight `beta` multiplied by its probability 1 − T; for thin rays
+    /// (collision probability under
+    /// [`FORCED_COLLISION_MIN_PROBABILITY`]) in a medium scaled to collide
+    /// with probability 1/2, weighted by the true over the sampled
+    /// collision density. `None` if no collision was drawn.
+    fn forced_collision(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        (t0, t_end): (f64, f64),
+        beta: &mut f64,
+        rng: &mut Rng,
+        tally: &mut Tally,
+    ) -> Option<f64> {
+        let c = optics::column_densities(self.atm, o, d, t0, t_end);
+        let tau: f64 = (0..self.k).map(|j| self.extinction[j] * c[j]).sum();
+        let p_collide = -(-tau).exp_m1();
+        if p_collide >= FORCED_COLLISION_MIN_PROBABILITY {
+            *beta *= p_collide;
+            let mut hit = None;
+            for _ in 0..FORCED_COLLISION_MAX_TRIES {
+                hit = self.free_flight(o, d, t0, t_end, 1.0, rng, &mut tally.steps);
+                if hit.is_some() {
+                    break;
+                }
+            }
+            hit
+        } else if tau > 0.0 {
+            // Thin rays (a viewer high up looking up): collide in a medium
+            // scaled by k so that it collides with probability 1/2,
+            // conditioned on colliding, and weight by the ratio of the true
+            // collision density σ(t) e^{−τ(t)} to the sampled one
+            // kσ(t) e^{−kτ(t)} / (1 − e^{−kτ}): unbiased, and the weight
+            // stays within a factor 2 of its mean.
+            let k = std::f64::consts::LN_2 / tau;
+            let mut hit = None;
+            for _ in 0..FORCED_COLLISION_MAX_TRIES {
+                hit = self.free_flight(o, d, t0, t_end, k, rng, &mut tally.steps);
+                if hit.is_some() {
+                    break;
+                }
+            }
+            if let Some(t) = hit {
+                let c = optics::column_densities(self.atm, o, d, t0, t);
+                let tau_t: f64 = (0..self.k).map(|j| self.extinction[j] * c[j]).sum();
+                *beta *= (-tau_t * (1.0 - k)).exp() * 0.5 / k;
+            }
+            hit
+        } else {
+            None
+        }
+    }
+
+    /// A scattering event at `p` for a path arriving along `d`: the path
+    /// weight times the single-scattering albedo, the sun's light
+    /// scattered toward the viewer added to this order's tally (next-event
+    /// estimation: the constituents' phase functions at the sun, times the
+    /// sun's transmittance to `p`), then a constituent drawn by its
+    /// scattering share and a new direction from its phase function.
+    /// `None` where nothing scatters.
+    #[allow(clippy::too_many_arguments)]
+    fn scatter(
+        &self,
+        p: DVec3,
+        d: DVec3,
+        beta: &mut f64,
+        order: &mut usize,
+        rng: &mut Rng,
+        out: &mut [f64; ORDER_BINS],
+        tally: &mut Tally,
+    ) -> Option<(DVec3, DVec3)> {
+        let rg = self.atm.planet_radius_m;
+        *order += 1;
+        tally.vertices += 1;
+        let h = p.length() - rg;
+        let mut sigma_s = [0.0; MAX_SPECIES];
+        let (mut ss, mut st) = (0.0, 0.0);
+        for j in 0..self.k {
+            let rho = self.atm.species[j].density.at(h);
+            sigma_s[j] = self.scattering[j] * rho;
+            ss += sigma_s[j];
+            st += self.extinction[j] * rho;
+        }
+        if !(ss > 0.0) {
+            return None;
+        }
+        *beta *= ss / st;
+        let cos_sun = d.dot(self.to_sun);
+        let mut phase = 0.0;
+        for j in 0..self.k {
+            phase += sigma_s[j] * self.phases[j].eval(cos_sun);
+        }
+        phase /= ss;
+        let t_sun = self.sun_transmittance(p);
+        out[(*order).min(ORDER_BINS) - 1] += *beta * phase * t_sun * self.sun;
+        // Choose the scatterer, then sample its phase function.
+        let mut u = rng.uniform() * ss;
+        let mut pick = self.k - 1;
+        for (j, s) in sigma_s.iter().enumerate().take(self.k) {
+            if u < *s {
+                pick = j;
+                break;
+            }
+            u -= s;
+        }
+        let u1 = rng.uniform();
+        let mu = self.phases[pick].sample_cos(u1, || rng.uniform());
+        let phi = std::f64::consts::TAU * rng.uniform();
+        Some((p, direction_about(d, mu, phi)))
+    }
+
+    /// The path meets the Lambertian ground where its flight from `o`
+    /// along `d` ends (`t_end`): the sunlit ground's light added to this
+    /// order's tally ([`lambert_radiance`]), the weight times the albedo,
+    /// and a cosine-weighted direction about the normal. `None` when the
+    /// weight is gone (a black ground).
+    #[allow(clippy::too_many_arguments)]
+    fn reflect(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        t_end: f64,
+        beta: &mut f64,
+        order: &mut usize,
+        rng: &mut Rng,
+        out: &mut [f64; ORDER_BINS],
+        tally: &mut Tally,
+    ) -> Option<(DVec3, DVec3)> {
+        let rg = self.atm.planet_radius_m;
+        let n = (o + d * t_end).normalize();
+        let p = n * rg;
+        *order += 1;
+        tally.vertices += 1;
+        let cos_sun = n.dot(self.to_sun);
+        if cos_sun > 0.0 {
+            let t_sun = self.sun_transmittance(p);
+            out[(*order).min(ORDER_BINS) - 1] +=
+                *beta * lambert_radiance(self.albedo, cos_sun * t_sun * self.sun);
+        }
+        *beta *= self.albedo;
+        if !(*beta > 0.0) {
+            return None;
+        }
+        // Cosine-weighted hemisphere about the normal.
+        let u1 = rng.uniform();
+        let phi = std::f64::consts::TAU * rng.uniform();
+        Some((p, direction_about(n, u1.sqrt(), phi)))
+    }
+
     /// One path; adds its per-order contributions to `out`.
     #[allow(clippy::too_many_arguments)]
     fn trace(
@@ -293,116 +444,21 @@ impl<'a> Tracer<'a> {
             let forced = first && !ground && t_end > span.t_start;
             first = false;
             let hit = if forced {
-                // Forced first collision: escaping gives nothing, so sample
-                // the collision conditioned on happening before t_end and
-                // weight by its probability 1 − T (deterministic).
-                let c = optics::column_densities(self.atm, o, d, span.t_start, t_end);
-                let tau: f64 = (0..self.k).map(|j| self.extinction[j] * c[j]).sum();
-                let p_collide = -(-tau).exp_m1();
-                if p_collide >= FORCED_COLLISION_MIN_PROBABILITY {
-                    beta *= p_collide;
-                    let mut hit = None;
-                    for _ in 0..FORCED_COLLISION_MAX_TRIES {
-                        hit =
-                            self.free_flight(o, d, span.t_start, t_end, 1.0, rng, &mut tally.steps);
-                        if hit.is_some() {
-                            break;
-                        }
-                    }
-                    hit
-                } else if tau > 0.0 {
-                    // Thin rays (a viewer high up looking up): collide in a
-                    // medium scaled by k so that it collides with
-                    // probability 1/2, conditioned on colliding, and weight
-                    // by the ratio of the true collision density
-                    // σ(t) e^{−τ(t)} to the sampled one
-                    // kσ(t) e^{−kτ(t)} / (1 − e^{−kτ}): unbiased, and the
-                    // weight stays within a factor 2 of its mean.
-                    let k = std::f64::consts::LN_2 / tau;
-                    let mut hit = None;
-                    for _ in 0..FORCED_COLLISION_MAX_TRIES {
-                        hit = self.free_flight(o, d, span.t_start, t_end, k, rng, &mut tally.steps);
-                        if hit.is_some() {
-                            break;
-                        }
-                    }
-                    if let Some(t) = hit {
-                        let c = optics::column_densities(self.atm, o, d, span.t_start, t);
-                        let tau_t: f64 = (0..self.k).map(|j| self.extinction[j] * c[j]).sum();
-                        beta *= (-tau_t * (1.0 - k)).exp() * 0.5 / k;
-                    }
-                    hit
-                } else {
-                    None
-                }
+                self.forced_collision(o, d, (span.t_start, t_end), &mut beta, rng, tally)
             } else if t_end > span.t_start {
                 self.free_flight(o, d, span.t_start, t_end, 1.0, rng, &mut tally.steps)
             } else {
                 None
             };
-            if let Some(t) = hit {
-                let p = o + d * t;
-                order += 1;
-                tally.vertices += 1;
-                let h = p.length() - rg;
-                let mut sigma_s = [0.0; MAX_SPECIES];
-                let (mut ss, mut st) = (0.0, 0.0);
-                for j in 0..self.k {
-                    let rho = self.atm.species[j].density.at(h);
-                    sigma_s[j] = self.scattering[j] * rho;
-                    ss += sigma_s[j];
-                    st += self.extinction[j] * rho;
-                }
-                if !(ss > 0.0) {
-                    break;
-                }
-                beta *= ss / st;
-                let cos_sun = d.dot(self.to_sun);
-                let mut phase = 0.0;
-                for j in 0..self.k {
-                    phase += sigma_s[j] * self.phases[j].eval(cos_sun);
-                }
-                phase /= ss;
-                let t_sun = self.sun_transmittance(p);
-                out[order.min(ORDER_BINS) - 1] += beta * phase * t_sun * self.sun;
-                // Choose the scatterer, then sample its phase function.
-                let mut u = rng.uniform() * ss;
-                let mut pick = self.k - 1;
-                for (j, s) in sigma_s.iter().enumerate().take(self.k) {
-                    if u < *s {
-                        pick = j;
-                        break;
-                    }
-                    u -= s;
-                }
-                let u1 = rng.uniform();
-                let mu = self.phases[pick].sample_cos(u1, || rng.uniform());
-                let phi = std::f64::consts::TAU * rng.uniform();
-                d = direction_about(d, mu, phi);
-                o = p;
-            } else if ground {
-                let n = (o + d * t_end).normalize();
-                let p = n * rg;
-                order += 1;
-                tally.vertices += 1;
-                let cos_sun = n.dot(self.to_sun);
-                if cos_sun > 0.0 {
-                    let t_sun = self.sun_transmittance(p);
-                    out[order.min(ORDER_BINS) - 1] +=
-                        beta * lambert_radiance(self.albedo, cos_sun * t_sun * self.sun);
-                }
-                beta *= self.albedo;
-                if !(beta > 0.0) {
-                    break;
-                }
-                // Cosine-weighted hemisphere about the normal.
-                let u1 = rng.uniform();
-                let phi = std::f64::consts::TAU * rng.uniform();
-                d = direction_about(n, u1.sqrt(), phi);
-                o = p;
-            } else {
+            let next = match hit {
+                Some(t) => self.scatter(o + d * t, d, &mut beta, &mut order, rng, out, tally),
+                None if ground => self.reflect(o, d, t_end, &mut beta, &mut order, rng, out, tally),
+                None => None,
+            };
+            let Some((p, next_dir)) = next else {
                 break;
-            }
+            };
+            (o, d) = (p, next_dir);
             if order >= 3 {
                 let q = beta.min(0.95);
                 if !(q > 0.0) || rng.uniform() >= q {
