@@ -1626,6 +1626,56 @@ struct OrderPass<'a> {
     ground_radiance: &'a (dyn Fn(DVec3, &mut [f64]) + Sync),
 }
 
+impl<'a> OrderPass<'a> {
+    /// Order `order`'s pass: the first two orders' lines, steps and shared
+    /// traces, or from order 3 the late orders' (rings of elevation);
+    /// `ground_radiance` the Lambert ground of the previous order.
+    fn new(
+        (atm, shadow, field, coef): (
+            &'a Atmosphere,
+            &'a ShadowTable,
+            &'a MsField,
+            &'a Coefficients,
+        ),
+        inputs: &'a OrderInputs,
+        lines: &'a FieldLines,
+        order: u32,
+        ground_radiance: &'a (dyn Fn(DVec3, &mut [f64]) + Sync),
+    ) -> Self {
+        let late = order >= 3;
+        let sizes = field.sizes;
+        OrderPass {
+            atm,
+            shadow,
+            field,
+            coef,
+            ext32: &inputs.ext32,
+            order,
+            late,
+            steps: if late { inputs.late_steps } else { sizes.steps },
+            m: lines.m,
+            lines: if late {
+                &lines.lines_late
+            } else {
+                &lines.lines
+            },
+            lines_per_direction: if late {
+                lines.late_lpd
+            } else {
+                sizes.lines_per_direction
+            },
+            traces: if late {
+                &inputs.traces_late
+            } else {
+                &inputs.traces
+            },
+            cap_rings: &lines.cap_rings,
+            ring_phase: &lines.ring_phase,
+            ground_radiance,
+        }
+    }
+}
+
 /// Order 1's emission along a line: the sunlight scattered toward −d per
 /// metre at a point, J(y) = Σ_k β_s,k ρ_k(y) p_k E_sun T_sun(y) (eq. (1)'s
 /// integrand; T_sun from the summed shadow table's columns toward the sun,
@@ -1953,6 +2003,22 @@ fn lambert_ground(
     }
 }
 
+/// Whether the orders not computed are added as this order's geometric
+/// tail: once the orders fall off as one geometric series (the previous
+/// order's prediction of the rest holds to the tolerance, from order
+/// [`EXTRAPOLATE_FROM_ORDER`]) and the rest is a small share (at most
+/// [`EXTRAPOLATED_SHARE_MAX`]), they are added as this order times its
+/// per-wavelength r/(1 − r): every accumulated quantity of this order
+/// counts (1 + r/(1 − r)) times.
+fn extrapolates(summation: Summation, order: u32, tolerance: f64, estimate: &TailEstimate) -> bool {
+    let remaining = estimate.remaining;
+    summation == Summation::ExtrapolateTail
+        && order >= EXTRAPOLATE_FROM_ORDER
+        && remaining >= tolerance
+        && remaining <= EXTRAPOLATED_SHARE_MAX
+        && estimate.misprediction < tolerance
+}
+
 /// Whether the series of orders ends after `order` (of at most
 /// `max_order`), and how: extrapolated (`extrapolate`: the rest added as
 /// the geometric tail of this order), grown (an order from the third on
@@ -2091,25 +2157,8 @@ pub fn precompute_multiple_summed(
     let coef = Coefficients::new(atm);
     let mut field = MsField::empty(atm, sizes);
     let field_lines = field_lines(atm, &field);
-    let OrderInputs {
-        scat_species,
-        late_kernel,
-        kernels,
-        ext32,
-        late_steps,
-        traces,
-        traces_late,
-    } = order_inputs(atm, shadow, &coef, &field, &field_lines);
-    let FieldLines {
-        cells,
-        m,
-        lines,
-        lines_late,
-        cap_rings,
-        ring_phase,
-        late_lpd,
-        ..
-    } = field_lines;
+    let inputs = order_inputs(atm, shadow, &coef, &field, &field_lines);
+    let (cells, m) = (&field_lines.cells, field_lines.m);
     field.directions = cells.iter().map(|c| c.dirs.clone()).collect();
     field.solid_angles = cells.iter().map(|c| c.solid_angle.clone()).collect();
     let n_nodes = (sizes.sun * sizes.radius) as usize;
@@ -2124,7 +2173,7 @@ pub fn precompute_multiple_summed(
     let mut tails = ColourTails::new(&atm.wavelengths);
     let mut g_order: Vec<f64> = vec![0.0; n_nodes * m * nw];
     let mut prev_node_sums: Vec<f64> = vec![0.0; n_nodes * nw];
-    // The traces of each node's own lines (the cap's and the cell
+    // The inputs.traces of each node's own field_lines.lines (the cap's and the cell
     // centres': they turn with the sun), made in the first order that
     // marches them and read by the later ones.
     let mut own_traces: Vec<Vec<LineTrace>> = (0..n_nodes).map(|_| Vec::new()).collect();
@@ -2134,28 +2183,18 @@ pub fn precompute_multiple_summed(
         let ground_radiance = |g: DVec3, out: &mut [f64]| {
             lambert_ground(atm, &coef, sizes.sun, &prev_ground_irradiance, g, out)
         };
-        let late = order >= 3;
-        let (order_lines, order_lpd, caches, order_traces) = if late {
-            (&lines_late, late_lpd, &mut own_traces_late, &traces_late)
-        } else {
-            (&lines, sizes.lines_per_direction, &mut own_traces, &traces)
-        };
-        let pass = OrderPass {
-            atm,
-            shadow,
-            field: &field,
-            coef: &coef,
-            ext32: &ext32,
+        let pass = OrderPass::new(
+            (atm, shadow, &field, &coef),
+            &inputs,
+            &field_lines,
             order,
-            late,
-            steps: if late { late_steps } else { sizes.steps },
-            m,
-            lines: order_lines,
-            lines_per_direction: order_lpd,
-            traces: order_traces,
-            cap_rings: &cap_rings,
-            ring_phase: &ring_phase,
-            ground_radiance: &ground_radiance,
+            &ground_radiance,
+        );
+        let (late, order_lpd) = (pass.late, pass.lines_per_direction);
+        let caches = if late {
+            &mut own_traces_late
+        } else {
+            &mut own_traces
         };
         let results: Vec<Vec<f64>> = caches
             .par_iter_mut()
@@ -2167,16 +2206,7 @@ pub fn precompute_multiple_summed(
         split_node_results(&results, m, nw, &mut g_order, &mut line_irradiance);
         let estimate = tails.add(&g_order);
         let remaining = estimate.remaining;
-        // Once the orders fall off as one geometric series (the previous
-        // order's prediction of the rest holds to the tolerance) and the
-        // rest is a small share, the orders not computed are added as this
-        // order times its per-wavelength r/(1 − r): every accumulated
-        // quantity of this order counts (1 + r/(1 − r)) times.
-        let extrapolate = summation == Summation::ExtrapolateTail
-            && order >= EXTRAPOLATE_FROM_ORDER
-            && remaining >= tolerance
-            && remaining <= EXTRAPOLATED_SHARE_MAX
-            && estimate.misprediction < tolerance;
+        let extrapolate = extrapolates(summation, order, tolerance, &estimate);
         let node_sums = node_sums(&g_order, m, nw);
         let scale: Vec<f64> = if extrapolate {
             tail_scale(&node_sums, &prev_node_sums, &estimate.factors)
@@ -2194,7 +2224,7 @@ pub fn precompute_multiple_summed(
         field.order_shares.push(lum);
         let ground_irr = add_order_radiance(
             &mut field,
-            &cells,
+            cells,
             &g_order,
             &line_irradiance,
             &scale,
@@ -2219,20 +2249,15 @@ pub fn precompute_multiple_summed(
             field.order_seconds.push(t_order.elapsed().as_secs_f64());
             break;
         }
-        let order_kernels: Vec<&[f32]> = (0..sizes.sun as usize)
-            .map(|i| {
-                if late {
-                    &late_kernel[..]
-                } else {
-                    &kernels[i][..]
-                }
-            })
-            .collect();
+        let order_kernels: Vec<&[f32]> = match late {
+            true => vec![&inputs.late_kernel[..]; sizes.sun as usize],
+            false => inputs.kernels.iter().map(|k| &k[..]).collect(),
+        };
         set_next_source(
             &mut field,
             atm,
             &coef,
-            &scat_species,
+            &inputs.scat_species,
             &results,
             &order_kernels,
         );
