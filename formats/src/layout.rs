@@ -738,43 +738,14 @@ pub fn parse_entry(bytes: &[u8], header: &Header, index: u32) -> Result<SectionE
     }; MAX_AXES];
     let mut nodes: u64 = 1;
     for (a, axis) in axes.iter_mut().enumerate().take(axis_count as usize) {
-        let base = 48 + a * 24;
-        let count = u32_at(e, base);
-        let mapping = u32_at(e, base + 4);
-        let lo = f64_at(e, base + 8);
-        let hi = f64_at(e, base + 16);
-        let axis_err = |reason: &'static str| LayoutError::BadAxis {
-            section: index,
-            axis: a as u32,
-            reason,
-        };
-        if count == 0 {
-            return Err(axis_err("zero nodes"));
-        }
-        if count > MAX_AXIS_COUNT {
-            return Err(axis_err("more than 65536 nodes"));
-        }
-        let Some(mapping) = AxisMapping::from_code(mapping) else {
-            return Err(axis_err("unknown mapping kind"));
-        };
-        if !(lo.is_finite() && hi.is_finite()) {
-            return Err(axis_err("range is NaN or infinite"));
-        }
-        if mapping != AxisMapping::Index && !(hi > lo) && mapping != AxisMapping::Linear {
-            return Err(axis_err("range is empty or reversed"));
-        }
-        if mapping == AxisMapping::Linear && hi == lo && count > 1 {
-            return Err(axis_err("range is empty"));
-        }
+        *axis = parse_axis(e, index, a as u32)?;
         nodes = nodes
-            .checked_mul(count as u64)
-            .ok_or(axis_err("node count overflows"))?;
-        *axis = Axis {
-            count,
-            mapping,
-            lo,
-            hi,
-        };
+            .checked_mul(axis.count as u64)
+            .ok_or(LayoutError::BadAxis {
+                section: index,
+                axis: a as u32,
+                reason: "node count overflows",
+            })?;
     }
     let expected = nodes
         .checked_mul(channel_count as u64)
@@ -799,6 +770,47 @@ pub fn parse_entry(bytes: &[u8], header: &Header, index: u32) -> Result<SectionE
         length,
         checksum,
         axes,
+    })
+}
+
+/// Axis `a` of entry `e` (section `index`): its node count (1 to
+/// [`MAX_AXIS_COUNT`]), a known mapping kind and a finite range, not
+/// empty or reversed (index axes excepted; a linear axis of one node may
+/// have lo = hi).
+fn parse_axis(e: &[u8], index: u32, a: u32) -> Result<Axis, LayoutError> {
+    let base = 48 + a as usize * 24;
+    let count = u32_at(e, base);
+    let mapping = u32_at(e, base + 4);
+    let lo = f64_at(e, base + 8);
+    let hi = f64_at(e, base + 16);
+    let axis_err = |reason: &'static str| LayoutError::BadAxis {
+        section: index,
+        axis: a,
+        reason,
+    };
+    if count == 0 {
+        return Err(axis_err("zero nodes"));
+    }
+    if count > MAX_AXIS_COUNT {
+        return Err(axis_err("more than 65536 nodes"));
+    }
+    let Some(mapping) = AxisMapping::from_code(mapping) else {
+        return Err(axis_err("unknown mapping kind"));
+    };
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Err(axis_err("range is NaN or infinite"));
+    }
+    if mapping != AxisMapping::Index && !(hi > lo) && mapping != AxisMapping::Linear {
+        return Err(axis_err("range is empty or reversed"));
+    }
+    if mapping == AxisMapping::Linear && hi == lo && count > 1 {
+        return Err(axis_err("range is empty"));
+    }
+    Ok(Axis {
+        count,
+        mapping,
+        lo,
+        hi,
     })
 }
 
