@@ -223,6 +223,11 @@ impl Resolution {
             // 90 fog segments of `earth-hazy`, 9.6 % median against the
             // Monte Carlo with 8 nodes, 5.9 % with 16 (+8 MiB, +0.2 s).
             self.aerial.radius *= 2;
+            // And half again the fog's azimuths: the light scattered two
+            // and more times keeps the aerosol's forward peak (the 90
+            // segments of `earth-hazy` against the Monte Carlo, all
+            // orders, p90: 10.2 % with 4 azimuths, 8.7 % with 6).
+            self.aerial.azimuth = self.aerial.azimuth * 3 / 2;
             // The fog's transmittance (the segment table) has the same
             // radius axis: `earth-hazy`'s 90 segments, Y transmittance
             // median against the direct integration, 0.75 % with 12 radii,
@@ -266,7 +271,7 @@ impl Resolution {
             },
             transmittance: (32, 128),
             aerial: super::aerial::AerialSizes {
-                sun: 8,
+                sun: 16,
                 radius: 4,
                 view: 16,
                 azimuth: 4,
@@ -345,10 +350,20 @@ impl Default for Resolution {
             },
             transmittance: (64, 256),
             aerial: super::aerial::AerialSizes {
-                sun: 12,
+                // Measured (docs/where-methods-fail.md "Fog at sunset"):
+                // single scattering on the 100 horizon-set segments within
+                // 100 km against the quadrature, linear tables, p90 / worst:
+                // 12 sun nodes 20 % / +1020 % (a node each side of the
+                // shadow's edge), 24 nodes 5.6 % / +229 %, 27 nodes 5.7 % /
+                // +79 %, 32 nodes 5.5 % / +49 %. 27 nodes with 4 azimuths
+                // keep the file within 32 MiB; 4 azimuths instead of 6 left
+                // the clear sky's fog unchanged (the 90 segments against
+                // the Monte Carlo, all orders: median 0.95 → 0.88 %, worst
+                // 7.3 %). Haze keeps 6 ([`Resolution::for_aerosol`]).
+                sun: 27,
                 radius: 8,
                 view: 16,
-                azimuth: 6,
+                azimuth: 4,
                 distance: 12,
                 substeps: 4,
             },
@@ -614,6 +629,12 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         // error 10.9 % linear, 4.5 % log); sRGB channels can be negative,
         // so they stay linear.
         log_sky: settings.channels != Channels::LinearSrgb,
+        // The aerial in-scatter is linear ([`fog_sections`] says why),
+        // except in f16 files: its per-metre values (about 10⁻⁷–10⁻⁵
+        // W m⁻² sr⁻¹ m⁻¹) lie below binary16's normal range, where a
+        // linear f16 keeps a few bits, so f16 files keep the logarithms
+        // (and their error at sunset) and half the aerial bytes.
+        log_aerial: settings.storage == Storage::F16 && settings.channels != Channels::LinearSrgb,
     };
     let mut sections = vec![SectionData {
         kind: SectionKind::Metadata,
@@ -688,6 +709,7 @@ struct Shape<'a> {
     layout: ChannelLayout,
     nc: u32,
     log_sky: bool,
+    log_aerial: bool,
 }
 
 impl Shape<'_> {
@@ -934,7 +956,16 @@ fn field_sections(c: &Shape<'_>, field: &ms::MsField, t: &mut Tables) -> Vec<Sec
 /// The fog's tables: aerial perspective (single per constituent, multiple,
 /// the 1.0 readers' optical depth) and the segment optical depth.
 fn fog_sections(c: &Shape<'_>, t: Tables) -> Vec<SectionData> {
-    let (atm, layout, nc, log_sky) = (c.atm, c.layout, c.nc, c.log_sky);
+    let (atm, layout, nc, log_aerial) = (c.atm, c.layout, c.nc, c.log_aerial);
+    // The aerial in-scatter is stored linearly (but in f16 files, see
+    // [`Shape`]), not as logarithms as the sky tables are: at a low sun the
+    // near-ground air goes into the planet's shadow between two sun
+    // nodes, and a log interpolation between a lit node and a dark one
+    // takes their geometric mean. Measured (docs/where-methods-fail.md
+    // "Fog at sunset and to the horizon"): single scattering from
+    // 0.3–3 km, sun 1° above the horizon, −29 to −99 % with logarithms,
+    // +2 to +5 % linear; on the 90 fog segments against the Monte Carlo,
+    // median 1.75 → 0.92 % (`earth`), 6.1 → 3.3 % (`earth-hazy`).
     let (aerial, segment_depth, segment_axes) = (t.aerial, t.segment_depth, t.segment_axes);
     let mut sections = Vec::new();
     for (k, data) in aerial.single {
@@ -943,7 +974,7 @@ fn fog_sections(c: &Shape<'_>, t: Tables) -> Vec<SectionData> {
             layout,
             nc,
             k as u32,
-            log_sky,
+            log_aerial,
             aerial.axes.to_vec(),
             data,
             format!("aerial_single_{}", atm.species[k].name),
@@ -954,7 +985,7 @@ fn fog_sections(c: &Shape<'_>, t: Tables) -> Vec<SectionData> {
         layout,
         nc,
         AerialTag::Multiple.code(),
-        log_sky,
+        log_aerial,
         aerial.axes.to_vec(),
         aerial.multiple,
         "aerial_multiple",
