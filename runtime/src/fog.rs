@@ -20,6 +20,11 @@ use skytables_formats::real::exp_fast;
 #[allow(unused_imports)]
 use skytables_formats::Real;
 
+/// The most table reads one fog query makes for a segment longer than
+/// the tables' distance axis ([`Sky::fog_beyond`]): 64 pieces, 6 400 km
+/// with the default 100 km tables.
+pub(crate) const MAX_FOG_PIECES: usize = 64;
+
 /// Two adjacent nodes' corners as (lower node, weights (1 − f, f)) of a
 /// split coordinate, and the upper node's weight.
 #[inline(always)]
@@ -152,7 +157,10 @@ impl Sky<'_> {
 
     /// Aerial perspective toward `target` from the frame's camera:
     /// [`Sky::fog`]'s per-target part, reading its first-stage rows from
-    /// the tables or a view's planes.
+    /// the tables or a view's planes. The segment ends at the top of the
+    /// atmosphere (beyond it there is no air); a segment longer than the
+    /// tables' distance axis is answered piece by piece
+    /// ([`Sky::fog_beyond`]).
     #[inline(always)]
     pub(crate) fn fog_in_frame<R: FogRows>(
         &self,
@@ -168,6 +176,103 @@ impl Sky<'_> {
             return (Vec3::ZERO, Vec3::ONE);
         }
         let v = delta / d;
+        let d = d.min(self.distance_in_air(c, v));
+        let piece = self.fog_piece_m();
+        if d <= piece {
+            return self.fog_piece(f, rows, v, d);
+        }
+        let (near, t_near) = self.fog_piece(f, rows, v, piece);
+        let (far, t_far) = self.fog_beyond(c + v * piece, v, f.to_sun, d - piece);
+        (near + t_near * far, t_near * t_far)
+    }
+
+    /// The longest segment one read of the fog tables answers: the shorter
+    /// of the aerial tables' and the segment table's distance axes, m.
+    #[inline(always)]
+    pub(crate) fn fog_piece_m(&self) -> f32 {
+        let aerial = self.aerial_multiple.axes[4].hi as f32;
+        let segment = self.segment_depth.axes[2].hi as f32;
+        aerial.min(segment)
+    }
+
+    /// Distance (m) from `c` (planet-centred, m) along the unit `v` to
+    /// where the ray leaves the atmosphere; infinite for a point above
+    /// its top (a camera in space keeps its whole segment).
+    #[inline(always)]
+    pub(crate) fn distance_in_air(&self, c: Vec3, v: Vec3) -> f32 {
+        let r = c.length();
+        let top = self.top_radius_m;
+        if !(r <= top) || !(r > 0.0) {
+            return f32::INFINITY;
+        }
+        mapping::distance_to_top(r, (c.dot(v) / r).clamp(-1.0, 1.0), top)
+    }
+
+    /// The fog of a segment of `length` m from `p` (planet-centred, m)
+    /// along the unit `v`, the sun along the unit `s`, where the segment
+    /// began [`Sky::fog_piece_m`] or more before `p`: pieces of the
+    /// tables' length read from successive cameras along the segment, each
+    /// piece's in-scatter seen through the transmittance of the pieces
+    /// before it, S = S₁ + T₁·(S₂ + T₂·(…)), T = T₁·T₂·…. A piece that
+    /// starts above the aerial tables' highest camera and rises (a long
+    /// segment climbing out of the air) is the sky tables' difference
+    /// ([`Sky::fog_above_tables`]). At most [`MAX_FOG_PIECES`] pieces; a
+    /// longer rest is read as the tables' last distance.
+    pub(crate) fn fog_beyond(&self, p: Vec3, v: Vec3, s: Vec3, length: f32) -> (Vec3, Vec3) {
+        let piece = self.fog_piece_m();
+        let r_top = self.aerial_multiple.axes[1].hi as f32;
+        let (mut p, mut rest) = (p, length);
+        let (mut inscatter, mut transmittance) = (Vec3::ZERO, Vec3::ONE);
+        for k in 0..MAX_FOG_PIECES {
+            let (q, r) = self.position_radius(p);
+            if r > r_top && v.dot(q) >= 0.0 {
+                let (si, ti) = self.fog_above_tables(q, v, s, rest);
+                return (inscatter + transmittance * si, transmittance * ti);
+            }
+            let len = if k + 1 == MAX_FOG_PIECES {
+                rest
+            } else {
+                rest.min(piece)
+            };
+            let f = self.fog_frame((q, r), s);
+            let (si, ti) = self.fog_piece(&f, FromTables, v, len);
+            inscatter += transmittance * si;
+            transmittance *= ti;
+            rest -= len;
+            if !(rest > 0.0) {
+                break;
+            }
+            p += v * len;
+        }
+        (inscatter, transmittance)
+    }
+
+    /// The sky tables' difference for a rising segment of `length` m from
+    /// `q` (planet-centred, m, above the aerial tables' highest camera)
+    /// along the unit `v`: S = L(q) − T(q→e)·L(e) with L the sky's
+    /// radiance along `v` ([`Sky::radiance`]; a rising ray never meets the
+    /// ground) and T(q→e) = T_top(q)/T_top(e) (Bruneton 2017's aerial
+    /// perspective). A segment that reaches the top sees L(e) = 0 and
+    /// T_top(e) = 1.
+    fn fog_above_tables(&self, q: Vec3, v: Vec3, s: Vec3, length: f32) -> (Vec3, Vec3) {
+        let sky_q = Vec3::from_array(self.radiance(q, v, s));
+        let t_q = self.transmittance_to_top(q, v);
+        let e = q + v * length;
+        if !(e.length() < self.top_radius_m - 1.0) {
+            return (sky_q, t_q);
+        }
+        let sky_e = Vec3::from_array(self.radiance(e, v, s));
+        let t_e = self.transmittance_to_top(e, v);
+        let t = (t_q / t_e.max(Vec3::splat(f32::MIN_POSITIVE))).clamp(Vec3::ZERO, Vec3::ONE);
+        ((sky_q - t * sky_e).max(Vec3::ZERO), t)
+    }
+
+    /// One read of the fog tables: the segment of `d` m from the frame's
+    /// camera along the unit `v` (in-scatter per channel, transmittance
+    /// per channel). Beyond the tables' distance the in-scatter reads as
+    /// at it and the transmittance extrapolates the last per-metre depth.
+    #[inline(always)]
+    fn fog_piece<R: FogRows>(&self, f: &FogFrame, rows: R, v: Vec3, d: f32) -> (Vec3, Vec3) {
         // The per-view part of view_coords.
         let mu = v.dot(f.up).clamp(-1.0, 1.0);
         let nu = v.dot(f.to_sun).clamp(-1.0, 1.0);
@@ -192,7 +297,6 @@ impl Sky<'_> {
         }));
         (inscatter, self.segment_transmittance(f, rows, mu, full_d))
     }
-
     /// Number of aerial tables (multiple and each single one).
     #[inline]
     pub(crate) fn fog_aerial_planes(&self) -> usize {
@@ -262,8 +366,11 @@ impl Sky<'_> {
     /// planet-centred, m), sun along `to_sun`: (in-scattered radiance
     /// W m⁻² sr⁻¹ per channel added in front of the point, transmittance
     /// per channel by which the point's own radiance is multiplied).
-    /// Distances beyond the baked fog distance read as at it; cameras above
-    /// the tables' highest radius as at it.
+    /// Segments of any length: longer than the baked fog distance they
+    /// are read in pieces of it (each from its own camera along the
+    /// segment), and beyond the top of the atmosphere
+    /// there is no air. Cameras above the aerial tables' highest radius
+    /// read as at it.
     pub fn fog(&self, camera: Vec3, target: Vec3, to_sun: Vec3) -> (Vec3, Vec3) {
         if let Some(sp) = &self.spectral {
             let (i, t) = self.fold_pair(sp, |s| {

@@ -7,7 +7,7 @@
 //! the single call's order of operations. Answers are the single call's
 //! to rounding and the fast 2^x (test `fog_lut_matches_single_calls`).
 
-use crate::fog::{FogFrame, aerial_block, fill_fog_planes};
+use crate::fog::{FogFrame, FromTables, aerial_block, fill_fog_planes};
 use crate::load::{MAX_SCATTERERS, Sky};
 use crate::simd::{Row6, exp2_fast4, lower_node, padded, phase4, positive_finite, view_cosines4};
 use crate::view::LANES;
@@ -161,6 +161,16 @@ impl<'a, 'b> FogLut<'a, 'b> {
                 let r = self.read(cell);
                 for (o, r) in group.iter_mut().zip(r) {
                     *o = r;
+                }
+            }
+            // Segments longer than one read of the tables, or ending above
+            // the atmosphere: the single call's pieces (`Sky::fog_beyond`).
+            let (camera, piece) = (self.frame.camera, self.sky.fog_piece_m());
+            let top = self.sky.top_radius_m;
+            for (target, o) in t.iter().zip(o.iter_mut()) {
+                if (*target - camera).length() > piece || target.length() > top {
+                    let (i, tr) = self.sky.fog_in_frame(&self.frame, FromTables, *target);
+                    *o = (self.sky.channels_to_xyz(i.to_array()), tr);
                 }
             }
         }

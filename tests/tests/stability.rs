@@ -266,6 +266,13 @@ fn fog_extremes_and_out_of_range_points() {
     assert!(ok(far.0) && ok(far.1));
 }
 
+/// The default bake of `earth` (baked once for the tests that use it).
+fn default_earth() -> Sky<'static> {
+    static BAKE: std::sync::OnceLock<(Vec<u32>, usize)> = std::sync::OnceLock::new();
+    let (w, n) = BAKE.get_or_init(|| default_resolution_bake(&Atmosphere::load("earth").unwrap()));
+    Sky::from_bytes(skytab::aligned_bytes(w, *n)).unwrap()
+}
+
 /// A default-resolution bake of `atm` over the default scene, which must
 /// converge: (bytes as words, length).
 fn default_resolution_bake(atm: &Atmosphere) -> (Vec<u32>, usize) {
@@ -372,8 +379,7 @@ fn against_reference(
 #[test]
 fn stability_cases_against_the_reference() {
     let atm = Atmosphere::load("earth").unwrap();
-    let (w, n) = default_resolution_bake(&atm);
-    let sky = Sky::from_bytes(skytab::aligned_bytes(&w, n)).unwrap();
+    let sky = default_earth();
     // Stated bounds per case (measured 2026-12-14 with margin).
     let bound = |f: &[f64]| {
         let (case, bound) = if f[1] >= 99.0 {
@@ -652,5 +658,213 @@ fn long_grazing_fog_segments_against_the_quadrature() {
             }
         }
         assert!(worst < 0.10, "{name}: worst {:.1} %", 100.0 * worst);
+    }
+}
+
+/// Fog to the horizon through the default bake against the stored Monte
+/// Carlo reference: the 240 long segments of
+/// `docs/data/fog-horizon-segments.csv` (cameras 0.3–15 km, ground targets
+/// at 0–4 km from 20 km to the geometric horizon, 648 km at most; the sun
+/// from 90° to −6° elevation, toward, across and away from it), reference
+/// `sky-bake probe-fog --samples 8192 --seed 1 --json --batch
+/// docs/data/fog-horizon-segments.csv >
+/// docs/data/fog-horizon-reference.jsonl` (15 min on 2 cores; its Y
+/// standard error median 0.17 %, p90 3.9 %). Segments longer than the
+/// tables' 100 km are read in pieces (`Sky::fog_beyond`). Each in-scatter
+/// error must stay within its case's bound plus 3 of the reference's
+/// standard errors; the bounds are the worst errors measured on
+/// 2026-12-22 (session 13, docs/where-methods-fail.md "Fog to the
+/// horizon") with a margin: the clear day within 100 km 3.3 %, beyond it
+/// 10.6 %; the sun 0°–5° up and 2° down 23 %; dusk (4°–6° down) 37 %.
+/// The transmittance against the reference's direct integration: within
+/// 100 km 1.1 % at worst; beyond, where a channel's sunlight-weighted
+/// transmittance is no longer the product of its pieces' (a colour
+/// channel spans wavelengths whose depths differ), 3.3 % for T ≥ 0.3,
+/// 12 % for T ≥ 0.1 and 55 % below.
+#[test]
+fn fog_to_the_horizon_against_the_reference() {
+    let atm = Atmosphere::load("earth").unwrap();
+    let sky = default_earth();
+    let segments = include_str!("../../docs/data/fog-horizon-segments.csv");
+    let reference = include_str!("../../docs/data/fog-horizon-reference.jsonl");
+    let (mut rows, mut dark) = (0, 0);
+    let mut errors = Vec::new();
+    for (line, json) in segments.lines().skip(1).zip(reference.lines()) {
+        let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let v: serde_json::Value = serde_json::from_str(json).unwrap();
+        assert_eq!(
+            v["geometry"]["camera_altitude_m"].as_f64(),
+            Some(f[0]),
+            "{line}"
+        );
+        assert_eq!(v["geometry"]["distance_m"].as_f64(), Some(f[1]), "{line}");
+        assert_eq!(
+            v["geometry"]["sun_zenith_deg"].as_f64(),
+            Some(f[3]),
+            "{line}"
+        );
+        let g = skytables_bake::solvers::probe::FogGeometry {
+            camera_altitude_m: f[0],
+            distance_m: f[1],
+            azimuth_deg: f[2],
+            sun_zenith_deg: f[3],
+            target_altitude_m: f[4],
+        };
+        let (c, t, s) = g.vectors(&atm);
+        let (inscatter, transmittance) = sky.fog_xyz(c.as_vec3(), t.as_vec3(), s.as_vec3());
+        assert!(ok(inscatter) && ok(transmittance), "{line}");
+        rows += 1;
+        let want_t = v["transmittance_xyz"][1].as_f64().unwrap();
+        let et = transmittance.y as f64 / want_t - 1.0;
+        let far = f[1] > 100_000.0;
+        let bound_t = match (far, want_t) {
+            (false, _) => 0.015,
+            (true, x) if x >= 0.3 => 0.04,
+            (true, x) if x >= 0.1 => 0.13,
+            _ => 0.60,
+        };
+        assert!(
+            et.abs() <= bound_t,
+            "{line}: transmittance {:+.2} % beyond {:.1} %",
+            100.0 * et,
+            100.0 * bound_t
+        );
+        let want = v["xyz"][1].as_f64().unwrap();
+        let se = v["xyz_std_error"][1].as_f64().unwrap();
+        if !(want > 0.0) {
+            dark += 1;
+            continue;
+        }
+        let e = inscatter.y as f64 / want - 1.0;
+        let (case, bound) = match (f[3], far) {
+            (z, false) if z <= 80.0 => ("clear day, to 100 km", 0.04),
+            (z, true) if z <= 80.0 => ("clear day, beyond 100 km", 0.12),
+            (z, _) if z <= 92.0 => ("sun 5° up to 2° down", 0.25),
+            _ => ("dusk, sun 4°-6° down", 0.40),
+        };
+        eprintln!(
+            "{case:<26} {line}: in-scatter {:+.2} % (reference ± {:.2} %), transmittance {:+.2} %",
+            100.0 * e,
+            100.0 * se / want,
+            100.0 * et
+        );
+        assert!(
+            e.abs() <= bound + 3.0 * se / want,
+            "{case} {line}: {:+.2} % beyond {:.0} % + 3 se",
+            100.0 * e,
+            100.0 * bound
+        );
+        errors.push(e.abs());
+    }
+    assert_eq!(
+        rows,
+        segments.lines().count() - 1,
+        "every segment has a reference"
+    );
+    let s = skytables_bake::tools::accuracy::stats(errors);
+    eprintln!(
+        "fog to the horizon: {} segments lit, {dark} dark in the reference: in-scatter median {:.2} %, p99 {:.2} %, worst {:.2} %",
+        s.count,
+        100.0 * s.median,
+        100.0 * s.p99,
+        100.0 * s.max
+    );
+}
+
+/// Fog along rays to the horizon and beyond, read in pieces of the
+/// tables' distance (`Sky::fog_beyond`), through the small bake: from
+/// cameras at 0.3 to 15 km, along views 0.05° and 1° below each camera's
+/// horizon and 2° above it, for the sun from the zenith to 18° below the
+/// horizon, targets every 2 km out to the ground (or 1 200 km): finite,
+/// non-negative, the transmittance non-increasing with distance (physics:
+/// a longer segment holds more air; to 10⁻⁴ relative), and continuous across every piece
+/// boundary (the in-scatter and the transmittance 1 m either side differ
+/// by less than 0.1 %). A target above the atmosphere is seen through the
+/// whole air column: its transmittance is the ray's transmittance to the
+/// top within 4 % (it was 0 when a long segment extrapolated the table's
+/// last per-metre depth; 2.7 % measured in Z at 85° from the zenith, where
+/// the two pieces' channel transmittances multiply: a channel's
+/// sunlight-weighted transmittance is not the product of its pieces',
+/// docs/where-methods-fail.md "Fog at sunset and to the horizon").
+#[test]
+fn fog_to_the_horizon_is_finite_monotone_and_continuous() {
+    let sky = sky();
+    let rg = sky.planet_radius_m();
+    let piece = Scene::default().fog_distance_m as f32;
+    let (mut worst_jump, mut checked) = (0f32, 0);
+    for h in [300.0f32, 1000.0, 3000.0, 10_000.0, 15_000.0] {
+        let c = Vec3::new(0.0, 0.0, rg + h);
+        let horizon_deg = 90.0 + (rg / (rg + h)).acos().to_degrees();
+        for view_zenith in [horizon_deg + 0.05, horizon_deg + 1.0, 88.0] {
+            for sun_zenith in [0.0f32, 60.0, 88.0, 90.0, 92.0, 96.0, 102.0, 108.0] {
+                let v = dir(view_zenith, 30.0);
+                let s = dir(sun_zenith, 0.0);
+                let ground = {
+                    let b = c.dot(v);
+                    let disc = b * b - (c.length_squared() - rg * rg);
+                    if disc > 0.0 && b < 0.0 {
+                        -b - disc.sqrt()
+                    } else {
+                        1.2e6
+                    }
+                };
+                let mut last_t = Vec3::ONE;
+                let mut d = 2000.0f32;
+                while d <= ground.min(1.2e6) {
+                    let (i, t) = sky.fog(c, c + v * d, s);
+                    assert!(
+                        ok(i) && ok(t) && t.cmple(Vec3::ONE).all(),
+                        "{h} m {view_zenith}° {d} m: {i} {t}"
+                    );
+                    assert!(
+                        // Rounding slack: above the aerial tables a rising
+                        // piece's T(q→e) = T_top(q)/T_top(e) reads two
+                        // transmittance-table nodes whose f32 interpolation
+                        // moves by 10⁻⁵ relative (8·10⁻⁶ measured).
+                        t.cmple(last_t * (1.0 + 1e-4) + 1e-7).all(),
+                        "{h} m, view {view_zenith}°, sun {sun_zenith}°: transmittance rises at {d} m: {t} after {last_t}"
+                    );
+                    last_t = t;
+                    d += 2000.0;
+                    checked += 1;
+                }
+                let mut edge = piece;
+                while edge < ground.min(1.2e6) - 1.0 {
+                    let (i0, t0) = sky.fog(c, c + v * (edge - 1.0), s);
+                    let (i1, t1) = sky.fog(c, c + v * (edge + 1.0), s);
+                    let jump_i = ((i1 - i0).abs() / i0.max(Vec3::splat(1e-12))).max_element();
+                    let jump_t = ((t1 - t0).abs() / t0.max(Vec3::splat(1e-12))).max_element();
+                    if i0.max_element() > 1e-9 {
+                        worst_jump = worst_jump.max(jump_i);
+                        assert!(
+                            jump_i < 1e-3,
+                            "{h} m, view {view_zenith}°, sun {sun_zenith}°: in-scatter jumps {jump_i} at {edge} m"
+                        );
+                    }
+                    assert!(
+                        jump_t < 1e-3,
+                        "{h} m, view {view_zenith}°: transmittance jumps {jump_t} at {edge} m"
+                    );
+                    edge += piece;
+                }
+            }
+        }
+    }
+    eprintln!(
+        "fog to the horizon: {checked} segments, worst jump across a piece boundary {:.4} %",
+        100.0 * worst_jump
+    );
+    // A target above the atmosphere: the whole column, not 0.
+    let c = Vec3::new(0.0, 0.0, rg + 1000.0);
+    for zenith in [0.0f32, 60.0, 85.0] {
+        let v = dir(zenith, 0.0);
+        let (_, t) = sky.fog(c, c + v * 1.0e7, dir(30.0, 0.0));
+        let want = sky.transmittance_to_top(c, v);
+        let e = (t / want - Vec3::ONE).abs().max_element();
+        eprintln!(
+            "target in space, view zenith {zenith}°: {t} against {want}: {:.2} %",
+            100.0 * e
+        );
+        assert!(e < 0.04, "view zenith {zenith}°: {t} against {want}");
     }
 }
