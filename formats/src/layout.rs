@@ -17,7 +17,7 @@ pub const ENDIAN_MARKER: u32 = 0x0102_0304;
 /// Major format version written by this code. A reader refuses newer majors.
 pub const FORMAT_MAJOR: u16 = 1;
 /// Minor format version written by this code. Minor versions only add.
-pub const FORMAT_MINOR: u16 = 2;
+pub const FORMAT_MINOR: u16 = 3;
 /// Size of the fixed header, bytes.
 pub const HEADER_SIZE: usize = 128;
 /// Size of one section directory entry, bytes.
@@ -92,6 +92,20 @@ pub enum SectionKind {
     /// (nm), so that X = Σ_c x̄_c L_c (likewise Y, Z) folds the channels to
     /// colour. Required in spectral files, absent in colour files.
     SpectralChannels = 16,
+    /// Column densities of straight segments (format 1.3), over the
+    /// segment optical depth's axes (camera r, end of the segment,
+    /// distance): per constituent k, C_k/d = (1/d)∫ρ_k ds (dimensionless
+    /// relative density, so C_k/d is the segment's mean density; at d = 0
+    /// the local density). Columns add along a segment, where channel
+    /// transmittances do not multiply; the runtime folds them to each
+    /// channel with [`SectionKind::ColumnFold`]. Colour files only.
+    SegmentColumns = 17,
+    /// How column densities fold to channel transmittances (format 1.3),
+    /// over (spectral bin): per bin the channels' weights w_c (the
+    /// sunlight-weighted fold, each channel's weights summing to 1) and
+    /// each constituent's extinction coefficient at relative density 1,
+    /// m⁻¹: T_c = Σ_bins w_c exp(−Σ_k σ_k C_k). Colour files only.
+    ColumnFold = 18,
 }
 
 impl SectionKind {
@@ -115,6 +129,8 @@ impl SectionKind {
             14 => SegmentDepth,
             15 => IrradianceSh,
             16 => SpectralChannels,
+            17 => SegmentColumns,
+            18 => ColumnFold,
             _ => return None,
         })
     }
@@ -139,6 +155,8 @@ impl SectionKind {
             SegmentDepth => "segment optical depth",
             IrradianceSh => "irradiance harmonics",
             SpectralChannels => "spectral channels",
+            SegmentColumns => "segment columns",
+            ColumnFold => "column fold",
         }
     }
 }

@@ -23,6 +23,16 @@ pub const MAX_CHANNELS: u32 = 128;
 /// x̄, ȳ, z̄ integrated over the bin (nm).
 pub const SPECTRAL_CHANNEL_FIELDS: u32 = 6;
 
+/// The most constituents a file holds (the single-scattering tables, the
+/// summed shadow table's and the segment columns' channels).
+pub const MAX_CONSTITUENTS: u32 = 8;
+
+/// The fields per bin of the column-fold section (format 1.3): the X, Y
+/// and Z channels' weights (or the file's three channels'), then the
+/// extinction coefficient of constituents 0 to 7 at relative density 1,
+/// m⁻¹ (0 past the file's constituents).
+pub const COLUMN_FOLD_FIELDS: u32 = 3 + MAX_CONSTITUENTS;
+
 /// How many nodes an axis may have.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Count {
@@ -134,6 +144,9 @@ pub enum Channels {
     Colour,
     /// One per constituent (1 to 8), ln(1 + C/1 m) of column densities.
     PerConstituent,
+    /// One field per constituent (1 to 8): the segment columns' mean
+    /// densities.
+    ConstituentFields,
     /// A fixed number of fields documented per kind.
     Fields(u32),
 }
@@ -148,7 +161,9 @@ impl Channels {
                 Some(ChannelLayout::Xyz | ChannelLayout::LinearSrgb | ChannelLayout::Spectral)
             ),
             Channels::PerConstituent => layout == Some(ChannelLayout::LogColumnDensity),
-            Channels::Fields(_) => layout == Some(ChannelLayout::Fields),
+            Channels::Fields(_) | Channels::ConstituentFields => {
+                layout == Some(ChannelLayout::Fields)
+            }
         }
     }
 
@@ -160,7 +175,9 @@ impl Channels {
                 Some(ChannelLayout::Spectral) => (1..=MAX_CHANNELS).contains(&n),
                 _ => n == 3,
             },
-            Channels::PerConstituent => (1..=8).contains(&n),
+            Channels::PerConstituent | Channels::ConstituentFields => {
+                (1..=MAX_CONSTITUENTS).contains(&n)
+            }
             Channels::Fields(k) => n == k,
         }
     }
@@ -340,6 +357,16 @@ const SKY_AXES: [AxisSpec; 4] = [
     COS_PHI,
 ];
 const FIELD_AXES: [AxisSpec; 2] = [SUN, RADIUS];
+const SEGMENT_AXES: [AxisSpec; 3] = [
+    RADIUS,
+    axis(
+        "segment end",
+        AxisMapping::Linear,
+        Count::AtLeast(2),
+        Range::Exactly(0.0, 1.0),
+    ),
+    DISTANCE,
+];
 
 const fn spec(
     kind: SectionKind,
@@ -366,7 +393,7 @@ use Encodings::{Linear, LinearOrLog};
 use Storage::{F32, Grid};
 
 /// Every section kind's spec, in kind order (kind k is `SPECS[k − 1]`).
-pub const SPECS: [SectionSpec; 16] = [
+pub const SPECS: [SectionSpec; 18] = [
     spec(
         SectionKind::Metadata,
         &[],
@@ -537,16 +564,7 @@ pub const SPECS: [SectionSpec; 16] = [
     ),
     spec(
         SectionKind::SegmentDepth,
-        &[
-            RADIUS,
-            axis(
-                "segment end",
-                AxisMapping::Linear,
-                Count::AtLeast(2),
-                Range::Exactly(0.0, 1.0),
-            ),
-            DISTANCE,
-        ],
+        &SEGMENT_AXES,
         Colour,
         Grid,
         Linear,
@@ -580,6 +598,29 @@ pub const SPECS: [SectionSpec; 16] = [
             Range::Unchecked,
         )],
         Fields(SPECTRAL_CHANNEL_FIELDS),
+        F32,
+        Linear,
+        Tag::Zero,
+        false,
+    ),
+    spec(
+        SectionKind::SegmentColumns,
+        &SEGMENT_AXES,
+        Channels::ConstituentFields,
+        Grid,
+        Linear,
+        Tag::Zero,
+        false,
+    ),
+    spec(
+        SectionKind::ColumnFold,
+        &[axis(
+            "spectral bin",
+            AxisMapping::Index,
+            Count::AtLeast(1),
+            Range::Unchecked,
+        )],
+        Fields(COLUMN_FOLD_FIELDS),
         F32,
         Linear,
         Tag::Zero,
@@ -765,11 +806,16 @@ fn check_channels(s: &SectionSpec, e: &SectionEntry) -> Result<(), Mismatch> {
             "the spec wants 4 (log column density)",
             "the spec wants 1 to 8 (one per constituent)",
         ),
+        Channels::ConstituentFields => (
+            "the spec wants 5 (fields)",
+            "the spec wants 1 to 8 (one per constituent)",
+        ),
         Channels::Fields(k) => (
             "the spec wants 5 (fields)",
             match k {
                 4 => "the spec wants 4 fields",
                 6 => "the spec wants 6 fields",
+                11 => "the spec wants 11 fields",
                 _ => "the spec wants 2 fields",
             },
         ),
@@ -921,6 +967,7 @@ mod tests {
             Channels::Bytes => (ChannelLayout::None, 1),
             Channels::Colour => (ChannelLayout::Xyz, 3),
             Channels::PerConstituent => (ChannelLayout::LogColumnDensity, 3),
+            Channels::ConstituentFields => (ChannelLayout::Fields, 3),
             Channels::Fields(k) => (ChannelLayout::Fields, k),
         };
         SectionEntry {

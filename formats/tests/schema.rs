@@ -44,7 +44,10 @@ fn the_schema_table_matches_the_specs() {
         let code: u32 = code.parse().unwrap();
         let kind = SectionKind::from_code(code).expect("a known kind");
         let spec = spec_of(kind);
-        let name = name.trim_end_matches(" (1.1)").trim_end_matches(" (1.2)");
+        let name = name
+            .trim_end_matches(" (1.1)")
+            .trim_end_matches(" (1.2)")
+            .trim_end_matches(" (1.3)");
         assert_eq!(name, kind.name(), "kind {code}'s name");
         let written = if let Some(k) = axes.strip_prefix("same axes as ") {
             let k: usize = k.split(',').next().unwrap().trim().parse().unwrap();
@@ -65,6 +68,7 @@ fn the_schema_table_matches_the_specs() {
             Channels::Bytes => channels == "bytes",
             Channels::Colour => channels == "3 or N",
             Channels::PerConstituent => channels.starts_with("one per constituent"),
+            Channels::ConstituentFields => channels.starts_with("one field per constituent"),
             Channels::Fields(k) => channels.starts_with(&format!("{k} fields")),
         };
         assert!(

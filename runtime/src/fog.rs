@@ -9,7 +9,7 @@
 //! order).
 
 use crate::coords::{cos_phi_from, phase_value, unit};
-use crate::load::{Sky, Table3, Table5};
+use crate::load::{SegmentColumns, Sky, Table3, Table5};
 use crate::simd::{Corners, Row6, decode4, first_stage, first_stage_block, xyz};
 use glam::{Vec3, Vec4, Vec4Swizzles};
 use skytables_formats::interp::AxisCoord;
@@ -182,8 +182,16 @@ impl Sky<'_> {
             return self.fog_piece(f, rows, v, d);
         }
         let (near, t_near) = self.fog_piece(f, rows, v, piece);
-        let (far, t_far) = self.fog_beyond(c + v * piece, v, f.to_sun, d - piece);
-        (near + t_near * far, t_near * t_far)
+        let columns = self.columns.map(|cols| {
+            let c1 = segment_columns(&cols, f, self.planet_radius_m, v.dot(f.up), piece);
+            (cols, c1, fold_columns(&cols, &c1))
+        });
+        let start = Start {
+            inscatter: near,
+            transmittance: t_near,
+            columns,
+        };
+        self.fog_beyond(c + v * piece, v, f.to_sun, d - piece, start)
     }
 
     /// The longest segment one read of the fog tables answers: the shorter
@@ -208,21 +216,27 @@ impl Sky<'_> {
         mapping::distance_to_top(r, (c.dot(v) / r).clamp(-1.0, 1.0), top)
     }
 
-    /// The fog of a segment of `length` m from `p` (planet-centred, m)
-    /// along the unit `v`, the sun along the unit `s`, where the segment
-    /// began [`Sky::fog_piece_m`] or more before `p`: pieces of the
-    /// tables' length read from successive cameras along the segment, each
-    /// piece's in-scatter seen through the transmittance of the pieces
-    /// before it, S = S₁ + T₁·(S₂ + T₂·(…)), T = T₁·T₂·…. A piece that
-    /// starts above the aerial tables' highest camera and rises (a long
-    /// segment climbing out of the air) is the sky tables' difference
-    /// ([`Sky::fog_above_tables`]). At most [`MAX_FOG_PIECES`] pieces; a
-    /// longer rest is read as the tables' last distance.
-    pub(crate) fn fog_beyond(&self, p: Vec3, v: Vec3, s: Vec3, length: f32) -> (Vec3, Vec3) {
+    /// The fog of a segment whose first piece, [`Sky::fog_piece_m`] long,
+    /// is `start`, going on for `length` m from `p` (planet-centred, m)
+    /// along the unit `v`, the sun along the unit `s`: pieces of the tables'
+    /// length read from successive cameras along the segment, each piece's
+    /// in-scatter seen through the transmittance of the pieces before it,
+    /// S = S₁ + T₁·S₂ + T₁₂·S₃ + …. The transmittance to the end of piece
+    /// k is T₁·F(C₁ + … + C_k)/F(C₁) with the pieces' column densities C
+    /// and their fold F (format 1.3: a channel's transmittance is a
+    /// sunlight-weighted average over wavelengths, which does not multiply
+    /// across pieces as the columns add), else the product of the pieces'
+    /// transmittances. A piece that starts above the aerial tables'
+    /// highest camera and rises (a long segment climbing out of the air) is
+    /// the sky tables' difference ([`Sky::fog_above_tables`]). At most
+    /// [`MAX_FOG_PIECES`] pieces; a longer rest is read as the tables' last
+    /// distance.
+    fn fog_beyond(&self, p: Vec3, v: Vec3, s: Vec3, length: f32, start: Start<'_>) -> (Vec3, Vec3) {
         let piece = self.fog_piece_m();
         let r_top = self.aerial_multiple.axes[1].hi as f32;
         let (mut p, mut rest) = (p, length);
-        let (mut inscatter, mut transmittance) = (Vec3::ZERO, Vec3::ONE);
+        let (mut inscatter, mut transmittance) = (start.inscatter, start.transmittance);
+        let mut columns = start.columns;
         for k in 0..MAX_FOG_PIECES {
             let (q, r) = self.position_radius(p);
             if r > r_top && v.dot(q) >= 0.0 {
@@ -237,7 +251,17 @@ impl Sky<'_> {
             let f = self.fog_frame((q, r), s);
             let (si, ti) = self.fog_piece(&f, FromTables, v, len);
             inscatter += transmittance * si;
-            transmittance *= ti;
+            transmittance = match columns.as_mut() {
+                Some((cols, sum, first)) => {
+                    let ck = segment_columns(cols, &f, self.planet_radius_m, v.dot(f.up), len);
+                    for (a, b) in sum.iter_mut().zip(ck) {
+                        *a += b;
+                    }
+                    let ratio = fold_columns(cols, sum) / first.max(Vec3::splat(f32::MIN_POSITIVE));
+                    start.transmittance * ratio.clamp(Vec3::ZERO, Vec3::ONE)
+                }
+                None => transmittance * ti,
+            };
             rest -= len;
             if !(rest > 0.0) {
                 break;
@@ -580,4 +604,112 @@ impl<'a, 'b> FogView<'a, 'b> {
             }
         }
     }
+}
+
+/// A long segment's first piece ([`Sky::fog_beyond`]): its in-scatter and
+/// transmittance, and with the file's segment columns, their table, the
+/// piece's columns and their fold.
+#[derive(Clone, Copy)]
+struct Start<'a> {
+    inscatter: Vec3,
+    transmittance: Vec3,
+    columns: Option<(SegmentColumns<'a>, [f32; MAX_CONSTITUENTS], Vec3)>,
+}
+
+/// The most constituents of a file (the segment columns' channels).
+const MAX_CONSTITUENTS: usize = skytables_formats::spec::MAX_CONSTITUENTS as usize;
+
+/// Column densities C_k = ∫ρ_k ds (relative density × m) of the segment of
+/// `d` m from the frame's camera along zenith cosine `mu`, per
+/// constituent, from the segment columns (kind 17: C_k/d over camera
+/// radius, segment end and distance, read as the segment table is, the
+/// column C = x·d interpolated in d between nodes so it grows with d).
+/// Non-finite or negative values read as 0.
+fn segment_columns(
+    cols: &SegmentColumns<'_>,
+    f: &FogFrame,
+    planet: f32,
+    mu: f32,
+    d: f32,
+) -> [f32; MAX_CONSTITUENTS] {
+    let t = &cols.table;
+    let a = &t.axes;
+    let nk = cols.constituents.min(MAX_CONSTITUENTS);
+    let n = [a[0].count, a[1].count, a[2].count];
+    let (r, rho2) = (f.seg_r, f.seg_rho2);
+    let h = (r - planet).min(a[0].hi as f32 - planet);
+    let e2 = (rho2 + d * (d + 2.0 * r * mu)).max(0.0);
+    let h_end = e2 / ((e2 + planet * planet).sqrt() + planet);
+    let d_max = a[2].hi as f32;
+    let dt = d.min(d_max);
+    let cr = mapping::radius_coord_from_rho(rho2.sqrt(), t.radius_inv_h, n[0]);
+    let ce = mapping::segment_end_coord(n[1], planet, h, dt, h_end);
+    let cd = (dt / d_max).clamp(0.0, 1.0).sqrt() * (n[2] - 1) as f32;
+    let (ir, gr) = pair(AxisCoord::full(cr, n[0]));
+    let (ie, ge) = pair(AxisCoord::full(ce, n[1]));
+    let (i, fd) = AxisCoord::full(cd, n[2]).split();
+    let node_d = |k: u32| {
+        let u = k as f32 / (n[2] - 1).max(1) as f32;
+        d_max * u * u
+    };
+    let (d0, d1) = (node_d(i), node_d(i + 1));
+    let mut out = [0f32; MAX_CONSTITUENTS];
+    for (k, o) in out.iter_mut().enumerate().take(nk) {
+        let (mut lo, mut hi) = (0f32, 0f32);
+        for (jr, wr) in gr.iter().enumerate() {
+            for (je, we) in ge.iter().enumerate() {
+                let row = ((ir + jr) * n[1] as usize + ie + je) * n[2] as usize + i as usize;
+                let at = |node: usize| {
+                    let x = t.data.get(node * nk + k).copied().unwrap_or(0.0);
+                    if x.is_finite() && x > 0.0 { x } else { 0.0 }
+                };
+                lo += wr * we * at(row);
+                hi += wr * we * at(row + 1);
+            }
+        }
+        let c = if i == 0 || d > d_max {
+            (lo + fd * (hi - lo)) * d
+        } else {
+            let (c0, c1) = (lo * d0, hi * d1);
+            c0 + (dt - d0) / (d1 - d0) * (c1 - c0)
+        };
+        *o = if c.is_finite() && c > 0.0 { c } else { 0.0 };
+    }
+    out
+}
+
+/// The channels' sunlight-weighted transmittance of column densities
+/// `c` (relative density × m per constituent), from the column fold
+/// (kind 18): T_ch = Σ_bins w_ch exp(−Σ_k σ_k C_k), in [0, 1].
+fn fold_columns(cols: &SegmentColumns<'_>, c: &[f32; MAX_CONSTITUENTS]) -> Vec3 {
+    let fields = skytables_formats::spec::COLUMN_FOLD_FIELDS as usize;
+    let nk = cols.constituents.min(MAX_CONSTITUENTS);
+    let mut t = [0f32; 3];
+    for row in cols.fold.chunks_exact(fields) {
+        let mut tau = 0f32;
+        for k in 0..nk {
+            let sigma = row[3 + k];
+            if sigma.is_finite() && sigma > 0.0 {
+                tau += sigma * c[k];
+            }
+        }
+        let e = if tau.is_finite() {
+            exp_fast(-tau.min(80.0))
+        } else {
+            0.0
+        };
+        for (ch, tc) in t.iter_mut().enumerate() {
+            let w = row[ch];
+            if w.is_finite() {
+                *tc += w * e;
+            }
+        }
+    }
+    Vec3::from_array(t.map(|x| {
+        if x.is_finite() {
+            x.clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }))
 }

@@ -210,6 +210,17 @@ pub(crate) struct Table3<'a> {
     pub radius_inv_h: f32,
 }
 
+/// The segment columns (kind 17: C_k/d per constituent over the segment
+/// table's axes) and the column fold (kind 18: per spectral bin, three
+/// channel weights and eight extinction coefficients, m⁻¹).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SegmentColumns<'a> {
+    pub table: Table3<'a>,
+    /// Constituents per node (1 to 8).
+    pub constituents: usize,
+    pub fold: &'a [f32],
+}
+
 /// Constants of the transmittance table's axes (f32, as a query would
 /// compute them): H² and H of the atmosphere, r_max² − R² of the radius axis.
 #[derive(Debug, Clone, Copy)]
@@ -274,6 +285,9 @@ pub struct Sky<'a> {
     pub(crate) aerial_single: [Option<(Table5<'a>, u32, f32)>; MAX_SCATTERERS],
     pub(crate) aerial_multiple: Table5<'a>,
     pub(crate) segment_depth: Table3<'a>,
+    /// The segment columns and their fold (format 1.3; `None` in older
+    /// files and spectral files): long segments' transmittance.
+    pub(crate) columns: Option<SegmentColumns<'a>>,
     /// Irradiance harmonics: [μ_s][r][k][3], with the coefficient count.
     pub(crate) irradiance_sh: (Table2<'a>, u32),
     /// 1/A of the harmonics' sun axis (Bruneton 2017).
@@ -459,6 +473,8 @@ struct Found<'a> {
     n_aerial: usize,
     aerial_multiple: Option<Table5<'a>>,
     segment_depth: Option<Table3<'a>>,
+    segment_columns: Option<(Table3<'a>, u32, u32)>,
+    column_fold: Option<(&'a [f32], u32)>,
     irradiance_sh: Option<(Table2<'a>, u32)>,
     voxels: Option<(&'a [f32], SectionEntry)>,
     voxel_dirs: Option<(&'a [f32], SectionEntry, u32)>,
@@ -527,6 +543,15 @@ impl<'a> Found<'a> {
                     radius_inv_h: 0.0,
                 });
             }
+            SectionKind::SegmentColumns => {
+                let table = Table3 {
+                    data,
+                    axes: [e.axes[0], e.axes[1], e.axes[2]],
+                    radius_inv_h: 0.0,
+                };
+                self.segment_columns = Some((table, e.channel_count, i));
+            }
+            SectionKind::ColumnFold => self.column_fold = Some((data, i)),
             SectionKind::IrradianceSh => {
                 self.irradiance_sh = Some((
                     Table2 {
@@ -762,7 +787,48 @@ impl<'a> Found<'a> {
         for s in self.aerial_single.iter_mut().flatten() {
             s.0.k = k;
         }
+        if let Some((table, _, i)) = self.segment_columns.as_mut() {
+            let ca = table.axes;
+            expect(
+                ca[0].lo == planet && ca[0].hi <= top && ca[0].hi > planet,
+                *i,
+                SectionKind::SegmentColumns,
+                "the radius axis does not start at the planet or leaves the atmosphere",
+            )?;
+            table.radius_inv_h = axis_consts(planet, top, 0.0, ca[0].hi).radius_inv_h;
+        }
         Ok(())
+    }
+
+    /// The segment columns with their fold (format 1.3): both or neither,
+    /// never in a spectral file (whose channels are its bins).
+    fn columns(&self) -> Result<Option<SegmentColumns<'a>>, LoadError> {
+        match (self.segment_columns, self.column_fold) {
+            (None, None) => Ok(None),
+            (Some((_, _, i)), None) => Err(LoadError::BadShape {
+                section: i,
+                kind: SectionKind::SegmentColumns.name(),
+                reason: "segment columns without a column fold section",
+            }),
+            (None, Some((_, i))) => Err(LoadError::BadShape {
+                section: i,
+                kind: SectionKind::ColumnFold.name(),
+                reason: "a column fold without a segment columns section",
+            }),
+            (Some((table, n, i)), Some((fold, _))) => {
+                expect(
+                    !matches!(self.colour, Some((ChannelLayout::Spectral, _))),
+                    i,
+                    SectionKind::SegmentColumns,
+                    "a spectral file holds no segment columns",
+                )?;
+                Ok(Some(SegmentColumns {
+                    table,
+                    constituents: n as usize,
+                    fold,
+                }))
+            }
+        }
     }
 
     /// Ties the sections together ([`Found::fill_phases`],
@@ -791,6 +857,7 @@ impl<'a> Found<'a> {
                 .aerial_multiple
                 .ok_or(missing("aerial perspective (multiple scattering)"))?,
             segment_depth: self.segment_depth.ok_or(missing("segment optical depth"))?,
+            columns: self.columns()?,
             irradiance_sh: self.irradiance_sh.ok_or(missing("irradiance harmonics"))?,
             layout: self.layout_kind.unwrap_or(ChannelLayout::Xyz),
             spectral: None,

@@ -673,14 +673,16 @@ fn long_grazing_fog_segments_against_the_quadrature() {
 /// tables' 100 km are read in pieces (`Sky::fog_beyond`). Each in-scatter
 /// error must stay within its case's bound plus 3 of the reference's
 /// standard errors; the bounds are the worst errors measured on
-/// 2026-12-22 (session 13, docs/where-methods-fail.md "Fog to the
-/// horizon") with a margin: the clear day within 100 km 3.3 %, beyond it
-/// 10.6 %; the sun 0°–5° up and 2° down 23 %; dusk (4°–6° down) 37 %.
+/// 2026-12-22 (session 13, docs/where-methods-fail.md "Fog at sunset and
+/// to the horizon") with a margin, as the largest |error| − 3 se: the clear day
+/// within 100 km 3.3 %, beyond it 11.3 %; the sun 5° up to 2° down 23 %;
+/// dusk (4°–6° down) 41 %.
 /// The transmittance against the reference's direct integration: within
-/// 100 km 1.1 % at worst; beyond, where a channel's sunlight-weighted
-/// transmittance is no longer the product of its pieces' (a colour
-/// channel spans wavelengths whose depths differ), 3.3 % for T ≥ 0.3,
-/// 12 % for T ≥ 0.1 and 55 % below.
+/// 100 km 1.1 % at worst; beyond, from the pieces' column densities folded
+/// per spectral bin (format 1.3; the product of the pieces' channel
+/// transmittances was 3.3 % off at worst for T ≥ 0.3, 12 % for T ≥ 0.1
+/// and 55 % below, since a colour channel spans wavelengths whose depths
+/// differ): 0.48 % for T ≥ 0.3, 1.5 % for T ≥ 0.1 and 3.5 % below.
 #[test]
 fn fog_to_the_horizon_against_the_reference() {
     let atm = Atmosphere::load("earth").unwrap();
@@ -719,9 +721,9 @@ fn fog_to_the_horizon_against_the_reference() {
         let far = f[1] > 100_000.0;
         let bound_t = match (far, want_t) {
             (false, _) => 0.015,
-            (true, x) if x >= 0.3 => 0.04,
-            (true, x) if x >= 0.1 => 0.13,
-            _ => 0.60,
+            (true, x) if x >= 0.3 => 0.007,
+            (true, x) if x >= 0.1 => 0.02,
+            _ => 0.05,
         };
         assert!(
             et.abs() <= bound_t,
@@ -740,7 +742,7 @@ fn fog_to_the_horizon_against_the_reference() {
             (z, false) if z <= 80.0 => ("clear day, to 100 km", 0.04),
             (z, true) if z <= 80.0 => ("clear day, beyond 100 km", 0.12),
             (z, _) if z <= 92.0 => ("sun 5° up to 2° down", 0.25),
-            _ => ("dusk, sun 4°-6° down", 0.40),
+            _ => ("dusk, sun 4°-6° down", 0.45),
         };
         eprintln!(
             "{case:<26} {line}: in-scatter {:+.2} % (reference ± {:.2} %), transmittance {:+.2} %",

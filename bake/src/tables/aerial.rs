@@ -446,16 +446,22 @@ pub struct SegmentSizes {
 /// where the segment ends rather than by its direction, so terrain targets
 /// (end altitudes near the ground) fall on nodes, and the grazing rays that
 /// a view-cosine axis crowds into one cell spread over the whole axis.
+///
+/// Returns the depths, then each node's segment columns over the same axes
+/// (C_k/d per constituent k, its mean relative density along the segment,
+/// the local density at d = 0: `SegmentColumns`, which add along a
+/// segment where channel transmittances do not multiply), then the axes.
 pub fn precompute_segment_depth(
     atm: &Atmosphere,
     sizes: SegmentSizes,
     max_radius_m: f64,
     fog_distance_m: f64,
     fold: &Fold,
-) -> (Vec<f32>, [Axis; 3]) {
+) -> (Vec<f32>, Vec<f32>, [Axis; 3]) {
     let rg = atm.planet_radius_m;
     let nw = atm.wavelengths.len();
     let nc = fold.count();
+    let nk = atm.species.len();
     let sun_fold = fold.scaled(&atm.sun_irradiance);
     let sun_norm: Vec<f64> = sun_fold.iter().map(|r| r.iter().sum()).collect();
     let axes = [
@@ -480,31 +486,35 @@ pub fn precompute_segment_depth(
     ];
     let nd = sizes.distance as usize;
     let ne = sizes.end as usize;
-    let rows: Vec<Vec<f32>> = (0..sizes.radius)
+    let rows: Vec<(Vec<f32>, Vec<f32>)> = (0..sizes.radius)
         .into_par_iter()
         .map(|i| {
             let r = mapping::radius_value(sizes.radius, rg, max_radius_m, i as f64);
             let h = r - rg;
             let x = DVec3::new(0.0, 0.0, r);
             let mut out = vec![0f32; ne * nd * nc];
+            let mut columns = vec![0f32; ne * nd * nk];
             let rho = optics::densities_at(atm, x);
             for e in 0..ne {
                 for k in 0..nd {
                     let u = k as f64 / (nd - 1).max(1) as f64;
                     let d = fog_distance_m * u * u;
                     let at = (e * nd + k) * nc;
-                    let tau: Vec<f64> = if d > 0.0 {
+                    let c = if d > 0.0 {
                         let h_end =
                             mapping::segment_end_value(sizes.end, rg, h, d, e as f64).max(0.0);
                         let mu = mapping::segment_mu(rg, h, d, h_end);
                         let v = DVec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
-                        let c = optics::column_densities(atm, x, v, 0.0, d);
-                        (0..nw).map(|w| optics::optical_depth(atm, &c, w)).collect()
+                        optics::column_densities(atm, x, v, 0.0, d)
                     } else {
-                        (0..nw)
-                            .map(|w| optics::optical_depth(atm, &rho, w))
-                            .collect()
+                        rho
                     };
+                    let tau: Vec<f64> =
+                        (0..nw).map(|w| optics::optical_depth(atm, &c, w)).collect();
+                    for (j, cj) in c.iter().take(nk).enumerate() {
+                        let per_m = if d > 0.0 { cj / d } else { *cj };
+                        columns[(e * nd + k) * nk + j] = per_m as f32;
+                    }
                     for c in 0..nc {
                         out[at + c] = if d > 0.0 {
                             let tc: f64 = sun_fold[c]
@@ -526,8 +536,32 @@ pub fn precompute_segment_depth(
                     }
                 }
             }
-            out
+            (out, columns)
         })
         .collect();
-    (rows.concat(), axes)
+    let (depth, columns): (Vec<Vec<f32>>, Vec<Vec<f32>>) = rows.into_iter().unzip();
+    (depth.concat(), columns.concat(), axes)
+}
+
+/// The column-fold section's values (`ColumnFold`, format 1.3): per
+/// wavelength bin b, the channels' sunlight weights w_c,b (each channel's
+/// summing to 1; the fold of [`precompute_segment_depth`]'s T_c) and each
+/// constituent's extinction coefficient at relative density 1, m⁻¹ (0 past
+/// the atmosphere's constituents), so that T_c = Σ_b w_c,b exp(−Σ_k σ_k,b C_k).
+pub fn column_fold(atm: &Atmosphere, fold: &Fold) -> Vec<f32> {
+    let sun_fold = fold.scaled(&atm.sun_irradiance);
+    let sun_norm: Vec<f64> = sun_fold.iter().map(|r| r.iter().sum()).collect();
+    let fields = skytables_formats::spec::COLUMN_FOLD_FIELDS as usize;
+    let nw = atm.wavelengths.len();
+    let mut v = vec![0f32; nw * fields];
+    for w in 0..nw {
+        let row = &mut v[w * fields..(w + 1) * fields];
+        for c in 0..3.min(sun_fold.len()) {
+            row[c] = (sun_fold[c][w] / sun_norm[c].max(1e-300)) as f32;
+        }
+        for (k, s) in atm.species.iter().enumerate() {
+            row[3 + k] = s.extinction_per_m(w) as f32;
+        }
+    }
+    v
 }

@@ -64,6 +64,9 @@ pub struct Resolution {
     pub aerial: super::aerial::AerialSizes,
     /// Segment optical-depth table (fog transmittance).
     pub segment: super::aerial::SegmentSizes,
+    /// Segment columns (format 1.3: long segments' transmittance, read
+    /// once per 100 km piece, so coarser than the segment table).
+    pub columns: super::aerial::SegmentSizes,
     /// Where single scattering takes the sun's attenuation from.
     pub sun_columns: SunColumns,
     /// Spectral sampling of the bake: this many equal wavelength bins over
@@ -235,6 +238,7 @@ impl Resolution {
             // +0.6 s; the clear sky's 12 give 0.052 %). The worst segments
             // left are transmittances below 10⁻⁵.
             self.segment.radius *= 4;
+            self.columns.radius *= 4;
         }
         self
     }
@@ -282,6 +286,11 @@ impl Resolution {
                 radius: 8,
                 end: 16,
                 distance: 16,
+            },
+            columns: super::aerial::SegmentSizes {
+                radius: 8,
+                end: 12,
+                distance: 8,
             },
             sun_columns: SunColumns::ShadowTable,
             spectral_bins: 0,
@@ -371,6 +380,13 @@ impl Default for Resolution {
                 radius: 12,
                 end: 48,
                 distance: 48,
+            },
+            // Measured (docs/where-methods-fail.md "Fog at sunset and to
+            // the horizon"): the horizon set's transmittance beyond 100 km.
+            columns: super::aerial::SegmentSizes {
+                radius: 12,
+                end: 24,
+                distance: 16,
             },
             // Measured (docs/evaluation.md): as accurate as the paper's
             // shadow table for single scattering, 10 % faster to bake.
@@ -541,9 +557,16 @@ fn compute(
         settings.scene.fog_distance_m.max(1.0),
         fold,
     );
-    let (segment_depth, segment_axes) = super::aerial::precompute_segment_depth(
+    let (segment_depth, _, segment_axes) = super::aerial::precompute_segment_depth(
         atm,
         res.segment,
+        fog_max_r,
+        settings.scene.fog_distance_m.max(1.0),
+        fold,
+    );
+    let (_, segment_columns, columns_axes) = super::aerial::precompute_segment_depth(
+        atm,
+        res.columns,
         fog_max_r,
         settings.scene.fog_distance_m.max(1.0),
         fold,
@@ -560,7 +583,9 @@ fn compute(
         voxel_dirs,
         aerial,
         segment_depth,
+        segment_columns,
         segment_axes,
+        columns_axes,
     };
     (tables, field)
 }
@@ -694,7 +719,9 @@ struct Tables {
     voxel_dirs: Vec<f32>,
     aerial: super::aerial::Aerial,
     segment_depth: Vec<f32>,
+    segment_columns: Vec<f32>,
     segment_axes: [Axis; 3],
+    columns_axes: [Axis; 3],
 }
 
 /// What every section of one bake shares: the (resampled) atmosphere, the
@@ -967,6 +994,7 @@ fn fog_sections(c: &Shape<'_>, t: Tables) -> Vec<SectionData> {
     // +2 to +5 % linear; on the 90 fog segments against the Monte Carlo,
     // median 1.75 → 0.92 % (`earth`), 6.1 → 3.3 % (`earth-hazy`).
     let (aerial, segment_depth, segment_axes) = (t.aerial, t.segment_depth, t.segment_axes);
+    let (segment_columns, columns_axes) = (t.segment_columns, t.columns_axes);
     let mut sections = Vec::new();
     for (k, data) in aerial.single {
         sections.push(SectionData::table(
@@ -1012,6 +1040,39 @@ fn fog_sections(c: &Shape<'_>, t: Tables) -> Vec<SectionData> {
         segment_depth,
         "segment_optical_depth",
     ));
+    // Format 1.3: the columns and their fold, from which the runtime gives
+    // a segment longer than the tables its transmittance (the channels'
+    // transmittances of its pieces do not multiply: docs/where-methods-fail.md
+    // "Fog at sunset and to the horizon"). A spectral file's channels are
+    // its bins, whose transmittances do multiply.
+    if layout != ChannelLayout::Spectral {
+        sections.push(SectionData::table(
+            SectionKind::SegmentColumns,
+            ChannelLayout::Fields,
+            atm.species.len() as u32,
+            0,
+            false,
+            columns_axes.to_vec(),
+            segment_columns,
+            "segment_columns",
+        ));
+        let fold_axis = Axis {
+            count: atm.wavelengths.len() as u32,
+            mapping: AxisMapping::Index,
+            lo: 0.0,
+            hi: (atm.wavelengths.len() - 1) as f64,
+        };
+        sections.push(SectionData::table(
+            SectionKind::ColumnFold,
+            ChannelLayout::Fields,
+            skytables_formats::spec::COLUMN_FOLD_FIELDS,
+            0,
+            false,
+            vec![fold_axis],
+            super::aerial::column_fold(atm, c.fold),
+            "column_fold",
+        ));
+    }
     sections
 }
 
