@@ -290,6 +290,32 @@ fn bench(c: &mut Criterion) {
     });
     g.finish();
 
+    // Fog to the horizon: from 10 km to the ground 120-600 km away (read
+    // in pieces of the tables' 100 km), 1 024 segments per iteration.
+    let high = Vec3::new(0.0, 0.0, planet + 10_000.0);
+    let far: Vec<Vec3> = (0..1024)
+        .map(|i| {
+            let angle = (120_000.0 + 470_000.0 * (i as f32 / 1023.0)) / planet;
+            let azimuth = i as f32 * 2.399;
+            Vec3::new(
+                angle.sin() * azimuth.cos(),
+                angle.sin() * azimuth.sin(),
+                angle.cos(),
+            ) * planet
+        })
+        .collect();
+    let mut g = c.benchmark_group("fog_horizon");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(far.len() as u64));
+    g.bench_function("fog_120_to_590_km", |b| {
+        b.iter(|| {
+            for t in &far {
+                black_box(sky.fog(high, *t, sun));
+            }
+        })
+    });
+    g.finish();
+
     let mut g = c.benchmark_group("fog_view");
     g.bench_function("prepare_per_frame", |b| {
         let mut planes = vec![0f32; skytables_runtime::fog_view_len(&sky)];

@@ -25,6 +25,13 @@ use skytables_formats::Real;
 /// with the default 100 km tables.
 pub(crate) const MAX_FOG_PIECES: usize = 64;
 
+/// A segment up to this factor longer than one read of the tables is read
+/// as one piece: a target placed at the tables' distance (terrain cut at
+/// the fog distance) lands a few ulps beyond it, and a second piece of a
+/// few centimetres would cost a second read for nothing (its light and
+/// depth are below 10⁻⁶ of the first's).
+pub(crate) const PIECE_SLACK: f32 = 1.0 + 1e-6;
+
 /// Two adjacent nodes' corners as (lower node, weights (1 − f, f)) of a
 /// split coordinate, and the upper node's weight.
 #[inline(always)]
@@ -176,11 +183,27 @@ impl Sky<'_> {
             return (Vec3::ZERO, Vec3::ONE);
         }
         let v = delta / d;
-        let d = d.min(self.distance_in_air(c, v));
-        let piece = self.fog_piece_m();
-        if d <= piece {
+        // A target inside the atmosphere: the segment is inside (the shell's
+        // outer sphere is convex). Beyond its top: clipped there.
+        let top = self.top_radius_m;
+        let d = if t.length_squared() <= top * top {
+            d
+        } else {
+            d.min(self.distance_in_air(c, v))
+        };
+        if d <= self.fog_piece_m() * PIECE_SLACK {
             return self.fog_piece(f, rows, v, d);
         }
+        self.fog_long(f, rows, v, d)
+    }
+
+    /// [`Sky::fog_in_frame`] for a segment of `d` m longer than one read
+    /// of the tables (kept out of line: the common short segment's path
+    /// stays small).
+    #[inline(never)]
+    fn fog_long<R: FogRows>(&self, f: &FogFrame, rows: R, v: Vec3, d: f32) -> (Vec3, Vec3) {
+        let c = f.camera;
+        let piece = self.fog_piece_m();
         let (near, t_near) = self.fog_piece(f, rows, v, piece);
         let columns = self.columns.map(|cols| {
             let c1 = segment_columns(&cols, f, self.planet_radius_m, v.dot(f.up), piece);

@@ -7,7 +7,7 @@
 //! the single call's order of operations. Answers are the single call's
 //! to rounding and the fast 2^x (test `fog_lut_matches_single_calls`).
 
-use crate::fog::{FogFrame, FromTables, aerial_block, fill_fog_planes};
+use crate::fog::{FogFrame, FromTables, PIECE_SLACK, aerial_block, fill_fog_planes};
 use crate::load::{MAX_SCATTERERS, Sky};
 use crate::simd::{Row6, exp2_fast4, lower_node, padded, phase4, positive_finite, view_cosines4};
 use crate::view::LANES;
@@ -61,6 +61,10 @@ struct Consts {
     segment_d_max: f32,
     /// ρ of the camera's altitude (the distance to its horizon), m.
     camera_rho: f32,
+    /// Segments longer than this (m) or ending beyond the atmosphere
+    /// (target radius² above `top2`, m²) take the single call's pieces.
+    long_d: f32,
+    top2: f32,
 }
 
 impl<'a, 'b> FogLut<'a, 'b> {
@@ -120,6 +124,8 @@ impl<'a, 'b> FogLut<'a, 'b> {
             segment_n: [s[1].count, s[2].count],
             segment_d_max: s[2].hi as f32,
             camera_rho: (h * (2.0 * sky.planet_radius_m + h)).sqrt(),
+            long_d: sky.fog_piece_m() * PIECE_SLACK,
+            top2: sky.top_radius_m * sky.top_radius_m,
         };
         lut.aerial = aerial;
         lut.segment = segment;
@@ -157,20 +163,22 @@ impl<'a, 'b> FogLut<'a, 'b> {
                 let group = t.get(g * LANES..).unwrap_or(&[]);
                 self.cells(&padded(&group[..group.len().min(LANES)]))
             });
-            for (cell, group) in cells.iter().zip(o.chunks_mut(LANES)) {
+            for (g, (cell, group)) in cells.iter().zip(o.chunks_mut(LANES)).enumerate() {
                 let r = self.read(cell);
                 for (o, r) in group.iter_mut().zip(r) {
                     *o = r;
                 }
-            }
-            // Segments longer than one read of the tables, or ending above
-            // the atmosphere: the single call's pieces (`Sky::fog_beyond`).
-            let (camera, piece) = (self.frame.camera, self.sky.fog_piece_m());
-            let top = self.sky.top_radius_m;
-            for (target, o) in t.iter().zip(o.iter_mut()) {
-                if (*target - camera).length() > piece || target.length() > top {
-                    let (i, tr) = self.sky.fog_in_frame(&self.frame, FromTables, *target);
-                    *o = (self.sky.channels_to_xyz(i.to_array()), tr);
+                // Segments longer than one read of the tables, or ending
+                // above the atmosphere: the single call's pieces
+                // (`Sky::fog_beyond`).
+                if cell.long != 0 {
+                    for (l, o) in group.iter_mut().enumerate() {
+                        if cell.long & (1 << l) != 0 {
+                            let target = t[g * LANES + l];
+                            let (i, tr) = self.sky.fog_in_frame(&self.frame, FromTables, target);
+                            *o = (self.sky.channels_to_xyz(i.to_array()), tr);
+                        }
+                    }
                 }
             }
         }
@@ -279,6 +287,10 @@ impl<'a, 'b> FogLut<'a, 'b> {
             end: [(one - fe).to_array(), fe.to_array()],
             length: fs.to_array(),
             valid: valid.bitmask(),
+            long: ((d.cmpgt(Vec4::splat(k.long_d))
+                | (tx * tx + ty * ty + tz * tz).cmpgt(Vec4::splat(k.top2)))
+                & valid)
+                .bitmask(),
             d: [
                 d.to_array(),
                 da.to_array(),
@@ -380,6 +392,9 @@ struct Cells {
     length: [f32; LANES],
     /// Lanes with a target away from the camera (bit per lane).
     valid: u32,
+    /// Lanes whose segment is longer than one read of the tables or ends
+    /// beyond the atmosphere (bit per lane).
+    long: u32,
     /// Length, aerial length (clamped to its table), segment length
     /// (clamped to its table), the two length nodes (m).
     d: [[f32; LANES]; 5],

@@ -654,11 +654,6 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         // error 10.9 % linear, 4.5 % log); sRGB channels can be negative,
         // so they stay linear.
         log_sky: settings.channels != Channels::LinearSrgb,
-        // The aerial in-scatter is linear ([`fog_sections`] says why),
-        // except in f16 files: its per-metre values (about 10⁻⁷–10⁻⁵
-        // W m⁻² sr⁻¹ m⁻¹) lie below binary16's normal range, where a
-        // linear f16 keeps a few bits, so f16 files keep the logarithms
-        // (and their error at sunset) and half the aerial bytes.
         log_aerial: settings.storage == Storage::F16 && settings.channels != Channels::LinearSrgb,
     };
     let mut sections = vec![SectionData {
@@ -736,6 +731,11 @@ struct Shape<'a> {
     layout: ChannelLayout,
     nc: u32,
     log_sky: bool,
+    /// The aerial in-scatter is linear ([`fog_sections`] says why), except
+    /// in f16 files: its per-metre values (about 10⁻⁷–10⁻⁵ W m⁻² sr⁻¹ m⁻¹)
+    /// lie below binary16's normal range, where a linear f16 keeps a few
+    /// bits, so f16 files keep the logarithms (and their error at sunset)
+    /// and half the aerial bytes.
     log_aerial: bool,
 }
 
