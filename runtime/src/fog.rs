@@ -25,6 +25,10 @@ use skytables_formats::Real;
 /// with the default 100 km tables.
 pub(crate) const MAX_FOG_PIECES: usize = 64;
 
+/// A long segment's piece that would start this far below the ground (m)
+/// ends the segment: it runs through the planet to a hidden target.
+const HIDDEN_DEPTH_M: f32 = 1000.0;
+
 /// A segment up to this factor longer than one read of the tables is read
 /// as one piece: a target placed at the tables' distance (terrain cut at
 /// the fog distance) lands a few ulps beyond it, and a second piece of a
@@ -251,9 +255,11 @@ impl Sky<'_> {
     /// across pieces as the columns add), else the product of the pieces'
     /// transmittances. A piece that starts above the aerial tables'
     /// highest camera and rises (a long segment climbing out of the air) is
-    /// the sky tables' difference ([`Sky::fog_above_tables`]). At most
-    /// [`MAX_FOG_PIECES`] pieces; a longer rest is read as the tables' last
-    /// distance.
+    /// the sky tables' difference ([`Sky::fog_above_tables`]); a piece in
+    /// space coming down skips to the top of the atmosphere, and a segment
+    /// that runs [`HIDDEN_DEPTH_M`] into the planet (a hidden target) ends
+    /// there. At most [`MAX_FOG_PIECES`] pieces; a longer rest is read as
+    /// the tables' last distance.
     fn fog_beyond(&self, p: Vec3, v: Vec3, s: Vec3, length: f32, start: Start<'_>) -> (Vec3, Vec3) {
         let piece = self.fog_piece_m();
         let r_top = self.aerial_multiple.axes[1].hi as f32;
@@ -261,7 +267,24 @@ impl Sky<'_> {
         let (mut inscatter, mut transmittance) = (start.inscatter, start.transmittance);
         let mut columns = start.columns;
         for k in 0..MAX_FOG_PIECES {
+            // Through the planet (a hidden target): nothing more is seen.
+            if !(p.length() >= self.planet_radius_m - HIDDEN_DEPTH_M) {
+                break;
+            }
             let (q, r) = self.position_radius(p);
+            if r > self.top_radius_m && v.dot(q) < 0.0 {
+                // Coming down from space: no air until the top.
+                let Some(e) = self.enter_atmosphere(q, v) else {
+                    break;
+                };
+                let skip = (e - q).length();
+                if !(skip < rest) {
+                    break;
+                }
+                rest -= skip;
+                p = e;
+                continue;
+            }
             if r > r_top && v.dot(q) >= 0.0 {
                 let (si, ti) = self.fog_above_tables(q, v, s, rest);
                 return (inscatter + transmittance * si, transmittance * ti);

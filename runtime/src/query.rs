@@ -70,7 +70,7 @@ impl Sky<'_> {
     /// Moves a viewer above the top to where its ray enters the atmosphere;
     /// `None` if the ray misses it.
     #[inline]
-    fn enter_atmosphere(&self, p: Vec3, v: Vec3) -> Option<Vec3> {
+    pub(crate) fn enter_atmosphere(&self, p: Vec3, v: Vec3) -> Option<Vec3> {
         let r = p.length();
         if r <= self.top_radius_m {
             return Some(p);
