@@ -93,20 +93,36 @@ fn horizon_band() {
     assert!(worst_smooth < 0.03, "{worst_smooth}");
 }
 
-/// The sun at and below the horizon (−0.5°, −3°, −6°, −10°), including the
-/// planet's shadow: finite, non-negative, and the zenith dims as the sun
-/// sinks.
+/// The sun at and below the horizon, 0.5° up to 18° down in steps of at
+/// most 2°, including the planet's shadow: finite, non-negative, and the
+/// zenith dims as the sun sinks — strictly down to the tables' lowest sun
+/// (−10°), below which the sky tables read as at it (a known failure:
+/// issue 16's twilight to −18°, docs/where-methods-fail.md), so there it
+/// must not brighten beyond the phase functions' 0.1 %.
 #[test]
 fn sun_at_and_below_the_horizon() {
     let sky = sky();
     for h in [0.0f32, 10_000.0] {
         let p = at(&sky, h);
         let mut prev = f32::INFINITY;
-        for el in [0.5f32, -0.5, -3.0, -6.0, -10.0] {
+        for el in [
+            0.5f32, -0.5, -2.0, -3.0, -4.0, -6.0, -8.0, -10.0, -12.0, -14.0, -16.0, -18.0,
+        ] {
             let s = dir(90.0 - el, 0.0);
             let zenith = sky.radiance_xyz(p, Vec3::Z, s);
             assert!(ok(zenith));
-            assert!(zenith.y < prev, "h {h} sun {el}: {} after {prev}", zenith.y);
+            if el >= -10.0 {
+                assert!(zenith.y < prev, "h {h} sun {el}: {} after {prev}", zenith.y);
+            } else {
+                // Clamped tables, the phase functions still of the true
+                // sun: 3·10⁻⁶ brighter at −12° than at −10° (Rayleigh's
+                // 1 + ν² at ν = sin of the elevation).
+                assert!(
+                    zenith.y <= prev * 1.001,
+                    "h {h} sun {el}: {} after {prev}",
+                    zenith.y
+                );
+            }
             prev = zenith.y;
             for z in [0.0f32, 45.0, 89.0, 91.0, 120.0] {
                 for az in [0.0f32, 90.0, 180.0] {
@@ -777,7 +793,7 @@ fn fog_to_the_horizon_against_the_reference() {
 /// tables' distance (`Sky::fog_beyond`), through the small bake: from
 /// cameras at 0.3 to 15 km, along views 0.05° and 1° below each camera's
 /// horizon and 2° above it, for the sun from the zenith to 18° below the
-/// horizon, targets every 2 km out to the ground (or 1 200 km): finite,
+/// horizon (in 2° steps from 2° above it), targets every 2 km out to the ground (or 1 200 km): finite,
 /// non-negative, the transmittance non-increasing with distance (physics:
 /// a longer segment holds more air; to 10⁻⁴ relative), and continuous across every piece
 /// boundary (the in-scatter and the transmittance 1 m either side differ
@@ -798,7 +814,9 @@ fn fog_to_the_horizon_is_finite_monotone_and_continuous() {
         let c = Vec3::new(0.0, 0.0, rg + h);
         let horizon_deg = 90.0 + (rg / (rg + h)).acos().to_degrees();
         for view_zenith in [horizon_deg + 0.05, horizon_deg + 1.0, 88.0] {
-            for sun_zenith in [0.0f32, 60.0, 88.0, 90.0, 92.0, 96.0, 102.0, 108.0] {
+            for sun_zenith in [
+                0.0f32, 60.0, 88.0, 90.0, 92.0, 94.0, 96.0, 98.0, 100.0, 102.0, 104.0, 106.0, 108.0,
+            ] {
                 let v = dir(view_zenith, 30.0);
                 let s = dir(sun_zenith, 0.0);
                 let ground = {
