@@ -232,8 +232,48 @@ impl<'a, 'b> FogLut<'a, 'b> {
         let (fm, fp, fd) = (xm - im, xp - ip, xd - id);
         let (sp, sm) = (3.0 * nd, 3.0 * nd * np);
         let aerial = im * sm + ip * sp + id * 3.0;
-        // The segment cell: where the segment ends (altitude, on the
-        // table's end axis for this camera and length) and its length.
+        let seg = self.segment_cell(d, mu);
+        let mut phase = [[0f32; LANES]; MAX_SCATTERERS];
+        for (p, (code, g)) in phase.iter_mut().zip(&self.phases).take(self.tables - 1) {
+            *p = phase4(*code, *g, nu).to_array();
+        }
+        Cells {
+            aerial: index(aerial),
+            zenith_azimuth: [
+                ((one - fm) * (one - fp)).to_array(),
+                ((one - fm) * fp).to_array(),
+                (fm * (one - fp)).to_array(),
+                (fm * fp).to_array(),
+            ],
+            distance: fd.to_array(),
+            steps: [sp as usize, sm as usize],
+            phase,
+            segment: index(seg.offset),
+            end: [(one - seg.end).to_array(), seg.end.to_array()],
+            length: seg.length.to_array(),
+            valid: valid.bitmask(),
+            long: ((d.cmpgt(Vec4::splat(k.long_d))
+                | (tx * tx + ty * ty + tz * tz).cmpgt(Vec4::splat(k.top2)))
+                & valid)
+                .bitmask(),
+            d: [
+                d.to_array(),
+                da.to_array(),
+                seg.dt.to_array(),
+                seg.d0.to_array(),
+                seg.d1.to_array(),
+            ],
+            per_metre: seg.per_metre,
+        }
+    }
+
+    /// Four segments' cells in the segment table (lengths `d`, view zenith
+    /// cosines `mu`): where each ends (altitude, on the table's end axis
+    /// for this camera and length) and its length.
+    #[inline(always)]
+    fn segment_cell(&self, d: Vec4, mu: Vec4) -> SegmentCell {
+        let (f, k) = (&self.frame, &self.k);
+        let (one, zero) = (Vec4::ONE, Vec4::ZERO);
         let rg = self.sky.planet_radius_m;
         let r = f.seg_r;
         let e2 = (Vec4::splat(f.seg_rho2) + d * (d + mu * (2.0 * r))).max(zero);
@@ -268,36 +308,13 @@ impl<'a, 'b> FogLut<'a, 'b> {
         let u1 = (is + one) / (nsd - 1.0).max(1.0);
         let (d0, d1) = (u0 * u0 * k.segment_d_max, u1 * u1 * k.segment_d_max);
         let per_metre = is.cmplt(Vec4::splat(0.5)) | d.cmpgt(Vec4::splat(k.segment_d_max));
-        let mut phase = [[0f32; LANES]; MAX_SCATTERERS];
-        for (p, (code, g)) in phase.iter_mut().zip(&self.phases).take(self.tables - 1) {
-            *p = phase4(*code, *g, nu).to_array();
-        }
-        Cells {
-            aerial: index(aerial),
-            zenith_azimuth: [
-                ((one - fm) * (one - fp)).to_array(),
-                ((one - fm) * fp).to_array(),
-                (fm * (one - fp)).to_array(),
-                (fm * fp).to_array(),
-            ],
-            distance: fd.to_array(),
-            steps: [sp as usize, sm as usize],
-            phase,
-            segment: index(segment),
-            end: [(one - fe).to_array(), fe.to_array()],
-            length: fs.to_array(),
-            valid: valid.bitmask(),
-            long: ((d.cmpgt(Vec4::splat(k.long_d))
-                | (tx * tx + ty * ty + tz * tz).cmpgt(Vec4::splat(k.top2)))
-                & valid)
-                .bitmask(),
-            d: [
-                d.to_array(),
-                da.to_array(),
-                dt.to_array(),
-                d0.to_array(),
-                d1.to_array(),
-            ],
+        SegmentCell {
+            offset: segment,
+            end: fe,
+            length: fs,
+            dt,
+            d0,
+            d1,
             per_metre: per_metre.bitmask(),
         }
     }
@@ -371,6 +388,22 @@ fn index(v: Vec4) -> [usize; LANES] {
     (v + Vec4::splat(8_388_608.0))
         .to_array()
         .map(|o| (o.to_bits() & 0x7f_ffff) as usize)
+}
+
+/// Four segments' cells in the segment table ([`FogLut::segment_cell`]).
+#[derive(Clone, Copy)]
+struct SegmentCell {
+    /// Float offset of the first row; the upper end row's and the upper
+    /// length node's weights.
+    offset: Vec4,
+    end: Vec4,
+    length: Vec4,
+    /// The length clamped to the table and the two length nodes (m).
+    dt: Vec4,
+    d0: Vec4,
+    d1: Vec4,
+    /// Lanes whose depth is per metre × length (bit per lane).
+    per_metre: u32,
 }
 
 /// Four targets' cells ([`FogLut::cells`]).

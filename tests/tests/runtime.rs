@@ -568,14 +568,7 @@ fn fog_transmittance_matches_direct_integration() {
     let csv = include_str!("../../docs/data/fog-segments.csv");
     let mut errs = Vec::new();
     for line in csv.lines().skip(1) {
-        let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
-        let g = skytables_bake::solvers::probe::FogGeometry {
-            camera_altitude_m: f[0],
-            distance_m: f[1],
-            azimuth_deg: f[2],
-            sun_zenith_deg: f[3],
-            target_altitude_m: f[4],
-        };
+        let (_, g) = common::fog_row(line);
         let (camera, target, sun) = g.vectors(&atm);
         let t = skytables_bake::solvers::mc::segment_transmittance(&atm, camera, target);
         let weighted: Vec<f64> = (0..t.len()).map(|w| t[w] * atm.sun_irradiance[w]).collect();

@@ -453,14 +453,7 @@ fn a_three_wavelength_bake_against_the_reference_per_channel() {
     let reference = include_str!("../../docs/data/spectral-three-fog-reference.jsonl");
     let mut rows = 0;
     for (line, json) in segments.lines().skip(1).zip(reference.lines()) {
-        let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
-        let g = skytables_bake::solvers::probe::FogGeometry {
-            camera_altitude_m: f[0],
-            distance_m: f[1],
-            azimuth_deg: f[2],
-            sun_zenith_deg: f[3],
-            target_altitude_m: f[4],
-        };
+        let (f, g) = common::fog_row(line);
         let v: serde_json::Value = serde_json::from_str(json).unwrap();
         assert_eq!(v["geometry"]["distance_m"].as_f64(), Some(f[1]), "{line}");
         let (camera, target, s) = g.vectors(&atm);

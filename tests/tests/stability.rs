@@ -337,6 +337,17 @@ fn probe_row(line: &str) -> (Vec<f64>, skytables_bake::solvers::probe::ProbeGeom
     (f, g)
 }
 
+/// A relative error `rel` of case `case` at CSV row `line` within its
+/// `bound` plus 3 of the reference's relative standard errors `se_rel`.
+fn assert_within(case: &str, line: &str, rel: f64, bound: f64, se_rel: f64) {
+    assert!(
+        rel.abs() <= bound + 3.0 * se_rel,
+        "{case} {line}: {:+.2} % beyond {:.0} % + 3 se",
+        100.0 * rel,
+        100.0 * bound
+    );
+}
+
 /// Compares `sky` with a stored Monte Carlo reference: `probes` (CSV:
 /// altitude, sun zenith, view zenith, azimuth) and `reference` (one
 /// `sky-bake probe --json` line per probe). `bound(geometry)` names the
@@ -368,12 +379,7 @@ fn against_reference(
             100.0 * se / want,
             100.0 * rel
         );
-        assert!(
-            rel.abs() <= bound + 3.0 * se / want,
-            "{case} {line}: {:+.2} % beyond {:.0} % + 3 se",
-            100.0 * rel,
-            100.0 * bound
-        );
+        assert_within(&case, line, rel, bound, se / want);
         rows += 1;
     }
     assert_eq!(
@@ -708,7 +714,7 @@ fn fog_to_the_horizon_against_the_reference() {
     let (mut rows, mut dark) = (0, 0);
     let mut errors = Vec::new();
     for (line, json) in segments.lines().skip(1).zip(reference.lines()) {
-        let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let (f, g) = common::fog_row(line);
         let v: serde_json::Value = serde_json::from_str(json).unwrap();
         assert_eq!(
             v["geometry"]["camera_altitude_m"].as_f64(),
@@ -721,13 +727,6 @@ fn fog_to_the_horizon_against_the_reference() {
             Some(f[3]),
             "{line}"
         );
-        let g = skytables_bake::solvers::probe::FogGeometry {
-            camera_altitude_m: f[0],
-            distance_m: f[1],
-            azimuth_deg: f[2],
-            sun_zenith_deg: f[3],
-            target_altitude_m: f[4],
-        };
         let (c, t, s) = g.vectors(&atm);
         let (inscatter, transmittance) = sky.fog_xyz(c.as_vec3(), t.as_vec3(), s.as_vec3());
         assert!(ok(inscatter) && ok(transmittance), "{line}");
@@ -766,12 +765,7 @@ fn fog_to_the_horizon_against_the_reference() {
             100.0 * se / want,
             100.0 * et
         );
-        assert!(
-            e.abs() <= bound + 3.0 * se / want,
-            "{case} {line}: {:+.2} % beyond {:.0} % + 3 se",
-            100.0 * e,
-            100.0 * bound
-        );
+        assert_within(case, line, e, bound, se / want);
         errors.push(e.abs());
     }
     assert_eq!(

@@ -446,24 +446,74 @@ pub struct SegmentSizes {
 /// where the segment ends rather than by its direction, so terrain targets
 /// (end altitudes near the ground) fall on nodes, and the grazing rays that
 /// a view-cosine axis crowds into one cell spread over the whole axis.
-///
-/// Returns the depths, then each node's segment columns over the same axes
-/// (C_k/d per constituent k, its mean relative density along the segment,
-/// the local density at d = 0: `SegmentColumns`, which add along a
-/// segment where channel transmittances do not multiply), then the axes.
 pub fn precompute_segment_depth(
     atm: &Atmosphere,
     sizes: SegmentSizes,
     max_radius_m: f64,
     fog_distance_m: f64,
     fold: &Fold,
-) -> (Vec<f32>, Vec<f32>, [Axis; 3]) {
-    let rg = atm.planet_radius_m;
+) -> (Vec<f32>, [Axis; 3]) {
     let nw = atm.wavelengths.len();
     let nc = fold.count();
-    let nk = atm.species.len();
     let sun_fold = fold.scaled(&atm.sun_irradiance);
     let sun_norm: Vec<f64> = sun_fold.iter().map(|r| r.iter().sum()).collect();
+    segment_nodes(atm, sizes, max_radius_m, fog_distance_m, nc, |c, d, out| {
+        let tau: Vec<f64> = (0..nw).map(|w| optics::optical_depth(atm, c, w)).collect();
+        for (ch, o) in out.iter_mut().enumerate() {
+            *o = if d > 0.0 {
+                let tc: f64 = sun_fold[ch]
+                    .iter()
+                    .zip(&tau)
+                    .map(|(f, t)| f * exp_neg(-t))
+                    .sum::<f64>()
+                    / sun_norm[ch].max(1e-300);
+                (-tc.max(1e-300).ln() / d) as f32
+            } else {
+                // Local extinction, sunlight-weighted.
+                (sun_fold[ch]
+                    .iter()
+                    .zip(&tau)
+                    .map(|(f, t)| f * t)
+                    .sum::<f64>()
+                    / sun_norm[ch].max(1e-300)) as f32
+            };
+        }
+    })
+}
+
+/// The segment columns (`SegmentColumns`, format 1.3) over the same kind of
+/// axes as [`precompute_segment_depth`]: per node, C_k/d per constituent k,
+/// the segment's mean relative density (the local density at d = 0).
+/// Columns add along a segment, where channel transmittances do not
+/// multiply.
+pub fn precompute_segment_columns(
+    atm: &Atmosphere,
+    sizes: SegmentSizes,
+    max_radius_m: f64,
+    fog_distance_m: f64,
+) -> (Vec<f32>, [Axis; 3]) {
+    let nk = atm.species.len();
+    segment_nodes(atm, sizes, max_radius_m, fog_distance_m, nk, |c, d, out| {
+        for (o, ck) in out.iter_mut().zip(c) {
+            *o = (if d > 0.0 { ck / d } else { *ck }) as f32;
+        }
+    })
+}
+
+/// The nodes of a segment table over (camera radius, segment end,
+/// distance): for each node's straight segment (from a camera at the
+/// node's radius, `d` m long, ending at the node's end altitude) its column
+/// densities by adaptive quadrature (at d = 0 the local densities), which
+/// `node` turns into the node's `width` values; with the axes.
+fn segment_nodes(
+    atm: &Atmosphere,
+    sizes: SegmentSizes,
+    max_radius_m: f64,
+    fog_distance_m: f64,
+    width: usize,
+    node: impl Fn(&optics::Columns, f64, &mut [f32]) + Sync,
+) -> (Vec<f32>, [Axis; 3]) {
+    let rg = atm.planet_radius_m;
     let axes = [
         Axis {
             count: sizes.radius,
@@ -486,20 +536,18 @@ pub fn precompute_segment_depth(
     ];
     let nd = sizes.distance as usize;
     let ne = sizes.end as usize;
-    let rows: Vec<(Vec<f32>, Vec<f32>)> = (0..sizes.radius)
+    let rows: Vec<Vec<f32>> = (0..sizes.radius)
         .into_par_iter()
         .map(|i| {
             let r = mapping::radius_value(sizes.radius, rg, max_radius_m, i as f64);
             let h = r - rg;
             let x = DVec3::new(0.0, 0.0, r);
-            let mut out = vec![0f32; ne * nd * nc];
-            let mut columns = vec![0f32; ne * nd * nk];
+            let mut out = vec![0f32; ne * nd * width];
             let rho = optics::densities_at(atm, x);
             for e in 0..ne {
                 for k in 0..nd {
                     let u = k as f64 / (nd - 1).max(1) as f64;
                     let d = fog_distance_m * u * u;
-                    let at = (e * nd + k) * nc;
                     let c = if d > 0.0 {
                         let h_end =
                             mapping::segment_end_value(sizes.end, rg, h, d, e as f64).max(0.0);
@@ -509,38 +557,14 @@ pub fn precompute_segment_depth(
                     } else {
                         rho
                     };
-                    let tau: Vec<f64> =
-                        (0..nw).map(|w| optics::optical_depth(atm, &c, w)).collect();
-                    for (j, cj) in c.iter().take(nk).enumerate() {
-                        let per_m = if d > 0.0 { cj / d } else { *cj };
-                        columns[(e * nd + k) * nk + j] = per_m as f32;
-                    }
-                    for c in 0..nc {
-                        out[at + c] = if d > 0.0 {
-                            let tc: f64 = sun_fold[c]
-                                .iter()
-                                .zip(&tau)
-                                .map(|(f, t)| f * exp_neg(-t))
-                                .sum::<f64>()
-                                / sun_norm[c].max(1e-300);
-                            (-tc.max(1e-300).ln() / d) as f32
-                        } else {
-                            // Local extinction, sunlight-weighted.
-                            (sun_fold[c]
-                                .iter()
-                                .zip(&tau)
-                                .map(|(f, t)| f * t)
-                                .sum::<f64>()
-                                / sun_norm[c].max(1e-300)) as f32
-                        };
-                    }
+                    let at = (e * nd + k) * width;
+                    node(&c, d, &mut out[at..at + width]);
                 }
             }
-            (out, columns)
+            out
         })
         .collect();
-    let (depth, columns): (Vec<Vec<f32>>, Vec<Vec<f32>>) = rows.into_iter().unzip();
-    (depth.concat(), columns.concat(), axes)
+    (rows.concat(), axes)
 }
 
 /// The column-fold section's values (`ColumnFold`, format 1.3): per

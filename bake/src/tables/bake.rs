@@ -557,20 +557,11 @@ fn compute(
         settings.scene.fog_distance_m.max(1.0),
         fold,
     );
-    let (segment_depth, _, segment_axes) = super::aerial::precompute_segment_depth(
-        atm,
-        res.segment,
-        fog_max_r,
-        settings.scene.fog_distance_m.max(1.0),
-        fold,
-    );
-    let (_, segment_columns, columns_axes) = super::aerial::precompute_segment_depth(
-        atm,
-        res.columns,
-        fog_max_r,
-        settings.scene.fog_distance_m.max(1.0),
-        fold,
-    );
+    let fog_distance_m = settings.scene.fog_distance_m.max(1.0);
+    let (segment_depth, segment_axes) =
+        super::aerial::precompute_segment_depth(atm, res.segment, fog_max_r, fog_distance_m, fold);
+    let (segment_columns, columns_axes) =
+        super::aerial::precompute_segment_columns(atm, res.columns, fog_max_r, fog_distance_m);
     lap("aerial perspective", stages, timer);
     let tables = Tables {
         shadow,
@@ -656,17 +647,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         log_sky: settings.channels != Channels::LinearSrgb,
         log_aerial: settings.storage == Storage::F16 && settings.channels != Channels::LinearSrgb,
     };
-    let mut sections = vec![SectionData {
-        kind: SectionKind::Metadata,
-        layout: ChannelLayout::None,
-        channels: 1,
-        tag: 0,
-        log: false,
-        axes: Vec::new(),
-        values: Vec::new(),
-        bytes: description.clone().into_bytes(),
-        name: "metadata".into(),
-    }];
+    let mut sections = vec![metadata_section(&description)];
     sections.extend(constant_sections(&shape));
     sections.extend(sky_sections(&shape, &mut tables));
     sections.extend(field_sections(&shape, &field, &mut tables));
@@ -699,6 +680,21 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         convergence,
         description,
         storage: settings.storage,
+    }
+}
+
+/// The metadata section: the bake's description (UTF-8 JSON).
+fn metadata_section(description: &str) -> SectionData {
+    SectionData {
+        kind: SectionKind::Metadata,
+        layout: ChannelLayout::None,
+        channels: 1,
+        tag: 0,
+        log: false,
+        axes: Vec::new(),
+        values: Vec::new(),
+        bytes: description.as_bytes().to_vec(),
+        name: "metadata".into(),
     }
 }
 

@@ -44,3 +44,19 @@ pub fn signed(seed: u64) -> impl FnMut() -> f32 {
     let mut u = uniform(seed);
     move || u() * 2.0 - 1.0
 }
+
+/// A fog-segment CSV row (`camera_altitude_m, distance_m, azimuth_deg,
+/// sun_zenith_deg, target_altitude_m`, as `sky-bake probe-fog --batch`
+/// reads it): its numbers and its geometry.
+#[allow(dead_code)] // not every test binary reads fog segments
+pub fn fog_row(line: &str) -> (Vec<f64>, skytables_bake::solvers::probe::FogGeometry) {
+    let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+    let g = skytables_bake::solvers::probe::FogGeometry {
+        camera_altitude_m: f[0],
+        distance_m: f[1],
+        azimuth_deg: f[2],
+        sun_zenith_deg: f[3],
+        target_altitude_m: f[4],
+    };
+    (f, g)
+}
