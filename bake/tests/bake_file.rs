@@ -341,6 +341,7 @@ fn small_bake_stays_close_to_the_reference() {
     let settings = skytables_bake::solvers::mc::McSettings {
         paths_per_wavelength: 512,
         seed: 9,
+        ..Default::default()
     };
     let report = skytables_bake::tools::accuracy::evaluate(
         &atm,

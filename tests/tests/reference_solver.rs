@@ -165,22 +165,13 @@ fn monte_carlo_order_one_matches_quadrature() {
     let settings = McSettings {
         paths_per_wavelength: 1 << 15,
         seed: 20261213,
+        ..Default::default()
     };
     let mut worst = 0.0f64;
     let mut compared = 0;
     for g in geometries() {
         let (viewer, view, sun) = g.vectors(&atm);
         let q = compute_single_scattering(&atm, viewer, view, sun, None).radiance();
-        // Twilight: most collisions fall in the planet's shadow, so more paths.
-        let paths = if g.sun_zenith_deg > 90.0 {
-            1 << 18
-        } else {
-            1 << 15
-        };
-        let settings = McSettings {
-            paths_per_wavelength: paths,
-            ..settings
-        };
         let e = mc::reference_radiance(&atm, viewer, view, sun, settings);
         for w in 0..atm.wavelengths.len() {
             let (m, se) = (e.orders[0][w], e.orders_std_error[0][w]);
@@ -267,6 +258,7 @@ fn energy_is_conserved_without_absorption() {
     let settings = McSettings {
         paths_per_wavelength: 1 << 16,
         seed: 7,
+        ..Default::default()
     };
     for sun_zenith_deg in [30.0f64, 60.0] {
         let atm = flat_conservative(1.0);
@@ -314,10 +306,12 @@ fn radiance_is_symmetric_in_azimuth() {
     let settings_a = McSettings {
         paths_per_wavelength: 1 << 15,
         seed: 11,
+        ..Default::default()
     };
     let settings_b = McSettings {
         paths_per_wavelength: 1 << 15,
         seed: 12,
+        ..Default::default()
     };
     for (alt, sz, vz, az) in [
         (0.0, 30.0, 60.0, 40.0),
@@ -371,6 +365,7 @@ fn monte_carlo_is_deterministic_across_thread_counts() {
     let s = McSettings {
         paths_per_wavelength: 10_000,
         seed: 3,
+        ..Default::default()
     };
     let run = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
@@ -406,4 +401,142 @@ fn views_from_space() {
             near[w]
         );
     }
+}
+
+/// Twilight's variance reduction (next-event estimation through the
+/// planet's shadow, the lobe toward the lit air, collisions spread toward
+/// the thin high air) changes the estimator, not what it estimates: with
+/// the sun 3–7° below the horizon, where the plain path tracer still
+/// converges, both agree per wavelength and per order within 4 combined
+/// standard errors wherever the plain one resolves them, and the new one
+/// is the more precise.
+#[test]
+fn twilight_estimators_agree() {
+    let atm = example();
+    let plain = McSettings {
+        paths_per_wavelength: 1 << 18,
+        seed: 41,
+        shadow_next_event: false,
+    };
+    let reduced = McSettings {
+        paths_per_wavelength: 1 << 14,
+        seed: 42,
+        shadow_next_event: true,
+    };
+    let (mut compared, mut worst, mut gain) = (0, 0.0f64, Vec::new());
+    for (alt, sz, vz, az) in [
+        (0.0, 94.0, 60.0, 0.0),
+        (0.0, 96.0, 85.0, 180.0),
+        (0.0, 97.0, 0.0, 0.0),
+        (10_000.0, 95.0, 93.0, 0.0),
+        (40_000.0, 97.0, 120.0, 90.0),
+    ] {
+        let g = ProbeGeometry {
+            altitude_m: alt,
+            sun_zenith_deg: sz,
+            view_zenith_deg: vz,
+            azimuth_deg: az,
+        };
+        let (viewer, view, sun) = g.vectors(&atm);
+        let a = mc::reference_radiance(&atm, viewer, view, sun, plain);
+        let b = mc::reference_radiance(&atm, viewer, view, sun, reduced);
+        for w in 0..atm.wavelengths.len() {
+            let pairs = std::iter::once((a.mean[w], a.std_error[w], b.mean[w], b.std_error[w]))
+                .chain((0..mc::ORDER_BINS).map(|i| {
+                    (
+                        a.orders[i][w],
+                        a.orders_std_error[i][w],
+                        b.orders[i][w],
+                        b.orders_std_error[i][w],
+                    )
+                }));
+            for (ma, sa, mb, sb) in pairs {
+                // Where the plain tracer has not resolved a bin (over 10 %
+                // relative error: it samples the lit air too rarely for its
+                // own error estimate to hold; 10 km, 95°, 440 nm, order 1:
+                // plain 6.7e-10 ± 69 %, reduced 3.70e-8 ± 1.5 %, the
+                // quadrature 3.709e-8), there is nothing to compare.
+                if !(sa < 0.1 * ma.abs()) {
+                    continue;
+                }
+                let z = (ma - mb) / (sa * sa + sb * sb).sqrt();
+                worst = worst.max(z.abs());
+                compared += 1;
+                assert!(
+                    z.abs() < 4.0,
+                    "{g:?} λ{w}: plain {ma} ± {sa}, reduced {mb} ± {sb} (z = {z:.2})"
+                );
+            }
+            // Variance × paths, plain over reduced (16 times the paths).
+            gain.push((a.std_error[w] / b.std_error[w]).powi(2) * 16.0);
+            eprintln!(
+                "{g:?} λ{w}: plain {:.4e} ± {:.2} %, reduced {:.4e} ± {:.2} %",
+                a.mean[w],
+                100.0 * a.std_error[w] / a.mean[w],
+                b.mean[w],
+                100.0 * b.std_error[w] / b.mean[w]
+            );
+        }
+    }
+    gain.sort_by(f64::total_cmp);
+    eprintln!(
+        "twilight estimators: {compared} comparisons, worst |z| = {worst:.2}; \
+         variance per path, plain / reduced: {:.1} to {:.1}",
+        gain[0],
+        gain[gain.len() - 1]
+    );
+    assert!(compared >= 30, "{compared} comparisons");
+    assert!(
+        gain[gain.len() / 2] > 1.0,
+        "the reduced estimator is no more precise per path: {gain:?}"
+    );
+}
+
+/// Deep twilight, order 1 against the quadrature (the second method): views
+/// that reach the sunlit air with the sun 9–18° below the horizon, where
+/// nearly every collision of a plain path tracer falls in the shadow.
+#[test]
+fn deep_twilight_order_one_matches_quadrature() {
+    let atm = example();
+    let settings = McSettings {
+        paths_per_wavelength: 1 << 14,
+        seed: 43,
+        ..Default::default()
+    };
+    let mut compared = 0;
+    for (alt, sz, vz, az) in [
+        (0.0, 99.0, 88.0, 0.0),
+        (10_000.0, 102.0, 90.0, 0.0),
+        (40_000.0, 102.0, 92.0, 0.0),
+        (40_000.0, 108.0, 94.0, 0.0),
+        (80_000.0, 108.0, 93.0, 20.0),
+    ] {
+        let g = ProbeGeometry {
+            altitude_m: alt,
+            sun_zenith_deg: sz,
+            view_zenith_deg: vz,
+            azimuth_deg: az,
+        };
+        let (viewer, view, sun) = g.vectors(&atm);
+        let q = compute_single_scattering(&atm, viewer, view, sun, None).radiance();
+        let e = mc::reference_radiance(&atm, viewer, view, sun, settings);
+        for w in 0..atm.wavelengths.len() {
+            let (m, se) = (e.orders[0][w], e.orders_std_error[0][w]);
+            assert!(q[w] > 0.0, "{g:?} λ{w}: the view must reach sunlit air");
+            assert!(se < 0.05 * q[w], "{g:?} λ{w}: weak estimate {m} ± {se}");
+            let z = (m - q[w]) / se;
+            eprintln!(
+                "deep twilight {g:?} λ{w}: order 1 {m:.4e} ± {:.2} %, quadrature {:.4e} (z = {z:.2})",
+                100.0 * se / m,
+                q[w]
+            );
+            assert!(
+                z.abs() < 3.0,
+                "{g:?} λ{w}: MC {m} ± {se} vs {} (z = {z:.2})",
+                q[w]
+            );
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, 15);
 }

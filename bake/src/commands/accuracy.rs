@@ -155,6 +155,7 @@ pub(crate) fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
     let settings = McSettings {
         paths_per_wavelength: a.samples.max(2),
         seed: a.seed,
+        ..Default::default()
     };
     let reference = match &a.reference_csv {
         Some(path) => {

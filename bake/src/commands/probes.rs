@@ -85,6 +85,7 @@ pub(crate) fn settings(c: &Common) -> McSettings {
     McSettings {
         paths_per_wavelength: c.samples.max(2),
         seed: c.seed,
+        ..Default::default()
     }
 }
 

@@ -24,6 +24,17 @@
 //!   every ground hit, with the sun's transmittance exp(−Σ_k β_k C_k) from
 //!   column densities converged to 1e-9 relative (deterministic, so the
 //!   estimator adds no variance from it) and zero in the planet's shadow;
+//! - **next-event estimation through the planet's shadow** (twilight): on
+//!   a flight that crosses the shadow cylinder or lies in it, the sunlight
+//!   the next collision would see is estimated by collisions forced into
+//!   each sunlit piece of the flight (weight: the transmittance to the
+//!   piece times its collision probability), and the walk's own collision
+//!   on that flight adds no sunlight. The expectation is the same, but a
+//!   walk whose collisions fall in the shadow (nearly all of them with the
+//!   sun 6° or more below the horizon) still samples the lit high air
+//!   along every flight: at −12° the zenith's standard error falls from
+//!   about 75 % to a few per cent at the same paths. Flights wholly in
+//!   sunlight take the walk's collision as before;
 //! - the ground is Lambertian: cosine-weighted reflection, weight × albedo;
 //! - **Russian roulette** from the third interaction on, survival
 //!   probability min(weight, 0.95), weight divided by it (unbiased).
@@ -58,6 +69,16 @@ pub const FORCED_COLLISION_MIN_PROBABILITY: f64 = 0.02;
 /// Cap on forced-collision tries; failing all of them has probability
 /// below (1 − 0.02)^10000 ≈ 1e-88.
 pub const FORCED_COLLISION_MAX_TRIES: u32 = 10_000;
+/// Share of the scattering directions drawn, in the planet's shadow, from
+/// the lobe toward the sunlit air instead of from the phase functions.
+pub const LIT_LOBE_SHARE: f64 = 0.5;
+/// Asymmetry of that lobe: a Henyey–Greenstein lobe about the local
+/// horizontal toward the sun's azimuth (twilight's light arrives from the
+/// sunlit high air low over the horizon on the sun's side).
+pub const LIT_LOBE_G: f64 = 0.85;
+/// Share of the collisions drawn uniformly in distance, in twilight, on
+/// flights that meet the planet's shadow (see `Tracer::spread_collision`).
+pub const SPREAD_SHARE: f64 = 0.5;
 /// Orders reported separately: 1, 2, 3 and "4 or more".
 pub const ORDER_BINS: usize = 4;
 
@@ -68,6 +89,12 @@ pub struct McSettings {
     pub paths_per_wavelength: u64,
     /// Seed of the random streams.
     pub seed: u64,
+    /// Next-event estimation through the planet's shadow (see the module
+    /// doc): on a flight that crosses the shadow, the next order's sunlight
+    /// is estimated by a collision forced into each sunlit piece of the
+    /// flight instead of at the walk's own collision. On by default; off
+    /// only to test that both estimators agree.
+    pub shadow_next_event: bool,
 }
 
 impl Default for McSettings {
@@ -75,6 +102,7 @@ impl Default for McSettings {
         McSettings {
             paths_per_wavelength: 1 << 16,
             seed: 1,
+            shadow_next_event: true,
         }
     }
 }
@@ -162,10 +190,11 @@ struct Tracer<'a> {
     k: usize,
     sun: f64,
     albedo: f64,
+    shadow_next_event: bool,
 }
 
 impl<'a> Tracer<'a> {
-    fn new(atm: &'a Atmosphere, w: usize, to_sun: DVec3) -> Self {
+    fn new(atm: &'a Atmosphere, w: usize, to_sun: DVec3, shadow_next_event: bool) -> Self {
         let mut t = Tracer {
             atm,
             to_sun,
@@ -175,6 +204,7 @@ impl<'a> Tracer<'a> {
             k: atm.species.len(),
             sun: atm.sun_irradiance[w],
             albedo: atm.ground_albedo[w],
+            shadow_next_event,
         };
         for (j, s) in atm.species.iter().enumerate() {
             t.scattering[j] = s.scattering_per_m[w];
@@ -276,8 +306,29 @@ impl<'a> Tracer<'a> {
         rng: &mut Rng,
         tally: &mut Tally,
     ) -> Option<f64> {
-        let c = optics::column_densities(self.atm, o, d, t0, t_end);
-        let tau: f64 = (0..self.k).map(|j| self.extinction[j] * c[j]).sum();
+        let tau = self.optical_depth(o, d, t0, t_end);
+        self.forced_collision_in(o, d, (t0, t_end), tau, beta, rng, tally)
+    }
+
+    /// Optical depth of `o + t·d` for t ∈ [t0, t1] (converged columns).
+    fn optical_depth(&self, o: DVec3, d: DVec3, t0: f64, t1: f64) -> f64 {
+        let c = optics::column_densities(self.atm, o, d, t0, t1);
+        (0..self.k).map(|j| self.extinction[j] * c[j]).sum()
+    }
+
+    /// [`Self::forced_collision`] with the span's optical depth `tau`
+    /// already known.
+    #[allow(clippy::too_many_arguments)]
+    fn forced_collision_in(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        (t0, t_end): (f64, f64),
+        tau: f64,
+        beta: &mut f64,
+        rng: &mut Rng,
+        tally: &mut Tally,
+    ) -> Option<f64> {
         let p_collide = -(-tau).exp_m1();
         if p_collide >= FORCED_COLLISION_MIN_PROBABILITY {
             *beta *= p_collide;
@@ -305,8 +356,7 @@ impl<'a> Tracer<'a> {
                 }
             }
             if let Some(t) = hit {
-                let c = optics::column_densities(self.atm, o, d, t0, t);
-                let tau_t: f64 = (0..self.k).map(|j| self.extinction[j] * c[j]).sum();
+                let tau_t = self.optical_depth(o, d, t0, t);
                 *beta *= (-tau_t * (1.0 - k)).exp() * 0.5 / k;
             }
             hit
@@ -315,18 +365,71 @@ impl<'a> Tracer<'a> {
         }
     }
 
+    /// A collision forced into [t0, t_end] of `o + t·d` (optical depth
+    /// `tau`), drawn from the defensive mixture of the forced collision's
+    /// own density (share 1 − [`SPREAD_SHARE`]) and a uniform density in
+    /// distance (share [`SPREAD_SHARE`]); `beta` is multiplied by
+    /// σ_t(t)·e^{−τ(t0,t)} over the mixture's density, so the expectation
+    /// is that of [`Self::forced_collision_in`], but collisions also reach
+    /// the thin high air, where twilight's light is scattered, in
+    /// proportion to its length rather than its density. The weight is at
+    /// most 1/(1 − [`SPREAD_SHARE`]) times the forced collision's.
+    #[allow(clippy::too_many_arguments)]
+    fn spread_collision(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        (t0, t_end): (f64, f64),
+        tau: f64,
+        beta: &mut f64,
+        rng: &mut Rng,
+        tally: &mut Tally,
+    ) -> Option<f64> {
+        if !(tau > 0.0) || !(t_end > t0) {
+            return None;
+        }
+        // The forced collision's medium: as is when it collides often
+        // enough, else scaled by k to collide with probability 1/2.
+        let k = if -(-tau).exp_m1() >= FORCED_COLLISION_MIN_PROBABILITY {
+            1.0
+        } else {
+            std::f64::consts::LN_2 / tau
+        };
+        let t = if rng.uniform() < SPREAD_SHARE {
+            t0 + (t_end - t0) * rng.uniform()
+        } else {
+            let mut hit = None;
+            for _ in 0..FORCED_COLLISION_MAX_TRIES {
+                hit = self.free_flight(o, d, t0, t_end, k, rng, &mut tally.steps);
+                if hit.is_some() {
+                    break;
+                }
+            }
+            hit?
+        };
+        let tau_t = self.optical_depth(o, d, t0, t);
+        let sigma = self.sigma_t(o + d * t);
+        let natural = sigma * (-tau_t).exp();
+        let forced = k * sigma * (-k * tau_t).exp() / -(-k * tau).exp_m1();
+        let mixture = (1.0 - SPREAD_SHARE) * forced + SPREAD_SHARE / (t_end - t0);
+        *beta *= natural / mixture;
+        Some(t)
+    }
+
     /// A scattering event at `p` for a path arriving along `d`: the path
     /// weight times the single-scattering albedo, the sun's light
     /// scattered toward the viewer added to this order's tally (next-event
     /// estimation: the constituents' phase functions at the sun, times the
     /// sun's transmittance to `p`), then a constituent drawn by its
     /// scattering share and a new direction from its phase function.
-    /// `None` where nothing scatters.
+    /// `None` where nothing scatters. Without `sun_light` the sunlight is
+    /// not added (it was estimated along the flight: [`Self::lit_pieces`]).
     #[allow(clippy::too_many_arguments)]
     fn scatter(
         &self,
         p: DVec3,
         d: DVec3,
+        sun_light: bool,
         beta: &mut f64,
         order: &mut usize,
         rng: &mut Rng,
@@ -349,14 +452,28 @@ impl<'a> Tracer<'a> {
             return None;
         }
         *beta *= ss / st;
-        let cos_sun = d.dot(self.to_sun);
-        let mut phase = 0.0;
-        for j in 0..self.k {
-            phase += sigma_s[j] * self.phases[j].eval(cos_sun);
+        if sun_light {
+            let phase = self.phase_mix(&sigma_s, ss, d);
+            let t_sun = self.sun_transmittance(p);
+            out[(*order).min(ORDER_BINS) - 1] += *beta * phase * t_sun * self.sun;
         }
-        phase /= ss;
-        let t_sun = self.sun_transmittance(p);
-        out[(*order).min(ORDER_BINS) - 1] += *beta * phase * t_sun * self.sun;
+        // In the planet's shadow, half the directions from a lobe toward
+        // the lit air (see `LIT_LOBE_G`), weighted by the one-sample
+        // mixture's density.
+        let lobe = if self.shadow_next_event {
+            self.toward_lit_air(p)
+        } else {
+            None
+        };
+        if let Some(axis) = lobe
+            && rng.uniform() < LIT_LOBE_SHARE
+        {
+            let lobe_phase = Phase::HenyeyGreenstein { g: LIT_LOBE_G };
+            let mu = lobe_phase.sample_cos(rng.uniform(), || rng.uniform());
+            let next = direction_about(axis, mu, std::f64::consts::TAU * rng.uniform());
+            *beta *= self.lobe_weight(&sigma_s, ss, d, next, axis);
+            return Some((p, next));
+        }
         // Choose the scatterer, then sample its phase function.
         let mut u = rng.uniform() * ss;
         let mut pick = self.k - 1;
@@ -370,7 +487,132 @@ impl<'a> Tracer<'a> {
         let u1 = rng.uniform();
         let mu = self.phases[pick].sample_cos(u1, || rng.uniform());
         let phi = std::f64::consts::TAU * rng.uniform();
-        Some((p, direction_about(d, mu, phi)))
+        let next = direction_about(d, mu, phi);
+        if let Some(axis) = lobe {
+            *beta *= self.lobe_weight(&sigma_s, ss, d, next, axis);
+        }
+        Some((p, next))
+    }
+
+    /// The direction toward the sunlit air from `p` when `p` lies in the
+    /// planet's shadow: the local horizontal toward the sun's azimuth
+    /// (unit, planet-centred frame), or `None` (sunlit, or the sun at the
+    /// nadir).
+    fn toward_lit_air(&self, p: DVec3) -> Option<DVec3> {
+        if !geometry::in_planet_shadow(p, self.to_sun, self.atm.planet_radius_m) {
+            return None;
+        }
+        let up = p.try_normalize()?;
+        (self.to_sun - up * up.dot(self.to_sun)).try_normalize()
+    }
+
+    /// The weight of a direction `next` drawn from the one-sample mixture
+    /// of the phase functions (share 1 − [`LIT_LOBE_SHARE`]) and the lobe
+    /// about `axis` (share [`LIT_LOBE_SHARE`]) for a path arriving along
+    /// `d`: the phase mix over the mixture's density (dimensionless).
+    fn lobe_weight(
+        &self,
+        sigma_s: &[f64; MAX_SPECIES],
+        ss: f64,
+        d: DVec3,
+        next: DVec3,
+        axis: DVec3,
+    ) -> f64 {
+        let cos = d.dot(next);
+        let mut phase = 0.0;
+        for j in 0..self.k {
+            phase += sigma_s[j] * self.phases[j].eval(cos);
+        }
+        phase /= ss;
+        let lobe = Phase::HenyeyGreenstein { g: LIT_LOBE_G }.eval(axis.dot(next));
+        phase / ((1.0 - LIT_LOBE_SHARE) * phase + LIT_LOBE_SHARE * lobe)
+    }
+
+    /// The constituents' phase functions toward the sun for a path arriving
+    /// along `d`, weighted by their scattering coefficients `sigma_s` (sum
+    /// `ss`), sr⁻¹.
+    fn phase_mix(&self, sigma_s: &[f64; MAX_SPECIES], ss: f64, d: DVec3) -> f64 {
+        let cos_sun = d.dot(self.to_sun);
+        let mut phase = 0.0;
+        for j in 0..self.k {
+            phase += sigma_s[j] * self.phases[j].eval(cos_sun);
+        }
+        phase / ss
+    }
+
+    /// True when the flight `o + t·d`, t ∈ (t0, t1), crosses the planet's
+    /// shadow or lies in it: its sunlight is then estimated piece by piece
+    /// ([`Self::lit_pieces`]).
+    fn meets_shadow(&self, o: DVec3, d: DVec3, t0: f64, t1: f64) -> bool {
+        let rg = self.atm.planet_radius_m;
+        !geometry::shadow_crossings(o, d, self.to_sun, rg, t0, t1).is_empty()
+            || geometry::in_planet_shadow(o + d * (0.5 * (t0 + t1)), self.to_sun, rg)
+    }
+
+    /// Next-event estimation through the planet's shadow for the flight
+    /// `o + t·d`, t ∈ (t0, t1) (planet-centred m, unit `d`), carrying weight
+    /// `beta`: the sunlight its first collision would scatter back along
+    /// it, added to order `order`'s tally. Each sunlit piece of the flight
+    /// (between the shadow's crossings) gets one collision forced into it,
+    /// weighted by the transmittance from t0 to the piece and the piece's
+    /// collision probability, so the estimate's expectation is the walk's
+    /// own next-event estimate on this flight, which then adds none.
+    #[allow(clippy::too_many_arguments)]
+    fn lit_pieces(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        (t0, t1): (f64, f64),
+        beta: f64,
+        order: usize,
+        rng: &mut Rng,
+        out: &mut [f64; ORDER_BINS],
+        tally: &mut Tally,
+    ) {
+        let rg = self.atm.planet_radius_m;
+        let cuts = geometry::shadow_crossings(o, d, self.to_sun, rg, t0, t1);
+        let mut tau_before = 0.0f64;
+        let mut a = t0;
+        let ends: &[f64] = &[t1];
+        let pieces = cuts.iter().chain(ends).copied();
+        for (i, b) in pieces.enumerate() {
+            if b <= a {
+                continue;
+            }
+            let lit = !geometry::in_planet_shadow(o + d * (0.5 * (a + b)), self.to_sun, rg);
+            if !lit && i == cuts.len() {
+                // A last piece in the shadow: nothing after it to weigh.
+                break;
+            }
+            let tau = self.optical_depth(o, d, a, b);
+            if lit && tau > 0.0 {
+                let mut weight = beta * (-tau_before).exp();
+                if let Some(t) = self.spread_collision(o, d, (a, b), tau, &mut weight, rng, tally) {
+                    out[order.min(ORDER_BINS) - 1] += weight * self.sunlight_at(o + d * t, d);
+                }
+            }
+            tau_before += tau;
+            a = b;
+        }
+    }
+
+    /// What a unit weight colliding at `p` (arriving along `d`) scatters
+    /// back from the sun: single-scattering albedo × the phase mix × the
+    /// sun's transmittance × its irradiance (radiance units per unit weight).
+    fn sunlight_at(&self, p: DVec3, d: DVec3) -> f64 {
+        let h = p.length() - self.atm.planet_radius_m;
+        let mut sigma_s = [0.0; MAX_SPECIES];
+        let (mut ss, mut st) = (0.0, 0.0);
+        for j in 0..self.k {
+            let rho = self.atm.species[j].density.at(h);
+            sigma_s[j] = self.scattering[j] * rho;
+            ss += sigma_s[j];
+            st += self.extinction[j] * rho;
+        }
+        if !(ss > 0.0) {
+            return 0.0;
+        }
+        (ss / st) * self.phase_mix(&sigma_s, ss, d) * self.sun_transmittance(p) * self.sun
     }
 
     /// The path meets the Lambertian ground where its flight from `o`
@@ -443,15 +685,33 @@ impl<'a> Tracer<'a> {
             }
             let forced = first && !ground && t_end > span.t_start;
             first = false;
-            let hit = if forced {
-                self.forced_collision(o, d, (span.t_start, t_end), &mut beta, rng, tally)
+            let flight = (span.t_start, t_end);
+            // Twilight: the next order's sunlight from the flight's lit
+            // pieces, not from the walk's collision.
+            let by_pieces = self.shadow_next_event
+                && t_end > span.t_start
+                && self.meets_shadow(o, d, span.t_start, t_end);
+            if by_pieces {
+                self.lit_pieces(o, d, flight, beta, order + 1, rng, out, tally);
+            }
+            let hit = if by_pieces && !ground {
+                // Twilight: every flight that escapes would carry nothing
+                // more, so it is forced to collide, spread toward the
+                // thin lit air.
+                let tau = self.optical_depth(o, d, span.t_start, t_end);
+                self.spread_collision(o, d, flight, tau, &mut beta, rng, tally)
+            } else if forced {
+                self.forced_collision(o, d, flight, &mut beta, rng, tally)
             } else if t_end > span.t_start {
                 self.free_flight(o, d, span.t_start, t_end, 1.0, rng, &mut tally.steps)
             } else {
                 None
             };
             let next = match hit {
-                Some(t) => self.scatter(o + d * t, d, &mut beta, &mut order, rng, out, tally),
+                Some(t) => {
+                    let p = o + d * t;
+                    self.scatter(p, d, !by_pieces, &mut beta, &mut order, rng, out, tally)
+                }
                 None if ground => self.reflect(o, d, t_end, &mut beta, &mut order, rng, out, tally),
                 None => None,
             };
@@ -491,7 +751,7 @@ pub fn estimate(
     let tallies: Vec<Tally> = jobs
         .par_iter()
         .map(|&(w, c)| {
-            let tracer = Tracer::new(atm, w, to_sun);
+            let tracer = Tracer::new(atm, w, to_sun, settings.shadow_next_event);
             let mut rng = Rng::new(settings.seed, w as u64, c);
             let mut tally = Tally::default();
             let count = CHUNK.min(n - c * CHUNK);

@@ -159,6 +159,7 @@ pub fn reference(
             let more = McSettings {
                 paths_per_wavelength: settings.paths_per_wavelength * 16,
                 seed: settings.seed ^ 0x5151,
+                ..settings
             };
             e = mc::reference_radiance(atm, viewer, view, sun, more);
             r.seconds += e.seconds;

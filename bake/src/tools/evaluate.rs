@@ -256,6 +256,7 @@ impl FogReference {
         let settings = crate::solvers::mc::McSettings {
             paths_per_wavelength: 1024,
             seed: 1,
+            ..Default::default()
         };
         let mut out = FogReference {
             segments: Vec::new(),

@@ -353,6 +353,7 @@ pub fn reference_picture(
             let settings = crate::solvers::mc::McSettings {
                 paths_per_wavelength: samples,
                 seed: seed ^ (k as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15),
+                ..Default::default()
             };
             let e = crate::solvers::mc::reference_radiance(
                 atm,
