@@ -219,6 +219,18 @@ pub const IRRADIANCE_SH_COUNT: usize = (IRRADIANCE_SH_DEGREE + 1) * (IRRADIANCE_
 /// horizon); the field is taken as 0 further into the night.
 pub const MS_MU_S_MIN: f64 = -0.6;
 
+/// Below this sun zenith cosine (the sun 9.8° below the horizon) at both
+/// sun nodes of an interval, the field's sources are interpolated in the
+/// sun's cosine with a log-linear level (`MsField::add_source_in`).
+/// Measured (session 14) with a bake to −18° against the twilight set
+/// (`docs/data/twilight-reference.jsonl`), luminance median / p90 for the
+/// sun 6–12° and 12–18° below: linear 3.7 / 16 % and 38 / 119 %; from
+/// −0.1 (5.7°) 5.6 / 18 % and 12 / 30 % (views away from the sun 10–20
+/// points darker); from −0.17 2.7 / 11 % and 12 / 30 %; from −0.25 3.7 /
+/// 16 % and 34 / 69 %. From 0 the default bake's day p99 moved 2.80 →
+/// 2.89 %; from −0.17 its day and its twilight to −6° are unchanged.
+pub const LOG_LEVEL_SUN_COS: f64 = -0.17;
+
 /// The converged multiple-scattering field and its by-products.
 pub struct MsField {
     /// Sizes.
@@ -249,6 +261,17 @@ pub struct MsField {
     pub source_ms: Vec<f32>,
     /// Source of the order being marched (same layout).
     source_current: Vec<f32>,
+    /// ln of each (radius, sun) node's level in `source_ms` and
+    /// `source_current`: the sum of its values over directions and
+    /// wavelengths (`[radius][sun]`, −∞ where it is 0). Deep in twilight
+    /// the sources are interpolated in the sun's cosine as this level,
+    /// log-linearly, times the values over their level, linearly
+    /// ([`MsField::add_source_in`]).
+    ln_level_ms: Vec<f32>,
+    ln_level_current: Vec<f32>,
+    /// Sun nodes whose sun zenith cosine is at most [`LOG_LEVEL_SUN_COS`]
+    /// (the first ones).
+    night_nodes: u32,
     /// Share of each order (1, 2, …) in the total G, by luminance.
     pub order_shares: Vec<f64>,
     /// Share of the orders after the last computed one, added as its
@@ -412,7 +435,7 @@ impl MsField {
     /// in the Chappuis band. S′ is a smooth mean radiance.
     #[inline]
     pub fn add_source_function(&self, y: DVec3, d: DVec3, out: &mut [f64]) {
-        self.add_source_in(&self.source_ms, y, d, 1.0, out);
+        self.add_source_in(&self.source_ms, &self.ln_level_ms, y, d, out);
     }
 
     /// Adds the emission of orders ≥ 2 per metre at `y` toward look
@@ -427,7 +450,7 @@ impl MsField {
         out: &mut [f64],
     ) {
         scratch.iter_mut().for_each(|v| *v = 0.0);
-        self.add_source_in(&self.source_ms, y, d, 1.0, scratch);
+        self.add_source_in(&self.source_ms, &self.ln_level_ms, y, d, scratch);
         let rho = optics::densities_at(atm, y);
         for (w, (o, s)) in out.iter_mut().zip(scratch.iter()).enumerate() {
             let sigma: f64 = atm
@@ -440,8 +463,46 @@ impl MsField {
         }
     }
 
+    /// ln of each (radius, sun) node's level in `table` (see
+    /// `ln_level_ms`).
+    fn ln_levels(&self, table: &[f32]) -> Vec<f32> {
+        let s = &self.sizes;
+        let per_node = (s.source_mu * s.source_azimuth) as usize * self.nw_stride;
+        table
+            .chunks(per_node)
+            .map(|node| {
+                let sum: f64 = node.iter().map(|&v| v.max(0.0) as f64).sum();
+                sum.ln() as f32
+            })
+            .collect()
+    }
+
+    /// The weight each sun slice's corners take at sun coordinate offset
+    /// `fs` between sun nodes `js` and `js + 1` at radius node `jr`: the
+    /// linear weights (1 − fs, fs), and deep in twilight (both nodes' sun
+    /// zenith cosines at most [`LOG_LEVEL_SUN_COS`], both levels positive) the same times
+    /// the log-linear level over each node's own level, so a source that
+    /// falls by a factor 15 between two nodes 3° apart (deep twilight,
+    /// where the zenith dims 2.4 times per degree) is interpolated as the
+    /// exponential it is, not as a chord that was 2 times too bright
+    /// midway.
     #[inline]
-    fn add_source_in(&self, table: &[f32], y: DVec3, d: DVec3, scale: f64, out: &mut [f64]) {
+    fn sun_weights(&self, levels: &[f32], jr: u32, js: u32, fs: f64) -> (f64, f64) {
+        let linear = (1.0 - fs, fs);
+        if levels.is_empty() || js + 1 >= self.night_nodes {
+            return linear;
+        }
+        let at = |i: u32| levels[(jr * self.sizes.sun + i) as usize] as f64;
+        let (l0, l1) = (at(js), at(js + 1));
+        if !(l0.is_finite() && l1.is_finite()) {
+            return linear;
+        }
+        let level = (1.0 - fs) * l0 + fs * l1;
+        ((1.0 - fs) * (level - l0).exp(), fs * (level - l1).exp())
+    }
+
+    #[inline]
+    fn add_source_in(&self, table: &[f32], levels: &[f32], y: DVec3, d: DVec3, out: &mut [f64]) {
         let s = &self.sizes;
         let r = y.length();
         let (e_sun, e_y, up) = local_frame(y);
@@ -471,8 +532,9 @@ impl MsField {
         let mut weights = [0f32; 16];
         let mut n = 0;
         for (dr, wr) in [(0, 1.0 - fr), (1, fr)] {
-            for (ds, ws) in [(0, 1.0 - fs), (1, fs)] {
-                let w_rs = wr * ws * scale;
+            let (ws0, ws1) = self.sun_weights(levels, jr + dr, js, fs);
+            for (ds, ws) in [(0, ws0), (1, ws1)] {
+                let w_rs = wr * ws;
                 if w_rs == 0.0 {
                     continue;
                 }
@@ -1913,7 +1975,8 @@ fn march_node(ctx: &OrderPass<'_>, node: usize, own: &mut Vec<LineTrace>) -> Vec
         };
         let single = |y: DVec3, out: &mut [f64]| emission.add(y, out);
         let tabulated = |y: DVec3, out: &mut [f64]| {
-            field_ref.add_source_in(&field_ref.source_current, y, d, 1.0, out);
+            let levels = &field_ref.ln_level_current;
+            field_ref.add_source_in(&field_ref.source_current, levels, y, d, out);
         };
         let source: &dyn Fn(DVec3, &mut [f64]) = if order == 1 { &single } else { &tabulated };
         let kind = if order == 1 {
@@ -2242,6 +2305,7 @@ pub fn precompute_multiple_summed(
         if let Some(convergence) = end {
             if matches!(convergence, Convergence::Extrapolated { .. }) {
                 add_source_tail(&mut field, &sizes, &scale);
+                field.ln_level_ms = field.ln_levels(&field.source_ms);
                 field.extrapolated_share = scale_luminance(&scale, &g_order, &y_fold, m) - lum;
                 running += field.extrapolated_share;
             }
@@ -2385,6 +2449,8 @@ fn set_next_source(
     for (t, c) in field.source_ms.iter_mut().zip(&current) {
         *t += c;
     }
+    field.ln_level_current = field.ln_levels(&current);
+    field.ln_level_ms = field.ln_levels(&field.source_ms);
     field.source_current = current;
 }
 
@@ -2409,6 +2475,20 @@ impl MsField {
                     * SOURCE_LANES
             ],
             source_current: Vec::new(),
+            ln_level_ms: Vec::new(),
+            ln_level_current: Vec::new(),
+            night_nodes: (0..sizes.sun)
+                .take_while(|&i| {
+                    let mu_s = mapping::sun_value(
+                        sizes.sun,
+                        atm.planet_radius_m,
+                        atm.top_radius_m,
+                        MS_MU_S_MIN,
+                        i as f64,
+                    );
+                    mu_s <= LOG_LEVEL_SUN_COS
+                })
+                .count() as u32,
             order_shares: Vec::new(),
             extrapolated_share: 0.0,
             order_seconds: Vec::new(),
