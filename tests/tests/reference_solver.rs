@@ -12,6 +12,22 @@ use skytables_tests::{atmosphere, example};
 
 const R: f64 = 6_360_000.0;
 
+/// A probe geometry: viewer altitude (m), sun zenith, view zenith and
+/// view azimuth from the sun's (degrees).
+fn probe(
+    altitude_m: f64,
+    sun_zenith_deg: f64,
+    view_zenith_deg: f64,
+    azimuth_deg: f64,
+) -> ProbeGeometry {
+    ProbeGeometry {
+        altitude_m,
+        sun_zenith_deg,
+        view_zenith_deg,
+        azimuth_deg,
+    }
+}
+
 fn one_species(density: &str, phase: &str, scattering: f64, albedo: f64) -> String {
     format!(
         r#"
@@ -49,12 +65,7 @@ fn optically_thin_limit_matches_closed_form() {
         (5000.0, 10.0, 80.0, 180.0),
         (40_000.0, 70.0, 20.0, 45.0),
     ] {
-        let g = ProbeGeometry {
-            altitude_m: alt,
-            sun_zenith_deg: sz,
-            view_zenith_deg: vz,
-            azimuth_deg: az,
-        };
+        let g = probe(alt, sz, vz, az);
         let (viewer, view, sun) = g.vectors(&atm);
         let s = compute_single_scattering(&atm, viewer, view, sun, None);
         let r = R + alt;
@@ -148,12 +159,7 @@ fn geometries() -> Vec<ProbeGeometry> {
         (0.0, 10.0, 170.0, 20.0),     // looking down from the ground
         (5000.0, 80.0, 85.0, 5.0),
     ] {
-        v.push(ProbeGeometry {
-            altitude_m: alt,
-            sun_zenith_deg: sz,
-            view_zenith_deg: vz,
-            azimuth_deg: az,
-        });
+        v.push(probe(alt, sz, vz, az));
     }
     v
 }
@@ -318,12 +324,7 @@ fn radiance_is_symmetric_in_azimuth() {
         (1000.0, 92.0, 85.0, 150.0),
         (10_000.0, 60.0, 100.0, 75.0),
     ] {
-        let g = |a: f64| ProbeGeometry {
-            altitude_m: alt,
-            sun_zenith_deg: sz,
-            view_zenith_deg: vz,
-            azimuth_deg: a,
-        };
+        let g = |a: f64| probe(alt, sz, vz, a);
         let (v1, d1, s1) = g(az).vectors(&atm);
         let (v2, d2, s2) = g(-az).vectors(&atm);
         let q1 = compute_single_scattering(&atm, v1, d1, s1, None).radiance();
@@ -355,13 +356,7 @@ fn radiance_is_symmetric_in_azimuth() {
 #[test]
 fn monte_carlo_is_deterministic_across_thread_counts() {
     let atm = example();
-    let (viewer, view, sun) = ProbeGeometry {
-        altitude_m: 0.0,
-        sun_zenith_deg: 30.0,
-        view_zenith_deg: 45.0,
-        azimuth_deg: 90.0,
-    }
-    .vectors(&atm);
+    let (viewer, view, sun) = probe(0.0, 30.0, 45.0, 90.0).vectors(&atm);
     let s = McSettings {
         paths_per_wavelength: 10_000,
         seed: 3,
@@ -431,12 +426,7 @@ fn twilight_estimators_agree() {
         (10_000.0, 95.0, 93.0, 0.0),
         (40_000.0, 97.0, 120.0, 90.0),
     ] {
-        let g = ProbeGeometry {
-            altitude_m: alt,
-            sun_zenith_deg: sz,
-            view_zenith_deg: vz,
-            azimuth_deg: az,
-        };
+        let g = probe(alt, sz, vz, az);
         let (viewer, view, sun) = g.vectors(&atm);
         let a = mc::reference_radiance(&atm, viewer, view, sun, plain);
         let b = mc::reference_radiance(&atm, viewer, view, sun, reduced);
@@ -511,12 +501,7 @@ fn deep_twilight_order_one_matches_quadrature() {
         (40_000.0, 108.0, 94.0, 0.0),
         (80_000.0, 108.0, 93.0, 20.0),
     ] {
-        let g = ProbeGeometry {
-            altitude_m: alt,
-            sun_zenith_deg: sz,
-            view_zenith_deg: vz,
-            azimuth_deg: az,
-        };
+        let g = probe(alt, sz, vz, az);
         let (viewer, view, sun) = g.vectors(&atm);
         let q = compute_single_scattering(&atm, viewer, view, sun, None).radiance();
         let e = mc::reference_radiance(&atm, viewer, view, sun, settings);

@@ -193,6 +193,18 @@ struct Tracer<'a> {
     shadow_next_event: bool,
 }
 
+/// The scale of the medium a forced collision on a span of optical depth
+/// `tau` (> 0) is drawn in: 1 (the medium as it is) when the span collides
+/// with probability at least [`FORCED_COLLISION_MIN_PROBABILITY`], else
+/// ln 2 / τ, so that it collides with probability ½.
+fn forced_medium_scale(tau: f64) -> f64 {
+    if -(-tau).exp_m1() >= FORCED_COLLISION_MIN_PROBABILITY {
+        1.0
+    } else {
+        std::f64::consts::LN_2 / tau
+    }
+}
+
 impl<'a> Tracer<'a> {
     fn new(atm: &'a Atmosphere, w: usize, to_sun: DVec3, shadow_next_event: bool) -> Self {
         let mut t = Tracer {
@@ -307,7 +319,47 @@ impl<'a> Tracer<'a> {
         tally: &mut Tally,
     ) -> Option<f64> {
         let tau = self.optical_depth(o, d, t0, t_end);
-        self.forced_collision_in(o, d, (t0, t_end), tau, beta, rng, tally)
+        if !(tau > 0.0) {
+            return None;
+        }
+        // Thin rays (a viewer high up looking up) collide in a medium
+        // scaled by k so that it collides with probability 1/2,
+        // conditioned on colliding, and are weighted by the ratio of the
+        // true collision density σ(t) e^{−τ(t)} to the sampled one
+        // kσ(t) e^{−kτ(t)} / (1 − e^{−kτ}): unbiased, and the weight stays
+        // within a factor 2 of its mean. Others collide as they are,
+        // weighted by their collision probability.
+        let k = forced_medium_scale(tau);
+        let hit = self.collide_within(o, d, (t0, t_end), k, rng, tally);
+        if k == 1.0 {
+            *beta *= -(-tau).exp_m1();
+        } else if let Some(t) = hit {
+            let tau_t = self.optical_depth(o, d, t0, t);
+            *beta *= (-tau_t * (1.0 - k)).exp() * 0.5 / k;
+        }
+        hit
+    }
+
+    /// Delta tracking on (t0, t_end) in the medium scaled by `scale`,
+    /// repeated until it collides (which samples the collision conditioned
+    /// on happening there exactly), at most [`FORCED_COLLISION_MAX_TRIES`]
+    /// times.
+    fn collide_within(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        (t0, t_end): (f64, f64),
+        scale: f64,
+        rng: &mut Rng,
+        tally: &mut Tally,
+    ) -> Option<f64> {
+        for _ in 0..FORCED_COLLISION_MAX_TRIES {
+            let hit = self.free_flight(o, d, t0, t_end, scale, rng, &mut tally.steps);
+            if hit.is_some() {
+                return hit;
+            }
+        }
+        None
     }
 
     /// Optical depth of `o + t·d` for t ∈ [t0, t1] (converged columns).
@@ -316,61 +368,12 @@ impl<'a> Tracer<'a> {
         (0..self.k).map(|j| self.extinction[j] * c[j]).sum()
     }
 
-    /// [`Self::forced_collision`] with the span's optical depth `tau`
-    /// already known.
-    #[allow(clippy::too_many_arguments)]
-    fn forced_collision_in(
-        &self,
-        o: DVec3,
-        d: DVec3,
-        (t0, t_end): (f64, f64),
-        tau: f64,
-        beta: &mut f64,
-        rng: &mut Rng,
-        tally: &mut Tally,
-    ) -> Option<f64> {
-        let p_collide = -(-tau).exp_m1();
-        if p_collide >= FORCED_COLLISION_MIN_PROBABILITY {
-            *beta *= p_collide;
-            let mut hit = None;
-            for _ in 0..FORCED_COLLISION_MAX_TRIES {
-                hit = self.free_flight(o, d, t0, t_end, 1.0, rng, &mut tally.steps);
-                if hit.is_some() {
-                    break;
-                }
-            }
-            hit
-        } else if tau > 0.0 {
-            // Thin rays (a viewer high up looking up): collide in a medium
-            // scaled by k so that it collides with probability 1/2,
-            // conditioned on colliding, and weight by the ratio of the true
-            // collision density σ(t) e^{−τ(t)} to the sampled one
-            // kσ(t) e^{−kτ(t)} / (1 − e^{−kτ}): unbiased, and the weight
-            // stays within a factor 2 of its mean.
-            let k = std::f64::consts::LN_2 / tau;
-            let mut hit = None;
-            for _ in 0..FORCED_COLLISION_MAX_TRIES {
-                hit = self.free_flight(o, d, t0, t_end, k, rng, &mut tally.steps);
-                if hit.is_some() {
-                    break;
-                }
-            }
-            if let Some(t) = hit {
-                let tau_t = self.optical_depth(o, d, t0, t);
-                *beta *= (-tau_t * (1.0 - k)).exp() * 0.5 / k;
-            }
-            hit
-        } else {
-            None
-        }
-    }
-
     /// A collision forced into [t0, t_end] of `o + t·d` (optical depth
     /// `tau`), drawn from the defensive mixture of the forced collision's
     /// own density (share 1 − [`SPREAD_SHARE`]) and a uniform density in
     /// distance (share [`SPREAD_SHARE`]); `beta` is multiplied by
     /// σ_t(t)·e^{−τ(t0,t)} over the mixture's density, so the expectation
-    /// is that of [`Self::forced_collision_in`], but collisions also reach
+    /// is that of [`Self::forced_collision`], but collisions also reach
     /// the thin high air, where twilight's light is scattered, in
     /// proportion to its length rather than its density. The weight is at
     /// most 1/(1 − [`SPREAD_SHARE`]) times the forced collision's.
@@ -388,24 +391,11 @@ impl<'a> Tracer<'a> {
         if !(tau > 0.0) || !(t_end > t0) {
             return None;
         }
-        // The forced collision's medium: as is when it collides often
-        // enough, else scaled by k to collide with probability 1/2.
-        let k = if -(-tau).exp_m1() >= FORCED_COLLISION_MIN_PROBABILITY {
-            1.0
-        } else {
-            std::f64::consts::LN_2 / tau
-        };
+        let k = forced_medium_scale(tau);
         let t = if rng.uniform() < SPREAD_SHARE {
             t0 + (t_end - t0) * rng.uniform()
         } else {
-            let mut hit = None;
-            for _ in 0..FORCED_COLLISION_MAX_TRIES {
-                hit = self.free_flight(o, d, t0, t_end, k, rng, &mut tally.steps);
-                if hit.is_some() {
-                    break;
-                }
-            }
-            hit?
+            self.collide_within(o, d, (t0, t_end), k, rng, tally)?
         };
         let tau_t = self.optical_depth(o, d, t0, t);
         let sigma = self.sigma_t(o + d * t);
@@ -436,24 +426,15 @@ impl<'a> Tracer<'a> {
         out: &mut [f64; ORDER_BINS],
         tally: &mut Tally,
     ) -> Option<(DVec3, DVec3)> {
-        let rg = self.atm.planet_radius_m;
         *order += 1;
         tally.vertices += 1;
-        let h = p.length() - rg;
-        let mut sigma_s = [0.0; MAX_SPECIES];
-        let (mut ss, mut st) = (0.0, 0.0);
-        for j in 0..self.k {
-            let rho = self.atm.species[j].density.at(h);
-            sigma_s[j] = self.scattering[j] * rho;
-            ss += sigma_s[j];
-            st += self.extinction[j] * rho;
-        }
+        let (sigma_s, ss, st) = self.coefficients_at(p);
         if !(ss > 0.0) {
             return None;
         }
         *beta *= ss / st;
         if sun_light {
-            let phase = self.phase_mix(&sigma_s, ss, d);
+            let phase = self.phase_mix(&sigma_s, ss, d.dot(self.to_sun));
             let t_sun = self.sun_transmittance(p);
             out[(*order).min(ORDER_BINS) - 1] += *beta * phase * t_sun * self.sun;
         }
@@ -518,51 +499,65 @@ impl<'a> Tracer<'a> {
         next: DVec3,
         axis: DVec3,
     ) -> f64 {
-        let cos = d.dot(next);
-        let mut phase = 0.0;
-        for j in 0..self.k {
-            phase += sigma_s[j] * self.phases[j].eval(cos);
-        }
-        phase /= ss;
+        let phase = self.phase_mix(sigma_s, ss, d.dot(next));
         let lobe = Phase::HenyeyGreenstein { g: LIT_LOBE_G }.eval(axis.dot(next));
         phase / ((1.0 - LIT_LOBE_SHARE) * phase + LIT_LOBE_SHARE * lobe)
     }
 
-    /// The constituents' phase functions toward the sun for a path arriving
-    /// along `d`, weighted by their scattering coefficients `sigma_s` (sum
-    /// `ss`), sr⁻¹.
-    fn phase_mix(&self, sigma_s: &[f64; MAX_SPECIES], ss: f64, d: DVec3) -> f64 {
-        let cos_sun = d.dot(self.to_sun);
+    /// The constituents' phase functions at scattering cosine `cos`,
+    /// weighted by their scattering coefficients `sigma_s` (sum `ss`),
+    /// sr⁻¹.
+    fn phase_mix(&self, sigma_s: &[f64; MAX_SPECIES], ss: f64, cos: f64) -> f64 {
         let mut phase = 0.0;
         for j in 0..self.k {
-            phase += sigma_s[j] * self.phases[j].eval(cos_sun);
+            phase += sigma_s[j] * self.phases[j].eval(cos);
         }
         phase / ss
     }
 
-    /// True when the flight `o + t·d`, t ∈ (t0, t1), crosses the planet's
-    /// shadow or lies in it: its sunlight is then estimated piece by piece
-    /// ([`Self::lit_pieces`]).
-    fn meets_shadow(&self, o: DVec3, d: DVec3, t0: f64, t1: f64) -> bool {
+    /// The scattering coefficient of each constituent at `p` (m⁻¹), their
+    /// sum σ_s and the total extinction σ_t (m⁻¹).
+    fn coefficients_at(&self, p: DVec3) -> ([f64; MAX_SPECIES], f64, f64) {
+        let h = p.length() - self.atm.planet_radius_m;
+        let mut sigma_s = [0.0; MAX_SPECIES];
+        let (mut ss, mut st) = (0.0, 0.0);
+        for j in 0..self.k {
+            let rho = self.atm.species[j].density.at(h);
+            sigma_s[j] = self.scattering[j] * rho;
+            ss += sigma_s[j];
+            st += self.extinction[j] * rho;
+        }
+        (sigma_s, ss, st)
+    }
+
+    /// Where the flight `o + t·d`, t ∈ (t0, t1), crosses the planet's
+    /// shadow (sorted, possibly none), when it crosses it or lies in it:
+    /// its sunlight is then estimated piece by piece ([`Self::lit_pieces`]).
+    /// `None` for a flight wholly in sunlight.
+    fn shadow_cuts(&self, o: DVec3, d: DVec3, t0: f64, t1: f64) -> Option<Vec<f64>> {
         let rg = self.atm.planet_radius_m;
-        !geometry::shadow_crossings(o, d, self.to_sun, rg, t0, t1).is_empty()
-            || geometry::in_planet_shadow(o + d * (0.5 * (t0 + t1)), self.to_sun, rg)
+        let cuts = geometry::shadow_crossings(o, d, self.to_sun, rg, t0, t1);
+        let meets = !cuts.is_empty()
+            || geometry::in_planet_shadow(o + d * (0.5 * (t0 + t1)), self.to_sun, rg);
+        meets.then_some(cuts)
     }
 
     /// Next-event estimation through the planet's shadow for the flight
     /// `o + t·d`, t ∈ (t0, t1) (planet-centred m, unit `d`), carrying weight
     /// `beta`: the sunlight its first collision would scatter back along
     /// it, added to order `order`'s tally. Each sunlit piece of the flight
-    /// (between the shadow's crossings) gets one collision forced into it,
-    /// weighted by the transmittance from t0 to the piece and the piece's
-    /// collision probability, so the estimate's expectation is the walk's
-    /// own next-event estimate on this flight, which then adds none.
+    /// (between the shadow's crossings `cuts`, [`Self::shadow_cuts`]) gets
+    /// one collision forced into it ([`Self::spread_collision`]), weighted
+    /// by the transmittance from t0 to the piece, so the estimate's
+    /// expectation is the walk's own next-event estimate on this flight,
+    /// which then adds none.
     #[allow(clippy::too_many_arguments)]
     fn lit_pieces(
         &self,
         o: DVec3,
         d: DVec3,
         (t0, t1): (f64, f64),
+        cuts: &[f64],
         beta: f64,
         order: usize,
         rng: &mut Rng,
@@ -570,7 +565,6 @@ impl<'a> Tracer<'a> {
         tally: &mut Tally,
     ) {
         let rg = self.atm.planet_radius_m;
-        let cuts = geometry::shadow_crossings(o, d, self.to_sun, rg, t0, t1);
         let mut tau_before = 0.0f64;
         let mut a = t0;
         let ends: &[f64] = &[t1];
@@ -600,19 +594,12 @@ impl<'a> Tracer<'a> {
     /// back from the sun: single-scattering albedo × the phase mix × the
     /// sun's transmittance × its irradiance (radiance units per unit weight).
     fn sunlight_at(&self, p: DVec3, d: DVec3) -> f64 {
-        let h = p.length() - self.atm.planet_radius_m;
-        let mut sigma_s = [0.0; MAX_SPECIES];
-        let (mut ss, mut st) = (0.0, 0.0);
-        for j in 0..self.k {
-            let rho = self.atm.species[j].density.at(h);
-            sigma_s[j] = self.scattering[j] * rho;
-            ss += sigma_s[j];
-            st += self.extinction[j] * rho;
-        }
+        let (sigma_s, ss, st) = self.coefficients_at(p);
         if !(ss > 0.0) {
             return 0.0;
         }
-        (ss / st) * self.phase_mix(&sigma_s, ss, d) * self.sun_transmittance(p) * self.sun
+        let phase = self.phase_mix(&sigma_s, ss, d.dot(self.to_sun));
+        (ss / st) * phase * self.sun_transmittance(p) * self.sun
     }
 
     /// The path meets the Lambertian ground where its flight from `o`
@@ -688,11 +675,14 @@ impl<'a> Tracer<'a> {
             let flight = (span.t_start, t_end);
             // Twilight: the next order's sunlight from the flight's lit
             // pieces, not from the walk's collision.
-            let by_pieces = self.shadow_next_event
-                && t_end > span.t_start
-                && self.meets_shadow(o, d, span.t_start, t_end);
-            if by_pieces {
-                self.lit_pieces(o, d, flight, beta, order + 1, rng, out, tally);
+            let cuts = if self.shadow_next_event && t_end > span.t_start {
+                self.shadow_cuts(o, d, span.t_start, t_end)
+            } else {
+                None
+            };
+            let by_pieces = cuts.is_some();
+            if let Some(cuts) = &cuts {
+                self.lit_pieces(o, d, flight, cuts, beta, order + 1, rng, out, tally);
             }
             let hit = if by_pieces && !ground {
                 // Twilight: every flight that escapes would carry nothing

@@ -1688,6 +1688,64 @@ struct OrderPass<'a> {
     ground_radiance: &'a (dyn Fn(DVec3, &mut [f64]) + Sync),
 }
 
+impl OrderPass<'_> {
+    /// Marches one of this order's lines from the node `x` along `d`
+    /// (field frame, sun along +Z) along its `trace`, into `g` (per
+    /// wavelength): order 1 from the sun's light scattered once toward −d
+    /// (its phase averaged over the early set's cap `ring` when the line
+    /// has one: only in the first orders' set), later orders from the previous order's tabulated source.
+    fn march_line(
+        &self,
+        trace: &LineTrace,
+        (x, d): (DVec3, DVec3),
+        ring: Option<usize>,
+        src_scratch: &mut [f64],
+        g: &mut [f64],
+    ) {
+        let (atm, field, nw) = (self.atm, self.field, self.field.nw);
+        let first = self.order == 1;
+        // Order 1: the phase functions depend only on the line (the sun
+        // is +Z), so β_s,k p_k E is folded per line; the wavelength loops
+        // run in f32 over contiguous arrays. (Built for order 1 only:
+        // later orders read the table.)
+        let emission = SunEmission {
+            atm,
+            shadow: self.shadow,
+            ext32: self.ext32,
+            scat_sun: if first {
+                sun_scattering(atm, self.coef, self.ring_phase, ring, d.dot(DVec3::Z))
+            } else {
+                vec![Vec::new(); atm.species.len()]
+            },
+            scratch: std::cell::RefCell::new((
+                vec![0.0f32; if first { nw } else { 0 }],
+                vec![0.0f32; if first { nw } else { 0 }],
+            )),
+        };
+        let single = |y: DVec3, out: &mut [f64]| emission.add(y, out);
+        let tabulated = |y: DVec3, out: &mut [f64]| {
+            let levels = &field.ln_level_current;
+            field.add_source_in(&field.source_current, levels, y, d, out);
+        };
+        let source: &dyn Fn(DVec3, &mut [f64]) = if first { &single } else { &tabulated };
+        let kind = if first {
+            Source::Emission
+        } else {
+            Source::Function
+        };
+        march_traced(
+            trace,
+            x,
+            d,
+            kind,
+            source,
+            &self.ground_radiance,
+            src_scratch,
+            g,
+        );
+    }
+}
+
 impl<'a> OrderPass<'a> {
     /// Order `order`'s pass: the first two orders' lines, steps and shared
     /// traces, or from order 3 the late orders' (rings of elevation);
@@ -1892,14 +1950,11 @@ fn add_line(
 /// line's own radiance (lines × nw). `own` holds the traces of the node's
 /// own lines (the cap's, the cells' centres'), made on first use.
 fn march_node(ctx: &OrderPass<'_>, node: usize, own: &mut Vec<LineTrace>) -> Vec<f64> {
-    let (atm, shadow, field_ref, coef_ref, ext32) =
-        (ctx.atm, ctx.shadow, ctx.field, ctx.coef, ctx.ext32);
-    let (order, late, steps, m) = (ctx.order, ctx.late, ctx.steps, ctx.m);
-    let (order_lines, order_traces) = (ctx.lines, ctx.traces);
-    let (cap_rings, ring_phase, ground_radiance) =
-        (ctx.cap_rings, ctx.ring_phase, ctx.ground_radiance);
+    let (atm, shadow, field_ref, ext32) = (ctx.atm, ctx.shadow, ctx.field, ctx.ext32);
+    let (steps, m) = (ctx.steps, ctx.m);
+    let (order_lines, order_traces, cap_rings) = (ctx.lines, ctx.traces, ctx.cap_rings);
     let sizes = field_ref.sizes;
-    let (nw, k) = (field_ref.nw, atm.species.len());
+    let nw = field_ref.nw;
     let order_lpd = ctx.lines_per_direction;
     let mut own_line = 0;
     let (i, j) = ((node as u32) / sizes.radius, (node as u32) % sizes.radius);
@@ -1953,47 +2008,13 @@ fn march_node(ctx: &OrderPass<'_>, node: usize, own: &mut Vec<LineTrace>) -> Vec
                 &own[own_line - 1]
             }
         };
-        // Order 1: the sun's light scattered once toward -d. The
-        // phase functions depend only on the line (the sun is
-        // +Z), so β_s,k p_k E is folded per line; the
-        // wavelength loops run in f32 over contiguous arrays.
-        // (Built for order 1 only: later orders read the table.)
-        let emission = SunEmission {
-            atm,
-            shadow,
-            ext32,
-            scat_sun: if order == 1 {
-                let ring = if late { None } else { cap_rings[i as usize][q] };
-                sun_scattering(atm, coef_ref, ring_phase, ring, d.dot(DVec3::Z))
-            } else {
-                vec![Vec::new(); k]
-            },
-            scratch: std::cell::RefCell::new((
-                vec![0.0f32; if order == 1 { nw } else { 0 }],
-                vec![0.0f32; if order == 1 { nw } else { 0 }],
-            )),
-        };
-        let single = |y: DVec3, out: &mut [f64]| emission.add(y, out);
-        let tabulated = |y: DVec3, out: &mut [f64]| {
-            let levels = &field_ref.ln_level_current;
-            field_ref.add_source_in(&field_ref.source_current, levels, y, d, out);
-        };
-        let source: &dyn Fn(DVec3, &mut [f64]) = if order == 1 { &single } else { &tabulated };
-        let kind = if order == 1 {
-            Source::Emission
+        let early_cap = ctx.order == 1 && !ctx.late;
+        let ring = if early_cap {
+            cap_rings[i as usize][q]
         } else {
-            Source::Function
+            None
         };
-        march_traced(
-            trace,
-            x,
-            d,
-            kind,
-            source,
-            &ground_radiance,
-            &mut src_scratch,
-            &mut g,
-        );
+        ctx.march_line(trace, (x, d), ring, &mut src_scratch, &mut g);
         add_line(
             &mut NodeSums {
                 out: &mut out,
@@ -2216,26 +2237,18 @@ pub fn precompute_multiple_summed(
     tolerance: f64,
     summation: Summation,
 ) -> MsField {
-    let nw = atm.wavelengths.len();
     let coef = Coefficients::new(atm);
     let mut field = MsField::empty(atm, sizes);
     let field_lines = field_lines(atm, &field);
     let inputs = order_inputs(atm, shadow, &coef, &field, &field_lines);
+    field.set_cells(&field_lines);
     let (cells, m) = (&field_lines.cells, field_lines.m);
-    field.directions = cells.iter().map(|c| c.dirs.clone()).collect();
-    field.solid_angles = cells.iter().map(|c| c.solid_angle.clone()).collect();
     let n_nodes = (sizes.sun * sizes.radius) as usize;
-    field.g_total = vec![0.0; n_nodes * m * nw];
-    field.irradiance_sh = vec![0.0; n_nodes * IRRADIANCE_SH_COUNT * nw];
-    let y_fold = crate::physics::spectrum::ColourFold::new(&atm.wavelengths).weights[1].clone();
+    let mut series = Series::new(atm, n_nodes, m);
 
     // Ground irradiance of the previous order, per sun node at r = R
     // (order 0: the direct sun).
     let mut prev_ground_irradiance = direct_ground_irradiance(atm, shadow, &coef, &field);
-    let mut running = 0.0;
-    let mut tails = ColourTails::new(&atm.wavelengths);
-    let mut g_order: Vec<f64> = vec![0.0; n_nodes * m * nw];
-    let mut prev_node_sums: Vec<f64> = vec![0.0; n_nodes * nw];
     // The inputs.traces of each node's own field_lines.lines (the cap's and the cell
     // centres': they turn with the sun), made in the first order that
     // marches them and read by the later ones.
@@ -2264,50 +2277,23 @@ pub fn precompute_multiple_summed(
             .enumerate()
             .map(|(node, own)| march_node(&pass, node, own))
             .collect();
-        let uniform_lines = order_lpd > 1;
-        let mut line_irradiance = vec![0.0; n_nodes * nw];
-        split_node_results(&results, m, nw, &mut g_order, &mut line_irradiance);
-        let estimate = tails.add(&g_order);
-        let remaining = estimate.remaining;
-        let extrapolate = extrapolates(summation, order, tolerance, &estimate);
-        let node_sums = node_sums(&g_order, m, nw);
-        let scale: Vec<f64> = if extrapolate {
-            tail_scale(&node_sums, &prev_node_sums, &estimate.factors)
-        } else {
-            vec![1.0; n_nodes * nw]
-        };
-        prev_node_sums = node_sums;
-        for (v, sc) in line_irradiance.iter_mut().zip(&scale) {
-            *v *= sc;
-        }
-        add_order_irradiance_lines(&mut field, &results, &scale, m);
-        // Luminance share of this order.
-        let lum = luminance_sum(&g_order, &y_fold);
-        running += lum;
-        field.order_shares.push(lum);
-        let ground_irr = add_order_radiance(
-            &mut field,
-            cells,
-            &g_order,
-            &line_irradiance,
-            &scale,
-            uniform_lines,
-        );
-        prev_ground_irradiance = ground_irr;
+        let ending = (summation, order, tolerance);
+        let taken = series.take(&mut field, cells, &results, ending, order_lpd > 1);
+        prev_ground_irradiance = taken.ground_irradiance;
         let end = series_end(
             &field.order_shares,
             order,
             sizes.max_order.max(1),
-            remaining,
+            taken.remaining,
             tolerance,
-            extrapolate,
+            taken.extrapolate,
         );
         if let Some(convergence) = end {
             if matches!(convergence, Convergence::Extrapolated { .. }) {
-                add_source_tail(&mut field, &sizes, &scale);
-                field.ln_level_ms = field.ln_levels(&field.source_ms);
-                field.extrapolated_share = scale_luminance(&scale, &g_order, &y_fold, m) - lum;
-                running += field.extrapolated_share;
+                add_source_tail(&mut field, &sizes, &taken.scale);
+                field.extrapolated_share =
+                    scale_luminance(&taken.scale, &series.g_order, &series.y_fold, m) - taken.lum;
+                series.running += field.extrapolated_share;
             }
             field.convergence = convergence;
             field.order_seconds.push(t_order.elapsed().as_secs_f64());
@@ -2327,10 +2313,103 @@ pub fn precompute_multiple_summed(
         );
         field.order_seconds.push(t_order.elapsed().as_secs_f64());
     }
-    let total = running.max(1e-300);
+    field.ln_level_ms = field.ln_levels(&field.source_ms);
+    let total = series.running.max(1e-300);
     field.order_shares.iter_mut().for_each(|s| *s /= total);
     field.extrapolated_share /= total;
     field
+}
+
+/// The series' running sums across orders: the colour tails that judge
+/// convergence, the newest order's line radiances (`[node][line][w]`),
+/// the previous order's per-node sums, and the luminance so far.
+struct Series {
+    tails: ColourTails,
+    g_order: Vec<f64>,
+    prev_node_sums: Vec<f64>,
+    /// ȳ per wavelength.
+    y_fold: Vec<f64>,
+    running: f64,
+}
+
+/// What [`Series::take`] found in one order.
+struct OrderTaken {
+    /// Each node's tail scale per wavelength (1 unless the series is
+    /// extrapolated from this order: `[node][w]`).
+    scale: Vec<f64>,
+    /// The order's luminance, before normalisation.
+    lum: f64,
+    /// The tails' estimate of what the orders not computed would add.
+    remaining: f64,
+    /// Whether the orders after this one are added as its geometric tail.
+    extrapolate: bool,
+    /// The ground irradiance this order gives the next (`[sun][w]`).
+    ground_irradiance: Vec<Vec<f64>>,
+}
+
+impl Series {
+    /// Empty sums for `n_nodes` field nodes of `m` directions each.
+    fn new(atm: &Atmosphere, n_nodes: usize, m: usize) -> Self {
+        let nw = atm.wavelengths.len();
+        Series {
+            tails: ColourTails::new(&atm.wavelengths),
+            g_order: vec![0.0; n_nodes * m * nw],
+            prev_node_sums: vec![0.0; n_nodes * nw],
+            y_fold: crate::physics::spectrum::ColourFold::new(&atm.wavelengths).weights[1].clone(),
+            running: 0.0,
+        }
+    }
+
+    /// Takes one order's node results (`results`, [`march_node`]'s) into
+    /// the field and the sums: its radiance, irradiance and luminance share,
+    /// each node's values times the tail scale when the series is
+    /// extrapolated from here (`ending`: how the series ends, this order,
+    /// the tolerance).
+    fn take(
+        &mut self,
+        field: &mut MsField,
+        cells: &[Cells],
+        results: &[Vec<f64>],
+        (summation, order, tolerance): (Summation, u32, f64),
+        uniform_lines: bool,
+    ) -> OrderTaken {
+        let (nw, m) = (field.nw, cells[0].dirs.len());
+        let n_nodes = results.len();
+        let mut line_irradiance = vec![0.0; n_nodes * nw];
+        split_node_results(results, m, nw, &mut self.g_order, &mut line_irradiance);
+        let estimate = self.tails.add(&self.g_order);
+        let extrapolate = extrapolates(summation, order, tolerance, &estimate);
+        let node_sums = node_sums(&self.g_order, m, nw);
+        let scale: Vec<f64> = if extrapolate {
+            tail_scale(&node_sums, &self.prev_node_sums, &estimate.factors)
+        } else {
+            vec![1.0; n_nodes * nw]
+        };
+        self.prev_node_sums = node_sums;
+        for (v, sc) in line_irradiance.iter_mut().zip(&scale) {
+            *v *= sc;
+        }
+        add_order_irradiance_lines(field, results, &scale, m);
+        // Luminance share of this order.
+        let lum = luminance_sum(&self.g_order, &self.y_fold);
+        self.running += lum;
+        field.order_shares.push(lum);
+        let ground_irradiance = add_order_radiance(
+            field,
+            cells,
+            &self.g_order,
+            &line_irradiance,
+            &scale,
+            uniform_lines,
+        );
+        OrderTaken {
+            scale,
+            lum,
+            remaining: estimate.remaining,
+            extrapolate,
+            ground_irradiance,
+        }
+    }
 }
 
 /// Adds one order's line-based irradiance from below (`results`' upward
@@ -2450,11 +2529,21 @@ fn set_next_source(
         *t += c;
     }
     field.ln_level_current = field.ln_levels(&current);
-    field.ln_level_ms = field.ln_levels(&field.source_ms);
     field.source_current = current;
 }
 
 impl MsField {
+    /// The directions of `field_lines`' cells and their solid angles, and
+    /// the radiance and harmonics totals zeroed for them.
+    fn set_cells(&mut self, field_lines: &FieldLines) {
+        let cells = &field_lines.cells;
+        self.directions = cells.iter().map(|c| c.dirs.clone()).collect();
+        self.solid_angles = cells.iter().map(|c| c.solid_angle.clone()).collect();
+        let n_nodes = (self.sizes.sun * self.sizes.radius) as usize;
+        self.g_total = vec![0.0; n_nodes * field_lines.m * self.nw];
+        self.irradiance_sh = vec![0.0; n_nodes * IRRADIANCE_SH_COUNT * self.nw];
+    }
+
     /// A field with no orders yet: its sizes, the atmosphere's radii and
     /// wavelengths, zeroed sums and source tables.
     fn empty(atm: &Atmosphere, sizes: MsSizes) -> Self {
