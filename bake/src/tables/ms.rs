@@ -219,7 +219,7 @@ pub const IRRADIANCE_SH_COUNT: usize = (IRRADIANCE_SH_DEGREE + 1) * (IRRADIANCE_
 /// horizon); the field is taken as 0 further into the night.
 pub const MS_MU_S_MIN: f64 = -0.6;
 
-/// Below this sun zenith cosine (the sun 9.8° below the horizon) at both
+/// Below this sun zenith cosine (the sun 8.0° below the horizon) at both
 /// sun nodes of an interval, the field's sources are interpolated in the
 /// sun's cosine with a log-linear level (`MsField::add_source_in`).
 /// Measured (session 14) with a bake to −18° against the twilight set
@@ -228,8 +228,15 @@ pub const MS_MU_S_MIN: f64 = -0.6;
 /// −0.1 (5.7°) 5.6 / 18 % and 12 / 30 % (views away from the sun 10–20
 /// points darker); from −0.17 2.7 / 11 % and 12 / 30 %; from −0.25 3.7 /
 /// 16 % and 34 / 69 %. From 0 the default bake's day p99 moved 2.80 →
-/// 2.89 %; from −0.17 its day and its twilight to −6° are unchanged.
-pub const LOG_LEVEL_SUN_COS: f64 = -0.17;
+/// 2.89 %. Session 15 (the default to −18°, the twilight band's lines:
+/// [`TWILIGHT_BAND_EDGES_DEG`], here its finer trial of 13 × 12 sectors),
+/// the sun 6–12° below, median / p90 / worst: from −0.17 1.8 / 8.8 /
+/// 13.7 % (the ground's zenith 10° below +13 %: the interval from the
+/// field's node at −10.0° to −8.5° was a linear chord, and −10° no longer
+/// lies on a sky node), from −0.14 1.7 / 6.2 / 9.2 % (that zenith −1 %),
+/// from −0.12 2.4 / 6.4 / 8.5 %, from −0.10 4.1 / 6.8 / 8.6 %; the day
+/// and 12–18° within 0.4 points of each other.
+pub const LOG_LEVEL_SUN_COS: f64 = -0.14;
 
 /// The converged multiple-scattering field and its by-products.
 pub struct MsField {
@@ -956,6 +963,90 @@ fn sun_cap_sectors(s: DVec3, per_sector: usize) -> Vec<(DVec3, f64, Vec<DVec3>)>
     out
 }
 
+/// Elevation edges of the twilight band, degrees from the local horizontal
+/// (negative below it), finest within 2° of it. A field node with the sun
+/// more than [`TWILIGHT_BAND_SUN_DEG`] below its horizon lies in the
+/// planet's shadow or near it, and the light it receives comes from the
+/// sunlit air far toward the sun, seen within a few degrees of the
+/// horizontal: the rays just below it reach the lit air beyond their
+/// tangent point, the rays above it leave the atmosphere first, the rays
+/// below the horizon's dip (3° at 10 km, 10° at 100 km) end on the dark
+/// ground. The uniform lines, 20° apart, hit or miss that band by chance:
+/// measured (session 15, the default bake against
+/// `docs/data/twilight-reference.jsonl`), the ground's zenith with the sun
+/// 18° below, orders ≥ 2, +66 % with 26 × 4 lines, +21 % with 26 × 8,
+/// −26 % with 64 × 4; the 10 km horizon away from the sun 8–14° below,
+/// order 2, −28 to −85 %. With the band (its lines in the early and the
+/// late sets), luminance median / p90 / worst: the sun 6–12° below 2.6 /
+/// 12.7 / 38 → 1.7 / 6.0 / 9.2 %, 12–18° below 17.7 / 84 / 111 → 7.6 /
+/// 17.7 / 37 %, the day and the sun 0–6° below unchanged. A band of 13 rows
+/// 1° apart and 12 sectors: the same within 0.3 points, 60 % more field
+/// time; without the band in the late sets: 12–18° p90 20 %.
+pub const TWILIGHT_BAND_EDGES_DEG: [f64; 11] = [
+    -10.0, -7.0, -5.0, -3.5, -2.5, -1.5, -0.5, 0.5, 1.5, 3.0, 6.0,
+];
+/// Half-width in azimuth of the twilight band about the sun's azimuth,
+/// degrees, and its sectors' count across it (22.5° each).
+pub const TWILIGHT_BAND_AZIMUTH_DEG: (f64, usize) = (90.0, 8);
+/// Below this elevation of the local sun, degrees, a field node's lines
+/// include the twilight band ([`TWILIGHT_BAND_EDGES_DEG`]); above it the
+/// sunlit air surrounds the node and the uniform lines see it.
+pub const TWILIGHT_BAND_SUN_DEG: f64 = -4.0;
+/// Samples per band sector and axis.
+const BAND_SAMPLES_PER_SECTOR: usize = 3;
+
+/// Whether a field node whose local sun is `sun` (unit, z up) has the
+/// twilight band's lines.
+fn has_twilight_band(sun: DVec3) -> bool {
+    sun.z < TWILIGHT_BAND_SUN_DEG.to_radians().sin()
+}
+
+/// Whether the local direction `q` (x toward the sun's azimuth, z up) lies
+/// in the twilight band.
+fn in_twilight_band(q: DVec3) -> bool {
+    let edges = TWILIGHT_BAND_EDGES_DEG;
+    let elevation = q.z.clamp(-1.0, 1.0).asin().to_degrees();
+    let azimuth = q.y.atan2(q.x).to_degrees().abs();
+    elevation >= edges[0]
+        && elevation < edges[edges.len() - 1]
+        && azimuth < TWILIGHT_BAND_AZIMUTH_DEG.0
+}
+
+/// The twilight band's sectors ([`TWILIGHT_BAND_EDGES_DEG`] by
+/// [`TWILIGHT_BAND_AZIMUTH_DEG`]): per sector its centre direction (mid
+/// elevation and azimuth, local frame), its solid angle (sr) and
+/// `per_sector`² stratified sample directions in it (equal areas: uniform
+/// in the sine of the elevation and in azimuth).
+fn twilight_band_sectors(per_sector: usize) -> Vec<(DVec3, f64, Vec<DVec3>)> {
+    let edges = TWILIGHT_BAND_EDGES_DEG;
+    let (half, n_phi) = TWILIGHT_BAND_AZIMUTH_DEG;
+    let d_phi = 2.0 * half.to_radians() / n_phi as f64;
+    let at = |sin_e: f64, phi: f64| {
+        let cos_e = (1.0 - sin_e * sin_e).max(0.0).sqrt();
+        DVec3::new(cos_e * phi.cos(), cos_e * phi.sin(), sin_e)
+    };
+    let mut out = Vec::new();
+    for w in edges.windows(2) {
+        let (s0, s1) = (w[0].to_radians().sin(), w[1].to_radians().sin());
+        let sin_mid = (0.5 * (w[0] + w[1])).to_radians().sin();
+        for j in 0..n_phi {
+            let phi0 = -half.to_radians() + d_phi * j as f64;
+            let mut samples = Vec::with_capacity(per_sector * per_sector);
+            for a in 0..per_sector {
+                let sin_e = s0 + (s1 - s0) * (a as f64 + 0.5) / per_sector as f64;
+                for b in 0..per_sector {
+                    samples.push(at(
+                        sin_e,
+                        phi0 + d_phi * (b as f64 + 0.5) / per_sector as f64,
+                    ));
+                }
+            }
+            out.push((at(sin_mid, phi0 + 0.5 * d_phi), (s1 - s0) * d_phi, samples));
+        }
+    }
+    out
+}
+
 /// One uniform line: its direction in the local frame (x toward the sun's
 /// azimuth, z up) and the part of the sphere it stands for, as sample
 /// directions with their solid angles (sr).
@@ -1109,66 +1200,43 @@ fn line_sets(
     cells: &[Cells],
     m: usize,
     uniform: &[UniformLine],
-    sun_cap: Option<&[DVec3]>,
+    sun_local: &[DVec3],
+    with_cap: bool,
 ) -> Vec<LineSet> {
-    let owner = |c: &Cells, q: DVec3| {
-        let mut best = 0;
-        for (l, d) in c.dirs.iter().enumerate() {
-            if q.dot(*d) > q.dot(c.dirs[best]) + 1e-12 {
-                best = l;
-            }
-        }
-        best
-    };
     cells
         .iter()
         .enumerate()
         .map(|(i, c)| {
             if uniform.is_empty() {
-                let lines: Vec<(DVec3, usize, f64, f64)> = c
-                    .dirs
-                    .iter()
-                    .copied()
-                    .enumerate()
-                    .map(|(l, d)| (d, l, c.solid_angle[l], c.solid_angle[l]))
-                    .collect();
-                let d_omega = 4.0 * std::f64::consts::PI / CELL_SAMPLES as f64;
-                let samples = c.samples.iter().map(|&(q, l)| (q, l, d_omega)).collect();
-                let cap_ring = vec![None; lines.len()];
-                return LineSet {
-                    lines,
-                    samples,
-                    cap_ring,
-                };
+                return LineSet::of_cells(c);
             }
+            let owner = |q: DVec3| nearest_direction(&c.dirs, q);
             let cos_cap = SUN_CAP_HALF_ANGLE_DEG.to_radians().cos();
             // Only for a sun above the horizon (measured: with the sun below
             // it the cap made twilight worse).
-            let sun = sun_cap.map(|s| s[i]).filter(|s| s.z > 0.0);
-            let in_cap = |q: DVec3| sun.is_some_and(|s| q.dot(s) > cos_cap);
-            let mut lines: Vec<(DVec3, usize, f64, f64)> = uniform
+            let sun = Some(sun_local[i]).filter(|s| with_cap && s.z > 0.0);
+            let band = has_twilight_band(sun_local[i]);
+            let in_cap =
+                |q: DVec3| sun.is_some_and(|s| q.dot(s) > cos_cap) || (band && in_twilight_band(q));
+            let lines: Vec<(DVec3, usize, f64, f64)> = uniform
                 .iter()
                 .map(|u| {
                     (
                         u.dir,
-                        owner(c, u.dir),
+                        owner(u.dir),
                         0.0,
                         u.samples.iter().map(|s| s.1).sum(),
                     )
                 })
                 .collect();
-            let outside: Vec<usize> = (0..uniform.len())
+            let outside: Vec<DVec3> = uniform
+                .iter()
+                .map(|u| u.dir)
+                .filter(|&d| !in_cap(d))
+                .collect();
+            let outside_index: Vec<usize> = (0..uniform.len())
                 .filter(|&q| !in_cap(uniform[q].dir))
                 .collect();
-            let nearest_outside = |q: DVec3| {
-                let mut best = outside[0];
-                for &o in &outside {
-                    if q.dot(uniform[o].dir) > q.dot(uniform[best].dir) + 1e-12 {
-                        best = o;
-                    }
-                }
-                best
-            };
             let mut samples = Vec::new();
             for (q, u) in uniform.iter().enumerate() {
                 let to = if in_cap(u.dir) { None } else { Some(q) };
@@ -1176,42 +1244,95 @@ fn line_sets(
                     if in_cap(dir) {
                         continue;
                     }
-                    samples.push((dir, to.unwrap_or_else(|| nearest_outside(dir)), d));
+                    let to = to.unwrap_or_else(|| outside_index[nearest_direction(&outside, dir)]);
+                    samples.push((dir, to, d));
                 }
             }
-            let mut cap_ring = vec![None; lines.len()];
-            if let Some(s) = sun {
-                let rings = SUN_CAP_RING_LINES
-                    .iter()
-                    .enumerate()
-                    .flat_map(|(ring, &n)| std::iter::repeat_n(ring, n));
-                for ((dir, w, ss), ring) in sun_cap_sectors(s, CAP_SAMPLES_PER_SECTOR)
-                    .into_iter()
-                    .zip(rings)
-                {
-                    let q = lines.len();
-                    lines.push((dir, owner(c, dir), 0.0, 0.0));
-                    cap_ring.push(Some(ring));
-                    let d = w / ss.len() as f64;
-                    samples.extend(ss.into_iter().map(|x| (x, q, d)));
-                }
-            }
-            for &(_, q, d) in &samples {
-                lines[q].2 += d;
-            }
-            for l in 0..m {
-                if c.solid_angle[l] > 0.0 && !lines.iter().any(|(_, o, w, _)| *o == l && *w > 0.0) {
-                    lines.push((c.dirs[l], l, 0.0, 0.0));
-                    cap_ring.push(None);
-                }
-            }
-            LineSet {
+            let mut set = LineSet {
+                cap_ring: vec![None; lines.len()],
                 lines,
                 samples,
-                cap_ring,
+            };
+            if let Some(s) = sun {
+                let rings: Vec<usize> = SUN_CAP_RING_LINES
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(ring, &n)| std::iter::repeat_n(ring, n))
+                    .collect();
+                let sectors = sun_cap_sectors(s, CAP_SAMPLES_PER_SECTOR);
+                set.push_sectors(sectors, |k| Some(rings[k]), owner);
             }
+            if band {
+                let sectors = twilight_band_sectors(BAND_SAMPLES_PER_SECTOR);
+                set.push_sectors(sectors, |_| None, owner);
+            }
+            for k in 0..set.samples.len() {
+                let (_, q, d) = set.samples[k];
+                set.lines[q].2 += d;
+            }
+            for l in 0..m {
+                if c.solid_angle[l] > 0.0
+                    && !set.lines.iter().any(|(_, o, w, _)| *o == l && *w > 0.0)
+                {
+                    set.lines.push((c.dirs[l], l, 0.0, 0.0));
+                    set.cap_ring.push(None);
+                }
+            }
+            set
         })
         .collect()
+}
+
+/// The index of the direction of `dirs` nearest to `q` (the first of
+/// equals).
+fn nearest_direction(dirs: &[DVec3], q: DVec3) -> usize {
+    let mut best = 0;
+    for (l, d) in dirs.iter().enumerate() {
+        if q.dot(*d) > q.dot(dirs[best]) + 1e-12 {
+            best = l;
+        }
+    }
+    best
+}
+
+impl LineSet {
+    /// One line per direction of the cells (the paper's sampling rays),
+    /// each standing for its Voronoi cell.
+    fn of_cells(c: &Cells) -> Self {
+        let lines: Vec<(DVec3, usize, f64, f64)> = c
+            .dirs
+            .iter()
+            .copied()
+            .enumerate()
+            .map(|(l, d)| (d, l, c.solid_angle[l], c.solid_angle[l]))
+            .collect();
+        let d_omega = 4.0 * std::f64::consts::PI / CELL_SAMPLES as f64;
+        LineSet {
+            cap_ring: vec![None; lines.len()],
+            lines,
+            samples: c.samples.iter().map(|&(q, l)| (q, l, d_omega)).collect(),
+        }
+    }
+
+    /// Appends a line per sector (centre direction, solid angle in sr,
+    /// sample directions), each owning its sector's samples (equal shares
+    /// of its solid angle): the sun's cap or the twilight band. `ring(k)`
+    /// is sector k's cap ring, `owner` the cell of a direction. The lines'
+    /// weights are summed from the samples afterwards.
+    fn push_sectors(
+        &mut self,
+        sectors: Vec<(DVec3, f64, Vec<DVec3>)>,
+        ring: impl Fn(usize) -> Option<usize>,
+        owner: impl Fn(DVec3) -> usize,
+    ) {
+        for (k, (dir, w, ss)) in sectors.into_iter().enumerate() {
+            let q = self.lines.len();
+            self.lines.push((dir, owner(dir), 0.0, 0.0));
+            self.cap_ring.push(ring(k));
+            let d = w / ss.len() as f64;
+            self.samples.extend(ss.into_iter().map(|x| (x, q, d)));
+        }
+    }
 }
 
 /// The phase function `phase` (sr⁻¹) averaged over the cosine range of the
@@ -1409,12 +1530,33 @@ impl SampleKernels {
     }
 }
 
-/// The line kernels F̄ (per source direction, scattering species and line;
-/// [`line_kernels`]) of the late line set and of each sun node's early set,
-/// `(late, [sun])`. Sun nodes without a cap (the sun below the horizon)
-/// share the uniform lines' kernel, and the late lines have no cap at all:
-/// the distinct kernels are the late one, the capless one and one per
-/// capped node, computed in parallel.
+/// The line kernels F̄ of a field: each distinct one once
+/// ([`line_kernels`]: per source direction, scattering species and line),
+/// and per sun node which one its early and its late lines take.
+struct LineKernels {
+    /// The distinct kernels.
+    distinct: Vec<Vec<f32>>,
+    /// Per sun node, its early lines' kernel (an index into `distinct`).
+    early: Vec<usize>,
+    /// Per sun node, its late lines' kernel.
+    late: Vec<usize>,
+}
+
+impl LineKernels {
+    /// Per sun node, the kernel of the early (`late` false) or the late
+    /// lines.
+    fn per_node(&self, late: bool) -> Vec<&[f32]> {
+        let index = if late { &self.late } else { &self.early };
+        index.iter().map(|&k| &self.distinct[k][..]).collect()
+    }
+}
+
+/// The line kernels of a field's early and late line sets. Nodes with the
+/// same partition share one: the early sets of the capless nodes (the sun
+/// below the horizon), those with and those without the twilight band
+/// ([`TWILIGHT_BAND_SUN_DEG`]), and the late sets (no cap) likewise;
+/// every capped node has its own. The distinct kernels are computed in
+/// parallel.
 fn line_kernels_per_sun_node(
     atm: &Atmosphere,
     scat_species: &[usize],
@@ -1423,7 +1565,7 @@ fn line_kernels_per_sun_node(
     line_sets_late: &[LineSet],
     sun_local: &[DVec3],
     uniform_lines_empty: bool,
-) -> (Vec<f32>, Vec<Vec<f32>>) {
+) -> LineKernels {
     let phase_tables = {
         let phases: Vec<&crate::physics::phase::Phase> = scat_species
             .iter()
@@ -1432,39 +1574,46 @@ fn line_kernels_per_sun_node(
         let sets: Vec<&LineSet> = line_sets_early.iter().chain(line_sets_late).collect();
         SampleKernels::new(&phases, &sets)
     };
-    // Sun nodes without a cap (the sun below the horizon) share the uniform
-    // lines' kernel, and the late lines have no cap at all: the distinct
-    // kernels are the late one, the capless one and one per capped node.
+    #[derive(PartialEq, Clone, Copy)]
+    enum Key {
+        Late { band: bool },
+        Capless { band: bool },
+        Capped(usize),
+    }
+    let band = |i: usize| !uniform_lines_empty && has_twilight_band(sun_local[i]);
     let capless = |i: usize| sun_local[i].z <= 0.0 || uniform_lines_empty;
-    let first_capless = (0..sizes.sun as usize).find(|&i| capless(i));
-    let jobs: Vec<Option<usize>> = std::iter::once(None)
-        .chain(first_capless.map(Some))
-        .chain((0..sizes.sun as usize).filter(|&i| !capless(i)).map(Some))
-        .collect();
-    let mut distinct: Vec<Vec<f32>> = jobs
+    let early_key = |i: usize| match capless(i) {
+        true => Key::Capless { band: band(i) },
+        false => Key::Capped(i),
+    };
+    let late_key = |i: usize| Key::Late { band: band(i) };
+    // Each distinct key with the first node that has it.
+    let mut jobs: Vec<(Key, usize)> = Vec::new();
+    for i in 0..sizes.sun as usize {
+        for key in [late_key(i), early_key(i)] {
+            if !jobs.iter().any(|(k, _)| *k == key) {
+                jobs.push((key, i));
+            }
+        }
+    }
+    let distinct: Vec<Vec<f32>> = jobs
         .par_iter()
-        .map(|job| match job {
-            None => line_kernels(&phase_tables, sizes, &line_sets_late[0]),
-            Some(i) => line_kernels(&phase_tables, sizes, &line_sets_early[*i]),
+        .map(|&(key, i)| match key {
+            Key::Late { .. } => line_kernels(&phase_tables, sizes, &line_sets_late[i]),
+            _ => line_kernels(&phase_tables, sizes, &line_sets_early[i]),
         })
         .collect();
-    let late_kernel = distinct.remove(0);
-    let kernels: Vec<Vec<f32>> = {
-        let shared = first_capless.map(|_| distinct.remove(0));
-        let mut capped = distinct.into_iter();
-        (0..sizes.sun as usize)
-            .map(|i| {
-                if capless(i) {
-                    shared
-                        .clone()
-                        .expect("a capless node has the shared kernel")
-                } else {
-                    capped.next().expect("one kernel per capped node")
-                }
-            })
-            .collect()
+    let index = |key: Key| {
+        jobs.iter()
+            .position(|(k, _)| *k == key)
+            .expect("every node's key has a kernel")
     };
-    (late_kernel, kernels)
+    let nodes = 0..sizes.sun as usize;
+    LineKernels {
+        distinct,
+        early: nodes.clone().map(|i| index(early_key(i))).collect(),
+        late: nodes.map(|i| index(late_key(i))).collect(),
+    }
 }
 
 /// The next order's scattered radiance S′ = J/σ_s on the source table's
@@ -2142,10 +2291,9 @@ fn series_end(
 struct OrderInputs {
     /// The constituents that scatter.
     scat_species: Vec<usize>,
-    /// The late orders' line kernels F̄ (eq. 6), one set for every sun node.
-    late_kernel: Vec<f32>,
-    /// The first two orders' line kernels per sun node.
-    kernels: Vec<Vec<f32>>,
+    /// The line kernels F̄ (eq. 6) of every sun node's early (first two
+    /// orders) and late lines.
+    kernels: LineKernels,
     /// Extinction per constituent and wavelength, m⁻¹ (f32).
     ext32: Vec<Vec<f32>>,
     /// March steps of the late orders' lines.
@@ -2172,7 +2320,7 @@ fn order_inputs(
     let scat_species: Vec<usize> = (0..k)
         .filter(|&kk| atm.species[kk].scattering_per_m.iter().any(|&b| b > 0.0))
         .collect();
-    let (late_kernel, kernels) = line_kernels_per_sun_node(
+    let kernels = line_kernels_per_sun_node(
         atm,
         &scat_species,
         &sizes,
@@ -2196,7 +2344,6 @@ fn order_inputs(
     let traces_late = line_traces(atm, shadow, field, &ext32, &lines.uniform_late, late_steps);
     OrderInputs {
         scat_species,
-        late_kernel,
         kernels,
         ext32,
         late_steps,
@@ -2299,10 +2446,7 @@ pub fn precompute_multiple_summed(
             field.order_seconds.push(t_order.elapsed().as_secs_f64());
             break;
         }
-        let order_kernels: Vec<&[f32]> = match late {
-            true => vec![&inputs.late_kernel[..]; sizes.sun as usize],
-            false => inputs.kernels.iter().map(|k| &k[..]).collect(),
-        };
+        let order_kernels = inputs.kernels.per_node(late);
         set_next_source(
             &mut field,
             atm,
@@ -2668,8 +2812,8 @@ fn field_lines(atm: &Atmosphere, field: &MsField) -> FieldLines {
     // the horizon ([`ring_lines`]).
     let uniform_early = uniform_lines(uniform_count(sizes.lines_per_direction));
     let uniform_late = ring_lines(uniform_count(late_lpd), LATE_RINGS);
-    let line_sets_early = line_sets(&cells, m, &uniform_early, Some(&sun_local));
-    let line_sets_late = line_sets(&cells, m, &uniform_late, None);
+    let line_sets_early = line_sets(&cells, m, &uniform_early, &sun_local, true);
+    let line_sets_late = line_sets(&cells, m, &uniform_late, &sun_local, false);
     let lines: Vec<Vec<(DVec3, usize, f64, f64)>> =
         line_sets_early.iter().map(|l| l.lines.clone()).collect();
     let cap_rings: Vec<Vec<Option<usize>>> =
@@ -3001,6 +3145,73 @@ mod energy {
             .map(|u| u.dir.z.abs() * u.samples.iter().map(|s| s.1).sum::<f64>())
             .sum();
         (sum / std::f64::consts::PI - 1.0).abs()
+    }
+
+    /// The twilight band's lines (a node with the sun 10° below its
+    /// horizon; none at 2° below): the partition sums to 4π within 5 of the
+    /// uniform lines' samples (the band takes the samples that fall in it
+    /// and gives its exact solid angle, as the sun's cap does: measured
+    /// 0.05 % short with the early set, 0.18 % with the late rings); every
+    /// sample inside the band belongs to a band line and none outside it
+    /// does; the band's lines weigh their sectors' solid angles, which sum
+    /// to the band's, (sin 6° + sin 10°) · π; the band is mirror-symmetric
+    /// across the sun's vertical plane; in the early set and the late one.
+    #[test]
+    fn twilight_band_partitions_its_nodes() {
+        use std::f64::consts::PI;
+        let cells = || Cells::new(DirectionSet::Cube26.directions(0.0));
+        let sun = |deg: f64| {
+            let e = deg.to_radians();
+            DVec3::new(e.cos(), 0.0, e.sin())
+        };
+        let suns = [sun(-10.0), sun(-2.0)];
+        let both = [cells(), cells()];
+        for (uniform, with_cap) in [
+            (uniform_lines(104), true),
+            (ring_lines(52, LATE_RINGS), false),
+        ] {
+            let sets = line_sets(&both, 26, &uniform, &suns, with_cap);
+            for (set, banded) in sets.iter().zip([true, false]) {
+                let total: f64 = set.samples.iter().map(|x| x.2).sum();
+                let sample = uniform
+                    .iter()
+                    .flat_map(|u| &u.samples)
+                    .map(|x| x.1)
+                    .fold(0.0, f64::max);
+                assert!((total - 4.0 * PI).abs() < 5.0 * sample, "{total}");
+                let first_band = uniform.len();
+                for &(q, l, _) in &set.samples {
+                    let in_band_line = l >= first_band && set.lines[l].3 == 0.0;
+                    assert_eq!(
+                        in_band_line,
+                        banded && in_twilight_band(q),
+                        "{q:?} line {l}"
+                    );
+                }
+                let band: Vec<_> = set.lines[first_band..]
+                    .iter()
+                    .filter(|l| l.2 > 0.0)
+                    .collect();
+                if !banded {
+                    assert!(band.is_empty());
+                    continue;
+                }
+                let (half, n_phi) = TWILIGHT_BAND_AZIMUTH_DEG;
+                assert_eq!(band.len(), (TWILIGHT_BAND_EDGES_DEG.len() - 1) * n_phi);
+                let weight: f64 = band.iter().map(|l| l.2).sum();
+                let edges = TWILIGHT_BAND_EDGES_DEG;
+                let want = (edges[edges.len() - 1].to_radians().sin()
+                    - edges[0].to_radians().sin())
+                    * 2.0
+                    * half.to_radians();
+                assert!((weight / want - 1.0).abs() < 1e-9, "{weight} {want}");
+                for l in &band {
+                    assert!(in_twilight_band(l.0), "{:?}", l.0);
+                    let mirror = DVec3::new(l.0.x, -l.0.y, l.0.z);
+                    assert!(band.iter().any(|o| (o.0 - mirror).length() < 1e-9));
+                }
+            }
+        }
     }
 
     /// The late lines' rings partition the sphere: their samples' solid
