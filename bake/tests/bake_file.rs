@@ -140,7 +140,7 @@ fn main_job_writes_a_file_that_inspect_reads_back() {
     assert!(text.contains("summed shadow table"));
     // Each axis in its own quantity and units: no radii on cosine axes.
     assert!(
-        text.contains("sun zenith cosine -0.1736 to 1 (sun elevation -10.0° to 90°")
+        text.contains("sun zenith cosine -0.3090 to 1 (sun elevation -18.0° to 90°")
             && text.contains("altitude 0.000 km to 100.000 km")
             && text.contains("view zenith cosine −1 to 1")
             && !text

@@ -95,10 +95,8 @@ fn horizon_band() {
 
 /// The sun at and below the horizon, 0.5° up to 18° down in steps of at
 /// most 2°, including the planet's shadow: finite, non-negative, and the
-/// zenith dims as the sun sinks — strictly down to the tables' lowest sun
-/// (−10°), below which the sky tables read as at it (a known failure:
-/// issue 16's twilight to −18°, docs/where-methods-fail.md), so there it
-/// must not brighten beyond the phase functions' 0.1 %.
+/// zenith dims strictly as the sun sinks, down to the tables' lowest sun
+/// (−18° since session 15: astronomical twilight's end).
 #[test]
 fn sun_at_and_below_the_horizon() {
     let sky = sky();
@@ -111,18 +109,7 @@ fn sun_at_and_below_the_horizon() {
             let s = dir(90.0 - el, 0.0);
             let zenith = sky.radiance_xyz(p, Vec3::Z, s);
             assert!(ok(zenith));
-            if el >= -10.0 {
-                assert!(zenith.y < prev, "h {h} sun {el}: {} after {prev}", zenith.y);
-            } else {
-                // Clamped tables, the phase functions still of the true
-                // sun: 3·10⁻⁶ brighter at −12° than at −10° (Rayleigh's
-                // 1 + ν² at ν = sin of the elevation).
-                assert!(
-                    zenith.y <= prev * 1.001,
-                    "h {h} sun {el}: {} after {prev}",
-                    zenith.y
-                );
-            }
+            assert!(zenith.y < prev, "h {h} sun {el}: {} after {prev}", zenith.y);
             prev = zenith.y;
             for z in [0.0f32, 45.0, 89.0, 91.0, 120.0] {
                 for az in [0.0f32, 90.0, 180.0] {
@@ -424,6 +411,32 @@ fn stability_cases_against_the_reference() {
         include_str!("../../docs/data/stability-probes.csv"),
         include_str!("../../docs/data/stability-reference.jsonl"),
         &bound,
+    );
+}
+
+/// Twilight to −18° through the default bake against the stored twilight
+/// reference (`docs/data/twilight-reference.jsonl`: `sky-bake probe
+/// --samples 16384 --seed 1 --json --batch docs/data/twilight-probes.csv`,
+/// 34 min; standard errors 0.7 % at −6° and 3.9 % at −18° by median): 80
+/// probes, the sun 0 to 18° below the horizon in 2° steps, the ground's
+/// zenith and views 60° and 85° from it toward, across and away from the
+/// sun, the 10 km horizon toward and away. Each luminance error must stay
+/// within its band's stated bound (docs/where-methods-fail.md "Twilight to
+/// −18°": the worst measured in session 15, 9.4 %, 9.2 % and 37 %, rounded
+/// up) plus 3 reference standard errors.
+#[test]
+fn twilight_against_the_reference() {
+    let atm = Atmosphere::load("earth").unwrap();
+    against_reference(
+        &default_earth(),
+        &atm,
+        include_str!("../../docs/data/twilight-probes.csv"),
+        include_str!("../../docs/data/twilight-reference.jsonl"),
+        &|f: &[f64]| match f[1] - 90.0 {
+            d if d < 6.0 => ("twilight, sun 0-6° below".to_string(), 0.10),
+            d if d < 12.0 => ("twilight, sun 6-12° below".to_string(), 0.10),
+            _ => ("twilight, sun 12-18° below".to_string(), 0.40),
+        },
     );
 }
 

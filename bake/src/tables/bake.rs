@@ -37,7 +37,8 @@ impl Default for Scene {
     fn default() -> Self {
         Scene {
             max_altitude_m: 100_000.0,
-            min_sun_elevation_deg: -10.0,
+            // Astronomical twilight's end (session 15, issue 16; was −10°).
+            min_sun_elevation_deg: -18.0,
             fog_distance_m: 100_000.0,
             tolerance: 1e-3,
         }
@@ -149,8 +150,9 @@ impl Resolution {
     /// This resolution fitted to a scene: the sky tables' radius nodes
     /// scale with the part of the radius axis the scene uses (uniform in
     /// ρ = √(r² − R²)), so a 0–15 km flight scene keeps the node spacing of
-    /// the full bake with 40 % of the nodes; the sun axes keep the full
-    /// bake's node spacing over the scene's suns.
+    /// the full bake with 40 % of the nodes; the sun axes (the sky
+    /// tables' and the aerial tables') keep the full bake's node spacing
+    /// over the scene's suns.
     pub fn fitted(mut self, atm: &Atmosphere, scene: &Scene) -> Self {
         let (rg, rt) = (atm.planet_radius_m, atm.top_radius_m);
         let r_max = (rg + scene.max_altitude_m).clamp(rg + 1.0, rt);
@@ -170,6 +172,7 @@ impl Resolution {
                 |n: u32| ((1.0 + (n - 1) as f64 * used).ceil() as u32).clamp(8.min(n), n);
             self.sky.sun = scale_sun(self.sky.sun);
             self.sky_multiple.sun = scale_sun(self.sky_multiple.sun);
+            self.aerial.sun = scale_sun(self.aerial.sun);
         }
         self.for_aerosol(atm)
     }
@@ -320,16 +323,29 @@ impl Resolution {
 impl Default for Resolution {
     fn default() -> Self {
         Resolution {
-            shadow: 513,
+            // 449² (was 513²): 0.7 MiB for the sun axes below. The field,
+            // the direct irradiance and the aerial tables read it; the
+            // day, twilight and fog-horizon sets moved by under 0.05
+            // points (session 15).
+            shadow: 449,
+            // The sun axes reach 18° below the horizon (session 15, issue
+            // 16): 39 single nodes keep today's 0.8–0.9° spacing near the
+            // horizon (32 nodes to −10° had), 6 azimuths instead of 8 pay
+            // for them within 32 MiB. Measured against the stored sets
+            // (docs/where-methods-fail.md "Twilight to −18°"): day Y
+            // median / p99 0.44 / 2.80 → 0.43 / 2.79 %; aerosol loads'
+            // day p99 unchanged with 6 azimuths (`earth-hazy` 6.07 →
+            // 6.06 %); 32 nodes to −18° instead: day p99 2.95 %, sun 0–6°
+            // below p90 4.8 %.
             sky: SkySizes {
-                sun: 32,
+                sun: 39,
                 radius: 32,
                 view: 96,
-                azimuth: 8,
+                azimuth: 6,
                 steps: 32,
             },
             sky_multiple: SkySizes {
-                sun: 32,
+                sun: 36,
                 radius: 16,
                 view: 48,
                 azimuth: 8,
@@ -369,7 +385,11 @@ impl Default for Resolution {
                 // the clear sky's fog unchanged (the 90 segments against
                 // the Monte Carlo, all orders: median 0.95 → 0.88 %, worst
                 // 7.3 %). Haze keeps 6 ([`Resolution::for_aerosol`]).
-                sun: 27,
+                // 33 to −18° (session 15; was 27 to −10°): the same
+                // 1.0° near the horizon. The fog horizon set's in-scatter Y
+                // median / p90 1.54 / 12.5 → 1.28 / 11.2 %, the sun 85–92°
+                // 2.65 → 1.88 % by median; 31 nodes: 1.62 / 15.4 %.
+                sun: 33,
                 radius: 8,
                 view: 16,
                 azimuth: 4,
