@@ -704,15 +704,17 @@ fn long_grazing_fog_segments_against_the_quadrature() {
 /// from 90° to −6° elevation, toward, across and away from it), reference
 /// `sky-bake probe-fog --samples 8192 --seed 1 --json --batch
 /// docs/data/fog-horizon-segments.csv >
-/// docs/data/fog-horizon-reference.jsonl` (15 min on 2 cores; its Y
-/// standard error median 0.17 %, p90 3.9 %). Segments longer than the
+/// docs/data/fog-horizon-reference.jsonl` (15 min on 2 cores; its 36
+/// dusk rows made again in session 15 with the twilight estimator; its Y
+/// standard error median 0.17 %, p90 1.3 %, worst 2.4 %). Segments longer than the
 /// tables' 100 km are read in pieces (`Sky::fog_beyond`). Each in-scatter
 /// error must stay within its case's bound plus 3 of the reference's
 /// standard errors; the bounds are the worst errors measured on
 /// 2026-12-22 (session 13, docs/where-methods-fail.md "Fog at sunset and
 /// to the horizon") with a margin, as the largest |error| − 3 se: the clear day
 /// within 100 km 3.3 %, beyond it 11.3 %; the sun 5° up to 2° down 23 %;
-/// dusk (4°–6° down) 41 %.
+/// dusk (4°–6° down) 41 % (session 15, the default to −18° against the
+/// regenerated dusk rows: 32 %, so its bound went 45 → 35 %).
 /// The transmittance against the reference's direct integration: within
 /// 100 km 1.1 % at worst; beyond, from the pieces' column densities folded
 /// per spectral bin (format 1.3; the product of the pieces' channel
@@ -771,7 +773,7 @@ fn fog_to_the_horizon_against_the_reference() {
             (z, false) if z <= 80.0 => ("clear day, to 100 km", 0.04),
             (z, true) if z <= 80.0 => ("clear day, beyond 100 km", 0.12),
             (z, _) if z <= 92.0 => ("sun 5° up to 2° down", 0.25),
-            _ => ("dusk, sun 4°-6° down", 0.45),
+            _ => ("dusk, sun 4°-6° down", 0.35),
         };
         eprintln!(
             "{case:<26} {line}: in-scatter {:+.2} % (reference ± {:.2} %), transmittance {:+.2} %",
