@@ -61,16 +61,16 @@ pub fn specs() -> Vec<SceneSpec> {
         },
         SceneSpec {
             name: "ground-twilight",
-            description: "viewers on the ground (0–2 km), sun from 6° above to 6° below the horizon",
+            description: "viewers on the ground (0–2 km), sun from 5° above the horizon through civil, nautical and astronomical twilight to 18° below it",
             max_altitude_m: 2_000.0,
-            min_sun_elevation_deg: -10.0,
+            min_sun_elevation_deg: -18.0,
             altitudes_m: &[0.0, 500.0],
-            sun_elevations_deg: &[-6.0, -4.0, -2.0, 0.0, 2.0, 5.0],
+            sun_elevations_deg: &[-18.0, -15.0, -12.0, -9.0, -6.0, -4.0, -2.0, 0.0, 2.0, 5.0],
             limb: false,
         },
         SceneSpec {
             name: "flight",
-            description: "aircraft from the ground to 15 km, sun from −6° to the zenith",
+            description: "aircraft from the ground to 15 km, sun from 6° below the horizon (civil twilight's end) to the zenith; a lower sun reads as at −6° (bake with --min-sun-elevation-deg -18 to fly into the night)",
             max_altitude_m: 15_000.0,
             min_sun_elevation_deg: -6.0,
             altitudes_m: &[1_000.0, 5_000.0, 10_000.0, 15_000.0],
@@ -81,18 +81,18 @@ pub fn specs() -> Vec<SceneSpec> {
             name: "high",
             description: "a viewer at 30 km (stratospheric balloon, high-altitude aircraft)",
             max_altitude_m: 30_000.0,
-            min_sun_elevation_deg: -10.0,
+            min_sun_elevation_deg: -18.0,
             altitudes_m: &[30_000.0],
-            sun_elevations_deg: &[-6.0, 0.0, 10.0, 40.0, 80.0],
+            sun_elevations_deg: &[-18.0, -12.0, -6.0, 0.0, 10.0, 40.0, 80.0],
             limb: false,
         },
         SceneSpec {
             name: "space",
             description: "views from the top of the atmosphere and from orbit: the limb and the ground",
             max_altitude_m: 100_000.0,
-            min_sun_elevation_deg: -10.0,
+            min_sun_elevation_deg: -18.0,
             altitudes_m: &[100_000.0, 400_000.0],
-            sun_elevations_deg: &[-6.0, 0.0, 20.0, 60.0],
+            sun_elevations_deg: &[-18.0, -12.0, -6.0, 0.0, 20.0, 60.0],
             limb: true,
         },
     ]
@@ -170,9 +170,12 @@ pub fn defaults(name: &str) -> Option<SceneDefaults> {
     let spec = specs().into_iter().find(|s| s.name == name)?;
     let keep = match name {
         "ground-day" => [true, true, true, true, true, false],
-        "ground-twilight" => [true, true, true, true, true, false],
+        // f32: in twilight to −18° the f16 logarithms' steps show (session
+        // 15: luminance p99 0.46–0.62 %, over the 0.25 % rule; ΔE₀₀ p99
+        // 0.52, still invisible).
+        "ground-twilight" => [true, true, true, true, true, true],
         "flight" => [true, true, true, true, true, false],
-        "high" => [true, true, true, true, true, false],
+        "high" => [true, true, true, true, true, true],
         "space" => [true, true, true, true, true, false],
         _ => return None,
     };
