@@ -1031,20 +1031,40 @@ fn twilight_band_sectors(per_sector: usize) -> Vec<(DVec3, f64, Vec<DVec3>)> {
         let sin_mid = (0.5 * (w[0] + w[1])).to_radians().sin();
         for j in 0..n_phi {
             let phi0 = -half.to_radians() + d_phi * j as f64;
-            let mut samples = Vec::with_capacity(per_sector * per_sector);
-            for a in 0..per_sector {
-                let sin_e = s0 + (s1 - s0) * (a as f64 + 0.5) / per_sector as f64;
-                for b in 0..per_sector {
-                    samples.push(at(
-                        sin_e,
-                        phi0 + d_phi * (b as f64 + 0.5) / per_sector as f64,
-                    ));
-                }
-            }
+            let n = per_sector as f64;
+            let phi_at = |b: usize| phi0 + d_phi * (b as f64 + 0.5) / n;
+            let samples = sector_samples((s0, s1), per_sector, phi_at, 1.0);
             out.push((at(sin_mid, phi0 + 0.5 * d_phi), (s1 - s0) * d_phi, samples));
         }
     }
     out
+}
+
+/// `n`² equal-area sample directions of a sector of elevation (local
+/// frame, z up): rows uniform in the sine of the elevation's magnitude
+/// over `sin_range`, column `b` at azimuth `phi_at(b)`; `sign` −1 mirrors
+/// the sector below the horizon. Shared by [`ring_lines`] and
+/// [`twilight_band_sectors`].
+fn sector_samples(
+    (s0, s1): (f64, f64),
+    n: usize,
+    phi_at: impl Fn(usize) -> f64,
+    sign: f64,
+) -> Vec<DVec3> {
+    let mut samples = Vec::with_capacity(n * n);
+    for a in 0..n {
+        let sin_e = s0 + (s1 - s0) * (a as f64 + 0.5) / n as f64;
+        let cos_e = (1.0 - sin_e * sin_e).max(0.0).sqrt();
+        for b in 0..n {
+            let phi = phi_at(b);
+            samples.push(DVec3::new(
+                cos_e * phi.cos(),
+                cos_e * phi.sin(),
+                sign * sin_e,
+            ));
+        }
+    }
+    samples
 }
 
 /// One uniform line: its direction in the local frame (x toward the sun's
@@ -1132,14 +1152,12 @@ pub(crate) fn ring_lines(n: usize, rings: usize) -> Vec<UniformLine> {
                 } else {
                     at((0.5 * (e0 + e1)).sin(), phi_c)
                 };
-                let mut samples = Vec::with_capacity(RING_SAMPLES * RING_SAMPLES);
-                for a in 0..RING_SAMPLES {
-                    let sin_e = s0 + (s1 - s0) * (a as f64 + 0.5) / RING_SAMPLES as f64;
-                    for b in 0..RING_SAMPLES {
-                        let phi = phi_c + d_phi * ((b as f64 + 0.5) / RING_SAMPLES as f64 - 0.5);
-                        samples.push((at(sin_e, phi), d_omega));
-                    }
-                }
+                let n = RING_SAMPLES as f64;
+                let phi_at = |b: usize| phi_c + d_phi * ((b as f64 + 0.5) / n - 0.5);
+                let samples = sector_samples((s0, s1), RING_SAMPLES, phi_at, sign)
+                    .into_iter()
+                    .map(|q| (q, d_omega))
+                    .collect();
                 out.push(UniformLine { dir, samples });
             }
         }
@@ -1229,14 +1247,10 @@ fn line_sets(
                     )
                 })
                 .collect();
-            let outside: Vec<DVec3> = uniform
-                .iter()
-                .map(|u| u.dir)
-                .filter(|&d| !in_cap(d))
-                .collect();
             let outside_index: Vec<usize> = (0..uniform.len())
                 .filter(|&q| !in_cap(uniform[q].dir))
                 .collect();
+            let outside: Vec<DVec3> = outside_index.iter().map(|&q| uniform[q].dir).collect();
             let mut samples = Vec::new();
             for (q, u) in uniform.iter().enumerate() {
                 let to = if in_cap(u.dir) { None } else { Some(q) };

@@ -43,6 +43,18 @@ pub struct Setting {
 }
 
 impl Setting {
+    /// A setting of `resolution` with the preset's wavelengths and the
+    /// default storage.
+    fn of(name: impl Into<String>, family: &'static str, resolution: Resolution) -> Self {
+        Setting {
+            name: name.into(),
+            family,
+            wavelengths: None,
+            resolution,
+            storage: Default::default(),
+        }
+    }
+
     /// The TOML of the built-in preset `preset` with this setting's
     /// changes to the atmosphere.
     pub fn atmosphere_toml(&self, preset: &str) -> Result<String, String> {
@@ -99,107 +111,77 @@ pub struct Point {
 
 /// The settings: sampling directions M = 8, 14, 26, 64; orders 1, 2, 3 and
 /// converged; small, default and large tables; 3 wavelengths (as RGB), 15
-/// bins (the default) and the atmosphere's 41 samples folded to colour.
+/// bins (the default) and the atmosphere's 41 samples folded to colour; the
+/// sun's columns from the paper's shadow table or a finer (r, μ) table;
+/// f16 storage.
 pub fn settings() -> Vec<Setting> {
     let d = Resolution::default();
-    let mut v = vec![Setting {
-        name: "default".into(),
-        family: "default",
-        wavelengths: None,
-        resolution: d,
-        storage: Default::default(),
-    }];
-    for m in [8u32, 14, 64] {
-        let mut r = d;
-        r.ms.directions = m;
-        if m == 8 {
-            // The paper's directions with the same number of lines (64).
-            r.ms.lines_per_direction = 8;
-        }
-        v.push(Setting {
-            name: if m == 8 {
-                "M=8 (paper)".into()
-            } else {
-                format!("M={m}")
-            },
-            family: "directions",
-            wavelengths: None,
-            resolution: r,
-            storage: Default::default(),
-        });
-    }
+    let mut v = vec![Setting::of("default", "default", d)];
+    v.extend(direction_settings(d));
     for o in [1u32, 2, 3] {
         let mut r = d;
         r.ms.max_order = o;
-        v.push(Setting {
-            name: format!("orders<={o}"),
-            family: "orders",
-            wavelengths: None,
-            resolution: r,
-            storage: Default::default(),
-        });
+        v.push(Setting::of(format!("orders<={o}"), "orders", r));
     }
-    for (name, r) in [
-        ("small", Resolution::small()),
-        ("large", Resolution::large()),
-    ] {
-        v.push(Setting {
-            name: name.into(),
-            family: "resolution",
-            wavelengths: None,
-            resolution: r,
-            storage: Default::default(),
-        });
-    }
+    v.push(Setting::of("small", "resolution", Resolution::small()));
+    v.push(Setting::of("large", "resolution", Resolution::large()));
     // The default bakes 15 bins of 27 nm; the atmosphere's own 41 samples
     // and 3 wavelengths taken as RGB are the alternatives.
     v.push(Setting {
-        name: "3 wavelengths".into(),
-        family: "wavelengths",
         wavelengths: Some("wavelengths_nm = [440.0, 550.0, 680.0]"),
-        resolution: d,
-        storage: Default::default(),
+        ..Setting::of("3 wavelengths", "wavelengths", d)
     });
     let mut all = d;
     all.spectral_bins = 0;
+    v.push(Setting::of("41 wavelengths", "wavelengths", all));
+    v.extend(sun_column_settings(d));
     v.push(Setting {
-        name: "41 wavelengths".into(),
-        family: "wavelengths",
-        wavelengths: None,
-        resolution: all,
-        storage: Default::default(),
+        storage: crate::tables::bake::Storage::F16,
+        ..Setting::of("f16", "storage", d)
     });
-    for (name, columns) in [
-        (
-            "(r, z) shadow table (paper)",
-            crate::tables::bake::SunColumns::ShadowTable,
-        ),
+    v
+}
+
+/// The sampling-direction settings from `d`: M = 8 (the paper's, with 8
+/// lines per cell: the same 64 lines), 14 and 64.
+fn direction_settings(d: Resolution) -> Vec<Setting> {
+    [8u32, 14, 64]
+        .into_iter()
+        .map(|m| {
+            let mut r = d;
+            r.ms.directions = m;
+            if m == 8 {
+                // The paper's directions with the same number of lines (64).
+                r.ms.lines_per_direction = 8;
+                Setting::of("M=8 (paper)", "directions", r)
+            } else {
+                Setting::of(format!("M={m}"), "directions", r)
+            }
+        })
+        .collect()
+}
+
+/// The sun-column settings from `d`: the paper's (r, z) summed shadow
+/// table and a (r, μ) table of 256 × 1024.
+fn sun_column_settings(d: Resolution) -> Vec<Setting> {
+    use crate::tables::bake::SunColumns;
+    [
+        ("(r, z) shadow table (paper)", SunColumns::ShadowTable),
         (
             "(r, mu) 256x1024",
-            crate::tables::bake::SunColumns::RMu {
+            SunColumns::RMu {
                 radius: 256,
                 mu: 1024,
             },
         ),
-    ] {
+    ]
+    .into_iter()
+    .map(|(name, columns)| {
         let mut r = d;
         r.sun_columns = columns;
-        v.push(Setting {
-            name: name.into(),
-            family: "sun transmittance",
-            wavelengths: None,
-            resolution: r,
-            storage: Default::default(),
-        });
-    }
-    v.push(Setting {
-        name: "f16".into(),
-        family: "storage",
-        wavelengths: None,
-        resolution: d,
-        storage: crate::tables::bake::Storage::F16,
-    });
-    v
+        Setting::of(name, "sun transmittance", r)
+    })
+    .collect()
 }
 
 /// Nanoseconds per sky radiance query: the fastest of 9 runs of 100 000
