@@ -17,7 +17,7 @@ pub const ENDIAN_MARKER: u32 = 0x0102_0304;
 /// Major format version written by this code. A reader refuses newer majors.
 pub const FORMAT_MAJOR: u16 = 1;
 /// Minor format version written by this code. Minor versions only add.
-pub const FORMAT_MINOR: u16 = 3;
+pub const FORMAT_MINOR: u16 = 4;
 /// Size of the fixed header, bytes.
 pub const HEADER_SIZE: usize = 128;
 /// Size of one section directory entry, bytes.
@@ -300,6 +300,14 @@ pub enum AxisMapping {
     /// A cosine crowded toward 0 (the horizontal): μ = sign(u)·u², u uniform
     /// on [−1, 1] (`lo` = −1, `hi` = 1).
     CosineQuadratic = 10,
+    /// Sun zenith cosine from `lo` (μ_s,min) to `hi` = 1 measured from the
+    /// viewer's horizon (format 1.4): at radius r the sun cosine is first
+    /// carried onto the ground's scale, the viewer's horizon
+    /// μ_h = −√(r² − R²)/r to 0 ([`crate::mapping::horizon_sun_cosine`]),
+    /// then mapped as [`SunCosine`](AxisMapping::SunCosine). Every
+    /// radius's own shadow edge (the sun on its horizon) falls on the same
+    /// coordinate, where the nodes are densest.
+    SunHorizon = 11,
 }
 
 impl AxisMapping {
@@ -317,6 +325,7 @@ impl AxisMapping {
             8 => Index,
             9 => DistanceQuadratic,
             10 => CosineQuadratic,
+            11 => SunHorizon,
             _ => return None,
         })
     }
@@ -334,6 +343,7 @@ impl AxisMapping {
             Index => "index",
             DistanceQuadratic => "distance (quadratic)",
             CosineQuadratic => "cosine, quadratic about the horizontal",
+            SunHorizon => "sun cosine from the viewer's horizon (dense about it)",
         }
     }
 }

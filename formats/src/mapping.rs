@@ -413,6 +413,190 @@ pub fn sun_coord_from_fraction<T: Real>(a: T, inv_big_a: T, n: u32) -> T {
     clamp(u, T::from_f64(0.0), one) * T::from_f64(n.saturating_sub(1) as f64)
 }
 
+/// The knot of a [`SunHorizon`](crate::layout::AxisMapping::SunHorizon)
+/// axis at radius r (ρ = √(r² − R²), both m): the sun zenith cosine that
+/// the axis puts where the ground's horizon is on a
+/// [`SunCosine`](crate::layout::AxisMapping::SunCosine) axis, on one node
+/// ([`HorizonNodes`]). It is the viewer's horizon μ_h = −ρ/r (the sun
+/// there grazes the planet: below it the viewer is in the planet's
+/// shadow), held at or above ¾ μ_s,min so that the axis keeps a part below
+/// the knot at every radius, plus [`HORIZON_MARGIN_COS`]; 0 for an axis
+/// that does not go below the horizon (μ_s,min ≥ 0: the mapping is then
+/// the ground's at every radius).
+#[inline(always)]
+pub fn horizon_knot<T: Real>(rho: T, r: T, mu_s_min: T) -> T {
+    let zero = T::from_f64(0.0);
+    if !(mu_s_min < zero) {
+        return zero;
+    }
+    let floor = T::from_f64(0.75) * mu_s_min;
+    let mu_h = -(rho / r);
+    (if mu_h > floor { mu_h } else { floor }) + T::from_f64(HORIZON_MARGIN_COS)
+}
+
+/// How far above the viewer's horizon (in sun zenith cosine, about 0.03°)
+/// a [`SunHorizon`](crate::layout::AxisMapping::SunHorizon) axis puts its
+/// knot node: on the lit side of the edge, where the single scattering
+/// along the horizon has its limit from above (91 cd/m² on the ground's
+/// horizon away from the sun). Exactly on the edge every sun ray of the
+/// horizontal view grazes the planet, and the node's value hangs on the
+/// last metre of the limb (measured, session 16: 34 cd/m² on the edge,
+/// and the low-sun set's worst probe 14 % with the knot on it against
+/// 7 % with this margin; 2·10⁻³ was too far, 44 %).
+pub const HORIZON_MARGIN_COS: f64 = 5e-4;
+
+/// A sun zenith cosine at a radius whose [`horizon_knot`] is `knot`,
+/// carried onto the ground's scale: (μ_s − k)/(1 − k) from the knot up
+/// (the zenith stays at 1), μ_s,min (k − μ_s)/(k − μ_s,min) below it (the
+/// axis' lowest sun stays at μ_s,min). Continuous and increasing in μ_s;
+/// the identity where the knot is 0.
+#[inline(always)]
+pub fn horizon_sun_cosine<T: Real>(knot: T, mu_s_min: T, mu_s: T) -> T {
+    let one = T::from_f64(1.0);
+    if mu_s >= knot {
+        (mu_s - knot) / (one - knot)
+    } else if knot > mu_s_min {
+        mu_s_min * (knot - mu_s) / (knot - mu_s_min)
+    } else {
+        mu_s
+    }
+}
+
+/// The inverse of [`horizon_sun_cosine`]: the sun zenith cosine at a
+/// radius whose knot is `knot` from its value `mu_ground` on the ground's
+/// scale.
+pub fn horizon_sun_cosine_inverse(knot: f64, mu_s_min: f64, mu_ground: f64) -> f64 {
+    if mu_ground >= 0.0 {
+        knot + mu_ground * (1.0 - knot)
+    } else if knot > mu_s_min && mu_s_min < 0.0 {
+        knot - mu_ground * (knot - mu_s_min) / mu_s_min
+    } else {
+        mu_ground
+    }
+}
+
+/// Nodes of the ground axis' coordinate on either side of the knot (at 39
+/// nodes: about 3.2° of sun elevation each way) that a
+/// [`SunHorizon`](crate::layout::AxisMapping::SunHorizon) axis resolves
+/// [`HORIZON_BAND_DENSITY`] times as finely, scaled with the node count.
+/// Measured (session 16, the default bake; low-sun set worst, twilight
+/// 0–6° below worst, 6–12° below worst, day p99): ±3 × 2: 11.0, 4.2, 16.2,
+/// 2.93 %; ±2 × 2: 11.0, 8.4, 9.4, 2.84 %; ±1.5 × 2: 11.0, 4.0, 9.7, 2.79 %;
+/// ±3 × 1.5: 10.2, 4.0, 8.9, 2.80 %; ±4 × 1.5 (this): 9.7, 4.0, 9.2, 2.79 %.
+pub const HORIZON_BAND_NODES: f64 = 4.0;
+
+/// How much finer the band about the knot is than the ground axis there.
+pub const HORIZON_BAND_DENSITY: f64 = 1.5;
+
+/// The breakpoints of a [`SunHorizon`](crate::layout::AxisMapping::SunHorizon)
+/// axis' coordinate: the ground axis' coordinate x_b (the
+/// [`SunCosine`](crate::layout::AxisMapping::SunCosine) axis of the same
+/// range and count) at `from` maps to node coordinate `to`, linearly
+/// between: the ground's horizon x₀ = u₀(n − 1) (u₀ = (1 − 1/A)/2,
+/// Bruneton's u at μ_s = 0) moves onto a node k, and the band of
+/// ±[`HORIZON_BAND_NODES`] about it gets [`HORIZON_BAND_DENSITY`] times the
+/// nodes (whole nodes at its edges), taken from the rest of the axis.
+/// An axis that does not go below the horizon has the identity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HorizonNodes<T> {
+    /// Ground-axis coordinates of the breakpoints, increasing.
+    pub from: [T; 5],
+    /// Their node coordinates, increasing.
+    pub to: [T; 5],
+}
+
+impl HorizonNodes<f64> {
+    /// The breakpoints of an axis of `n` nodes from `mu_s_min` on a planet
+    /// of radius `planet` under a top at `top` (m).
+    pub fn new(n: u32, planet: f64, top: f64, mu_s_min: f64) -> Self {
+        let last = n.saturating_sub(1) as f64;
+        let identity = HorizonNodes {
+            from: [0.0, 0.0, 0.0, 0.0, last],
+            to: [0.0, 0.0, 0.0, 0.0, last],
+        };
+        let inv_big_a = sun_inverse_span(planet, top, mu_s_min);
+        if !(inv_big_a > 0.0 && inv_big_a < 1.0) || last < 4.0 {
+            return identity;
+        }
+        let x0 = 0.5 * (1.0 - inv_big_a) * last;
+        let width = HORIZON_BAND_NODES * last / 38.0;
+        let k = libm::round(x0).clamp(1.0, last - 1.0);
+        let wide = libm::round(width * HORIZON_BAND_DENSITY);
+        let (lo, hi) = (k - wide, k + wide);
+        if x0 - width <= 0.0 || x0 + width >= last || lo < 1.0 || hi > last - 1.0 {
+            return HorizonNodes {
+                from: [0.0, 0.0, x0, x0, last],
+                to: [0.0, 0.0, k, k, last],
+            };
+        }
+        HorizonNodes {
+            from: [0.0, x0 - width, x0, x0 + width, last],
+            to: [0.0, lo, k, hi, last],
+        }
+    }
+
+    /// The breakpoints in f32 (the runtime's, computed once at open).
+    pub fn to_f32(&self) -> HorizonNodes<f32> {
+        HorizonNodes {
+            from: self.from.map(|v| v as f32),
+            to: self.to.map(|v| v as f32),
+        }
+    }
+}
+
+/// Piecewise-linear from `from` to `to` (increasing breakpoints; pieces of
+/// zero width are skipped), clamped to the ends.
+#[inline(always)]
+fn piecewise<T: Real>(x: T, from: &[T; 5], to: &[T; 5]) -> T {
+    let mut out = to[0];
+    for i in 0..4 {
+        let w = from[i + 1] - from[i];
+        if x > from[i] && w > T::from_f64(0.0) {
+            let t = x - from[i];
+            let t = if t < w { t } else { w };
+            out = to[i] + t * ((to[i + 1] - to[i]) / w);
+        }
+    }
+    out
+}
+
+/// The node coordinate on a [`SunHorizon`](crate::layout::AxisMapping::SunHorizon)
+/// axis from the ground axis' coordinate `x_b` ([`HorizonNodes`]).
+#[inline(always)]
+pub fn sun_horizon_rescale<T: Real>(x_b: T, nodes: &HorizonNodes<T>) -> T {
+    piecewise(x_b, &nodes.from, &nodes.to)
+}
+
+/// Sun zenith cosine at node coordinate `x` of a
+/// [`SunHorizon`](crate::layout::AxisMapping::SunHorizon) axis of `n`
+/// nodes, for a viewer at radius `r` (m; planet and top radii m).
+pub fn sun_horizon_value(n: u32, planet: f64, top: f64, mu_s_min: f64, r: f64, x: f64) -> f64 {
+    let rho = ((r - planet) * (r + planet)).max(0.0).sqrt();
+    let knot = horizon_knot(rho, r, mu_s_min);
+    let nodes = HorizonNodes::new(n, planet, top, mu_s_min);
+    let x_b = piecewise(x, &nodes.to, &nodes.from);
+    let ground = sun_value(n, planet, top, mu_s_min, x_b);
+    horizon_sun_cosine_inverse(knot, mu_s_min, ground).clamp(-1.0, 1.0)
+}
+
+/// Node coordinate of sun zenith cosine `mu_s` seen from radius `r` on a
+/// [`SunHorizon`](crate::layout::AxisMapping::SunHorizon) axis of `n`
+/// nodes (the reference form, in f64; queries use [`horizon_knot`],
+/// [`horizon_sun_cosine`], [`sun_fraction`], [`sun_coord_from_fraction`]
+/// and [`sun_horizon_rescale`] with the [`HorizonNodes`] made once).
+pub fn sun_horizon_coord(n: u32, planet: f64, top: f64, mu_s_min: f64, r: f64, mu_s: f64) -> f64 {
+    let rho = max0((r - planet) * (r + planet)).sqrt();
+    let knot = horizon_knot(rho, r, mu_s_min);
+    let x_b = sun_coord(
+        n,
+        planet,
+        top,
+        mu_s_min,
+        horizon_sun_cosine(knot, mu_s_min, mu_s),
+    );
+    sun_horizon_rescale(x_b, &HorizonNodes::new(n, planet, top, mu_s_min))
+}
+
 /// Node coordinate on a radius axis of `n` nodes running up to r_max, from
 /// ρ = √(r² − R²) and 1/√(r_max² − R²).
 #[inline(always)]
@@ -746,6 +930,71 @@ mod tests {
         }
         assert!((sun_value(32, R, T, mu_min, 0.0) - mu_min).abs() < 1e-9);
         assert!((sun_value(32, R, T, mu_min, 31.0) - 1.0).abs() < 1e-9);
+    }
+
+    /// The horizon-relative sun axis: its nodes round-trip at every
+    /// radius, its ends stay at μ_s,min and the zenith, it increases, and
+    /// each radius's own horizon (the sun grazing the planet) is one node,
+    /// the one nearest the ground horizon's coordinate on the ground's
+    /// axis.
+    #[test]
+    fn sun_horizon_round_trips_and_follows_each_horizon() {
+        let mu_min = -0.309;
+        let n = 39;
+        for h in [0.0, 1_000.0, 10_000.0, 40_000.0, 99_000.0] {
+            let r = R + h;
+            for i in 0..n {
+                let mu = sun_horizon_value(n, R, T, mu_min, r, i as f64);
+                let x = sun_horizon_coord(n, R, T, mu_min, r, mu);
+                assert!((x - i as f64).abs() < 1e-6, "{h} {i} {mu} {x}");
+            }
+            assert!((sun_horizon_value(n, R, T, mu_min, r, 0.0) - mu_min).abs() < 1e-9);
+            assert!((sun_horizon_value(n, R, T, mu_min, r, (n - 1) as f64) - 1.0).abs() < 1e-9);
+            let horizon = -((r * r - R * R).sqrt() / r) + HORIZON_MARGIN_COS;
+            let at_ground = sun_coord(n, R, T, mu_min, 0.0);
+            let here = sun_horizon_coord(n, R, T, mu_min, r, horizon);
+            let nodes = HorizonNodes::new(n, R, T, mu_min);
+            let (x0, k) = (nodes.from[2], nodes.to[2]);
+            assert!((x0 - at_ground).abs() < 1e-9 && (k - x0).abs() <= 0.5);
+            assert!(nodes.to.iter().all(|t| t.fract() == 0.0), "{nodes:?}");
+            assert!(
+                (here - k).abs() < 1e-6,
+                "{h}: the horizon at {here}, not node {k}"
+            );
+            // Increasing in μ_s across the knot.
+            let mut last = -1.0;
+            for k in 0..=400 {
+                let mu = mu_min + (1.0 - mu_min) * k as f64 / 400.0;
+                let x = sun_horizon_coord(n, R, T, mu_min, r, mu);
+                assert!(x > last, "{h} {mu}");
+                last = x;
+            }
+        }
+        // An axis that stays above the horizon is the ground's everywhere.
+        let r = R + 20_000.0;
+        for mu in [0.0, 0.1, 0.5, 1.0] {
+            let a = sun_horizon_coord(n, R, T, 0.0, r, mu);
+            assert!((a - sun_coord(n, R, T, 0.0, mu)).abs() < 1e-9);
+        }
+        // The query form in f32 (as the runtime composes it) agrees.
+        let nodes = HorizonNodes::new(n, R, T, mu_min).to_f32();
+        let shell = Shell::<f32>::new(R, T);
+        let inv = sun_inverse_span(R, T, mu_min) as f32;
+        for (h, mu) in [
+            (0.0, -0.2),
+            (10_000.0, -0.05),
+            (40_000.0, 0.01),
+            (5_000.0, 0.7),
+        ] {
+            let r = R + h;
+            let rho = ((r - R) * (r + R)).sqrt();
+            let knot = horizon_knot(rho as f32, r as f32, mu_min as f32);
+            let mu_g = horizon_sun_cosine(knot, mu_min as f32, mu as f32);
+            let x_b = sun_coord_from_fraction(sun_fraction(&shell, R as f32, mu_g), inv, n);
+            let x = sun_horizon_rescale(x_b, &nodes);
+            let want = sun_horizon_coord(n, R, T, mu_min, r, mu);
+            assert!((x as f64 - want).abs() < 2e-3, "{h} {mu}: {x} {want}");
+        }
     }
 
     #[test]

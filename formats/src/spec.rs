@@ -126,8 +126,11 @@ impl Range {
 pub struct AxisSpec {
     /// What it is, for refusals and the schema.
     pub name: &'static str,
-    /// Its mapping kind.
+    /// Its mapping kind (what this code writes).
     pub mapping: AxisMapping,
+    /// A mapping kind earlier files used for it, still read (the sky
+    /// tables' sun axis before format 1.4: [`AxisMapping::SunCosine`]).
+    pub earlier: Option<AxisMapping>,
     /// Its node count.
     pub count: Count,
     /// Its range.
@@ -186,7 +189,14 @@ impl Channels {
 impl AxisSpec {
     /// Whether `a` has this axis' mapping, an allowed count and range.
     pub fn allows(&self, a: &Axis) -> bool {
-        a.mapping == self.mapping && self.count.allows(a.count) && self.range.allows(a.lo, a.hi)
+        self.allows_mapping(a.mapping)
+            && self.count.allows(a.count)
+            && self.range.allows(a.lo, a.hi)
+    }
+
+    /// Whether `m` is this axis' mapping or the one earlier files used.
+    pub fn allows_mapping(&self, m: AxisMapping) -> bool {
+        m == self.mapping || self.earlier == Some(m)
     }
 }
 
@@ -316,6 +326,7 @@ const fn axis(name: &'static str, mapping: AxisMapping, count: Count, range: Ran
     AxisSpec {
         name,
         mapping,
+        earlier: None,
         count,
         range,
     }
@@ -345,17 +356,23 @@ const DISTANCE: AxisSpec = axis(
     Count::AtLeast(2),
     Range::FromZero,
 );
-const SKY_AXES: [AxisSpec; 4] = [
-    SUN,
-    RADIUS,
-    axis(
-        "split view cosine",
-        AxisMapping::ViewCosineSplit,
-        Count::EvenAtLeast(4),
-        Range::Shell,
-    ),
-    COS_PHI,
-];
+/// The single-scattering sky tables' sun axis: from the viewer's horizon
+/// since 1.4, the ground's before.
+const SKY_SINGLE_SUN: AxisSpec = AxisSpec {
+    name: "sun cosine from the viewer's horizon",
+    mapping: AxisMapping::SunHorizon,
+    earlier: Some(AxisMapping::SunCosine),
+    count: Count::AtLeast(2),
+    range: Range::SunCosine,
+};
+const SPLIT_VIEW: AxisSpec = axis(
+    "split view cosine",
+    AxisMapping::ViewCosineSplit,
+    Count::EvenAtLeast(4),
+    Range::Shell,
+);
+const SKY_SINGLE_AXES: [AxisSpec; 4] = [SKY_SINGLE_SUN, RADIUS, SPLIT_VIEW, COS_PHI];
+const SKY_AXES: [AxisSpec; 4] = [SUN, RADIUS, SPLIT_VIEW, COS_PHI];
 const FIELD_AXES: [AxisSpec; 2] = [SUN, RADIUS];
 const SEGMENT_AXES: [AxisSpec; 3] = [
     RADIUS,
@@ -444,7 +461,7 @@ pub const SPECS: [SectionSpec; 18] = [
     ),
     spec(
         SectionKind::SkySingle,
-        &SKY_AXES,
+        &SKY_SINGLE_AXES,
         Colour,
         Grid,
         LinearOrLog,
@@ -720,6 +737,9 @@ fn wants_mapping(m: AxisMapping) -> &'static str {
         AxisMapping::Index => "the spec wants 8 (index)",
         AxisMapping::DistanceQuadratic => "the spec wants 9 (distance quadratic)",
         AxisMapping::CosineQuadratic => "the spec wants 10 (cosine quadratic)",
+        AxisMapping::SunHorizon => {
+            "the spec wants 11 (sun cosine from the viewer's horizon) or 4 (sun cosine)"
+        }
     }
 }
 
@@ -771,7 +791,7 @@ fn check_axes(s: &SectionSpec, e: &SectionEntry) -> Result<(), Mismatch> {
             expected,
             axis: want.name,
         };
-        if a.mapping != want.mapping {
+        if !want.allows_mapping(a.mapping) {
             return Err(at(
                 Field::AxisMapping(i),
                 a.mapping as u32 as f64,

@@ -158,6 +158,14 @@ pub(crate) struct AxisConsts {
     pub sun_inv_big_a: f32,
     /// 1/√(r_max² − R²) of the radius axis.
     pub radius_inv_h: f32,
+    /// Whether the sun axis is measured from the viewer's horizon
+    /// ([`AxisMapping::SunHorizon`](skytables_formats::layout::AxisMapping::SunHorizon)).
+    pub sun_horizon: bool,
+    /// The sun axis' μ_s,min.
+    pub sun_mu_min: f32,
+    /// The breakpoints of a sun axis measured from the viewer's horizon
+    /// ([`mapping::HorizonNodes`]).
+    pub sun_knot: mapping::HorizonNodes<f32>,
 }
 
 /// The constants for a sun axis from `mu_s_min` and a radius axis up to
@@ -167,8 +175,16 @@ pub(crate) fn axis_consts(planet: f64, top: f64, mu_s_min: f64, r_max: f64) -> A
     AxisConsts {
         sun_inv_big_a: mapping::sun_inverse_span(planet, top, mu_s_min) as f32,
         radius_inv_h: if h_r > 0.0 { (1.0 / h_r) as f32 } else { 0.0 },
+        sun_horizon: false,
+        sun_mu_min: mu_s_min as f32,
+        sun_knot: NO_KNOT,
     }
 }
+
+const NO_KNOT: mapping::HorizonNodes<f32> = mapping::HorizonNodes {
+    from: [0.0; 5],
+    to: [0.0; 5],
+};
 
 /// Constants of the planet and atmosphere for the mappings (f32, from
 /// f64 at open): the coordinate module's [`mapping::Shell`].
@@ -177,6 +193,9 @@ pub(crate) type PlanetConsts = mapping::Shell<f32>;
 const NO_CONSTS: AxisConsts = AxisConsts {
     sun_inv_big_a: 0.0,
     radius_inv_h: 0.0,
+    sun_horizon: false,
+    sun_mu_min: 0.0,
+    sun_knot: NO_KNOT,
 };
 
 /// The directional transmittance voxels and their directions.
@@ -715,7 +734,18 @@ impl<'a> Found<'a> {
                 reason: "planet and top radii are not 0 < R < R_top",
             });
         }
-        let consts = |axes: &[Axis]| axis_consts(planet, top, axes[0].lo, axes[1].hi);
+        let consts = |axes: &[Axis]| {
+            let k = axis_consts(planet, top, axes[0].lo, axes[1].hi);
+            if axes[0].mapping != AxisMapping::SunHorizon {
+                return k;
+            }
+            let nodes = mapping::HorizonNodes::new(axes[0].count, planet, top, axes[0].lo);
+            AxisConsts {
+                sun_horizon: true,
+                sun_knot: nodes.to_f32(),
+                ..k
+            }
+        };
         let sky_ok = |a: &[Axis; 4]| {
             a[2].lo == planet && a[2].hi == top && a[1].lo == planet && a[1].hi <= top
         };

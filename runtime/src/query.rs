@@ -118,10 +118,10 @@ impl Sky<'_> {
         // Every table's corners before any table read (the single-scattering
         // tables share theirs), so that all the reads can be in flight
         // together.
-        let (sr_m, vp_m) = (sun_radius(m, &g), view_phi(m, &g));
+        let (sr_m, vp_m) = (sun_radius(self, m, &g), view_phi(m, &g));
         let single = self.single[0]
             .as_ref()
-            .map(|(first, _, _)| (sun_radius(first, &g), view_phi(first, &g)));
+            .map(|(first, _, _)| (sun_radius(self, first, &g), view_phi(first, &g)));
         let mut out = sky_value(m, &sr_m, &vp_m);
         if let Some((sr, vp)) = &single {
             for (table, code, gp) in self.single.iter().flatten() {
@@ -588,11 +588,11 @@ impl Sky<'_> {
         if r <= self.top_radius_m && self.spectral.is_none() {
             let (frame, g) = self.frame(p, r, unit(to_sun, Vec3::Z));
             let single = match &self.single[0] {
-                Some((first, _, _)) => sun_radius(first, &g),
-                None => sun_radius(&self.multiple, &g),
+                Some((first, _, _)) => sun_radius(self, first, &g),
+                None => sun_radius(self, &self.multiple, &g),
             };
             let rows = Rows::Tables {
-                multiple: sun_radius(&self.multiple, &g),
+                multiple: sun_radius(self, &self.multiple, &g),
                 single,
             };
             while i + LANES <= n {
@@ -682,6 +682,8 @@ impl Sky<'_> {
         let (ground, view_x) = self.view_split(r, rho2, rho, mu);
         SkyGeometry {
             sun_a: self.sun_a(mu_s),
+            mu_s,
+            r,
             rho,
             ground,
             view_x,

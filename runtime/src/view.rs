@@ -34,10 +34,19 @@ pub(crate) struct ViewPhi {
 }
 
 #[inline(always)]
-pub(crate) fn sun_radius(t: &Table4<'_>, g: &SkyGeometry) -> SunRadius {
+pub(crate) fn sun_radius(sky: &Sky<'_>, t: &Table4<'_>, g: &SkyGeometry) -> SunRadius {
     let a = &t.axes;
     let n = [a[0].count, a[1].count, a[2].count, a[3].count];
-    let cs = mapping::sun_coord_from_fraction(g.sun_a, t.k.sun_inv_big_a, n[0]);
+    let cs = if t.k.sun_horizon {
+        // Mapping 11: μ_s carried onto the ground's scale at this radius,
+        // the ground axis' coordinate, its knot moved onto a node.
+        let knot = mapping::horizon_knot(g.rho, g.r, t.k.sun_mu_min);
+        let a = sky.sun_a(mapping::horizon_sun_cosine(knot, t.k.sun_mu_min, g.mu_s));
+        let x_b = mapping::sun_coord_from_fraction(a, t.k.sun_inv_big_a, n[0]);
+        mapping::sun_horizon_rescale(x_b, &t.k.sun_knot)
+    } else {
+        mapping::sun_coord_from_fraction(g.sun_a, t.k.sun_inv_big_a, n[0])
+    };
     let cr = mapping::radius_coord_from_rho(g.rho, t.k.radius_inv_h, n[1]);
     let (i0, f0) = AxisCoord::full(cs, n[0]).split();
     let (i1, f1) = AxisCoord::full(cr, n[1]).split();
@@ -258,7 +267,7 @@ impl<'a, 'b> SkyView<'a, 'b> {
         let tables =
             core::iter::once(&sky.multiple).chain(sky.single.iter().flatten().map(|s| &s.0));
         for t in tables {
-            let sr = sun_radius(t, &g);
+            let sr = sun_radius(sky, t, &g);
             let n = 3 * (t.axes[2].count * t.axes[3].count) as usize;
             first_stage_block(t.data, &sr, n, &mut buffer[at..at + n]);
             at += n;
@@ -326,6 +335,8 @@ impl<'a, 'b> SkyView<'a, 'b> {
         let (ground, view_x) = sky.view_split(f.r, f.rho2, f.rho, mu);
         let g = SkyGeometry {
             sun_a: f.sun_a,
+            mu_s: f.mu_s,
+            r: f.r,
             rho: f.rho,
             ground,
             view_x,
@@ -410,6 +421,8 @@ pub(crate) fn radiance_lanes(
     let mut nu = [0f32; LANES];
     let mut geo = [SkyGeometry {
         sun_a: frame.sun_a,
+        mu_s: frame.mu_s,
+        r: frame.r,
         rho: frame.rho,
         ground: false,
         view_x: 0.0,

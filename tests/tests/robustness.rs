@@ -493,17 +493,19 @@ fn edited(edit: impl FnOnce(&mut [u8])) -> (Vec<u32>, usize) {
     (w, *n)
 }
 
-fn open_edited(edit: impl FnOnce(&mut [u8])) -> Result<(), LoadError> {
-    let (w, n) = edited(edit);
-    Sky::from_bytes(skytab::aligned_bytes(&w, n)).map(|_| ())
-}
-
-/// [`open_edited`] with the checksums recomputed after the edit, as a
+/// The tiny file opened after `edit` with the checksums recomputed, as a
 /// hand-made hostile file would have them, so that the structure checks
 /// behind them are reached: the directory's where the header still
 /// locates it, then the header's.
 fn open_edited_sealed(edit: impl FnOnce(&mut [u8])) -> Result<(), LoadError> {
-    open_edited(|b| {
+    let (w, n) = sealed(edit);
+    Sky::from_bytes(skytab::aligned_bytes(&w, n)).map(|_| ())
+}
+
+/// The tiny file with `edit` applied and its checksums recomputed
+/// ([`open_edited_sealed`]).
+fn sealed(edit: impl FnOnce(&mut [u8])) -> (Vec<u32>, usize) {
+    edited(|b| {
         edit(b);
         let at = |o: usize| u64::from_le_bytes(b[o..o + 8].try_into().unwrap());
         let (dir, count) = (at(24), u32::from_le_bytes(b[20..24].try_into().unwrap()));
@@ -517,6 +519,77 @@ fn open_edited_sealed(edit: impl FnOnce(&mut [u8])) -> Result<(), LoadError> {
         let h = layout::fnv1a64(&b[..layout::HEADER_CHECKSUM_AT]);
         b[layout::HEADER_CHECKSUM_AT..][..8].copy_from_slice(&h.to_le_bytes());
     })
+}
+
+/// Files before format 1.4, whose single-scattering tables' sun axis is on
+/// mapping 4 (the ground's at every radius), still open and are read on
+/// the mapping they name: relabelling a 1.4 file's single tables 11 → 4
+/// leaves a ground viewer's sky (where the two mappings are one) as it was
+/// and changes it at altitude in twilight, where they differ. Mapping 11 on
+/// the multiple table, which the spec keeps on 4, is refused by name.
+#[test]
+fn single_tables_are_read_on_the_sun_mapping_they_name() {
+    let parsed = skytab::parse(tiny_bytes()).unwrap();
+    let dir = parsed.header.directory_offset as usize;
+    let kinds: Vec<u32> = parsed.entries.iter().map(|e| e.kind).collect();
+    let mapping_at = |i: usize| dir + i * layout::ENTRY_SIZE + 48 + 4;
+    let relabel = |kind: u32, code: u32| {
+        let kinds = kinds.clone();
+        move |b: &mut [u8]| {
+            for (i, _) in kinds.iter().enumerate().filter(|(_, k)| **k == kind) {
+                put_u32(b, mapping_at(i), code);
+            }
+        }
+    };
+    let single = layout::SectionKind::SkySingle as u32;
+    let multiple = layout::SectionKind::SkyMultiple as u32;
+    assert!(
+        parsed
+            .entries
+            .iter()
+            .any(|e| e.kind == single && e.axes[0].mapping == layout::AxisMapping::SunHorizon)
+    );
+    let new = Sky::from_bytes(tiny_bytes()).unwrap();
+    let (w, n) = sealed(relabel(single, layout::AxisMapping::SunCosine as u32));
+    let old = Sky::from_bytes(skytab::aligned_bytes(&w, n)).expect("a 1.3-style file opens");
+    let r = new.planet_radius_m();
+    let mut differs = 0.0f32;
+    for sun_elevation_deg in [-12.0f32, -4.0, -2.0, -0.5, 0.0, 3.0, 30.0] {
+        let e = sun_elevation_deg.to_radians();
+        let sun = Vec3::new(e.cos(), 0.0, e.sin());
+        for view in [Vec3::Z, Vec3::X, -Vec3::X, Vec3::new(0.0, 1.0, 0.2)] {
+            let ground = Vec3::new(0.0, 0.0, r);
+            let (a, b) = (
+                new.radiance_xyz(ground, view, sun),
+                old.radiance_xyz(ground, view, sun),
+            );
+            assert!(
+                (a - b).abs().max_element() <= 1e-5 * a.abs().max_element() + 1e-30,
+                "ground, sun {sun_elevation_deg}: {a} {b}"
+            );
+            let high = Vec3::new(0.0, 0.0, r + 10_000.0);
+            let (a, b) = (
+                new.radiance_xyz(high, view, sun),
+                old.radiance_xyz(high, view, sun),
+            );
+            if sun_elevation_deg < 0.0 {
+                differs = differs.max((a.y / b.y - 1.0).abs());
+            }
+        }
+    }
+    assert!(
+        differs > 1e-3,
+        "the relabelled tables read as before: {differs}"
+    );
+    let (w, n) = sealed(relabel(multiple, layout::AxisMapping::SunHorizon as u32));
+    let refused = Sky::from_bytes(skytab::aligned_bytes(&w, n))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        refused.contains("mapping code 11") && refused.contains("multiple"),
+        "{refused}"
+    );
 }
 
 fn put_u32(b: &mut [u8], at: usize, v: u32) {

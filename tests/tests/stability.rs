@@ -440,6 +440,37 @@ fn twilight_against_the_reference() {
     );
 }
 
+/// The low sun from the ground to 100 km (issue 16 item 3) through the
+/// default bake against the stored low-sun reference
+/// (`docs/data/low-sun-reference.jsonl`: `sky-bake probe --samples 4096
+/// --seed 1 --json --batch docs/data/low-sun-probes.csv`, 12 min; standard
+/// errors 0.47 % by median, 2.0 % at worst): 195 probes, viewers at 0, 1,
+/// 10, 40 and 100 km, the sun 5°, 2° and 0.5° above the horizon and 1° and
+/// 2° below, views along the horizontal, 1° below the geometric horizon
+/// (3° above the horizontal from the ground) and 30° down, toward, across
+/// and away from the sun. Each luminance error must stay within its
+/// band's bound (the worst measured in session 16, 4.9 % with the sun up
+/// and 9.7 % below, rounded up) plus 3 reference standard errors. The
+/// ground's horizon away from a sun 0.5° up was −40 % before the sun axis
+/// was measured from the viewer's horizon with a node on it.
+#[test]
+fn low_sun_against_the_reference() {
+    let atm = Atmosphere::load("earth").unwrap();
+    against_reference(
+        &default_earth(),
+        &atm,
+        include_str!("../../docs/data/low-sun-probes.csv"),
+        include_str!("../../docs/data/low-sun-reference.jsonl"),
+        &|f: &[f64]| {
+            if f[1] <= 90.0 {
+                ("low sun, 0.5-5° up".to_string(), 0.05)
+            } else {
+                ("low sun, 1-2° below".to_string(), 0.10)
+            }
+        },
+    );
+}
+
 /// Thick haze (aerosol × 10), snow (albedo 0.9) and a g = 0.99 forward
 /// peak against their Monte Carlo references, through default-resolution
 /// bakes of `docs/data/stability-{haze,snow,g099}.toml` (each the earth

@@ -46,6 +46,10 @@ pub(crate) fn axis_range_text(
             "sun zenith cosine {lo:.4} to {hi} (sun elevation {:.1}° to 90°; Bruneton's, dense near the horizon)",
             elevation(lo)
         ),
+        SunHorizon => format!(
+            "sun zenith cosine {lo:.4} to {hi} (sun elevation {:.1}° to 90°), measured from the viewer's horizon (each altitude's shadow edge on one coordinate, dense about it)",
+            elevation(lo)
+        ),
         TransmittanceCosine => {
             "zenith cosine from the horizon to straight up, uniform in the distance to the top"
                 .to_string()

@@ -552,8 +552,14 @@ fn compute(
     lap("multiple scattering (voxels, all orders)", stages, timer);
 
     progress("multiple-scattering sky table");
-    let sky_ms =
-        derived::precompute_sky_multiple(atm, &shadow, &field, domain, &res.sky_multiple, fold);
+    let sky_ms = derived::precompute_sky_multiple(
+        atm,
+        &shadow,
+        &field,
+        &multiple_domain(domain),
+        &res.sky_multiple,
+        fold,
+    );
     lap("multiple scattering (sky table gather)", stages, timer);
 
     progress("transmittance and irradiance");
@@ -601,6 +607,20 @@ fn compute(
     (tables, field)
 }
 
+/// The multiple sky table's domain: the single tables' with the ground's
+/// sun axis. The single tables' sun axis is measured from each viewer's
+/// horizon because single scattering near the viewer switches off where
+/// the sun sets for that altitude; the light scattered more than once has
+/// no such edge, and the horizon axis measured no better for it (session
+/// 16, twilight medians: `earth` 1.41 → 1.38 %, `earth-hazy` 1.91 → 1.89,
+/// aerosol × 10 2.81 → 2.41, but τ 1 1.42 → 1.60 and τ 2 2.76 → 2.96 %).
+fn multiple_domain(d: &SkyDomain) -> SkyDomain {
+    SkyDomain {
+        sun_mapping: AxisMapping::SunCosine,
+        ..*d
+    }
+}
+
 /// Stage timings: (stage, seconds) so far, and the clock since the last.
 struct Laps {
     stages: Vec<(String, f64)>,
@@ -629,6 +649,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         top_radius_m: rt,
         max_radius_m: max_r,
         mu_s_min,
+        sun_mapping: AxisMapping::SunHorizon,
     };
 
     let mut laps = Laps {
@@ -911,7 +932,7 @@ fn sky_sections(c: &Shape<'_>, t: &mut Tables) -> Vec<SectionData> {
         nc,
         0,
         log_sky,
-        domain.axes(&res.sky_multiple).to_vec(),
+        multiple_domain(domain).axes(&res.sky_multiple).to_vec(),
         std::mem::take(&mut t.sky_ms),
         "sky_multiple",
     ));

@@ -101,8 +101,8 @@ pub fn precompute_sky_multiple(
         .into_par_iter()
         .map(|ij| {
             let (i, j) = (ij / sizes.radius, ij % sizes.radius);
-            let mu_s = domain.mu_s(sizes, i);
             let r = domain.radius(sizes, j);
+            let mu_s = domain.mu_s(sizes, i, r);
             // Field frame: the sun along +Z, the viewer in the x–z plane.
             let x = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * r;
             let up = x / r;

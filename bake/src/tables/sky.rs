@@ -43,6 +43,11 @@ pub struct SkyDomain {
     pub max_radius_m: f64,
     /// Lowest sun zenith cosine tabulated.
     pub mu_s_min: f64,
+    /// The sun axis' mapping: [`AxisMapping::SunHorizon`] (the sun
+    /// measured from each radius's own horizon) or
+    /// [`AxisMapping::SunCosine`] (the ground's at every radius).
+    #[serde(skip)]
+    pub sun_mapping: AxisMapping,
 }
 
 impl SkyDomain {
@@ -51,7 +56,7 @@ impl SkyDomain {
         [
             Axis {
                 count: s.sun,
-                mapping: AxisMapping::SunCosine,
+                mapping: self.sun_mapping,
                 lo: self.mu_s_min,
                 hi: 1.0,
             },
@@ -76,15 +81,15 @@ impl SkyDomain {
         ]
     }
 
-    /// Sun zenith cosine at sun node i.
-    pub fn mu_s(&self, s: &SkySizes, i: u32) -> f64 {
-        mapping::sun_value(
-            s.sun,
-            self.planet_radius_m,
-            self.top_radius_m,
-            self.mu_s_min,
-            i as f64,
-        )
+    /// Sun zenith cosine at sun node i for a viewer at radius `r` (m).
+    pub fn mu_s(&self, s: &SkySizes, i: u32, r: f64) -> f64 {
+        let (planet, top) = (self.planet_radius_m, self.top_radius_m);
+        match self.sun_mapping {
+            AxisMapping::SunHorizon => {
+                mapping::sun_horizon_value(s.sun, planet, top, self.mu_s_min, r, i as f64)
+            }
+            _ => mapping::sun_value(s.sun, planet, top, self.mu_s_min, i as f64),
+        }
     }
 
     /// Radius at radius node j.
@@ -578,8 +583,8 @@ pub fn precompute_single_with(
         .into_par_iter()
         .map(|ij| {
             let (i, j) = (ij / sizes.radius, ij % sizes.radius);
-            let mu_s = domain.mu_s(sizes, i);
             let r = domain.radius(sizes, j);
+            let mu_s = domain.mu_s(sizes, i, r);
             let x = DVec3::new(0.0, 0.0, r);
             let sun = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s);
             let nw = atm.wavelengths.len();
