@@ -22,6 +22,8 @@ pub trait Real:
     fn exp(self) -> Self;
     /// Cube root.
     fn cbrt(self) -> Self;
+    /// Natural logarithm; NaN for negative inputs, −∞ at 0.
+    fn ln(self) -> Self;
 }
 
 impl Real for f64 {
@@ -41,6 +43,10 @@ impl Real for f64 {
     fn cbrt(self) -> Self {
         libm::cbrt(self)
     }
+    #[inline]
+    fn ln(self) -> Self {
+        libm::log(self)
+    }
 }
 
 impl Real for f32 {
@@ -59,6 +65,10 @@ impl Real for f32 {
     #[inline]
     fn cbrt(self) -> Self {
         libm::cbrtf(self)
+    }
+    #[inline]
+    fn ln(self) -> Self {
+        libm::logf(self)
     }
 }
 

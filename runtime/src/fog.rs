@@ -56,6 +56,10 @@ pub(crate) struct FogFrame {
     pub aerial: Corners<4>,
     /// The segment table's radius corners.
     pub segment: Corners<2>,
+    /// At dusk (both sun nodes of the aerial tables below the horizon) the
+    /// upper sun node's weight, for the multiple table's geometric blend
+    /// in the sun axis ([`dusk_value`]); negative otherwise.
+    pub dusk_sun_weight: f32,
     /// Segment geometry: radius at least the ground's, ρ² = r² − R², the
     /// camera's altitude within the table.
     pub seg_r: f32,
@@ -78,6 +82,9 @@ pub(crate) trait FogRows: Copy {
     ) -> Row6;
     /// The segment table's row at `at` within its (end, distance) plane.
     fn segment(&self, f: &FogFrame, table: &Table3<'_>, at: usize) -> Row6;
+    /// The multiple table's row at `at` at dusk, once per sun node (each
+    /// interpolated over the radius alone; [`dusk_value`]).
+    fn dusk_rows(&self, f: &FogFrame, table: &Table5<'_>, at: usize) -> (Row6, Row6);
 }
 
 /// The tables, through the frame's corners.
@@ -85,6 +92,14 @@ pub(crate) trait FogRows: Copy {
 pub(crate) struct FromTables;
 
 impl FogRows for FromTables {
+    #[inline(always)]
+    fn dusk_rows(&self, f: &FogFrame, table: &Table5<'_>, at: usize) -> (Row6, Row6) {
+        let (lo, hi) = dusk_corners(f);
+        (
+            first_stage(table.data, &lo, at),
+            first_stage(table.data, &hi, at),
+        )
+    }
     #[inline(always)]
     fn aerial(&self, f: &FogFrame, table: &Table5<'_>, _: usize, _: usize, at: usize) -> Row6 {
         first_stage(table.data, &f.aerial, at)
@@ -100,10 +115,17 @@ impl FogRows for FromTables {
 #[derive(Clone, Copy)]
 pub(crate) struct FromPlanes<'p> {
     aerial: &'p [f32],
+    /// The multiple table's upper sun slab at dusk.
+    dusk: &'p [f32],
     segment: &'p [f32],
 }
 
 impl FogRows for FromPlanes<'_> {
+    #[inline(always)]
+    fn dusk_rows(&self, _: &FogFrame, _: &Table5<'_>, at: usize) -> (Row6, Row6) {
+        // Plane 0 holds the lower sun node's slab at dusk, `dusk` the upper.
+        (Row6::clamped(self.aerial, at), Row6::clamped(self.dusk, at))
+    }
     #[inline(always)]
     fn aerial(&self, _: &FogFrame, _: &Table5<'_>, plane: usize, block: usize, at: usize) -> Row6 {
         Row6::clamped(self.aerial, plane * block + at)
@@ -140,6 +162,11 @@ impl Sky<'_> {
             offsets: [base, base + s1, base + s0, base + s0 + s1],
             weights: [g0[0] * g1[0], g0[0] * g1[1], g0[1] * g1[0], g0[1] * g1[1]],
         };
+        let dusk_sun_weight = if !t.log && (i0 + 1) as f32 <= t.k.sun_horizon_x {
+            g0[1]
+        } else {
+            -1.0
+        };
         // The segment table's radius corners.
         let t = &self.segment_depth;
         let a = &t.axes;
@@ -160,6 +187,7 @@ impl Sky<'_> {
             mu_s,
             aerial,
             segment,
+            dusk_sun_weight,
             seg_r,
             seg_rho2,
             seg_h,
@@ -353,7 +381,11 @@ impl Sky<'_> {
         let (rows_at, weights, last) = aerial_target(&self.aerial_multiple, mu, cos_phi, d);
         let block = aerial_block(&self.aerial_multiple);
         let target_rows = (rows_at, weights, last);
-        let mut per_m = aerial_value(&self.aerial_multiple, f, rows, 0, block, &target_rows);
+        let mut per_m = if f.dusk_sun_weight >= 0.0 {
+            dusk_value(&self.aerial_multiple, f, rows, &target_rows)
+        } else {
+            aerial_value(&self.aerial_multiple, f, rows, 0, block, &target_rows)
+        };
         for (k, (table, code, g)) in self.aerial_single.iter().flatten().enumerate() {
             let p = phase_value(*code, *g, nu);
             let v = aerial_value(table, f, rows, k + 1, block, &target_rows);
@@ -497,6 +529,64 @@ fn aerial_value<R: FogRows>(
     decode4(lo + Vec4::splat(*last) * (hi - lo), table.log)
 }
 
+/// The aerial tables' radius corners at each of the two sun nodes, their
+/// weights normalised (the frame's corners are sun-major).
+#[inline(always)]
+pub(crate) fn dusk_corners(f: &FogFrame) -> (Corners<2>, Corners<2>) {
+    let c = &f.aerial;
+    let slab = |first: usize| {
+        let sum = c.weights[first] + c.weights[first + 1];
+        let inv = if sum > 0.0 { 1.0 / sum } else { 0.0 };
+        Corners {
+            offsets: [c.offsets[first], c.offsets[first + 1]],
+            weights: [c.weights[first] * inv, c.weights[first + 1] * inv],
+        }
+    };
+    (slab(0), slab(2))
+}
+
+/// [`aerial_value`] of the multiple table at dusk (both sun nodes below
+/// the horizon): each sun node's slab interpolated linearly over the
+/// radius and the target's axes, then the two combined geometrically with
+/// the upper node's weight. The light scattered more than once falls about
+/// twice per degree of depression there, and a linear chord between sun
+/// nodes 1.3° apart is 10 % too bright midway (dusk fog was +13 % in order
+/// 2 and +17.5 % in orders ≥ 3 by median, session 15). Linear where a slab
+/// is not positive.
+#[inline(always)]
+fn dusk_value<R: FogRows>(
+    table: &Table5<'_>,
+    f: &FogFrame,
+    rows: R,
+    (rows_at, weights, last): &([usize; 4], [f32; 4], f32),
+) -> [f32; 3] {
+    let (mut lo, mut hi) = (Row6::ZERO, Row6::ZERO);
+    for k in 0..4 {
+        let (a, b) = rows.dusk_rows(f, table, rows_at[k]);
+        lo.add_scaled(weights[k], a);
+        hi.add_scaled(weights[k], b);
+    }
+    let at = |r: Row6| r.lo + Vec4::splat(*last) * (r.hi.yzww() - r.lo);
+    let (a, b) = (at(lo), at(hi));
+    geometric(a, b, f.dusk_sun_weight)
+}
+
+/// a^(1 − w) b^w per channel (lanes 0–2), linear where either is not
+/// positive.
+#[inline(always)]
+pub(crate) fn geometric(a: Vec4, b: Vec4, w: f32) -> [f32; 3] {
+    let mut out = [0f32; 3];
+    for ch in 0..3 {
+        let (x, y) = (a[ch], b[ch]);
+        out[ch] = if x > 0.0 && y > 0.0 {
+            (x.ln() * (1.0 - w) + y.ln() * w).exp()
+        } else {
+            x + w * (y - x)
+        };
+    }
+    out
+}
+
 /// Floats in one aerial table's (view, azimuth, distance) block.
 #[inline]
 pub(crate) fn aerial_block(t: &Table5<'_>) -> usize {
@@ -535,22 +625,36 @@ pub(crate) fn fill_fog_planes(sky: &Sky<'_>, frame: &FogFrame, planes: &mut [f32
     let tables = core::iter::once(&sky.aerial_multiple)
         .chain(sky.aerial_single.iter().flatten().map(|s| &s.0));
     let mut chunks = planes.chunks_mut(block);
-    for (t, plane) in tables.zip(&mut chunks) {
-        first_stage_block(t.data, &frame.aerial, block, plane);
+    let dusk = frame.dusk_sun_weight >= 0.0;
+    let (lo, hi) = dusk_corners(frame);
+    for (i, (t, plane)) in tables.zip(&mut chunks).enumerate() {
+        if i == 0 && dusk {
+            first_stage_block(t.data, &lo, block, plane);
+        } else {
+            first_stage_block(t.data, &frame.aerial, block, plane);
+        }
     }
     let at = block * sky.fog_aerial_planes();
-    if let Some(segment) = planes.get_mut(at..) {
+    if let Some(plane) = planes.get_mut(at..at + block) {
+        if dusk {
+            first_stage_block(sky.aerial_multiple.data, &hi, block, plane);
+        } else {
+            plane.fill(0.0);
+        }
+    }
+    if let Some(segment) = planes.get_mut(at + block..) {
         let seg = segment.len();
         first_stage_block(sky.segment_depth.data, &frame.segment, seg, segment);
     }
 }
 
 /// How many floats [`FogView::new`] needs for `sky`'s tables: one
-/// (view, azimuth, distance) block per aerial table and one (end,
-/// distance) plane of the segment table.
+/// (view, azimuth, distance) block per aerial table, one more for the
+/// multiple table's second sun node at dusk, and one (end, distance)
+/// plane of the segment table.
 pub fn fog_view_len(sky: &Sky<'_>) -> usize {
     let a = &sky.segment_depth.axes;
-    sky.fog_aerial_planes() * aerial_block(&sky.aerial_multiple)
+    (sky.fog_aerial_planes() + 1) * aerial_block(&sky.aerial_multiple)
         + 3 * (a[1].count * a[2].count) as usize
 }
 
@@ -558,7 +662,7 @@ pub fn fog_view_len(sky: &Sky<'_>) -> usize {
 /// tables' camera stage done once, so each terrain point costs the
 /// second stage only. Answers are identical to [`Sky::fog`]. Holds no
 /// allocation: the planes live in a caller's buffer of [`fog_view_len`]
-/// floats (about 17 000 for the default tables).
+/// floats (16 128 for the default tables).
 #[derive(Debug)]
 pub struct FogView<'a, 'b> {
     sky: Sky<'a>,
@@ -616,9 +720,17 @@ impl<'a, 'b> FogView<'a, 'b> {
     /// The planes as a row source (`None` if the buffer was too small).
     #[inline]
     fn rows(&self) -> Option<FromPlanes<'b>> {
-        let at = self.sky.fog_aerial_planes() * aerial_block(&self.sky.aerial_multiple);
+        let block = aerial_block(&self.sky.aerial_multiple);
+        let at = self.sky.fog_aerial_planes() * block;
         match (self.ready, self.planes.split_at_checked(at)) {
-            (true, Some((aerial, segment))) => Some(FromPlanes { aerial, segment }),
+            (true, Some((aerial, rest))) => {
+                rest.split_at_checked(block)
+                    .map(|(dusk, segment)| FromPlanes {
+                        aerial,
+                        dusk,
+                        segment,
+                    })
+            }
             _ => None,
         }
     }

@@ -7,7 +7,7 @@
 //! the single call's order of operations. Answers are the single call's
 //! to rounding and the fast 2^x (test `fog_lut_matches_single_calls`).
 
-use crate::fog::{FogFrame, FromTables, PIECE_SLACK, aerial_block, fill_fog_planes};
+use crate::fog::{FogFrame, FromTables, PIECE_SLACK, aerial_block, fill_fog_planes, geometric};
 use crate::load::{MAX_SCATTERERS, Sky};
 use crate::simd::{Row6, exp2_fast4, lower_node, padded, phase4, positive_finite, view_cosines4};
 use crate::view::LANES;
@@ -105,7 +105,9 @@ impl<'a, 'b> FogLut<'a, 'b> {
         }
         let block = aerial_block(&sky.aerial_multiple);
         fill_fog_planes(sky, &frame, &mut buffer[..need]);
-        let (aerial, segment) = buffer[..need].split_at_mut(block * tables);
+        // The aerial blocks, then the multiple table's second sun slab
+        // (dusk), then the segment plane.
+        let (aerial, segment) = buffer[..need].split_at_mut(block * (tables + 1));
         // Log tables as base-2 logarithms (the reads' 2^x).
         for (log, plane) in log.iter().zip(aerial.chunks_exact_mut(block)) {
             if *log {
@@ -339,13 +341,24 @@ impl<'a, 'b> FogLut<'a, 'b> {
             let at = c.aerial[l];
             let rows = [at, at + sp, at + sm, at + sm + sp];
             let mut per_metre = Vec4::ZERO;
-            for t in 0..self.tables {
-                let base = t * self.k.block;
+            let plane = |base: usize| {
                 let mut acc = Row6::ZERO;
                 for (r, w) in rows.iter().zip(w) {
                     acc.add_scaled(w, Row6::clamped_to(self.aerial, base + r, last_a));
                 }
-                let v = acc.lo + Vec4::splat(c.distance[l]) * (acc.hi.yzww() - acc.lo);
+                acc.lo + Vec4::splat(c.distance[l]) * (acc.hi.yzww() - acc.lo)
+            };
+            let dusk = self.frame.dusk_sun_weight;
+            for t in 0..self.tables {
+                let v = plane(t * self.k.block);
+                let v = if t == 0 && dusk >= 0.0 {
+                    // The multiple table at dusk: its two sun slabs
+                    // combined geometrically, as `Sky::fog` does.
+                    let hi = plane(self.tables * self.k.block);
+                    Vec3::from_array(geometric(v, hi, dusk)).extend(0.0)
+                } else {
+                    v
+                };
                 let v = if self.log[t] { exp2_fast4(v) } else { v };
                 let p = if t == 0 { 1.0 } else { c.phase[t - 1][l] };
                 per_metre += v * p;

@@ -166,6 +166,8 @@ pub(crate) struct AxisConsts {
     /// The breakpoints of a sun axis measured from the viewer's horizon
     /// ([`mapping::HorizonNodes`]).
     pub sun_knot: mapping::HorizonNodes<f32>,
+    /// The sun axis' node coordinate of the horizon (μ_s = 0; mapping 4).
+    pub sun_horizon_x: f32,
 }
 
 /// The constants for a sun axis from `mu_s_min` and a radius axis up to
@@ -178,6 +180,7 @@ pub(crate) fn axis_consts(planet: f64, top: f64, mu_s_min: f64, r_max: f64) -> A
         sun_horizon: false,
         sun_mu_min: mu_s_min as f32,
         sun_knot: NO_KNOT,
+        sun_horizon_x: 0.0,
     }
 }
 
@@ -196,6 +199,7 @@ const NO_CONSTS: AxisConsts = AxisConsts {
     sun_horizon: false,
     sun_mu_min: 0.0,
     sun_knot: NO_KNOT,
+    sun_horizon_x: 0.0,
 };
 
 /// The directional transmittance voxels and their directions.
@@ -812,7 +816,16 @@ impl<'a> Found<'a> {
                 reason: "the aerial tables differ in shape or their radius axis leaves the atmosphere",
             });
         }
-        let k = axis_consts(planet, top, aerial_axes[0].lo, aerial_axes[1].hi);
+        let k = AxisConsts {
+            sun_horizon_x: mapping::sun_coord(
+                aerial_axes[0].count,
+                planet,
+                top,
+                aerial_axes[0].lo,
+                0.0,
+            ) as f32,
+            ..axis_consts(planet, top, aerial_axes[0].lo, aerial_axes[1].hi)
+        };
         aerial_multiple.k = k;
         for s in self.aerial_single.iter_mut().flatten() {
             s.0.k = k;

@@ -717,12 +717,17 @@ fn sky_view_equals_single_calls() {
 }
 
 /// The fog tests' cameras: altitude (m) and sun, from the ground to space.
-const FOG_CAMERAS: [(f32, Vec3); 5] = [
+const FOG_CAMERAS: [(f32, Vec3); 7] = [
     (0.0, Vec3::new(0.3, 0.1, 0.9)),
     (1000.0, Vec3::new(0.99, 0.0, -0.05)),
     (4000.0, Vec3::new(-0.2, 0.6, 0.5)),
     (30_000.0, Vec3::new(0.0, 0.0, 1.0)),
     (5.0e6, Vec3::new(0.5, 0.5, 0.2)),
+    // Dusk: the sun 10° and 14° below the cameras' horizon (their up is
+    // (0, 0.3, 1) normalised), where the multiple table's two sun slabs
+    // are combined geometrically.
+    (2000.0, Vec3::new(0.98481, -0.0499, -0.16632)),
+    (8000.0, Vec3::new(0.58218, -0.81302, -0.00867)),
 ];
 
 /// 600 seeded targets around camera `c` at distances from 1 m to 150 km

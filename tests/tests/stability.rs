@@ -745,7 +745,9 @@ fn long_grazing_fog_segments_against_the_quadrature() {
 /// to the horizon") with a margin, as the largest |error| − 3 se: the clear day
 /// within 100 km 3.3 %, beyond it 11.3 %; the sun 5° up to 2° down 23 %;
 /// dusk (4°–6° down) 41 % (session 15, the default to −18° against the
-/// regenerated dusk rows: 32 %, so its bound went 45 → 35 %).
+/// regenerated dusk rows: 32 %, so its bound went 45 → 35 %; session 16,
+/// the multiple table's sun slabs combined geometrically at dusk: 27 %,
+/// bound 30 %).
 /// The transmittance against the reference's direct integration: within
 /// 100 km 1.1 % at worst; beyond, from the pieces' column densities folded
 /// per spectral bin (format 1.3; the product of the pieces' channel
@@ -804,7 +806,7 @@ fn fog_to_the_horizon_against_the_reference() {
             (z, false) if z <= 80.0 => ("clear day, to 100 km", 0.04),
             (z, true) if z <= 80.0 => ("clear day, beyond 100 km", 0.12),
             (z, _) if z <= 92.0 => ("sun 5° up to 2° down", 0.25),
-            _ => ("dusk, sun 4°-6° down", 0.35),
+            _ => ("dusk, sun 4°-6° down", 0.30),
         };
         eprintln!(
             "{case:<26} {line}: in-scatter {:+.2} % (reference ± {:.2} %), transmittance {:+.2} %",
