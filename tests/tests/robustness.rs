@@ -523,64 +523,69 @@ fn sealed(edit: impl FnOnce(&mut [u8])) -> (Vec<u32>, usize) {
 
 /// Files before format 1.4, whose single-scattering tables' sun axis is on
 /// mapping 4 (the ground's at every radius), still open and are read on
-/// the mapping they name: relabelling a 1.4 file's single tables 11 → 4
-/// leaves a ground viewer's sky (where the two mappings are one) as it was
-/// and changes it at altitude in twilight, where they differ. Mapping 11 on
-/// the multiple table, which the spec keeps on 4, is refused by name.
+/// the mapping they name: with the multiple table emptied (its log values
+/// set to −80) so that the sky is the single tables' alone, a 1.4 file
+/// relabelled 11 → 4 reads, from the ground straight up, at mapping 4's
+/// sun of each node what the file read at mapping 11's sun of that node
+/// (the same node's value), and something else at mapping 11's sun.
+/// Mapping 11 on the multiple table, which the spec keeps on 4, is refused
+/// by name.
 #[test]
 fn single_tables_are_read_on_the_sun_mapping_they_name() {
+    use skytables_formats::mapping;
     let parsed = skytab::parse(tiny_bytes()).unwrap();
     let dir = parsed.header.directory_offset as usize;
     let kinds: Vec<u32> = parsed.entries.iter().map(|e| e.kind).collect();
     let mapping_at = |i: usize| dir + i * layout::ENTRY_SIZE + 48 + 4;
+    let single = layout::SectionKind::SkySingle as u32;
+    let multiple = layout::SectionKind::SkyMultiple as u32;
+    let m = parsed.entries.iter().find(|e| e.kind == multiple).unwrap();
+    assert_eq!(m.encoding, layout::ValueEncoding::Log as u32);
+    let (m_at, m_len) = (m.offset as usize, m.length as usize);
     let relabel = |kind: u32, code: u32| {
         let kinds = kinds.clone();
         move |b: &mut [u8]| {
             for (i, _) in kinds.iter().enumerate().filter(|(_, k)| **k == kind) {
                 put_u32(b, mapping_at(i), code);
             }
-        }
-    };
-    let single = layout::SectionKind::SkySingle as u32;
-    let multiple = layout::SectionKind::SkyMultiple as u32;
-    assert!(
-        parsed
-            .entries
-            .iter()
-            .any(|e| e.kind == single && e.axes[0].mapping == layout::AxisMapping::SunHorizon)
-    );
-    let new = Sky::from_bytes(tiny_bytes()).unwrap();
-    let (w, n) = sealed(relabel(single, layout::AxisMapping::SunCosine as u32));
-    let old = Sky::from_bytes(skytab::aligned_bytes(&w, n)).expect("a 1.3-style file opens");
-    let r = new.planet_radius_m();
-    let mut differs = 0.0f32;
-    for sun_elevation_deg in [-12.0f32, -4.0, -2.0, -0.5, 0.0, 3.0, 30.0] {
-        let e = sun_elevation_deg.to_radians();
-        let sun = Vec3::new(e.cos(), 0.0, e.sin());
-        for view in [Vec3::Z, Vec3::X, -Vec3::X, Vec3::new(0.0, 1.0, 0.2)] {
-            let ground = Vec3::new(0.0, 0.0, r);
-            let (a, b) = (
-                new.radiance_xyz(ground, view, sun),
-                old.radiance_xyz(ground, view, sun),
-            );
-            assert!(
-                (a - b).abs().max_element() <= 1e-5 * a.abs().max_element() + 1e-30,
-                "ground, sun {sun_elevation_deg}: {a} {b}"
-            );
-            let high = Vec3::new(0.0, 0.0, r + 10_000.0);
-            let (a, b) = (
-                new.radiance_xyz(high, view, sun),
-                old.radiance_xyz(high, view, sun),
-            );
-            if sun_elevation_deg < 0.0 {
-                differs = differs.max((a.y / b.y - 1.0).abs());
+            for v in b[m_at..m_at + m_len].chunks_exact_mut(4) {
+                v.copy_from_slice(&(-80f32).to_le_bytes());
             }
         }
+    };
+    let axis = parsed
+        .entries
+        .iter()
+        .find(|e| e.kind == single)
+        .unwrap()
+        .axes[0];
+    assert_eq!(axis.mapping, layout::AxisMapping::SunHorizon);
+    let (wa, na) = sealed(relabel(single, layout::AxisMapping::SunHorizon as u32));
+    let (wb, nb) = sealed(relabel(single, layout::AxisMapping::SunCosine as u32));
+    let new = Sky::from_bytes(skytab::aligned_bytes(&wa, na)).unwrap();
+    let old = Sky::from_bytes(skytab::aligned_bytes(&wb, nb)).expect("a 1.3-style file opens");
+    let (r, top) = (new.planet_radius_m() as f64, 6_460_000.0);
+    let ground = Vec3::new(0.0, 0.0, r as f32);
+    let sun_of = |mu: f64| Vec3::new((1.0 - mu * mu).max(0.0).sqrt() as f32, 0.0, mu as f32);
+    let mut compared = 0;
+    for i in 0..axis.count {
+        let mu_new = mapping::sun_horizon_value(axis.count, r, top, axis.lo, r, i as f64);
+        let mu_old = mapping::sun_value(axis.count, r, top, axis.lo, i as f64);
+        let a = new.radiance_xyz(ground, Vec3::Z, sun_of(mu_new));
+        let b = old.radiance_xyz(ground, Vec3::Z, sun_of(mu_old));
+        if a.y > 1e-20 {
+            assert!(
+                (a - b).abs().max_element() <= 1e-3 * a.abs().max_element(),
+                "node {i}: {a} at mu_s {mu_new} (mapping 11), {b} at {mu_old} (mapping 4)"
+            );
+            compared += 1;
+        }
+        if (mu_new - mu_old).abs() > 1e-3 && a.y > 1e-20 {
+            let c = old.radiance_xyz(ground, Vec3::Z, sun_of(mu_new));
+            assert!((c.y / a.y - 1.0).abs() > 1e-3, "node {i}: {c} {a}");
+        }
     }
-    assert!(
-        differs > 1e-3,
-        "the relabelled tables read as before: {differs}"
-    );
+    assert!(compared >= 2, "{compared}");
     let (w, n) = sealed(relabel(multiple, layout::AxisMapping::SunHorizon as u32));
     let refused = Sky::from_bytes(skytab::aligned_bytes(&w, n))
         .map(|_| ())
