@@ -990,8 +990,15 @@ pub const TWILIGHT_BAND_EDGES_DEG: [f64; 11] = [
 pub const TWILIGHT_BAND_AZIMUTH_DEG: (f64, usize) = (90.0, 8);
 /// Below this elevation of the local sun, degrees, a field node's lines
 /// include the twilight band ([`TWILIGHT_BAND_EDGES_DEG`]); above it the
-/// sunlit air surrounds the node and the uniform lines see it.
-pub const TWILIGHT_BAND_SUN_DEG: f64 = -4.0;
+/// sun's cap does (a node with the sun above or below its horizon has one
+/// or the other). −4° until session 16,
+/// which left nodes with the sun 0–4° below their horizon with the uniform
+/// lines alone: the fog with the sun 2° below was 9.3 % off by median
+/// (orders ≥ 2 toward the sun near the ground −11 to −13 %), 6.4 % with
+/// the band from 0°; the low-sun set's worst 9.7 → 6.1 %, the twilight
+/// medians of every aerosol load 0.05–0.4 points lower, the day as it was;
+/// the field's stage 14 % longer.
+pub const TWILIGHT_BAND_SUN_DEG: f64 = 0.0;
 /// Samples per band sector and axis.
 const BAND_SAMPLES_PER_SECTOR: usize = 3;
 
@@ -3178,7 +3185,9 @@ mod energy {
             let e = deg.to_radians();
             DVec3::new(e.cos(), 0.0, e.sin())
         };
-        let suns = [sun(-10.0), sun(-2.0)];
+        // Banded below the horizon; the sun exactly on it has neither the
+        // band nor the cap.
+        let suns = [sun(-10.0), sun(0.0)];
         let both = [cells(), cells()];
         for (uniform, with_cap) in [
             (uniform_lines(104), true),
