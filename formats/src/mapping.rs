@@ -503,6 +503,8 @@ pub struct HorizonNodes<T> {
     pub from: [T; 5],
     /// Their node coordinates, increasing.
     pub to: [T; 5],
+    /// Each piece's slope (0 for a piece of zero width).
+    pub slope: [T; 4],
 }
 
 impl HorizonNodes<f64> {
@@ -510,10 +512,21 @@ impl HorizonNodes<f64> {
     /// of radius `planet` under a top at `top` (m).
     pub fn new(n: u32, planet: f64, top: f64, mu_s_min: f64) -> Self {
         let last = n.saturating_sub(1) as f64;
-        let identity = HorizonNodes {
-            from: [0.0, 0.0, 0.0, 0.0, last],
-            to: [0.0, 0.0, 0.0, 0.0, last],
-        };
+        let (from, to) = Self::breakpoints(n, planet, top, mu_s_min);
+        let mut slope = [0.0; 4];
+        for i in 0..4 {
+            let w = from[i + 1] - from[i];
+            if w > 0.0 {
+                slope[i] = (to[i + 1] - to[i]) / w;
+            }
+        }
+        debug_assert!(last >= 0.0);
+        HorizonNodes { from, to, slope }
+    }
+
+    fn breakpoints(n: u32, planet: f64, top: f64, mu_s_min: f64) -> ([f64; 5], [f64; 5]) {
+        let last = n.saturating_sub(1) as f64;
+        let identity = ([0.0, 0.0, 0.0, 0.0, last], [0.0, 0.0, 0.0, 0.0, last]);
         let inv_big_a = sun_inverse_span(planet, top, mu_s_min);
         if !(inv_big_a > 0.0 && inv_big_a < 1.0) || last < 4.0 {
             return identity;
@@ -524,15 +537,12 @@ impl HorizonNodes<f64> {
         let wide = libm::round(width * HORIZON_BAND_DENSITY);
         let (lo, hi) = (k - wide, k + wide);
         if x0 - width <= 0.0 || x0 + width >= last || lo < 1.0 || hi > last - 1.0 {
-            return HorizonNodes {
-                from: [0.0, 0.0, x0, x0, last],
-                to: [0.0, 0.0, k, k, last],
-            };
+            return ([0.0, 0.0, x0, x0, last], [0.0, 0.0, k, k, last]);
         }
-        HorizonNodes {
-            from: [0.0, x0 - width, x0, x0 + width, last],
-            to: [0.0, lo, k, hi, last],
-        }
+        (
+            [0.0, x0 - width, x0, x0 + width, last],
+            [0.0, lo, k, hi, last],
+        )
     }
 
     /// The breakpoints in f32 (the runtime's, computed once at open).
@@ -540,6 +550,7 @@ impl HorizonNodes<f64> {
         HorizonNodes {
             from: self.from.map(|v| v as f32),
             to: self.to.map(|v| v as f32),
+            slope: self.slope.map(|v| v as f32),
         }
     }
 }
@@ -561,10 +572,35 @@ fn piecewise<T: Real>(x: T, from: &[T; 5], to: &[T; 5]) -> T {
 }
 
 /// The node coordinate on a [`SunHorizon`](crate::layout::AxisMapping::SunHorizon)
-/// axis from the ground axis' coordinate `x_b` ([`HorizonNodes`]).
+/// axis from the ground axis' coordinate `x_b` in [0, n − 1]
+/// ([`HorizonNodes`]): the piece by three comparisons, then one
+/// multiply-add (pieces of zero width are passed over: x_b beyond their
+/// end counts them).
 #[inline(always)]
 pub fn sun_horizon_rescale<T: Real>(x_b: T, nodes: &HorizonNodes<T>) -> T {
-    piecewise(x_b, &nodes.from, &nodes.to)
+    let f = &nodes.from;
+    let i = (x_b > f[1]) as usize + (x_b > f[2]) as usize + (x_b > f[3]) as usize;
+    nodes.to[i] + (x_b - f[i]) * nodes.slope[i]
+}
+
+/// [`horizon_sun_cosine`] of [`horizon_knot`] in one division, for the
+/// queries: with k r = max(−ρ, ¾ μ_s,min r) + margin · r, μ' = (μ_s r − k r)
+/// / (r − k r) from the knot up and μ_s,min (k r − μ_s r)/(k r − μ_s,min r)
+/// below (ρ = √(r² − R²) and r in m).
+#[inline(always)]
+pub fn horizon_ground_cosine<T: Real>(rho: T, r: T, mu_s_min: T, mu_s: T) -> T {
+    let zero = T::from_f64(0.0);
+    if !(mu_s_min < zero) {
+        return mu_s;
+    }
+    let floor = T::from_f64(0.75) * mu_s_min * r;
+    let kr = (if -rho > floor { -rho } else { floor }) + T::from_f64(HORIZON_MARGIN_COS) * r;
+    let sr = mu_s * r;
+    if sr >= kr {
+        (sr - kr) / (r - kr)
+    } else {
+        mu_s_min * (kr - sr) / (kr - mu_s_min * r)
+    }
 }
 
 /// Sun zenith cosine at node coordinate `x` of a
@@ -581,19 +617,15 @@ pub fn sun_horizon_value(n: u32, planet: f64, top: f64, mu_s_min: f64, r: f64, x
 
 /// Node coordinate of sun zenith cosine `mu_s` seen from radius `r` on a
 /// [`SunHorizon`](crate::layout::AxisMapping::SunHorizon) axis of `n`
-/// nodes (the reference form, in f64; queries use [`horizon_knot`],
-/// [`horizon_sun_cosine`], [`sun_fraction`], [`sun_coord_from_fraction`]
+/// nodes (the reference form, in f64; queries use
+/// [`horizon_ground_cosine`], [`sun_fraction`], [`sun_coord_from_fraction`]
 /// and [`sun_horizon_rescale`] with the [`HorizonNodes`] made once).
 pub fn sun_horizon_coord(n: u32, planet: f64, top: f64, mu_s_min: f64, r: f64, mu_s: f64) -> f64 {
     let rho = max0((r - planet) * (r + planet)).sqrt();
     let knot = horizon_knot(rho, r, mu_s_min);
-    let x_b = sun_coord(
-        n,
-        planet,
-        top,
-        mu_s_min,
-        horizon_sun_cosine(knot, mu_s_min, mu_s),
-    );
+    let ground = horizon_sun_cosine(knot, mu_s_min, mu_s);
+    debug_assert!((ground - horizon_ground_cosine(rho, r, mu_s_min, mu_s)).abs() < 1e-9);
+    let x_b = sun_coord(n, planet, top, mu_s_min, ground);
     sun_horizon_rescale(x_b, &HorizonNodes::new(n, planet, top, mu_s_min))
 }
 
@@ -988,8 +1020,7 @@ mod tests {
         ] {
             let r = R + h;
             let rho = ((r - R) * (r + R)).sqrt();
-            let knot = horizon_knot(rho as f32, r as f32, mu_min as f32);
-            let mu_g = horizon_sun_cosine(knot, mu_min as f32, mu as f32);
+            let mu_g = horizon_ground_cosine(rho as f32, r as f32, mu_min as f32, mu as f32);
             let x_b = sun_coord_from_fraction(sun_fraction(&shell, R as f32, mu_g), inv, n);
             let x = sun_horizon_rescale(x_b, &nodes);
             let want = sun_horizon_coord(n, R, T, mu_min, r, mu);

@@ -333,6 +333,7 @@ impl<'a, 'b> FogLut<'a, 'b> {
         };
         let [sp, sm] = c.steps;
         let nd = self.k.segment_n[1] as usize;
+        let dusk = self.frame.dusk_sun_weight >= 0.0;
         for (l, o) in out.iter_mut().enumerate() {
             if c.valid & (1 << l) == 0 {
                 continue;
@@ -341,27 +342,19 @@ impl<'a, 'b> FogLut<'a, 'b> {
             let at = c.aerial[l];
             let rows = [at, at + sp, at + sm, at + sm + sp];
             let mut per_metre = Vec4::ZERO;
-            let plane = |base: usize| {
+            for t in 0..self.tables {
+                let base = t * self.k.block;
                 let mut acc = Row6::ZERO;
                 for (r, w) in rows.iter().zip(w) {
                     acc.add_scaled(w, Row6::clamped_to(self.aerial, base + r, last_a));
                 }
-                acc.lo + Vec4::splat(c.distance[l]) * (acc.hi.yzww() - acc.lo)
-            };
-            let dusk = self.frame.dusk_sun_weight;
-            for t in 0..self.tables {
-                let v = plane(t * self.k.block);
-                let v = if t == 0 && dusk >= 0.0 {
-                    // The multiple table at dusk: its two sun slabs
-                    // combined geometrically, as `Sky::fog` does.
-                    let hi = plane(self.tables * self.k.block);
-                    Vec3::from_array(geometric(v, hi, dusk)).extend(0.0)
-                } else {
-                    v
-                };
+                let v = acc.lo + Vec4::splat(c.distance[l]) * (acc.hi.yzww() - acc.lo);
                 let v = if self.log[t] { exp2_fast4(v) } else { v };
                 let p = if t == 0 { 1.0 } else { c.phase[t - 1][l] };
                 per_metre += v * p;
+            }
+            if dusk {
+                per_metre += self.dusk_correction(&rows, w, c.distance[l], last_a);
             }
             let [d, da, dt, d0, d1] = c.d.map(|x| x[l]);
             let inscatter = positive_finite(per_metre * da).xyz();
@@ -391,6 +384,25 @@ impl<'a, 'b> FogLut<'a, 'b> {
             *o = (inscatter, transmittance.min(Vec3::ONE));
         }
         out
+    }
+
+    /// At dusk, what the multiple table's two sun slabs combined
+    /// geometrically (as `Sky::fog` does) add to the lower slab, which
+    /// [`FogLut::read`]'s loop read as plane 0: a cold path, so that the
+    /// day's loop is the same code as before it existed.
+    #[cold]
+    #[inline(never)]
+    fn dusk_correction(&self, rows: &[usize; 4], w: [f32; 4], distance: f32, last: usize) -> Vec4 {
+        let plane = |base: usize| {
+            let mut acc = Row6::ZERO;
+            for (r, w) in rows.iter().zip(w) {
+                acc.add_scaled(w, Row6::clamped_to(self.aerial, base + r, last));
+            }
+            acc.lo + Vec4::splat(distance) * (acc.hi.yzww() - acc.lo)
+        };
+        let (lo, hi) = (plane(0), plane(self.tables * self.k.block));
+        let both = Vec3::from_array(geometric(lo, hi, self.frame.dusk_sun_weight)).extend(0.0);
+        both - Vec4::new(lo.x, lo.y, lo.z, 0.0)
     }
 }
 

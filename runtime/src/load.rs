@@ -187,6 +187,7 @@ pub(crate) fn axis_consts(planet: f64, top: f64, mu_s_min: f64, r_max: f64) -> A
 const NO_KNOT: mapping::HorizonNodes<f32> = mapping::HorizonNodes {
     from: [0.0; 5],
     to: [0.0; 5],
+    slope: [0.0; 4],
 };
 
 /// Constants of the planet and atmosphere for the mappings (f32, from

@@ -40,8 +40,8 @@ pub(crate) fn sun_radius(sky: &Sky<'_>, t: &Table4<'_>, g: &SkyGeometry) -> SunR
     let cs = if t.k.sun_horizon {
         // Mapping 11: μ_s carried onto the ground's scale at this radius,
         // the ground axis' coordinate, its knot moved onto a node.
-        let knot = mapping::horizon_knot(g.rho, g.r, t.k.sun_mu_min);
-        let a = sky.sun_a(mapping::horizon_sun_cosine(knot, t.k.sun_mu_min, g.mu_s));
+        let mu_g = mapping::horizon_ground_cosine(g.rho, g.r, t.k.sun_mu_min, g.mu_s);
+        let a = sky.sun_a(mu_g);
         let x_b = mapping::sun_coord_from_fraction(a, t.k.sun_inv_big_a, n[0]);
         mapping::sun_horizon_rescale(x_b, &t.k.sun_knot)
     } else {
