@@ -15,21 +15,9 @@ largest as |error| - 2 standard errors of the reference (what the tables
 can be held to), and the whole set's; with --rows, every probe's signed
 error.
 """
-import json
 import sys
 
-
-def key(d):
-    g = d["geometry"]
-    return (g["altitude_m"], g["sun_zenith_deg"], g["view_zenith_deg"], g["azimuth_deg"])
-
-
-def percentile(v, p):
-    v = sorted(v)
-    k = (len(v) - 1) * p / 100.0
-    i = int(k)
-    j = min(i + 1, len(v) - 1)
-    return v[i] + (v[j] - v[i]) * (k - i)
+from twilight_compare import key, percentile, runs
 
 
 def summary(label, errs):
@@ -42,11 +30,8 @@ def summary(label, errs):
 
 
 def main():
-    args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    rows = "--rows" in sys.argv
-    ref = [json.loads(line) for line in open(args[0])]
-    for path in args[1:]:
-        tables = {key(d): d for d in map(json.loads, open(path))}
+    ref, rows, tables_files = runs(sys.argv)
+    for path, tables in tables_files:
         print(path)
         everything, by_alt, by_sun = [], {}, {}
         for r in ref:

@@ -26,12 +26,18 @@ def percentile(v, p):
     return v[i] + (v[j] - v[i]) * (k - i)
 
 
-def main():
-    args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    rows = "--rows" in sys.argv
+def runs(argv):
+    """The reference rows, whether --rows was given, and each tables file's
+    rows by geometry: (path, {key: row})."""
+    args = [a for a in argv[1:] if not a.startswith("--")]
     ref = [json.loads(line) for line in open(args[0])]
-    for path in args[1:]:
-        tables = {key(d): d for d in map(json.loads, open(path))}
+    tables = [(p, {key(d): d for d in map(json.loads, open(p))}) for p in args[1:]]
+    return ref, "--rows" in argv, tables
+
+
+def main():
+    ref, rows, runs_ = runs(sys.argv)
+    for path, tables in runs_:
         print(path)
         for lo, hi in [(0, 6), (6, 12), (12, 18)]:
             errors = []
