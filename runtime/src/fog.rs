@@ -112,7 +112,7 @@ impl FogRows for FromTables {
 
 /// A [`FogView`]'s planes: the aerial tables' blocks (multiple first, then
 /// each single table) and the segment table's plane.
-#[derive(Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 pub(crate) struct FromPlanes<'p> {
     aerial: &'p [f32],
     /// The multiple table's upper sun slab at dusk.
@@ -552,8 +552,11 @@ pub(crate) fn dusk_corners(f: &FogFrame) -> (Corners<2>, Corners<2>) {
 /// twice per degree of depression there, and a linear chord between sun
 /// nodes 1.3° apart is 10 % too bright midway (dusk fog was +13 % in order
 /// 2 and +17.5 % in orders ≥ 3 by median, session 15). Linear where a slab
-/// is not positive.
-#[inline(always)]
+/// is not positive. Cold and not inlined: the day's path stays as tight as
+/// before it existed (inlined, it cost `FogView` 30 % more instructions per
+/// target by day).
+#[cold]
+#[inline(never)]
 fn dusk_value<R: FogRows>(
     table: &Table5<'_>,
     f: &FogFrame,
@@ -670,10 +673,9 @@ pub struct FogView<'a, 'b> {
     /// [`Sky::fog`]).
     given: (Vec3, Vec3),
     frame: FogFrame,
-    planes: &'b [f32],
-    /// The buffer was large enough; otherwise every query reads the
-    /// tables, as [`Sky::fog`].
-    ready: bool,
+    /// The planes, split once (`None` if the buffer was too small: every
+    /// query then reads the tables, as [`Sky::fog`]).
+    rows: Option<FromPlanes<'b>>,
 }
 
 impl<'a, 'b> FogView<'a, 'b> {
@@ -684,23 +686,28 @@ impl<'a, 'b> FogView<'a, 'b> {
     pub fn new(sky: &Sky<'a>, camera: Vec3, to_sun: Vec3, buffer: &'b mut [f32]) -> Self {
         let frame = sky.fog_frame(sky.position_radius(camera), unit(to_sun, Vec3::Z));
         let need = fog_view_len(sky);
-        if buffer.len() < need || sky.spectral.is_some() {
-            return FogView {
-                sky: *sky,
-                given: (camera, to_sun),
-                frame,
-                planes: buffer,
-                ready: false,
-            };
-        }
-        fill_fog_planes(sky, &frame, &mut buffer[..need]);
-        FogView {
+        let mut view = FogView {
             sky: *sky,
             given: (camera, to_sun),
             frame,
-            planes: buffer,
-            ready: true,
+            rows: None,
+        };
+        if buffer.len() < need || sky.spectral.is_some() {
+            return view;
         }
+        fill_fog_planes(sky, &frame, &mut buffer[..need]);
+        let planes: &'b [f32] = buffer;
+        let block = aerial_block(&sky.aerial_multiple);
+        let at = sky.fog_aerial_planes() * block;
+        view.rows = planes.split_at_checked(at).and_then(|(aerial, rest)| {
+            rest.split_at_checked(block)
+                .map(|(dusk, segment)| FromPlanes {
+                    aerial,
+                    dusk,
+                    segment,
+                })
+        });
+        view
     }
 
     /// [`Sky::fog`] from this view's camera and sun toward `target`
@@ -711,27 +718,9 @@ impl<'a, 'b> FogView<'a, 'b> {
         if self.sky.spectral.is_some() {
             return self.sky.fog(self.given.0, target, self.given.1);
         }
-        match self.rows() {
+        match self.rows {
             Some(rows) => self.sky.fog_in_frame(&self.frame, rows, target),
             None => self.sky.fog_in_frame(&self.frame, FromTables, target),
-        }
-    }
-
-    /// The planes as a row source (`None` if the buffer was too small).
-    #[inline]
-    fn rows(&self) -> Option<FromPlanes<'b>> {
-        let block = aerial_block(&self.sky.aerial_multiple);
-        let at = self.sky.fog_aerial_planes() * block;
-        match (self.ready, self.planes.split_at_checked(at)) {
-            (true, Some((aerial, rest))) => {
-                rest.split_at_checked(block)
-                    .map(|(dusk, segment)| FromPlanes {
-                        aerial,
-                        dusk,
-                        segment,
-                    })
-            }
-            _ => None,
         }
     }
 
@@ -749,7 +738,7 @@ impl<'a, 'b> FogView<'a, 'b> {
         if self.sky.spectral.is_some() {
             return self.sky.fog_batch(self.given.0, targets, self.given.1, out);
         }
-        match self.rows() {
+        match self.rows {
             Some(rows) => {
                 for (o, t) in out.iter_mut().zip(targets) {
                     *o = self.sky.fog_in_frame(&self.frame, rows, *t);
