@@ -303,7 +303,7 @@ pub enum AxisMapping {
     /// Sun zenith cosine from `lo` (μ_s,min) to `hi` = 1 measured from the
     /// viewer's horizon (format 1.4): at radius r the sun cosine is first
     /// carried onto the ground's scale, the viewer's horizon
-    /// μ_h = −√(r² − R²)/r to 0 ([`crate::mapping::horizon_sun_cosine`]),
+    /// μ_h = −√(r² − R²)/r to 0 ([`crate::mapping::horizon_ground_cosine`]),
     /// then mapped as [`SunCosine`](AxisMapping::SunCosine). Every
     /// radius's own shadow edge (the sun on its horizon) falls on the same
     /// coordinate, where the nodes are densest.

@@ -425,13 +425,20 @@ pub fn sun_coord_from_fraction<T: Real>(a: T, inv_big_a: T, n: u32) -> T {
 /// the ground's at every radius).
 #[inline(always)]
 pub fn horizon_knot<T: Real>(rho: T, r: T, mu_s_min: T) -> T {
+    knot_times_radius(rho, r, mu_s_min) / r
+}
+
+/// [`horizon_knot`] times r (m): max(−ρ, ¾ μ_s,min r) + margin · r, or 0
+/// for an axis that stays above the horizon; the one place the knot is
+/// defined, shared by the value form and the query form.
+#[inline(always)]
+fn knot_times_radius<T: Real>(rho: T, r: T, mu_s_min: T) -> T {
     let zero = T::from_f64(0.0);
     if !(mu_s_min < zero) {
         return zero;
     }
-    let floor = T::from_f64(0.75) * mu_s_min;
-    let mu_h = -(rho / r);
-    (if mu_h > floor { mu_h } else { floor }) + T::from_f64(HORIZON_MARGIN_COS)
+    let floor = T::from_f64(0.75) * mu_s_min * r;
+    (if -rho > floor { -rho } else { floor }) + T::from_f64(HORIZON_MARGIN_COS) * r
 }
 
 /// How far above the viewer's horizon (in sun zenith cosine, about 0.03°)
@@ -445,26 +452,9 @@ pub fn horizon_knot<T: Real>(rho: T, r: T, mu_s_min: T) -> T {
 /// 7 % with this margin; 2·10⁻³ was too far, 44 %).
 pub const HORIZON_MARGIN_COS: f64 = 5e-4;
 
-/// A sun zenith cosine at a radius whose [`horizon_knot`] is `knot`,
-/// carried onto the ground's scale: (μ_s − k)/(1 − k) from the knot up
-/// (the zenith stays at 1), μ_s,min (k − μ_s)/(k − μ_s,min) below it (the
-/// axis' lowest sun stays at μ_s,min). Continuous and increasing in μ_s;
-/// the identity where the knot is 0.
-#[inline(always)]
-pub fn horizon_sun_cosine<T: Real>(knot: T, mu_s_min: T, mu_s: T) -> T {
-    let one = T::from_f64(1.0);
-    if mu_s >= knot {
-        (mu_s - knot) / (one - knot)
-    } else if knot > mu_s_min {
-        mu_s_min * (knot - mu_s) / (knot - mu_s_min)
-    } else {
-        mu_s
-    }
-}
-
-/// The inverse of [`horizon_sun_cosine`]: the sun zenith cosine at a
-/// radius whose knot is `knot` from its value `mu_ground` on the ground's
-/// scale.
+/// The inverse of [`horizon_ground_cosine`]: the sun zenith cosine at a
+/// radius whose knot is `knot` ([`horizon_knot`]) from its value
+/// `mu_ground` on the ground's scale.
 pub fn horizon_sun_cosine_inverse(knot: f64, mu_s_min: f64, mu_ground: f64) -> f64 {
     if mu_ground >= 0.0 {
         knot + mu_ground * (1.0 - knot)
@@ -511,7 +501,6 @@ impl HorizonNodes<f64> {
     /// The breakpoints of an axis of `n` nodes from `mu_s_min` on a planet
     /// of radius `planet` under a top at `top` (m).
     pub fn new(n: u32, planet: f64, top: f64, mu_s_min: f64) -> Self {
-        let last = n.saturating_sub(1) as f64;
         let (from, to) = Self::breakpoints(n, planet, top, mu_s_min);
         let mut slope = [0.0; 4];
         for i in 0..4 {
@@ -520,7 +509,6 @@ impl HorizonNodes<f64> {
                 slope[i] = (to[i + 1] - to[i]) / w;
             }
         }
-        debug_assert!(last >= 0.0);
         HorizonNodes { from, to, slope }
     }
 
@@ -556,13 +544,13 @@ impl HorizonNodes<f64> {
 }
 
 /// Piecewise-linear from `from` to `to` (increasing breakpoints; pieces of
-/// zero width are skipped), clamped to the ends.
-#[inline(always)]
-fn piecewise<T: Real>(x: T, from: &[T; 5], to: &[T; 5]) -> T {
+/// zero width are skipped), clamped to the ends: the inverse of
+/// [`sun_horizon_rescale`] for the bake's node values.
+fn piecewise(x: f64, from: &[f64; 5], to: &[f64; 5]) -> f64 {
     let mut out = to[0];
     for i in 0..4 {
         let w = from[i + 1] - from[i];
-        if x > from[i] && w > T::from_f64(0.0) {
+        if x > from[i] && w > 0.0 {
             let t = x - from[i];
             let t = if t < w { t } else { w };
             out = to[i] + t * ((to[i + 1] - to[i]) / w);
@@ -583,18 +571,19 @@ pub fn sun_horizon_rescale<T: Real>(x_b: T, nodes: &HorizonNodes<T>) -> T {
     nodes.to[i] + (x_b - f[i]) * nodes.slope[i]
 }
 
-/// [`horizon_sun_cosine`] of [`horizon_knot`] in one division, for the
-/// queries: with k r = max(−ρ, ¾ μ_s,min r) + margin · r, μ' = (μ_s r − k r)
-/// / (r − k r) from the knot up and μ_s,min (k r − μ_s r)/(k r − μ_s,min r)
-/// below (ρ = √(r² − R²) and r in m).
+/// A sun zenith cosine seen from radius r (m; ρ = √(r² − R²)) carried
+/// onto the ground's scale, with k the [`horizon_knot`]: (μ_s − k)/(1 − k)
+/// from the knot up (the zenith stays at 1), μ_s,min (k − μ_s)/(k −
+/// μ_s,min) below it (the axis' lowest sun stays at μ_s,min); continuous
+/// and increasing in μ_s, the identity where the knot is 0. Written with
+/// k r so that a query takes one division: (μ_s r − k r)/(r − k r) and
+/// μ_s,min (k r − μ_s r)/(k r − μ_s,min r).
 #[inline(always)]
 pub fn horizon_ground_cosine<T: Real>(rho: T, r: T, mu_s_min: T, mu_s: T) -> T {
-    let zero = T::from_f64(0.0);
-    if !(mu_s_min < zero) {
+    if !(mu_s_min < T::from_f64(0.0)) {
         return mu_s;
     }
-    let floor = T::from_f64(0.75) * mu_s_min * r;
-    let kr = (if -rho > floor { -rho } else { floor }) + T::from_f64(HORIZON_MARGIN_COS) * r;
+    let kr = knot_times_radius(rho, r, mu_s_min);
     let sr = mu_s * r;
     if sr >= kr {
         (sr - kr) / (r - kr)
@@ -622,9 +611,7 @@ pub fn sun_horizon_value(n: u32, planet: f64, top: f64, mu_s_min: f64, r: f64, x
 /// and [`sun_horizon_rescale`] with the [`HorizonNodes`] made once).
 pub fn sun_horizon_coord(n: u32, planet: f64, top: f64, mu_s_min: f64, r: f64, mu_s: f64) -> f64 {
     let rho = max0((r - planet) * (r + planet)).sqrt();
-    let knot = horizon_knot(rho, r, mu_s_min);
-    let ground = horizon_sun_cosine(knot, mu_s_min, mu_s);
-    debug_assert!((ground - horizon_ground_cosine(rho, r, mu_s_min, mu_s)).abs() < 1e-9);
+    let ground = horizon_ground_cosine(rho, r, mu_s_min, mu_s);
     let x_b = sun_coord(n, planet, top, mu_s_min, ground);
     sun_horizon_rescale(x_b, &HorizonNodes::new(n, planet, top, mu_s_min))
 }

@@ -60,6 +60,9 @@ pub(crate) struct FogFrame {
     /// upper sun node's weight, for the multiple table's geometric blend
     /// in the sun axis ([`dusk_value`]); negative otherwise.
     pub dusk_sun_weight: f32,
+    /// The aerial tables' radius corners at the lower and at the upper sun
+    /// node (the multiple table's two slabs at dusk, [`dusk_value`]).
+    pub dusk: [Corners<2>; 2],
     /// Segment geometry: radius at least the ground's, ρ² = r² − R², the
     /// camera's altitude within the table.
     pub seg_r: f32,
@@ -94,10 +97,10 @@ pub(crate) struct FromTables;
 impl FogRows for FromTables {
     #[inline(always)]
     fn dusk_rows(&self, f: &FogFrame, table: &Table5<'_>, at: usize) -> (Row6, Row6) {
-        let (lo, hi) = dusk_corners(f);
+        let [lo, hi] = &f.dusk;
         (
-            first_stage(table.data, &lo, at),
-            first_stage(table.data, &hi, at),
+            first_stage(table.data, lo, at),
+            first_stage(table.data, hi, at),
         )
     }
     #[inline(always)]
@@ -162,6 +165,11 @@ impl Sky<'_> {
             offsets: [base, base + s1, base + s0, base + s0 + s1],
             weights: [g0[0] * g1[0], g0[0] * g1[1], g0[1] * g1[0], g0[1] * g1[1]],
         };
+        let slab = |first: usize| Corners {
+            offsets: [first, first + s1],
+            weights: g1,
+        };
+        let dusk = [slab(base), slab(base + s0)];
         let dusk_sun_weight = if !t.log && (i0 + 1) as f32 <= t.k.sun_horizon_x {
             g0[1]
         } else {
@@ -188,6 +196,7 @@ impl Sky<'_> {
             aerial,
             segment,
             dusk_sun_weight,
+            dusk,
             seg_r,
             seg_rho2,
             seg_h,
@@ -529,22 +538,6 @@ fn aerial_value<R: FogRows>(
     decode4(lo + Vec4::splat(*last) * (hi - lo), table.log)
 }
 
-/// The aerial tables' radius corners at each of the two sun nodes, their
-/// weights normalised (the frame's corners are sun-major).
-#[inline(always)]
-pub(crate) fn dusk_corners(f: &FogFrame) -> (Corners<2>, Corners<2>) {
-    let c = &f.aerial;
-    let slab = |first: usize| {
-        let sum = c.weights[first] + c.weights[first + 1];
-        let inv = if sum > 0.0 { 1.0 / sum } else { 0.0 };
-        Corners {
-            offsets: [c.offsets[first], c.offsets[first + 1]],
-            weights: [c.weights[first] * inv, c.weights[first + 1] * inv],
-        }
-    };
-    (slab(0), slab(2))
-}
-
 /// [`aerial_value`] of the multiple table at dusk (both sun nodes below
 /// the horizon): each sun node's slab interpolated linearly over the
 /// radius and the target's axes, then the two combined geometrically with
@@ -629,10 +622,10 @@ pub(crate) fn fill_fog_planes(sky: &Sky<'_>, frame: &FogFrame, planes: &mut [f32
         .chain(sky.aerial_single.iter().flatten().map(|s| &s.0));
     let mut chunks = planes.chunks_mut(block);
     let dusk = frame.dusk_sun_weight >= 0.0;
-    let (lo, hi) = dusk_corners(frame);
+    let [lo, hi] = &frame.dusk;
     for (i, (t, plane)) in tables.zip(&mut chunks).enumerate() {
         if i == 0 && dusk {
-            first_stage_block(t.data, &lo, block, plane);
+            first_stage_block(t.data, lo, block, plane);
         } else {
             first_stage_block(t.data, &frame.aerial, block, plane);
         }
@@ -640,7 +633,7 @@ pub(crate) fn fill_fog_planes(sky: &Sky<'_>, frame: &FogFrame, planes: &mut [f32
     let at = block * sky.fog_aerial_planes();
     if let Some(plane) = planes.get_mut(at..at + block) {
         if dusk {
-            first_stage_block(sky.aerial_multiple.data, &hi, block, plane);
+            first_stage_block(sky.aerial_multiple.data, hi, block, plane);
         } else {
             plane.fill(0.0);
         }
