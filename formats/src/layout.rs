@@ -301,12 +301,17 @@ pub enum AxisMapping {
     /// on [−1, 1] (`lo` = −1, `hi` = 1).
     CosineQuadratic = 10,
     /// Sun zenith cosine from `lo` (μ_s,min) to `hi` = 1 measured from the
-    /// viewer's horizon (format 1.4): at radius r the sun cosine is first
-    /// carried onto the ground's scale, the viewer's horizon
-    /// μ_h = −√(r² − R²)/r to 0 ([`crate::mapping::horizon_ground_cosine`]),
-    /// then mapped as [`SunCosine`](AxisMapping::SunCosine). Every
-    /// radius's own shadow edge (the sun on its horizon) falls on the same
-    /// coordinate, where the nodes are densest.
+    /// viewer's horizon (format 1.4): at radius r, Bruneton's coordinate u
+    /// of [`SunCosine`](AxisMapping::SunCosine) (over n − 1) is carried
+    /// linearly on each side of the knot, a sun on the viewer's horizon
+    /// (μ_h = −√(r² − R²)/r, [`crate::mapping::horizon_knot`]), onto the
+    /// ground's scale, where the knot is the ground's horizon
+    /// ([`crate::mapping::HorizonKnots`]: the knot tabulated over ρ, linear
+    /// between its 33 samples up to the radius axis' top); then the
+    /// ground's horizon is moved onto a node with denser nodes about it
+    /// ([`crate::mapping::HorizonNodes`]). Every radius's own shadow edge
+    /// falls on the same node. An axis from μ_s,min ≥ 0 is
+    /// [`SunCosine`](AxisMapping::SunCosine).
     SunHorizon = 11,
 }
 

@@ -181,13 +181,20 @@ pub fn sun_coord<T: Real>(n: u32, planet: T, top: T, mu_s_min: T, mu_s: T) -> T 
 /// Sun zenith cosine at node coordinate `x` of a sun axis.
 pub fn sun_value(n: u32, planet: f64, top: f64, mu_s_min: f64, x: f64) -> f64 {
     let u = x / (n - 1) as f64;
+    let d_min = top - planet;
+    let d_max = (top * top - planet * planet).sqrt();
+    let big_a = (distance_to_top(planet, mu_s_min, top) - d_min) / (d_max - d_min);
+    let a = (big_a - u * big_a) / (1.0 + u * big_a);
+    sun_cosine_from_fraction(planet, top, a.min(big_a))
+}
+
+/// The inverse of [`sun_fraction`]: the sun zenith cosine whose distance
+/// from the ground to the top is d_min + a (d_max − d_min) (planet and top
+/// radii m).
+pub fn sun_cosine_from_fraction(planet: f64, top: f64, a: f64) -> f64 {
     let h = (top * top - planet * planet).sqrt();
     let d_min = top - planet;
-    let d_max = h;
-    let big_d = distance_to_top(planet, mu_s_min, top);
-    let big_a = (big_d - d_min) / (d_max - d_min);
-    let a = (big_a - u * big_a) / (1.0 + u * big_a);
-    let d = d_min + a.min(big_a) * (d_max - d_min);
+    let d = d_min + a * (h - d_min);
     if d == 0.0 {
         1.0
     } else {
@@ -423,22 +430,11 @@ pub fn sun_coord_from_fraction<T: Real>(a: T, inv_big_a: T, n: u32) -> T {
 /// the knot at every radius, plus [`HORIZON_MARGIN_COS`]; 0 for an axis
 /// that does not go below the horizon (μ_s,min ≥ 0: the mapping is then
 /// the ground's at every radius).
-#[inline(always)]
-pub fn horizon_knot<T: Real>(rho: T, r: T, mu_s_min: T) -> T {
-    knot_times_radius(rho, r, mu_s_min) / r
-}
-
-/// [`horizon_knot`] times r (m): max(−ρ, ¾ μ_s,min r) + margin · r, or 0
-/// for an axis that stays above the horizon; the one place the knot is
-/// defined, shared by the value form and the query form.
-#[inline(always)]
-fn knot_times_radius<T: Real>(rho: T, r: T, mu_s_min: T) -> T {
-    let zero = T::from_f64(0.0);
-    if !(mu_s_min < zero) {
-        return zero;
+pub fn horizon_knot(rho: f64, r: f64, mu_s_min: f64) -> f64 {
+    if !(mu_s_min < 0.0) {
+        return 0.0;
     }
-    let floor = T::from_f64(0.75) * mu_s_min * r;
-    (if -rho > floor { -rho } else { floor }) + T::from_f64(HORIZON_MARGIN_COS) * r
+    (-(rho / r)).max(0.75 * mu_s_min) + HORIZON_MARGIN_COS
 }
 
 /// How far above the viewer's horizon (in sun zenith cosine, about 0.03°)
@@ -452,16 +448,132 @@ fn knot_times_radius<T: Real>(rho: T, r: T, mu_s_min: T) -> T {
 /// 7 % with this margin; 2·10⁻³ was too far, 44 %).
 pub const HORIZON_MARGIN_COS: f64 = 5e-4;
 
-/// The inverse of [`horizon_ground_cosine`]: the sun zenith cosine at a
-/// radius whose knot is `knot` ([`horizon_knot`]) from its value
-/// `mu_ground` on the ground's scale.
-pub fn horizon_sun_cosine_inverse(knot: f64, mu_s_min: f64, mu_ground: f64) -> f64 {
-    if mu_ground >= 0.0 {
-        knot + mu_ground * (1.0 - knot)
-    } else if knot > mu_s_min && mu_s_min < 0.0 {
-        knot - mu_ground * (knot - mu_s_min) / mu_s_min
-    } else {
-        mu_ground
+/// Segments of a [`SunHorizon`](crate::layout::AxisMapping::SunHorizon)
+/// axis' knot table ([`HorizonKnots`]). Linear between 33 samples, the
+/// knot stays within 3.1·10⁻⁵ in μ_s of [`horizon_knot`] for a radius axis
+/// up to 100 km on the Earth (1.2·10⁻⁴ at 16 segments; the margin it must
+/// respect is 5·10⁻⁴).
+pub const HORIZON_KNOT_SEGMENTS: usize = 32;
+
+/// The knot of a [`SunHorizon`](crate::layout::AxisMapping::SunHorizon)
+/// axis as a function of the viewer's ρ = √(r² − R²) (m). With a_k =
+/// a([`horizon_knot`]) (Bruneton's fraction, [`sun_fraction`]: 0 at the
+/// zenith, 1 on the ground's horizon, A at μ_s,min) and u = U(a) = (1 −
+/// a/A)/(1 + a) Bruneton's coordinate over n − 1, a sun seen from ρ is
+/// carried onto the ground's scale as U(a/a_k) from the zenith (kept) to
+/// the knot (carried to the ground's horizon, u₀ = U(1)), and as
+/// U(a) u₀/U(a_k) from the knot down to μ_s,min (kept): linear in a above
+/// the knot, where the single scattering has its nodes crowd toward the
+/// edge, linear in u below it, where they spread into the planet's shadow
+/// (in a below the knot too, hazy twilight read 0.4 point worse by median).
+/// The two factors 1/a_k and u₀/U(a_k) are tabulated at
+/// [`HORIZON_KNOT_SEGMENTS`] + 1 evenly spaced ρ from 0 to the radius
+/// axis' ρ_max and are linear in ρ between them (held at the last beyond
+/// ρ_max); the sun the mapping carries onto the ground's horizon is then
+/// within 3.1·10⁻⁵ in μ_s of the knot. A query so needs no square root and
+/// no division for it: it carries the a(μ_s) that every sky table reads,
+/// and U's one division is the coordinate's own.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HorizonKnots<T> {
+    /// (1/a_k, u₀/U(a_k)) at ρ = j ρ_max / [`HORIZON_KNOT_SEGMENTS`].
+    pub factors: [[T; 2]; HORIZON_KNOT_SEGMENTS + 1],
+    /// [`HORIZON_KNOT_SEGMENTS`] / ρ_max, m⁻¹ (0 for a radius axis at
+    /// the ground alone).
+    pub scale: T,
+    /// 1/A.
+    pub inv_big_a: T,
+}
+
+impl HorizonKnots<f64> {
+    /// The knots of a sun axis from `mu_s_min` (< 0) with a radius axis up
+    /// to `r_max` on a planet of radius `planet` under a top at `top` (m).
+    pub fn new(planet: f64, top: f64, mu_s_min: f64, r_max: f64) -> Self {
+        let shell = Shell::<f64>::new(planet, top);
+        let inv_big_a = sun_inverse_span(planet, top, mu_s_min);
+        let u_of = |a: f64| sun_coord_from_fraction(a, inv_big_a, 2);
+        let rho_max = max0((r_max - planet) * (r_max + planet)).sqrt();
+        let segments = HORIZON_KNOT_SEGMENTS as f64;
+        let factors = core::array::from_fn(|j| {
+            let rho = rho_max * j as f64 / segments;
+            let r = (rho * rho + planet * planet).sqrt();
+            let k = sun_fraction(&shell, planet, horizon_knot(rho, r, mu_s_min));
+            [1.0 / k, u_of(1.0) / u_of(k)]
+        });
+        HorizonKnots {
+            factors,
+            scale: if rho_max > 0.0 {
+                segments / rho_max
+            } else {
+                0.0
+            },
+            inv_big_a,
+        }
+    }
+
+    /// The knots in f32 (the runtime's, computed once at open).
+    pub fn to_f32(&self) -> HorizonKnots<f32> {
+        HorizonKnots {
+            factors: self.factors.map(|row| row.map(|v| v as f32)),
+            scale: self.scale as f32,
+            inv_big_a: self.inv_big_a as f32,
+        }
+    }
+
+    /// The inverse of [`HorizonKnots::ground_u`]: a from Bruneton's
+    /// coordinate `u_ground` (over n − 1) on the ground's scale at ρ (m).
+    pub fn ground_u_inverse(&self, rho: f64, u_ground: f64) -> f64 {
+        let [above, below] = self.factors_at(rho);
+        let big_a = 1.0 / self.inv_big_a;
+        // U⁻¹(u) = A (1 − u)/(1 + u A).
+        let fraction = |u: f64| big_a * (1.0 - u) / (1.0 + u * big_a);
+        let u0 = 0.5 * (1.0 - self.inv_big_a);
+        if u_ground >= u0 {
+            fraction(u_ground) / above
+        } else {
+            fraction(u_ground / below)
+        }
+    }
+
+    /// The a that the mapping carries onto the ground's horizon at ρ (m):
+    /// the knot as the mapping has it (a_k at the samples).
+    pub fn knot_a(&self, rho: f64) -> f64 {
+        1.0 / self.factors_at(rho)[0]
+    }
+}
+
+impl<T: Real> HorizonKnots<T> {
+    /// (1/a_k, u₀/U(a_k)) at ρ (m): linear between the samples.
+    #[inline(always)]
+    pub fn factors_at(&self, rho: T) -> [T; 2] {
+        let last = HORIZON_KNOT_SEGMENTS - 1;
+        let s = clamp(
+            rho * self.scale,
+            T::from_f64(0.0),
+            T::from_f64(HORIZON_KNOT_SEGMENTS as f64),
+        );
+        let j = s.to_i32().clamp(0, last as i32);
+        let t = s - T::from_i32(j);
+        // `& last` (a power of two less one) keeps the index in bounds
+        // with no check; it is already at most `last`.
+        let j = j as usize & last;
+        let (lo, hi) = (self.factors[j], self.factors[j + 1]);
+        [lo[0] + t * (hi[0] - lo[0]), lo[1] + t * (hi[1] - lo[1])]
+    }
+
+    /// Bruneton's coordinate over n − 1 of a sun of fraction `a`
+    /// ([`sun_fraction`]) seen from ρ (m), carried onto the ground's
+    /// scale: U(a/a_k) where a/a_k ≤ 1 (the sun above the knot), U(a)
+    /// u₀/U(a_k) below, with the factors of [`HorizonKnots::factors_at`];
+    /// in [0, 1], increasing as the sun rises; 0 at μ_s,min and 1 at the
+    /// zenith exactly.
+    #[inline(always)]
+    pub fn ground_u(&self, rho: T, a: T) -> T {
+        let one = T::from_f64(1.0);
+        let [above, below] = self.factors_at(rho);
+        let carried = a * above;
+        let lit = carried <= one;
+        let u = sun_coord_from_fraction(if lit { carried } else { a }, self.inv_big_a, 2);
+        if lit { u } else { u * below }
     }
 }
 
@@ -571,48 +683,50 @@ pub fn sun_horizon_rescale<T: Real>(x_b: T, nodes: &HorizonNodes<T>) -> T {
     nodes.to[i] + (x_b - f[i]) * nodes.slope[i]
 }
 
-/// A sun zenith cosine seen from radius r (m; ρ = √(r² − R²)) carried
-/// onto the ground's scale, with k the [`horizon_knot`]: (μ_s − k)/(1 − k)
-/// from the knot up (the zenith stays at 1), μ_s,min (k − μ_s)/(k −
-/// μ_s,min) below it (the axis' lowest sun stays at μ_s,min); continuous
-/// and increasing in μ_s, the identity where the knot is 0. Written with
-/// k r so that a query takes one division: (μ_s r − k r)/(r − k r) and
-/// μ_s,min (k r − μ_s r)/(k r − μ_s,min r).
-#[inline(always)]
-pub fn horizon_ground_cosine<T: Real>(rho: T, r: T, mu_s_min: T, mu_s: T) -> T {
-    if !(mu_s_min < T::from_f64(0.0)) {
-        return mu_s;
-    }
-    let kr = knot_times_radius(rho, r, mu_s_min);
-    let sr = mu_s * r;
-    if sr >= kr {
-        (sr - kr) / (r - kr)
-    } else {
-        mu_s_min * (kr - sr) / (kr - mu_s_min * r)
-    }
-}
-
 /// Sun zenith cosine at node coordinate `x` of a
 /// [`SunHorizon`](crate::layout::AxisMapping::SunHorizon) axis of `n`
-/// nodes, for a viewer at radius `r` (m; planet and top radii m).
-pub fn sun_horizon_value(n: u32, planet: f64, top: f64, mu_s_min: f64, r: f64, x: f64) -> f64 {
-    let rho = ((r - planet) * (r + planet)).max(0.0).sqrt();
-    let knot = horizon_knot(rho, r, mu_s_min);
+/// nodes with a radius axis up to `r_max`, for a viewer at radius `r` (m;
+/// planet and top radii m). An axis that stays above the horizon
+/// (μ_s,min ≥ 0) is the ground's at every radius.
+pub fn sun_horizon_value(
+    n: u32,
+    (planet, top): (f64, f64),
+    (mu_s_min, r_max): (f64, f64),
+    r: f64,
+    x: f64,
+) -> f64 {
+    if !(mu_s_min < 0.0) {
+        return sun_value(n, planet, top, mu_s_min, x);
+    }
+    let rho = max0((r - planet) * (r + planet)).sqrt();
     let nodes = HorizonNodes::new(n, planet, top, mu_s_min);
-    let x_b = piecewise(x, &nodes.to, &nodes.from);
-    let ground = sun_value(n, planet, top, mu_s_min, x_b);
-    horizon_sun_cosine_inverse(knot, mu_s_min, ground).clamp(-1.0, 1.0)
+    let last = n.saturating_sub(1) as f64;
+    let u = piecewise(x, &nodes.to, &nodes.from) / last;
+    let knots = HorizonKnots::new(planet, top, mu_s_min, r_max);
+    let a = knots.ground_u_inverse(rho, u);
+    sun_cosine_from_fraction(planet, top, a)
 }
 
 /// Node coordinate of sun zenith cosine `mu_s` seen from radius `r` on a
 /// [`SunHorizon`](crate::layout::AxisMapping::SunHorizon) axis of `n`
-/// nodes (the reference form, in f64; queries use
-/// [`horizon_ground_cosine`], [`sun_fraction`], [`sun_coord_from_fraction`]
-/// and [`sun_horizon_rescale`] with the [`HorizonNodes`] made once).
-pub fn sun_horizon_coord(n: u32, planet: f64, top: f64, mu_s_min: f64, r: f64, mu_s: f64) -> f64 {
+/// nodes with a radius axis up to `r_max` (the reference form, in f64;
+/// queries compose [`HorizonKnots::ground_u`]
+/// and [`sun_horizon_rescale`] with the knots and nodes made once).
+pub fn sun_horizon_coord(
+    n: u32,
+    (planet, top): (f64, f64),
+    (mu_s_min, r_max): (f64, f64),
+    r: f64,
+    mu_s: f64,
+) -> f64 {
+    if !(mu_s_min < 0.0) {
+        return sun_coord(n, planet, top, mu_s_min, mu_s);
+    }
     let rho = max0((r - planet) * (r + planet)).sqrt();
-    let ground = horizon_ground_cosine(rho, r, mu_s_min, mu_s);
-    let x_b = sun_coord(n, planet, top, mu_s_min, ground);
+    let shell = Shell::<f64>::new(planet, top);
+    let knots = HorizonKnots::new(planet, top, mu_s_min, r_max);
+    let last = n.saturating_sub(1) as f64;
+    let x_b = knots.ground_u(rho, sun_fraction(&shell, planet, mu_s)) * last;
     sun_horizon_rescale(x_b, &HorizonNodes::new(n, planet, top, mu_s_min))
 }
 
@@ -960,31 +1074,46 @@ mod tests {
     fn sun_horizon_round_trips_and_follows_each_horizon() {
         let mu_min = -0.309;
         let n = 39;
+        let ranges = (mu_min, T);
+        let knots = HorizonKnots::new(R, T, mu_min, T);
+        let rho_max = ((T - R) * (T + R)).sqrt();
+        // The knot samples are the horizon's; between them within the
+        // doc's 3.1·10⁻⁵ in μ_s.
+        for h in (0..=1000).map(|i| i as f64 * 100.0) {
+            let r = R + h;
+            let rho = ((r - R) * (r + R)).sqrt();
+            let horizon = -(rho / r) + HORIZON_MARGIN_COS;
+            let at_sample = (rho / rho_max * HORIZON_KNOT_SEGMENTS as f64).fract() == 0.0;
+            let mu_k = sun_cosine_from_fraction(R, T, knots.knot_a(rho));
+            let slack = if at_sample { 1e-12 } else { 3.1e-5 };
+            assert!((mu_k - horizon).abs() < slack, "{h}: {mu_k} {horizon}");
+        }
         for h in [0.0, 1_000.0, 10_000.0, 40_000.0, 99_000.0] {
             let r = R + h;
             for i in 0..n {
-                let mu = sun_horizon_value(n, R, T, mu_min, r, i as f64);
-                let x = sun_horizon_coord(n, R, T, mu_min, r, mu);
+                let mu = sun_horizon_value(n, (R, T), ranges, r, i as f64);
+                let x = sun_horizon_coord(n, (R, T), ranges, r, mu);
                 assert!((x - i as f64).abs() < 1e-6, "{h} {i} {mu} {x}");
             }
-            assert!((sun_horizon_value(n, R, T, mu_min, r, 0.0) - mu_min).abs() < 1e-9);
-            assert!((sun_horizon_value(n, R, T, mu_min, r, (n - 1) as f64) - 1.0).abs() < 1e-9);
-            let horizon = -((r * r - R * R).sqrt() / r) + HORIZON_MARGIN_COS;
+            let ends = [0.0, (n - 1) as f64].map(|x| sun_horizon_value(n, (R, T), ranges, r, x));
+            assert!((ends[0] - mu_min).abs() < 1e-9 && (ends[1] - 1.0).abs() < 1e-9);
+            let rho = ((r - R) * (r + R)).sqrt();
+            let knot = sun_cosine_from_fraction(R, T, knots.knot_a(rho));
             let at_ground = sun_coord(n, R, T, mu_min, 0.0);
-            let here = sun_horizon_coord(n, R, T, mu_min, r, horizon);
+            let here = sun_horizon_coord(n, (R, T), ranges, r, knot);
             let nodes = HorizonNodes::new(n, R, T, mu_min);
             let (x0, k) = (nodes.from[2], nodes.to[2]);
             assert!((x0 - at_ground).abs() < 1e-9 && (k - x0).abs() <= 0.5);
             assert!(nodes.to.iter().all(|t| t.fract() == 0.0), "{nodes:?}");
             assert!(
                 (here - k).abs() < 1e-6,
-                "{h}: the horizon at {here}, not node {k}"
+                "{h}: the knot at {here}, not node {k}"
             );
             // Increasing in μ_s across the knot.
             let mut last = -1.0;
             for k in 0..=400 {
                 let mu = mu_min + (1.0 - mu_min) * k as f64 / 400.0;
-                let x = sun_horizon_coord(n, R, T, mu_min, r, mu);
+                let x = sun_horizon_coord(n, (R, T), ranges, r, mu);
                 assert!(x > last, "{h} {mu}");
                 last = x;
             }
@@ -992,25 +1121,26 @@ mod tests {
         // An axis that stays above the horizon is the ground's everywhere.
         let r = R + 20_000.0;
         for mu in [0.0, 0.1, 0.5, 1.0] {
-            let a = sun_horizon_coord(n, R, T, 0.0, r, mu);
+            let a = sun_horizon_coord(n, (R, T), (0.0, T), r, mu);
             assert!((a - sun_coord(n, R, T, 0.0, mu)).abs() < 1e-9);
         }
         // The query form in f32 (as the runtime composes it) agrees.
         let nodes = HorizonNodes::new(n, R, T, mu_min).to_f32();
+        let knots = knots.to_f32();
         let shell = Shell::<f32>::new(R, T);
-        let inv = sun_inverse_span(R, T, mu_min) as f32;
         for (h, mu) in [
             (0.0, -0.2),
             (10_000.0, -0.05),
             (40_000.0, 0.01),
             (5_000.0, 0.7),
+            (99_000.0, -0.17),
         ] {
             let r = R + h;
-            let rho = ((r - R) * (r + R)).sqrt();
-            let mu_g = horizon_ground_cosine(rho as f32, r as f32, mu_min as f32, mu as f32);
-            let x_b = sun_coord_from_fraction(sun_fraction(&shell, R as f32, mu_g), inv, n);
+            let rho = ((r - R) * (r + R)).sqrt() as f32;
+            let u = knots.ground_u(rho, sun_fraction(&shell, R as f32, mu as f32));
+            let x_b = u * (n - 1) as f32;
             let x = sun_horizon_rescale(x_b, &nodes);
-            let want = sun_horizon_coord(n, R, T, mu_min, r, mu);
+            let want = sun_horizon_coord(n, (R, T), ranges, r, mu);
             assert!((x as f64 - want).abs() < 2e-3, "{h} {mu}: {x} {want}");
         }
     }

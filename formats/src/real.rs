@@ -24,6 +24,12 @@ pub trait Real:
     fn cbrt(self) -> Self;
     /// Natural logarithm; NaN for negative inputs, −∞ at 0.
     fn ln(self) -> Self;
+    /// Truncated toward zero to an `i32`, saturating (0 for NaN): Rust's
+    /// `as i32`, which never panics (and is four instructions cheaper than
+    /// `as usize` for an `f32`).
+    fn to_i32(self) -> i32;
+    /// An `i32` as a value (exact below 2²⁴ in magnitude in `f32`).
+    fn from_i32(i: i32) -> Self;
 }
 
 impl Real for f64 {
@@ -47,6 +53,14 @@ impl Real for f64 {
     fn ln(self) -> Self {
         libm::log(self)
     }
+    #[inline]
+    fn to_i32(self) -> i32 {
+        self as i32
+    }
+    #[inline]
+    fn from_i32(i: i32) -> Self {
+        i as f64
+    }
 }
 
 impl Real for f32 {
@@ -69,6 +83,14 @@ impl Real for f32 {
     #[inline]
     fn ln(self) -> Self {
         libm::logf(self)
+    }
+    #[inline]
+    fn to_i32(self) -> i32 {
+        self as i32
+    }
+    #[inline]
+    fn from_i32(i: i32) -> Self {
+        i as f32
     }
 }
 

@@ -79,11 +79,6 @@ pub(crate) fn phase_value(code: u32, g: f32, nu: f32) -> f32 {
 pub(crate) struct SkyGeometry {
     /// Bruneton's a(μ_s) on the sun axis, before the table's 1/A.
     pub(crate) sun_a: f32,
-    /// The sun zenith cosine (for the axes measured from the viewer's
-    /// horizon).
-    pub(crate) mu_s: f32,
-    /// Radius clamped to the atmosphere, m.
-    pub(crate) r: f32,
     /// ρ = √(r² − R²), m.
     pub(crate) rho: f32,
     /// Whether the view ray meets the ground.

@@ -161,11 +161,8 @@ pub(crate) struct AxisConsts {
     /// Whether the sun axis is measured from the viewer's horizon
     /// ([`AxisMapping::SunHorizon`](skytables_formats::layout::AxisMapping::SunHorizon)).
     pub sun_horizon: bool,
-    /// The sun axis' μ_s,min.
-    pub sun_mu_min: f32,
-    /// The breakpoints of a sun axis measured from the viewer's horizon
-    /// ([`mapping::HorizonNodes`]).
-    pub sun_knot: mapping::HorizonNodes<f32>,
+    /// (Its constants are the [`Sky`]'s, [`SunHorizonConsts`]: only the
+    /// single sky tables, which share one sun axis, have this mapping.)
     /// The sun axis' node coordinate of the horizon (μ_s = 0; mapping 4).
     pub sun_horizon_x: f32,
 }
@@ -178,11 +175,41 @@ pub(crate) fn axis_consts(planet: f64, top: f64, mu_s_min: f64, r_max: f64) -> A
         sun_inv_big_a: mapping::sun_inverse_span(planet, top, mu_s_min) as f32,
         radius_inv_h: if h_r > 0.0 { (1.0 / h_r) as f32 } else { 0.0 },
         sun_horizon: false,
-        sun_mu_min: mu_s_min as f32,
-        sun_knot: NO_KNOT,
         sun_horizon_x: 0.0,
     }
 }
+
+/// The query-time constants of a sun axis measured from the viewer's
+/// horizon ([`AxisMapping::SunHorizon`](skytables_formats::layout::AxisMapping::SunHorizon)):
+/// the single sky tables', held once in the [`Sky`] (they share one sun
+/// axis; kept out of [`AxisConsts`] so every table, and every copy of the
+/// `Sky`, stays small).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SunHorizonConsts {
+    /// The knot over ρ ([`mapping::HorizonKnots`]).
+    pub knots: mapping::HorizonKnots<f32>,
+    /// The breakpoints that put the ground's horizon on a node
+    /// ([`mapping::HorizonNodes`]).
+    pub nodes: mapping::HorizonNodes<f32>,
+}
+
+impl SunHorizonConsts {
+    /// For a sun axis of `count` nodes from `mu_s_min` (< 0) with a radius
+    /// axis up to `r_max` (m), on a planet of radius `planet` under a top
+    /// at `top` (m).
+    fn new(count: u32, planet: f64, top: f64, mu_s_min: f64, r_max: f64) -> Self {
+        SunHorizonConsts {
+            knots: mapping::HorizonKnots::new(planet, top, mu_s_min, r_max).to_f32(),
+            nodes: mapping::HorizonNodes::new(count, planet, top, mu_s_min).to_f32(),
+        }
+    }
+}
+
+const NO_KNOTS: mapping::HorizonKnots<f32> = mapping::HorizonKnots {
+    factors: [[0.0; 2]; mapping::HORIZON_KNOT_SEGMENTS + 1],
+    scale: 0.0,
+    inv_big_a: 0.0,
+};
 
 const NO_KNOT: mapping::HorizonNodes<f32> = mapping::HorizonNodes {
     from: [0.0; 5],
@@ -198,9 +225,12 @@ const NO_CONSTS: AxisConsts = AxisConsts {
     sun_inv_big_a: 0.0,
     radius_inv_h: 0.0,
     sun_horizon: false,
-    sun_mu_min: 0.0,
-    sun_knot: NO_KNOT,
     sun_horizon_x: 0.0,
+};
+
+const NO_HORIZON: SunHorizonConsts = SunHorizonConsts {
+    knots: NO_KNOTS,
+    nodes: NO_KNOT,
 };
 
 /// The directional transmittance voxels and their directions.
@@ -298,6 +328,9 @@ pub(crate) struct Spectral<'a> {
 #[derive(Debug, Clone, Copy)]
 pub struct Sky<'a> {
     pub(crate) single: [Option<(Table4<'a>, u32, f32)>; MAX_SCATTERERS],
+    /// The single tables' sun axis constants where it is measured from
+    /// the viewer's horizon.
+    pub(crate) single_sun_horizon: SunHorizonConsts,
     pub(crate) multiple: Table4<'a>,
     pub(crate) transmittance: Table2<'a>,
     pub(crate) irradiance_direct: Table2<'a>,
@@ -726,8 +759,9 @@ impl<'a> Found<'a> {
     /// The planet's and the atmosphere's radii (m), from the multiple sky
     /// table's view axis; every sky table must be on them (the shared
     /// stencils need it), the single-scattering tables alike. Sets the sky
-    /// tables' query-time constants.
-    fn sky_tables(&mut self) -> Result<(f64, f64), LoadError> {
+    /// tables' query-time constants; with them, the single tables' sun axis
+    /// constants where it is measured from the viewer's horizon.
+    fn sky_tables(&mut self) -> Result<(f64, f64, SunHorizonConsts), LoadError> {
         let multiple = self.multiple.as_mut().ok_or(LoadError::MissingSection {
             kind: "sky multiple scattering",
         })?;
@@ -739,17 +773,10 @@ impl<'a> Found<'a> {
                 reason: "planet and top radii are not 0 < R < R_top",
             });
         }
-        let consts = |axes: &[Axis]| {
-            let k = axis_consts(planet, top, axes[0].lo, axes[1].hi);
-            if axes[0].mapping != AxisMapping::SunHorizon {
-                return k;
-            }
-            let nodes = mapping::HorizonNodes::new(axes[0].count, planet, top, axes[0].lo);
-            AxisConsts {
-                sun_horizon: true,
-                sun_knot: nodes.to_f32(),
-                ..k
-            }
+        let consts = |axes: &[Axis]| AxisConsts {
+            // Mapping 11 from μ_s,min ≥ 0 is mapping 4 (its definition).
+            sun_horizon: axes[0].mapping == AxisMapping::SunHorizon && axes[0].lo < 0.0,
+            ..axis_consts(planet, top, axes[0].lo, axes[1].hi)
         };
         let sky_ok = |a: &[Axis; 4]| {
             a[2].lo == planet && a[2].hi == top && a[1].lo == planet && a[1].hi <= top
@@ -774,7 +801,13 @@ impl<'a> Found<'a> {
             }
             s.0.k = consts(&s.0.axes);
         }
-        Ok((planet, top))
+        let horizon = match first_single {
+            Some(a) if consts(&a).sun_horizon => {
+                SunHorizonConsts::new(a[0].count, planet, top, a[0].lo, a[1].hi)
+            }
+            _ => NO_HORIZON,
+        };
+        Ok((planet, top, horizon))
     }
 
     /// The aerial tables and the segment table on the planet `planet` and
@@ -881,12 +914,13 @@ impl<'a> Found<'a> {
     fn assemble(mut self, bytes: &'a [u8], header: &layout::Header) -> Result<Sky<'a>, LoadError> {
         self.fill_phases()?;
         let voxels = self.voxels()?;
-        let (planet, top) = self.sky_tables()?;
+        let (planet, top, single_sun_horizon) = self.sky_tables()?;
         self.fog_tables(planet, top)?;
         let missing = |kind: &'static str| LoadError::MissingSection { kind };
         let transmittance = self.transmittance.ok_or(missing("transmittance"))?;
         let mut sky = Sky {
             single: self.single,
+            single_sun_horizon,
             multiple: self.multiple.ok_or(missing("sky multiple scattering"))?,
             transmittance_k: TransmittanceConsts::new(&transmittance),
             irradiance_sh_inv_big_a: 0.0,

@@ -436,8 +436,6 @@ fn fill_grid(
                 };
                 let g = SkyGeometry {
                     sun_a: f.sun_a,
-                    mu_s: f.mu_s,
-                    r: f.r,
                     rho: f.rho,
                     ground,
                     view_x: i as f32 / (count.max(2) - 1) as f32,

@@ -682,8 +682,6 @@ impl Sky<'_> {
         let (ground, view_x) = self.view_split(r, rho2, rho, mu);
         SkyGeometry {
             sun_a: self.sun_a(mu_s),
-            mu_s,
-            r,
             rho,
             ground,
             view_x,

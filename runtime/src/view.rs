@@ -38,12 +38,11 @@ pub(crate) fn sun_radius(sky: &Sky<'_>, t: &Table4<'_>, g: &SkyGeometry) -> SunR
     let a = &t.axes;
     let n = [a[0].count, a[1].count, a[2].count, a[3].count];
     let cs = if t.k.sun_horizon {
-        // Mapping 11: μ_s carried onto the ground's scale at this radius,
-        // the ground axis' coordinate, its knot moved onto a node.
-        let mu_g = mapping::horizon_ground_cosine(g.rho, g.r, t.k.sun_mu_min, g.mu_s);
-        let a = sky.sun_a(mu_g);
-        let x_b = mapping::sun_coord_from_fraction(a, t.k.sun_inv_big_a, n[0]);
-        mapping::sun_horizon_rescale(x_b, &t.k.sun_knot)
+        // Mapping 11: Bruneton's a carried onto the ground's scale at this
+        // radius, then the ground's horizon moved onto a node.
+        let h = &sky.single_sun_horizon;
+        let x_b = h.knots.ground_u(g.rho, g.sun_a) * (n[0] - 1) as f32;
+        mapping::sun_horizon_rescale(x_b, &h.nodes)
     } else {
         mapping::sun_coord_from_fraction(g.sun_a, t.k.sun_inv_big_a, n[0])
     };
@@ -335,8 +334,6 @@ impl<'a, 'b> SkyView<'a, 'b> {
         let (ground, view_x) = sky.view_split(f.r, f.rho2, f.rho, mu);
         let g = SkyGeometry {
             sun_a: f.sun_a,
-            mu_s: f.mu_s,
-            r: f.r,
             rho: f.rho,
             ground,
             view_x,
@@ -421,8 +418,6 @@ pub(crate) fn radiance_lanes(
     let mut nu = [0f32; LANES];
     let mut geo = [SkyGeometry {
         sun_a: frame.sun_a,
-        mu_s: frame.mu_s,
-        r: frame.r,
         rho: frame.rho,
         ground: false,
         view_x: 0.0,

@@ -553,12 +553,13 @@ fn single_tables_are_read_on_the_sun_mapping_they_name() {
             }
         }
     };
-    let axis = parsed
+    let axes = parsed
         .entries
         .iter()
         .find(|e| e.kind == single)
         .unwrap()
-        .axes[0];
+        .axes;
+    let (axis, r_max) = (axes[0], axes[1].hi);
     assert_eq!(axis.mapping, layout::AxisMapping::SunHorizon);
     let (wa, na) = sealed(relabel(single, layout::AxisMapping::SunHorizon as u32));
     let (wb, nb) = sealed(relabel(single, layout::AxisMapping::SunCosine as u32));
@@ -569,7 +570,8 @@ fn single_tables_are_read_on_the_sun_mapping_they_name() {
     let sun_of = |mu: f64| Vec3::new((1.0 - mu * mu).max(0.0).sqrt() as f32, 0.0, mu as f32);
     let mut compared = 0;
     for i in 0..axis.count {
-        let mu_new = mapping::sun_horizon_value(axis.count, r, top, axis.lo, r, i as f64);
+        let mu_new =
+            mapping::sun_horizon_value(axis.count, (r, top), (axis.lo, r_max), r, i as f64);
         let mu_old = mapping::sun_value(axis.count, r, top, axis.lo, i as f64);
         let a = new.radiance_xyz(ground, Vec3::Z, sun_of(mu_new));
         let b = old.radiance_xyz(ground, Vec3::Z, sun_of(mu_old));

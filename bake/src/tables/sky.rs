@@ -86,7 +86,8 @@ impl SkyDomain {
         let (planet, top) = (self.planet_radius_m, self.top_radius_m);
         match self.sun_mapping {
             AxisMapping::SunHorizon => {
-                mapping::sun_horizon_value(s.sun, planet, top, self.mu_s_min, r, i as f64)
+                let ranges = (self.mu_s_min, self.max_radius_m);
+                mapping::sun_horizon_value(s.sun, (planet, top), ranges, r, i as f64)
             }
             _ => mapping::sun_value(s.sun, planet, top, self.mu_s_min, i as f64),
         }
