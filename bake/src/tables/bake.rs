@@ -189,8 +189,10 @@ impl Resolution {
     /// directions are 30° apart at the zenith), while the clear sky moves
     /// by 0.1 points and would bake 4 s longer.
     ///
-    /// Haze also doubles the field's lines per cell (both sets) and gives
-    /// the multiple sky table half again its radius nodes (session 8,
+    /// Haze also doubles the field's lines per cell (both sets) and gave
+    /// the multiple sky table half again its radius nodes (session 8; since
+    /// session 17 the default has them, and haze gives it back its 8
+    /// azimuths;
     /// bisecting `--resolution large` on `earth-hazy`'s probes, day p99:
     /// 14.4 % at the default; 6.8 % with the lines doubled, 8.6 % with only
     /// the late lines doubled, 10.3 % with only the sky table's radius
@@ -220,7 +222,13 @@ impl Resolution {
         }
         if haze {
             self.sky_multiple.view *= 2;
-            self.sky_multiple.radius = self.sky_multiple.radius * 3 / 2;
+            // 8 azimuths (the default's 6 cost `earth-hazy`'s day p99
+            // 5.10 → 7.46 %, τ 0.5 5.51 → 8.13 %: the forward peak's light
+            // scattered again keeps its azimuth). The radius nodes stay
+            // the default's (24 since session 17, what haze had as half
+            // again session 16's 16); half again of 24 was worse for τ 2
+            // (day median 1.88 → 2.14 %, p99 8.46 → 9.91 %).
+            self.sky_multiple.azimuth = self.sky_multiple.azimuth * 4 / 3;
             self.ms.lines_per_direction *= 2;
             self.ms.late_lines_per_direction *= 2;
             // The fog's camera radius axis (uniform in ρ: nodes at 0,
@@ -326,8 +334,10 @@ impl Default for Resolution {
             // 449² (was 513²): 0.7 MiB for the sun axes below. The field,
             // the direct irradiance and the aerial tables read it; the
             // day, twilight and fog-horizon sets moved by under 0.05
-            // points (session 15).
-            shadow: 449,
+            // points (session 15). 440² (session 17) pays for the
+            // multiple table's radius nodes within 32 MiB; the fog
+            // horizon set reads the same to 0.01 point.
+            shadow: 440,
             // The sun axes reach 18° below the horizon (session 15, issue
             // 16): 39 single nodes keep today's 0.8–0.9° spacing near the
             // horizon (32 nodes to −10° had), 6 azimuths instead of 8 pay
@@ -344,11 +354,22 @@ impl Default for Resolution {
                 azimuth: 6,
                 steps: 32,
             },
+            // The multiple table's radius axis on the field's 24 radius
+            // nodes (was 16) and 6 azimuths (was 8; the light scattered
+            // more than once is smooth in azimuth in clear air, and haze
+            // keeps 8, `for_aerosol`): measured (session 17, the default
+            // bake against the stored sets): day Y median / p99 0.44 /
+            // 2.79 → 0.46 / 2.28 %, twilight median 1.29 → 1.18 %, the
+            // low-sun set 0.85 / 3.3 / 6.0 → 0.84 / 3.0 / 5.8 %, +0.33 MB.
+            // 20 radius nodes read worse than 16 (day p99 3.42 %); 4
+            // azimuths lost the low sun (worst 7.1 %) and twilight (p99
+            // 14.5 %); 64 views and 24 radii with 6 azimuths were better
+            // still (day p99 2.15 %, low sun 0.79 / 2.7 / 5.4 %) but 33.0 MiB.
             sky_multiple: SkySizes {
                 sun: 36,
-                radius: 16,
+                radius: 24,
                 view: 48,
-                azimuth: 8,
+                azimuth: 6,
                 steps: 24,
             },
             ms: MsSizes {
