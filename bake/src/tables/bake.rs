@@ -189,10 +189,10 @@ impl Resolution {
     /// directions are 30° apart at the zenith), while the clear sky moves
     /// by 0.1 points and would bake 4 s longer.
     ///
-    /// Haze also doubles the field's lines per cell (both sets) and gave
-    /// the multiple sky table half again its radius nodes (session 8; since
-    /// session 17 the default has them, and haze gives it back its 8
-    /// azimuths;
+    /// Haze also doubles the field's lines per cell (both sets) and gives
+    /// the multiple sky table half again its radius nodes, up to the
+    /// field's (session 8; since session 17 the default has the 24 haze
+    /// had, and haze gives it back its 8 azimuths;
     /// bisecting `--resolution large` on `earth-hazy`'s probes, day p99:
     /// 14.4 % at the default; 6.8 % with the lines doubled, 8.6 % with only
     /// the late lines doubled, 10.3 % with only the sky table's radius
@@ -222,12 +222,15 @@ impl Resolution {
         }
         if haze {
             self.sky_multiple.view *= 2;
-            // 8 azimuths (the default's 6 cost `earth-hazy`'s day p99
-            // 5.10 → 7.46 %, τ 0.5 5.51 → 8.13 %: the forward peak's light
-            // scattered again keeps its azimuth). The radius nodes stay
-            // the default's (24 since session 17, what haze had as half
-            // again session 16's 16); half again of 24 was worse for τ 2
-            // (day median 1.88 → 2.14 %, p99 8.46 → 9.91 %).
+            // Half again the multiple table's radius nodes, up to the
+            // field's (`ms.radius`: the default's 24 since session 17,
+            // what haze had as half again session 16's 16; half again of
+            // 24 was worse for τ 2, day median 1.88 → 2.14 %, p99 8.46 →
+            // 9.91 %), and 8 azimuths (the default's 6 cost
+            // `earth-hazy`'s day p99 5.10 → 7.46 %, τ 0.5 5.51 → 8.13 %:
+            // the forward peak's light scattered again keeps its azimuth).
+            let up_to = self.ms.radius.max(self.sky_multiple.radius);
+            self.sky_multiple.radius = (self.sky_multiple.radius * 3 / 2).min(up_to);
             self.sky_multiple.azimuth = self.sky_multiple.azimuth * 4 / 3;
             self.ms.lines_per_direction *= 2;
             self.ms.late_lines_per_direction *= 2;
