@@ -334,12 +334,9 @@ impl Resolution {
 impl Default for Resolution {
     fn default() -> Self {
         Resolution {
-            // 449² (was 513²): 0.7 MiB for the sun axes below. The field,
-            // the direct irradiance and the aerial tables read it; the
-            // day, twilight and fog-horizon sets moved by under 0.05
-            // points (session 15). 440² (session 17) pays for the
-            // multiple table's radius nodes within 32 MiB; the fog
-            // horizon set reads the same to 0.01 point.
+            // 449² (was 513²; day, twilight, fog-horizon sets within 0.05
+            // points, session 15), 440² (fog horizon within 0.01, session
+            // 17): room for the sun axes and the multiple table's radii.
             shadow: 440,
             // The sun axes reach 18° below the horizon (session 15, issue
             // 16): 39 single nodes keep today's 0.8–0.9° spacing near the
@@ -357,17 +354,7 @@ impl Default for Resolution {
                 azimuth: 6,
                 steps: 32,
             },
-            // The multiple table's radius axis on the field's 24 radius
-            // nodes (was 16) and 6 azimuths (was 8; the light scattered
-            // more than once is smooth in azimuth in clear air, and haze
-            // keeps 8, `for_aerosol`): measured (session 17, the default
-            // bake against the stored sets): day Y median / p99 0.44 /
-            // 2.79 → 0.46 / 2.28 %, twilight median 1.29 → 1.18 %, the
-            // low-sun set 0.85 / 3.3 / 6.0 → 0.84 / 3.0 / 5.8 %, +0.33 MB.
-            // 20 radius nodes read worse than 16 (day p99 3.42 %); 4
-            // azimuths lost the low sun (worst 7.1 %) and twilight (p99
-            // 14.5 %); 64 views and 24 radii with 6 azimuths were better
-            // still (day p99 2.15 %, low sun 0.79 / 2.7 / 5.4 %) but 33.0 MiB.
+            // 24 × 6 (was 16 × 8): day p99 2.28 % (docs/accuracy.md, s. 17).
             sky_multiple: SkySizes {
                 sun: 36,
                 radius: 24,
