@@ -343,12 +343,7 @@ impl<'a, 'b> FogLut<'a, 'b> {
             let rows = [at, at + sp, at + sm, at + sm + sp];
             let mut per_metre = Vec4::ZERO;
             for t in 0..self.tables {
-                let base = t * self.k.block;
-                let mut acc = Row6::ZERO;
-                for (r, w) in rows.iter().zip(w) {
-                    acc.add_scaled(w, Row6::clamped_to(self.aerial, base + r, last_a));
-                }
-                let v = acc.lo + Vec4::splat(c.distance[l]) * (acc.hi.yzww() - acc.lo);
+                let v = self.plane(&rows, w, t * self.k.block, c.distance[l], last_a);
                 let v = if self.log[t] { exp2_fast4(v) } else { v };
                 let p = if t == 0 { 1.0 } else { c.phase[t - 1][l] };
                 per_metre += v * p;
@@ -386,6 +381,25 @@ impl<'a, 'b> FogLut<'a, 'b> {
         out
     }
 
+    /// One aerial plane (at float offset `base`) at a target: its four
+    /// (zenith, azimuth) rows weighted by `w`, then linear in distance
+    /// (`distance` the upper node's weight), still encoded.
+    #[inline(always)]
+    fn plane(
+        &self,
+        rows: &[usize; 4],
+        w: [f32; 4],
+        base: usize,
+        distance: f32,
+        last: usize,
+    ) -> Vec4 {
+        let mut acc = Row6::ZERO;
+        for (r, w) in rows.iter().zip(w) {
+            acc.add_scaled(w, Row6::clamped_to(self.aerial, base + r, last));
+        }
+        acc.lo + Vec4::splat(distance) * (acc.hi.yzww() - acc.lo)
+    }
+
     /// At dusk, what the multiple table's two sun slabs combined
     /// geometrically (as `Sky::fog` does) add to the lower slab, which
     /// [`FogLut::read`]'s loop read as plane 0: a cold path, so that the
@@ -393,13 +407,7 @@ impl<'a, 'b> FogLut<'a, 'b> {
     #[cold]
     #[inline(never)]
     fn dusk_correction(&self, rows: &[usize; 4], w: [f32; 4], distance: f32, last: usize) -> Vec4 {
-        let plane = |base: usize| {
-            let mut acc = Row6::ZERO;
-            for (r, w) in rows.iter().zip(w) {
-                acc.add_scaled(w, Row6::clamped_to(self.aerial, base + r, last));
-            }
-            acc.lo + Vec4::splat(distance) * (acc.hi.yzww() - acc.lo)
-        };
+        let plane = |base: usize| self.plane(rows, w, base, distance, last);
         let (lo, hi) = (plane(0), plane(self.tables * self.k.block));
         let both = Vec3::from_array(geometric(lo, hi, self.frame.dusk_sun_weight)).extend(0.0);
         both - Vec4::new(lo.x, lo.y, lo.z, 0.0)

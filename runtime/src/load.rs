@@ -801,8 +801,9 @@ impl<'a> Found<'a> {
             }
             s.0.k = consts(&s.0.axes);
         }
-        let horizon = match first_single {
-            Some(a) if consts(&a).sun_horizon => {
+        let horizon = match self.single.iter().flatten().next() {
+            Some((t, ..)) if t.k.sun_horizon => {
+                let a = &t.axes;
                 SunHorizonConsts::new(a[0].count, planet, top, a[0].lo, a[1].hi)
             }
             _ => NO_HORIZON,
