@@ -17,7 +17,7 @@ pub const ENDIAN_MARKER: u32 = 0x0102_0304;
 /// Major format version written by this code. A reader refuses newer majors.
 pub const FORMAT_MAJOR: u16 = 1;
 /// Minor format version written by this code. Minor versions only add.
-pub const FORMAT_MINOR: u16 = 4;
+pub const FORMAT_MINOR: u16 = 5;
 /// Size of the fixed header, bytes.
 pub const HEADER_SIZE: usize = 128;
 /// Size of one section directory entry, bytes.
@@ -313,6 +313,15 @@ pub enum AxisMapping {
     /// falls on the same node. An axis from μ_s,min ≥ 0 is
     /// [`SunCosine`](AxisMapping::SunCosine).
     SunHorizon = 11,
+    /// View zenith cosine with the horizon split, as
+    /// [`ViewCosineSplit`](AxisMapping::ViewCosineSplit), but within each
+    /// half the node position is √x of its distance fraction x (format
+    /// 1.5; [`crate::mapping::split_position`]): the nodes fall about
+    /// evenly in angle near the zenith and the nadir as well as near the
+    /// horizon, where x alone left the 47° about the zenith of a ground
+    /// viewer, or the nadir to 10° below the horizontal of one at 1 km, in
+    /// one interval of 24 nodes.
+    ViewCosineSplitRoot = 12,
 }
 
 impl AxisMapping {
@@ -331,6 +340,7 @@ impl AxisMapping {
             9 => DistanceQuadratic,
             10 => CosineQuadratic,
             11 => SunHorizon,
+            12 => ViewCosineSplitRoot,
             _ => return None,
         })
     }
@@ -349,6 +359,9 @@ impl AxisMapping {
             DistanceQuadratic => "distance (quadratic)",
             CosineQuadratic => "cosine, quadratic about the horizontal",
             SunHorizon => "sun cosine from the viewer's horizon (dense about it)",
+            ViewCosineSplitRoot => {
+                "view cosine, horizon split, square root of the distance fraction"
+            }
         }
     }
 }

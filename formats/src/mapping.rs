@@ -8,6 +8,7 @@
 //! NaN to the first node (NaN-safe comparisons `!(x > lo)`).
 
 use crate::Real;
+use crate::layout::AxisMapping;
 
 #[inline]
 fn clamp<T: Real>(x: T, lo: T, hi: T) -> T {
@@ -85,14 +86,23 @@ pub fn radius_value(n: u32, planet: f64, top: f64, x: f64) -> f64 {
     (rho * rho + planet * planet).sqrt()
 }
 
-/// Where a view ray falls on a [`ViewCosineSplit`](crate::layout::AxisMapping::ViewCosineSplit)
-/// axis with `n` nodes (even, ≥ 4): nodes `0..n/2` are rays that hit the
-/// ground (node 0 straight down, node n/2 − 1 grazing the horizon), nodes
-/// `n/2..n` rays that do not (node n/2 grazing, node n − 1 straight up).
-/// Returns the node coordinate and whether the ray hits the ground; the
-/// caller interpolates within that half only.
+/// Where a view ray falls on a horizon-split axis with `n` nodes (even,
+/// ≥ 4) of mapping `mapping` ([`ViewCosineSplit`](AxisMapping::ViewCosineSplit)
+/// or [`ViewCosineSplitRoot`](AxisMapping::ViewCosineSplitRoot)): nodes
+/// `0..n/2` are rays that hit the ground (node 0 straight down, node
+/// n/2 − 1 grazing the horizon), nodes `n/2..n` rays that do not (node n/2
+/// grazing, node n − 1 straight up). Returns the node coordinate and
+/// whether the ray hits the ground; the caller interpolates within that
+/// half only.
 #[inline]
-pub fn view_split_coord<T: Real>(n: u32, planet: T, top: T, r: T, mu: T) -> (T, bool) {
+pub fn view_split_coord<T: Real>(
+    n: u32,
+    mapping: AxisMapping,
+    planet: T,
+    top: T,
+    r: T,
+    mu: T,
+) -> (T, bool) {
     let r = clamp(r, planet, top);
     let rho2 = max0((r - planet) * (r + planet));
     let (ground, x) = view_split_fraction(
@@ -104,20 +114,56 @@ pub fn view_split_coord<T: Real>(n: u32, planet: T, top: T, r: T, mu: T) -> (T, 
         rho2.sqrt(),
         mu,
     );
-    (split_half_coord(n, ground, x), ground)
+    let u = split_position(is_root_split(mapping), x);
+    (split_half_coord(n, ground, u), ground)
 }
 
-/// View zenith cosine at node `j` of a horizon-split axis at radius `r`.
-/// Ground nodes give rays that hit the ground, sky nodes rays that do not
-/// (the grazing nodes give the horizon cosine, on the side their half
-/// belongs to).
-pub fn view_split_value(n: u32, planet: f64, top: f64, r: f64, j: f64) -> f64 {
+/// Whether a horizon-split view axis of mapping `mapping` places its nodes
+/// at √ of the distance fraction ([`ViewCosineSplitRoot`](AxisMapping::ViewCosineSplitRoot)).
+#[inline]
+pub fn is_root_split(mapping: AxisMapping) -> bool {
+    mapping == AxisMapping::ViewCosineSplitRoot
+}
+
+/// The position within its half of a split view axis of a ray at distance
+/// fraction `x` ([`view_split_fraction`], in [0, 1]; 0 straight down or
+/// up, 1 grazing): √x where the axis is
+/// [`ViewCosineSplitRoot`](AxisMapping::ViewCosineSplitRoot) (`root`), x
+/// itself on a [`ViewCosineSplit`](AxisMapping::ViewCosineSplit) axis.
+/// The distance d − d_min grows as the square of the angle from the zenith
+/// or the nadir, so √x spaces the nodes about evenly in angle there; at
+/// the horizon it grows linearly in the angle, and √x halves x's density.
+#[inline(always)]
+pub fn split_position<T: Real>(root: bool, x: T) -> T {
+    if root { max0(x).sqrt() } else { x }
+}
+
+/// The distance fraction at position `u` within a half of a split view
+/// axis (the inverse of [`split_position`]).
+#[inline]
+pub fn split_fraction(root: bool, u: f64) -> f64 {
+    if root { u * u } else { u }
+}
+
+/// View zenith cosine at node `j` of a horizon-split axis of mapping
+/// `mapping` at radius `r`. Ground nodes give rays that hit the ground,
+/// sky nodes rays that do not (the grazing nodes give the horizon cosine,
+/// on the side their half belongs to).
+pub fn view_split_value(
+    n: u32,
+    mapping: AxisMapping,
+    planet: f64,
+    top: f64,
+    r: f64,
+    j: f64,
+) -> f64 {
+    let root = is_root_split(mapping);
     let half = (n / 2) as f64;
     let h = (top * top - planet * planet).sqrt();
     let r = r.clamp(planet, top);
     let rho = (r * r - planet * planet).max(0.0).sqrt();
     if j < half {
-        let x = j / (half - 1.0);
+        let x = split_fraction(root, j / (half - 1.0));
         let (d_min, d_max) = (r - planet, rho);
         let d = d_min + x * (d_max - d_min);
         if d == 0.0 {
@@ -126,7 +172,7 @@ pub fn view_split_value(n: u32, planet: f64, top: f64, r: f64, j: f64) -> f64 {
             (-(rho * rho + d * d) / (2.0 * r * d)).clamp(-1.0, 1.0)
         }
     } else {
-        let x = 1.0 - (j - half) / (n as f64 - 1.0 - half);
+        let x = split_fraction(root, 1.0 - (j - half) / (n as f64 - 1.0 - half));
         let (d_min, d_max) = (top - r, rho + h);
         let d = d_min + x * (d_max - d_min);
         if d == 0.0 {
@@ -137,21 +183,29 @@ pub fn view_split_value(n: u32, planet: f64, top: f64, r: f64, j: f64) -> f64 {
     }
 }
 
-/// The ray at node `j` of a horizon-split axis at radius `r`: its zenith
-/// cosine, its length to where it ends (m) and whether it ends on the
-/// ground. Ground nodes end on the ground even at the grazing node (where
-/// the length is the tangent distance).
-pub fn view_split_ray(n: u32, planet: f64, top: f64, r: f64, j: u32) -> (f64, f64, bool) {
+/// The ray at node `j` of a horizon-split axis of mapping `mapping` at
+/// radius `r`: its zenith cosine, its length to where it ends (m) and
+/// whether it ends on the ground. Ground nodes end on the ground even at
+/// the grazing node (where the length is the tangent distance).
+pub fn view_split_ray(
+    n: u32,
+    mapping: AxisMapping,
+    planet: f64,
+    top: f64,
+    r: f64,
+    j: u32,
+) -> (f64, f64, bool) {
+    let root = is_root_split(mapping);
     let half = n / 2;
     let h = (top * top - planet * planet).sqrt();
     let r = r.clamp(planet, top);
     let rho = (r * r - planet * planet).max(0.0).sqrt();
-    let mu = view_split_value(n, planet, top, r, j as f64);
+    let mu = view_split_value(n, mapping, planet, top, r, j as f64);
     if j < half {
-        let x = j as f64 / (half - 1) as f64;
+        let x = split_fraction(root, j as f64 / (half - 1) as f64);
         (mu, (r - planet) + x * (rho - (r - planet)), true)
     } else {
-        let x = 1.0 - (j - half) as f64 / (n - 1 - half) as f64;
+        let x = split_fraction(root, 1.0 - (j - half) as f64 / (n - 1 - half) as f64);
         (mu, (top - r) + x * (rho + h - (top - r)), false)
     }
 }
@@ -904,6 +958,12 @@ macro_rules! lane_forms {
                 (ground, ground.blend(x_ground, x_sky))
             }
 
+            /// [`super::split_position`] per lane.
+            #[inline(always)]
+            pub fn split_position(root: bool, x: Lanes) -> Lanes {
+                if root { max0(x).sqrt() } else { x }
+            }
+
             /// [`super::cos_phi_coord`] per lane.
             #[inline(always)]
             pub fn cos_phi_coord(cos_phi: Lanes, n: u32) -> Lanes {
@@ -1020,35 +1080,101 @@ mod tests {
     #[test]
     fn view_split_round_trip_keeps_halves() {
         let n = 128;
-        for &r in &[R, R + 1.0, R + 1000.0, R + 30_000.0, T] {
-            for j in 0..n {
-                let mu = view_split_value(n, R, T, r, j as f64);
-                let (x, ground) = view_split_coord(n, R, T, r, mu);
-                let want_ground = j < n / 2;
-                if r == R && want_ground {
-                    // On the ground every downward ray has length 0.
-                    assert!(ground && x == 0.0);
-                    continue;
+        for mapping in [
+            AxisMapping::ViewCosineSplit,
+            AxisMapping::ViewCosineSplitRoot,
+        ] {
+            for &r in &[R, R + 1.0, R + 1000.0, R + 30_000.0, T] {
+                for j in 0..n {
+                    let mu = view_split_value(n, mapping, R, T, r, j as f64);
+                    let (x, ground) = view_split_coord(n, mapping, R, T, r, mu);
+                    let want_ground = j < n / 2;
+                    if r == R && want_ground {
+                        // On the ground every downward ray has length 0.
+                        assert!(ground && x == 0.0);
+                        continue;
+                    }
+                    if j == n / 2 - 1 || j == n / 2 {
+                        // Both grazing nodes hold the horizon cosine, and
+                        // the tangent may land in either half. There the
+                        // distance is √-singular in the discriminant: μ's
+                        // last bit (10⁻¹⁹ at 1 m) moves (rμ)² by 10⁻⁹ m²
+                        // and the distance by its root, 10⁻⁴·⁵ m: 10⁻⁶–10⁻⁵
+                        // of a node.
+                        assert!(
+                            x >= (n / 2 - 1) as f64 - 1e-4 && x <= (n / 2) as f64 + 1e-4,
+                            "r {r} j {j} mu {mu} x {x} ground {ground}"
+                        );
+                        continue;
+                    }
+                    assert_eq!(ground, want_ground, "r {r} j {j} mu {mu}");
+                    assert!((x - j as f64).abs() < 1e-6, "{mapping:?} r {r} j {j}: {x}");
                 }
-                if j == n / 2 - 1 || j == n / 2 {
-                    // Both grazing nodes hold the horizon cosine, and the
-                    // tangent may land in either half. There the distance
-                    // is √-singular in the discriminant: μ's last bit
-                    // (10⁻¹⁹ at 1 m) moves (rμ)² by 10⁻⁹ m² and the
-                    // distance by its root, 10⁻⁴·⁵ m: 10⁻⁶–10⁻⁵ of a node.
-                    assert!(
-                        x >= (n / 2 - 1) as f64 - 1e-4 && x <= (n / 2) as f64 + 1e-4,
-                        "r {r} j {j} mu {mu} x {x} ground {ground}"
-                    );
-                    continue;
-                }
-                assert_eq!(ground, want_ground, "r {r} j {j} mu {mu}");
-                assert!((x - j as f64).abs() < 1e-6, "r {r} j {j}: {x}");
             }
+            // Straight up and down are the end nodes.
+            let up = view_split_coord(n, mapping, R, T, R + 5000.0, 1.0).0;
+            assert!((up - 127.0).abs() < 1e-9);
+            assert!(view_split_coord(n, mapping, R, T, R + 5000.0, -1.0).0.abs() < 1e-9);
         }
-        // Straight up and down are the end nodes.
-        assert!((view_split_coord(n, R, T, R + 5000.0, 1.0).0 - 127.0).abs() < 1e-9);
-        assert!(view_split_coord(n, R, T, R + 5000.0, -1.0).0.abs() < 1e-9);
+    }
+
+    /// What the square root is for: on a 48-node axis (24 per half) the
+    /// widest interval of view angle, for viewers from the ground to 40 km
+    /// looking up and from 10 to 100 km looking down, is under 21°, where
+    /// the distance fraction itself left 47–65° (about the zenith) and
+    /// 46–66° (above the nadir) in one interval; from 100 m and 1 km down it
+    /// is under 2/3 of the fraction's (53° and 34° against 87° and 80°).
+    /// The horizon's intervals stay under 1° (Bruneton's: 0.45°).
+    #[test]
+    fn root_split_spaces_nodes_in_angle() {
+        let n = 48;
+        // (The widest interval of a half, the one at the horizon.)
+        let widest = |mapping, r: f64, ground: bool| {
+            let angle = |j: u32| {
+                view_split_value(n, mapping, R, T, r, j as f64)
+                    .acos()
+                    .to_degrees()
+            };
+            let first = if ground { 0 } else { n / 2 };
+            let (mut most, mut horizon) = (0.0f64, 0.0);
+            for j in first..first + n / 2 - 1 {
+                let gap = (angle(j + 1) - angle(j)).abs();
+                most = most.max(gap);
+                if j + 1 == n / 2 - 1 || j == n / 2 {
+                    horizon = gap;
+                }
+            }
+            (most, horizon)
+        };
+        for (h, ground) in [
+            (0.0, false),
+            (1000.0, false),
+            (10_000.0, false),
+            (40_000.0, false),
+            (100.0, true),
+            (1000.0, true),
+            (10_000.0, true),
+            (40_000.0, true),
+            (100_000.0, true),
+        ] {
+            let r = R + h;
+            let (root, root_horizon) = widest(AxisMapping::ViewCosineSplitRoot, r, ground);
+            let (linear, _) = widest(AxisMapping::ViewCosineSplit, r, ground);
+            let bound = if !ground || h >= 10_000.0 {
+                21.0
+            } else {
+                linear * 2.0 / 3.0
+            };
+            assert!(
+                root < bound,
+                "h {h} ground {ground}: {root}° ({linear}° linear)"
+            );
+            assert!(linear > 45.0, "h {h} ground {ground}: {linear}°");
+            assert!(
+                root_horizon < 1.0,
+                "h {h} ground {ground}: {root_horizon}° at the horizon"
+            );
+        }
     }
 
     #[test]
@@ -1190,10 +1316,19 @@ mod tests {
 
     #[test]
     fn f32_matches_f64() {
-        let (a, ga) = view_split_coord(128u32, R as f32, T as f32, (R + 1500.0) as f32, 0.1f32);
-        let (b, gb) = view_split_coord(128u32, R, T, R + 1500.0, 0.1);
-        assert_eq!(ga, gb);
-        assert!((a as f64 - b).abs() < 1e-2);
+        for mapping in [
+            AxisMapping::ViewCosineSplit,
+            AxisMapping::ViewCosineSplitRoot,
+        ] {
+            for mu in [0.1, 0.99, -0.5, -0.999] {
+                let (rf, tf) = (R as f32, T as f32);
+                let (a, ga) =
+                    view_split_coord(128u32, mapping, rf, tf, (R + 1500.0) as f32, mu as f32);
+                let (b, gb) = view_split_coord(128u32, mapping, R, T, R + 1500.0, mu);
+                assert_eq!(ga, gb);
+                assert!((a as f64 - b).abs() < 1e-2, "{mapping:?} μ {mu}: {a} {b}");
+            }
+        }
     }
 
     /// The lane forms give, lane by lane, the scalar forms' bits (the split
@@ -1350,7 +1485,7 @@ mod tests {
             let rho = rho2.sqrt();
             let nv = 96;
             for j in (1..nv / 2 - 1).chain(nv / 2 + 1..nv) {
-                let mu = view_split_value(nv, R, T, r, j as f64);
+                let mu = view_split_value(nv, AxisMapping::ViewCosineSplit, R, T, r, j as f64);
                 let (ground, x) = view_split_fraction(&shell, R, T, r, rho2, rho, mu);
                 assert_eq!(ground, j < nv / 2, "r {r} node {j}");
                 let c = split_half_coord(nv, ground, x);

@@ -365,12 +365,15 @@ const SKY_SINGLE_SUN: AxisSpec = AxisSpec {
     count: Count::AtLeast(2),
     range: Range::SunCosine,
 };
-const SPLIT_VIEW: AxisSpec = axis(
-    "split view cosine",
-    AxisMapping::ViewCosineSplit,
-    Count::EvenAtLeast(4),
-    Range::Shell,
-);
+/// The sky tables' view axis: √ of the distance fraction within each half
+/// since 1.5, the fraction itself before.
+const SPLIT_VIEW: AxisSpec = AxisSpec {
+    name: "split view cosine",
+    mapping: AxisMapping::ViewCosineSplitRoot,
+    earlier: Some(AxisMapping::ViewCosineSplit),
+    count: Count::EvenAtLeast(4),
+    range: Range::Shell,
+};
 const SKY_SINGLE_AXES: [AxisSpec; 4] = [SKY_SINGLE_SUN, RADIUS, SPLIT_VIEW, COS_PHI];
 const SKY_AXES: [AxisSpec; 4] = [SUN, RADIUS, SPLIT_VIEW, COS_PHI];
 const FIELD_AXES: [AxisSpec; 2] = [SUN, RADIUS];
@@ -739,6 +742,9 @@ fn wants_mapping(m: AxisMapping) -> &'static str {
         AxisMapping::CosineQuadratic => "the spec wants 10 (cosine quadratic)",
         AxisMapping::SunHorizon => {
             "the spec wants 11 (sun cosine from the viewer's horizon) or 4 (sun cosine)"
+        }
+        AxisMapping::ViewCosineSplitRoot => {
+            "the spec wants 12 (view cosine, horizon split, square root) or 3 (view cosine, horizon split)"
         }
     }
 }

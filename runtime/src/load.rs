@@ -331,6 +331,11 @@ pub struct Sky<'a> {
     /// The single tables' sun axis constants where it is measured from
     /// the viewer's horizon.
     pub(crate) single_sun_horizon: SunHorizonConsts,
+    /// Whether the sky tables' view axis places its nodes at √ of the
+    /// distance fraction
+    /// ([`AxisMapping::ViewCosineSplitRoot`](skytables_formats::layout::AxisMapping::ViewCosineSplitRoot);
+    /// every sky table of a file has the same view mapping).
+    pub(crate) view_root: bool,
     pub(crate) multiple: Table4<'a>,
     pub(crate) transmittance: Table2<'a>,
     pub(crate) irradiance_direct: Table2<'a>,
@@ -761,7 +766,7 @@ impl<'a> Found<'a> {
     /// stencils need it), the single-scattering tables alike. Sets the sky
     /// tables' query-time constants; with them, the single tables' sun axis
     /// constants where it is measured from the viewer's horizon.
-    fn sky_tables(&mut self) -> Result<(f64, f64, SunHorizonConsts), LoadError> {
+    fn sky_tables(&mut self) -> Result<(f64, f64, SunHorizonConsts, bool), LoadError> {
         let multiple = self.multiple.as_mut().ok_or(LoadError::MissingSection {
             kind: "sky multiple scattering",
         })?;
@@ -801,6 +806,20 @@ impl<'a> Found<'a> {
             }
             s.0.k = consts(&s.0.axes);
         }
+        // One view coordinate serves every sky table.
+        let view_mapping = multiple.axes[2].mapping;
+        if self
+            .single
+            .iter()
+            .flatten()
+            .any(|s| s.0.axes[2].mapping != view_mapping)
+        {
+            return Err(LoadError::BadShape {
+                section: 0,
+                kind: "sky single scattering",
+                reason: "the view axis' mapping differs from the multiple-scattering table's (every sky table must have the same)",
+            });
+        }
         let horizon = match self.single.iter().flatten().next() {
             Some((t, ..)) if t.k.sun_horizon => {
                 let a = &t.axes;
@@ -808,7 +827,7 @@ impl<'a> Found<'a> {
             }
             _ => NO_HORIZON,
         };
-        Ok((planet, top, horizon))
+        Ok((planet, top, horizon, mapping::is_root_split(view_mapping)))
     }
 
     /// The aerial tables and the segment table on the planet `planet` and
@@ -915,13 +934,14 @@ impl<'a> Found<'a> {
     fn assemble(mut self, bytes: &'a [u8], header: &layout::Header) -> Result<Sky<'a>, LoadError> {
         self.fill_phases()?;
         let voxels = self.voxels()?;
-        let (planet, top, single_sun_horizon) = self.sky_tables()?;
+        let (planet, top, single_sun_horizon, view_root) = self.sky_tables()?;
         self.fog_tables(planet, top)?;
         let missing = |kind: &'static str| LoadError::MissingSection { kind };
         let transmittance = self.transmittance.ok_or(missing("transmittance"))?;
         let mut sky = Sky {
             single: self.single,
             single_sun_horizon,
+            view_root,
             multiple: self.multiple.ok_or(missing("sky multiple scattering"))?,
             transmittance_k: TransmittanceConsts::new(&transmittance),
             irradiance_sh_inv_big_a: 0.0,

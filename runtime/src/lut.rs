@@ -284,6 +284,7 @@ impl<'a, 'b> SkyLut<'a, 'b> {
             f.rho,
             wide::f32x4::new(mu.to_array()),
         );
+        let x4 = mapping::x4::split_position(sky.view_root, x4);
         let g4 = g4.to_array();
         let ground = glam::BVec4A::new(
             g4[0].to_bits() != 0,

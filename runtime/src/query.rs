@@ -692,10 +692,11 @@ impl Sky<'_> {
     /// Where a view ray of zenith cosine `mu` from radius `r` (clamped to
     /// the atmosphere; ρ² = r² − R², ρ) falls on the split view axis:
     /// (meets the ground, position within its half in [0, 1])
-    /// ([`mapping::view_split_fraction`]).
+    /// ([`mapping::view_split_fraction`], then [`mapping::split_position`]
+    /// on the file's view mapping).
     #[inline(always)]
     pub(crate) fn view_split(&self, r: f32, rho2: f32, rho: f32, mu: f32) -> (bool, f32) {
-        mapping::view_split_fraction(
+        let (ground, x) = mapping::view_split_fraction(
             &self.geo,
             self.planet_radius_m,
             self.top_radius_m,
@@ -703,7 +704,8 @@ impl Sky<'_> {
             rho2,
             rho,
             mu,
-        )
+        );
+        (ground, mapping::split_position(self.view_root, x))
     }
 }
 

@@ -599,6 +599,107 @@ fn single_tables_are_read_on_the_sun_mapping_they_name() {
     );
 }
 
+/// Files before format 1.5, whose sky tables' view axis is on mapping 3
+/// (the distance fraction itself within each half), still open and are
+/// read on the mapping they name: with the single tables emptied (their
+/// log values set to −80) so that the sky is the multiple table's alone,
+/// a 1.5 file relabelled 12 → 3 on every sky table reads, from 1 km, at
+/// mapping 3's view of each view coordinate what the file read at mapping
+/// 12's view of that coordinate, and something else at mapping 12's
+/// view. A file whose single and multiple tables name different view
+/// mappings is refused by name.
+#[test]
+fn sky_tables_are_read_on_the_view_mapping_they_name() {
+    use skytables_formats::mapping;
+    let parsed = skytab::parse(tiny_bytes()).unwrap();
+    let dir = parsed.header.directory_offset as usize;
+    let entries: Vec<(u32, usize, usize)> = parsed
+        .entries
+        .iter()
+        .map(|e| (e.kind, e.offset as usize, e.length as usize))
+        .collect();
+    let view_mapping_at = |i: usize| dir + i * layout::ENTRY_SIZE + 48 + 2 * 24 + 4;
+    let single = layout::SectionKind::SkySingle as u32;
+    let multiple = layout::SectionKind::SkyMultiple as u32;
+    let relabel = |which: &'static [u32], code: u32| {
+        let entries = entries.clone();
+        move |b: &mut [u8]| {
+            for (i, &(kind, at, len)) in entries.iter().enumerate() {
+                if which.contains(&kind) {
+                    put_u32(b, view_mapping_at(i), code);
+                }
+                if kind == single {
+                    for v in b[at..at + len].chunks_exact_mut(4) {
+                        v.copy_from_slice(&(-80f32).to_le_bytes());
+                    }
+                }
+            }
+        }
+    };
+    let axis = parsed
+        .entries
+        .iter()
+        .find(|e| e.kind == multiple)
+        .unwrap()
+        .axes[2];
+    assert_eq!(axis.mapping, layout::AxisMapping::ViewCosineSplitRoot);
+    const BOTH: &[u32] = &[
+        layout::SectionKind::SkySingle as u32,
+        layout::SectionKind::SkyMultiple as u32,
+    ];
+    let (wa, na) = sealed(relabel(
+        BOTH,
+        layout::AxisMapping::ViewCosineSplitRoot as u32,
+    ));
+    let (wb, nb) = sealed(relabel(BOTH, layout::AxisMapping::ViewCosineSplit as u32));
+    let new = Sky::from_bytes(skytab::aligned_bytes(&wa, na)).unwrap();
+    let old = Sky::from_bytes(skytab::aligned_bytes(&wb, nb)).expect("a 1.4-style file opens");
+    let (planet, top) = (new.planet_radius_m() as f64, 6_460_000.0);
+    let r = planet + 1000.0;
+    let at = Vec3::new(0.0, 0.0, r as f32);
+    let to_sun = Vec3::new(0.8, 0.0, 0.6);
+    let view_of = |mu: f64| Vec3::new(0.0, (1.0 - mu * mu).max(0.0).sqrt() as f32, mu as f32);
+    let (n, mut compared) = (axis.count, 0);
+    // Coordinates within each half, off the grazing pair (whose cosines
+    // the halves share): the same coordinate on either mapping reads the
+    // same nodes with the same weights.
+    let half = (n / 2) as f64;
+    let within = (1..8).map(|k| k as f64 / 8.0);
+    let coords: Vec<f64> = within
+        .clone()
+        .map(|u| u * (half - 1.0))
+        .chain(within.map(|u| half + u * (n as f64 - 1.0 - half)))
+        .collect();
+    for &j in &coords {
+        let split = |m| mapping::view_split_value(n, m, planet, top, r, j);
+        let mu_new = split(layout::AxisMapping::ViewCosineSplitRoot);
+        let mu_old = split(layout::AxisMapping::ViewCosineSplit);
+        let a = new.radiance_xyz(at, view_of(mu_new), to_sun);
+        let b = old.radiance_xyz(at, view_of(mu_old), to_sun);
+        assert!(a.y > 1e-12, "coordinate {j}: {a}");
+        assert!(
+            (a - b).abs().max_element() <= 1e-3 * a.abs().max_element(),
+            "coordinate {j}: {a} at mu {mu_new} (mapping 12), {b} at {mu_old} (mapping 3)"
+        );
+        let c = old.radiance_xyz(at, view_of(mu_new), to_sun);
+        if (c.y / a.y - 1.0).abs() > 1e-3 {
+            compared += 1;
+        }
+    }
+    assert!(
+        compared >= coords.len() / 2,
+        "{compared} of {} read differently",
+        coords.len()
+    );
+    const SINGLE: &[u32] = &[layout::SectionKind::SkySingle as u32];
+    let (w, n) = sealed(relabel(SINGLE, layout::AxisMapping::ViewCosineSplit as u32));
+    let refused = Sky::from_bytes(skytab::aligned_bytes(&w, n))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(refused.contains("view axis"), "{refused}");
+}
+
 fn put_u32(b: &mut [u8], at: usize, v: u32) {
     b[at..at + 4].copy_from_slice(&v.to_le_bytes());
 }
@@ -773,7 +874,7 @@ fn hand_made_hostile_headers_give_typed_errors() {
         (
             "a sky table's view axis with another known mapping",
             Box::new(move |b: &mut [u8]| put_u32(b, second + 48 + 2 * 24 + 4, 5)),
-            "axis 2 (split view cosine) has mapping code 5, the spec wants 3",
+            "axis 2 (split view cosine) has mapping code 5, the spec wants 12 (view cosine, horizon split, square root) or 3",
         ),
         (
             "a sky table whose channels are fields",

@@ -42,6 +42,7 @@ pub(crate) fn axis_range_text(
             km(hi - lo)
         ),
         ViewCosineSplit => "view zenith cosine −1 to 1, half the nodes rays that meet the ground, half rays that do not (split at the horizon)".to_string(),
+        ViewCosineSplitRoot => "view zenith cosine −1 to 1, half the nodes rays that meet the ground, half rays that do not (split at the horizon), each half at the square root of its distance fraction".to_string(),
         SunCosine => format!(
             "sun zenith cosine {lo:.4} to {hi} (sun elevation {:.1}° to 90°; Bruneton's, dense near the horizon)",
             elevation(lo)
@@ -141,7 +142,12 @@ pub(crate) fn run_inspect(a: InspectArgs) -> Result<(), Failure> {
     let planet_top = parsed.entries.iter().find_map(|e| {
         e.axes[..e.axis_count as usize]
             .iter()
-            .find(|ax| ax.mapping == AxisMapping::ViewCosineSplit)
+            .find(|ax| {
+                matches!(
+                    ax.mapping,
+                    AxisMapping::ViewCosineSplit | AxisMapping::ViewCosineSplitRoot
+                )
+            })
             .map(|ax| (ax.lo, ax.hi))
     });
     for (i, e) in parsed.entries.iter().enumerate() {

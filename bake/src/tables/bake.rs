@@ -661,6 +661,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         max_radius_m: max_r,
         mu_s_min,
         sun_mapping: AxisMapping::SunHorizon,
+        view_mapping: AxisMapping::ViewCosineSplitRoot,
     };
 
     let mut laps = Laps {

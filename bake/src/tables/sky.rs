@@ -48,6 +48,11 @@ pub struct SkyDomain {
     /// [`AxisMapping::SunCosine`] (the ground's at every radius).
     #[serde(skip)]
     pub sun_mapping: AxisMapping,
+    /// The view axis' mapping: [`AxisMapping::ViewCosineSplitRoot`] (the
+    /// nodes at √ of the distance fraction within each half) or
+    /// [`AxisMapping::ViewCosineSplit`] (at the fraction).
+    #[serde(skip)]
+    pub view_mapping: AxisMapping,
 }
 
 impl SkyDomain {
@@ -68,7 +73,7 @@ impl SkyDomain {
             },
             Axis {
                 count: s.view,
-                mapping: AxisMapping::ViewCosineSplit,
+                mapping: self.view_mapping,
                 lo: self.planet_radius_m,
                 hi: self.top_radius_m,
             },
@@ -124,6 +129,7 @@ pub fn slab_rays(domain: &SkyDomain, sizes: &SkySizes, r: f64) -> Vec<SlabRay> {
     for m in 0..sizes.view {
         let (mu, length_m, ground) = mapping::view_split_ray(
             sizes.view,
+            domain.view_mapping,
             domain.planet_radius_m,
             domain.top_radius_m,
             r,
@@ -643,6 +649,7 @@ mod tests {
         let mut nodes = Vec::new();
         let mut worst = 0.0f64;
         let mut errs = Vec::new();
+        let split = AxisMapping::ViewCosineSplitRoot;
         for &(h, mu_s, n_view, j, cos_phi) in &[
             (0.0, 0.5, 128u32, 100u32, 0.0),
             (0.0, 0.5, 128, 64, 1.0),
@@ -657,7 +664,7 @@ mod tests {
         ] {
             let r = atm.planet_radius_m + h;
             let (mu, t_end, _) =
-                mapping::view_split_ray(n_view, atm.planet_radius_m, atm.top_radius_m, r, j);
+                mapping::view_split_ray(n_view, split, atm.planet_radius_m, atm.top_radius_m, r, j);
             let x = DVec3::new(0.0, 0.0, r);
             let sin_v = (1.0 - mu * mu).sqrt();
             let sin_phi = (1.0f64 - cos_phi * cos_phi).sqrt();
