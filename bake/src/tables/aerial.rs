@@ -3,14 +3,14 @@
 //! d metres of the ray, and their transmittance, for d from 0 to the scene's
 //! fog distance.
 //!
-//! Stored *per metre* — in-scatter / d and optical depth / d — so values stay
-//! finite and smooth as d → 0 (they tend to the local source and the local
-//! extinction): the runtime multiplies by d, and is exact at 1 m as at 100 km.
-//! Sections (kind 12, axes μ_s, r, μ, cos φ, distance):
-//! tag k < 1000: single scattering of constituent k without its phase
-//! function; tag 1000: multiple scattering (orders ≥ 2); tag 1001: optical
-//! depth per channel, −ln(T_c) with T_c the sunlight-weighted transmittance.
-//! Each ray is marched once with samples placed on every distance node.
+//! Stored *per metre* — in-scatter / d — so values stay finite and smooth
+//! as d → 0 (they tend to the local source): the runtime multiplies by d,
+//! and is exact at 1 m as at 100 km. Sections (kind 12, axes μ_s, r, μ,
+//! cos φ, distance): tag k < 1000: single scattering of constituent k
+//! without its phase function; tag 1000: multiple scattering (orders ≥ 2).
+//! (Tag 1001, the optical depth per channel, is no longer written since
+//! format 1.5: the fog's transmittance is the segment table's.) Each ray
+//! is marched once with samples placed on every distance node.
 
 use super::fold::Fold;
 use super::ms::MsField;
@@ -24,8 +24,8 @@ use serde::Serialize;
 use skytables_formats::layout::{Axis, AxisMapping};
 use skytables_formats::mapping;
 
-/// One slab's tables: (single per scatterer, multiple, optical depth).
-type Slab = (Vec<Vec<f32>>, Vec<f32>, Vec<f32>);
+/// One slab's tables: (single per scatterer, multiple).
+type Slab = (Vec<Vec<f32>>, Vec<f32>);
 /// The previous sample: (distance, densities, multiple integrand, single
 /// integrands).
 type Sample = (f64, [f64; MAX_SPECIES], Vec<f64>, Vec<Vec<f64>>);
@@ -47,15 +47,13 @@ pub struct AerialSizes {
     pub substeps: u32,
 }
 
-/// The tables: per constituent single (no phase), multiple, optical depth;
+/// The tables: per constituent single (no phase), multiple;
 /// layout `[μ_s][r][μ][cos φ][d][channel]`, per metre.
 pub struct Aerial {
     /// (constituent, data).
     pub single: Vec<(usize, Vec<f32>)>,
     /// Multiple scattering per metre.
     pub multiple: Vec<f32>,
-    /// Optical depth per metre, per channel.
-    pub depth: Vec<f32>,
     /// The five axes.
     pub axes: [Axis; 5],
 }
@@ -87,8 +85,6 @@ pub fn precompute_aerial(
             fold.scaled(&scale)
         })
         .collect();
-    let sun_fold = fold.scaled(&atm.sun_irradiance);
-    let sun_norm: Vec<f64> = sun_fold.iter().map(|r| r.iter().sum()).collect();
     let axes = [
         Axis {
             count: sizes.sun,
@@ -138,8 +134,6 @@ pub fn precompute_aerial(
         ext: &ext,
         scatterers: &scatterers,
         single_fold: &single_fold,
-        sun_fold: &sun_fold,
-        sun_norm: &sun_norm,
     };
     let slabs: Vec<Slab> = (0..sizes.sun * sizes.radius)
         .into_par_iter()
@@ -148,15 +142,13 @@ pub fn precompute_aerial(
     let mut out = Aerial {
         single: scatterers.iter().map(|&q| (q, Vec::new())).collect(),
         multiple: Vec::new(),
-        depth: Vec::new(),
         axes,
     };
-    for (s, m, d) in slabs {
+    for (s, m) in slabs {
         for (si, v) in s.into_iter().enumerate() {
             out.single[si].1.extend_from_slice(&v);
         }
         out.multiple.extend_from_slice(&m);
-        out.depth.extend_from_slice(&d);
     }
     out
 }
@@ -164,8 +156,7 @@ pub fn precompute_aerial(
 /// What every ray of the aerial tables shares: the atmosphere, its shadow
 /// table and voxel field, the fold to channels, the sizes and range, the
 /// extinction per constituent and wavelength, the scattering constituents
-/// and their folds (single scattering's β_s E per channel), the sunlight
-/// fold and its norms.
+/// and their folds (single scattering's β_s E per channel).
 struct RayMarch<'a> {
     atm: &'a Atmosphere,
     shadow: &'a ShadowTable,
@@ -176,16 +167,13 @@ struct RayMarch<'a> {
     ext: &'a [Vec<f64>],
     scatterers: &'a [usize],
     single_fold: &'a [Vec<Vec<f64>>],
-    sun_fold: &'a [Vec<f64>],
-    sun_norm: &'a [f64],
 }
 
-/// One ray's rows of the three tables (`distance × channels` each; single
+/// One ray's rows of the tables (`distance × channels` each; single
 /// scattering per scatterer).
 struct RayOut<'o, 's> {
     single: &'o mut [&'s mut [f32]],
     multiple: &'o mut [f32],
-    depth: &'o mut [f32],
 }
 
 /// Per-wavelength accumulators and scratch of one ray, reused across rays.
@@ -200,13 +188,12 @@ struct RayScratch {
 impl RayMarch<'_> {
     /// The rays of one (sun node `i`, camera radius node `j`) slab, the
     /// sun axis from `mu_s_min` and the radius axis up to `max_radius_m`:
-    /// (single per scatterer, multiple, optical depth), `[μ][cos φ][d][c]`.
+    /// (single per scatterer, multiple), `[μ][cos φ][d][c]`.
     fn slab(&self, i: u32, j: u32, mu_s_min: f64, max_radius_m: f64) -> Slab {
         let (atm, sizes, fold) = (self.atm, self.sizes, self.fold);
-        let (ext, scatterers, sun_fold, sun_norm) =
-            (self.ext, self.scatterers, self.sun_fold, self.sun_norm);
+        let scatterers = self.scatterers;
         let (rg, rt) = (atm.planet_radius_m, atm.top_radius_m);
-        let (k, nw, nc) = (atm.species.len(), atm.wavelengths.len(), fold.count());
+        let (nw, nc) = (atm.wavelengths.len(), fold.count());
         let per_ray = sizes.distance as usize * nc;
         let rays_per_slab = (sizes.view * sizes.azimuth) as usize;
         let ctx = self;
@@ -216,22 +203,8 @@ impl RayMarch<'_> {
         let x = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s) * r;
         let up = x / r;
         let (e_sun, e_y) = crate::physics::geometry::sun_azimuth_frame(up);
-        // Extinction per metre at the camera, per channel (sunlight-
-        // weighted): the d = 0 value of the optical-depth table.
-        let rho_x = optics::densities_at(atm, x);
-        let local_depth: Vec<f32> = (0..nc)
-            .map(|c| {
-                let e: f64 = sun_fold[c]
-                    .iter()
-                    .enumerate()
-                    .map(|(w, f)| f * (0..k).map(|q| ext[q][w] * rho_x[q]).sum::<f64>())
-                    .sum();
-                (e / sun_norm[c].max(1e-300)) as f32
-            })
-            .collect();
         let mut single = vec![vec![0f32; rays_per_slab * per_ray]; scatterers.len()];
         let mut multiple = vec![0f32; rays_per_slab * per_ray];
-        let mut depth = vec![0f32; rays_per_slab * per_ray];
         let mut scratch = RayScratch {
             acc_s: vec![vec![0.0f64; nw]; scatterers.len()],
             acc_m: vec![0.0f64; nw],
@@ -255,33 +228,27 @@ impl RayMarch<'_> {
                 ctx.march_ray(
                     x,
                     v,
-                    &local_depth,
                     RayOut {
                         single: &mut out_single,
                         multiple: &mut multiple[at..at + per_ray],
-                        depth: &mut depth[at..at + per_ray],
                     },
                     &mut scratch,
                 );
             }
         }
-        (single, multiple, depth)
+        (single, multiple)
     }
 
     /// Writes one distance node's row (`at`: its first channel in the
     /// ray's rows) at distance `t` (m): the in-scatter accumulated so far
     /// per metre (`acc`: single per scatterer, multiple; at d = 0 the local
-    /// integrands `local`), and the optical depth per metre from the
-    /// transmittance `tr` (at d = 0 the local extinction `local_depth`).
-    #[allow(clippy::too_many_arguments)]
+    /// integrands `local`).
     fn write_node(
         &self,
         t: f64,
         at: usize,
         (acc_s, acc_m): (&[Vec<f64>], &[f64]),
         (ps, pm): (&[Vec<f64>], &[f64]),
-        tr: &[f64],
-        local_depth: &[f32],
         out: &mut RayOut<'_, '_>,
     ) {
         let nc = self.fold.count();
@@ -301,38 +268,14 @@ impl RayMarch<'_> {
             let v = per_m(acc_m, pm);
             Fold::apply(&self.fold.matrix, &v, &mut out.multiple[at..at + nc]);
         }
-        // Optical depth per metre per channel.
-        for c in 0..nc {
-            let tc: f64 = self.sun_fold[c]
-                .iter()
-                .zip(tr.iter())
-                .map(|(f, t)| f * t)
-                .sum::<f64>()
-                / self.sun_norm[c].max(1e-300);
-            let tau_c = -tc.max(1e-300).ln();
-            let local = local_depth[c] as f64;
-            out.depth[at + c] = if t > 0.0 {
-                (tau_c / t) as f32
-            } else {
-                local as f32
-            };
-        }
     }
 
     /// Marches the ray from the camera at `x` (field frame, m) along unit
     /// `v` to the fog distance, the trapezoid over `substeps` samples per
     /// distance node: at each node the in-scatter per metre (single per
     /// scatterer without its phase, eq. 1's integrand; the field's orders
-    /// ≥ 2, eq. 6's source) and the optical depth per metre, folded to
-    /// channels (`local_depth`: the d = 0 extinction).
-    fn march_ray(
-        &self,
-        x: DVec3,
-        v: DVec3,
-        local_depth: &[f32],
-        mut out: RayOut<'_, '_>,
-        scratch: &mut RayScratch,
-    ) {
+    /// ≥ 2, eq. 6's source), folded to channels.
+    fn march_ray(&self, x: DVec3, v: DVec3, mut out: RayOut<'_, '_>, scratch: &mut RayScratch) {
         let (atm, shadow, field, fold, sizes) =
             (self.atm, self.shadow, self.field, self.fold, self.sizes);
         let (ext, scatterers, fog_distance_m) = (self.ext, self.scatterers, self.fog_distance_m);
@@ -420,7 +363,7 @@ impl RayMarch<'_> {
             if step % sizes.substeps as usize == 0 {
                 let at = step / sizes.substeps as usize * nc;
                 if let Some((_, _, pm, ps)) = &prev {
-                    self.write_node(t, at, (acc_s, acc_m), (ps, pm), tr, local_depth, &mut out);
+                    self.write_node(t, at, (acc_s, acc_m), (ps, pm), &mut out);
                 }
             }
         }

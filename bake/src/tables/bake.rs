@@ -335,23 +335,21 @@ impl Default for Resolution {
     fn default() -> Self {
         Resolution {
             // 449² (was 513²; day, twilight, fog-horizon sets within 0.05
-            // points, session 15), 440² (fog horizon within 0.01, session
-            // 17): room for the sun axes and the multiple table's radii.
-            shadow: 440,
-            // The sun axes reach 18° below the horizon (session 15, issue
-            // 16): 39 single nodes keep today's 0.8–0.9° spacing near the
-            // horizon (32 nodes to −10° had), 6 azimuths instead of 8 pay
-            // for them within 32 MiB. Measured against the stored sets
-            // (docs/where-methods-fail.md "Twilight to −18°"): day Y
-            // median / p99 0.44 / 2.80 → 0.43 / 2.79 %; aerosol loads'
-            // day p99 unchanged with 6 azimuths (`earth-hazy` 6.07 →
-            // 6.06 %); 32 nodes to −18° instead: day p99 2.95 %, sun 0–6°
-            // below p90 4.8 %.
+            // points, session 15), 440² (session 17), 400² (session 18;
+            // the fog sets and the day unchanged): room for the sun axes,
+            // the multiple table's radii and the single tables' 7th azimuth.
+            shadow: 400,
+            // The sun axes reach 18° below the horizon (session 15): 39
+            // nodes keep the 0.8–0.9° spacing near the horizon. 7 azimuths
+            // (session 18; 6 since session 15, 8 before): a node across
+            // the sun, where 6 left the 100 km limb −5.2 % and single
+            // scattering across a sun 8° below −63 % (docs/where-methods-
+            // fail.md "The low sun from altitude"); 8 do not fit in 32 MiB.
             sky: SkySizes {
                 sun: 39,
                 radius: 32,
                 view: 96,
-                azimuth: 6,
+                azimuth: 7,
                 steps: 32,
             },
             // 24 × 6 (was 16 × 8): day p99 2.28 % (docs/accuracy.md, s. 17).
@@ -1067,18 +1065,11 @@ fn fog_sections(c: &Shape<'_>, t: Tables) -> Vec<SectionData> {
         aerial.multiple,
         "aerial_multiple",
     ));
-    // Kept for 1.0 readers (minor versions only add); 1.1 readers use the
-    // segment table below for the transmittance.
-    sections.push(SectionData::table(
-        SectionKind::AerialPerspective,
-        layout,
-        nc,
-        AerialTag::OpticalDepth.code(),
-        false,
-        aerial.axes.to_vec(),
-        aerial.depth,
-        "aerial_optical_depth",
-    ));
+    // The aerial optical depth (tag 1001) is no longer written (format
+    // 1.5): it was kept for 1.0 readers, which cannot open a 1.4 file
+    // anyway (its axis mapping 11); since 1.1 the runtime takes the fog's
+    // transmittance from the segment table below. 2.3 MiB of the default
+    // file.
     sections.push(SectionData::table(
         SectionKind::SegmentDepth,
         layout,
