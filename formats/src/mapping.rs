@@ -157,30 +157,7 @@ pub fn view_split_value(
     r: f64,
     j: f64,
 ) -> f64 {
-    let root = is_root_split(mapping);
-    let half = (n / 2) as f64;
-    let h = (top * top - planet * planet).sqrt();
-    let r = r.clamp(planet, top);
-    let rho = (r * r - planet * planet).max(0.0).sqrt();
-    if j < half {
-        let x = split_fraction(root, j / (half - 1.0));
-        let (d_min, d_max) = (r - planet, rho);
-        let d = d_min + x * (d_max - d_min);
-        if d == 0.0 {
-            -1.0
-        } else {
-            (-(rho * rho + d * d) / (2.0 * r * d)).clamp(-1.0, 1.0)
-        }
-    } else {
-        let x = split_fraction(root, 1.0 - (j - half) / (n as f64 - 1.0 - half));
-        let (d_min, d_max) = (top - r, rho + h);
-        let d = d_min + x * (d_max - d_min);
-        if d == 0.0 {
-            1.0
-        } else {
-            ((h * h - rho * rho - d * d) / (2.0 * r * d)).clamp(-1.0, 1.0)
-        }
-    }
+    split_node(n, mapping, planet, top, r, j).0
 }
 
 /// The ray at node `j` of a horizon-split axis of mapping `mapping` at
@@ -195,18 +172,45 @@ pub fn view_split_ray(
     r: f64,
     j: u32,
 ) -> (f64, f64, bool) {
+    split_node(n, mapping, planet, top, r, j as f64)
+}
+
+/// (zenith cosine, distance to where the ray ends (m), ends on the ground)
+/// at node coordinate `j` of a horizon-split axis: [`view_split_value`]
+/// and [`view_split_ray`].
+fn split_node(
+    n: u32,
+    mapping: AxisMapping,
+    planet: f64,
+    top: f64,
+    r: f64,
+    j: f64,
+) -> (f64, f64, bool) {
     let root = is_root_split(mapping);
-    let half = n / 2;
+    let half = (n / 2) as f64;
     let h = (top * top - planet * planet).sqrt();
     let r = r.clamp(planet, top);
     let rho = (r * r - planet * planet).max(0.0).sqrt();
-    let mu = view_split_value(n, mapping, planet, top, r, j as f64);
     if j < half {
-        let x = split_fraction(root, j as f64 / (half - 1) as f64);
-        (mu, (r - planet) + x * (rho - (r - planet)), true)
+        let x = split_fraction(root, j / (half - 1.0));
+        let (d_min, d_max) = (r - planet, rho);
+        let d = d_min + x * (d_max - d_min);
+        let mu = if d == 0.0 {
+            -1.0
+        } else {
+            (-(rho * rho + d * d) / (2.0 * r * d)).clamp(-1.0, 1.0)
+        };
+        (mu, d, true)
     } else {
-        let x = split_fraction(root, 1.0 - (j - half) as f64 / (n - 1 - half) as f64);
-        (mu, (top - r) + x * (rho + h - (top - r)), false)
+        let x = split_fraction(root, 1.0 - (j - half) / (n as f64 - 1.0 - half));
+        let (d_min, d_max) = (top - r, rho + h);
+        let d = d_min + x * (d_max - d_min);
+        let mu = if d == 0.0 {
+            1.0
+        } else {
+            ((h * h - rho * rho - d * d) / (2.0 * r * d)).clamp(-1.0, 1.0)
+        };
+        (mu, d, false)
     }
 }
 

@@ -794,6 +794,8 @@ impl<'a> Found<'a> {
             });
         }
         multiple.k = consts(&multiple.axes);
+        // One view coordinate serves every sky table.
+        let view_mapping = multiple.axes[2].mapping;
         let mut first_single: Option<[Axis; 4]> = None;
         for s in self.single.iter_mut().flatten() {
             let same = *first_single.get_or_insert(s.0.axes) == s.0.axes;
@@ -804,21 +806,14 @@ impl<'a> Found<'a> {
                     reason: "the single-scattering tables differ in shape or do not span the planet to the top",
                 });
             }
+            if s.0.axes[2].mapping != view_mapping {
+                return Err(LoadError::BadShape {
+                    section: 0,
+                    kind: "sky single scattering",
+                    reason: "the view axis' mapping differs from the multiple-scattering table's (every sky table must have the same)",
+                });
+            }
             s.0.k = consts(&s.0.axes);
-        }
-        // One view coordinate serves every sky table.
-        let view_mapping = multiple.axes[2].mapping;
-        if self
-            .single
-            .iter()
-            .flatten()
-            .any(|s| s.0.axes[2].mapping != view_mapping)
-        {
-            return Err(LoadError::BadShape {
-                section: 0,
-                kind: "sky single scattering",
-                reason: "the view axis' mapping differs from the multiple-scattering table's (every sky table must have the same)",
-            });
         }
         let horizon = match self.single.iter().flatten().next() {
             Some((t, ..)) if t.k.sun_horizon => {
