@@ -365,7 +365,9 @@ fn flags_outside_their_ranges_are_refused_naming_flag_value_and_range() {
             "camera-altitude-m" | "target-altitude-m" | "distance-m" => {
                 s(&["probe-fog", "--method", "single", &f, &v])
             }
-            "stride" => s(&["accuracy", "--tables", &tables, &f, &v]),
+            "stride" | "refine-to" | "refine-max-samples" => {
+                s(&["accuracy", "--tables", &tables, &f, &v])
+            }
             "limit" => s(&["evaluate", "--out", &out, &f, &v]),
             "sun-elevation-deg" | "sun-azimuth-deg" | "fov-deg" | "yaw-deg" | "pitch-deg"
             | "exposure" => s(&["render", "--tables", &tables, "--out", &png, &f, &v]),
@@ -396,6 +398,7 @@ fn flags_outside_their_ranges_are_refused_naming_flag_value_and_range() {
                 "threads",
                 "samples",
                 "stride",
+                "refine-max-samples",
                 "limit",
                 "width",
                 "height",

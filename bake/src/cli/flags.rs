@@ -187,6 +187,20 @@ pub const FLAG_RANGES: &[FlagRange] = &[
         "probe, probe-fog, accuracy, render",
         "Monte Carlo paths per wavelength: two for a standard error, at most 2²⁴",
     ),
+    open_low(
+        "refine-to",
+        0.0,
+        1.0,
+        "accuracy",
+        "a relative standard error of Y, a fraction",
+    ),
+    closed(
+        "refine-max-samples",
+        2.0,
+        16_777_216.0,
+        "accuracy",
+        "Monte Carlo paths per wavelength for one probe, as `--samples`",
+    ),
     closed(
         "stride",
         1.0,

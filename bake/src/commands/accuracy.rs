@@ -25,6 +25,19 @@ pub(crate) struct AccuracyArgs {
     /// with 16 times the paths.
     #[arg(long)]
     pub(crate) refine: bool,
+    /// Recompute the day probes (sun at or above the horizon) whose
+    /// reference Y has a relative standard error above this fraction
+    /// (e.g. 0.005) with the paths that reach it (at most
+    /// --refine-max-samples), computed or read with --reference-csv;
+    /// --csv then writes the refined reference.
+    #[arg(long, value_name = "REL_SE")]
+    pub(crate) refine_to: Option<f64>,
+    /// Also refine the twilight probes with --refine-to.
+    #[arg(long)]
+    pub(crate) refine_twilight: bool,
+    /// The most paths per wavelength --refine-to spends on one probe.
+    #[arg(long, default_value_t = 1 << 18)]
+    pub(crate) refine_max_samples: u64,
     /// Use only every k-th probe (quick checks).
     #[arg(long, default_value_t = 1)]
     pub(crate) stride: usize,
@@ -136,6 +149,10 @@ pub(crate) fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
     use skytables_bake::tools::accuracy;
     check_flag("samples", a.samples as f64)?;
     check_flag("stride", a.stride as f64)?;
+    if let Some(target) = a.refine_to {
+        check_flag("refine-to", target)?;
+    }
+    check_flag("refine-max-samples", a.refine_max_samples as f64)?;
     if let Some(v) = a.max_altitude_m {
         check_flag("max-altitude-m", v)?;
     }
@@ -170,6 +187,27 @@ pub(crate) fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
             }
         }),
     };
+    let mut reference = reference;
+    if let Some(target) = a.refine_to {
+        let twilight = a.refine_twilight;
+        let eligible = move |g: &skytables_bake::solvers::probe::ProbeGeometry| {
+            twilight || g.sun_zenith_deg <= 90.0
+        };
+        let (done, unresolved) = accuracy::refine_to(
+            &atm,
+            &mut reference,
+            target,
+            settings,
+            a.refine_max_samples.max(settings.paths_per_wavelength),
+            &eligible,
+            &mut |k, n| eprintln!("sky-bake accuracy: refining probe {}/{n}", k + 1),
+        );
+        eprintln!(
+            "sky-bake accuracy: {done} probes refined to a standard error of {:.2} % of Y ({unresolved} still above it at {} paths)",
+            100.0 * target,
+            a.refine_max_samples
+        );
+    }
     let mut summaries = Vec::new();
     let mut text = String::new();
     for (index, (path, tables, coverage)) in all_tables.iter().enumerate() {

@@ -170,6 +170,81 @@ pub fn reference(
     r
 }
 
+/// Pools two independent Monte Carlo estimates of the same radiance by
+/// their path counts (unbiased; the variance of the pooled mean follows),
+/// per wavelength sample. Radiance unit as [`mc::McEstimate`].
+fn pool(a: &mc::McEstimate, b: &mc::McEstimate) -> (Vec<f64>, Vec<f64>) {
+    let (na, nb) = (a.paths as f64, b.paths as f64);
+    let (wa, wb) = (na / (na + nb), nb / (na + nb));
+    let mean = a
+        .mean
+        .iter()
+        .zip(&b.mean)
+        .map(|(x, y)| wa * x + wb * y)
+        .collect();
+    let se = a
+        .std_error
+        .iter()
+        .zip(&b.std_error)
+        .map(|(x, y)| ((wa * x).powi(2) + (wb * y).powi(2)).sqrt())
+        .collect();
+    (mean, se)
+}
+
+/// Recomputes the probes of `r` chosen by `eligible` whose luminance (Y)
+/// has a relative standard error above `target_rel_se`, so that the
+/// reference resolves them: a pass with `settings`' paths measures the
+/// noise per path there, a second pass (another seed) takes the paths
+/// that noise needs to reach the target, `(se / target)²` times as many,
+/// at most `max_paths` per wavelength, and the two passes pool by their
+/// path counts. Each probe's estimate replaces the stored one (whose path
+/// count a CSV does not keep). Returns the probes recomputed and, of
+/// those, the ones still above the target at `max_paths`.
+pub fn refine_to(
+    atm: &Atmosphere,
+    r: &mut Reference,
+    target_rel_se: f64,
+    settings: McSettings,
+    max_paths: u64,
+    eligible: &dyn Fn(&ProbeGeometry) -> bool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> (usize, usize) {
+    let fold = ColourFold::new(&atm.wavelengths);
+    let noisy: Vec<usize> = (0..r.probes.len())
+        .filter(|&i| {
+            let (y, se) = (r.xyz[i][1], r.xyz_std_error[i][1]);
+            eligible(&r.probes[i]) && y > 0.0 && se > target_rel_se * y
+        })
+        .collect();
+    let mut unresolved = 0;
+    for (k, &i) in noisy.iter().enumerate() {
+        progress(k, noisy.len());
+        let (viewer, view, sun) = r.probes[i].vectors(atm);
+        let first = mc::reference_radiance(atm, viewer, view, sun, settings);
+        r.seconds += first.seconds;
+        let y = fold.xyz(&first.mean)[1];
+        let se = fold.xyz_std_error(&first.std_error)[1];
+        let (mut mean, mut std_error) = (first.mean.clone(), first.std_error.clone());
+        if y > 0.0 && se > target_rel_se * y {
+            let want = settings.paths_per_wavelength as f64 * (se / (target_rel_se * y)).powi(2);
+            let more = McSettings {
+                paths_per_wavelength: (want.ceil() as u64).clamp(2, max_paths),
+                seed: settings.seed ^ 0xa5a5_0001,
+                ..settings
+            };
+            let second = mc::reference_radiance(atm, viewer, view, sun, more);
+            r.seconds += second.seconds;
+            (mean, std_error) = pool(&first, &second);
+        }
+        r.xyz[i] = fold.xyz(&mean);
+        r.xyz_std_error[i] = fold.xyz_std_error(&std_error);
+        if r.xyz_std_error[i][1] > target_rel_se * r.xyz[i][1] {
+            unresolved += 1;
+        }
+    }
+    (noisy.len(), unresolved)
+}
+
 /// A reference read back from an earlier run's per-probe CSV (columns
 /// altitude_m, sun_zenith_deg, view_zenith_deg, azimuth_deg, ref_X, ref_Y,
 /// ref_Z, ref_Y_std_error, …), checked row by row against `probes` (the
@@ -470,5 +545,93 @@ pub fn single_speed(atm: &Atmosphere, steps: u32) -> SingleSpeed {
         speedup: times.1 / times.0,
         table_error: stats(errs.0),
         direct_error: stats(errs.1),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn estimate(mean: f64, se: f64, paths: u64) -> mc::McEstimate {
+        mc::McEstimate {
+            mean: vec![mean],
+            std_error: vec![se],
+            orders: Default::default(),
+            orders_std_error: Default::default(),
+            paths,
+            vertices: 0,
+            tracking_steps: 0,
+            seconds: 0.0,
+        }
+    }
+
+    #[test]
+    fn pooling_weights_by_paths() {
+        // 1 000 paths at 2.0 ± 0.3 and 3 000 at 1.0 ± 0.1: the mean of all
+        // 4 000 paths, and the standard error of that mean.
+        let (mean, se) = pool(&estimate(2.0, 0.3, 1000), &estimate(1.0, 0.1, 3000));
+        assert!((mean[0] - 1.25).abs() < 1e-12, "{mean:?}");
+        let want = ((0.25f64 * 0.3).powi(2) + (0.75f64 * 0.1).powi(2)).sqrt();
+        assert!((se[0] - want).abs() < 1e-12, "{se:?}");
+    }
+
+    /// A probe noisier than the target is recomputed until it meets it;
+    /// one already within it, and one the filter leaves out, keep their
+    /// stored values.
+    #[test]
+    fn refinement_reaches_its_target_where_it_may() {
+        let atm = Atmosphere::load("earth").unwrap();
+        let g = |sun_zenith_deg: f64| ProbeGeometry {
+            altitude_m: 0.0,
+            sun_zenith_deg,
+            view_zenith_deg: 30.0,
+            azimuth_deg: 90.0,
+        };
+        let probes = vec![g(40.0), g(50.0), g(93.0)];
+        let mut r = Reference {
+            probes: probes.clone(),
+            // Stored values: the first two far too noisy, the second
+            // already precise, the third noisy but in twilight.
+            xyz: vec![[1.0; 3], [1.0; 3], [1.0; 3]],
+            xyz_std_error: vec![[0.5; 3], [0.001; 3], [0.5; 3]],
+            samples: 0,
+            seconds: 0.0,
+        };
+        let settings = McSettings {
+            paths_per_wavelength: 64,
+            seed: 7,
+            ..Default::default()
+        };
+        let day = |p: &ProbeGeometry| p.sun_zenith_deg <= 90.0;
+        let target = 0.03;
+        let (done, unresolved) = refine_to(
+            &atm,
+            &mut r,
+            target,
+            settings,
+            1 << 13,
+            &day,
+            &mut |_, _| {},
+        );
+        assert_eq!((done, unresolved), (1, 0));
+        let (y, se) = (r.xyz[0][1], r.xyz_std_error[0][1]);
+        assert!(y > 0.0 && se <= target * y, "Y {y} ± {se}");
+        assert_eq!((r.xyz[1], r.xyz_std_error[1]), ([1.0; 3], [0.001; 3]));
+        assert_eq!((r.xyz[2], r.xyz_std_error[2]), ([1.0; 3], [0.5; 3]));
+        // The refined value is the radiance there: the same probe from an
+        // independent run of more paths agrees within 4 standard errors.
+        let (viewer, view, sun) = probes[0].vectors(&atm);
+        let more = McSettings {
+            paths_per_wavelength: 1 << 13,
+            seed: 99,
+            ..settings
+        };
+        let e = mc::reference_radiance(&atm, viewer, view, sun, more);
+        let fold = ColourFold::new(&atm.wavelengths);
+        let (y2, se2) = (fold.xyz(&e.mean)[1], fold.xyz_std_error(&e.std_error)[1]);
+        assert!(
+            (y - y2).abs() <= 4.0 * (se * se + se2 * se2).sqrt(),
+            "{y} ± {se} against {y2} ± {se2}"
+        );
     }
 }
