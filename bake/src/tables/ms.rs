@@ -412,6 +412,9 @@ impl MsField {
             mu_s,
         )
     }
+    /// Radius of the field's radius node `j`, m (the nodes are uniform in
+    /// ρ = √(r² − R²)).
+    #[inline]
     fn radius(&self, j: u32) -> f64 {
         mapping::radius_value(
             self.sizes.radius,
@@ -528,7 +531,16 @@ impl MsField {
             let i = (x as u32).min(n.saturating_sub(2));
             (i, x - i as f64)
         };
-        let (jr, fr) = split(cr, s.radius);
+        let (jr, _) = split(cr, s.radius);
+        // Within the interval, linear in the radius, not in ρ: the nodes
+        // are uniform in ρ = √(r² − R²), which near the ground goes as
+        // √(altitude), so a viewer 50 m up took half the 190 m node's
+        // source. At a low sun in haze the source grows fast with the
+        // altitude (the sunlight reaching the air): `earth-hazy`, the
+        // ground's horizon 6° from a sun 2° up, order 2 +13.5 % → +8.1 %,
+        // day p99 5.20 → 4.27 % (docs/accuracy.md, session 19).
+        let (r0, r1) = (self.radius(jr), self.radius(jr + 1));
+        let fr = ((r - r0) / (r1 - r0)).clamp(0.0, 1.0);
         let (js, fs) = split(cs, s.sun);
         let (jm, fm) = split(cm, s.source_mu);
         let (jp, fp) = split(cp, s.source_azimuth);
@@ -2967,6 +2979,37 @@ fn scale_luminance(scale: &[f64], order: &[f64], y_fold: &[f64], lines: usize) -
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The field's source is interpolated linearly in the radius between
+    /// its radius nodes (which are uniform in ρ): a source equal to the
+    /// altitude everywhere reads back as the altitude between the nodes,
+    /// near the ground too (interpolated in ρ, 50 m above the ground read
+    /// as 98 m with the default's 24 nodes).
+    #[test]
+    fn source_is_linear_in_the_radius_between_nodes() {
+        let atm = Atmosphere::load("earth").unwrap();
+        let sizes = crate::tables::bake::Resolution::default().ms;
+        let mut field = MsField::empty(&atm, sizes);
+        let per_radius = field.source_ms.len() / sizes.radius as usize;
+        for j in 0..sizes.radius {
+            let altitude = field.radius(j) - atm.planet_radius_m;
+            field.source_ms[j as usize * per_radius..(j as usize + 1) * per_radius]
+                .iter_mut()
+                .for_each(|v| *v = altitude as f32);
+        }
+        let nw = atm.wavelengths.len();
+        for altitude in [0.0, 20.0, 50.0, 120.0, 190.0, 1000.0, 3500.0, 30e3, 99e3] {
+            let y = DVec3::new(0.3, 0.0, 1.0).normalize() * (atm.planet_radius_m + altitude);
+            let mut out = vec![0.0; nw];
+            field.add_source_function(y, DVec3::new(0.1, 0.7, 0.2).normalize(), &mut out);
+            for v in &out {
+                assert!(
+                    (v - altitude).abs() <= 1e-5 * altitude.max(1.0) + 1e-3,
+                    "{altitude} m read as {v} m"
+                );
+            }
+        }
+    }
 
     /// A shared trace placed at any sun node's position marches the same
     /// sums as the line marched there on its own (single scattering as the
