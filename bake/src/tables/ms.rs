@@ -215,6 +215,13 @@ pub const IRRADIANCE_SH_DEGREE: usize = 4;
 /// Their coefficient count, (degree + 1)².
 pub const IRRADIANCE_SH_COUNT: usize = (IRRADIANCE_SH_DEGREE + 1) * (IRRADIANCE_SH_DEGREE + 1);
 
+/// Within this angle from the sun, degrees, a look direction turns
+/// wholly with the sun between the field's sun nodes
+/// ([`MsField::turned_toward_node`]).
+pub const SUN_TURN_FULL_DEG: f64 = 20.0;
+/// From this angle from the sun on, degrees, it does not turn.
+pub const SUN_TURN_NONE_DEG: f64 = 40.0;
+
 /// Lowest sun zenith cosine of the field grid (the sun 37° below the
 /// horizon); the field is taken as 0 further into the night.
 pub const MS_MU_S_MIN: f64 = -0.6;
@@ -279,6 +286,8 @@ pub struct MsField {
     /// Sun nodes whose sun zenith cosine is at most [`LOG_LEVEL_SUN_COS`]
     /// (the first ones).
     night_nodes: u32,
+    /// Each sun node's sun zenith cosine.
+    sun_node_mu_s: Vec<f64>,
     /// Share of each order (1, 2, …) in the total G, by luminance.
     pub order_shares: Vec<f64>,
     /// Share of the orders after the last computed one, added as its
@@ -511,6 +520,63 @@ impl MsField {
         ((1.0 - fs) * (level - l0).exp(), fs * (level - l1).exp())
     }
 
+    /// The source-table coordinates (μ, φ) at which sun node `i` is read
+    /// for a look direction with local components (`dx` toward the sun's
+    /// azimuth, `dy` across it, `mu` up) under a sun of zenith cosine
+    /// `mu_s`; `plain` are the coordinates of the direction itself.
+    ///
+    /// Near the sun the direction turns with the sun, in the sun's
+    /// vertical plane, by the angle from the sun's zenith angle to the
+    /// node's, so its angle from the sun is the same at both sun nodes of
+    /// an interval: the sources' forward peak (haze's light scattered
+    /// twice, within 15–20° of the sun) then interpolates along the sun
+    /// instead of blurring between two peaks. The field's sun axis is
+    /// Bruneton's, dense near the horizon and coarse above (the last
+    /// interval spans the sun from 37° from the zenith to the zenith), so
+    /// without the turn `earth-hazy` at 1 km looking 5° from a sun 20°
+    /// from the zenith had order 2 −45 % against the reference's order-2
+    /// tally. The turn is whole within [`SUN_TURN_FULL_DEG`] of the sun and
+    /// fades out by [`SUN_TURN_NONE_DEG`], so the horizon (whose edge
+    /// must stay where it is) is not moved when the sun is high, and it is
+    /// made only with the sun above the horizon at the query and the node.
+    #[inline]
+    fn turned_toward_node(
+        &self,
+        mu_s: f64,
+        i: u32,
+        dx: f64,
+        dy: f64,
+        mu: f64,
+        plain: (f64, f64),
+    ) -> (f64, f64) {
+        let s = &self.sizes;
+        let node_mu_s = self.sun_node_mu_s[i as usize];
+        if mu_s <= 0.0 || node_mu_s <= 0.0 {
+            return plain;
+        }
+        let sin_s = (1.0 - mu_s * mu_s).max(0.0).sqrt();
+        let cos_from_sun = dx * sin_s + mu * mu_s;
+        let (full, none) = (
+            SUN_TURN_FULL_DEG.to_radians().cos(),
+            SUN_TURN_NONE_DEG.to_radians().cos(),
+        );
+        let weight = ((cos_from_sun - none) / (full - none)).clamp(0.0, 1.0);
+        if weight == 0.0 {
+            return plain;
+        }
+        let turn = weight * (node_mu_s.acos() - mu_s.acos());
+        let (sin_t, cos_t) = turn.sin_cos();
+        // Rotation in the sun's vertical plane taking the sun's zenith
+        // angle θ to θ + turn.
+        let x = dx * cos_t + mu * sin_t;
+        let z = (mu * cos_t - dx * sin_t).clamp(-1.0, 1.0);
+        let phi = dy.abs().atan2(x);
+        (
+            mapping::linear_coord(s.source_mu, -1.0, 1.0, z),
+            mapping::linear_coord(s.source_azimuth, 0.0, std::f64::consts::PI, phi),
+        )
+    }
+
     #[inline]
     fn add_source_in(&self, table: &[f32], levels: &[f32], y: DVec3, d: DVec3, out: &mut [f64]) {
         let s = &self.sizes;
@@ -542,8 +608,12 @@ impl MsField {
         let (r0, r1) = (self.radius(jr), self.radius(jr + 1));
         let fr = ((r - r0) / (r1 - r0)).clamp(0.0, 1.0);
         let (js, fs) = split(cs, s.sun);
-        let (jm, fm) = split(cm, s.source_mu);
-        let (jp, fp) = split(cp, s.source_azimuth);
+        // Each sun corner's (μ, φ) corners: the direction turned with the
+        // sun near it ([`MsField::turned_toward_node`]).
+        let turned = [0, 1].map(|ds| {
+            let (mu_k, phi_k) = self.turned_toward_node(mu_s, js + ds, dh.x, dh.y, mu, (cm, cp));
+            (split(mu_k, s.source_mu), split(phi_k, s.source_azimuth))
+        });
         // The 16 corners' offsets and weights (zero weights dropped), then
         // one pass per chunk of wavelengths accumulating in f32 (the table
         // is f32; 16 products of it lose nothing a f64 sum would keep).
@@ -557,6 +627,7 @@ impl MsField {
                 if w_rs == 0.0 {
                     continue;
                 }
+                let ((jm, fm), (jp, fp)) = turned[ds as usize];
                 for (dm, wm) in [(0, 1.0 - fm), (1, fm)] {
                     for (dp, wp) in [(0, 1.0 - fp), (1, fp)] {
                         let w = w_rs * wm * wp;
@@ -2743,6 +2814,17 @@ impl MsField {
             source_current: Vec::new(),
             ln_level_ms: Vec::new(),
             ln_level_current: Vec::new(),
+            sun_node_mu_s: (0..sizes.sun)
+                .map(|i| {
+                    mapping::sun_value(
+                        sizes.sun,
+                        atm.planet_radius_m,
+                        atm.top_radius_m,
+                        MS_MU_S_MIN,
+                        i as f64,
+                    )
+                })
+                .collect(),
             night_nodes: (0..sizes.sun)
                 .take_while(|&i| {
                     let mu_s = mapping::sun_value(
@@ -2979,6 +3061,71 @@ fn scale_luminance(scale: &[f64], order: &[f64], y_fold: &[f64], lines: usize) -
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Near the sun a look direction turns with the sun to each sun node:
+    /// the sun's own direction reads each node's sun direction, a
+    /// direction 10° beyond the sun reads 10° beyond the node's sun, one
+    /// 60° from it reads where it is, and with the sun below the horizon
+    /// nothing turns.
+    #[test]
+    fn directions_near_the_sun_turn_with_it_between_sun_nodes() {
+        let atm = Atmosphere::load("earth").unwrap();
+        let sizes = crate::tables::bake::Resolution::default().ms;
+        let field = MsField::empty(&atm, sizes);
+        let top = sizes.sun - 1;
+        let node_zenith = field.sun_node_mu_s[top as usize - 1].acos();
+        let sun_zenith = 0.5 * node_zenith;
+        let mu_s = sun_zenith.cos();
+        let coords = |zenith: f64, azimuth: f64| {
+            let (dx, dy, mu) = (
+                zenith.sin() * azimuth.cos(),
+                zenith.sin() * azimuth.sin(),
+                zenith.cos(),
+            );
+            let plain = (
+                mapping::linear_coord(sizes.source_mu, -1.0, 1.0, mu),
+                mapping::linear_coord(
+                    sizes.source_azimuth,
+                    0.0,
+                    std::f64::consts::PI,
+                    dy.abs().atan2(dx),
+                ),
+            );
+            (
+                field.turned_toward_node(mu_s, top - 1, dx, dy, mu, plain),
+                plain,
+            )
+        };
+        let want = |zenith: f64| mapping::linear_coord(sizes.source_mu, -1.0, 1.0, zenith.cos());
+        let ten = 10f64.to_radians();
+        for (zenith, expect) in [
+            (sun_zenith, node_zenith),
+            (sun_zenith + ten, node_zenith + ten),
+        ] {
+            let ((cm, cp), _) = coords(zenith, 0.0);
+            assert!(
+                (cm - want(expect)).abs() < 1e-9 && cp.abs() < 1e-9,
+                "{cm} {cp}"
+            );
+        }
+        let (turned, plain) = coords(sun_zenith + 60f64.to_radians(), 0.3);
+        assert_eq!(turned, plain);
+        let low = field.sun_node_mu_s.iter().position(|&m| m > 0.0).unwrap() as u32;
+        let (dx, mu) = (0.1f64, 0.0f64);
+        let plain = (1.0, 2.0);
+        assert_eq!(
+            field.turned_toward_node(-0.01, low, dx, 0.0, mu, plain),
+            plain
+        );
+        assert_eq!(
+            field.turned_toward_node(0.01, low - 1, dx, 0.0, mu, plain),
+            plain
+        );
+        assert!(
+            node_zenith > 0.5,
+            "the top interval is wide: {node_zenith} rad"
+        );
+    }
 
     /// The field's source is interpolated linearly in the radius between
     /// its radius nodes (which are uniform in ρ): a source equal to the
