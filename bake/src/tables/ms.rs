@@ -3062,6 +3062,81 @@ fn scale_luminance(scale: &[f64], order: &[f64], y_fold: &[f64], lines: usize) -
 mod tests {
     use super::*;
 
+    /// The order-2 source near the sun in haze, with the sun between two
+    /// field sun nodes, against a direct integral over the sphere of the
+    /// phase function times single scattering from the quadrature (the
+    /// sun's forward peak scattered twice, which the field once read
+    /// 0.52× by blurring it between the sun nodes). Directions 2–20°
+    /// beyond a sun 20° from the zenith, 760 m up in `earth-hazy`.
+    #[test]
+    fn order_two_source_near_the_sun_matches_a_direct_integral() {
+        let atm = Atmosphere::load("earth-hazy").unwrap().resampled(5);
+        let shadow = ShadowTable::build(&atm, 257, 257);
+        let mut sizes = crate::tables::bake::Resolution::default()
+            .for_aerosol(&atm)
+            .ms;
+        sizes.max_order = 2;
+        sizes.lines_per_direction = 4;
+        let f = precompute_multiple_summed(&atm, &shadow, sizes, 1e-9, Summation::EveryOrder);
+        let nw = atm.wavelengths.len();
+        let fold = crate::physics::spectrum::ColourFold::new(&atm.wavelengths);
+        let mu_s = 20f64.to_radians().cos();
+        let top = f.sun_node_mu_s.len() - 1;
+        assert!(
+            f.sun_node_mu_s[top - 1] < mu_s,
+            "the sun lies between the top nodes"
+        );
+        let x = DVec3::new((1.0 - mu_s * mu_s).sqrt(), 0.0, mu_s) * f.radius(2);
+        let (e_sun, _, up) = local_frame(x);
+        let rho = optics::densities_at(&atm, x);
+        for off_deg in [2.0f64, 5.0, 10.0, 20.0] {
+            let zenith = mu_s.acos() + off_deg.to_radians();
+            let d = (up * zenith.cos() + e_sun * zenith.sin()).normalize();
+            let mut table = vec![0.0; nw];
+            f.add_source_function(x, d, &mut table);
+            // Rings about d, quadratic in the angle (fine near d), and
+            // sectors around it.
+            let (rings, around) = (48, 24);
+            let helper = if d.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+            let (b1, b2) = (
+                d.cross(helper).normalize(),
+                d.cross(d.cross(helper).normalize()),
+            );
+            let mut direct = vec![0.0; nw];
+            for a in 0..rings {
+                let edge = |k: usize| std::f64::consts::PI * (k as f64 / rings as f64).powi(2);
+                let (c0, c1) = (edge(a).cos(), edge(a + 1).cos());
+                let t = (0.5 * (c0 + c1)).acos();
+                let dw = 2.0 * std::f64::consts::PI * (c0 - c1) / around as f64;
+                for b in 0..around {
+                    let psi = 2.0 * std::f64::consts::PI * (b as f64 + 0.5) / around as f64;
+                    let w = (d * t.cos() + (b1 * psi.cos() + b2 * psi.sin()) * t.sin()).normalize();
+                    let l1 = crate::solvers::single::compute_single_scattering(
+                        &atm,
+                        x,
+                        w,
+                        DVec3::Z,
+                        None,
+                    )
+                    .radiance();
+                    for (k, o) in direct.iter_mut().enumerate() {
+                        let (mut num, mut den) = (0.0, 0.0);
+                        for (sp, r) in atm.species.iter().zip(&rho) {
+                            num += sp.scattering_per_m[k] * r * sp.phase.eval(w.dot(d));
+                            den += sp.scattering_per_m[k] * r;
+                        }
+                        *o += num / den * l1[k] * dw;
+                    }
+                }
+            }
+            let ratio = fold.xyz(&table)[1] / fold.xyz(&direct)[1];
+            assert!(
+                (ratio - 1.0).abs() < 0.1,
+                "{off_deg}° beyond the sun: field / direct {ratio:.3}"
+            );
+        }
+    }
+
     /// Near the sun a look direction turns with the sun to each sun node:
     /// the sun's own direction reads each node's sun direction, a
     /// direction 10° beyond the sun reads 10° beyond the node's sun, one
