@@ -145,8 +145,8 @@ pub(crate) fn write_accuracy_csv(
     Ok(())
 }
 
-pub(crate) fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
-    use skytables_bake::tools::accuracy;
+/// The numeric flags of `accuracy`, each in its range.
+fn check_accuracy_flags(a: &AccuracyArgs) -> Result<(), Failure> {
     check_flag("samples", a.samples as f64)?;
     check_flag("stride", a.stride as f64)?;
     if let Some(target) = a.refine_to {
@@ -159,6 +159,12 @@ pub(crate) fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
     if let Some(v) = a.min_sun_elevation_deg {
         check_flag("min-sun-elevation-deg", v)?;
     }
+    Ok(())
+}
+
+pub(crate) fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
+    use skytables_bake::tools::accuracy;
+    check_accuracy_flags(&a)?;
     let atm = Atmosphere::load(&a.atmosphere).map_err(|e| Failure::Input(e.to_string()))?;
     if a.single_speed {
         return run_single_speed(&atm, a.json);
@@ -174,7 +180,7 @@ pub(crate) fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
         seed: a.seed,
         ..Default::default()
     };
-    let reference = match &a.reference_csv {
+    let mut reference = match &a.reference_csv {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .map_err(|e| Failure::Io(format!("cannot read {}: {e}", path.display())))?;
@@ -187,26 +193,8 @@ pub(crate) fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
             }
         }),
     };
-    let mut reference = reference;
     if let Some(target) = a.refine_to {
-        let twilight = a.refine_twilight;
-        let eligible = move |g: &skytables_bake::solvers::probe::ProbeGeometry| {
-            twilight || g.sun_zenith_deg <= 90.0
-        };
-        let (done, unresolved) = accuracy::refine_to(
-            &atm,
-            &mut reference,
-            target,
-            settings,
-            a.refine_max_samples.max(settings.paths_per_wavelength),
-            &eligible,
-            &mut |k, n| eprintln!("sky-bake accuracy: refining probe {}/{n}", k + 1),
-        );
-        eprintln!(
-            "sky-bake accuracy: {done} probes refined to a standard error of {:.2} % of Y ({unresolved} still above it at {} paths)",
-            100.0 * target,
-            a.refine_max_samples
-        );
+        refine_reference(&a, &atm, &mut reference, target, settings);
     }
     let mut summaries = Vec::new();
     let mut text = String::new();
@@ -269,6 +257,35 @@ pub(crate) fn run_accuracy(a: AccuracyArgs) -> Result<(), Failure> {
         return emit(&serde_json::Value::Array(summaries).to_string());
     }
     emit(text.trim_end())
+}
+
+/// `--refine-to`: the day probes (and with `--refine-twilight` the rest)
+/// whose reference Y is noisier than `target` recomputed in place.
+fn refine_reference(
+    a: &AccuracyArgs,
+    atm: &Atmosphere,
+    reference: &mut skytables_bake::tools::accuracy::Reference,
+    target: f64,
+    settings: McSettings,
+) {
+    let twilight = a.refine_twilight;
+    let eligible = move |g: &skytables_bake::solvers::probe::ProbeGeometry| {
+        twilight || g.sun_zenith_deg <= 90.0
+    };
+    let (done, unresolved) = skytables_bake::tools::accuracy::refine_to(
+        atm,
+        reference,
+        target,
+        settings,
+        a.refine_max_samples.max(settings.paths_per_wavelength),
+        &eligible,
+        &mut |k, n| eprintln!("sky-bake accuracy: refining probe {}/{n}", k + 1),
+    );
+    eprintln!(
+        "sky-bake accuracy: {done} probes refined to a standard error of {:.2} % of Y ({unresolved} still above it at {} paths)",
+        100.0 * target,
+        a.refine_max_samples
+    );
 }
 
 pub(crate) fn stats_median_se(r: &skytables_bake::tools::accuracy::Reference) -> f64 {
