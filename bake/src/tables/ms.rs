@@ -217,7 +217,7 @@ pub const IRRADIANCE_SH_COUNT: usize = (IRRADIANCE_SH_DEGREE + 1) * (IRRADIANCE_
 
 /// Within this angle from the sun, degrees, a look direction turns
 /// wholly with the sun between the field's sun nodes
-/// ([`MsField::turned_toward_node`]).
+/// (`MsField::turned_toward_node`).
 pub const SUN_TURN_FULL_DEG: f64 = 20.0;
 /// From this angle from the sun on, degrees, it does not turn.
 pub const SUN_TURN_NONE_DEG: f64 = 40.0;
