@@ -288,6 +288,10 @@ pub struct MsField {
     night_nodes: u32,
     /// Each sun node's sun zenith cosine.
     sun_node_mu_s: Vec<f64>,
+    /// Each sun node's sun zenith angle, rad.
+    sun_node_zenith: Vec<f64>,
+    /// Each radius node's radius, m (uniform in ρ = √(r² − R²)).
+    radius_nodes: Vec<f64>,
     /// Share of each order (1, 2, …) in the total G, by luminance.
     pub order_shares: Vec<f64>,
     /// Share of the orders after the last computed one, added as its
@@ -400,13 +404,7 @@ fn local_frame(p: DVec3) -> (DVec3, DVec3, DVec3) {
 
 impl MsField {
     fn mu_s(&self, i: u32) -> f64 {
-        mapping::sun_value(
-            self.sizes.sun,
-            self.planet_radius_m,
-            self.top_radius_m,
-            MS_MU_S_MIN,
-            i as f64,
-        )
+        self.sun_node_mu_s[i as usize]
     }
 
     /// Node coordinate of sun zenith cosine `mu_s` on the field's sun axis
@@ -425,12 +423,7 @@ impl MsField {
     /// ρ = √(r² − R²)).
     #[inline]
     fn radius(&self, j: u32) -> f64 {
-        mapping::radius_value(
-            self.sizes.radius,
-            self.planet_radius_m,
-            self.top_radius_m,
-            j as f64,
-        )
+        self.radius_nodes[j as usize]
     }
     fn src_index(&self, j: u32, i: u32, a: u32, b: u32) -> usize {
         let s = &self.sizes;
@@ -550,8 +543,7 @@ impl MsField {
         plain: (f64, f64),
     ) -> (f64, f64) {
         let s = &self.sizes;
-        let node_mu_s = self.sun_node_mu_s[i as usize];
-        if mu_s <= 0.0 || node_mu_s <= 0.0 {
+        if mu_s <= 0.0 || self.sun_node_mu_s[i as usize] <= 0.0 {
             return plain;
         }
         let sin_s = (1.0 - mu_s * mu_s).max(0.0).sqrt();
@@ -564,7 +556,7 @@ impl MsField {
         if weight == 0.0 {
             return plain;
         }
-        let turn = weight * (node_mu_s.acos() - mu_s.acos());
+        let turn = weight * (self.sun_node_zenith[i as usize] - mu_s.acos());
         let (sin_t, cos_t) = turn.sin_cos();
         // Rotation in the sun's vertical plane taking the sun's zenith
         // angle θ to θ + turn.
@@ -2796,6 +2788,17 @@ impl MsField {
     /// wavelengths, zeroed sums and source tables.
     fn empty(atm: &Atmosphere, sizes: MsSizes) -> Self {
         let nw = atm.wavelengths.len();
+        let sun_node_mu_s: Vec<f64> = (0..sizes.sun)
+            .map(|i| {
+                mapping::sun_value(
+                    sizes.sun,
+                    atm.planet_radius_m,
+                    atm.top_radius_m,
+                    MS_MU_S_MIN,
+                    i as f64,
+                )
+            })
+            .collect();
         MsField {
             sizes,
             directions: Vec::new(),
@@ -2814,29 +2817,22 @@ impl MsField {
             source_current: Vec::new(),
             ln_level_ms: Vec::new(),
             ln_level_current: Vec::new(),
-            sun_node_mu_s: (0..sizes.sun)
-                .map(|i| {
-                    mapping::sun_value(
-                        sizes.sun,
+            night_nodes: sun_node_mu_s
+                .iter()
+                .take_while(|&&mu_s| mu_s <= LOG_LEVEL_SUN_COS)
+                .count() as u32,
+            sun_node_zenith: sun_node_mu_s.iter().map(|m| m.acos()).collect(),
+            sun_node_mu_s,
+            radius_nodes: (0..sizes.radius)
+                .map(|j| {
+                    mapping::radius_value(
+                        sizes.radius,
                         atm.planet_radius_m,
                         atm.top_radius_m,
-                        MS_MU_S_MIN,
-                        i as f64,
+                        j as f64,
                     )
                 })
                 .collect(),
-            night_nodes: (0..sizes.sun)
-                .take_while(|&i| {
-                    let mu_s = mapping::sun_value(
-                        sizes.sun,
-                        atm.planet_radius_m,
-                        atm.top_radius_m,
-                        MS_MU_S_MIN,
-                        i as f64,
-                    );
-                    mu_s <= LOG_LEVEL_SUN_COS
-                })
-                .count() as u32,
             order_shares: Vec::new(),
             extrapolated_share: 0.0,
             order_seconds: Vec::new(),
