@@ -17,7 +17,7 @@ pub const ENDIAN_MARKER: u32 = 0x0102_0304;
 /// Major format version written by this code. A reader refuses newer majors.
 pub const FORMAT_MAJOR: u16 = 1;
 /// Minor format version written by this code. Minor versions only add.
-pub const FORMAT_MINOR: u16 = 5;
+pub const FORMAT_MINOR: u16 = 6;
 /// Size of the fixed header, bytes.
 pub const HEADER_SIZE: usize = 128;
 /// Size of one section directory entry, bytes.
@@ -322,6 +322,15 @@ pub enum AxisMapping {
     /// viewer, or the nadir to 10° below the horizontal of one at 1 km, in
     /// one interval of 24 nodes.
     ViewCosineSplitRoot = 12,
+    /// Sun zenith cosine from `lo` (μ_s,min) to `hi` = 1 (format 1.6):
+    /// [`SunCosine`](AxisMapping::SunCosine)'s axis of n −
+    /// [`crate::mapping::ZENITH_SUN_NODES`] nodes with that many more
+    /// inside its top interval, uniform in √a of Bruneton's fraction a
+    /// there (about uniform in the sun's zenith angle;
+    /// [`crate::mapping::sun_zenith_coord_from_fraction`]). For the light
+    /// scattered more than once in haze, whose forward peak turns with the
+    /// sun.
+    SunCosineZenith = 13,
 }
 
 impl AxisMapping {
@@ -341,6 +350,7 @@ impl AxisMapping {
             10 => CosineQuadratic,
             11 => SunHorizon,
             12 => ViewCosineSplitRoot,
+            13 => SunCosineZenith,
             _ => return None,
         })
     }
@@ -359,6 +369,7 @@ impl AxisMapping {
             DistanceQuadratic => "distance (quadratic)",
             CosineQuadratic => "cosine, quadratic about the horizontal",
             SunHorizon => "sun cosine from the viewer's horizon (dense about it)",
+            SunCosineZenith => "sun cosine (Bruneton's, with nodes added near the zenith)",
             ViewCosineSplitRoot => {
                 "view cosine, horizon split, square root of the distance fraction"
             }

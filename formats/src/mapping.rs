@@ -478,6 +478,67 @@ pub fn sun_coord_from_fraction<T: Real>(a: T, inv_big_a: T, n: u32) -> T {
     clamp(u, T::from_f64(0.0), one) * T::from_f64(n.saturating_sub(1) as f64)
 }
 
+/// Nodes that a [`SunCosineZenith`](crate::layout::AxisMapping::SunCosineZenith)
+/// axis adds inside the top interval of Bruneton's axis of the other
+/// nodes. Bruneton's mapping is uniform in the sun's cosine near the
+/// zenith, so its last interval spans the sun from about 42° from the
+/// zenith to the zenith (36 nodes down to 18° below the horizon); in haze
+/// the light scattered two and more times keeps the forward peak's shape
+/// about the sun, and interpolating it over 42° of the sun's travel left
+/// a ground viewer's sky −11 % toward and +26 % away from a sun 20° from
+/// the zenith (optical depth 1). Five nodes make that interval six of
+/// about 7°.
+pub const ZENITH_SUN_NODES: u32 = 5;
+
+/// Bruneton's fraction a ([`sun_fraction`]) at node n − 2 of a
+/// [`SunCosine`](crate::layout::AxisMapping::SunCosine) axis of `n`
+/// nodes with 1/A = `inv_big_a` ([`sun_inverse_span`]): the top interval
+/// runs from it to a = 0 (the zenith).
+pub fn sun_top_fraction(inv_big_a: f64, n: u32) -> f64 {
+    if n < 2 {
+        return 0.0;
+    }
+    let u = (n as f64 - 2.0) / (n as f64 - 1.0);
+    (1.0 - u) / (u + inv_big_a)
+}
+
+/// Node coordinate on a sun axis of `n` nodes from Bruneton's fraction
+/// `a` ([`sun_fraction`]), 1/A = `inv_big_a`: Bruneton's axis
+/// ([`sun_coord_from_fraction`]) of n − `extra` nodes, whose top interval
+/// (a from `a_top` = [`sun_top_fraction`] of it to 0) holds `extra` more
+/// nodes, uniform in √a (near the zenith a grows as 1 − μ_s, so √a as
+/// the sun's zenith angle). `extra` = 0 is Bruneton's axis.
+#[inline(always)]
+pub fn sun_zenith_coord_from_fraction<T: Real>(
+    a: T,
+    inv_big_a: T,
+    a_top: T,
+    n: u32,
+    extra: u32,
+) -> T {
+    let file = n.saturating_sub(extra);
+    if extra == 0 || !(a < a_top) {
+        return sun_coord_from_fraction(a, inv_big_a, file);
+    }
+    let within = T::from_f64(1.0) - (max0(a) / a_top).sqrt();
+    T::from_f64(file as f64 - 2.0) + within * T::from_f64(extra as f64 + 1.0)
+}
+
+/// Sun zenith cosine at node coordinate `x` of the axis of
+/// [`sun_zenith_coord_from_fraction`] (`n` nodes, `extra` of them in
+/// Bruneton's top interval; planet and top radii, m; μ_s,min).
+pub fn sun_zenith_value(n: u32, extra: u32, planet: f64, top: f64, mu_s_min: f64, x: f64) -> f64 {
+    let file = n.saturating_sub(extra);
+    let top_node = file as f64 - 2.0;
+    if extra == 0 || x <= top_node {
+        return sun_value(file, planet, top, mu_s_min, x);
+    }
+    let inv_big_a = sun_inverse_span(planet, top, mu_s_min);
+    let a_top = sun_top_fraction(inv_big_a, file);
+    let root = (1.0 - (x - top_node) / (extra as f64 + 1.0)).max(0.0);
+    sun_cosine_from_fraction(planet, top, a_top * root * root).min(1.0)
+}
+
 /// The knot of a [`SunHorizon`](crate::layout::AxisMapping::SunHorizon)
 /// axis at radius r (ρ = √(r² − R²), both m): the sun zenith cosine that
 /// the axis puts where the ground's horizon is on a
@@ -1177,6 +1238,74 @@ mod tests {
             assert!(
                 root_horizon < 1.0,
                 "h {h} ground {ground}: {root_horizon}° at the horizon"
+            );
+        }
+    }
+
+    /// Mapping 13: its nodes below Bruneton's top interval are Bruneton's
+    /// (an axis of n − 5 nodes), the zenith is the last node, the five
+    /// added nodes lie inside that interval about evenly in the zenith
+    /// angle, every node's cosine maps back onto it (f64 and the
+    /// runtime's f32), and 0 added nodes is Bruneton's axis bit for bit.
+    #[test]
+    fn sun_zenith_axis_adds_nodes_inside_the_top_interval() {
+        let (n, extra, mu_min) = (41u32, ZENITH_SUN_NODES, -0.309);
+        let file = n - extra;
+        let inv = sun_inverse_span(R, T, mu_min);
+        let a_top = sun_top_fraction(inv, file);
+        let shell = Shell::<f64>::new(R, T);
+        let coord = |mu: f64| {
+            let a = sun_fraction(&shell, R, mu);
+            sun_zenith_coord_from_fraction(a, inv, a_top, n, extra)
+        };
+        let shell32 = Shell::<f32>::new(R, T);
+        let coord32 = |mu: f64| {
+            let a = sun_fraction(&shell32, R as f32, mu as f32);
+            sun_zenith_coord_from_fraction(a, inv as f32, a_top as f32, n, extra)
+        };
+        for i in 0..file - 1 {
+            let mu = sun_zenith_value(n, extra, R, T, mu_min, i as f64);
+            assert_eq!(mu, sun_value(file, R, T, mu_min, i as f64), "node {i}");
+        }
+        assert_eq!(
+            sun_zenith_value(n, extra, R, T, mu_min, (n - 1) as f64),
+            1.0
+        );
+        let zenith = |i: u32| sun_zenith_value(n, extra, R, T, mu_min, i as f64).acos();
+        let top = zenith(file - 2);
+        assert!(top.to_degrees() > 35.0 && top.to_degrees() < 50.0, "{top}");
+        for i in file - 2..n - 1 {
+            let step = (zenith(i) - zenith(i + 1)).to_degrees();
+            let even = top.to_degrees() / (extra + 1) as f64;
+            assert!(
+                (step - even).abs() < 0.25 * even,
+                "interval {i}: {step:.2}°"
+            );
+        }
+        for i in 0..n {
+            let mu = sun_zenith_value(n, extra, R, T, mu_min, i as f64);
+            assert!(
+                (coord(mu) - i as f64).abs() < 1e-6,
+                "node {i}: {}",
+                coord(mu)
+            );
+            assert!(
+                (coord32(mu) - i as f32).abs() < 2e-3,
+                "node {i} in f32: {}",
+                coord32(mu)
+            );
+        }
+        // Monotone, and Bruneton's for no added nodes.
+        let mut last = -1.0;
+        for k in 0..=2000 {
+            let mu = mu_min + (1.0 - mu_min) * k as f64 / 2000.0;
+            let x = coord(mu);
+            assert!(x >= last, "{mu}: {x} < {last}");
+            last = x;
+            let a = sun_fraction(&shell, R, mu);
+            assert_eq!(
+                sun_zenith_coord_from_fraction(a, inv, sun_top_fraction(inv, n), n, 0),
+                sun_coord_from_fraction(a, inv, n)
             );
         }
     }

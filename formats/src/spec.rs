@@ -375,7 +375,16 @@ const SPLIT_VIEW: AxisSpec = AxisSpec {
     range: Range::Shell,
 };
 const SKY_SINGLE_AXES: [AxisSpec; 4] = [SKY_SINGLE_SUN, RADIUS, SPLIT_VIEW, COS_PHI];
-const SKY_AXES: [AxisSpec; 4] = [SUN, RADIUS, SPLIT_VIEW, COS_PHI];
+/// The multiple sky table's sun axis: with nodes added near the zenith
+/// since 1.6 (hazy bakes), Bruneton's otherwise.
+const SKY_MULTIPLE_SUN: AxisSpec = AxisSpec {
+    name: "sun cosine with nodes near the zenith",
+    mapping: AxisMapping::SunCosineZenith,
+    earlier: Some(AxisMapping::SunCosine),
+    count: Count::AtLeast(2),
+    range: Range::SunCosine,
+};
+const SKY_MULTIPLE_AXES: [AxisSpec; 4] = [SKY_MULTIPLE_SUN, RADIUS, SPLIT_VIEW, COS_PHI];
 const FIELD_AXES: [AxisSpec; 2] = [SUN, RADIUS];
 const SEGMENT_AXES: [AxisSpec; 3] = [
     RADIUS,
@@ -473,7 +482,7 @@ pub const SPECS: [SectionSpec; 18] = [
     ),
     spec(
         SectionKind::SkyMultiple,
-        &SKY_AXES,
+        &SKY_MULTIPLE_AXES,
         Colour,
         Grid,
         LinearOrLog,
@@ -745,6 +754,9 @@ fn wants_mapping(m: AxisMapping) -> &'static str {
         }
         AxisMapping::ViewCosineSplitRoot => {
             "the spec wants 12 (view cosine, horizon split, square root) or 3 (view cosine, horizon split)"
+        }
+        AxisMapping::SunCosineZenith => {
+            "the spec wants 13 (sun cosine with nodes near the zenith) or 4 (sun cosine)"
         }
     }
 }

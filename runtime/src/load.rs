@@ -165,6 +165,13 @@ pub(crate) struct AxisConsts {
     /// single sky tables, which share one sun axis, have this mapping.)
     /// The sun axis' node coordinate of the horizon (μ_s = 0; mapping 4).
     pub sun_horizon_x: f32,
+    /// Nodes added in the top interval of the sun axis
+    /// ([`AxisMapping::SunCosineZenith`](skytables_formats::layout::AxisMapping::SunCosineZenith):
+    /// [`mapping::ZENITH_SUN_NODES`]; 0 for Bruneton's axis).
+    pub sun_zenith_extra: u32,
+    /// Bruneton's fraction a where that interval begins
+    /// ([`mapping::sun_top_fraction`]).
+    pub sun_top_a: f32,
 }
 
 /// The constants for a sun axis from `mu_s_min` and a radius axis up to
@@ -176,6 +183,8 @@ pub(crate) fn axis_consts(planet: f64, top: f64, mu_s_min: f64, r_max: f64) -> A
         radius_inv_h: if h_r > 0.0 { (1.0 / h_r) as f32 } else { 0.0 },
         sun_horizon: false,
         sun_horizon_x: 0.0,
+        sun_zenith_extra: 0,
+        sun_top_a: 0.0,
     }
 }
 
@@ -226,6 +235,8 @@ const NO_CONSTS: AxisConsts = AxisConsts {
     radius_inv_h: 0.0,
     sun_horizon: false,
     sun_horizon_x: 0.0,
+    sun_zenith_extra: 0,
+    sun_top_a: 0.0,
 };
 
 const NO_HORIZON: SunHorizonConsts = SunHorizonConsts {
@@ -778,11 +789,30 @@ impl<'a> Found<'a> {
                 reason: "planet and top radii are not 0 < R < R_top",
             });
         }
-        let consts = |axes: &[Axis]| AxisConsts {
-            // Mapping 11 from μ_s,min ≥ 0 is mapping 4 (its definition).
-            sun_horizon: axes[0].mapping == AxisMapping::SunHorizon && axes[0].lo < 0.0,
-            ..axis_consts(planet, top, axes[0].lo, axes[1].hi)
+        let consts = |axes: &[Axis]| {
+            let k = axis_consts(planet, top, axes[0].lo, axes[1].hi);
+            let extra = match axes[0].mapping {
+                AxisMapping::SunCosineZenith => mapping::ZENITH_SUN_NODES,
+                _ => 0,
+            };
+            let file = axes[0].count.saturating_sub(extra);
+            AxisConsts {
+                // Mapping 11 from μ_s,min ≥ 0 is mapping 4 (its definition).
+                sun_horizon: axes[0].mapping == AxisMapping::SunHorizon && axes[0].lo < 0.0,
+                sun_zenith_extra: extra,
+                sun_top_a: mapping::sun_top_fraction(k.sun_inv_big_a as f64, file) as f32,
+                ..k
+            }
         };
+        if multiple.axes[0].mapping == AxisMapping::SunCosineZenith
+            && multiple.axes[0].count < mapping::ZENITH_SUN_NODES + 2
+        {
+            return Err(LoadError::BadShape {
+                section: 0,
+                kind: "sky multiple scattering",
+                reason: "its sun axis (mapping 13) has fewer than 7 nodes: 5 near the zenith and Bruneton's 2",
+            });
+        }
         let sky_ok = |a: &[Axis; 4]| {
             a[2].lo == planet && a[2].hi == top && a[1].lo == planet && a[1].hi <= top
         };

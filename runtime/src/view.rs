@@ -44,7 +44,14 @@ pub(crate) fn sun_radius(sky: &Sky<'_>, t: &Table4<'_>, g: &SkyGeometry) -> SunR
         let x_b = h.knots.ground_u(g.rho, g.sun_a) * (n[0] - 1) as f32;
         mapping::sun_horizon_rescale(x_b, &h.nodes)
     } else {
-        mapping::sun_coord_from_fraction(g.sun_a, t.k.sun_inv_big_a, n[0])
+        // Mapping 13 (its nodes added near the zenith) or 4 (extra 0).
+        mapping::sun_zenith_coord_from_fraction(
+            g.sun_a,
+            t.k.sun_inv_big_a,
+            t.k.sun_top_a,
+            n[0],
+            t.k.sun_zenith_extra,
+        )
     };
     let cr = mapping::radius_coord_from_rho(g.rho, t.k.radius_inv_h, n[1]);
     let (i0, f0) = AxisCoord::full(cs, n[0]).split();

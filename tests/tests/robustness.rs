@@ -599,6 +599,120 @@ fn single_tables_are_read_on_the_sun_mapping_they_name() {
     );
 }
 
+/// A hazy bake's multiple sky table has its sun axis on mapping 13
+/// (format 1.6: Bruneton's with nodes added near the zenith), and the
+/// runtime reads it on the mapping the file names: with the single tables
+/// emptied (their log values set to −80) so that the sky is the multiple
+/// table's alone, the file relabelled 13 → 4 reads, from the ground
+/// straight up, at mapping 4's sun of each node what the file read at
+/// mapping 13's sun of that node, and something else at mapping 13's sun
+/// near the zenith. Mapping 13 on an axis of fewer than 7 nodes is refused
+/// by name.
+#[test]
+fn the_multiple_table_is_read_on_the_sun_mapping_it_names() {
+    use skytables_formats::mapping;
+    let atm = Atmosphere::load("earth-hazy").unwrap().resampled(5);
+    let mut r = Resolution::small().for_aerosol(&atm);
+    r.shadow = 65;
+    let settings = BakeSettings {
+        scene: Scene::default(),
+        resolution: r,
+        channels: Channels::Xyz,
+        storage: Default::default(),
+    };
+    let baked = bake(&atm, &settings, &mut |_| {});
+    let bytes = skytables_bake::tables::bake::encode_baked(&baked);
+    let (words, n) = (skytab::aligned_words(&bytes), bytes.len());
+    let parsed = skytab::parse(skytab::aligned_bytes(&words, n)).unwrap();
+    let dir = parsed.header.directory_offset as usize;
+    let mapping_at = |i: usize| dir + i * layout::ENTRY_SIZE + 48 + 4;
+    let multiple = layout::SectionKind::SkyMultiple as u32;
+    let single = layout::SectionKind::SkySingle as u32;
+    let mi = parsed
+        .entries
+        .iter()
+        .position(|e| e.kind == multiple)
+        .unwrap();
+    let axis = parsed.entries[mi].axes[0];
+    assert_eq!(axis.mapping, layout::AxisMapping::SunCosineZenith);
+    assert!(axis.count >= mapping::ZENITH_SUN_NODES + 2);
+    let singles: Vec<(usize, usize)> = parsed
+        .entries
+        .iter()
+        .filter(|e| e.kind == single)
+        .map(|e| {
+            assert_eq!(e.encoding, layout::ValueEncoding::Log as u32);
+            (e.offset as usize, e.length as usize)
+        })
+        .collect();
+    let variant = |code: u32| {
+        let mut w = words.clone();
+        {
+            let b = &mut bytemuck::cast_slice_mut::<u32, u8>(&mut w)[..n];
+            put_u32(b, mapping_at(mi), code);
+            for &(at, len) in &singles {
+                for v in b[at..at + len].chunks_exact_mut(4) {
+                    v.copy_from_slice(&(-80f32).to_le_bytes());
+                }
+            }
+            let at = |o: usize| u64::from_le_bytes(b[o..o + 8].try_into().unwrap());
+            let count = u32::from_le_bytes(b[20..24].try_into().unwrap()) as u64;
+            let dir = at(24);
+            let end = dir + count * layout::ENTRY_SIZE as u64;
+            let d = layout::fnv1a64(&b[dir as usize..end as usize]);
+            b[layout::DIRECTORY_CHECKSUM_AT..][..8].copy_from_slice(&d.to_le_bytes());
+            let h = layout::fnv1a64(&b[..layout::HEADER_CHECKSUM_AT]);
+            b[layout::HEADER_CHECKSUM_AT..][..8].copy_from_slice(&h.to_le_bytes());
+        }
+        w
+    };
+    let (wa, wb) = (
+        variant(layout::AxisMapping::SunCosineZenith as u32),
+        variant(layout::AxisMapping::SunCosine as u32),
+    );
+    let new = Sky::from_bytes(skytab::aligned_bytes(&wa, n)).unwrap();
+    let old = Sky::from_bytes(skytab::aligned_bytes(&wb, n)).expect("mapping 4 opens");
+    let (r, top) = (atm.planet_radius_m, atm.top_radius_m);
+    let ground = Vec3::new(0.0, 0.0, r as f32);
+    let sun_of = |mu: f64| Vec3::new((1.0 - mu * mu).max(0.0).sqrt() as f32, 0.0, mu as f32);
+    let extra = mapping::ZENITH_SUN_NODES;
+    let mut differ = 0;
+    for i in 0..axis.count {
+        let mu_new = mapping::sun_zenith_value(axis.count, extra, r, top, axis.lo, i as f64);
+        let mu_old = mapping::sun_value(axis.count, r, top, axis.lo, i as f64);
+        let a = new.radiance_xyz(ground, Vec3::Z, sun_of(mu_new));
+        let b = old.radiance_xyz(ground, Vec3::Z, sun_of(mu_old));
+        assert!(a.y > 0.0, "node {i}: {a}");
+        assert!(
+            (a - b).abs().max_element() <= 2e-3 * a.abs().max_element(),
+            "node {i}: {a} at mu_s {mu_new} (mapping 13), {b} at {mu_old} (mapping 4)"
+        );
+        if (mu_new - mu_old).abs() > 1e-3 {
+            let c = old.radiance_xyz(ground, Vec3::Z, sun_of(mu_new));
+            assert!((c.y / a.y - 1.0).abs() > 1e-3, "node {i}: {c} {a}");
+            differ += 1;
+        }
+    }
+    assert!(differ >= extra, "{differ} nodes moved");
+    // The tiny file's multiple table has 3 sun nodes.
+    let parsed = skytab::parse(tiny_bytes()).unwrap();
+    let dir = parsed.header.directory_offset as usize;
+    let at = parsed
+        .entries
+        .iter()
+        .position(|e| e.kind == multiple)
+        .unwrap();
+    assert!(parsed.entries[at].axes[0].count < 7);
+    let code = layout::AxisMapping::SunCosineZenith as u32;
+    let refused = open_edited_sealed(|b| put_u32(b, dir + at * layout::ENTRY_SIZE + 48 + 4, code))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        refused.contains("mapping 13") && refused.contains("fewer than 7"),
+        "{refused}"
+    );
+}
+
 /// Files before format 1.5, whose sky tables' view axis is on mapping 3
 /// (the distance fraction itself within each half), still open and are
 /// read on the mapping they name: with the single tables emptied (their

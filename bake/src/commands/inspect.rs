@@ -47,6 +47,11 @@ pub(crate) fn axis_range_text(
             "sun zenith cosine {lo:.4} to {hi} (sun elevation {:.1}° to 90°; Bruneton's, dense near the horizon)",
             elevation(lo)
         ),
+        SunCosineZenith => format!(
+            "sun zenith cosine {lo:.4} to {hi} (sun elevation {:.1}° to 90°; Bruneton's, dense near the horizon, with {} nodes added between about 42° from the zenith and the zenith)",
+            elevation(lo),
+            skytables_formats::mapping::ZENITH_SUN_NODES
+        ),
         SunHorizon => format!(
             "sun zenith cosine {lo:.4} to {hi} (sun elevation {:.1}° to 90°), measured from the viewer's horizon (each altitude's shadow edge on one coordinate, dense about it)",
             elevation(lo)

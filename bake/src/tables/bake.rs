@@ -74,6 +74,10 @@ pub struct Resolution {
     /// the atmosphere's span ([`Atmosphere::resampled`]); 0 keeps the
     /// atmosphere's own samples.
     pub spectral_bins: u32,
+    /// Whether the multiple sky table's sun axis has nodes added near the
+    /// zenith ([`AxisMapping::SunCosineZenith`], haze: [`Self::for_aerosol`]),
+    /// not Bruneton's alone.
+    pub multiple_sun_zenith: bool,
 }
 
 /// The source of the sun's column densities in the single-scattering sky
@@ -221,6 +225,19 @@ impl Resolution {
             self.ms.source_azimuth *= 2;
         }
         if haze {
+            // The light scattered more than once keeps haze's forward peak
+            // about the sun, and Bruneton's sun axes (the field's and the
+            // multiple table's) span the sun from about 42° from the zenith
+            // to the zenith in one interval: both get
+            // [`mapping::ZENITH_SUN_NODES`] more inside it. Measured on a
+            // ground viewer 63° from the zenith under a sun 20° from it,
+            // optical depth 1: −10.6 % toward the sun (azimuth 50°) and
+            // +26 % away from it (150°) with neither; either alone moved
+            // them by under 3 points; both: +0.2 and +7.4 %
+            // (docs/accuracy.md, session 20).
+            self.ms.zenith_sun = mapping::ZENITH_SUN_NODES;
+            self.sky_multiple.sun += mapping::ZENITH_SUN_NODES;
+            self.multiple_sun_zenith = true;
             self.sky_multiple.view *= 2;
             // Half again the multiple table's radius nodes, up to the
             // field's (`ms.radius`: the default's 24 since session 17,
@@ -278,6 +295,7 @@ impl Resolution {
             ms: MsSizes {
                 radius: 12,
                 sun: 20,
+                zenith_sun: 0,
                 source_mu: 8,
                 source_azimuth: 4,
                 steps: 16,
@@ -308,6 +326,7 @@ impl Resolution {
             },
             sun_columns: SunColumns::ShadowTable,
             spectral_bins: 0,
+            multiple_sun_zenith: false,
         }
     }
 
@@ -370,6 +389,7 @@ impl Default for Resolution {
                 // `earth-hazy` 3.18 → 1.57 %, for 14 % more field time
                 // (docs/accuracy.md, sessions 9 and 10).
                 sun: 38,
+                zenith_sun: 0,
                 source_mu: 16,
                 source_azimuth: 8,
                 // Measured: 12 steps from order 3 on keep the day median
@@ -427,6 +447,7 @@ impl Default for Resolution {
             // accurate against the 41-wavelength reference as the 41
             // samples themselves, and bake in two thirds of the time.
             spectral_bins: 15,
+            multiple_sun_zenith: false,
         }
     }
 }
@@ -565,18 +586,11 @@ fn compute(
         atm,
         &shadow,
         &field,
-        &multiple_domain(domain),
+        &multiple_domain(domain, &res),
         &res.sky_multiple,
         fold,
     );
     lap("multiple scattering (sky table gather)", stages, timer);
-
-    progress("transmittance and irradiance");
-    let (tr_r, tr_mu) = res.transmittance;
-    let transmittance = derived::precompute_transmittance(atm, &shadow, tr_r, tr_mu, fold);
-    let (direct, diffuse) = derived::precompute_irradiance(atm, &shadow, &field, fold);
-    let (voxels, voxel_dirs) = derived::voxel_tables(atm, &field, fold);
-    lap("transmittance, irradiance, voxels", stages, timer);
 
     progress("aerial perspective");
     // Fog is for cameras looking at terrain: the aerial tables cover camera
@@ -598,6 +612,17 @@ fn compute(
     let (segment_columns, columns_axes) =
         super::aerial::precompute_segment_columns(atm, res.columns, fog_max_r, fog_distance_m);
     lap("aerial perspective", stages, timer);
+
+    // The gather and the fog have read the field's sources on every sun
+    // node; the file's field sections take Bruneton's.
+    let field = field.on_file_sun_nodes();
+    progress("transmittance and irradiance");
+    let (tr_r, tr_mu) = res.transmittance;
+    let transmittance = derived::precompute_transmittance(atm, &shadow, tr_r, tr_mu, fold);
+    let (direct, diffuse) = derived::precompute_irradiance(atm, &shadow, &field, fold);
+    let (voxels, voxel_dirs) = derived::voxel_tables(atm, &field, fold);
+    lap("transmittance, irradiance, voxels", stages, timer);
+
     let tables = Tables {
         shadow,
         single,
@@ -623,9 +648,12 @@ fn compute(
 /// no such edge, and the horizon axis measured no better for it (session
 /// 16, twilight medians: `earth` 1.41 → 1.38 %, `earth-hazy` 1.91 → 1.89,
 /// aerosol × 10 2.81 → 2.41, but τ 1 1.42 → 1.60 and τ 2 2.76 → 2.96 %).
-fn multiple_domain(d: &SkyDomain) -> SkyDomain {
+fn multiple_domain(d: &SkyDomain, res: &Resolution) -> SkyDomain {
     SkyDomain {
-        sun_mapping: AxisMapping::SunCosine,
+        sun_mapping: match res.multiple_sun_zenith {
+            true => AxisMapping::SunCosineZenith,
+            false => AxisMapping::SunCosine,
+        },
         ..*d
     }
 }
@@ -942,7 +970,9 @@ fn sky_sections(c: &Shape<'_>, t: &mut Tables) -> Vec<SectionData> {
         nc,
         0,
         log_sky,
-        multiple_domain(domain).axes(&res.sky_multiple).to_vec(),
+        multiple_domain(domain, &res)
+            .axes(&res.sky_multiple)
+            .to_vec(),
         std::mem::take(&mut t.sky_ms),
         "sky_multiple",
     ));

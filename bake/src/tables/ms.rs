@@ -186,8 +186,15 @@ impl Cells {
 pub struct MsSizes {
     /// Radius nodes of the field.
     pub radius: u32,
-    /// Sun-cosine nodes of the field (Bruneton's sun mapping from `MS_MU_S_MIN` to 1).
+    /// Sun-cosine nodes of the field (Bruneton's sun mapping from
+    /// `MS_MU_S_MIN` to 1): the nodes the file's field sections carry.
     pub sun: u32,
+    /// Sun nodes added inside the top interval of that axis (from its
+    /// last node below the zenith, about 42° from it, to the zenith),
+    /// uniform in the sun's zenith angle ([`field_sun_value`]). The field
+    /// is computed on every node and its sources read on every node; the
+    /// file's field sections keep Bruneton's ([`MsField::on_file_sun_nodes`]).
+    pub zenith_sun: u32,
     /// Direction nodes of the source table: zenith cosine.
     pub source_mu: u32,
     /// Direction nodes of the source table: cos φ.
@@ -286,6 +293,9 @@ pub struct MsField {
     /// Sun nodes whose sun zenith cosine is at most [`LOG_LEVEL_SUN_COS`]
     /// (the first ones).
     night_nodes: u32,
+    /// Sun nodes on Bruneton's axis (the file's); `sizes.sun` minus these
+    /// were added in its top interval ([`MsSizes::zenith_sun`]).
+    file_sun: u32,
     /// Each sun node's sun zenith cosine.
     sun_node_mu_s: Vec<f64>,
     /// Each sun node's sun zenith angle, rad.
@@ -411,11 +421,10 @@ impl MsField {
     /// (Bruneton's mapping, dense near the horizon where twilight falls off).
     #[inline]
     pub fn sun_coord(&self, mu_s: f64) -> f64 {
-        mapping::sun_coord(
-            self.sizes.sun,
-            self.planet_radius_m,
-            self.top_radius_m,
-            MS_MU_S_MIN,
+        field_sun_coord(
+            self.file_sun,
+            self.sizes.sun - self.file_sun,
+            (self.planet_radius_m, self.top_radius_m),
             mu_s,
         )
     }
@@ -2303,6 +2312,29 @@ pub enum Summation {
     ExtrapolateTail,
 }
 
+/// Sun zenith cosine of node `i` of a field's sun axis: Bruneton's
+/// mapping with `file` nodes from [`MS_MU_S_MIN`] to 1, with `extra`
+/// nodes inserted into its top interval as a
+/// [`SunCosineZenith`](skytables_formats::layout::AxisMapping::SunCosineZenith)
+/// axis has them ([`mapping::sun_zenith_value`]). `radii` = (planet,
+/// top), m.
+pub fn field_sun_value(file: u32, extra: u32, radii: (f64, f64), i: u32) -> f64 {
+    mapping::sun_zenith_value(file + extra, extra, radii.0, radii.1, MS_MU_S_MIN, i as f64)
+}
+
+/// Node coordinate of sun zenith cosine `mu_s` on the axis of
+/// [`field_sun_value`] ([`mapping::sun_zenith_coord_from_fraction`]).
+pub fn field_sun_coord(file: u32, extra: u32, radii: (f64, f64), mu_s: f64) -> f64 {
+    let (planet, top) = radii;
+    if extra == 0 {
+        return mapping::sun_coord(file, planet, top, MS_MU_S_MIN, mu_s);
+    }
+    let inv_big_a = mapping::sun_inverse_span(planet, top, MS_MU_S_MIN);
+    let a = mapping::sun_fraction(&mapping::Shell::<f64>::new(planet, top), planet, mu_s);
+    let a_top = mapping::sun_top_fraction(inv_big_a, file);
+    mapping::sun_zenith_coord_from_fraction(a, inv_big_a, a_top, file + extra, extra)
+}
+
 /// The Lambert-reflected radiance at ground point `g` (planet-centred,
 /// m) that lines starting on the ground carry into the next order (the
 /// paper's §5 ground term, the initial value of eq. (8)): albedo/π times
@@ -2312,17 +2344,16 @@ pub enum Summation {
 fn lambert_ground(
     atm: &Atmosphere,
     coef: &Coefficients,
-    sun_nodes: u32,
+    (file_sun, sun_nodes): (u32, u32),
     prev: &[Vec<f64>],
     g: DVec3,
     out: &mut [f64],
 ) {
     let mu_s = g.z / g.length();
-    let cs = mapping::sun_coord(
-        sun_nodes,
-        atm.planet_radius_m,
-        atm.top_radius_m,
-        MS_MU_S_MIN,
+    let cs = field_sun_coord(
+        file_sun,
+        sun_nodes - file_sun,
+        (atm.planet_radius_m, atm.top_radius_m),
         mu_s,
     );
     let i = (cs as usize).min(sun_nodes as usize - 2);
@@ -2482,6 +2513,7 @@ pub fn precompute_multiple_summed(
 ) -> MsField {
     let coef = Coefficients::new(atm);
     let mut field = MsField::empty(atm, sizes);
+    let (sizes, file_sun) = (field.sizes, field.file_sun);
     let field_lines = field_lines(atm, &field);
     let inputs = order_inputs(atm, shadow, &coef, &field, &field_lines);
     field.set_cells(&field_lines);
@@ -2500,7 +2532,14 @@ pub fn precompute_multiple_summed(
     for order in 1..=sizes.max_order.max(1) {
         let t_order = std::time::Instant::now();
         let ground_radiance = |g: DVec3, out: &mut [f64]| {
-            lambert_ground(atm, &coef, sizes.sun, &prev_ground_irradiance, g, out)
+            lambert_ground(
+                atm,
+                &coef,
+                (file_sun, sizes.sun),
+                &prev_ground_irradiance,
+                g,
+                out,
+            )
         };
         let pass = OrderPass::new(
             (atm, shadow, &field, &coef),
@@ -2784,20 +2823,64 @@ impl MsField {
         self.irradiance_sh = vec![0.0; n_nodes * IRRADIANCE_SH_COUNT * self.nw];
     }
 
+    /// This field on the file's sun nodes (Bruneton's,
+    /// [`MsSizes::sun`]): the nodes added in the top interval
+    /// ([`MsSizes::zenith_sun`]) dropped from every per-node array, so the
+    /// file's field sections (irradiance, harmonics, voxels) keep their
+    /// axis. A field without added nodes is returned as it is.
+    pub fn on_file_sun_nodes(mut self) -> Self {
+        let total = self.sizes.sun as usize;
+        let file = self.file_sun as usize;
+        if file == total {
+            return self;
+        }
+        // The nodes kept: all but the top one of Bruneton's, then the zenith.
+        let keep: Vec<usize> = (0..file - 1).chain([total - 1]).collect();
+        // `v` laid out `[outer][sun][inner]`: the kept sun slabs.
+        let pick = |v: &[f32], outer: usize| -> Vec<f32> {
+            let inner = v.len() / (outer * total);
+            (0..outer)
+                .flat_map(|o| keep.iter().map(move |&i| (o * total + i) * inner))
+                .flat_map(|at| v[at..at + inner].iter().copied())
+                .collect()
+        };
+        let pick64 = |v: &[f64], outer: usize| -> Vec<f64> {
+            let inner = v.len() / (outer * total);
+            (0..outer)
+                .flat_map(|o| keep.iter().map(move |&i| (o * total + i) * inner))
+                .flat_map(|at| v[at..at + inner].iter().copied())
+                .collect()
+        };
+        let radius = self.sizes.radius as usize;
+        self.g_total = pick64(&self.g_total, 1);
+        self.sky_irradiance = pick64(&self.sky_irradiance, 1);
+        self.upward_irradiance = pick64(&self.upward_irradiance, 1);
+        self.irradiance_sh = pick64(&self.irradiance_sh, 1);
+        self.source_ms = pick(&self.source_ms, radius);
+        self.ln_level_ms = pick(&self.ln_level_ms, radius);
+        self.source_current = Vec::new();
+        self.ln_level_current = Vec::new();
+        self.directions = keep.iter().map(|&i| self.directions[i].clone()).collect();
+        self.solid_angles = keep.iter().map(|&i| self.solid_angles[i].clone()).collect();
+        self.sun_node_mu_s = keep.iter().map(|&i| self.sun_node_mu_s[i]).collect();
+        self.sun_node_zenith = keep.iter().map(|&i| self.sun_node_zenith[i]).collect();
+        self.sizes.sun = self.file_sun;
+        self.sizes.zenith_sun = 0;
+        self
+    }
+
     /// A field with no orders yet: its sizes, the atmosphere's radii and
     /// wavelengths, zeroed sums and source tables.
     fn empty(atm: &Atmosphere, sizes: MsSizes) -> Self {
         let nw = atm.wavelengths.len();
+        let file_sun = sizes.sun;
+        let sizes = MsSizes {
+            sun: sizes.sun + sizes.zenith_sun,
+            ..sizes
+        };
+        let radii = (atm.planet_radius_m, atm.top_radius_m);
         let sun_node_mu_s: Vec<f64> = (0..sizes.sun)
-            .map(|i| {
-                mapping::sun_value(
-                    sizes.sun,
-                    atm.planet_radius_m,
-                    atm.top_radius_m,
-                    MS_MU_S_MIN,
-                    i as f64,
-                )
-            })
+            .map(|i| field_sun_value(file_sun, sizes.zenith_sun, radii, i))
             .collect();
         MsField {
             sizes,
@@ -2823,6 +2906,7 @@ impl MsField {
                 .count() as u32,
             sun_node_zenith: sun_node_mu_s.iter().map(|m| m.acos()).collect(),
             sun_node_mu_s,
+            file_sun,
             radius_nodes: (0..sizes.radius)
                 .map(|j| {
                     mapping::radius_value(
@@ -3058,14 +3142,20 @@ fn scale_luminance(scale: &[f64], order: &[f64], y_fold: &[f64], lines: usize) -
 mod tests {
     use super::*;
 
-    /// The order-2 source near the sun in haze, with the sun between two
-    /// field sun nodes, against a direct integral over the sphere of the
-    /// phase function times single scattering from the quadrature (the
-    /// sun's forward peak scattered twice, which the field once read
-    /// 0.52× by blurring it between the sun nodes). Directions 2–20°
-    /// beyond a sun 20° from the zenith, 760 m up in `earth-hazy`.
+    /// The order-2 source in haze, with the sun about 20° from the zenith
+    /// (inside Bruneton's top sun interval, 42° to 0°; between two of the
+    /// nodes added there), against a direct integral
+    /// over the sphere of the phase function times single scattering from
+    /// the quadrature, in `earth-hazy`:
+    /// - 2–20° beyond the sun, 760 m up (the sun's forward peak scattered
+    ///   twice, which the field once read 0.52× by blurring it between
+    ///   the sun nodes: the turn, [`MsField::turned_toward_node`]);
+    /// - on the ground 63° from the zenith toward and away from the sun,
+    ///   and 80° from it opposite (without the nodes added near the zenith,
+    ///   [`MsSizes::zenith_sun`], 0.86×, 1.44× and 1.28×: the source
+    ///   mixed the sun at 42° and at the zenith).
     #[test]
-    fn order_two_source_near_the_sun_matches_a_direct_integral() {
+    fn order_two_source_in_haze_matches_a_direct_integral() {
         let atm = Atmosphere::load("earth-hazy").unwrap().resampled(5);
         let shadow = ShadowTable::build(&atm, 257, 257);
         let mut sizes = crate::tables::bake::Resolution::default()
@@ -3073,23 +3163,24 @@ mod tests {
             .ms;
         sizes.max_order = 2;
         sizes.lines_per_direction = 4;
+        assert!(sizes.zenith_sun > 0, "haze adds sun nodes near the zenith");
         let f = precompute_multiple_summed(&atm, &shadow, sizes, 1e-9, Summation::EveryOrder);
         let nw = atm.wavelengths.len();
         let fold = crate::physics::spectrum::ColourFold::new(&atm.wavelengths);
-        let mu_s = 20f64.to_radians().cos();
-        let top = f.sun_node_mu_s.len() - 1;
-        assert!(
-            f.sun_node_mu_s[top - 1] < mu_s,
-            "the sun lies between the top nodes"
-        );
-        let x = DVec3::new((1.0 - mu_s * mu_s).sqrt(), 0.0, mu_s) * f.radius(2);
-        let (e_sun, _, up) = local_frame(x);
-        let rho = optics::densities_at(&atm, x);
-        for off_deg in [2.0f64, 5.0, 10.0, 20.0] {
-            let zenith = mu_s.acos() + off_deg.to_radians();
-            let d = (up * zenith.cos() + e_sun * zenith.sin()).normalize();
+        // The sun midway (in angle) between the two nodes about 20° from
+        // the zenith.
+        let z = &f.sun_node_zenith;
+        let i = (0..z.len() - 1)
+            .find(|&i| z[i] >= 20f64.to_radians() && z[i + 1] < 20f64.to_radians())
+            .expect("a sun interval holds 20°");
+        let mu_s = (0.5 * (z[i] + z[i + 1])).cos();
+        assert!(z[i] - z[i + 1] > 4f64.to_radians() && z[i] - z[i + 1] < 10f64.to_radians());
+        // field / direct, luminance, at planet-centred x toward look
+        // direction d.
+        let ratio = |x: DVec3, d: DVec3| {
             let mut table = vec![0.0; nw];
             f.add_source_function(x, d, &mut table);
+            let rho = optics::densities_at(&atm, x);
             // Rings about d, quadratic in the angle (fine near d), and
             // sectors around it.
             let (rings, around) = (48, 24);
@@ -3125,10 +3216,30 @@ mod tests {
                     }
                 }
             }
-            let ratio = fold.xyz(&table)[1] / fold.xyz(&direct)[1];
+            fold.xyz(&table)[1] / fold.xyz(&direct)[1]
+        };
+        let sun_at = DVec3::new((1.0 - mu_s * mu_s).sqrt(), 0.0, mu_s);
+        let x = sun_at * f.radius(2);
+        let (e_sun, e_y, up) = local_frame(x);
+        for off_deg in [2.0f64, 5.0, 10.0, 20.0] {
+            let zenith = mu_s.acos() + off_deg.to_radians();
+            let d = (up * zenith.cos() + e_sun * zenith.sin()).normalize();
+            let q = ratio(x, d);
             assert!(
-                (ratio - 1.0).abs() < 0.1,
-                "{off_deg}° beyond the sun: field / direct {ratio:.3}"
+                (q - 1.0).abs() < 0.1,
+                "{off_deg}° beyond the sun: field / direct {q:.3}"
+            );
+        }
+        let ground = sun_at * (f.radius(0) + 5.0);
+        let (e_sun, e_y2, up) = local_frame(ground);
+        assert!((e_y2 - e_y).length() < 1e-9);
+        for (zenith_deg, azimuth_deg) in [(62.9f64, 50.0f64), (62.9, 150.0), (80.0, 180.0)] {
+            let (z, a) = (zenith_deg.to_radians(), azimuth_deg.to_radians());
+            let d = up * z.cos() + e_sun * (z.sin() * a.cos()) + e_y * (z.sin() * a.sin());
+            let q = ratio(ground, d);
+            assert!(
+                (q - 1.0).abs() < 0.1,
+                "the ground, {zenith_deg}° from the zenith, {azimuth_deg}° from the sun: field / direct {q:.3}"
             );
         }
     }
@@ -3334,6 +3445,7 @@ mod tests {
         let sizes = MsSizes {
             radius: 8,
             sun: 9,
+            zenith_sun: 0,
             source_mu: 8,
             source_azimuth: 4,
             steps: 32,
@@ -3576,6 +3688,7 @@ mod energy {
         let sizes = MsSizes {
             radius: 12,
             sun: 12,
+            zenith_sun: 0,
             ..sizes()
         };
         assert_returns_the_sunlight(rayleigh, sizes);
@@ -3593,6 +3706,7 @@ mod energy {
         let sizes = MsSizes {
             radius: 12,
             sun: 12,
+            zenith_sun: 0,
             ..crate::tables::bake::Resolution::default()
                 .for_aerosol(&hazy)
                 .ms
@@ -3663,6 +3777,7 @@ mod energy {
             let sizes = MsSizes {
                 radius: 8,
                 sun: 10,
+                zenith_sun: 0,
                 ..crate::tables::bake::Resolution::default()
                     .for_aerosol(&atm)
                     .ms
@@ -3781,6 +3896,7 @@ mod energy {
             let sizes = MsSizes {
                 radius: 8,
                 sun: 10,
+                zenith_sun: 0,
                 max_order: 8,
                 ..base
             };
@@ -3813,6 +3929,7 @@ mod consistency {
         let sizes = MsSizes {
             radius: 8,
             sun: 9,
+            zenith_sun: 0,
             source_mu: 8,
             source_azimuth: 4,
             steps: 32,

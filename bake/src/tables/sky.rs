@@ -44,8 +44,10 @@ pub struct SkyDomain {
     /// Lowest sun zenith cosine tabulated.
     pub mu_s_min: f64,
     /// The sun axis' mapping: [`AxisMapping::SunHorizon`] (the sun
-    /// measured from each radius's own horizon) or
-    /// [`AxisMapping::SunCosine`] (the ground's at every radius).
+    /// measured from each radius's own horizon),
+    /// [`AxisMapping::SunCosine`] (the ground's at every radius) or
+    /// [`AxisMapping::SunCosineZenith`] (the ground's with nodes added
+    /// near the zenith).
     #[serde(skip)]
     pub sun_mapping: AxisMapping,
     /// The view axis' mapping: [`AxisMapping::ViewCosineSplitRoot`] (the
@@ -94,6 +96,14 @@ impl SkyDomain {
                 let ranges = (self.mu_s_min, self.max_radius_m);
                 mapping::sun_horizon_value(s.sun, (planet, top), ranges, r, i as f64)
             }
+            AxisMapping::SunCosineZenith => mapping::sun_zenith_value(
+                s.sun,
+                mapping::ZENITH_SUN_NODES,
+                planet,
+                top,
+                self.mu_s_min,
+                i as f64,
+            ),
             _ => mapping::sun_value(s.sun, planet, top, self.mu_s_min, i as f64),
         }
     }
