@@ -238,6 +238,17 @@ impl Resolution {
             self.ms.zenith_sun = mapping::ZENITH_SUN_NODES;
             self.sky_multiple.sun += mapping::ZENITH_SUN_NODES;
             self.multiple_sun_zenith = true;
+            // The field's lines place their march nodes half by their
+            // optical depth (as the single sky tables' rays do): the
+            // quadratic nodes of a line from the ground leave the
+            // aerosol's 1.2 km scale height to two or three of them. Day
+            // median / p99 (scripts/aerosol-loads.sh, session 20): τ 2
+            // 1.30 / 9.12 → 1.11 / 6.20 % (the ground's horizon 38° from a
+            // sun 35° up −9.1 → −6.2 %, as 24 late steps instead of 12
+            // gave, at no cost), τ 1 1.05 → 0.85 % median, `earth-hazy`
+            // 0.79 → 0.63 %; its twilight median 1.17 → 1.33 %. Not in the
+            // clear sky: `earth`'s twilight median 0.95 → 1.34 %.
+            self.ms.depth_spread_lines = true;
             self.sky_multiple.view *= 2;
             // Half again the multiple table's radius nodes, up to the
             // field's (`ms.radius`: the default's 24 since session 17,
@@ -304,6 +315,7 @@ impl Resolution {
                 lines_per_direction: 4,
                 late_lines_per_direction: 2,
                 max_order: DEFAULT_MAX_ORDER,
+                depth_spread_lines: false,
             },
             transmittance: (32, 128),
             aerial: super::aerial::AerialSizes {
@@ -401,6 +413,7 @@ impl Default for Resolution {
                 lines_per_direction: 4,
                 late_lines_per_direction: 2,
                 max_order: DEFAULT_MAX_ORDER,
+                depth_spread_lines: false,
             },
             transmittance: (64, 256),
             aerial: super::aerial::AerialSizes {

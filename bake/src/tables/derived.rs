@@ -91,7 +91,7 @@ pub fn precompute_sky_multiple(
                         d,
                         ray.length_m,
                         ray.ground,
-                        sizes.steps,
+                        (sizes.steps, 0.0),
                     )
                 })
                 .collect()

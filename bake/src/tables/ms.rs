@@ -214,6 +214,11 @@ pub struct MsSizes {
     pub late_lines_per_direction: u32,
     /// Highest order computed.
     pub max_order: u32,
+    /// Whether the lines' march nodes follow their optical depth
+    /// ([`crate::tables::sky::DEPTH_SPREAD`] of the way, as the single sky
+    /// tables' rays do): in haze the aerosol's 1.2 km scale height falls
+    /// between the quadratic nodes of a line from the ground.
+    pub depth_spread_lines: bool,
 }
 
 /// Degree of the irradiance spherical harmonics (L4: the clamped cosine's
@@ -759,7 +764,7 @@ impl LineTrace {
         ext32: &[Vec<f32>],
         r: f64,
         dl: DVec3,
-        steps: u32,
+        (steps, spread): (u32, f64),
     ) -> Option<Self> {
         let x = DVec3::new(0.0, 0.0, r);
         let d = dl.normalize();
@@ -773,7 +778,7 @@ impl LineTrace {
             d,
             span.t_end,
             span.hits_ground,
-            steps,
+            (steps, spread),
         ))
     }
 
@@ -789,7 +794,7 @@ impl LineTrace {
         d: DVec3,
         t_end: f64,
         ground: bool,
-        steps: u32,
+        steps: (u32, f64),
     ) -> Self {
         let x = DVec3::new(0.0, 0.0, r);
         Self::from_point(atm, shadow, ext32, x, d.z, d, t_end, ground, steps)
@@ -807,7 +812,7 @@ impl LineTrace {
         d: DVec3,
         t_end: f64,
         ground: bool,
-        steps: u32,
+        steps: (u32, f64),
     ) -> Self {
         let mu = x.dot(d) / x.length();
         Self::from_point(atm, shadow, ext32, x, mu, d, t_end, ground, steps)
@@ -829,13 +834,16 @@ impl LineTrace {
         d: DVec3,
         t_end: f64,
         ground: bool,
-        steps: u32,
+        (steps, spread): (u32, f64),
     ) -> Self {
         let r = x.length();
         let nw = ext32.first().map_or(0, |e| e.len());
         let k = atm.species.len();
         let mut nodes = Vec::new();
         ray_nodes(r, mu, t_end, steps, &mut nodes);
+        if spread > 0.0 {
+            super::sky::depth_spread_nodes(atm, ext32, r, mu, spread, &mut nodes);
+        }
         let dir = if ground { -d } else { d };
         let mut trace = LineTrace {
             ground,
@@ -967,7 +975,7 @@ pub fn march(
     let ext32: Vec<Vec<f32>> = (0..atm.species.len())
         .map(|j| (0..nw).map(|w| coef_ext[w][j] as f32).collect())
         .collect();
-    let trace = LineTrace::at(atm, shadow, &ext32, x, d, t_end, ground, steps);
+    let trace = LineTrace::at(atm, shadow, &ext32, x, d, t_end, ground, (steps, 0.0));
     let mut scratch = vec![0.0; nw];
     march_traced(
         &trace,
@@ -2254,8 +2262,16 @@ fn march_node(ctx: &OrderPass<'_>, node: usize, own: &mut Vec<LineTrace>) -> Vec
                 };
                 if own.len() == own_line {
                     let ends = (span.t_end, span.hits_ground);
+                    let spread = line_spread(&sizes);
                     own.push(LineTrace::at(
-                        atm, shadow, ext32, x, d, ends.0, ends.1, steps,
+                        atm,
+                        shadow,
+                        ext32,
+                        x,
+                        d,
+                        ends.0,
+                        ends.1,
+                        (steps, spread),
                     ));
                 }
                 own_line += 1;
@@ -3040,6 +3056,15 @@ fn field_lines(atm: &Atmosphere, field: &MsField) -> FieldLines {
     }
 }
 
+/// The share of a field line's march nodes that follow its optical depth
+/// ([`MsSizes::depth_spread_lines`]).
+fn line_spread(sizes: &MsSizes) -> f64 {
+    match sizes.depth_spread_lines {
+        true => super::sky::DEPTH_SPREAD,
+        false => 0.0,
+    }
+}
+
 /// Each uniform line's trace from every radius node of `field` (the
 /// view-side columns and weights, shared by the sun nodes), `steps` per
 /// line: `[radius][line]`.
@@ -3056,8 +3081,9 @@ fn line_traces(
         .into_par_iter()
         .map(|j| {
             let r = field.radius(j);
+            let spread = line_spread(&field.sizes);
             dirs.iter()
-                .map(|&dl| LineTrace::new(atm, shadow, ext32, r, dl, steps))
+                .map(|&dl| LineTrace::new(atm, shadow, ext32, r, dl, (steps, spread)))
                 .collect()
         })
         .collect()
@@ -3376,7 +3402,8 @@ mod tests {
                 let (e_sun, e_y, up) = local_frame(x);
                 for dl in fibonacci_sphere(24) {
                     let d = (e_sun * dl.x + e_y * dl.y + up * dl.z).normalize();
-                    let Some(trace) = LineTrace::new(&atm, &shadow, &ext32, r, dl, 24) else {
+                    let Some(trace) = LineTrace::new(&atm, &shadow, &ext32, r, dl, (24, 0.0))
+                    else {
                         continue;
                     };
                     let span = crate::physics::geometry::shell_span(
@@ -3454,6 +3481,7 @@ mod tests {
             lines_per_direction: 1,
             late_lines_per_direction: 1,
             max_order: 1,
+            depth_spread_lines: false,
         };
         let f = precompute_multiple(&atm, &shadow, sizes, 1e-3);
         let nw = atm.wavelengths.len();
@@ -3898,6 +3926,7 @@ mod energy {
                 sun: 10,
                 zenith_sun: 0,
                 max_order: 8,
+                depth_spread_lines: false,
                 ..base
             };
             let f = precompute_multiple(&atm, &shadow, sizes, 0.0);
@@ -3938,12 +3967,14 @@ mod consistency {
             lines_per_direction: 1,
             late_lines_per_direction: 1,
             max_order: 4,
+            depth_spread_lines: false,
         };
         let one = precompute_multiple(
             &atm,
             &shadow,
             MsSizes {
                 max_order: 1,
+                depth_spread_lines: false,
                 ..sizes
             },
             0.0,

@@ -209,14 +209,15 @@ pub const DEPTH_SPREAD: f64 = 0.5;
 
 /// Moves a ray's quadrature nodes (from [`ray_nodes`]) so they are
 /// uniform in (1 − `alpha`) × their index plus `alpha` × the fraction of
-/// the ray's extinction optical depth (at the middle wavelength sample)
+/// the ray's extinction optical depth (at the middle wavelength sample of
+/// `ext`, the extinction per species and wavelength at density 1)
 /// reached: the steps through thick air (the haze along a grazing ray,
 /// where the sun's attenuation changes fastest) get more of the nodes. The
 /// depth is integrated on 8 pieces per original step; the first and last
 /// nodes stay. Weights are trapezoid weights (m), as [`ray_nodes`]'s.
-fn depth_spread_nodes(
+pub(crate) fn depth_spread_nodes(
     atm: &Atmosphere,
-    ext: &SpeciesExtinction,
+    ext: &[Vec<f32>],
     r: f64,
     mu: f64,
     alpha: f64,
@@ -231,7 +232,7 @@ fn depth_spread_nodes(
         let radius = (r * r + t * (2.0 * r * mu + t)).max(0.0).sqrt();
         let rho = optics::densities_at_radius(atm, radius);
         (0..atm.species.len())
-            .map(|j| ext.0[j][w] as f64 * rho[j])
+            .map(|j| ext[j][w] as f64 * rho[j])
             .sum::<f64>()
     };
     // The optical depth at a fine grid: 8 pieces per step, trapezoid.
@@ -424,7 +425,7 @@ impl ViewRay {
         let k = atm.species.len();
         let nw = atm.wavelengths.len();
         ray_nodes(r, mu, t_end, steps, &mut self.nodes);
-        depth_spread_nodes(atm, ext, r, mu, DEPTH_SPREAD, &mut self.nodes);
+        depth_spread_nodes(atm, &ext.0, r, mu, DEPTH_SPREAD, &mut self.nodes);
         self.rho.clear();
         let origin = DVec3::new(0.0, 0.0, r);
         let dir = DVec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
