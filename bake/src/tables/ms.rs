@@ -2328,6 +2328,16 @@ pub enum Summation {
     ExtrapolateTail,
 }
 
+/// The sun slabs `keep` of `v`, laid out `[outer][sun][inner]` with
+/// `total` sun nodes ([`MsField::on_file_sun_nodes`]).
+fn kept_sun_slabs<T: Copy>(v: &[T], outer: usize, total: usize, keep: &[usize]) -> Vec<T> {
+    let inner = v.len() / (outer * total);
+    (0..outer)
+        .flat_map(|o| keep.iter().map(move |&i| (o * total + i) * inner))
+        .flat_map(|at| v[at..at + inner].iter().copied())
+        .collect()
+}
+
 /// Sun zenith cosine of node `i` of a field's sun axis: Bruneton's
 /// mapping with `file` nodes from [`MS_MU_S_MIN`] to 1, with `extra`
 /// nodes inserted into its top interval as a
@@ -2852,21 +2862,8 @@ impl MsField {
         }
         // The nodes kept: all but the top one of Bruneton's, then the zenith.
         let keep: Vec<usize> = (0..file - 1).chain([total - 1]).collect();
-        // `v` laid out `[outer][sun][inner]`: the kept sun slabs.
-        let pick = |v: &[f32], outer: usize| -> Vec<f32> {
-            let inner = v.len() / (outer * total);
-            (0..outer)
-                .flat_map(|o| keep.iter().map(move |&i| (o * total + i) * inner))
-                .flat_map(|at| v[at..at + inner].iter().copied())
-                .collect()
-        };
-        let pick64 = |v: &[f64], outer: usize| -> Vec<f64> {
-            let inner = v.len() / (outer * total);
-            (0..outer)
-                .flat_map(|o| keep.iter().map(move |&i| (o * total + i) * inner))
-                .flat_map(|at| v[at..at + inner].iter().copied())
-                .collect()
-        };
+        let pick = |v: &[f32], outer: usize| kept_sun_slabs(v, outer, total, &keep);
+        let pick64 = |v: &[f64], outer: usize| kept_sun_slabs(v, outer, total, &keep);
         let radius = self.sizes.radius as usize;
         self.g_total = pick64(&self.g_total, 1);
         self.sky_irradiance = pick64(&self.sky_irradiance, 1);
