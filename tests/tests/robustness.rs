@@ -507,18 +507,24 @@ fn open_edited_sealed(edit: impl FnOnce(&mut [u8])) -> Result<(), LoadError> {
 fn sealed(edit: impl FnOnce(&mut [u8])) -> (Vec<u32>, usize) {
     edited(|b| {
         edit(b);
-        let at = |o: usize| u64::from_le_bytes(b[o..o + 8].try_into().unwrap());
-        let (dir, count) = (at(24), u32::from_le_bytes(b[20..24].try_into().unwrap()));
-        let end = (count as u64)
-            .checked_mul(layout::ENTRY_SIZE as u64)
-            .and_then(|e| e.checked_add(dir));
-        if let Some(end) = end.filter(|&e| e <= b.len() as u64 && dir <= e) {
-            let d = layout::fnv1a64(&b[dir as usize..end as usize]);
-            b[layout::DIRECTORY_CHECKSUM_AT..][..8].copy_from_slice(&d.to_le_bytes());
-        }
-        let h = layout::fnv1a64(&b[..layout::HEADER_CHECKSUM_AT]);
-        b[layout::HEADER_CHECKSUM_AT..][..8].copy_from_slice(&h.to_le_bytes());
+        seal(b);
     })
+}
+
+/// Recomputes file `b`'s directory checksum (where the header still
+/// locates the directory) and then its header checksum.
+fn seal(b: &mut [u8]) {
+    let at = |o: usize| u64::from_le_bytes(b[o..o + 8].try_into().unwrap());
+    let (dir, count) = (at(24), u32::from_le_bytes(b[20..24].try_into().unwrap()));
+    let end = (count as u64)
+        .checked_mul(layout::ENTRY_SIZE as u64)
+        .and_then(|e| e.checked_add(dir));
+    if let Some(end) = end.filter(|&e| e <= b.len() as u64 && dir <= e) {
+        let d = layout::fnv1a64(&b[dir as usize..end as usize]);
+        b[layout::DIRECTORY_CHECKSUM_AT..][..8].copy_from_slice(&d.to_le_bytes());
+    }
+    let h = layout::fnv1a64(&b[..layout::HEADER_CHECKSUM_AT]);
+    b[layout::HEADER_CHECKSUM_AT..][..8].copy_from_slice(&h.to_le_bytes());
 }
 
 /// Files before format 1.4, whose single-scattering tables' sun axis is on
@@ -655,14 +661,7 @@ fn the_multiple_table_is_read_on_the_sun_mapping_it_names() {
                     v.copy_from_slice(&(-80f32).to_le_bytes());
                 }
             }
-            let at = |o: usize| u64::from_le_bytes(b[o..o + 8].try_into().unwrap());
-            let count = u32::from_le_bytes(b[20..24].try_into().unwrap()) as u64;
-            let dir = at(24);
-            let end = dir + count * layout::ENTRY_SIZE as u64;
-            let d = layout::fnv1a64(&b[dir as usize..end as usize]);
-            b[layout::DIRECTORY_CHECKSUM_AT..][..8].copy_from_slice(&d.to_le_bytes());
-            let h = layout::fnv1a64(&b[..layout::HEADER_CHECKSUM_AT]);
-            b[layout::HEADER_CHECKSUM_AT..][..8].copy_from_slice(&h.to_le_bytes());
+            seal(b);
         }
         w
     };

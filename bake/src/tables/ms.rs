@@ -191,7 +191,8 @@ pub struct MsSizes {
     pub sun: u32,
     /// Sun nodes added inside the top interval of that axis (from its
     /// last node below the zenith, about 42° from it, to the zenith),
-    /// uniform in the sun's zenith angle ([`field_sun_value`]). The field
+    /// as a [`SunCosineZenith`](skytables_formats::layout::AxisMapping::SunCosineZenith)
+    /// axis has them ([`mapping::sun_zenith_value`]). The field
     /// is computed on every node and its sources read on every node; the
     /// file's field sections keep Bruneton's ([`MsField::on_file_sun_nodes`]).
     pub zenith_sun: u32,
@@ -298,9 +299,9 @@ pub struct MsField {
     /// Sun nodes whose sun zenith cosine is at most [`LOG_LEVEL_SUN_COS`]
     /// (the first ones).
     night_nodes: u32,
-    /// Sun nodes on Bruneton's axis (the file's); `sizes.sun` minus these
-    /// were added in its top interval ([`MsSizes::zenith_sun`]).
-    file_sun: u32,
+    /// The sun axis: Bruneton's nodes (the file's) and those added in its
+    /// top interval ([`MsSizes::zenith_sun`]; `sizes.sun` counts both).
+    sun_axis: FieldSunAxis,
     /// Each sun node's sun zenith cosine.
     sun_node_mu_s: Vec<f64>,
     /// Each sun node's sun zenith angle, rad.
@@ -426,12 +427,7 @@ impl MsField {
     /// (Bruneton's mapping, dense near the horizon where twilight falls off).
     #[inline]
     pub fn sun_coord(&self, mu_s: f64) -> f64 {
-        field_sun_coord(
-            self.file_sun,
-            self.sizes.sun - self.file_sun,
-            (self.planet_radius_m, self.top_radius_m),
-            mu_s,
-        )
+        self.sun_axis.coord(mu_s)
     }
     /// Radius of the field's radius node `j`, m (the nodes are uniform in
     /// ρ = √(r² − R²)).
@@ -2338,50 +2334,76 @@ fn kept_sun_slabs<T: Copy>(v: &[T], outer: usize, total: usize, keep: &[usize]) 
         .collect()
 }
 
-/// Sun zenith cosine of node `i` of a field's sun axis: Bruneton's
-/// mapping with `file` nodes from [`MS_MU_S_MIN`] to 1, with `extra`
-/// nodes inserted into its top interval as a
-/// [`SunCosineZenith`](skytables_formats::layout::AxisMapping::SunCosineZenith)
-/// axis has them ([`mapping::sun_zenith_value`]). `radii` = (planet,
-/// top), m.
-pub fn field_sun_value(file: u32, extra: u32, radii: (f64, f64), i: u32) -> f64 {
-    mapping::sun_zenith_value(file + extra, extra, radii.0, radii.1, MS_MU_S_MIN, i as f64)
+/// A field's sun axis: Bruneton's mapping with `file` nodes from
+/// [`MS_MU_S_MIN`] to 1 and `extra` nodes inserted into its top interval
+/// as a [`SunCosineZenith`](skytables_formats::layout::AxisMapping::SunCosineZenith)
+/// axis has them; its constants computed once, so that a source lookup
+/// or a ground hit only maps its own sun.
+#[derive(Debug, Clone, Copy)]
+struct FieldSunAxis {
+    /// Bruneton's nodes (the file's field sections').
+    file: u32,
+    /// Nodes added in its top interval.
+    extra: u32,
+    /// Planet and top radii, m.
+    radii: (f64, f64),
+    shell: mapping::Shell<f64>,
+    /// 1/A of Bruneton's axis ([`mapping::sun_inverse_span`]).
+    inv_big_a: f64,
+    /// Bruneton's fraction where its top interval begins
+    /// ([`mapping::sun_top_fraction`]).
+    a_top: f64,
 }
 
-/// Node coordinate of sun zenith cosine `mu_s` on the axis of
-/// [`field_sun_value`] ([`mapping::sun_zenith_coord_from_fraction`]).
-pub fn field_sun_coord(file: u32, extra: u32, radii: (f64, f64), mu_s: f64) -> f64 {
-    let (planet, top) = radii;
-    if extra == 0 {
-        return mapping::sun_coord(file, planet, top, MS_MU_S_MIN, mu_s);
+impl FieldSunAxis {
+    fn new(file: u32, extra: u32, radii: (f64, f64)) -> Self {
+        let shell = mapping::Shell::<f64>::of(radii.0, radii.1);
+        let big_a = mapping::sun_fraction(&shell, radii.0, MS_MU_S_MIN);
+        let inv_big_a = if big_a > 0.0 { 1.0 / big_a } else { 0.0 };
+        FieldSunAxis {
+            file,
+            extra,
+            radii,
+            shell,
+            inv_big_a,
+            a_top: mapping::sun_top_fraction(inv_big_a, file),
+        }
     }
-    let inv_big_a = mapping::sun_inverse_span(planet, top, MS_MU_S_MIN);
-    let a = mapping::sun_fraction(&mapping::Shell::<f64>::new(planet, top), planet, mu_s);
-    let a_top = mapping::sun_top_fraction(inv_big_a, file);
-    mapping::sun_zenith_coord_from_fraction(a, inv_big_a, a_top, file + extra, extra)
+
+    /// Sun zenith cosine of node `i` ([`mapping::sun_zenith_value`]).
+    fn value(&self, i: u32) -> f64 {
+        let (planet, top) = self.radii;
+        let n = self.file + self.extra;
+        mapping::sun_zenith_value(n, self.extra, planet, top, MS_MU_S_MIN, i as f64)
+    }
+
+    /// Node coordinate of sun zenith cosine `mu_s`
+    /// ([`mapping::sun_zenith_coord_from_fraction`]; with no added nodes
+    /// [`mapping::sun_coord`]'s).
+    fn coord(&self, mu_s: f64) -> f64 {
+        let a = mapping::sun_fraction(&self.shell, self.radii.0, mu_s);
+        let n = self.file + self.extra;
+        mapping::sun_zenith_coord_from_fraction(a, self.inv_big_a, self.a_top, n, self.extra)
+    }
 }
 
 /// The Lambert-reflected radiance at ground point `g` (planet-centred,
 /// m) that lines starting on the ground carry into the next order (the
 /// paper's §5 ground term, the initial value of eq. (8)): albedo/π times
 /// the previous order's ground irradiance, interpolated in μ_s over the
-/// field's `sun_nodes` (`prev[sun][w]`, W m⁻² nm⁻¹), into `out[w]`
+/// nodes of the field's `sun_axis` (`prev[sun][w]`, W m⁻² nm⁻¹), into `out[w]`
 /// (W m⁻² sr⁻¹ nm⁻¹).
 fn lambert_ground(
     atm: &Atmosphere,
     coef: &Coefficients,
-    (file_sun, sun_nodes): (u32, u32),
+    sun_axis: &FieldSunAxis,
     prev: &[Vec<f64>],
     g: DVec3,
     out: &mut [f64],
 ) {
     let mu_s = g.z / g.length();
-    let cs = field_sun_coord(
-        file_sun,
-        sun_nodes - file_sun,
-        (atm.planet_radius_m, atm.top_radius_m),
-        mu_s,
-    );
+    let cs = sun_axis.coord(mu_s);
+    let sun_nodes = sun_axis.file + sun_axis.extra;
     let i = (cs as usize).min(sun_nodes as usize - 2);
     let f = cs - i as f64;
     for (w, o) in out.iter_mut().enumerate().take(atm.wavelengths.len()) {
@@ -2539,7 +2561,7 @@ pub fn precompute_multiple_summed(
 ) -> MsField {
     let coef = Coefficients::new(atm);
     let mut field = MsField::empty(atm, sizes);
-    let (sizes, file_sun) = (field.sizes, field.file_sun);
+    let (sizes, sun_axis) = (field.sizes, field.sun_axis);
     let field_lines = field_lines(atm, &field);
     let inputs = order_inputs(atm, shadow, &coef, &field, &field_lines);
     field.set_cells(&field_lines);
@@ -2558,14 +2580,7 @@ pub fn precompute_multiple_summed(
     for order in 1..=sizes.max_order.max(1) {
         let t_order = std::time::Instant::now();
         let ground_radiance = |g: DVec3, out: &mut [f64]| {
-            lambert_ground(
-                atm,
-                &coef,
-                (file_sun, sizes.sun),
-                &prev_ground_irradiance,
-                g,
-                out,
-            )
+            lambert_ground(atm, &coef, &sun_axis, &prev_ground_irradiance, g, out)
         };
         let pass = OrderPass::new(
             (atm, shadow, &field, &coef),
@@ -2856,7 +2871,7 @@ impl MsField {
     /// axis. A field without added nodes is returned as it is.
     pub fn on_file_sun_nodes(mut self) -> Self {
         let total = self.sizes.sun as usize;
-        let file = self.file_sun as usize;
+        let file = self.sun_axis.file as usize;
         if file == total {
             return self;
         }
@@ -2877,7 +2892,8 @@ impl MsField {
         self.solid_angles = keep.iter().map(|&i| self.solid_angles[i].clone()).collect();
         self.sun_node_mu_s = keep.iter().map(|&i| self.sun_node_mu_s[i]).collect();
         self.sun_node_zenith = keep.iter().map(|&i| self.sun_node_zenith[i]).collect();
-        self.sizes.sun = self.file_sun;
+        self.sizes.sun = self.sun_axis.file;
+        self.sun_axis = FieldSunAxis::new(self.sun_axis.file, 0, self.sun_axis.radii);
         self.sizes.zenith_sun = 0;
         self
     }
@@ -2886,15 +2902,16 @@ impl MsField {
     /// wavelengths, zeroed sums and source tables.
     fn empty(atm: &Atmosphere, sizes: MsSizes) -> Self {
         let nw = atm.wavelengths.len();
-        let file_sun = sizes.sun;
+        let sun_axis = FieldSunAxis::new(
+            sizes.sun,
+            sizes.zenith_sun,
+            (atm.planet_radius_m, atm.top_radius_m),
+        );
         let sizes = MsSizes {
             sun: sizes.sun + sizes.zenith_sun,
             ..sizes
         };
-        let radii = (atm.planet_radius_m, atm.top_radius_m);
-        let sun_node_mu_s: Vec<f64> = (0..sizes.sun)
-            .map(|i| field_sun_value(file_sun, sizes.zenith_sun, radii, i))
-            .collect();
+        let sun_node_mu_s: Vec<f64> = (0..sizes.sun).map(|i| sun_axis.value(i)).collect();
         MsField {
             sizes,
             directions: Vec::new(),
@@ -2919,7 +2936,7 @@ impl MsField {
                 .count() as u32,
             sun_node_zenith: sun_node_mu_s.iter().map(|m| m.acos()).collect(),
             sun_node_mu_s,
-            file_sun,
+            sun_axis,
             radius_nodes: (0..sizes.radius)
                 .map(|j| {
                     mapping::radius_value(
