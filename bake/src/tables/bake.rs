@@ -249,6 +249,18 @@ impl Resolution {
             // 0.79 → 0.63 %; its twilight median 1.17 → 1.33 %. Not in the
             // clear sky: `earth`'s twilight median 0.95 → 1.34 %.
             self.ms.depth_spread_lines = true;
+            // The field's lowest 4 radius intervals (the ground to 3 km:
+            // nodes at 0.19, 0.75, 1.7 and 3.0 km) split at their ρ
+            // midpoint, in the field only ([`MsSizes::split_radius`]): the
+            // aerosol's 1.2 km scale height fell between its nodes. Day
+            // median / p99 (scripts/aerosol-loads.sh, session 21): τ 2
+            // 1.11 / 6.20 → 0.76 / 3.48 % (the ground's horizon 38° from a
+            // sun 35° up −6.2 → −2.7 %), τ 1 0.85 / 5.51 → 0.73 / 4.18 %,
+            // τ 0.5 0.51 / 3.05 → 0.74 / 2.56 %, `earth-hazy` 0.63 / 4.40 →
+            // 0.64 / 4.52 %. 2 intervals: τ 2 p99 3.96 %, τ 1 5.52 %; 6: τ 2
+            // 3.80 %, τ 1 4.28 %. 32 uniform nodes instead (session 20): τ 2
+            // 4.72 %, τ 1 4.83 %, and the file's field axes change.
+            self.ms.split_radius = 4;
             self.sky_multiple.view *= 2;
             // Half again the multiple table's radius nodes, up to the
             // field's (`ms.radius`: the default's 24 since session 17,
@@ -307,6 +319,7 @@ impl Resolution {
                 radius: 12,
                 sun: 20,
                 zenith_sun: 0,
+                split_radius: 0,
                 source_mu: 8,
                 source_azimuth: 4,
                 steps: 16,
@@ -402,6 +415,7 @@ impl Default for Resolution {
                 // (docs/accuracy.md, sessions 9 and 10).
                 sun: 38,
                 zenith_sun: 0,
+                split_radius: 0,
                 source_mu: 16,
                 source_azimuth: 8,
                 // Measured: 12 steps from order 3 on keep the day median
@@ -628,7 +642,7 @@ fn compute(
 
     // The gather and the fog have read the field's sources on every sun
     // node; the file's field sections take Bruneton's.
-    let field = field.on_file_sun_nodes();
+    let field = field.on_file_nodes();
     progress("transmittance and irradiance");
     let (tr_r, tr_mu) = res.transmittance;
     let transmittance = derived::precompute_transmittance(atm, &shadow, tr_r, tr_mu, fold);

@@ -194,8 +194,14 @@ pub struct MsSizes {
     /// as a [`SunCosineZenith`](skytables_formats::layout::AxisMapping::SunCosineZenith)
     /// axis has them ([`mapping::sun_zenith_value`]). The field
     /// is computed on every node and its sources read on every node; the
-    /// file's field sections keep Bruneton's ([`MsField::on_file_sun_nodes`]).
+    /// file's field sections keep Bruneton's ([`MsField::on_file_nodes`]).
     pub zenith_sun: u32,
+    /// Radius intervals at the bottom of the field's axis (uniform in ρ =
+    /// √(r² − R²)) split at their ρ midpoint: a node added inside each
+    /// ([`MsField::on_file_nodes`] drops them before the file's field
+    /// sections, which keep `radius` nodes). Haze's 1.2 km scale height
+    /// falls between the lowest nodes (0.19, 0.75, 1.7, 3.0 km at 24).
+    pub split_radius: u32,
     /// Direction nodes of the source table: zenith cosine.
     pub source_mu: u32,
     /// Direction nodes of the source table: cos φ.
@@ -306,7 +312,11 @@ pub struct MsField {
     sun_node_mu_s: Vec<f64>,
     /// Each sun node's sun zenith angle, rad.
     sun_node_zenith: Vec<f64>,
-    /// Each radius node's radius, m (uniform in ρ = √(r² − R²)).
+    /// The radius axis: uniform in ρ = √(r² − R²) with the lowest
+    /// intervals split ([`MsSizes::split_radius`]; `sizes.radius` counts
+    /// every node).
+    radius_axis: FieldRadiusAxis,
+    /// Each radius node's radius, m.
     radius_nodes: Vec<f64>,
     /// Share of each order (1, 2, …) in the total G, by luminance.
     pub order_shares: Vec<f64>,
@@ -429,8 +439,7 @@ impl MsField {
     pub fn sun_coord(&self, mu_s: f64) -> f64 {
         self.sun_axis.coord(mu_s)
     }
-    /// Radius of the field's radius node `j`, m (the nodes are uniform in
-    /// ρ = √(r² − R²)).
+    /// Radius of the field's radius node `j`, m ([`FieldRadiusAxis`]).
     #[inline]
     fn radius(&self, j: u32) -> f64 {
         self.radius_nodes[j as usize]
@@ -589,7 +598,7 @@ impl MsField {
         let dh = DVec3::new(d.dot(e_sun), d.dot(e_y), 0.0);
         // The azimuth from the sun's, 0..π (0 straight up or down).
         let phi = dh.y.abs().atan2(dh.x);
-        let cr = mapping::radius_coord(s.radius, self.planet_radius_m, self.top_radius_m, r);
+        let cr = self.radius_axis.coord(r);
         let cs = self.sun_coord(mu_s);
         let cm = mapping::linear_coord(s.source_mu, -1.0, 1.0, mu);
         let cp = mapping::linear_coord(s.source_azimuth, 0.0, std::f64::consts::PI, phi);
@@ -666,7 +675,7 @@ impl MsField {
     /// (bilinear), W m⁻² sr⁻¹ nm⁻¹.
     pub fn sky_irradiance_at(&self, r: f64, mu_s: f64, out: &mut [f64]) {
         let s = &self.sizes;
-        let cr = mapping::radius_coord(s.radius, self.planet_radius_m, self.top_radius_m, r);
+        let cr = self.radius_axis.coord(r);
         let cs = self.sun_coord(mu_s);
         let (jr, fr) = ((cr as u32).min(s.radius - 2), 0.0);
         let fr = cr - jr as f64 + fr;
@@ -2324,14 +2333,46 @@ pub enum Summation {
     ExtrapolateTail,
 }
 
-/// The sun slabs `keep` of `v`, laid out `[outer][sun][inner]` with
-/// `total` sun nodes ([`MsField::on_file_sun_nodes`]).
-fn kept_sun_slabs<T: Copy>(v: &[T], outer: usize, total: usize, keep: &[usize]) -> Vec<T> {
+/// The slabs `keep` of `v` along an axis of `total` nodes, `v` laid out
+/// `[outer][axis][inner]` ([`MsField::on_file_nodes`]).
+fn kept_slabs<T: Copy>(v: &[T], outer: usize, total: usize, keep: &[usize]) -> Vec<T> {
     let inner = v.len() / (outer * total);
     (0..outer)
         .flat_map(|o| keep.iter().map(move |&i| (o * total + i) * inner))
         .flat_map(|at| v[at..at + inner].iter().copied())
         .collect()
+}
+
+/// A field's radius axis: `file` nodes uniform in ρ = √(r² − R²) from the
+/// ground to the top (the file's field sections'), with the lowest `split`
+/// intervals each halved at its ρ midpoint.
+#[derive(Debug, Clone, Copy)]
+struct FieldRadiusAxis {
+    file: u32,
+    split: u32,
+    /// Planet and top radii, m.
+    radii: (f64, f64),
+}
+
+impl FieldRadiusAxis {
+    /// Radius of node `j`, m.
+    fn value(&self, j: u32) -> f64 {
+        let x = if j < 2 * self.split {
+            j as f64 / 2.0
+        } else {
+            (j - self.split) as f64
+        };
+        mapping::radius_value(self.file, self.radii.0, self.radii.1, x)
+    }
+
+    /// Node coordinate of radius `r` (m): the file axis's, twice it in the
+    /// split intervals.
+    #[inline]
+    fn coord(&self, r: f64) -> f64 {
+        let x = mapping::radius_coord(self.file, self.radii.0, self.radii.1, r);
+        let split = self.split as f64;
+        if x < split { 2.0 * x } else { x + split }
+    }
 }
 
 /// A field's sun axis: Bruneton's mapping with `file` nodes from
@@ -2864,12 +2905,19 @@ impl MsField {
         self.irradiance_sh = vec![0.0; n_nodes * IRRADIANCE_SH_COUNT * self.nw];
     }
 
-    /// This field on the file's sun nodes (Bruneton's,
-    /// [`MsSizes::sun`]): the nodes added in the top interval
-    /// ([`MsSizes::zenith_sun`]) dropped from every per-node array, so the
-    /// file's field sections (irradiance, harmonics, voxels) keep their
-    /// axis. A field without added nodes is returned as it is.
-    pub fn on_file_sun_nodes(mut self) -> Self {
+    /// This field on the file's nodes: Bruneton's sun nodes
+    /// ([`MsSizes::sun`]) and the radius nodes uniform in ρ
+    /// ([`MsSizes::radius`]). The sun nodes added in the top interval
+    /// ([`MsSizes::zenith_sun`]) and the radius nodes added in the lowest
+    /// intervals ([`MsSizes::split_radius`]) are dropped from every
+    /// per-node array, so the file's field sections (irradiance,
+    /// harmonics, voxels) keep their axes. A field without added nodes is
+    /// returned as it is.
+    pub fn on_file_nodes(self) -> Self {
+        self.on_file_sun_nodes().on_file_radius_nodes()
+    }
+
+    fn on_file_sun_nodes(mut self) -> Self {
         let total = self.sizes.sun as usize;
         let file = self.sun_axis.file as usize;
         if file == total {
@@ -2877,8 +2925,8 @@ impl MsField {
         }
         // The nodes kept: all but the top one of Bruneton's, then the zenith.
         let keep: Vec<usize> = (0..file - 1).chain([total - 1]).collect();
-        let pick = |v: &[f32], outer: usize| kept_sun_slabs(v, outer, total, &keep);
-        let pick64 = |v: &[f64], outer: usize| kept_sun_slabs(v, outer, total, &keep);
+        let pick = |v: &[f32], outer: usize| kept_slabs(v, outer, total, &keep);
+        let pick64 = |v: &[f64], outer: usize| kept_slabs(v, outer, total, &keep);
         let radius = self.sizes.radius as usize;
         self.g_total = pick64(&self.g_total, 1);
         self.sky_irradiance = pick64(&self.sky_irradiance, 1);
@@ -2898,6 +2946,32 @@ impl MsField {
         self
     }
 
+    fn on_file_radius_nodes(mut self) -> Self {
+        let total = self.sizes.radius as usize;
+        let axis = self.radius_axis;
+        if axis.split == 0 {
+            return self;
+        }
+        // The nodes kept: every other one in the split intervals, then all.
+        let split = axis.split as usize;
+        let keep: Vec<usize> = (0..split).map(|j| 2 * j).chain(2 * split..total).collect();
+        let sun = self.sizes.sun as usize;
+        let pick64 = |v: &[f64]| kept_slabs(v, sun, total, &keep);
+        self.g_total = pick64(&self.g_total);
+        self.sky_irradiance = pick64(&self.sky_irradiance);
+        self.upward_irradiance = pick64(&self.upward_irradiance);
+        self.irradiance_sh = pick64(&self.irradiance_sh);
+        self.source_ms = kept_slabs(&self.source_ms, 1, total, &keep);
+        self.ln_level_ms = kept_slabs(&self.ln_level_ms, 1, total, &keep);
+        self.source_current = Vec::new();
+        self.ln_level_current = Vec::new();
+        self.radius_nodes = keep.iter().map(|&j| self.radius_nodes[j]).collect();
+        self.radius_axis = FieldRadiusAxis { split: 0, ..axis };
+        self.sizes.radius = axis.file;
+        self.sizes.split_radius = 0;
+        self
+    }
+
     /// A field with no orders yet: its sizes, the atmosphere's radii and
     /// wavelengths, zeroed sums and source tables.
     fn empty(atm: &Atmosphere, sizes: MsSizes) -> Self {
@@ -2907,8 +2981,14 @@ impl MsField {
             sizes.zenith_sun,
             (atm.planet_radius_m, atm.top_radius_m),
         );
+        let radius_axis = FieldRadiusAxis {
+            file: sizes.radius,
+            split: sizes.split_radius.min(sizes.radius.saturating_sub(1)),
+            radii: (atm.planet_radius_m, atm.top_radius_m),
+        };
         let sizes = MsSizes {
             sun: sizes.sun + sizes.zenith_sun,
+            radius: sizes.radius + radius_axis.split,
             ..sizes
         };
         let sun_node_mu_s: Vec<f64> = (0..sizes.sun).map(|i| sun_axis.value(i)).collect();
@@ -2937,16 +3017,8 @@ impl MsField {
             sun_node_zenith: sun_node_mu_s.iter().map(|m| m.acos()).collect(),
             sun_node_mu_s,
             sun_axis,
-            radius_nodes: (0..sizes.radius)
-                .map(|j| {
-                    mapping::radius_value(
-                        sizes.radius,
-                        atm.planet_radius_m,
-                        atm.top_radius_m,
-                        j as f64,
-                    )
-                })
-                .collect(),
+            radius_nodes: (0..sizes.radius).map(|j| radius_axis.value(j)).collect(),
+            radius_axis,
             order_shares: Vec::new(),
             extrapolated_share: 0.0,
             order_seconds: Vec::new(),
@@ -3353,30 +3425,63 @@ mod tests {
     /// its radius nodes (which are uniform in ρ): a source equal to the
     /// altitude everywhere reads back as the altitude between the nodes,
     /// near the ground too (interpolated in ρ, 50 m above the ground read
-    /// as 98 m with the default's 24 nodes).
+    /// as 98 m with the default's 24 nodes). The same with the lowest
+    /// intervals split ([`MsSizes::split_radius`]) and, once those nodes
+    /// are dropped ([`MsField::on_file_nodes`]), on the file's nodes.
     #[test]
     fn source_is_linear_in_the_radius_between_nodes() {
         let atm = Atmosphere::load("earth").unwrap();
-        let sizes = crate::tables::bake::Resolution::default().ms;
-        let mut field = MsField::empty(&atm, sizes);
-        let per_radius = field.source_ms.len() / sizes.radius as usize;
-        for j in 0..sizes.radius {
-            let altitude = field.radius(j) - atm.planet_radius_m;
-            field.source_ms[j as usize * per_radius..(j as usize + 1) * per_radius]
-                .iter_mut()
-                .for_each(|v| *v = altitude as f32);
-        }
         let nw = atm.wavelengths.len();
-        for altitude in [0.0, 20.0, 50.0, 120.0, 190.0, 1000.0, 3500.0, 30e3, 99e3] {
-            let y = DVec3::new(0.3, 0.0, 1.0).normalize() * (atm.planet_radius_m + altitude);
-            let mut out = vec![0.0; nw];
-            field.add_source_function(y, DVec3::new(0.1, 0.7, 0.2).normalize(), &mut out);
-            for v in &out {
-                assert!(
-                    (v - altitude).abs() <= 1e-5 * altitude.max(1.0) + 1e-3,
-                    "{altitude} m read as {v} m"
-                );
+        let reads_altitude = |field: &MsField| {
+            for altitude in [0.0, 20.0, 50.0, 120.0, 190.0, 1000.0, 3500.0, 30e3, 99e3] {
+                let y = DVec3::new(0.3, 0.0, 1.0).normalize() * (atm.planet_radius_m + altitude);
+                let mut out = vec![0.0; nw];
+                field.add_source_function(y, DVec3::new(0.1, 0.7, 0.2).normalize(), &mut out);
+                for v in &out {
+                    assert!(
+                        (v - altitude).abs() <= 1e-5 * altitude.max(1.0) + 1e-3,
+                        "{altitude} m read as {v} m ({} radius nodes)",
+                        field.sizes.radius
+                    );
+                }
             }
+        };
+        for split_radius in [0, 4] {
+            let sizes = MsSizes {
+                split_radius,
+                ..crate::tables::bake::Resolution::default().ms
+            };
+            let mut field = MsField::empty(&atm, sizes);
+            assert_eq!(field.sizes.radius, sizes.radius + split_radius);
+            let per_radius = field.source_ms.len() / field.sizes.radius as usize;
+            let mut previous = atm.planet_radius_m - 1.0;
+            for j in 0..field.sizes.radius {
+                assert!(field.radius(j) > previous, "radius nodes increase");
+                previous = field.radius(j);
+                let altitude = field.radius(j) - atm.planet_radius_m;
+                field.source_ms[j as usize * per_radius..(j as usize + 1) * per_radius]
+                    .iter_mut()
+                    .for_each(|v| *v = altitude as f32);
+            }
+            reads_altitude(&field);
+            // Between the split nodes: the coordinate lands on them.
+            for j in 0..field.sizes.radius {
+                let x = field.radius_axis.coord(field.radius(j));
+                assert!((x - j as f64).abs() < 1e-9, "node {j} at coordinate {x}");
+            }
+            let field = field.on_file_nodes();
+            assert_eq!(field.sizes.radius, sizes.radius);
+            assert_eq!(field.source_ms.len(), per_radius * sizes.radius as usize);
+            for j in 0..sizes.radius {
+                let file = mapping::radius_value(
+                    sizes.radius,
+                    atm.planet_radius_m,
+                    atm.top_radius_m,
+                    j as f64,
+                );
+                assert!((field.radius(j) - file).abs() < 1e-6, "file node {j}");
+            }
+            reads_altitude(&field);
         }
     }
 
@@ -3487,6 +3592,7 @@ mod tests {
             radius: 8,
             sun: 9,
             zenith_sun: 0,
+            split_radius: 0,
             source_mu: 8,
             source_azimuth: 4,
             steps: 32,
@@ -3740,8 +3846,11 @@ mod energy {
     /// a forward peak the line kernels integrate over each line's part)
     /// made conservative: its absorption, and the ozone's, set to zero,
     /// over a white ground, at the resolution the bake fits to that
-    /// aerosol. Measured: 0.26–0.41 % lost (the bound, 4.6 %, is the rings'
-    /// quadrature error times the 3 bounces light makes in this haze).
+    /// aerosol. Measured (session 21): +0.07 % at 744 nm to +0.86 % at
+    /// 416 nm sent up, +0.75 to +2.70 % before the lowest radius intervals
+    /// were split ([`MsSizes::split_radius`]; the bound, 4.6 %, is the
+    /// rings' quadrature error times the 3 bounces light makes in this
+    /// haze).
     #[test]
     fn a_conservative_hazy_atmosphere_over_a_white_ground_returns_the_sunlight() {
         let hazy = conservative_hazy(5);
@@ -3768,6 +3877,8 @@ mod energy {
         let tolerance = 1e-4;
         let f = precompute_multiple(&atm, &shadow, sizes, tolerance);
         assert!(f.convergence.converged(), "{:?}", f.convergence);
+        // The field's own node counts (haze adds radius nodes).
+        let sizes = f.sizes;
         let nw = atm.wavelengths.len();
         let node = ((sizes.sun - 1) * sizes.radius + sizes.radius - 1) as usize;
         assert!((f.mu_s(sizes.sun - 1) - 1.0).abs() < 1e-12);
@@ -3973,6 +4084,7 @@ mod consistency {
             radius: 8,
             sun: 9,
             zenith_sun: 0,
+            split_radius: 0,
             source_mu: 8,
             source_azimuth: 4,
             steps: 32,
