@@ -1793,35 +1793,67 @@ fn next_order_source(
                 })
                 .collect();
             let per_dir = kernel.len() / (s.source_mu * s.source_azimuth) as usize;
-            let mut acc = vec![0f32; nws];
-            for ab in 0..(s.source_mu * s.source_azimuth) as usize {
-                let at = ab * nws;
-                for (si, c) in coefs.iter().enumerate() {
-                    if c.iter().all(|&v| v == 0.0) {
-                        continue;
-                    }
-                    let fbar = &kernel[ab * per_dir + si * n_lines..][..n_lines];
-                    // One chunk of lanes at a time, its sum in registers.
-                    for (chunk, a) in acc.chunks_exact_mut(SOURCE_LANES).enumerate() {
-                        let mut sum = [0f32; SOURCE_LANES];
-                        for (q, &f) in fbar.iter().enumerate() {
-                            let at = q * nws + chunk * SOURCE_LANES;
-                            let g: &[f32; SOURCE_LANES] =
-                                g32[at..at + SOURCE_LANES].try_into().expect("whole lanes");
-                            for l in 0..SOURCE_LANES {
-                                sum[l] += f * g[l];
+            let directions = (s.source_mu * s.source_azimuth) as usize;
+            for (si, c) in coefs.iter().enumerate() {
+                if c.iter().all(|&v| v == 0.0) {
+                    continue;
+                }
+                // SOURCE_BLOCK directions at a time: each line's radiance
+                // lanes are loaded once for all of them.
+                for first in (0..directions).step_by(SOURCE_BLOCK) {
+                    let block = SOURCE_BLOCK.min(directions - first);
+                    let fbar: [&[f32]; SOURCE_BLOCK] = std::array::from_fn(|b| {
+                        let ab = first + b.min(block - 1);
+                        &kernel[ab * per_dir + si * n_lines..][..n_lines]
+                    });
+                    for chunk in 0..nws / SOURCE_LANES {
+                        let sums = kernel_block_sums(&fbar, &g32, nws, chunk * SOURCE_LANES);
+                        let cv = &c[chunk * SOURCE_LANES..][..SOURCE_LANES];
+                        for (b, sum) in sums.iter().enumerate().take(block) {
+                            let at = (first + b) * nws + chunk * SOURCE_LANES;
+                            for ((o, a), cv) in
+                                slab[at..at + SOURCE_LANES].iter_mut().zip(sum).zip(cv)
+                            {
+                                *o += a * cv;
                             }
                         }
-                        a.copy_from_slice(&sum);
-                    }
-                    for ((o, a), cv) in slab[at..at + nws].iter_mut().zip(&acc).zip(c) {
-                        *o += a * cv;
                     }
                 }
             }
             slab
         })
         .collect()
+}
+
+/// Directions of the source table summed together in
+/// [`next_order_source`].
+const SOURCE_BLOCK: usize = 4;
+
+/// Σ_q `fbar[b][q]` · `g32[q][lane..lane + SOURCE_LANES]` for each of the
+/// block's rows `b` (`g32` rows of `nws` lanes): one load of a line's
+/// lanes serves every row, the sums stay in registers.
+#[inline]
+fn kernel_block_sums(
+    fbar: &[&[f32]; SOURCE_BLOCK],
+    g32: &[f32],
+    nws: usize,
+    lane: usize,
+) -> [[f32; SOURCE_LANES]; SOURCE_BLOCK] {
+    let n = g32.len() / nws;
+    let fbar: [&[f32]; SOURCE_BLOCK] = fbar.map(|f| &f[..n]);
+    let mut sums = [[0f32; SOURCE_LANES]; SOURCE_BLOCK];
+    for q in 0..n {
+        let g: &[f32; SOURCE_LANES] = g32[q * nws + lane..][..SOURCE_LANES]
+            .try_into()
+            .expect("whole lanes");
+        for (sum, f) in sums.iter_mut().zip(&fbar) {
+            let f = f[q];
+            for l in 0..SOURCE_LANES {
+                sum[l] += f * g[l];
+            }
+        }
+    }
+    sums
 }
 
 /// The convergence estimate of the orders: per wavelength the running total
