@@ -261,6 +261,19 @@ impl Resolution {
             // 3.80 %, τ 1 4.28 %. 32 uniform nodes instead (session 20): τ 2
             // 4.72 %, τ 1 4.83 %, and the file's field axes change.
             self.ms.split_radius = 4;
+            // The source table's azimuths crowd toward the sun's: φ = π (u
+            // + u²)/2, 6° apart there at 16 nodes, 18° opposite (uniform:
+            // 12°). The light scattered twice about a low sun peaks within
+            // a few degrees of its azimuth: τ 1, 1 km, 4° from a sun 10°
+            // up, the field's order-2 source 0.91–0.95× a direct integral
+            // along the view ray, 0.95–0.98× with these nodes (32 uniform
+            // nodes: 0.95–0.99×, at twice the source's time). Day median /
+            // p99 (scripts/aerosol-loads.sh, session 21): τ 2 0.76 / 3.48
+            // → 0.73 / 3.38 %, τ 1 0.73 / 4.18 → 0.72 / 4.01 %, τ 0.5
+            // 0.74 / 2.56 → 0.69 / 2.49 %, aerosol × 10 0.65 / 2.39 →
+            // 0.64 / 1.99 %, `earth-hazy` 0.64 / 4.52 → 0.64 / 4.60 %.
+            // φ = π u² (0.96–0.99×): τ 2 p99 4.05 % (18° apart at 100°).
+            self.ms.sun_dense_source_azimuth = true;
             self.sky_multiple.view *= 2;
             // Half again the multiple table's radius nodes, up to the
             // field's (`ms.radius`: the default's 24 since session 17,
@@ -322,6 +335,7 @@ impl Resolution {
                 split_radius: 0,
                 source_mu: 8,
                 source_azimuth: 4,
+                sun_dense_source_azimuth: false,
                 steps: 16,
                 late_steps: 8,
                 directions: 8,
@@ -418,6 +432,7 @@ impl Default for Resolution {
                 split_radius: 0,
                 source_mu: 16,
                 source_azimuth: 8,
+                sun_dense_source_azimuth: false,
                 // Measured: 12 steps from order 3 on keep the day median
                 // (0.63 % against 0.61 %), p99 (2.67 %) and twilight
                 // (1.55 %) of 24, 30 % faster per order.

@@ -206,6 +206,10 @@ pub struct MsSizes {
     pub source_mu: u32,
     /// Direction nodes of the source table: cos φ.
     pub source_azimuth: u32,
+    /// Whether those azimuth nodes crowd toward the sun's azimuth (half
+    /// the uniform spacing there, 1.5 times it opposite; haze), not
+    /// uniform in φ.
+    pub sun_dense_source_azimuth: bool,
     /// Steps per line.
     pub steps: u32,
     /// Steps per line from order 3 on (smoother sources), at most `steps`.
@@ -352,8 +356,31 @@ fn source_mu_value(sizes: &MsSizes, a: u32) -> f64 {
 /// luminance p99 `earth` 3.04 → 2.81 %, `earth-hazy` 14.4 → 8.2 %,
 /// optical depth 1 13.9 → 11.7 %; optical depth 2's median 1.5 → 3.0 %
 /// (its p99 13.2 → 14.6 %; docs/accuracy.md).
+///
+/// With [`MsSizes::sun_dense_source_azimuth`] (haze) the nodes are
+/// φ = π (u + u²)/2 for u uniform: half the uniform spacing at the sun's
+/// azimuth (6° at 16 nodes), 1.5 times it opposite ([`source_phi_coord`]).
 fn source_cos_phi_value(sizes: &MsSizes, b: u32) -> f64 {
-    (std::f64::consts::PI * b as f64 / (sizes.source_azimuth - 1) as f64).cos()
+    let u = b as f64 / (sizes.source_azimuth - 1) as f64;
+    let u = if sizes.sun_dense_source_azimuth {
+        0.5 * (u + u * u)
+    } else {
+        u
+    };
+    (std::f64::consts::PI * u).cos()
+}
+
+/// Node coordinate of azimuth `phi` (rad, 0..π from the sun's) on the
+/// source table's azimuth axis ([`source_cos_phi_value`]'s inverse).
+#[inline]
+fn source_phi_coord(sizes: &MsSizes, phi: f64) -> f64 {
+    let u = (phi * std::f64::consts::FRAC_1_PI).clamp(0.0, 1.0);
+    let u = if sizes.sun_dense_source_azimuth {
+        0.5 * ((1.0 + 8.0 * u).sqrt() - 1.0)
+    } else {
+        u
+    };
+    u * (sizes.source_azimuth - 1) as f64
 }
 
 /// How the scattering orders of a field ended.
@@ -584,7 +611,7 @@ impl MsField {
         let phi = dy.abs().atan2(x);
         (
             mapping::linear_coord(s.source_mu, -1.0, 1.0, z),
-            mapping::linear_coord(s.source_azimuth, 0.0, std::f64::consts::PI, phi),
+            source_phi_coord(s, phi),
         )
     }
 
@@ -601,7 +628,7 @@ impl MsField {
         let cr = self.radius_axis.coord(r);
         let cs = self.sun_coord(mu_s);
         let cm = mapping::linear_coord(s.source_mu, -1.0, 1.0, mu);
-        let cp = mapping::linear_coord(s.source_azimuth, 0.0, std::f64::consts::PI, phi);
+        let cp = source_phi_coord(s, phi);
         // The coordinates are ≥ 0: the saturating cast is floor (and,
         // unlike f64::floor on the baseline x86-64, not a libm call).
         let split = |x: f64, n: u32| {
@@ -3297,7 +3324,8 @@ mod tests {
     /// - on the ground 63° from the zenith toward and away from the sun,
     ///   and 80° from it opposite (without the nodes added near the zenith,
     ///   [`MsSizes::zenith_sun`], 0.86×, 1.44× and 1.28×: the source
-    ///   mixed the sun at 42° and at the zenith).
+    ///   mixed the sun at 42° and at the zenith);
+    /// - at 1 km near a sun 10° up, across its azimuth (below).
     #[test]
     fn order_two_source_in_haze_matches_a_direct_integral() {
         let atm = Atmosphere::load("earth-hazy").unwrap().resampled(5);
@@ -3384,6 +3412,31 @@ mod tests {
             assert!(
                 (q - 1.0).abs() < 0.1,
                 "the ground, {zenith_deg}° from the zenith, {azimuth_deg}° from the sun: field / direct {q:.3}"
+            );
+        }
+        // A low sun (10° up) seen from 1 km, 8.7° above the horizon: 4.3°
+        // and 10° in azimuth from the sun's against its own azimuth (the
+        // lines' common bias divided out). With the source table's
+        // azimuths uniform in φ (12° apart) they read 0.944 and 0.967 of
+        // it, the peak cut between two nodes; crowded toward the sun's
+        // azimuth ([`MsSizes::sun_dense_source_azimuth`]) 0.979 and 0.984.
+        assert!(sizes.sun_dense_source_azimuth);
+        let mu_s = 80f64.to_radians().cos();
+        let viewer = DVec3::new((1.0 - mu_s * mu_s).sqrt(), 0.0, mu_s) * (f.radius(0) + 1000.0);
+        let (e_sun, e_y, up) = local_frame(viewer);
+        let at_azimuth = |azimuth_deg: f64| {
+            let (z, a) = (81.3f64.to_radians(), azimuth_deg.to_radians());
+            ratio(
+                viewer,
+                up * z.cos() + e_sun * (z.sin() * a.cos()) + e_y * (z.sin() * a.sin()),
+            )
+        };
+        let toward = at_azimuth(0.0);
+        for azimuth_deg in [4.3, 10.0] {
+            let q = at_azimuth(azimuth_deg) / toward;
+            assert!(
+                (q - 1.0).abs() < 0.03,
+                "1 km, a sun 10° up, {azimuth_deg}° from its azimuth: {q:.3} of the source toward it"
             );
         }
     }
@@ -3627,6 +3680,7 @@ mod tests {
             split_radius: 0,
             source_mu: 8,
             source_azimuth: 4,
+            sun_dense_source_azimuth: false,
             steps: 32,
             late_steps: 32,
             directions: 14,
@@ -4119,6 +4173,7 @@ mod consistency {
             split_radius: 0,
             source_mu: 8,
             source_azimuth: 4,
+            sun_dense_source_azimuth: false,
             steps: 32,
             late_steps: 32,
             directions: 14,
