@@ -418,32 +418,7 @@ impl Default for Resolution {
                 azimuth: 6,
                 steps: 24,
             },
-            ms: MsSizes {
-                radius: 24,
-                // Bruneton's sun mapping: at 30 nodes the last interval
-                // spanned the sun from 41° from the zenith to the zenith,
-                // which blurred the hazy aureole of S′ (τ 2, 32° from the
-                // sun 40° up: −11 %); 38 nodes take that probe to −2 % and
-                // the twilight medians of `earth` 2.10 → 1.45 % and
-                // `earth-hazy` 3.18 → 1.57 %, for 14 % more field time
-                // (docs/accuracy.md, sessions 9 and 10).
-                sun: 38,
-                zenith_sun: 0,
-                split_radius: 0,
-                source_mu: 16,
-                source_azimuth: 8,
-                sun_dense_source_azimuth: false,
-                // Measured: 12 steps from order 3 on keep the day median
-                // (0.63 % against 0.61 %), p99 (2.67 %) and twilight
-                // (1.55 %) of 24, 30 % faster per order.
-                steps: 24,
-                late_steps: 12,
-                directions: 26,
-                lines_per_direction: 4,
-                late_lines_per_direction: 2,
-                max_order: DEFAULT_MAX_ORDER,
-                depth_spread_lines: false,
-            },
+            ms: default_field_sizes(),
             transmittance: (64, 256),
             aerial: super::aerial::AerialSizes {
                 // Measured (docs/where-methods-fail.md "Fog at sunset"):
@@ -491,6 +466,36 @@ impl Default for Resolution {
             spectral_bins: 15,
             multiple_sun_zenith: false,
         }
+    }
+}
+
+/// The multiple-scattering field's default sizes ([`Resolution::default`]).
+fn default_field_sizes() -> MsSizes {
+    MsSizes {
+        radius: 24,
+        // Bruneton's sun mapping: at 30 nodes the last interval
+        // spanned the sun from 41° from the zenith to the zenith,
+        // which blurred the hazy aureole of S′ (τ 2, 32° from the
+        // sun 40° up: −11 %); 38 nodes take that probe to −2 % and
+        // the twilight medians of `earth` 2.10 → 1.45 % and
+        // `earth-hazy` 3.18 → 1.57 %, for 14 % more field time
+        // (docs/accuracy.md, sessions 9 and 10).
+        sun: 38,
+        zenith_sun: 0,
+        split_radius: 0,
+        source_mu: 16,
+        source_azimuth: 8,
+        sun_dense_source_azimuth: false,
+        // Measured: 12 steps from order 3 on keep the day median
+        // (0.63 % against 0.61 %), p99 (2.67 %) and twilight
+        // (1.55 %) of 24, 30 % faster per order.
+        steps: 24,
+        late_steps: 12,
+        directions: 26,
+        lines_per_direction: 4,
+        late_lines_per_direction: 2,
+        max_order: DEFAULT_MAX_ORDER,
+        depth_spread_lines: false,
     }
 }
 
