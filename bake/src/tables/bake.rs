@@ -275,15 +275,21 @@ impl Resolution {
             // φ = π u² (0.96–0.99×): τ 2 p99 4.05 % (18° apart at 100°).
             self.ms.sun_dense_source_azimuth = true;
             self.sky_multiple.view *= 2;
-            // Half again the multiple table's radius nodes, up to the
-            // field's (`ms.radius`: the default's 24 since session 17,
-            // what haze had as half again session 16's 16; half again of
-            // 24 was worse for τ 2, day median 1.88 → 2.14 %, p99 8.46 →
-            // 9.91 %), and 8 azimuths (the default's 6 cost
+            // Half again the multiple table's radius nodes (36 for the
+            // default's 24), and 8 azimuths (the default's 6 cost
             // `earth-hazy`'s day p99 5.10 → 7.46 %, τ 0.5 5.51 → 8.13 %:
             // the forward peak's light scattered again keeps its azimuth).
-            let up_to = self.ms.radius.max(self.sky_multiple.radius);
-            self.sky_multiple.radius = (self.sky_multiple.radius * 3 / 2).min(up_to);
+            // The radius nodes: τ 1, 1 km, 4° from a sun 10° up, 8.7° above
+            // the horizon, was −3.9 % (orders ≥ 2 −9 %) between the nodes
+            // at 0.76 and 1.71 km, where the tables were within 1 % (order
+            // 2 +0.7 and −2.1 %); 36 nodes −2.6 %, 48 −1.7 %. Day median /
+            // p99 with 36 (scripts/aerosol-loads.sh, session 21): τ 1 0.72
+            // / 4.01 → 0.76 / 2.78 %, τ 0.5 0.69 / 2.49 → 0.72 / 1.94 %, τ 2
+            // 0.73 / 3.38 → 0.73 / 3.78 %, aerosol × 10 0.64 / 1.99 → 0.66 /
+            // 2.23 %, `earth-hazy` 0.64 / 4.60 → 0.68 / 4.62 %; +4.3 MiB,
+            // half again the gather's time. (Session 17, before the field's
+            // fixes since, half again of 24 was worse for τ 2.)
+            self.sky_multiple.radius = self.sky_multiple.radius * 3 / 2;
             self.sky_multiple.azimuth = self.sky_multiple.azimuth * 4 / 3;
             self.ms.lines_per_direction *= 2;
             self.ms.late_lines_per_direction *= 2;
