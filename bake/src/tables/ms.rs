@@ -2411,9 +2411,21 @@ struct FieldRadiusAxis {
     split: u32,
     /// Planet and top radii, m.
     radii: (f64, f64),
+    /// 1/√(top² − R²), computed once ([`mapping::radius_coord_from_rho`]).
+    inv_rho_max: f64,
 }
 
 impl FieldRadiusAxis {
+    fn new(file: u32, split: u32, radii: (f64, f64)) -> Self {
+        let rho_max = ((radii.1 - radii.0) * (radii.1 + radii.0)).max(0.0).sqrt();
+        FieldRadiusAxis {
+            file,
+            split,
+            radii,
+            inv_rho_max: if rho_max > 0.0 { 1.0 / rho_max } else { 0.0 },
+        }
+    }
+
     /// Radius of node `j`, m.
     fn value(&self, j: u32) -> f64 {
         let x = if j < 2 * self.split {
@@ -2428,7 +2440,9 @@ impl FieldRadiusAxis {
     /// split intervals.
     #[inline]
     fn coord(&self, r: f64) -> f64 {
-        let x = mapping::radius_coord(self.file, self.radii.0, self.radii.1, r);
+        let planet = self.radii.0;
+        let rho = ((r - planet) * (r + planet)).max(0.0).sqrt();
+        let x = mapping::radius_coord_from_rho(rho, self.inv_rho_max, self.file);
         let split = self.split as f64;
         if x < split { 2.0 * x } else { x + split }
     }
@@ -3040,11 +3054,11 @@ impl MsField {
             sizes.zenith_sun,
             (atm.planet_radius_m, atm.top_radius_m),
         );
-        let radius_axis = FieldRadiusAxis {
-            file: sizes.radius,
-            split: sizes.split_radius.min(sizes.radius.saturating_sub(1)),
-            radii: (atm.planet_radius_m, atm.top_radius_m),
-        };
+        let radius_axis = FieldRadiusAxis::new(
+            sizes.radius,
+            sizes.split_radius.min(sizes.radius.saturating_sub(1)),
+            (atm.planet_radius_m, atm.top_radius_m),
+        );
         let sizes = MsSizes {
             sun: sizes.sun + sizes.zenith_sun,
             radius: sizes.radius + radius_axis.split,
