@@ -17,7 +17,7 @@ pub const ENDIAN_MARKER: u32 = 0x0102_0304;
 /// Major format version written by this code. A reader refuses newer majors.
 pub const FORMAT_MAJOR: u16 = 1;
 /// Minor format version written by this code. Minor versions only add.
-pub const FORMAT_MINOR: u16 = 6;
+pub const FORMAT_MINOR: u16 = 7;
 /// Size of the fixed header, bytes.
 pub const HEADER_SIZE: usize = 128;
 /// Size of one section directory entry, bytes.
@@ -331,6 +331,18 @@ pub enum AxisMapping {
     /// scattered more than once in haze, whose forward peak turns with the
     /// sun.
     SunCosineZenith = 13,
+    /// The view azimuth φ from the sun's (format 1.7), node 0 toward the
+    /// sun's azimuth, the last opposite it: uniform in w = √(sin²(φ/2) +
+    /// c²) from `lo` = c (the core, 0 ≤ c ≤ 1) to `hi` = √(1 + c²)
+    /// ([`crate::mapping::azimuth_core_coord`]). Within about 2c of the
+    /// sun's azimuth (in radians) the coordinate is quadratic in φ, as the
+    /// sky is there (so the first interval's interpolation is exact for a
+    /// sky a − bφ², as on an axis uniform in cos φ); beyond it is linear
+    /// in sin(φ/2), so the nodes crowd toward the sun's azimuth (8 nodes,
+    /// c = sin 5°: 23° apart there, 59° opposite; uniform in cos φ: 44°
+    /// and 44°). For the light scattered more than once in haze, which
+    /// keeps the forward peak about the sun's azimuth.
+    AzimuthCore = 14,
 }
 
 impl AxisMapping {
@@ -351,6 +363,7 @@ impl AxisMapping {
             11 => SunHorizon,
             12 => ViewCosineSplitRoot,
             13 => SunCosineZenith,
+            14 => AzimuthCore,
             _ => return None,
         })
     }
@@ -370,6 +383,9 @@ impl AxisMapping {
             CosineQuadratic => "cosine, quadratic about the horizontal",
             SunHorizon => "sun cosine from the viewer's horizon (dense about it)",
             SunCosineZenith => "sun cosine (Bruneton's, with nodes added near the zenith)",
+            AzimuthCore => {
+                "azimuth, uniform in the root of the half angle's sine squared plus the core's"
+            }
             ViewCosineSplitRoot => {
                 "view cosine, horizon split, square root of the distance fraction"
             }
@@ -833,7 +849,7 @@ pub fn parse_entry(bytes: &[u8], header: &Header, index: u32) -> Result<SectionE
 /// Axis `a` of entry `e` (section `index`): its node count (1 to
 /// [`MAX_AXIS_COUNT`]), a known mapping kind and a finite range, not
 /// empty or reversed (index axes excepted; a linear axis of one node may
-/// have lo = hi).
+/// have lo = hi; an azimuth core axis has 0 ≤ lo ≤ 1 and hi = √(1 + lo²)).
 fn parse_axis(e: &[u8], index: u32, a: u32) -> Result<Axis, LayoutError> {
     let base = 48 + a as usize * 24;
     let count = u32_at(e, base);
@@ -859,6 +875,14 @@ fn parse_axis(e: &[u8], index: u32, a: u32) -> Result<Axis, LayoutError> {
     }
     if mapping != AxisMapping::Index && !(hi > lo) && mapping != AxisMapping::Linear {
         return Err(axis_err("range is empty or reversed"));
+    }
+    if mapping == AxisMapping::AzimuthCore
+        && !((0.0..=1.0).contains(&lo)
+            && (hi - crate::real::Real::sqrt(1.0 + lo * lo)).abs() <= 1e-9)
+    {
+        return Err(axis_err(
+            "azimuth core range wants 0 <= lo <= 1 and hi = sqrt(1 + lo^2)",
+        ));
     }
     if mapping == AxisMapping::Linear && hi == lo && count > 1 {
         return Err(axis_err("range is empty"));

@@ -867,6 +867,44 @@ pub fn cos_phi_coord<T: Real>(cos_phi: T, n: u32) -> T {
         * T::from_f64(n.saturating_sub(1) as f64)
 }
 
+/// The node-coordinate scale of an [`AzimuthCore`](crate::layout::AxisMapping::AzimuthCore)
+/// axis of `n` nodes whose core is `core` (its `lo`, the half angle's sine
+/// c where the nodes turn from quadratic to linear in φ):
+/// (n − 1)/(√(1 + c²) − c).
+pub fn azimuth_core_scale(n: u32, core: f64) -> f64 {
+    let core = core.clamp(0.0, 1.0);
+    n.saturating_sub(1) as f64 / ((1.0 + core * core).sqrt() - core)
+}
+
+/// The `hi` of an [`AzimuthCore`](crate::layout::AxisMapping::AzimuthCore)
+/// axis whose core (`lo`) is `core`: √(1 + c²), the coordinate w at φ = π.
+pub fn azimuth_core_top(core: f64) -> f64 {
+    (1.0 + core * core).sqrt()
+}
+
+/// Node coordinate of the view azimuth φ from the sun's (given as
+/// `cos_phi`) on an [`AzimuthCore`](crate::layout::AxisMapping::AzimuthCore)
+/// axis: (√(sin²(φ/2) + c²) − c) · `scale`, with sin²(φ/2) = (1 − cos φ)/2,
+/// c = `core` and `core_sq` = c², `scale` from [`azimuth_core_scale`]. For
+/// φ ≪ 2c it is (n − 1)(1 − cos φ)/(4c(√(1 + c²) − c)): quadratic in φ,
+/// as the sky is about the sun's azimuth; for φ ≫ 2c it is linear in
+/// sin(φ/2). One square root.
+#[inline(always)]
+pub fn azimuth_core_coord<T: Real>(cos_phi: T, core: T, core_sq: T, scale: T) -> T {
+    let one = T::from_f64(1.0);
+    let s2 = clamp((one - cos_phi) * T::from_f64(0.5), T::from_f64(0.0), one);
+    ((s2 + core_sq).sqrt() - core) * scale
+}
+
+/// cos φ at node coordinate `x` of an [`AzimuthCore`](crate::layout::AxisMapping::AzimuthCore)
+/// axis of `n` nodes with core `core` (the inverse of
+/// [`azimuth_core_coord`]): w = c + x/scale, sin²(φ/2) = w² − c².
+pub fn azimuth_core_value(n: u32, core: f64, x: f64) -> f64 {
+    let core = core.clamp(0.0, 1.0);
+    let w = core + x / azimuth_core_scale(n.max(2), core);
+    1.0 - 2.0 * (w * w - core * core).clamp(0.0, 1.0)
+}
+
 /// Where a view ray of zenith cosine `mu` from radius `r` (in the shell;
 /// ρ² = r² − R² and ρ given) falls on a horizon-split view axis: whether it
 /// meets the ground, and its position within its half in [0, 1] (ground
@@ -1610,7 +1648,45 @@ mod tests {
             assert!((radius_coord_from_rho(rho, inv_h, 24) - i as f64).abs() < 1e-9);
             let cos_phi = 1.0 - 2.0 * i as f64 / 23.0;
             assert!((cos_phi_coord(cos_phi, 24) - i as f64).abs() < 1e-9);
+            let core = (5f64).to_radians().sin();
+            let (c32, scale) = (core as f32, azimuth_core_scale(8, core));
+            let half = azimuth_core_value(8, core, i as f64 / 23.0 * 7.0);
+            let x = azimuth_core_coord(half, core, core * core, scale);
+            assert!((x - i as f64 / 23.0 * 7.0).abs() < 1e-9, "azimuth {i}: {x}");
+            let x32 = azimuth_core_coord(half as f32, c32, c32 * c32, scale as f32);
+            assert!((x32 as f64 - x).abs() < 1e-5, "azimuth {i} in f32: {x32}");
         }
+        // The azimuth's core axis, c = sin 5°: node 1 of 8 is 23.1° from
+        // the sun's azimuth, the last interval from 120.6° to 180°; within
+        // the first interval the coordinate is quadratic in φ (the
+        // interpolation exact for a sky a − bφ²) near φ = 0. With c = 0 it
+        // is uniform in sin(φ/2).
+        let core = (5f64).to_radians().sin();
+        let degrees = |c: f64, x: f64| azimuth_core_value(8, c, x).acos().to_degrees();
+        assert!(
+            (degrees(core, 1.0) - 23.07).abs() < 0.01,
+            "{}",
+            degrees(core, 1.0)
+        );
+        assert!(
+            (degrees(core, 6.0) - 120.57).abs() < 0.01,
+            "{}",
+            degrees(core, 6.0)
+        );
+        assert!((degrees(core, 7.0) - 180.0).abs() < 1e-3);
+        assert!(
+            (degrees(0.0, 1.0) - 16.43).abs() < 0.01,
+            "{}",
+            degrees(0.0, 1.0)
+        );
+        let scale = azimuth_core_scale(8, core);
+        let x_at = |deg: f64| azimuth_core_coord(deg.to_radians().cos(), core, core * core, scale);
+        let ratio = x_at(1.0) / x_at(0.5);
+        assert!(
+            (ratio - 4.0).abs() < 0.01,
+            "quadratic near the sun's azimuth: {ratio}"
+        );
+        assert!((azimuth_core_top(core) - (1.0 + core * core).sqrt()).abs() < 1e-15);
         // The split view axis and the transmittance axis at several radii:
         // nodes round trip, coordinates grow with μ within each half.
         for &r in &[R + 1.0, R + 1000.0, R + 30_000.0, T - 1.0] {

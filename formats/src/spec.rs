@@ -384,7 +384,18 @@ const SKY_MULTIPLE_SUN: AxisSpec = AxisSpec {
     count: Count::AtLeast(2),
     range: Range::SunCosine,
 };
-const SKY_MULTIPLE_AXES: [AxisSpec; 4] = [SKY_MULTIPLE_SUN, RADIUS, SPLIT_VIEW, COS_PHI];
+/// The multiple sky table's azimuth axis: crowded toward the sun's
+/// azimuth about a quadratic core since 1.7 (hazy bakes), uniform in
+/// cos φ otherwise.
+const SKY_MULTIPLE_COS_PHI: AxisSpec = AxisSpec {
+    name: "azimuth with a core",
+    mapping: AxisMapping::AzimuthCore,
+    earlier: Some(AxisMapping::Linear),
+    count: Count::AtLeast(2),
+    range: Range::Unchecked,
+};
+const SKY_MULTIPLE_AXES: [AxisSpec; 4] =
+    [SKY_MULTIPLE_SUN, RADIUS, SPLIT_VIEW, SKY_MULTIPLE_COS_PHI];
 const FIELD_AXES: [AxisSpec; 2] = [SUN, RADIUS];
 const SEGMENT_AXES: [AxisSpec; 3] = [
     RADIUS,
@@ -758,6 +769,9 @@ fn wants_mapping(m: AxisMapping) -> &'static str {
         AxisMapping::SunCosineZenith => {
             "the spec wants 13 (sun cosine with nodes near the zenith) or 4 (sun cosine)"
         }
+        AxisMapping::AzimuthCore => {
+            "the spec wants 14 (azimuth with a core) or 1 (linear in cos phi)"
+        }
     }
 }
 
@@ -1038,7 +1052,7 @@ mod tests {
             assert_eq!(check(s.kind, &e).unwrap_err().field, Field::AxisCount);
             for i in 0..s.axes.len() {
                 let mut e = good;
-                e.axes[i].mapping = if e.axes[i].mapping == AxisMapping::Linear {
+                e.axes[i].mapping = if s.axes[i].allows_mapping(AxisMapping::Linear) {
                     AxisMapping::Index
                 } else {
                     AxisMapping::Linear

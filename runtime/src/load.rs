@@ -172,7 +172,50 @@ pub(crate) struct AxisConsts {
     /// Bruneton's fraction a where that interval begins
     /// ([`mapping::sun_top_fraction`]).
     pub sun_top_a: f32,
+    /// The azimuth axis' constants (a sky table's axis 3).
+    pub azimuth: AzimuthConsts,
 }
+
+/// The query-time constants of a sky table's azimuth axis (the default:
+/// uniform in cos φ).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct AzimuthConsts {
+    /// Whether the axis has a core
+    /// ([`AxisMapping::AzimuthCore`](skytables_formats::layout::AxisMapping::AzimuthCore)),
+    /// not uniform in cos φ.
+    pub cored: bool,
+    /// The core c, the half angle's sine where the nodes turn from
+    /// quadratic to linear in φ (the axis' `lo`).
+    pub core: f32,
+    /// c².
+    pub core_sq: f32,
+    /// The coordinate's scale, (n − 1)/(√(1 + c²) − c)
+    /// ([`mapping::azimuth_core_scale`]).
+    pub scale: f32,
+}
+
+impl AzimuthConsts {
+    /// For azimuth axis `a` (uniform in cos φ unless its mapping is 14).
+    pub(crate) fn of(a: &Axis) -> Self {
+        let core = a.lo.clamp(0.0, 1.0);
+        match a.mapping {
+            AxisMapping::AzimuthCore => AzimuthConsts {
+                cored: true,
+                core: core as f32,
+                core_sq: (core * core) as f32,
+                scale: mapping::azimuth_core_scale(a.count, core) as f32,
+            },
+            _ => NO_AZIMUTH,
+        }
+    }
+}
+
+const NO_AZIMUTH: AzimuthConsts = AzimuthConsts {
+    cored: false,
+    core: 0.0,
+    core_sq: 0.0,
+    scale: 0.0,
+};
 
 /// The constants for a sun axis from `mu_s_min` and a radius axis up to
 /// `r_max`, for a planet of radius `planet` and atmosphere top `top` (m).
@@ -185,6 +228,7 @@ pub(crate) fn axis_consts(planet: f64, top: f64, mu_s_min: f64, r_max: f64) -> A
         sun_horizon_x: 0.0,
         sun_zenith_extra: 0,
         sun_top_a: 0.0,
+        azimuth: NO_AZIMUTH,
     }
 }
 
@@ -237,6 +281,7 @@ const NO_CONSTS: AxisConsts = AxisConsts {
     sun_horizon_x: 0.0,
     sun_zenith_extra: 0,
     sun_top_a: 0.0,
+    azimuth: NO_AZIMUTH,
 };
 
 const NO_HORIZON: SunHorizonConsts = SunHorizonConsts {
@@ -801,6 +846,7 @@ impl<'a> Found<'a> {
                 sun_horizon: axes[0].mapping == AxisMapping::SunHorizon && axes[0].lo < 0.0,
                 sun_zenith_extra: extra,
                 sun_top_a: mapping::sun_top_fraction(k.sun_inv_big_a as f64, file) as f32,
+                azimuth: AzimuthConsts::of(&axes[3]),
                 ..k
             }
         };

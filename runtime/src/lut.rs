@@ -14,7 +14,7 @@
 //! single calls' bits are needed, use [`SkyView`].
 
 use crate::coords::SkyGeometry;
-use crate::load::{MAX_SCATTERERS, Sky, Table4};
+use crate::load::{AzimuthConsts, MAX_SCATTERERS, Sky, Table4};
 use crate::simd::{exp2_fast4, lower_node, padded, phase4, positive_finite, view_cosines4};
 use crate::view::{LANES, SkyView, plane_encoded, sky_view_len, view_phi};
 use glam::{Vec3, Vec4, Vec4Swizzles};
@@ -27,13 +27,15 @@ const BLOCK: usize = 64;
 
 /// One table's (view, azimuth) grid: its view axis' ground-hitting and
 /// sky halves (nodes uniform in the table's view coordinate; rows
-/// `0..ground` then `ground..ground + sky`) and its azimuth nodes
-/// (uniform in cos φ from 1 to −1).
+/// `0..ground` then `ground..ground + sky`) and its azimuth nodes (from
+/// cos φ = 1 to −1, uniform in cos φ or in sin(φ/2), as the table's).
 #[derive(Debug, Clone, Copy, Default)]
 struct Grid {
     ground: usize,
     sky: usize,
     azimuth: usize,
+    /// The azimuth axis' constants (uniform in cos φ, or with a core).
+    az: AzimuthConsts,
 }
 
 impl Grid {
@@ -44,11 +46,38 @@ impl Grid {
             ground: nv / 2,
             sky: nv - nv / 2,
             azimuth: t.axes[3].count as usize,
+            az: t.k.azimuth,
         }
     }
 
     fn nodes(&self) -> usize {
         (self.ground + self.sky) * self.azimuth
+    }
+
+    /// cos φ at azimuth node `j`.
+    fn node_cos_phi(&self, j: usize) -> f32 {
+        let n = self.azimuth.max(2);
+        match self.az.cored {
+            true => mapping::azimuth_core_value(n as u32, self.az.core as f64, j as f64) as f32,
+            false => 1.0 - 2.0 * j as f32 / (n - 1) as f32,
+        }
+    }
+
+    /// The azimuth's fraction of the axis ([0, 1]) at `x` = (1 − cos φ)/2
+    /// = sin²(φ/2): `x` itself on an axis uniform in cos φ, (√(x + c²) −
+    /// c)(√(1 + c²) − c)⁻¹ on one with a core
+    /// ([`mapping::azimuth_core_coord`] over n − 1).
+    #[inline(always)]
+    fn azimuth_fraction(&self, x: Vec4) -> Vec4 {
+        match self.az.cored {
+            true => {
+                let per_node = self.az.scale / (self.azimuth.max(2) - 1) as f32;
+                ((x.max(Vec4::ZERO) + Vec4::splat(self.az.core_sq)).sqrt()
+                    - Vec4::splat(self.az.core))
+                    * per_node
+            }
+            false => x,
+        }
     }
 }
 
@@ -301,9 +330,13 @@ impl<'a, 'b> SkyLut<'a, 'b> {
             *p = phase4(*code, *g, nu).to_array();
         }
         let sh = &self.shape;
+        let (multiple_x, single_x) = (
+            sh.multiple.azimuth_fraction(azimuth_x),
+            sh.single.azimuth_fraction(azimuth_x),
+        );
         Cells {
-            multiple: Cell::at(&sh.multiple, 4, ground, view_x, azimuth_x),
-            single: Cell::at(&sh.single, 4 * S, ground, view_x, azimuth_x),
+            multiple: Cell::at(&sh.multiple, 4, ground, view_x, multiple_x),
+            single: Cell::at(&sh.single, 4 * S, ground, view_x, single_x),
             phase,
         }
     }
@@ -319,7 +352,8 @@ struct Cell {
 
 impl Cell {
     /// The cell of views at `view_x` (within their half, [0, 1]; `ground`
-    /// the ground-hitting half) and `azimuth_x` ((1 − cos φ)/2) in `grid`,
+    /// the ground-hitting half) and `azimuth_x` (the azimuth's fraction of
+    /// the axis: (1 − cos φ)/2 on a grid uniform in cos φ, [`Grid::azimuth_fraction`] on one with a core) in `grid`,
     /// whose nodes are `stride` floats.
     #[inline(always)]
     fn at(grid: &Grid, stride: usize, ground: glam::BVec4A, view_x: Vec4, azimuth_x: Vec4) -> Cell {
@@ -440,7 +474,7 @@ fn fill_grid(
                     rho: f.rho,
                     ground,
                     view_x: i as f32 / (count.max(2) - 1) as f32,
-                    cos_phi: 1.0 - 2.0 * j as f32 / (grid.azimuth.max(2) - 1) as f32,
+                    cos_phi: grid.node_cos_phi(j),
                 };
                 node(&g, floats);
             }

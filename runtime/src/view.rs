@@ -67,6 +67,18 @@ pub(crate) fn sun_radius(sky: &Sky<'_>, t: &Table4<'_>, g: &SkyGeometry) -> SunR
     }
 }
 
+/// Node coordinate of `cos_phi` on `t`'s azimuth axis of `np` nodes (its
+/// mapping: uniform in cos φ, or with a core).
+#[inline(always)]
+fn azimuth_coord(t: &Table4<'_>, cos_phi: f32, np: u32) -> f32 {
+    let a = &t.k.azimuth;
+    if a.cored {
+        mapping::azimuth_core_coord(cos_phi, a.core, a.core_sq, a.scale)
+    } else {
+        mapping::cos_phi_coord(cos_phi, np)
+    }
+}
+
 #[inline(always)]
 pub(crate) fn view_phi(t: &Table4<'_>, g: &SkyGeometry) -> ViewPhi {
     let a = &t.axes;
@@ -86,7 +98,7 @@ pub(crate) fn view_phi(t: &Table4<'_>, g: &SkyGeometry) -> ViewPhi {
         }
     };
     let (i2, f2) = view.split();
-    let (i3, f3) = AxisCoord::full(mapping::cos_phi_coord(g.cos_phi, np), np).split();
+    let (i3, f3) = AxisCoord::full(azimuth_coord(t, g.cos_phi, np), np).split();
     let s2 = 3 * np as usize;
     let o = i2 as usize * s2 + i3 as usize * 3;
     ViewPhi {
@@ -119,7 +131,7 @@ fn view_phi_lanes(t: &Table4<'_>, g: &[SkyGeometry; LANES]) -> [ViewPhi; LANES] 
     }
     let mut x3 = [0f32; LANES];
     for l in 0..LANES {
-        x3[l] = mapping::cos_phi_coord(g[l].cos_phi, np);
+        x3[l] = azimuth_coord(t, g[l].cos_phi, np);
     }
     let (i2, f2) = split_lanes(x2, lo2, hi2);
     let (i3, f3) = split_lanes(x3, [0; LANES], [np.saturating_sub(1); LANES]);

@@ -13,6 +13,8 @@ use skytables_formats::layout::{self, LayoutError};
 use skytables_runtime::{LoadError, Sky};
 use std::sync::OnceLock;
 
+mod common;
+
 /// A tiny but complete bake (every section, few nodes): about 100 KB, so
 /// every byte can be truncated and flipped.
 fn tiny() -> &'static (Vec<u32>, usize) {
@@ -605,6 +607,49 @@ fn single_tables_are_read_on_the_sun_mapping_they_name() {
     );
 }
 
+/// The small hazy file's multiple sky table: the byte offset of its
+/// directory entry and its axes.
+fn hazy_multiple_entry() -> (usize, [layout::Axis; layout::MAX_AXES]) {
+    let (words, n) = common::hazy_words();
+    let parsed = skytab::parse(skytab::aligned_bytes(words, *n)).unwrap();
+    let multiple = layout::SectionKind::SkyMultiple as u32;
+    let i = parsed
+        .entries
+        .iter()
+        .position(|e| e.kind == multiple)
+        .unwrap();
+    let dir = parsed.header.directory_offset as usize;
+    (dir + i * layout::ENTRY_SIZE, parsed.entries[i].axes)
+}
+
+/// The small hazy file with `edit` applied, its single sky tables emptied
+/// (their log values set to −80, so that the sky is the multiple table's
+/// alone) and its checksums recomputed.
+fn hazy_multiple_only(edit: impl FnOnce(&mut [u8])) -> Vec<u32> {
+    let (words, n) = common::hazy_words();
+    let parsed = skytab::parse(skytab::aligned_bytes(words, *n)).unwrap();
+    let single = layout::SectionKind::SkySingle as u32;
+    let singles: Vec<(usize, usize)> = parsed
+        .entries
+        .iter()
+        .filter(|e| e.kind == single)
+        .map(|e| {
+            assert_eq!(e.encoding, layout::ValueEncoding::Log as u32);
+            (e.offset as usize, e.length as usize)
+        })
+        .collect();
+    let mut w = words.clone();
+    let b = &mut bytemuck::cast_slice_mut::<u32, u8>(&mut w)[..*n];
+    edit(b);
+    for &(at, len) in &singles {
+        for v in b[at..at + len].chunks_exact_mut(4) {
+            v.copy_from_slice(&(-80f32).to_le_bytes());
+        }
+    }
+    seal(b);
+    w
+}
+
 /// A hazy bake's multiple sky table has its sun axis on mapping 13
 /// (format 1.6: Bruneton's with nodes added near the zenith), and the
 /// runtime reads it on the mapping the file names: with the single tables
@@ -617,54 +662,13 @@ fn single_tables_are_read_on_the_sun_mapping_they_name() {
 #[test]
 fn the_multiple_table_is_read_on_the_sun_mapping_it_names() {
     use skytables_formats::mapping;
-    let atm = Atmosphere::load("earth-hazy").unwrap().resampled(5);
-    let mut r = Resolution::small().for_aerosol(&atm);
-    r.shadow = 65;
-    let settings = BakeSettings {
-        scene: Scene::default(),
-        resolution: r,
-        channels: Channels::Xyz,
-        storage: Default::default(),
-    };
-    let baked = bake(&atm, &settings, &mut |_| {});
-    let bytes = skytables_bake::tables::bake::encode_baked(&baked);
-    let (words, n) = (skytab::aligned_words(&bytes), bytes.len());
-    let parsed = skytab::parse(skytab::aligned_bytes(&words, n)).unwrap();
-    let dir = parsed.header.directory_offset as usize;
-    let mapping_at = |i: usize| dir + i * layout::ENTRY_SIZE + 48 + 4;
-    let multiple = layout::SectionKind::SkyMultiple as u32;
-    let single = layout::SectionKind::SkySingle as u32;
-    let mi = parsed
-        .entries
-        .iter()
-        .position(|e| e.kind == multiple)
-        .unwrap();
-    let axis = parsed.entries[mi].axes[0];
+    let atm = Atmosphere::load("earth-hazy").unwrap();
+    let n = common::hazy_words().1;
+    let (entry, axes) = hazy_multiple_entry();
+    let axis = axes[0];
     assert_eq!(axis.mapping, layout::AxisMapping::SunCosineZenith);
     assert!(axis.count >= mapping::ZENITH_SUN_NODES + 2);
-    let singles: Vec<(usize, usize)> = parsed
-        .entries
-        .iter()
-        .filter(|e| e.kind == single)
-        .map(|e| {
-            assert_eq!(e.encoding, layout::ValueEncoding::Log as u32);
-            (e.offset as usize, e.length as usize)
-        })
-        .collect();
-    let variant = |code: u32| {
-        let mut w = words.clone();
-        {
-            let b = &mut bytemuck::cast_slice_mut::<u32, u8>(&mut w)[..n];
-            put_u32(b, mapping_at(mi), code);
-            for &(at, len) in &singles {
-                for v in b[at..at + len].chunks_exact_mut(4) {
-                    v.copy_from_slice(&(-80f32).to_le_bytes());
-                }
-            }
-            seal(b);
-        }
-        w
-    };
+    let variant = |code: u32| hazy_multiple_only(|b| put_u32(b, entry + 48 + 4, code));
     let (wa, wb) = (
         variant(layout::AxisMapping::SunCosineZenith as u32),
         variant(layout::AxisMapping::SunCosine as u32),
@@ -699,7 +703,7 @@ fn the_multiple_table_is_read_on_the_sun_mapping_it_names() {
     let at = parsed
         .entries
         .iter()
-        .position(|e| e.kind == multiple)
+        .position(|e| e.kind == layout::SectionKind::SkyMultiple as u32)
         .unwrap();
     assert!(parsed.entries[at].axes[0].count < 7);
     let code = layout::AxisMapping::SunCosineZenith as u32;
@@ -710,6 +714,79 @@ fn the_multiple_table_is_read_on_the_sun_mapping_it_names() {
         refused.contains("mapping 13") && refused.contains("fewer than 7"),
         "{refused}"
     );
+}
+
+/// A hazy bake's multiple sky table has its azimuth axis on mapping 14
+/// (format 1.7: nodes crowded toward the sun's azimuth about a core
+/// quadratic in φ; lo = the core c, hi = √(1 + c²)), and the runtime reads
+/// it on the mapping the file names: with the single tables emptied
+/// (their log values set to −80) so that the sky is the multiple table's
+/// alone, the file relabelled 14 → 1 (lo 1, hi −1: uniform in cos φ)
+/// reads, from 1 km toward a view 80° from the zenith with the sun 10°
+/// up, at mapping 1's azimuth of each node what the file read at mapping
+/// 14's azimuth of that node, and something else at mapping 14's azimuth
+/// inside the axis. A core range other than 0 ≤ lo ≤ 1, hi = √(1 + lo²)
+/// is refused by name.
+#[test]
+fn the_multiple_table_is_read_on_the_azimuth_mapping_it_names() {
+    use skytables_formats::mapping;
+    let n = common::hazy_words().1;
+    let (entry, axes) = hazy_multiple_entry();
+    let axis = axes[3];
+    assert_eq!(axis.mapping, layout::AxisMapping::AzimuthCore);
+    assert!(axis.lo > 0.0 && axis.count >= 4, "{axis:?}");
+    let axis_at = entry + 48 + 3 * 24;
+    let variant = |code: u32, lo: f64, hi: f64| {
+        hazy_multiple_only(|b| {
+            put_u32(b, axis_at + 4, code);
+            put_f64(b, axis_at + 8, lo);
+            put_f64(b, axis_at + 16, hi);
+        })
+    };
+    let core = layout::AxisMapping::AzimuthCore as u32;
+    let (wa, wb) = (
+        variant(core, axis.lo, axis.hi),
+        variant(layout::AxisMapping::Linear as u32, 1.0, -1.0),
+    );
+    let new = Sky::from_bytes(skytab::aligned_bytes(&wa, n)).unwrap();
+    let old = Sky::from_bytes(skytab::aligned_bytes(&wb, n)).expect("mapping 1 opens");
+    let at = Vec3::new(0.0, 0.0, new.planet_radius_m() + 1000.0);
+    let sun = Vec3::new(10f32.to_radians().cos(), 0.0, 10f32.to_radians().sin());
+    let (sin_v, cos_v) = (80f32.to_radians().sin(), 80f32.to_radians().cos());
+    let view_of = |cos_phi: f64| {
+        let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
+        Vec3::new(sin_v * cos_phi as f32, sin_v * sin_phi as f32, cos_v)
+    };
+    let count = axis.count;
+    let mut differ = 0;
+    for l in 0..count {
+        let cos_new = mapping::azimuth_core_value(count, axis.lo, l as f64);
+        let cos_old = 1.0 - 2.0 * l as f64 / (count - 1) as f64;
+        let a = new.radiance_xyz(at, view_of(cos_new), sun);
+        let b = old.radiance_xyz(at, view_of(cos_old), sun);
+        assert!(a.y > 0.0, "node {l}: {a}");
+        assert!(
+            (a - b).abs().max_element() <= 2e-3 * a.abs().max_element(),
+            "node {l}: {a} at cos phi {cos_new} (mapping 14), {b} at {cos_old} (mapping 1)"
+        );
+        if l > 0 && l + 1 < count {
+            let c = old.radiance_xyz(at, view_of(cos_new), sun);
+            assert!((c.y / a.y - 1.0).abs() > 1e-3, "node {l}: {c} {a}");
+            differ += 1;
+        }
+    }
+    assert_eq!(differ, count - 2);
+    for (lo, hi) in [(axis.lo, 2.0), (-0.1, 1.005), (1.5, 1.5f64.hypot(1.0))] {
+        let w = variant(core, lo, hi);
+        let refused = Sky::from_bytes(skytab::aligned_bytes(&w, n))
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            refused.contains("axis 3") && refused.contains("azimuth core"),
+            "lo {lo} hi {hi}: {refused}"
+        );
+    }
 }
 
 /// Files before format 1.5, whose sky tables' view axis is on mapping 3

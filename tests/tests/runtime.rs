@@ -660,7 +660,14 @@ fn special_views(up: Vec3, sun: Vec3) -> [Vec3; 11] {
 /// (then the view falls back).
 #[test]
 fn sky_view_equals_single_calls() {
-    let sky = Sky::from_bytes(bytes()).unwrap();
+    sky_view_equals_single_calls_of(bytes());
+    // A hazy file: its multiple table's azimuth axis has a core.
+    let (w, n) = common::hazy_words();
+    sky_view_equals_single_calls_of(skytables_bake::writers::skytab::aligned_bytes(w, *n));
+}
+
+fn sky_view_equals_single_calls_of(bytes: &[u8]) {
+    let sky = Sky::from_bytes(bytes).unwrap();
     let rg = sky.planet_radius_m();
     let need = skytables_runtime::sky_view_len(&sky);
     let mut buffer = vec![0f32; need];
@@ -929,7 +936,33 @@ fn f16_files_open_through_the_expansion_buffer() {
 /// calls' bits).
 #[test]
 fn sky_lut_matches_single_calls() {
-    let sky = Sky::from_bytes(bytes()).unwrap();
+    sky_lut_matches_single_calls_of(bytes());
+}
+
+/// The same on a small hazy file, whose multiple table's azimuth axis
+/// has a core (mapping 14, format 1.7): the LUT's azimuth nodes and
+/// fractions follow the table's.
+#[test]
+fn sky_lut_matches_single_calls_on_a_hazy_file() {
+    let (w, n) = common::hazy_words();
+    let bytes = skytables_bake::writers::skytab::aligned_bytes(w, *n);
+    let parsed = skytables_bake::writers::skytab::parse(bytes).unwrap();
+    let multiple = skytables_formats::layout::SectionKind::SkyMultiple as u32;
+    let axis = parsed
+        .entries
+        .iter()
+        .find(|e| e.kind == multiple)
+        .unwrap()
+        .axes[3];
+    assert_eq!(
+        axis.mapping,
+        skytables_formats::layout::AxisMapping::AzimuthCore
+    );
+    sky_lut_matches_single_calls_of(bytes);
+}
+
+fn sky_lut_matches_single_calls_of(bytes: &[u8]) {
+    let sky = Sky::from_bytes(bytes).unwrap();
     let rg = sky.planet_radius_m();
     let mut buffer = vec![0f32; skytables_runtime::sky_lut_len(&sky)];
     let mut small = vec![0f32; skytables_runtime::sky_lut_len(&sky) - 1];

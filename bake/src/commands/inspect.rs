@@ -36,6 +36,10 @@ pub(crate) fn axis_range_text(
     let elevation = |mu: f64| 90.0 - mu.clamp(-1.0, 1.0).acos().to_degrees();
     let what = match mapping {
         Linear => format!("linear from {lo} to {hi}"),
+        AzimuthCore => format!(
+            "azimuth from the sun's, uniform in sqrt(sin²(φ/2) + c²) from c = {lo} to {hi} (turning from quadratic to linear in φ about {:.1}° from the sun's azimuth)",
+            (2.0 * lo.clamp(0.0, 1.0).asin()).to_degrees()
+        ),
         Radius => format!(
             "altitude {} to {} (uniform in sqrt(r² − R²))",
             km(0.0),

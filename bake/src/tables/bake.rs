@@ -78,7 +78,36 @@ pub struct Resolution {
     /// zenith ([`AxisMapping::SunCosineZenith`], haze: [`Self::for_aerosol`]),
     /// not Bruneton's alone.
     pub multiple_sun_zenith: bool,
+    /// The multiple sky table's azimuth core c, the half angle's sine
+    /// where its nodes turn from quadratic to linear in φ
+    /// ([`AxisMapping::AzimuthCore`], haze: [`Self::for_aerosol`]); `None`
+    /// for nodes uniform in cos φ.
+    pub multiple_azimuth_core: Option<f64>,
 }
+
+/// The half angle (degrees) whose sine is the core of a hazy bake's
+/// multiple sky table's azimuth axis ([`AxisMapping::AzimuthCore`],
+/// format 1.7; [`Resolution::for_aerosol`]): the nodes turn from
+/// quadratic to linear in φ about 16° from the sun's azimuth. At 8 nodes
+/// they are at 0, 26, 43, 59, 77, 97, 122 and 180° (uniform in cos φ: 0,
+/// 44, 65, 82, 98, 115, 136, 180°).
+///
+/// Measured (session 22): the light scattered twice about a low sun
+/// peaks within 30° of its azimuth. `earth-hazy`'s scan near a sun 0.5°
+/// and 2° up (`docs/data/earth-hazy-low-sun-scan.csv`) was +4 to +23 %
+/// at 25° from the sun's azimuth (order 2 +19 to +41 %); its median /
+/// p90 / worst 2.01 / 14.1 / 23.8 → 1.24 / 2.52 / 3.18 %. Uniform in
+/// sin(φ/2) (no core): 5.5 % worst, but the probes within 8° of a low sun
+/// 2–3 points lower (the sky goes as a − bφ² there, exact on this axis's
+/// first interval). Cores of 3°, 5° and 12°: scan worst 3.41, 3.57 and
+/// 4.17 %. Day median / p99 (`scripts/aerosol-loads.sh`): `earth-hazy`
+/// 0.68 / 4.62 → 0.67 / 3.84 %, aerosol × 10 0.66 / 2.23 → 0.65 / 2.37,
+/// τ 0.5 0.72 / 1.94 → 0.74 / 2.22, τ 1 0.76 / 2.78 → 0.82 / 3.24, τ 2
+/// 0.73 / 3.78 → 0.73 / 5.58 %: τ 2's worst probe, the ground's horizon
+/// 38° from a sun 35° up, is −5.1 % with 16 azimuths uniform in cos φ
+/// as well (the field's orders ≥ 3 there; 8 such azimuths read −2.7 % by
+/// interpolating past it).
+pub const MULTIPLE_AZIMUTH_CORE_DEG: f64 = 8.0;
 
 /// The source of the sun's column densities in the single-scattering sky
 /// tables (issue 5's ablation; everything else uses the shadow table).
@@ -291,6 +320,9 @@ impl Resolution {
             // fixes since, half again of 24 was worse for τ 2.)
             self.sky_multiple.radius = self.sky_multiple.radius * 3 / 2;
             self.sky_multiple.azimuth = self.sky_multiple.azimuth * 4 / 3;
+            // The azimuths crowd toward the sun's about a core
+            // (MULTIPLE_AZIMUTH_CORE_DEG has the measurements).
+            self.multiple_azimuth_core = Some(MULTIPLE_AZIMUTH_CORE_DEG.to_radians().sin());
             self.ms.lines_per_direction *= 2;
             self.ms.late_lines_per_direction *= 2;
             // The fog's camera radius axis (uniform in ρ: nodes at 0,
@@ -372,6 +404,7 @@ impl Resolution {
             sun_columns: SunColumns::ShadowTable,
             spectral_bins: 0,
             multiple_sun_zenith: false,
+            multiple_azimuth_core: None,
         }
     }
 
@@ -471,6 +504,7 @@ impl Default for Resolution {
             // samples themselves, and bake in two thirds of the time.
             spectral_bins: 15,
             multiple_sun_zenith: false,
+            multiple_azimuth_core: None,
         }
     }
 }
@@ -707,6 +741,7 @@ fn multiple_domain(d: &SkyDomain, res: &Resolution) -> SkyDomain {
             true => AxisMapping::SunCosineZenith,
             false => AxisMapping::SunCosine,
         },
+        azimuth_core: res.multiple_azimuth_core,
         ..*d
     }
 }
@@ -741,6 +776,7 @@ pub fn bake(atm: &Atmosphere, settings: &BakeSettings, progress: &mut dyn FnMut(
         mu_s_min,
         sun_mapping: AxisMapping::SunHorizon,
         view_mapping: AxisMapping::ViewCosineSplitRoot,
+        azimuth_core: None,
     };
 
     let mut laps = Laps {

@@ -55,6 +55,12 @@ pub struct SkyDomain {
     /// [`AxisMapping::ViewCosineSplit`] (at the fraction).
     #[serde(skip)]
     pub view_mapping: AxisMapping,
+    /// The azimuth axis' core c (the half angle's sine): `None` for an
+    /// axis uniform in cos φ from 1 to −1 ([`AxisMapping::Linear`]),
+    /// `Some(c)` for one crowded toward the sun's azimuth about a core
+    /// quadratic in φ ([`AxisMapping::AzimuthCore`], from c to √(1 + c²)).
+    #[serde(skip)]
+    pub azimuth_core: Option<f64>,
 }
 
 impl SkyDomain {
@@ -79,11 +85,19 @@ impl SkyDomain {
                 lo: self.planet_radius_m,
                 hi: self.top_radius_m,
             },
-            Axis {
-                count: s.azimuth,
-                mapping: AxisMapping::Linear,
-                lo: 1.0,
-                hi: -1.0,
+            match self.azimuth_core {
+                Some(core) => Axis {
+                    count: s.azimuth,
+                    mapping: AxisMapping::AzimuthCore,
+                    lo: core,
+                    hi: mapping::azimuth_core_top(core),
+                },
+                None => Axis {
+                    count: s.azimuth,
+                    mapping: AxisMapping::Linear,
+                    lo: 1.0,
+                    hi: -1.0,
+                },
             },
         ]
     }
@@ -115,7 +129,10 @@ impl SkyDomain {
 
     /// cos φ at azimuth node l.
     pub fn cos_phi(&self, s: &SkySizes, l: u32) -> f64 {
-        mapping::linear_value(s.azimuth, 1.0, -1.0, l as f64)
+        match self.azimuth_core {
+            Some(core) => mapping::azimuth_core_value(s.azimuth, core, l as f64),
+            None => mapping::linear_value(s.azimuth, 1.0, -1.0, l as f64),
+        }
     }
 }
 

@@ -8,6 +8,7 @@ use skytables_bake::writers::skytab;
 use std::sync::OnceLock;
 
 /// The small bake's bytes as u32 words, and the byte length.
+#[allow(dead_code)] // not every test binary reads the small bake
 fn words() -> &'static (Vec<u32>, usize) {
     static W: OnceLock<(Vec<u32>, usize)> = OnceLock::new();
     W.get_or_init(|| {
@@ -25,9 +26,32 @@ fn words() -> &'static (Vec<u32>, usize) {
 }
 
 /// The small bake's bytes (4-byte aligned).
+#[allow(dead_code)] // not every test binary reads the small bake
 pub fn small_bake() -> &'static [u8] {
     let (w, n) = words();
     skytab::aligned_bytes(w, *n)
+}
+
+/// A small hazy bake (`earth-hazy` at 5 wavelengths, the haze's
+/// resolution over the small one), once per test binary: its bytes as
+/// 4-byte words and their length.
+#[allow(dead_code)] // not every test binary reads a hazy file
+pub fn hazy_words() -> &'static (Vec<u32>, usize) {
+    static W: OnceLock<(Vec<u32>, usize)> = OnceLock::new();
+    W.get_or_init(|| {
+        let atm = Atmosphere::load("earth-hazy").unwrap().resampled(5);
+        let mut r = Resolution::small().for_aerosol(&atm);
+        r.shadow = 65;
+        let settings = BakeSettings {
+            scene: Scene::default(),
+            resolution: r,
+            channels: Channels::Xyz,
+            storage: Default::default(),
+        };
+        let baked = bake(&atm, &settings, &mut |_| {});
+        let bytes = skytables_bake::tables::bake::encode_baked(&baked);
+        (skytab::aligned_words(&bytes), bytes.len())
+    })
 }
 
 /// The tests' seeded generator (the bake's xoshiro256++, one stream; the
