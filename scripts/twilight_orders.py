@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The tables' error by scattering order against a reference's per-order tallies.
 
-Usage: scripts/twilight_orders.py REF.jsonl ONE.jsonl TWO.jsonl ALL.jsonl [--fog]
+Usage: scripts/twilight_orders.py REF.jsonl ONE.jsonl TWO.jsonl ALL.jsonl [--fog] [--fit MORE.jsonl ...]
 
 REF.jsonl: `sky-bake probe --json --batch SET.csv` output (or `probe-fog`
 with --fog), whose `orders` hold the Monte Carlo's radiance per order ("1",
@@ -9,7 +9,13 @@ with --fog), whose `orders` hold the Monte Carlo's radiance per order ("1",
 --batch SET.csv` (or `query-fog`) of bakes made with `--max-order 1`,
 `--max-order 2` and no limit. The reference's orders are folded to Y with
 the weights of a least-squares fit of its Y on its radiances over all rows
-(exact: the fold is linear). Prints per row the reference's shares of order
+(exact: the fold is linear). The fit needs at least as many independent
+rows as wavelengths (41 for the reference solver): with fewer it is
+underdetermined, fits exactly with the wrong weights and splits the
+orders wrongly (session 22: a 12-row set read order 1 as -8 to -14 % where
+it was +0.3 %). So it refuses; `--fit MORE.jsonl` (repeatable) adds the
+rows of other references on the same wavelengths to the fit only (for
+example docs/data/low-sun-reference.jsonl). Prints per row the reference's shares of order
 1, 2 and >= 3 and the tables' error in each (order 2 = TWO - ONE, >= 3 = ALL
 - TWO), then the medians.
 """
@@ -20,7 +26,10 @@ import numpy as np
 
 
 def main():
-    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    argv = sys.argv[1:]
+    extra = [argv[i + 1] for i, a in enumerate(argv) if a == "--fit" and i + 1 < len(argv)]
+    args = [a for i, a in enumerate(argv)
+            if not a.startswith("--") and not (i > 0 and argv[i - 1] == "--fit")]
     fog = "--fog" in sys.argv
     if len(args) != 4:
         sys.exit(__doc__)
@@ -29,9 +38,18 @@ def main():
     y_of = (lambda d: d["xyz"][1]) if fog else (lambda d: d["luminance_cd_m2"])
     a = np.array([r[spectrum] for r in ref])
     y = np.array([y_of(r) for r in ref])
-    w, *_ = np.linalg.lstsq(a, y, rcond=None)
-    fit = np.max(np.abs(a @ w - y) / np.maximum(np.abs(y), 1e-300))
-    print("fold fit: largest relative residual %.1e" % fit)
+    fit_rows = [r for p in extra for r in (json.loads(line) for line in open(p) if line.strip())
+                if r.get("wavelengths_nm") == ref[0].get("wavelengths_nm") and spectrum in r]
+    a_fit = np.vstack([a] + [np.array([r[spectrum] for r in fit_rows])] if fit_rows else [a])
+    y_fit = np.concatenate([y, np.array([y_of(r) for r in fit_rows])]) if fit_rows else y
+    rank = np.linalg.matrix_rank(a_fit)
+    if rank < a.shape[1]:
+        sys.exit("the fold fit is underdetermined: %d independent rows for %d wavelengths; "
+                 "add rows with --fit MORE.jsonl (a reference on the same wavelengths)"
+                 % (rank, a.shape[1]))
+    w, *_ = np.linalg.lstsq(a_fit, y_fit, rcond=None)
+    fit = np.max(np.abs(a_fit @ w - y_fit) / np.maximum(np.abs(y_fit), 1e-300))
+    print("fold fit: %d rows, largest relative residual %.1e" % (len(y_fit), fit))
     tables = [[y_of(json.loads(line)) for line in open(p) if line.strip()] for p in args[1:]]
     errors = [[], [], [], []]
 
