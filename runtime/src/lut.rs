@@ -34,7 +34,9 @@ struct Grid {
     ground: usize,
     sky: usize,
     azimuth: usize,
-    /// The azimuth axis' constants (uniform in cos φ, or with a core).
+    /// The azimuth axis' constants (uniform in cos φ, or with a core),
+    /// its `scale` per node: (√(1 + c²) − c)⁻¹, so the coordinate is the
+    /// axis' fraction.
     az: AzimuthConsts,
 }
 
@@ -46,7 +48,10 @@ impl Grid {
             ground: nv / 2,
             sky: nv - nv / 2,
             azimuth: t.axes[3].count as usize,
-            az: t.k.azimuth,
+            az: AzimuthConsts {
+                scale: t.k.azimuth.scale / (t.axes[3].count.max(2) - 1) as f32,
+                ..t.k.azimuth
+            },
         }
     }
 
@@ -71,10 +76,9 @@ impl Grid {
     fn azimuth_fraction(&self, x: Vec4) -> Vec4 {
         match self.az.cored {
             true => {
-                let per_node = self.az.scale / (self.azimuth.max(2) - 1) as f32;
                 ((x.max(Vec4::ZERO) + Vec4::splat(self.az.core_sq)).sqrt()
                     - Vec4::splat(self.az.core))
-                    * per_node
+                    * self.az.scale
             }
             false => x,
         }

@@ -504,6 +504,14 @@ fn open_edited_sealed(edit: impl FnOnce(&mut [u8])) -> Result<(), LoadError> {
     Sky::from_bytes(skytab::aligned_bytes(&w, n)).map(|_| ())
 }
 
+/// Why the file of `n` bytes in words `w` is refused (it must be).
+fn refusal(w: &[u32], n: usize) -> String {
+    Sky::from_bytes(skytab::aligned_bytes(w, n))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string()
+}
+
 /// The tiny file with `edit` applied and its checksums recomputed
 /// ([`open_edited_sealed`]).
 fn sealed(edit: impl FnOnce(&mut [u8])) -> (Vec<u32>, usize) {
@@ -597,10 +605,7 @@ fn single_tables_are_read_on_the_sun_mapping_they_name() {
     }
     assert!(compared >= 2, "{compared}");
     let (w, n) = sealed(relabel(multiple, layout::AxisMapping::SunHorizon as u32));
-    let refused = Sky::from_bytes(skytab::aligned_bytes(&w, n))
-        .map(|_| ())
-        .unwrap_err()
-        .to_string();
+    let refused = refusal(&w, n);
     assert!(
         refused.contains("mapping code 11") && refused.contains("multiple"),
         "{refused}"
@@ -778,10 +783,7 @@ fn the_multiple_table_is_read_on_the_azimuth_mapping_it_names() {
     assert_eq!(differ, count - 2);
     for (lo, hi) in [(axis.lo, 2.0), (-0.1, 1.005), (1.5, 1.5f64.hypot(1.0))] {
         let w = variant(core, lo, hi);
-        let refused = Sky::from_bytes(skytab::aligned_bytes(&w, n))
-            .map(|_| ())
-            .unwrap_err()
-            .to_string();
+        let refused = refusal(&w, n);
         assert!(
             refused.contains("axis 3") && refused.contains("azimuth core"),
             "lo {lo} hi {hi}: {refused}"
@@ -883,10 +885,7 @@ fn sky_tables_are_read_on_the_view_mapping_they_name() {
     );
     const SINGLE: &[u32] = &[layout::SectionKind::SkySingle as u32];
     let (w, n) = sealed(relabel(SINGLE, layout::AxisMapping::ViewCosineSplit as u32));
-    let refused = Sky::from_bytes(skytab::aligned_bytes(&w, n))
-        .map(|_| ())
-        .unwrap_err()
-        .to_string();
+    let refused = refusal(&w, n);
     assert!(refused.contains("view axis"), "{refused}");
 }
 

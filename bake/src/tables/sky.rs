@@ -85,19 +85,17 @@ impl SkyDomain {
                 lo: self.planet_radius_m,
                 hi: self.top_radius_m,
             },
-            match self.azimuth_core {
-                Some(core) => Axis {
+            {
+                let (kind, lo, hi) = match self.azimuth_core {
+                    Some(c) => (AxisMapping::AzimuthCore, c, mapping::azimuth_core_top(c)),
+                    None => (AxisMapping::Linear, 1.0, -1.0),
+                };
+                Axis {
                     count: s.azimuth,
-                    mapping: AxisMapping::AzimuthCore,
-                    lo: core,
-                    hi: mapping::azimuth_core_top(core),
-                },
-                None => Axis {
-                    count: s.azimuth,
-                    mapping: AxisMapping::Linear,
-                    lo: 1.0,
-                    hi: -1.0,
-                },
+                    mapping: kind,
+                    lo,
+                    hi,
+                }
             },
         ]
     }
