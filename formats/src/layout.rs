@@ -17,7 +17,7 @@ pub const ENDIAN_MARKER: u32 = 0x0102_0304;
 /// Major format version written by this code. A reader refuses newer majors.
 pub const FORMAT_MAJOR: u16 = 1;
 /// Minor format version written by this code. Minor versions only add.
-pub const FORMAT_MINOR: u16 = 7;
+pub const FORMAT_MINOR: u16 = 8;
 /// Size of the fixed header, bytes.
 pub const HEADER_SIZE: usize = 128;
 /// Size of one section directory entry, bytes.
@@ -343,6 +343,18 @@ pub enum AxisMapping {
     /// and 44°). For the light scattered more than once in haze, which
     /// keeps the forward peak about the sun's azimuth.
     AzimuthCore = 14,
+    /// Where a straight segment from the camera ends (format 1.8), on the
+    /// aerial tables' third axis: for a camera at altitude h and a
+    /// segment of length d (the table's other axes), the end altitude
+    /// h_end from the lowest one the camera sees at that distance (the
+    /// ground, or beyond the horizon the tangent's) to h + d (straight
+    /// up), quadratic from the lowest: h_end = h_lo + (h_hi − h_lo) u², u
+    /// uniform on [0, 1] ([`crate::mapping::segment_end_coord`], the
+    /// segment optical-depth table's end axis). `lo` = 0, `hi` = 1.
+    /// Terrain targets lie near u = 0 whatever their distance, where a
+    /// view-cosine axis put a long downward segment between a node ray
+    /// still in the air and one already under the ground.
+    SegmentEnd = 15,
 }
 
 impl AxisMapping {
@@ -364,6 +376,7 @@ impl AxisMapping {
             12 => ViewCosineSplitRoot,
             13 => SunCosineZenith,
             14 => AzimuthCore,
+            15 => SegmentEnd,
             _ => return None,
         })
     }
@@ -383,6 +396,9 @@ impl AxisMapping {
             CosineQuadratic => "cosine, quadratic about the horizontal",
             SunHorizon => "sun cosine from the viewer's horizon (dense about it)",
             SunCosineZenith => "sun cosine (Bruneton's, with nodes added near the zenith)",
+            SegmentEnd => {
+                "segment end (quadratic from the lowest visible end altitude to straight up)"
+            }
             AzimuthCore => {
                 "azimuth, uniform in the root of the half angle's sine squared plus the core's"
             }

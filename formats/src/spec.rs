@@ -396,6 +396,15 @@ const SKY_MULTIPLE_COS_PHI: AxisSpec = AxisSpec {
 };
 const SKY_MULTIPLE_AXES: [AxisSpec; 4] =
     [SKY_MULTIPLE_SUN, RADIUS, SPLIT_VIEW, SKY_MULTIPLE_COS_PHI];
+/// The aerial tables' third axis: where the segment ends since 1.8, the
+/// view zenith cosine (quadratic about the horizontal) before.
+const AERIAL_END: AxisSpec = AxisSpec {
+    name: "segment end",
+    mapping: AxisMapping::SegmentEnd,
+    earlier: Some(AxisMapping::CosineQuadratic),
+    count: Count::AtLeast(2),
+    range: Range::Unchecked,
+};
 const FIELD_AXES: [AxisSpec; 2] = [SUN, RADIUS];
 const SEGMENT_AXES: [AxisSpec; 3] = [
     RADIUS,
@@ -570,18 +579,7 @@ pub const SPECS: [SectionSpec; 18] = [
     ),
     spec(
         SectionKind::AerialPerspective,
-        &[
-            SUN,
-            RADIUS,
-            axis(
-                "view cosine",
-                AxisMapping::CosineQuadratic,
-                Count::AtLeast(2),
-                Range::Unchecked,
-            ),
-            COS_PHI,
-            DISTANCE,
-        ],
+        &[SUN, RADIUS, AERIAL_END, COS_PHI, DISTANCE],
         Colour,
         Grid,
         LinearOrLog,
@@ -772,6 +770,7 @@ fn wants_mapping(m: AxisMapping) -> &'static str {
         AxisMapping::AzimuthCore => {
             "the spec wants 14 (azimuth with a core) or 1 (linear in cos phi)"
         }
+        AxisMapping::SegmentEnd => "the spec wants 15 (segment end) or 10 (cosine quadratic)",
     }
 }
 

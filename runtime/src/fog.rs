@@ -13,6 +13,7 @@ use crate::load::{SegmentColumns, Sky, Table3, Table5};
 use crate::simd::{Corners, Row6, decode4, first_stage, first_stage_block, xyz};
 use glam::{Vec3, Vec4, Vec4Swizzles};
 use skytables_formats::interp::AxisCoord;
+use skytables_formats::layout::AxisMapping;
 use skytables_formats::mapping;
 use skytables_formats::real::exp_fast;
 // `sqrt` through `Real` (libm) in no_std builds; with the `std` feature
@@ -68,6 +69,9 @@ pub(crate) struct FogFrame {
     pub seg_r: f32,
     pub seg_rho2: f32,
     pub seg_h: f32,
+    /// The camera's altitude within the aerial tables (m), for their
+    /// segment-end axis.
+    pub aerial_h: f32,
 }
 
 /// Where the second stage reads its first-stage rows (a type per source,
@@ -154,6 +158,7 @@ impl Sky<'_> {
         let n = [a[0].count, a[1].count, a[2].count, a[3].count, a[4].count];
         let ra = r.max(rg);
         let rho = ((ra - rg) * (ra + rg)).max(0.0).sqrt();
+        let aerial_h = (ra - rg).min(a[1].hi as f32 - rg);
         let cs = mapping::sun_coord_from_fraction(self.sun_a(mu_s), t.k.sun_inv_big_a, n[0]);
         let cr = mapping::radius_coord_from_rho(rho, t.k.radius_inv_h, n[1]);
         let (i0, g0) = pair(AxisCoord::full(cs, n[0]));
@@ -200,6 +205,7 @@ impl Sky<'_> {
             seg_r,
             seg_rho2,
             seg_h,
+            aerial_h,
         }
     }
 
@@ -386,8 +392,16 @@ impl Sky<'_> {
         let sines2 = (1.0 - mu * mu) * (1.0 - f.mu_s * f.mu_s);
         let cos_phi = cos_phi_from(sines2, nu, mu, f.mu_s);
         let full_d = d;
+        let h_end = self.end_altitude(f, mu, full_d);
         let d = d.min(self.aerial_multiple.axes[4].hi as f32);
-        let (rows_at, weights, last) = aerial_target(&self.aerial_multiple, mu, cos_phi, d);
+        let table = &self.aerial_multiple;
+        let cv = if table.axes[2].mapping == AxisMapping::SegmentEnd {
+            let n = table.axes[2].count;
+            mapping::segment_end_coord(n, self.planet_radius_m, f.aerial_h, d, h_end)
+        } else {
+            mapping::cosine_quadratic_coord(table.axes[2].count, mu)
+        };
+        let (rows_at, weights, last) = aerial_target(table, cv, cos_phi, d);
         let block = aerial_block(&self.aerial_multiple);
         let target_rows = (rows_at, weights, last);
         let mut per_m = if f.dusk_sun_weight >= 0.0 {
@@ -406,7 +420,20 @@ impl Sky<'_> {
             let v = x * d;
             if v.is_finite() && v > 0.0 { v } else { 0.0 }
         }));
-        (inscatter, self.segment_transmittance(f, rows, mu, full_d))
+        (
+            inscatter,
+            self.segment_transmittance(f, rows, h_end, full_d),
+        )
+    }
+
+    /// The end altitude (m) of the segment of `d` m from the frame's
+    /// camera along zenith cosine `mu`: from r_q² − R² = ρ² + d(d + 2rμ),
+    /// through the conjugate so it keeps its precision near the ground.
+    #[inline(always)]
+    fn end_altitude(&self, f: &FogFrame, mu: f32, d: f32) -> f32 {
+        let rg = self.planet_radius_m;
+        let e2 = (f.seg_rho2 + d * (d + 2.0 * f.seg_r * mu)).max(0.0);
+        e2 / ((e2 + rg * rg).sqrt() + rg)
     }
     /// Number of aerial tables (multiple and each single one).
     #[inline]
@@ -421,15 +448,11 @@ impl Sky<'_> {
     /// `rows`). Segments longer than the
     /// table's distance extrapolate its last per-metre depth.
     #[inline(always)]
-    fn segment_transmittance<R: FogRows>(&self, f: &FogFrame, rows: R, mu: f32, d: f32) -> Vec3 {
+    fn segment_transmittance<R: FogRows>(&self, f: &FogFrame, rows: R, h_end: f32, d: f32) -> Vec3 {
         let t: &Table3<'_> = &self.segment_depth;
         let a = &t.axes;
         let rg = self.planet_radius_m;
-        let (r, rho2, h) = (f.seg_r, f.seg_rho2, f.seg_h);
-        // End altitude from r_q² − R² = ρ² + d(d + 2rμ), through the
-        // conjugate so it keeps its precision near the ground.
-        let e2 = (rho2 + d * (d + 2.0 * r * mu)).max(0.0);
-        let h_end = e2 / ((e2 + rg * rg).sqrt() + rg);
+        let h = f.seg_h;
         let n = [a[0].count, a[1].count, a[2].count];
         let d_max = a[2].hi as f32;
         let dt = d.min(d_max);
@@ -590,14 +613,14 @@ pub(crate) fn aerial_block(t: &Table5<'_>) -> usize {
     3 * (a[2].count * a[3].count * a[4].count) as usize
 }
 
-/// The target's (view zenith, azimuth) rows within an aerial block
-/// (offsets of each row's lower distance node, zenith the higher bit),
-/// their weights, and the upper distance node's weight.
+/// The target's (segment end or view zenith, azimuth) rows within an
+/// aerial block (offsets of each row's lower distance node, the third
+/// axis the higher bit), their weights, and the upper distance node's
+/// weight; `cm`: the coordinate on the third axis.
 #[inline(always)]
-fn aerial_target(t: &Table5<'_>, mu: f32, cos_phi: f32, d: f32) -> ([usize; 4], [f32; 4], f32) {
+fn aerial_target(t: &Table5<'_>, cm: f32, cos_phi: f32, d: f32) -> ([usize; 4], [f32; 4], f32) {
     let a = &t.axes;
     let n = [a[2].count, a[3].count, a[4].count];
-    let cm = mapping::cosine_quadratic_coord(n[0], mu);
     let cp = mapping::cos_phi_coord(cos_phi, n[1]);
     let cd = mapping::distance_quadratic_coord(d, a[4].hi as f32, n[2]);
     let (im, gm) = pair(AxisCoord::full(cm, n[0]));

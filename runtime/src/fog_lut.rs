@@ -13,7 +13,7 @@ use crate::simd::{Row6, exp2_fast4, lower_node, padded, phase4, positive_finite,
 use crate::view::LANES;
 use crate::{FogView, fog_view_len};
 use glam::{Vec3, Vec4, Vec4Swizzles};
-use skytables_formats::layout::ChannelLayout;
+use skytables_formats::layout::{AxisMapping, ChannelLayout};
 use skytables_formats::{mapping, wide};
 // `sqrt` through `Real` (libm) in no_std builds; with the `std` feature
 // std's inherent float methods shadow it.
@@ -61,6 +61,12 @@ struct Consts {
     segment_d_max: f32,
     /// ρ of the camera's altitude (the distance to its horizon), m.
     camera_rho: f32,
+    /// Whether the aerial tables' third axis is the segment end (format
+    /// 1.8; the view zenith cosine before), and the camera's altitude
+    /// within them with its ρ, m.
+    aerial_end: bool,
+    aerial_h: f32,
+    aerial_rho: f32,
     /// Segments longer than this (m) or ending beyond the atmosphere
     /// (target radius² above `top2`, m²) take the single call's pieces.
     long_d: f32,
@@ -126,6 +132,12 @@ impl<'a, 'b> FogLut<'a, 'b> {
             segment_n: [s[1].count, s[2].count],
             segment_d_max: s[2].hi as f32,
             camera_rho: (h * (2.0 * sky.planet_radius_m + h)).sqrt(),
+            aerial_end: a[2].mapping == AxisMapping::SegmentEnd,
+            aerial_h: frame.aerial_h.max(0.0),
+            aerial_rho: {
+                let ha = frame.aerial_h.max(0.0);
+                (ha * (2.0 * sky.planet_radius_m + ha)).sqrt()
+            },
             long_d: sky.fog_piece_m() * PIECE_SLACK,
             top2: sky.top_radius_m * sky.top_radius_m,
         };
@@ -216,10 +228,17 @@ impl<'a, 'b> FogLut<'a, 'b> {
         let da = d.min(Vec4::splat(k.aerial_d_max));
         let lanes = |v: Vec4| wide::f32x4::new(v.to_array());
         let vec4 = |v: wide::f32x4| Vec4::from_array(v.to_array());
-        let xm = vec4(mapping::x4::cosine_quadratic_coord(
-            k.aerial_n[0],
-            lanes(mu),
-        ));
+        let rg = self.sky.planet_radius_m;
+        let e2 = (Vec4::splat(f.seg_rho2) + d * (d + mu * (2.0 * f.seg_r))).max(zero);
+        let h_end = e2 / ((e2 + Vec4::splat(rg * rg)).sqrt() + rg);
+        let xm = if k.aerial_end {
+            end_coord4(h_end, da, (k.aerial_h, k.aerial_rho), rg, k.aerial_n[0])
+        } else {
+            vec4(mapping::x4::cosine_quadratic_coord(
+                k.aerial_n[0],
+                lanes(mu),
+            ))
+        };
         let xp = vec4(mapping::x4::cos_phi_coord(lanes(cos_phi), k.aerial_n[1]));
         let xd = vec4(mapping::x4::distance_quadratic_coord(
             lanes(da),
@@ -234,7 +253,7 @@ impl<'a, 'b> FogLut<'a, 'b> {
         let (fm, fp, fd) = (xm - im, xp - ip, xd - id);
         let (sp, sm) = (3.0 * nd, 3.0 * nd * np);
         let aerial = im * sm + ip * sp + id * 3.0;
-        let seg = self.segment_cell(d, mu);
+        let seg = self.segment_cell(d, h_end);
         let mut phase = [[0f32; LANES]; MAX_SCATTERERS];
         for (p, (code, g)) in phase.iter_mut().zip(&self.phases).take(self.tables - 1) {
             *p = phase4(*code, *g, nu).to_array();
@@ -269,37 +288,18 @@ impl<'a, 'b> FogLut<'a, 'b> {
         }
     }
 
-    /// Four segments' cells in the segment table (lengths `d`, view zenith
-    /// cosines `mu`): where each ends (altitude, on the table's end axis
-    /// for this camera and length) and its length.
+    /// Four segments' cells in the segment table (lengths `d`, end
+    /// altitudes `h_end`, m): where each ends (on the table's end axis for
+    /// this camera and length) and its length.
     #[inline(always)]
-    fn segment_cell(&self, d: Vec4, mu: Vec4) -> SegmentCell {
+    fn segment_cell(&self, d: Vec4, h_end: Vec4) -> SegmentCell {
         let (f, k) = (&self.frame, &self.k);
         let (one, zero) = (Vec4::ONE, Vec4::ZERO);
         let rg = self.sky.planet_radius_m;
-        let r = f.seg_r;
-        let e2 = (Vec4::splat(f.seg_rho2) + d * (d + mu * (2.0 * r))).max(zero);
-        let h_end = e2 / ((e2 + Vec4::splat(rg * rg)).sqrt() + rg);
         let dt = d.min(Vec4::splat(k.segment_d_max));
         let h = f.seg_h.max(0.0);
-        let e = (dt - Vec4::splat(k.camera_rho)).max(zero);
-        let lo = Vec4::select(
-            dt.cmpgt(Vec4::splat(k.camera_rho)),
-            e * e / ((Vec4::splat(rg * rg) + e * e).sqrt() + rg),
-            zero,
-        );
-        let hi = dt + h;
-        let span = hi - lo;
-        let u2 = Vec4::select(
-            span.cmpgt(zero),
-            ((h_end - lo) / Vec4::select(span.cmpgt(zero), span, one)).clamp(zero, one),
-            zero,
-        );
-        // Node counts as the table has them (the end axis' spacing as
-        // the mapping takes it, at least 2 nodes).
         let [ne, nsd] = k.segment_n.map(|n| n as f32);
-        let end_scale = ne.max(2.0) - 1.0;
-        let xe = (u2.sqrt() * end_scale).min(Vec4::splat((ne - 1.0).max(0.0)));
+        let xe = end_coord4(h_end, dt, (h, k.camera_rho), rg, k.segment_n[0]);
         let xs = (dt / k.segment_d_max).clamp(zero, one).sqrt() * (nsd - 1.0).max(0.0);
         let ie = lower_node(xe, Vec4::splat(ne - 1.0));
         let is = lower_node(xs, Vec4::splat(nsd - 1.0));
@@ -466,4 +466,29 @@ struct Cells {
     d: [[f32; LANES]; 5],
     /// Lanes whose depth is per metre × length (bit per lane).
     per_metre: u32,
+}
+
+/// Node coordinates on a segment-end axis of `n` nodes
+/// ([`mapping::segment_end_coord`], four wide) of segments `dt` m long
+/// ending at altitudes `h_end` (m), from a camera at altitude `h` whose
+/// horizon is `camera_rho` m away, on a planet of radius `rg` (m).
+#[inline(always)]
+fn end_coord4(h_end: Vec4, dt: Vec4, (h, camera_rho): (f32, f32), rg: f32, n: u32) -> Vec4 {
+    let (one, zero) = (Vec4::ONE, Vec4::ZERO);
+    let e = (dt - Vec4::splat(camera_rho)).max(zero);
+    let lo = Vec4::select(
+        dt.cmpgt(Vec4::splat(camera_rho)),
+        e * e / ((Vec4::splat(rg * rg) + e * e).sqrt() + rg),
+        zero,
+    );
+    let hi = dt + h;
+    let span = hi - lo;
+    let u2 = Vec4::select(
+        span.cmpgt(zero),
+        ((h_end - lo) / Vec4::select(span.cmpgt(zero), span, one)).clamp(zero, one),
+        zero,
+    );
+    // The axis' spacing as the mapping takes it (at least 2 nodes).
+    let ne = n as f32;
+    (u2.sqrt() * (ne.max(2.0) - 1.0)).min(Vec4::splat((ne - 1.0).max(0.0)))
 }

@@ -889,6 +889,114 @@ fn sky_tables_are_read_on_the_view_mapping_they_name() {
     assert!(refused.contains("view axis"), "{refused}");
 }
 
+/// Files before format 1.8, whose aerial tables' third axis is the view
+/// zenith cosine (mapping 10), still open and are read on the mapping
+/// they name. With the single aerial tables emptied (zeros: they are
+/// linear) so that the fog's in-scatter is the multiple table's alone,
+/// the tiny file relabelled 15 → 10 reads, from a camera on a radius node
+/// toward the sun on a sun node, at distance node k along mapping 10's
+/// view of end node e, what the file read along the chord to end node e
+/// at that distance (the same node's value), and something else along
+/// mapping 10's view of the chord's own direction; `FogLut` reads the
+/// relabelled file as its single calls do. Mapping 1 there is refused
+/// by name.
+#[test]
+fn aerial_tables_are_read_on_the_end_mapping_they_name() {
+    use skytables_formats::mapping;
+    let parsed = skytab::parse(tiny_bytes()).unwrap();
+    let dir = parsed.header.directory_offset as usize;
+    let aerial = layout::SectionKind::AerialPerspective as u32;
+    let sections: Vec<(usize, usize, usize, bool)> = parsed
+        .entries
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.kind == aerial)
+        .map(|(i, e)| {
+            let multiple = e.tag == skytables_formats::spec::AerialTag::MULTIPLE;
+            (i, e.offset as usize, e.length as usize, multiple)
+        })
+        .collect();
+    assert!(sections.len() >= 2, "{sections:?}");
+    let axes = parsed.entries[sections[0].0].axes;
+    assert_eq!(axes[2].mapping, layout::AxisMapping::SegmentEnd);
+    let variant = |code: u32| {
+        sealed(|b| {
+            for &(i, at, len, multiple) in &sections {
+                put_u32(b, dir + i * layout::ENTRY_SIZE + 48 + 2 * 24 + 4, code);
+                if !multiple {
+                    b[at..at + len].fill(0);
+                }
+            }
+        })
+    };
+    let (wa, na) = variant(layout::AxisMapping::SegmentEnd as u32);
+    let (wb, nb) = variant(layout::AxisMapping::CosineQuadratic as u32);
+    let new = Sky::from_bytes(skytab::aligned_bytes(&wa, na)).unwrap();
+    let old = Sky::from_bytes(skytab::aligned_bytes(&wb, nb)).expect("mapping 10 opens");
+    let (rg, rt) = (new.planet_radius_m() as f64, new.top_radius_m() as f64);
+    let (n_end, nd) = (axes[2].count, axes[4].count);
+    let r = mapping::radius_value(axes[1].count, rg, axes[1].hi, 1.0);
+    let mu_s = mapping::sun_value(
+        axes[0].count,
+        rg,
+        rt,
+        axes[0].lo,
+        axes[0].count as f64 - 1.0,
+    );
+    assert!(mu_s > 0.99, "{mu_s}");
+    let sun = Vec3::new((1.0 - mu_s * mu_s).sqrt() as f32, 0.0, mu_s as f32);
+    let camera = Vec3::new(0.0, 0.0, r as f32);
+    let h = r - rg;
+    let target = |mu: f64, d: f64| {
+        let v = Vec3::new((1.0 - mu * mu).max(0.0).sqrt() as f32, 0.0, mu as f32);
+        camera + v * d as f32
+    };
+    let (mut compared, mut differ) = (0, 0);
+    for k in [nd / 2, nd - 2] {
+        let u = k as f64 / (nd - 1) as f64;
+        let d = axes[4].hi * u * u;
+        for e in 1..n_end - 1 {
+            let h_end = mapping::segment_end_value(n_end, rg, h, d, e as f64);
+            let mu_chord = mapping::segment_mu(rg, h, d, h_end);
+            let mu_node = mapping::cosine_quadratic_value(n_end, e as f64);
+            let a = new.fog(camera, target(mu_chord, d), sun).0;
+            let b = old.fog(camera, target(mu_node, d), sun).0;
+            assert!(a.max_element() > 0.0, "k {k} e {e}: {a}");
+            assert!(
+                (a - b).abs().max_element() <= 2e-3 * a.abs().max_element(),
+                "k {k} e {e}: {a} along the chord (mapping 15), {b} at the node's cosine (mapping 10)"
+            );
+            compared += 1;
+            let c = old.fog(camera, target(mu_chord, d), sun).0;
+            if (c - a).abs().max_element() > 1e-2 * a.abs().max_element() {
+                differ += 1;
+            }
+        }
+    }
+    assert!(
+        compared >= 4 && differ * 2 >= compared,
+        "{differ} of {compared} differ"
+    );
+    let mut buffer = vec![0f32; skytables_runtime::fog_view_len(&old)];
+    let lut = skytables_runtime::FogLut::new(&old, camera, sun, &mut buffer);
+    let view = skytables_runtime::FogView::new(&old, camera, sun, &mut []);
+    for i in 0..64 {
+        let mu = -0.3 + 0.6 * i as f64 / 63.0;
+        let t = target(mu, 1000.0 + 900.0 * i as f64);
+        let (a, b) = (lut.fog_xyz(t).0, view.fog_xyz(t).0);
+        assert!(
+            (a - b).abs().max_element() <= 1e-3 * b.abs().max_element() + 1e-12,
+            "target {i}: FogLut {a}, FogView {b}"
+        );
+    }
+    let (w, n) = variant(layout::AxisMapping::Linear as u32);
+    let refused = refusal(&w, n);
+    assert!(
+        refused.contains("axis 2") && refused.contains("segment end"),
+        "{refused}"
+    );
+}
+
 fn put_u32(b: &mut [u8], at: usize, v: u32) {
     b[at..at + 4].copy_from_slice(&v.to_le_bytes());
 }

@@ -686,8 +686,11 @@ fn earth_hazy_orders_against_the_reference_tallies() {
 /// linearly with its length: at 100 km +17 to +28 % (clear) and +100 to
 /// +108 % (`earth-hazy`). With the ray carried on through the air at the
 /// ground (and `earth-hazy`'s fog radius axis doubled): −1.5 to −5.9 %
-/// (clear), −0.4 to −1.8 % (hazy). The bound, 10 %, lies between the worst
-/// error now and the smallest the held values made at 100 km.
+/// (clear), −0.4 to −1.8 % (hazy). Since format 1.8 (session 26) each
+/// node is its own chord to its end altitude, integrated with the
+/// exponential step weights: −0.3 to −0.9 % (clear), −1.0 to +2.0 %
+/// (hazy; the trapezoid on the chords' 8 samples gave +4.9 to +11.4 %).
+/// The bound, 4 %, is twice the worst error now.
 #[test]
 fn long_grazing_fog_segments_against_the_quadrature() {
     for name in ["earth", "earth-hazy"] {
@@ -724,7 +727,7 @@ fn long_grazing_fog_segments_against_the_quadrature() {
                 }
             }
         }
-        assert!(worst < 0.10, "{name}: worst {:.1} %", 100.0 * worst);
+        assert!(worst < 0.04, "{name}: worst {:.1} %", 100.0 * worst);
     }
 }
 
@@ -747,7 +750,9 @@ fn long_grazing_fog_segments_against_the_quadrature() {
 /// dusk (4°–6° down) 41 % (session 15, the default to −18° against the
 /// regenerated dusk rows: 32 %, so its bound went 45 → 35 %; session 16,
 /// the multiple table's sun slabs combined geometrically at dusk: 27 %,
-/// bound 30 %).
+/// bound 30 %). Session 26, the aerial tables on the segment-end axis
+/// (format 1.8): 1.5 %, 3.0 %, 11.8 % and 17.9 %, bounds 2.5, 4.5, 15
+/// and 22 % (were 4, 12, 25 and 30 %).
 /// The transmittance against the reference's direct integration: within
 /// 100 km 1.1 % at worst; beyond, from the pieces' column densities folded
 /// per spectral bin (format 1.3; the product of the pieces' channel
@@ -803,10 +808,10 @@ fn fog_to_the_horizon_against_the_reference() {
         }
         let e = inscatter.y as f64 / want - 1.0;
         let (case, bound) = match (f[3], far) {
-            (z, false) if z <= 80.0 => ("clear day, to 100 km", 0.04),
-            (z, true) if z <= 80.0 => ("clear day, beyond 100 km", 0.12),
-            (z, _) if z <= 92.0 => ("sun 5° up to 2° down", 0.25),
-            _ => ("dusk, sun 4°-6° down", 0.30),
+            (z, false) if z <= 80.0 => ("clear day, to 100 km", 0.025),
+            (z, true) if z <= 80.0 => ("clear day, beyond 100 km", 0.045),
+            (z, _) if z <= 92.0 => ("sun 5° up to 2° down", 0.15),
+            _ => ("dusk, sun 4°-6° down", 0.22),
         };
         eprintln!(
             "{case:<26} {line}: in-scatter {:+.2} % (reference ± {:.2} %), transmittance {:+.2} %",

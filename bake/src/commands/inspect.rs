@@ -76,6 +76,7 @@ pub(crate) fn axis_range_text(
         Index => format!("index 0 to {}", count.saturating_sub(1)),
         DistanceQuadratic => format!("distance 0 to {} (quadratic)", km(hi)),
         CosineQuadratic => "view zenith cosine −1 to 1, crowded toward the horizontal (μ = sign(u) u²)".to_string(),
+        SegmentEnd => "where a segment ends, 0 the lowest altitude the camera sees at its length, 1 straight up (h_end = h_lo + (h_hi − h_lo) u²)".to_string(),
     };
     format!("{count} × {what}")
 }

@@ -26,9 +26,31 @@ use skytables_formats::mapping;
 
 /// One slab's tables: (single per scatterer, multiple).
 type Slab = (Vec<Vec<f32>>, Vec<f32>);
-/// The previous sample: (distance, densities, multiple integrand, single
-/// integrands).
-type Sample = (f64, [f64; MAX_SPECIES], Vec<f64>, Vec<Vec<f64>>);
+
+/// The most samples one chord of the aerial tables is marched on (a
+/// chord to distance node k takes k · substeps, the samples one ray to
+/// the fog distance had on its way there before 1.8, up to this).
+/// Measured on the default bake (2026-12-25) with the trapezoid in
+/// metres, the fog horizon set (240 segments, all orders against its
+/// stored Monte Carlo), in-scatter Y median / p90 / worst and Z median;
+/// the 90 standard segments' Y median / p90 / worst (1 024-path Monte
+/// Carlo); the aerial stage's time:
+/// - uncapped (44 for the last node): 1.03 / 8.06 / 20.3, 0.78 %; 2.2 s;
+/// - 16: 1.05 / 8.07 / 20.3, 0.79 %; 0.64 / 1.38 / 2.0 %; 1.3–1.6 s;
+/// - 8: 1.08 / 8.14 / 20.3, 1.10 %; 0.60 / 1.44 / 1.9 %; 0.74–0.84 s;
+/// - the μ axis before 1.8 (one ray per node): 1.61 / 9.68 / 27.7,
+///   1.25 %; 0.91 / 2.99 / 7.3 %; 0.63 s.
+///
+/// Samples uniform in distance instead of quadratic (8): 1.04 / 8.15 /
+/// 20.4, 1.00 %. But on 8 samples the trapezoid put +4.9 to +11.4 % into
+/// `earth-hazy`'s single scattering from 1 km to the ground 50–100 km
+/// away (the first steps are optically thick): the march now weighs
+/// each step exactly for an extinction constant over it, and 8 samples
+/// give 1.04 / 8.09 / 20.4, 0.95 %; 0.61 / 1.50 / 2.0 % (that hazy
+/// single scattering −1.0 to +2.0 %). Haze's aerial tables have three
+/// times the clear sky's nodes and each sample reads a field four times
+/// as large: there the stage costs seconds.
+const CHORD_STEPS_MAX: u32 = 8;
 
 /// Node counts of the aerial-perspective table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -37,7 +59,9 @@ pub struct AerialSizes {
     pub sun: u32,
     /// Camera radius nodes.
     pub radius: u32,
-    /// View zenith cosine nodes (uniform in μ).
+    /// Segment-end nodes (format 1.8; view zenith cosine nodes before):
+    /// where a chord from the camera ends, from the lowest altitude it
+    /// can reach at its length to straight up.
     pub view: u32,
     /// cos φ nodes.
     pub azimuth: u32,
@@ -100,8 +124,8 @@ pub fn precompute_aerial(
         },
         Axis {
             count: sizes.view,
-            mapping: AxisMapping::CosineQuadratic,
-            lo: -1.0,
+            mapping: AxisMapping::SegmentEnd,
+            lo: 0.0,
             hi: 1.0,
         },
         Axis {
@@ -157,6 +181,7 @@ pub fn precompute_aerial(
 /// table and voxel field, the fold to channels, the sizes and range, the
 /// extinction per constituent and wavelength, the scattering constituents
 /// and their folds (single scattering's β_s E per channel).
+#[derive(Clone, Copy)]
 struct RayMarch<'a> {
     atm: &'a Atmosphere,
     shadow: &'a ShadowTable,
@@ -180,9 +205,38 @@ struct RayOut<'o, 's> {
 struct RayScratch {
     acc_s: Vec<Vec<f64>>,
     acc_m: Vec<f64>,
-    src: Vec<f64>,
     src_scratch: Vec<f64>,
     tr: Vec<f64>,
+    /// This sample's and the previous sample's integrands (single per
+    /// scatterer, multiple).
+    f_single: Vec<Vec<f64>>,
+    f_ms: Vec<f64>,
+    prev_single: Vec<Vec<f64>>,
+    prev_ms: Vec<f64>,
+    /// This sample's and the previous sample's optical depth from the
+    /// camera per wavelength (the transmittance's is `tr`, `prev_tr`).
+    tau: Vec<f64>,
+    prev_tau: Vec<f64>,
+    prev_tr: Vec<f64>,
+}
+
+impl RayScratch {
+    /// Zeroed scratch for `nw` wavelengths and `scatterers` scatterers.
+    fn new(nw: usize, scatterers: usize) -> Self {
+        RayScratch {
+            acc_s: vec![vec![0.0f64; nw]; scatterers],
+            acc_m: vec![0.0f64; nw],
+            src_scratch: vec![0.0f64; nw],
+            tr: vec![0.0f64; nw],
+            f_single: vec![vec![0.0f64; nw]; scatterers],
+            f_ms: vec![0.0f64; nw],
+            prev_single: vec![vec![0.0f64; nw]; scatterers],
+            prev_ms: vec![0.0f64; nw],
+            tau: vec![0.0f64; nw],
+            prev_tau: vec![0.0f64; nw],
+            prev_tr: vec![0.0f64; nw],
+        }
+    }
 }
 
 impl RayMarch<'_> {
@@ -205,35 +259,61 @@ impl RayMarch<'_> {
         let (e_sun, e_y) = crate::physics::geometry::sun_azimuth_frame(up);
         let mut single = vec![vec![0f32; rays_per_slab * per_ray]; scatterers.len()];
         let mut multiple = vec![0f32; rays_per_slab * per_ray];
-        let mut scratch = RayScratch {
-            acc_s: vec![vec![0.0f64; nw]; scatterers.len()],
-            acc_m: vec![0.0f64; nw],
-            src: vec![0.0f64; nw],
-            src_scratch: vec![0.0f64; nw],
-            tr: vec![0.0f64; nw],
-        };
+        let mut scratch = RayScratch::new(nw, scatterers.len());
+        let h = r - rg;
+        let nd = sizes.distance as usize;
+        // One chord per (end, azimuth, distance) node, marched to that
+        // distance on the samples the node's distance has along one long
+        // ray (its first k · substeps, quadratic in the distance).
+        let mut node_single = vec![vec![0f32; 2 * nc]; scatterers.len()];
+        let mut node_multiple = vec![0f32; 2 * nc];
         for a in 0..sizes.view {
-            let mu = mapping::cosine_quadratic_value(sizes.view, a as f64);
-            let sin_v = (1.0 - mu * mu).max(0.0).sqrt();
             for b in 0..sizes.azimuth {
                 let cos_phi = mapping::linear_value(sizes.azimuth, 1.0, -1.0, b as f64);
                 let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
-                let v = (e_sun * (sin_v * cos_phi) + e_y * (sin_v * sin_phi) + up * mu).normalize();
                 let ray = (a * sizes.azimuth + b) as usize;
                 let at = ray * per_ray;
-                let mut out_single: Vec<&mut [f32]> = single
-                    .iter_mut()
-                    .map(|s| &mut s[at..at + per_ray])
-                    .collect();
-                ctx.march_ray(
-                    x,
-                    v,
-                    RayOut {
-                        single: &mut out_single,
-                        multiple: &mut multiple[at..at + per_ray],
-                    },
-                    &mut scratch,
-                );
+                for k in 1..nd {
+                    let u = k as f64 / (nd - 1) as f64;
+                    let d = self.fog_distance_m * u * u;
+                    let h_end = mapping::segment_end_value(sizes.view, rg, h, d, a as f64).max(0.0);
+                    let mu = mapping::segment_mu(rg, h, d, h_end);
+                    let sin_v = (1.0 - mu * mu).max(0.0).sqrt();
+                    let v =
+                        (e_sun * (sin_v * cos_phi) + e_y * (sin_v * sin_phi) + up * mu).normalize();
+                    let chord = RayMarch {
+                        sizes: AerialSizes {
+                            distance: 2,
+                            substeps: (k as u32 * sizes.substeps).min(CHORD_STEPS_MAX),
+                            ..sizes
+                        },
+                        fog_distance_m: d,
+                        ..*ctx
+                    };
+                    let mut out_single: Vec<&mut [f32]> =
+                        node_single.iter_mut().map(|s| &mut s[..]).collect();
+                    chord.march_ray(
+                        x,
+                        v,
+                        RayOut {
+                            single: &mut out_single,
+                            multiple: &mut node_multiple,
+                        },
+                        &mut scratch,
+                    );
+                    // The chord's far end is node k; its start, the local
+                    // source, is node 0's (in the first chord's direction,
+                    // so the first distance interval joins one direction).
+                    let first = if k == 1 { 0 } else { 1 };
+                    for node in first..2 {
+                        let to = at + (if node == 0 { 0 } else { k }) * nc;
+                        let from = node * nc..(node + 1) * nc;
+                        for (si, s) in single.iter_mut().enumerate() {
+                            s[to..to + nc].copy_from_slice(&node_single[si][from.clone()]);
+                        }
+                        multiple[to..to + nc].copy_from_slice(&node_multiple[from]);
+                    }
+                }
             }
         }
         (single, multiple)
@@ -289,16 +369,24 @@ impl RayMarch<'_> {
         let RayScratch {
             acc_s,
             acc_m,
-            src,
             src_scratch,
             tr,
+            f_single,
+            f_ms,
+            prev_single,
+            prev_ms,
+            tau,
+            prev_tau,
+            prev_tr,
         } = scratch;
         acc_s
             .iter_mut()
             .for_each(|s| s.iter_mut().for_each(|x| *x = 0.0));
         acc_m.iter_mut().for_each(|x| *x = 0.0);
         let mut cv = [0.0f64; MAX_SPECIES];
-        let mut prev: Option<Sample> = None;
+        // The previous sample's distance and densities (its integrands in
+        // `prev_single`, `prev_ms`).
+        let mut prev: Option<(f64, [f64; MAX_SPECIES])> = None;
         let n_steps = (nd - 1) * sizes.substeps as usize;
         for step in 0..=n_steps {
             let u = step as f64 / n_steps as f64;
@@ -321,50 +409,66 @@ impl RayMarch<'_> {
                 let rho = optics::densities_at(atm, y);
                 // Integrand at y per wavelength: single sources and multiple.
                 let sun_c = shadow.columns(y, DVec3::Z);
-                if let Some((tp, rp, _, _)) = &prev {
+                if let Some((tp, rp)) = &prev {
                     for q in 0..k {
                         cv[q] += 0.5 * (rp[q] + rho[q]) * (t - tp);
                     }
                 }
                 for w in 0..nw {
-                    let mut tau = 0.0;
+                    let mut depth = 0.0;
                     for q in 0..k {
-                        tau += ext[q][w] * cv[q];
+                        depth += ext[q][w] * cv[q];
                     }
-                    tr[w] = exp_neg(-tau);
+                    tau[w] = depth;
+                    tr[w] = exp_neg(-depth);
                 }
-                let mut f_single = vec![vec![0.0; nw]; scatterers.len()];
+                // The emissions J (per metre, the camera's transmittance
+                // not applied): single scattering's β_s-free ρ·T_sun per
+                // scatterer, the field's source.
+                f_single
+                    .iter_mut()
+                    .for_each(|s| s.iter_mut().for_each(|x| *x = 0.0));
                 if let Some(c) = sun_c {
                     for w in 0..nw {
-                        let mut tau = 0.0;
+                        let mut depth = 0.0;
                         for q in 0..k {
-                            tau += ext[q][w] * c[q];
+                            depth += ext[q][w] * c[q];
                         }
-                        let ts = exp_neg(-tau) * tr[w];
+                        let ts = exp_neg(-depth);
                         for (si, &q) in scatterers.iter().enumerate() {
                             f_single[si][w] = rho[q] * ts;
                         }
                     }
                 }
-                src.iter_mut().for_each(|s| *s = 0.0);
-                field.add_source(atm, y, v, src_scratch, src);
-                let f_ms: Vec<f64> = (0..nw).map(|w| src[w] * tr[w]).collect();
-                if let Some((tp, _, pm, ps)) = &prev {
-                    let h = 0.5 * (t - tp);
+                f_ms.iter_mut().for_each(|s| *s = 0.0);
+                field.add_source(atm, y, v, src_scratch, f_ms);
+                // ∫ J T dt over the step, J linear in distance and the
+                // extinction constant ([`optics::emission_weights`]): a
+                // chord's first steps in haze are optically thick (from
+                // 1 km to the ground 100 km away in `earth-hazy` the
+                // trapezoid on 8 samples put +5 to +11 % into single
+                // scattering).
+                if let Some((tp, _)) = &prev {
+                    let h = t - tp;
                     for w in 0..nw {
-                        acc_m[w] += h * (pm[w] + f_ms[w]);
+                        let a = (tau[w] - prev_tau[w]).max(0.0);
+                        let (wa, wb) = optics::exponential_step_weights_per_depth(a);
+                        let g = h * prev_tr[w];
+                        acc_m[w] += g * (wa * prev_ms[w] + wb * f_ms[w]);
                         for si in 0..scatterers.len() {
-                            acc_s[si][w] += h * (ps[si][w] + f_single[si][w]);
+                            acc_s[si][w] += g * (wa * prev_single[si][w] + wb * f_single[si][w]);
                         }
                     }
                 }
-                prev = Some((t, rho, f_ms, f_single));
+                prev = Some((t, rho));
+                std::mem::swap(f_single, prev_single);
+                std::mem::swap(f_ms, prev_ms);
+                std::mem::swap(tau, prev_tau);
+                prev_tr.copy_from_slice(tr);
             }
             if step % sizes.substeps as usize == 0 {
                 let at = step / sizes.substeps as usize * nc;
-                if let Some((_, _, pm, ps)) = &prev {
-                    self.write_node(t, at, (acc_s, acc_m), (ps, pm), &mut out);
-                }
+                self.write_node(t, at, (acc_s, acc_m), (prev_single, prev_ms), &mut out);
             }
         }
     }
