@@ -579,7 +579,7 @@ pub const SPECS: [SectionSpec; 18] = [
     ),
     spec(
         SectionKind::AerialPerspective,
-        &[SUN, RADIUS, AERIAL_END, COS_PHI, DISTANCE],
+        &[SUN, RADIUS, AERIAL_END, SKY_MULTIPLE_COS_PHI, DISTANCE],
         Colour,
         Grid,
         LinearOrLog,

@@ -621,7 +621,12 @@ pub(crate) fn aerial_block(t: &Table5<'_>) -> usize {
 fn aerial_target(t: &Table5<'_>, cm: f32, cos_phi: f32, d: f32) -> ([usize; 4], [f32; 4], f32) {
     let a = &t.axes;
     let n = [a[2].count, a[3].count, a[4].count];
-    let cp = mapping::cos_phi_coord(cos_phi, n[1]);
+    let az = &t.k.azimuth;
+    let cp = if az.cored {
+        mapping::azimuth_core_coord(cos_phi, az.core, az.core_sq, az.scale)
+    } else {
+        mapping::cos_phi_coord(cos_phi, n[1])
+    };
     let cd = mapping::distance_quadratic_coord(d, a[4].hi as f32, n[2]);
     let (im, gm) = pair(AxisCoord::full(cm, n[0]));
     let (ip, gp) = pair(AxisCoord::full(cp, n[1]));

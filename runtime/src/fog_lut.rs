@@ -239,7 +239,15 @@ impl<'a, 'b> FogLut<'a, 'b> {
                 lanes(mu),
             ))
         };
-        let xp = vec4(mapping::x4::cos_phi_coord(lanes(cos_phi), k.aerial_n[1]));
+        // The azimuth: uniform in cos φ, or about a core
+        // ([`mapping::azimuth_core_coord`], four wide).
+        let az = &self.sky.aerial_multiple.k.azimuth;
+        let xp = if az.cored {
+            let s2 = ((one - cos_phi) * 0.5).clamp(zero, one);
+            ((s2 + Vec4::splat(az.core_sq)).sqrt() - Vec4::splat(az.core)) * az.scale
+        } else {
+            vec4(mapping::x4::cos_phi_coord(lanes(cos_phi), k.aerial_n[1]))
+        };
         let xd = vec4(mapping::x4::distance_quadratic_coord(
             lanes(da),
             k.aerial_d_max,

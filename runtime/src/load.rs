@@ -951,6 +951,10 @@ impl<'a> Found<'a> {
             ) as f32,
             ..axis_consts(planet, top, aerial_axes[0].lo, aerial_axes[1].hi)
         };
+        let k = AxisConsts {
+            azimuth: AzimuthConsts::of(&aerial_axes[3]),
+            ..k
+        };
         aerial_multiple.k = k;
         for s in self.aerial_single.iter_mut().flatten() {
             s.0.k = k;

@@ -997,6 +997,111 @@ fn aerial_tables_are_read_on_the_end_mapping_they_name() {
     );
 }
 
+/// The aerial tables' azimuth axis is read on the mapping it names:
+/// about a core (mapping 14) since 1.8, uniform in cos φ (mapping 1)
+/// before. With the single aerial tables emptied, the small hazy file
+/// (3 azimuths) relabelled 14 → 1 (range 1 to −1) reads, at azimuth node l of a chord
+/// on an end and distance node from a camera on a radius node under a sun
+/// on a sun node, what the file read at the core's azimuth of node l, and
+/// something else at the core's azimuth. `FogLut` reads the cored file
+/// as its single calls do (`fog_lut_matches_single_calls` on every
+/// default file); a core range other than 0 ≤ lo ≤ 1, hi = √(1 + lo²) is
+/// refused.
+#[test]
+fn aerial_tables_are_read_on_the_azimuth_mapping_they_name() {
+    use skytables_formats::mapping;
+    let (words, n) = common::hazy_words();
+    let parsed = skytab::parse(skytab::aligned_bytes(words, *n)).unwrap();
+    let dir = parsed.header.directory_offset as usize;
+    let aerial = layout::SectionKind::AerialPerspective as u32;
+    let sections: Vec<(usize, usize, usize, bool)> = parsed
+        .entries
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.kind == aerial)
+        .map(|(i, e)| {
+            let multiple = e.tag == skytables_formats::spec::AerialTag::MULTIPLE;
+            (i, e.offset as usize, e.length as usize, multiple)
+        })
+        .collect();
+    let axes = parsed.entries[sections[0].0].axes;
+    let axis = axes[3];
+    assert_eq!(axis.mapping, layout::AxisMapping::AzimuthCore);
+    assert!(axis.lo > 0.0 && axis.count >= 3, "{axis:?}");
+    let variant = |code: u32, lo: f64, hi: f64| {
+        let mut w = words.clone();
+        let b = &mut bytemuck::cast_slice_mut::<u32, u8>(&mut w)[..*n];
+        for &(i, at, len, multiple) in &sections {
+            let axis_at = dir + i * layout::ENTRY_SIZE + 48 + 3 * 24;
+            put_u32(b, axis_at + 4, code);
+            put_f64(b, axis_at + 8, lo);
+            put_f64(b, axis_at + 16, hi);
+            if !multiple {
+                b[at..at + len].fill(0);
+            }
+        }
+        seal(b);
+        (w, *n)
+    };
+    let core = layout::AxisMapping::AzimuthCore as u32;
+    let (wa, na) = variant(core, axis.lo, axis.hi);
+    let (wb, nb) = variant(layout::AxisMapping::Linear as u32, 1.0, -1.0);
+    let new = Sky::from_bytes(skytab::aligned_bytes(&wa, na)).unwrap();
+    let old = Sky::from_bytes(skytab::aligned_bytes(&wb, nb)).expect("mapping 1 opens");
+    let (rg, rt) = (new.planet_radius_m() as f64, new.top_radius_m() as f64);
+    let r = mapping::radius_value(axes[1].count, rg, axes[1].hi, 1.0);
+    let mu_s = (0..axes[0].count)
+        .map(|i| mapping::sun_value(axes[0].count, rg, rt, axes[0].lo, i as f64))
+        .find(|m| (0.2..0.95).contains(m))
+        .expect("a sun node between 18° and 78° up");
+    let sun = Vec3::new((1.0 - mu_s * mu_s).sqrt() as f32, 0.0, mu_s as f32);
+    let camera = Vec3::new(0.0, 0.0, r as f32);
+    let (n_end, nd) = (axes[2].count, axes[4].count);
+    let k = nd - 2;
+    let u = k as f64 / (nd - 1) as f64;
+    let d = axes[4].hi * u * u;
+    let h = r - rg;
+    let h_end = mapping::segment_end_value(n_end, rg, h, d, (n_end / 2) as f64);
+    let mu = mapping::segment_mu(rg, h, d, h_end);
+    let sin_v = (1.0 - mu * mu).max(0.0).sqrt();
+    let target = |cos_phi: f64| {
+        let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
+        let v = Vec3::new(
+            (sin_v * cos_phi) as f32,
+            (sin_v * sin_phi) as f32,
+            mu as f32,
+        );
+        camera + v * d as f32
+    };
+    let count = axis.count;
+    let mut differ = 0;
+    for l in 0..count {
+        let cos_new = mapping::azimuth_core_value(count, axis.lo, l as f64);
+        let cos_old = 1.0 - 2.0 * l as f64 / (count - 1) as f64;
+        let a = new.fog(camera, target(cos_new), sun).0;
+        let b = old.fog(camera, target(cos_old), sun).0;
+        assert!(a.max_element() > 0.0, "node {l}: {a}");
+        assert!(
+            (a - b).abs().max_element() <= 2e-3 * a.abs().max_element(),
+            "node {l}: {a} at cos phi {cos_new} (mapping 14), {b} at {cos_old} (mapping 1)"
+        );
+        if l > 0 && l + 1 < count {
+            let c = old.fog(camera, target(cos_new), sun).0;
+            assert!((c.y / a.y - 1.0).abs() > 1e-3, "node {l}: {c} {a}");
+            differ += 1;
+        }
+    }
+    assert_eq!(differ, count - 2);
+    for (lo, hi) in [(axis.lo, 2.0), (-0.1, 1.005)] {
+        let (w, n) = variant(core, lo, hi);
+        let refused = refusal(&w, n);
+        assert!(
+            refused.contains("axis 3") && refused.contains("azimuth core"),
+            "lo {lo} hi {hi}: {refused}"
+        );
+    }
+}
+
 fn put_u32(b: &mut [u8], at: usize, v: u32) {
     b[at..at + 4].copy_from_slice(&v.to_le_bytes());
 }

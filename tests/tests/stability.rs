@@ -751,8 +751,9 @@ fn long_grazing_fog_segments_against_the_quadrature() {
 /// regenerated dusk rows: 32 %, so its bound went 45 → 35 %; session 16,
 /// the multiple table's sun slabs combined geometrically at dusk: 27 %,
 /// bound 30 %). Session 26, the aerial tables on the segment-end axis
-/// (format 1.8): 1.5 %, 3.0 %, 11.8 % and 17.9 %, bounds 2.5, 4.5, 15
-/// and 22 % (were 4, 12, 25 and 30 %).
+/// (format 1.8) and their azimuths about a core of 20°: 1.4 %, 3.0 %,
+/// 11.8 % and 13.1 %, bounds 2.5, 4.5, 15 and 17 % (were 4, 12, 25 and
+/// 30 %).
 /// The transmittance against the reference's direct integration: within
 /// 100 km 1.1 % at worst; beyond, from the pieces' column densities folded
 /// per spectral bin (format 1.3; the product of the pieces' channel
@@ -811,7 +812,7 @@ fn fog_to_the_horizon_against_the_reference() {
             (z, false) if z <= 80.0 => ("clear day, to 100 km", 0.025),
             (z, true) if z <= 80.0 => ("clear day, beyond 100 km", 0.045),
             (z, _) if z <= 92.0 => ("sun 5° up to 2° down", 0.15),
-            _ => ("dusk, sun 4°-6° down", 0.22),
+            _ => ("dusk, sun 4°-6° down", 0.17),
         };
         eprintln!(
             "{case:<26} {line}: in-scatter {:+.2} % (reference ± {:.2} %), transmittance {:+.2} %",

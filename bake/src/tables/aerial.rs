@@ -89,6 +89,7 @@ pub fn precompute_aerial(
     shadow: &ShadowTable,
     field: &MsField,
     sizes: AerialSizes,
+    azimuth_core: Option<f64>,
     mu_s_min: f64,
     max_radius_m: f64,
     fog_distance_m: f64,
@@ -128,11 +129,19 @@ pub fn precompute_aerial(
             lo: 0.0,
             hi: 1.0,
         },
-        Axis {
-            count: sizes.azimuth,
-            mapping: AxisMapping::Linear,
-            lo: 1.0,
-            hi: -1.0,
+        match azimuth_core {
+            Some(c) => Axis {
+                count: sizes.azimuth,
+                mapping: AxisMapping::AzimuthCore,
+                lo: c,
+                hi: mapping::azimuth_core_top(c),
+            },
+            None => Axis {
+                count: sizes.azimuth,
+                mapping: AxisMapping::Linear,
+                lo: 1.0,
+                hi: -1.0,
+            },
         },
         Axis {
             count: sizes.distance,
@@ -154,6 +163,7 @@ pub fn precompute_aerial(
         field,
         fold,
         sizes,
+        azimuth_core,
         fog_distance_m,
         ext: &ext,
         scatterers: &scatterers,
@@ -188,6 +198,9 @@ struct RayMarch<'a> {
     field: &'a MsField,
     fold: &'a Fold,
     sizes: AerialSizes,
+    /// The azimuth axis' core ([`AxisMapping::AzimuthCore`]), or `None`
+    /// for nodes uniform in cos φ.
+    azimuth_core: Option<f64>,
     fog_distance_m: f64,
     ext: &'a [Vec<f64>],
     scatterers: &'a [usize],
@@ -269,7 +282,10 @@ impl RayMarch<'_> {
         let mut node_multiple = vec![0f32; 2 * nc];
         for a in 0..sizes.view {
             for b in 0..sizes.azimuth {
-                let cos_phi = mapping::linear_value(sizes.azimuth, 1.0, -1.0, b as f64);
+                let cos_phi = match self.azimuth_core {
+                    Some(c) => mapping::azimuth_core_value(sizes.azimuth, c, b as f64),
+                    None => mapping::linear_value(sizes.azimuth, 1.0, -1.0, b as f64),
+                };
                 let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
                 let ray = (a * sizes.azimuth + b) as usize;
                 let at = ray * per_ray;

@@ -83,7 +83,27 @@ pub struct Resolution {
     /// ([`AxisMapping::AzimuthCore`], haze: [`Self::for_aerosol`]); `None`
     /// for nodes uniform in cos φ.
     pub multiple_azimuth_core: Option<f64>,
+    /// The aerial tables' azimuth core c ([`AxisMapping::AzimuthCore`],
+    /// format 1.8; [`AERIAL_AZIMUTH_CORE_DEG`]); `None` for nodes uniform
+    /// in cos φ.
+    pub aerial_azimuth_core: Option<f64>,
 }
+
+/// The half angle (degrees) whose sine is the core of the aerial tables'
+/// azimuth axis ([`AxisMapping::AzimuthCore`], format 1.8): with 4 nodes
+/// at 0, 56, 96 and 180° from the sun's azimuth (uniform in cos φ: 0,
+/// 71, 109, 180°). At a low sun the fog toward the sun changes fastest
+/// with the azimuth. Measured on the default bake (2026-12-25), the fog
+/// horizon set (240 segments, in-scatter Y median / p90 / worst) and the
+/// 90 standard segments (median / p90 / worst):
+/// - uniform in cos φ: 1.04 / 8.09 / 20.4 %; 0.61 / 1.50 / 2.0 %;
+/// - core 8° (0, 48, 90, 180°): 0.91 / 7.38 / 16.8 %; 0.67 / 1.50 / 2.0 %;
+/// - core 20°: 0.94 / 7.51 / 16.1 %; 0.63 / 1.37 / 2.0 %;
+/// - 8 azimuths uniform in cos φ (+9.7 MB, over the 32 MiB budget):
+///   0.75 / 6.44 / 16.2 %.
+///
+/// `earth-hazy`'s 90 segments (day) are unchanged (2.77 → 2.86 % median).
+pub const AERIAL_AZIMUTH_CORE_DEG: f64 = 20.0;
 
 /// The half angle (degrees) whose sine is the core of a hazy bake's
 /// multiple sky table's azimuth axis ([`AxisMapping::AzimuthCore`],
@@ -429,6 +449,7 @@ impl Resolution {
             spectral_bins: 0,
             multiple_sun_zenith: false,
             multiple_azimuth_core: None,
+            aerial_azimuth_core: Some(AERIAL_AZIMUTH_CORE_DEG.to_radians().sin()),
         }
     }
 
@@ -529,6 +550,7 @@ impl Default for Resolution {
             spectral_bins: 15,
             multiple_sun_zenith: false,
             multiple_azimuth_core: None,
+            aerial_azimuth_core: Some(AERIAL_AZIMUTH_CORE_DEG.to_radians().sin()),
         }
     }
 }
@@ -714,6 +736,7 @@ fn compute(
         &shadow,
         &field,
         res.aerial,
+        res.aerial_azimuth_core,
         mu_s_min,
         fog_max_r,
         settings.scene.fog_distance_m.max(1.0),
