@@ -889,6 +889,23 @@ fn sky_tables_are_read_on_the_view_mapping_they_name() {
     assert!(refused.contains("view axis"), "{refused}");
 }
 
+/// A parsed file's directory offset and its aerial sections: (entry
+/// index, byte offset, byte length, whether it is the multiple table).
+fn aerial_sections(parsed: &skytab::Parsed) -> (usize, Vec<(usize, usize, usize, bool)>) {
+    let aerial = layout::SectionKind::AerialPerspective as u32;
+    let sections = parsed
+        .entries
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.kind == aerial)
+        .map(|(i, e)| {
+            let multiple = e.tag == skytables_formats::spec::AerialTag::MULTIPLE;
+            (i, e.offset as usize, e.length as usize, multiple)
+        })
+        .collect();
+    (parsed.header.directory_offset as usize, sections)
+}
+
 /// Files before format 1.8, whose aerial tables' third axis is the view
 /// zenith cosine (mapping 10), still open and are read on the mapping
 /// they name. With the single aerial tables emptied (zeros: they are
@@ -904,18 +921,7 @@ fn sky_tables_are_read_on_the_view_mapping_they_name() {
 fn aerial_tables_are_read_on_the_end_mapping_they_name() {
     use skytables_formats::mapping;
     let parsed = skytab::parse(tiny_bytes()).unwrap();
-    let dir = parsed.header.directory_offset as usize;
-    let aerial = layout::SectionKind::AerialPerspective as u32;
-    let sections: Vec<(usize, usize, usize, bool)> = parsed
-        .entries
-        .iter()
-        .enumerate()
-        .filter(|(_, e)| e.kind == aerial)
-        .map(|(i, e)| {
-            let multiple = e.tag == skytables_formats::spec::AerialTag::MULTIPLE;
-            (i, e.offset as usize, e.length as usize, multiple)
-        })
-        .collect();
+    let (dir, sections) = aerial_sections(&parsed);
     assert!(sections.len() >= 2, "{sections:?}");
     let axes = parsed.entries[sections[0].0].axes;
     assert_eq!(axes[2].mapping, layout::AxisMapping::SegmentEnd);
@@ -1012,18 +1018,7 @@ fn aerial_tables_are_read_on_the_azimuth_mapping_they_name() {
     use skytables_formats::mapping;
     let (words, n) = common::hazy_words();
     let parsed = skytab::parse(skytab::aligned_bytes(words, *n)).unwrap();
-    let dir = parsed.header.directory_offset as usize;
-    let aerial = layout::SectionKind::AerialPerspective as u32;
-    let sections: Vec<(usize, usize, usize, bool)> = parsed
-        .entries
-        .iter()
-        .enumerate()
-        .filter(|(_, e)| e.kind == aerial)
-        .map(|(i, e)| {
-            let multiple = e.tag == skytables_formats::spec::AerialTag::MULTIPLE;
-            (i, e.offset as usize, e.length as usize, multiple)
-        })
-        .collect();
+    let (dir, sections) = aerial_sections(&parsed);
     let axes = parsed.entries[sections[0].0].axes;
     let axis = axes[3];
     assert_eq!(axis.mapping, layout::AxisMapping::AzimuthCore);

@@ -110,46 +110,13 @@ pub fn precompute_aerial(
             fold.scaled(&scale)
         })
         .collect();
-    let axes = [
-        Axis {
-            count: sizes.sun,
-            mapping: AxisMapping::SunCosine,
-            lo: mu_s_min,
-            hi: 1.0,
-        },
-        Axis {
-            count: sizes.radius,
-            mapping: AxisMapping::Radius,
-            lo: rg,
-            hi: max_radius_m,
-        },
-        Axis {
-            count: sizes.view,
-            mapping: AxisMapping::SegmentEnd,
-            lo: 0.0,
-            hi: 1.0,
-        },
-        match azimuth_core {
-            Some(c) => Axis {
-                count: sizes.azimuth,
-                mapping: AxisMapping::AzimuthCore,
-                lo: c,
-                hi: mapping::azimuth_core_top(c),
-            },
-            None => Axis {
-                count: sizes.azimuth,
-                mapping: AxisMapping::Linear,
-                lo: 1.0,
-                hi: -1.0,
-            },
-        },
-        Axis {
-            count: sizes.distance,
-            mapping: AxisMapping::DistanceQuadratic,
-            lo: 0.0,
-            hi: fog_distance_m,
-        },
-    ];
+    let axes = aerial_axes(
+        sizes,
+        azimuth_core,
+        mu_s_min,
+        (rg, max_radius_m),
+        fog_distance_m,
+    );
     let ext: Vec<Vec<f64>> = (0..k)
         .map(|j| {
             (0..nw)
@@ -185,6 +152,64 @@ pub fn precompute_aerial(
         out.multiple.extend_from_slice(&m);
     }
     out
+}
+
+/// A camera radius axis of `count` nodes from the planet (`rg`, m) to
+/// `max_radius_m` (m), uniform in ρ = √(r² − R²).
+fn radius_axis(count: u32, rg: f64, max_radius_m: f64) -> Axis {
+    Axis {
+        count,
+        mapping: AxisMapping::Radius,
+        lo: rg,
+        hi: max_radius_m,
+    }
+}
+
+/// The aerial tables' axes: sun cosine from `mu_s_min`, camera radius
+/// (planet radius to `max_radius_m`, m), segment end, azimuth (about
+/// `azimuth_core` or uniform in cos φ), distance to `fog_distance_m` (m).
+fn aerial_axes(
+    sizes: AerialSizes,
+    azimuth_core: Option<f64>,
+    mu_s_min: f64,
+    (rg, max_radius_m): (f64, f64),
+    fog_distance_m: f64,
+) -> [Axis; 5] {
+    [
+        Axis {
+            count: sizes.sun,
+            mapping: AxisMapping::SunCosine,
+            lo: mu_s_min,
+            hi: 1.0,
+        },
+        radius_axis(sizes.radius, rg, max_radius_m),
+        Axis {
+            count: sizes.view,
+            mapping: AxisMapping::SegmentEnd,
+            lo: 0.0,
+            hi: 1.0,
+        },
+        match azimuth_core {
+            Some(c) => Axis {
+                count: sizes.azimuth,
+                mapping: AxisMapping::AzimuthCore,
+                lo: c,
+                hi: mapping::azimuth_core_top(c),
+            },
+            None => Axis {
+                count: sizes.azimuth,
+                mapping: AxisMapping::Linear,
+                lo: 1.0,
+                hi: -1.0,
+            },
+        },
+        Axis {
+            count: sizes.distance,
+            mapping: AxisMapping::DistanceQuadratic,
+            lo: 0.0,
+            hi: fog_distance_m,
+        },
+    ]
 }
 
 /// What every ray of the aerial tables shares: the atmosphere, its shadow
@@ -372,33 +397,14 @@ impl RayMarch<'_> {
     /// scatterer without its phase, eq. 1's integrand; the field's orders
     /// ≥ 2, eq. 6's source), folded to channels.
     fn march_ray(&self, x: DVec3, v: DVec3, mut out: RayOut<'_, '_>, scratch: &mut RayScratch) {
-        let (atm, shadow, field, fold, sizes) =
-            (self.atm, self.shadow, self.field, self.fold, self.sizes);
-        let (ext, scatterers, fog_distance_m) = (self.ext, self.scatterers, self.fog_distance_m);
-        let (rg, k, nw, nc) = (
-            atm.planet_radius_m,
-            atm.species.len(),
-            atm.wavelengths.len(),
-            fold.count(),
-        );
+        let (atm, sizes) = (self.atm, self.sizes);
+        let (rg, k, nc) = (atm.planet_radius_m, atm.species.len(), self.fold.count());
         let nd = sizes.distance as usize;
-        let RayScratch {
-            acc_s,
-            acc_m,
-            src_scratch,
-            tr,
-            f_single,
-            f_ms,
-            prev_single,
-            prev_ms,
-            tau,
-            prev_tau,
-            prev_tr,
-        } = scratch;
-        acc_s
+        scratch
+            .acc_s
             .iter_mut()
             .for_each(|s| s.iter_mut().for_each(|x| *x = 0.0));
-        acc_m.iter_mut().for_each(|x| *x = 0.0);
+        scratch.acc_m.iter_mut().for_each(|x| *x = 0.0);
         let mut cv = [0.0f64; MAX_SPECIES];
         // The previous sample's distance and densities (its integrands in
         // `prev_single`, `prev_ms`).
@@ -406,85 +412,93 @@ impl RayMarch<'_> {
         let n_steps = (nd - 1) * sizes.substeps as usize;
         for step in 0..=n_steps {
             let u = step as f64 / n_steps as f64;
-            let t = fog_distance_m * u * u;
-            // Beyond the ground (no terrain lies there, but a
-            // segment between two view nodes interpolates the
-            // node rays at its own length) the ray goes on
-            // through the air at the ground: the point is taken
-            // onto the ground sphere. The segment that hits the
-            // ground a little farther than a node ray then reads
-            // about the light of its own last metres, and a long
-            // grazing one the saturated in-scatter (held per
-            // metre instead, the in-scatter grew linearly with d
-            // beyond the ground: +100 % at 100 km from 1 km in
-            // earth-hazy's single scattering).
+            let t = self.fog_distance_m * u * u;
+            // Beyond the ground (no terrain lies there; a chord to a
+            // node never goes there, a ray of files before 1.8 did) the
+            // ray goes on through the air at the ground: the point is
+            // taken onto the ground sphere (session 11: a ray held per
+            // metre beyond the ground grew linearly with d, +100 % at
+            // 100 km from 1 km in earth-hazy's single scattering).
             let y = x + v * t;
             let ry = y.length();
             let y = if ry < rg { y * (rg / ry) } else { y };
-            {
-                let rho = optics::densities_at(atm, y);
-                // Integrand at y per wavelength: single sources and multiple.
-                let sun_c = shadow.columns(y, DVec3::Z);
-                if let Some((tp, rp)) = &prev {
-                    for q in 0..k {
-                        cv[q] += 0.5 * (rp[q] + rho[q]) * (t - tp);
-                    }
+            let rho = optics::densities_at(atm, y);
+            if let Some((tp, rp)) = &prev {
+                for q in 0..k {
+                    cv[q] += 0.5 * (rp[q] + rho[q]) * (t - tp);
                 }
-                for w in 0..nw {
-                    let mut depth = 0.0;
-                    for q in 0..k {
-                        depth += ext[q][w] * cv[q];
-                    }
-                    tau[w] = depth;
-                    tr[w] = exp_neg(-depth);
-                }
-                // The emissions J (per metre, the camera's transmittance
-                // not applied): single scattering's β_s-free ρ·T_sun per
-                // scatterer, the field's source.
-                f_single
-                    .iter_mut()
-                    .for_each(|s| s.iter_mut().for_each(|x| *x = 0.0));
-                if let Some(c) = sun_c {
-                    for w in 0..nw {
-                        let mut depth = 0.0;
-                        for q in 0..k {
-                            depth += ext[q][w] * c[q];
-                        }
-                        let ts = exp_neg(-depth);
-                        for (si, &q) in scatterers.iter().enumerate() {
-                            f_single[si][w] = rho[q] * ts;
-                        }
-                    }
-                }
-                f_ms.iter_mut().for_each(|s| *s = 0.0);
-                field.add_source(atm, y, v, src_scratch, f_ms);
-                // ∫ J T dt over the step, J linear in distance and the
-                // extinction constant ([`optics::emission_weights`]): a
-                // chord's first steps in haze are optically thick (from
-                // 1 km to the ground 100 km away in `earth-hazy` the
-                // trapezoid on 8 samples put +5 to +11 % into single
-                // scattering).
-                if let Some((tp, _)) = &prev {
-                    let h = t - tp;
-                    for w in 0..nw {
-                        let a = (tau[w] - prev_tau[w]).max(0.0);
-                        let (wa, wb) = optics::exponential_step_weights_per_depth(a);
-                        let g = h * prev_tr[w];
-                        acc_m[w] += g * (wa * prev_ms[w] + wb * f_ms[w]);
-                        for si in 0..scatterers.len() {
-                            acc_s[si][w] += g * (wa * prev_single[si][w] + wb * f_single[si][w]);
-                        }
-                    }
-                }
-                prev = Some((t, rho));
-                std::mem::swap(f_single, prev_single);
-                std::mem::swap(f_ms, prev_ms);
-                std::mem::swap(tau, prev_tau);
-                prev_tr.copy_from_slice(tr);
             }
+            for w in 0..atm.wavelengths.len() {
+                let depth: f64 = (0..k).map(|q| self.ext[q][w] * cv[q]).sum();
+                scratch.tau[w] = depth;
+                scratch.tr[w] = exp_neg(-depth);
+            }
+            self.emissions(y, v, &rho, scratch);
+            if let Some((tp, _)) = &prev {
+                self.add_step(t - tp, scratch);
+            }
+            prev = Some((t, rho));
+            let sc = &mut *scratch;
+            std::mem::swap(&mut sc.f_single, &mut sc.prev_single);
+            std::mem::swap(&mut sc.f_ms, &mut sc.prev_ms);
+            std::mem::swap(&mut sc.tau, &mut sc.prev_tau);
+            sc.prev_tr.copy_from_slice(&sc.tr);
             if step % sizes.substeps as usize == 0 {
                 let at = step / sizes.substeps as usize * nc;
-                self.write_node(t, at, (acc_s, acc_m), (prev_single, prev_ms), &mut out);
+                let sc = &*scratch;
+                self.write_node(
+                    t,
+                    at,
+                    (&sc.acc_s, &sc.acc_m),
+                    (&sc.prev_single, &sc.prev_ms),
+                    &mut out,
+                );
+            }
+        }
+    }
+
+    /// The emissions J at `y` (field frame, m) toward the camera along
+    /// `-v`, per metre and wavelength, the camera's transmittance not
+    /// applied, into `scratch.f_single` (per scatterer: ρ·T_sun, β_s and
+    /// the phase function left to the fold and the runtime) and
+    /// `scratch.f_ms` (the field's source of orders ≥ 2); `rho`: the
+    /// constituents' relative densities at `y`.
+    fn emissions(&self, y: DVec3, v: DVec3, rho: &[f64; MAX_SPECIES], scratch: &mut RayScratch) {
+        let (atm, k) = (self.atm, self.atm.species.len());
+        scratch
+            .f_single
+            .iter_mut()
+            .for_each(|s| s.iter_mut().for_each(|x| *x = 0.0));
+        if let Some(c) = self.shadow.columns(y, DVec3::Z) {
+            for w in 0..atm.wavelengths.len() {
+                let depth: f64 = (0..k).map(|q| self.ext[q][w] * c[q]).sum();
+                let ts = exp_neg(-depth);
+                for (si, &q) in self.scatterers.iter().enumerate() {
+                    scratch.f_single[si][w] = rho[q] * ts;
+                }
+            }
+        }
+        scratch.f_ms.iter_mut().for_each(|s| *s = 0.0);
+        self.field
+            .add_source(atm, y, v, &mut scratch.src_scratch, &mut scratch.f_ms);
+    }
+
+    /// Adds one step of `h` m to the accumulated in-scatter: ∫ J T dt
+    /// with J linear in distance and the extinction constant over the
+    /// step ([`optics::emission_weights`]), from the previous sample's
+    /// emissions and transmittance to this one's. A chord's first steps
+    /// in haze are optically thick: from 1 km to the ground 100 km away
+    /// in `earth-hazy` the trapezoid on 8 samples put +5 to +11 % into
+    /// single scattering.
+    fn add_step(&self, h: f64, scratch: &mut RayScratch) {
+        let sc = scratch;
+        for w in 0..self.atm.wavelengths.len() {
+            let a = (sc.tau[w] - sc.prev_tau[w]).max(0.0);
+            let (wa, wb) = optics::exponential_step_weights_per_depth(a);
+            let g = h * sc.prev_tr[w];
+            sc.acc_m[w] += g * (wa * sc.prev_ms[w] + wb * sc.f_ms[w]);
+            for si in 0..self.scatterers.len() {
+                sc.acc_s[si][w] += g * (wa * sc.prev_single[si][w] + wb * sc.f_single[si][w]);
             }
         }
     }
@@ -578,12 +592,7 @@ fn segment_nodes(
 ) -> (Vec<f32>, [Axis; 3]) {
     let rg = atm.planet_radius_m;
     let axes = [
-        Axis {
-            count: sizes.radius,
-            mapping: AxisMapping::Radius,
-            lo: rg,
-            hi: max_radius_m,
-        },
+        radius_axis(sizes.radius, rg, max_radius_m),
         Axis {
             count: sizes.end,
             mapping: AxisMapping::Linear,
