@@ -1767,6 +1767,15 @@ pub fn segment_end_bounds<T: Real>(planet: T, h: T, d: T) -> (T, T) {
 /// nodes, camera altitude `h`, length `d`.
 #[inline]
 pub fn segment_end_coord<T: Real>(n: u32, planet: T, h: T, d: T, h_end: T) -> T {
+    segment_end_fraction(planet, h, d, h_end) * T::from_f64((n.max(2) - 1) as f64)
+}
+
+/// Where the end altitude `h_end` (m) lies on a segment-end axis as a
+/// fraction u in [0, 1] of its nodes' span ([`segment_end_coord`] is u
+/// times the node count less one): camera altitude `h`, length `d`. Two
+/// tables on the same camera altitude and length share it.
+#[inline]
+pub fn segment_end_fraction<T: Real>(planet: T, h: T, d: T, h_end: T) -> T {
     let zero = T::from_f64(0.0);
     let one = T::from_f64(1.0);
     let (lo, hi) = segment_end_bounds(planet, h, d);
@@ -1775,7 +1784,7 @@ pub fn segment_end_coord<T: Real>(n: u32, planet: T, h: T, d: T, h_end: T) -> T 
     } else {
         zero
     };
-    u2.sqrt() * T::from_f64((n.max(2) - 1) as f64)
+    u2.sqrt()
 }
 
 /// End altitude (m) at node coordinate `x` of a segment-end axis.

@@ -72,6 +72,10 @@ pub(crate) struct FogFrame {
     /// The camera's altitude within the aerial tables (m), for their
     /// segment-end axis.
     pub aerial_h: f32,
+    /// Whether the aerial tables' segment-end axis sits at the segment
+    /// table's fraction (the same camera altitude within both and the
+    /// same distance axis' end): the fraction is computed once.
+    pub end_shared: bool,
 }
 
 /// Where the second stage reads its first-stage rows (a type per source,
@@ -206,6 +210,7 @@ impl Sky<'_> {
             seg_rho2,
             seg_h,
             aerial_h,
+            end_shared: aerial_h == seg_h && self.aerial_multiple.axes[4].hi == a[2].hi,
         }
     }
 
@@ -392,12 +397,22 @@ impl Sky<'_> {
         let sines2 = (1.0 - mu * mu) * (1.0 - f.mu_s * f.mu_s);
         let cos_phi = cos_phi_from(sines2, nu, mu, f.mu_s);
         let full_d = d;
+        let rg = self.planet_radius_m;
         let h_end = self.end_altitude(f, mu, full_d);
+        // Where the segment ends on the segment table's end axis, and on
+        // the aerial tables' (the same fraction when both tables share
+        // the camera's altitude and the distance axis' end).
+        let seg_d = full_d.min(self.segment_depth.axes[2].hi as f32);
+        let seg_u = mapping::segment_end_fraction(rg, f.seg_h, seg_d, h_end);
         let d = d.min(self.aerial_multiple.axes[4].hi as f32);
         let table = &self.aerial_multiple;
         let cv = if table.axes[2].mapping == AxisMapping::SegmentEnd {
-            let n = table.axes[2].count;
-            mapping::segment_end_coord(n, self.planet_radius_m, f.aerial_h, d, h_end)
+            let u = if f.end_shared {
+                seg_u
+            } else {
+                mapping::segment_end_fraction(rg, f.aerial_h, d, h_end)
+            };
+            u * (table.axes[2].count.max(2) - 1) as f32
         } else {
             mapping::cosine_quadratic_coord(table.axes[2].count, mu)
         };
@@ -422,7 +437,7 @@ impl Sky<'_> {
         }));
         (
             inscatter,
-            self.segment_transmittance(f, rows, h_end, full_d),
+            self.segment_transmittance(f, rows, seg_u, full_d),
         )
     }
 
@@ -442,21 +457,20 @@ impl Sky<'_> {
     }
 
     /// Transmittance of the straight segment of length `d` (m) from the
-    /// frame's camera along zenith cosine `mu`, from the segment
-    /// optical-depth table (per metre, over camera radius, where the
-    /// segment ends and its length; first stage over the radius from
+    /// frame's camera that ends at fraction `end_u` of the segment
+    /// table's end axis ([`mapping::segment_end_fraction`]), from the
+    /// segment optical-depth table (per metre, over camera radius, where
+    /// the segment ends and its length; first stage over the radius from
     /// `rows`). Segments longer than the
     /// table's distance extrapolate its last per-metre depth.
     #[inline(always)]
-    fn segment_transmittance<R: FogRows>(&self, f: &FogFrame, rows: R, h_end: f32, d: f32) -> Vec3 {
+    fn segment_transmittance<R: FogRows>(&self, f: &FogFrame, rows: R, end_u: f32, d: f32) -> Vec3 {
         let t: &Table3<'_> = &self.segment_depth;
         let a = &t.axes;
-        let rg = self.planet_radius_m;
-        let h = f.seg_h;
         let n = [a[0].count, a[1].count, a[2].count];
         let d_max = a[2].hi as f32;
         let dt = d.min(d_max);
-        let ce = mapping::segment_end_coord(n[1], rg, h, dt, h_end);
+        let ce = end_u * (n[1].max(2) - 1) as f32;
         let cd = (dt / d_max).clamp(0.0, 1.0).sqrt() * (n[2] - 1) as f32;
         let (ie, ge) = pair(AxisCoord::full(ce, n[1]));
         let (i, fd) = AxisCoord::full(cd, n[2]).split();
@@ -621,12 +635,7 @@ pub(crate) fn aerial_block(t: &Table5<'_>) -> usize {
 fn aerial_target(t: &Table5<'_>, cm: f32, cos_phi: f32, d: f32) -> ([usize; 4], [f32; 4], f32) {
     let a = &t.axes;
     let n = [a[2].count, a[3].count, a[4].count];
-    let az = &t.k.azimuth;
-    let cp = if az.cored {
-        mapping::azimuth_core_coord(cos_phi, az.core, az.core_sq, az.scale)
-    } else {
-        mapping::cos_phi_coord(cos_phi, n[1])
-    };
+    let cp = t.k.azimuth.coord(cos_phi, n[1]);
     let cd = mapping::distance_quadratic_coord(d, a[4].hi as f32, n[2]);
     let (im, gm) = pair(AxisCoord::full(cm, n[0]));
     let (ip, gp) = pair(AxisCoord::full(cp, n[1]));

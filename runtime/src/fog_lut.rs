@@ -231,8 +231,18 @@ impl<'a, 'b> FogLut<'a, 'b> {
         let rg = self.sky.planet_radius_m;
         let e2 = (Vec4::splat(f.seg_rho2) + d * (d + mu * (2.0 * f.seg_r))).max(zero);
         let h_end = e2 / ((e2 + Vec4::splat(rg * rg)).sqrt() + rg);
+        // Where each segment ends on the segment table's end axis, and on
+        // the aerial tables' (the same fraction when both tables share the
+        // camera's altitude and the distance axis' end).
+        let seg_dt = d.min(Vec4::splat(k.segment_d_max));
+        let seg_u = end_fraction4(h_end, seg_dt, (f.seg_h.max(0.0), k.camera_rho), rg);
         let xm = if k.aerial_end {
-            end_coord4(h_end, da, (k.aerial_h, k.aerial_rho), rg, k.aerial_n[0])
+            let u = if f.end_shared {
+                seg_u
+            } else {
+                end_fraction4(h_end, da, (k.aerial_h, k.aerial_rho), rg)
+            };
+            end_node4(u, k.aerial_n[0])
         } else {
             vec4(mapping::x4::cosine_quadratic_coord(
                 k.aerial_n[0],
@@ -261,7 +271,7 @@ impl<'a, 'b> FogLut<'a, 'b> {
         let (fm, fp, fd) = (xm - im, xp - ip, xd - id);
         let (sp, sm) = (3.0 * nd, 3.0 * nd * np);
         let aerial = im * sm + ip * sp + id * 3.0;
-        let seg = self.segment_cell(d, h_end);
+        let seg = self.segment_cell(d, seg_u);
         let mut phase = [[0f32; LANES]; MAX_SCATTERERS];
         for (p, (code, g)) in phase.iter_mut().zip(&self.phases).take(self.tables - 1) {
             *p = phase4(*code, *g, nu).to_array();
@@ -296,18 +306,16 @@ impl<'a, 'b> FogLut<'a, 'b> {
         }
     }
 
-    /// Four segments' cells in the segment table (lengths `d`, end
-    /// altitudes `h_end`, m): where each ends (on the table's end axis for
-    /// this camera and length) and its length.
+    /// Four segments' cells in the segment table (lengths `d`, m, ending
+    /// at fractions `end_u` of the table's end axis for this camera and
+    /// length, [`end_fraction4`]): where each ends and its length.
     #[inline(always)]
-    fn segment_cell(&self, d: Vec4, h_end: Vec4) -> SegmentCell {
-        let (f, k) = (&self.frame, &self.k);
+    fn segment_cell(&self, d: Vec4, end_u: Vec4) -> SegmentCell {
+        let k = &self.k;
         let (one, zero) = (Vec4::ONE, Vec4::ZERO);
-        let rg = self.sky.planet_radius_m;
         let dt = d.min(Vec4::splat(k.segment_d_max));
-        let h = f.seg_h.max(0.0);
         let [ne, nsd] = k.segment_n.map(|n| n as f32);
-        let xe = end_coord4(h_end, dt, (h, k.camera_rho), rg, k.segment_n[0]);
+        let xe = end_node4(end_u, k.segment_n[0]);
         let xs = (dt / k.segment_d_max).clamp(zero, one).sqrt() * (nsd - 1.0).max(0.0);
         let ie = lower_node(xe, Vec4::splat(ne - 1.0));
         let is = lower_node(xs, Vec4::splat(nsd - 1.0));
@@ -476,12 +484,12 @@ struct Cells {
     per_metre: u32,
 }
 
-/// Node coordinates on a segment-end axis of `n` nodes
-/// ([`mapping::segment_end_coord`], four wide) of segments `dt` m long
-/// ending at altitudes `h_end` (m), from a camera at altitude `h` whose
-/// horizon is `camera_rho` m away, on a planet of radius `rg` (m).
+/// Fractions of a segment-end axis' span ([`mapping::segment_end_fraction`],
+/// four wide) of segments `dt` m long ending at altitudes `h_end` (m), from
+/// a camera at altitude `h` whose horizon is `camera_rho` m away, on a
+/// planet of radius `rg` (m).
 #[inline(always)]
-fn end_coord4(h_end: Vec4, dt: Vec4, (h, camera_rho): (f32, f32), rg: f32, n: u32) -> Vec4 {
+fn end_fraction4(h_end: Vec4, dt: Vec4, (h, camera_rho): (f32, f32), rg: f32) -> Vec4 {
     let (one, zero) = (Vec4::ONE, Vec4::ZERO);
     let e = (dt - Vec4::splat(camera_rho)).max(zero);
     let lo = Vec4::select(
@@ -496,7 +504,14 @@ fn end_coord4(h_end: Vec4, dt: Vec4, (h, camera_rho): (f32, f32), rg: f32, n: u3
         ((h_end - lo) / Vec4::select(span.cmpgt(zero), span, one)).clamp(zero, one),
         zero,
     );
-    // The axis' spacing as the mapping takes it (at least 2 nodes).
+    u2.sqrt()
+}
+
+/// Node coordinates on a segment-end axis of `n` nodes at fractions `u`
+/// ([`end_fraction4`]): the axis' spacing as the mapping takes it (at
+/// least 2 nodes).
+#[inline(always)]
+fn end_node4(u: Vec4, n: u32) -> Vec4 {
     let ne = n as f32;
-    (u2.sqrt() * (ne.max(2.0) - 1.0)).min(Vec4::splat((ne - 1.0).max(0.0)))
+    (u * (ne.max(2.0) - 1.0)).min(Vec4::splat((ne - 1.0).max(0.0)))
 }

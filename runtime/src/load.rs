@@ -195,6 +195,17 @@ pub(crate) struct AzimuthConsts {
 }
 
 impl AzimuthConsts {
+    /// The node coordinate of `cos_phi` on the axis of `n` nodes: about
+    /// the core, or uniform in cos φ.
+    #[inline(always)]
+    pub(crate) fn coord(&self, cos_phi: f32, n: u32) -> f32 {
+        if self.cored {
+            mapping::azimuth_core_coord(cos_phi, self.core, self.core_sq, self.scale)
+        } else {
+            mapping::cos_phi_coord(cos_phi, n)
+        }
+    }
+
     /// For azimuth axis `a` (uniform in cos φ unless its mapping is 14).
     pub(crate) fn of(a: &Axis) -> Self {
         let core = a.lo.clamp(0.0, 1.0);

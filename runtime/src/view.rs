@@ -71,12 +71,7 @@ pub(crate) fn sun_radius(sky: &Sky<'_>, t: &Table4<'_>, g: &SkyGeometry) -> SunR
 /// mapping: uniform in cos φ, or with a core).
 #[inline(always)]
 fn azimuth_coord(t: &Table4<'_>, cos_phi: f32, np: u32) -> f32 {
-    let a = &t.k.azimuth;
-    if a.cored {
-        mapping::azimuth_core_coord(cos_phi, a.core, a.core_sq, a.scale)
-    } else {
-        mapping::cos_phi_coord(cos_phi, np)
-    }
+    t.k.azimuth.coord(cos_phi, np)
 }
 
 #[inline(always)]
