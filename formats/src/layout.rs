@@ -17,7 +17,7 @@ pub const ENDIAN_MARKER: u32 = 0x0102_0304;
 /// Major format version written by this code. A reader refuses newer majors.
 pub const FORMAT_MAJOR: u16 = 1;
 /// Minor format version written by this code. Minor versions only add.
-pub const FORMAT_MINOR: u16 = 8;
+pub const FORMAT_MINOR: u16 = 9;
 /// Size of the fixed header, bytes.
 pub const HEADER_SIZE: usize = 128;
 /// Size of one section directory entry, bytes.
@@ -106,6 +106,14 @@ pub enum SectionKind {
     /// each constituent's extinction coefficient at relative density 1,
     /// m⁻¹: T_c = Σ_bins w_c exp(−Σ_k σ_k C_k). Colour files only.
     ColumnFold = 18,
+    /// How the near air's column densities attenuate a far piece's
+    /// in-scatter (format 1.9), over (spectral bin, as
+    /// [`SectionKind::ColumnFold`]): per bin the 3 × 3 kernel K_c,j of a
+    /// three-term reconstruction of the far piece's spectrum from its
+    /// channels, so that the attenuated channel c of in-scatter S is
+    /// Σ_j (Σ_bins K_c,j exp(−Σ_k σ_k C_k)) S_j (data-schema.md, kind 19).
+    /// Colour files with a column fold only.
+    InscatterFold = 19,
 }
 
 impl SectionKind {
@@ -131,6 +139,7 @@ impl SectionKind {
             16 => SpectralChannels,
             17 => SegmentColumns,
             18 => ColumnFold,
+            19 => InscatterFold,
             _ => return None,
         })
     }
@@ -157,6 +166,7 @@ impl SectionKind {
             SpectralChannels => "spectral channels",
             SegmentColumns => "segment columns",
             ColumnFold => "column fold",
+            InscatterFold => "in-scatter fold",
         }
     }
 }

@@ -33,6 +33,11 @@ pub const MAX_CONSTITUENTS: u32 = 8;
 /// m⁻¹ (0 past the file's constituents).
 pub const COLUMN_FOLD_FIELDS: u32 = 3 + MAX_CONSTITUENTS;
 
+/// The fields per bin of the in-scatter fold (format 1.9): the kernel
+/// K_c,j row by row (K_0,0, K_0,1, K_0,2, K_1,0, …), c the channel
+/// attenuated and j the channel of the far piece's in-scatter.
+pub const INSCATTER_FOLD_FIELDS: u32 = 9;
+
 /// How many nodes an axis may have.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Count {
@@ -442,7 +447,7 @@ use Encodings::{Linear, LinearOrLog};
 use Storage::{F32, Grid};
 
 /// Every section kind's spec, in kind order (kind k is `SPECS[k − 1]`).
-pub const SPECS: [SectionSpec; 18] = [
+pub const SPECS: [SectionSpec; 19] = [
     spec(
         SectionKind::Metadata,
         &[],
@@ -659,6 +664,20 @@ pub const SPECS: [SectionSpec; 18] = [
             Range::Unchecked,
         )],
         Fields(COLUMN_FOLD_FIELDS),
+        F32,
+        Linear,
+        Tag::Zero,
+        false,
+    ),
+    spec(
+        SectionKind::InscatterFold,
+        &[axis(
+            "spectral bin",
+            AxisMapping::Index,
+            Count::AtLeast(1),
+            Range::Unchecked,
+        )],
+        Fields(INSCATTER_FOLD_FIELDS),
         F32,
         Linear,
         Tag::Zero,

@@ -47,7 +47,8 @@ fn the_schema_table_matches_the_specs() {
         let name = name
             .trim_end_matches(" (1.1)")
             .trim_end_matches(" (1.2)")
-            .trim_end_matches(" (1.3)");
+            .trim_end_matches(" (1.3)")
+            .trim_end_matches(" (1.9)");
         assert_eq!(name, kind.name(), "kind {code}'s name");
         let written = if let Some(k) = axes.strip_prefix("same axes as ") {
             let k: usize = k.split(',').next().unwrap().trim().parse().unwrap();

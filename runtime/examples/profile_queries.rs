@@ -11,7 +11,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let path = args
         .next()
-        .expect("usage: profile_queries FILE [sky|view|viewbatch|lutbatch|nonebatch|fog|fogview|fogviewbatch|foglutbatch|tbatch|transmittance|none]");
+        .expect("usage: profile_queries FILE [sky|view|viewbatch|lutbatch|nonebatch|fog|foghorizon|fogview|fogviewbatch|foglutbatch|tbatch|transmittance|none]");
     let what = args.next().unwrap_or_else(|| "sky".into());
     let mapped = MappedSky::open(&path).expect("open the file");
     let sky = mapped.sky();
@@ -90,10 +90,24 @@ fn main() {
         );
         return;
     }
+    // foghorizon: from 10 km to the ground 120-590 km away (read in pieces
+    // of the tables' 100 km), as the `fog_horizon` bench.
+    let planet = sky.planet_radius_m();
+    let high = Vec3::new(0.0, 0.0, planet + 10_000.0);
+    let far = |v: Vec3| {
+        let angle = (120_000.0 + 470_000.0 * (0.5 + 0.5 * v.x)) / planet;
+        let azimuth = v.y * std::f32::consts::PI;
+        Vec3::new(
+            angle.sin() * azimuth.cos(),
+            angle.sin() * azimuth.sin(),
+            angle.cos(),
+        ) * planet
+    };
     for _ in 0..n {
         let v = Vec3::new(next(), next(), next());
         acc += match what.as_str() {
             "fog" => sky.fog(p, p + v * 20_000.0, sun).0,
+            "foghorizon" => sky.fog(high, far(v), sun).0,
             "fogview" => fog_view.fog(p + v * 20_000.0).0,
             "transmittance" => sky.transmittance_to_top(p, v),
             "view" => view.radiance_xyz(v),

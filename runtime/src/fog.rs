@@ -11,7 +11,7 @@
 use crate::coords::{cos_phi_from, phase_value, unit};
 use crate::load::{SegmentColumns, Sky, Table3, Table5};
 use crate::simd::{Corners, Row6, decode4, first_stage, first_stage_block, xyz};
-use glam::{Vec3, Vec4, Vec4Swizzles};
+use glam::{Mat3, Vec3, Vec4, Vec4Swizzles};
 use skytables_formats::interp::AxisCoord;
 use skytables_formats::layout::AxisMapping;
 use skytables_formats::mapping;
@@ -257,14 +257,19 @@ impl Sky<'_> {
         let c = f.camera;
         let piece = self.fog_piece_m();
         let (near, t_near) = self.fog_piece(f, rows, v, piece);
+        let mut attenuation = None;
         let columns = self.columns.map(|cols| {
             let c1 = segment_columns(&cols, f, self.planet_radius_m, v.dot(f.up), piece);
-            (cols, c1, fold_columns(&cols, &c1))
+            let first = fold_columns(&cols, &c1);
+            let ratio = t_near / first.transmittance.max(Vec3::splat(f32::MIN_POSITIVE));
+            attenuation = first.attenuation.map(|a| rows_scaled(a, ratio));
+            (cols, c1, first.transmittance)
         });
         let start = Start {
             inscatter: near,
             transmittance: t_near,
             columns,
+            attenuation,
         };
         self.fog_beyond(c + v * piece, v, f.to_sun, d - piece, start)
     }
@@ -295,8 +300,12 @@ impl Sky<'_> {
     /// is `start`, going on for `length` m from `p` (planet-centred, m)
     /// along the unit `v`, the sun along the unit `s`: pieces of the tables'
     /// length read from successive cameras along the segment, each piece's
-    /// in-scatter seen through the transmittance of the pieces before it,
-    /// S = S₁ + T₁·S₂ + T₁₂·S₃ + …. The transmittance to the end of piece
+    /// in-scatter seen through the air before it, S = S₁ + A₁·S₂ +
+    /// A₁₂·S₃ + … with A the in-scatter fold's attenuation of the columns before
+    /// the piece (format 1.9, [`attenuated`]: the far piece's spectrum
+    /// within each channel, reconstructed from its channels, attenuated
+    /// bin by bin), else (files before 1.9) the channels' transmittance
+    /// T₁, T₁₂, … per channel. The transmittance to the end of piece
     /// k is T₁·F(C₁ + … + C_k)/F(C₁) with the pieces' column densities C
     /// and their fold F (format 1.3: a channel's transmittance is a
     /// sunlight-weighted average over wavelengths, which does not multiply
@@ -314,6 +323,7 @@ impl Sky<'_> {
         let (mut p, mut rest) = (p, length);
         let (mut inscatter, mut transmittance) = (start.inscatter, start.transmittance);
         let mut columns = start.columns;
+        let mut attenuation = start.attenuation;
         for k in 0..MAX_FOG_PIECES {
             // Through the planet (a hidden target): nothing more is seen.
             if !(p.length() >= self.planet_radius_m - HIDDEN_DEPTH_M) {
@@ -335,7 +345,10 @@ impl Sky<'_> {
             }
             if r > r_top && v.dot(q) >= 0.0 {
                 let (si, ti) = self.fog_above_tables(q, v, s, rest);
-                return (inscatter + transmittance * si, transmittance * ti);
+                return (
+                    inscatter + attenuated(attenuation, transmittance, si),
+                    transmittance * ti,
+                );
             }
             let len = if k + 1 == MAX_FOG_PIECES {
                 rest
@@ -344,14 +357,19 @@ impl Sky<'_> {
             };
             let f = self.fog_frame((q, r), s);
             let (si, ti) = self.fog_piece(&f, FromTables, v, len);
-            inscatter += transmittance * si;
+            inscatter += attenuated(attenuation, transmittance, si);
             transmittance = match columns.as_mut() {
                 Some((cols, sum, first)) => {
                     let ck = segment_columns(cols, &f, self.planet_radius_m, v.dot(f.up), len);
                     for (a, b) in sum.iter_mut().zip(ck) {
                         *a += b;
                     }
-                    let ratio = fold_columns(cols, sum) / first.max(Vec3::splat(f32::MIN_POSITIVE));
+                    let folded = fold_columns(cols, sum);
+                    let first = first.max(Vec3::splat(f32::MIN_POSITIVE));
+                    attenuation = folded
+                        .attenuation
+                        .map(|a| rows_scaled(a, start.transmittance / first));
+                    let ratio = folded.transmittance / first;
                     start.transmittance * ratio.clamp(Vec3::ZERO, Vec3::ONE)
                 }
                 None => transmittance * ti,
@@ -791,6 +809,9 @@ struct Start<'a> {
     inscatter: Vec3,
     transmittance: Vec3,
     columns: Option<(SegmentColumns<'a>, [f32; MAX_CONSTITUENTS], Vec3)>,
+    /// With an in-scatter fold (format 1.9): the first piece's
+    /// attenuation of the next piece's in-scatter ([`attenuated`]).
+    attenuation: Option<Mat3>,
 }
 
 /// The most constituents of a file (the segment columns' channels).
@@ -855,13 +876,28 @@ fn segment_columns(
     out
 }
 
+/// Column densities folded to the channels ([`fold_columns`]).
+struct FoldedColumns {
+    /// The channels' sunlight-weighted transmittance, in [0, 1].
+    transmittance: Vec3,
+    /// With an in-scatter fold (format 1.9), A_c,j = Σ_bins K_c,j t_b:
+    /// how the columns attenuate a far piece's in-scatter, channel j of
+    /// the piece into channel c (column j of the matrix).
+    attenuation: Option<Mat3>,
+}
+
 /// The channels' sunlight-weighted transmittance of column densities
 /// `c` (relative density × m per constituent), from the column fold
-/// (kind 18): T_ch = Σ_bins w_ch exp(−Σ_k σ_k C_k), in [0, 1].
-fn fold_columns(cols: &SegmentColumns<'_>, c: &[f32; MAX_CONSTITUENTS]) -> Vec3 {
+/// (kind 18): T_ch = Σ_bins w_ch t_b with t_b = exp(−Σ_k σ_k C_k), in
+/// [0, 1]; and with the in-scatter fold (kind 19) the attenuation matrix
+/// Σ_bins K t_b.
+fn fold_columns(cols: &SegmentColumns<'_>, c: &[f32; MAX_CONSTITUENTS]) -> FoldedColumns {
     let fields = skytables_formats::spec::COLUMN_FOLD_FIELDS as usize;
+    let kernel_fields = skytables_formats::spec::INSCATTER_FOLD_FIELDS as usize;
     let nk = cols.constituents.min(MAX_CONSTITUENTS);
     let mut t = [0f32; 3];
+    let mut a = [0f32; 9];
+    let mut kernels = cols.inscatter.chunks_exact(kernel_fields);
     for row in cols.fold.chunks_exact(fields) {
         let mut tau = 0f32;
         for k in 0..nk {
@@ -881,12 +917,51 @@ fn fold_columns(cols: &SegmentColumns<'_>, c: &[f32; MAX_CONSTITUENTS]) -> Vec3 
                 *tc += w * e;
             }
         }
+        // A non-finite kernel value makes the sum non-finite, which
+        // `attenuated` answers per channel instead.
+        if let Some(Ok(kernel)) = kernels.next().map(<&[f32; 9]>::try_from) {
+            for (acc, k) in a.iter_mut().zip(kernel) {
+                *acc += k * e;
+            }
+        }
     }
-    Vec3::from_array(t.map(|x| {
+    let transmittance = Vec3::from_array(t.map(|x| {
         if x.is_finite() {
             x.clamp(0.0, 1.0)
         } else {
             0.0
+        }
+    }));
+    // Row-major A_c,j into glam's columns: column j is (A_0,j, A_1,j, A_2,j).
+    let attenuation = (!cols.inscatter.is_empty()).then(|| Mat3::from_cols_array(&a).transpose());
+    FoldedColumns {
+        transmittance,
+        attenuation,
+    }
+}
+
+/// `a` with row c scaled by `ratio[c]` (the first piece's correction of
+/// its columns' transmittance, carried to the attenuation).
+fn rows_scaled(a: Mat3, ratio: Vec3) -> Mat3 {
+    Mat3::from_diagonal(ratio) * a
+}
+
+/// A far piece's in-scatter `s` seen through the air before it: with an
+/// attenuation matrix ([`FoldedColumns::attenuation`]) A·s, each channel
+/// kept between 0 and its own unattenuated value (the near air can only
+/// dim it and never changes its sign); else, or where that is not
+/// finite, the channels' transmittance `t` times `s`.
+fn attenuated(attenuation: Option<Mat3>, t: Vec3, s: Vec3) -> Vec3 {
+    let Some(a) = attenuation else {
+        return t * s;
+    };
+    let r = a * s;
+    Vec3::from_array(core::array::from_fn(|c| {
+        let (x, sc) = (r[c], s[c]);
+        if x.is_finite() {
+            x.max(sc.min(0.0)).min(sc.max(0.0))
+        } else {
+            t[c] * sc
         }
     }))
 }

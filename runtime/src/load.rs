@@ -340,6 +340,9 @@ pub(crate) struct SegmentColumns<'a> {
     /// Constituents per node (1 to 8).
     pub constituents: usize,
     pub fold: &'a [f32],
+    /// The in-scatter fold (format 1.9; empty in older files): per bin of
+    /// `fold` the 3 × 3 kernel a far piece's in-scatter is attenuated by.
+    pub inscatter: &'a [f32],
 }
 
 /// Constants of the transmittance table's axes (f32, as a query would
@@ -604,6 +607,7 @@ struct Found<'a> {
     segment_depth: Option<Table3<'a>>,
     segment_columns: Option<(Table3<'a>, u32, u32)>,
     column_fold: Option<(&'a [f32], u32)>,
+    inscatter_fold: Option<(&'a [f32], u32)>,
     irradiance_sh: Option<(Table2<'a>, u32)>,
     voxels: Option<(&'a [f32], SectionEntry)>,
     voxel_dirs: Option<(&'a [f32], SectionEntry, u32)>,
@@ -681,6 +685,7 @@ impl<'a> Found<'a> {
                 self.segment_columns = Some((table, e.channel_count, i));
             }
             SectionKind::ColumnFold => self.column_fold = Some((data, i)),
+            SectionKind::InscatterFold => self.inscatter_fold = Some((data, i)),
             SectionKind::IrradianceSh => {
                 self.irradiance_sh = Some((
                     Table2 {
@@ -986,6 +991,13 @@ impl<'a> Found<'a> {
     /// The segment columns with their fold (format 1.3): both or neither,
     /// never in a spectral file (whose channels are its bins).
     fn columns(&self) -> Result<Option<SegmentColumns<'a>>, LoadError> {
+        if let (Some((_, i)), None) = (self.inscatter_fold, self.column_fold) {
+            return Err(LoadError::BadShape {
+                section: i,
+                kind: SectionKind::InscatterFold.name(),
+                reason: "an in-scatter fold without a column fold section",
+            });
+        }
         match (self.segment_columns, self.column_fold) {
             (None, None) => Ok(None),
             (Some((_, _, i)), None) => Err(LoadError::BadShape {
@@ -1009,9 +1021,26 @@ impl<'a> Found<'a> {
                     table,
                     constituents: n as usize,
                     fold,
+                    inscatter: self.inscatter_fold(fold)?,
                 }))
             }
         }
+    }
+
+    /// The in-scatter fold's values (format 1.9), on the column fold's
+    /// bins (`fold`, checked); empty when the file has none.
+    fn inscatter_fold(&self, fold: &[f32]) -> Result<&'a [f32], LoadError> {
+        let Some((values, i)) = self.inscatter_fold else {
+            return Ok(&[]);
+        };
+        let bins = |data: &[f32], fields: u32| data.len() / fields as usize;
+        expect(
+            bins(values, spec::INSCATTER_FOLD_FIELDS) == bins(fold, spec::COLUMN_FOLD_FIELDS),
+            i,
+            SectionKind::InscatterFold,
+            "its spectral bins are not the column fold's",
+        )?;
+        Ok(values)
     }
 
     /// Ties the sections together ([`Found::fill_phases`],

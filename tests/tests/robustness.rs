@@ -1520,3 +1520,83 @@ fn mutated_configs_never_panic_and_name_the_field() {
         "mutated configs: {cases} (rejected with field and reason {rejected}, still valid {accepted})"
     );
 }
+
+/// The in-scatter fold (format 1.9, kind 19) is read only beside its
+/// column fold and on its bins. The tiny file with kind 19 relabelled to a
+/// code this reader does not know (a 1.8 file, as far as the fold goes)
+/// opens and composes a long segment's pieces per channel: a segment
+/// within one piece answers bit for bit as the 1.9 file does, and
+/// segments of two and three pieces toward a sun 1° below the horizon
+/// differ (the fold is read) by at most the far pieces' share. With its
+/// column fold relabelled, or its bins cut by one, the file is refused by
+/// name.
+#[test]
+fn inscatter_fold_is_read_with_its_column_fold() {
+    let parsed = skytab::parse(tiny_bytes()).unwrap();
+    let dir = parsed.header.directory_offset as usize;
+    let index = |kind: layout::SectionKind| {
+        parsed
+            .entries
+            .iter()
+            .position(|e| e.kind == kind as u32)
+            .expect("the tiny file has the kind")
+    };
+    let (fold, column_fold) = (
+        index(layout::SectionKind::InscatterFold),
+        index(layout::SectionKind::ColumnFold),
+    );
+    let relabel = |i: usize| sealed(|b| put_u32(b, dir + i * layout::ENTRY_SIZE, 200));
+    let (w, n) = relabel(fold);
+    let new = Sky::from_bytes(tiny_bytes()).unwrap();
+    let old = Sky::from_bytes(skytab::aligned_bytes(&w, n)).expect("a file without the fold opens");
+    let aerial = &parsed.entries[aerial_sections(&parsed).1[0].0];
+    let piece = aerial.axes[4].hi as f32;
+    let rg = new.planet_radius_m();
+    let camera = Vec3::new(0.0, 0.0, rg + 2000.0);
+    let sun = Vec3::new(1.0, 0.0, -0.0175).normalize();
+    let view = Vec3::new(1.0, 0.0, -0.004).normalize();
+    let (a, b) = (
+        new.fog(camera, camera + view * 0.8 * piece, sun),
+        old.fog(camera, camera + view * 0.8 * piece, sun),
+    );
+    assert_eq!(a, b, "within one piece");
+    for pieces in [1.9f32, 2.7] {
+        let t = camera + view * pieces * piece;
+        let ((a, ta), (b, tb)) = (new.fog(camera, t, sun), old.fog(camera, t, sun));
+        let near = new.fog(camera, camera + view * piece, sun).0;
+        assert_eq!(
+            ta, tb,
+            "{pieces} pieces: the transmittance is the columns' either way"
+        );
+        assert!(
+            (a - b).abs().max_element() > 1e-4 * a.max_element(),
+            "{pieces} pieces: the fold is not read ({a} with it, {b} without)"
+        );
+        assert!(
+            ((a - b).abs() - (a - near).abs().max(b - near)).max_element()
+                <= 1e-6 * a.max_element(),
+            "{pieces} pieces: {a} with the fold, {b} without, {near} the first piece"
+        );
+    }
+    let (w, n) = relabel(column_fold);
+    let refused = refusal(&w, n);
+    assert!(
+        refused.contains("in-scatter fold") && refused.contains("without a column fold"),
+        "{refused}"
+    );
+    let e = &parsed.entries[fold];
+    let (w, n) = sealed(|b| {
+        let at = dir + fold * layout::ENTRY_SIZE;
+        put_u32(b, at + 48, e.axes[0].count - 1);
+        put_u64(
+            b,
+            at + 32,
+            e.length - 4 * skytables_formats::spec::INSCATTER_FOLD_FIELDS as u64,
+        );
+    });
+    let refused = refusal(&w, n);
+    assert!(
+        refused.contains("in-scatter fold") && refused.contains("spectral bins"),
+        "{refused}"
+    );
+}

@@ -1076,3 +1076,140 @@ fn fog_lut_matches_single_calls() {
     );
     assert!(lit > 2000, "{lit}");
 }
+
+/// The in-scatter fold (format 1.9) against the quadrature's pieces composed
+/// wavelength by wavelength. A long segment is read in pieces of the
+/// tables' 100 km; each far piece's in-scatter is seen through the air
+/// before it. Per channel (the sunlight-weighted channel transmittance
+/// times the piece's channel) that under-reads reddened light: a far
+/// piece lit by a low sun is red within each colour channel, where the near
+/// air lets more through than the sunlight-weighted average says. The
+/// fold reconstructs the far piece's spectrum from its three channels on
+/// a basis of reddened sunlight (`aerial::INSCATTER_FOLD_REDDENINGS`) and
+/// attenuates it bin by bin. Checked on the bake's 15 bins of `earth`:
+/// - where the near air is empty (t = 1) the kernel sums to the identity;
+/// - a spectrum in the basis's span is attenuated exactly;
+/// - the fog horizon set's far segments toward and across a sun 2° up to
+///   4° below (single scattering from the quadrature, `compute_single_scattering`,
+///   in 100 km pieces): composed with the fold, Y within 1 %, X within
+///   2 % and Z within 3 % (where Z is at least 5 % of Y) of the pieces
+///   composed per wavelength; composed per channel, Y is 4.8 to 53 % dark
+///   (measured 2026-12-25: the fold's worst |Y| 0.40 %, |X| 1.77 %, |Z|
+///   1.18 %; where Z is below 1 % of Y it is up to 14 % off).
+#[test]
+fn far_in_scatter_is_attenuated_bin_by_bin() {
+    use skytables_bake::solvers::{mc, probe::FogGeometry, single};
+    use skytables_bake::tables::{aerial, fold::Fold};
+    let atm = Atmosphere::load("earth").unwrap().resampled(15);
+    let fold = Fold::new(&atm, Channels::Xyz);
+    let kernel = aerial::inscatter_fold(&atm, &fold).expect("three channels determined");
+    let nw = atm.wavelengths.len();
+    assert_eq!(kernel.len(), 9 * nw);
+    // A = Σ_b K_b t_b, then A·s per channel.
+    let attenuate = |t: &[f64], s: [f64; 3]| -> [f64; 3] {
+        core::array::from_fn(|c| {
+            (0..3)
+                .map(|j| {
+                    (0..nw)
+                        .map(|b| kernel[9 * b + 3 * c + j] as f64 * t[b])
+                        .sum::<f64>()
+                        * s[j]
+                })
+                .sum()
+        })
+    };
+    let channels = |spectrum: &[f64]| -> [f64; 3] {
+        core::array::from_fn(|c| (0..nw).map(|b| fold.matrix[c][b] * spectrum[b]).sum())
+    };
+    let identity = attenuate(&vec![1.0; nw], [1.0, 0.0, 0.0]);
+    for (c, x) in identity.iter().enumerate() {
+        assert!((x - (c == 0) as u8 as f64).abs() < 1e-5, "{identity:?}");
+    }
+    let ratio_tau =
+        |b: usize| (aerial::INSCATTER_FOLD_REFERENCE_NM / atm.wavelengths.centers_nm[b]).powi(4);
+    let reddened: Vec<f64> = (0..nw)
+        .map(|b| {
+            atm.sun_irradiance[b]
+                * (0.3 * (-1.5 * ratio_tau(b)).exp() + (-6.0 * ratio_tau(b)).exp())
+        })
+        .collect();
+    let t: Vec<f64> = (0..nw).map(|b| (-2.0 * ratio_tau(b)).exp()).collect();
+    let exact = channels(
+        &reddened
+            .iter()
+            .zip(&t)
+            .map(|(s, t)| s * t)
+            .collect::<Vec<_>>(),
+    );
+    let got = attenuate(&t, channels(&reddened));
+    for c in 0..3 {
+        assert!((got[c] / exact[c] - 1.0).abs() < 1e-4, "{got:?} {exact:?}");
+    }
+    let sun_weight: Vec<Vec<f64>> = fold.scaled(&atm.sun_irradiance);
+    let (mut worst, mut worst_per_channel) = ([0f64; 3], 1f64);
+    for (camera_altitude_m, distance_m, azimuth_deg, sun_zenith_deg, target_altitude_m) in [
+        (15_000.0, 412_855.0, 0.0, 92.0, 0.0),
+        (3_000.0, 370_483.0, 0.0, 92.0, 4_000.0),
+        (300.0, 281_534.0, 0.0, 92.0, 4_000.0),
+        (3_000.0, 264_698.0, 0.0, 90.0, 1_000.0),
+        (15_000.0, 457_760.0, 0.0, 88.0, 1_000.0),
+        (1_000.0, 331_517.0, 45.0, 94.0, 4_000.0),
+        (10_000.0, 570_286.0, 45.0, 94.0, 4_000.0),
+    ] {
+        let g = FogGeometry {
+            camera_altitude_m,
+            distance_m,
+            azimuth_deg,
+            sun_zenith_deg,
+            target_altitude_m,
+        };
+        let (camera, target, sun) = g.vectors(&atm);
+        let (dir, length) = ((target - camera).normalize(), (target - camera).length());
+        let whole = channels(
+            &single::compute_single_scattering(&atm, camera, dir, sun, Some(length)).inscatter,
+        );
+        let (mut folded, mut per_channel) = ([0f64; 3], [0f64; 3]);
+        let mut near = vec![1.0; nw];
+        let mut start = 0.0;
+        while start < length - 1.0 {
+            let piece = (length - start).min(100_000.0);
+            let p = camera + dir * start;
+            let s = single::compute_single_scattering(&atm, p, dir, sun, Some(piece));
+            let sc = channels(&s.inscatter);
+            let a = attenuate(&near, sc);
+            for c in 0..3 {
+                folded[c] += a[c];
+                let t: f64 = (0..nw).map(|b| sun_weight[c][b] * near[b]).sum::<f64>()
+                    / sun_weight[c].iter().sum::<f64>();
+                per_channel[c] += t * sc[c];
+            }
+            let tp = mc::segment_transmittance(&atm, p, p + dir * piece);
+            near.iter_mut().zip(&tp).for_each(|(n, t)| *n *= t);
+            start += piece;
+        }
+        let e: [f64; 3] = core::array::from_fn(|c| folded[c] / whole[c] - 1.0);
+        let ey = per_channel[1] / whole[1] - 1.0;
+        eprintln!(
+            "{g:?}: folded X {:+.2} Y {:+.2} Z {:+.2} % (Z/Y {:.3}); per channel Y {:+.1} %",
+            100.0 * e[0],
+            100.0 * e[1],
+            100.0 * e[2],
+            whole[2] / whole[1],
+            100.0 * ey
+        );
+        worst[0] = worst[0].max(e[0].abs());
+        worst[1] = worst[1].max(e[1].abs());
+        if whole[2] >= 0.05 * whole[1] {
+            worst[2] = worst[2].max(e[2].abs());
+        }
+        worst_per_channel = worst_per_channel.min(ey.abs());
+    }
+    assert!(
+        worst[0] < 0.02 && worst[1] < 0.01 && worst[2] < 0.03,
+        "{worst:?}"
+    );
+    assert!(
+        worst_per_channel > 0.04,
+        "per channel, the least error {worst_per_channel}"
+    );
+}

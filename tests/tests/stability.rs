@@ -753,7 +753,9 @@ fn long_grazing_fog_segments_against_the_quadrature() {
 /// bound 30 %). Session 26, the aerial tables on the segment-end axis
 /// (format 1.8) and their azimuths about a core of 20°: 1.4 %, 3.0 %,
 /// 11.8 % and 13.1 %, bounds 2.5, 4.5, 15 and 17 % (were 4, 12, 25 and
-/// 30 %).
+/// 30 %). Session 27, the far pieces' in-scatter attenuated bin by bin
+/// (format 1.9, the in-scatter fold): 1.4 %, 1.7 %, 7.3 % and 10.8 %,
+/// bounds 2.5, 3, 10 and 14 %.
 /// The transmittance against the reference's direct integration: within
 /// 100 km 1.1 % at worst; beyond, from the pieces' column densities folded
 /// per spectral bin (format 1.3; the product of the pieces' channel
@@ -810,9 +812,9 @@ fn fog_to_the_horizon_against_the_reference() {
         let e = inscatter.y as f64 / want - 1.0;
         let (case, bound) = match (f[3], far) {
             (z, false) if z <= 80.0 => ("clear day, to 100 km", 0.025),
-            (z, true) if z <= 80.0 => ("clear day, beyond 100 km", 0.045),
-            (z, _) if z <= 92.0 => ("sun 5° up to 2° down", 0.15),
-            _ => ("dusk, sun 4°-6° down", 0.17),
+            (z, true) if z <= 80.0 => ("clear day, beyond 100 km", 0.03),
+            (z, _) if z <= 92.0 => ("sun 5° up to 2° down", 0.10),
+            _ => ("dusk, sun 4°-6° down", 0.14),
         };
         eprintln!(
             "{case:<26} {line}: in-scatter {:+.2} % (reference ± {:.2} %), transmittance {:+.2} %",

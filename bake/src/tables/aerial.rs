@@ -639,6 +639,63 @@ fn segment_nodes(
     (rows.concat(), axes)
 }
 
+/// The reddenings of the in-scatter fold's basis ([`inscatter_fold`]):
+/// sunlight through a Rayleigh-like optical depth of k at
+/// [`INSCATTER_FOLD_REFERENCE_NM`], E(λ)·exp(−k·(λ_ref/λ)⁴). Chosen on the
+/// fog horizon set's segments beyond 100 km composed from the quadrature's
+/// pieces (`earth` and `earth-hazy`, docs/where-methods-fail.md "The far
+/// pieces' spectrum"): 0, 1.5 and 6 span the day's sunlight to the deep
+/// red light of a sun just below the horizon.
+pub const INSCATTER_FOLD_REDDENINGS: [f64; 3] = [0.0, 1.5, 6.0];
+
+/// The reference wavelength of [`INSCATTER_FOLD_REDDENINGS`], nm.
+pub const INSCATTER_FOLD_REFERENCE_NM: f64 = 550.0;
+
+/// The in-scatter fold's values (`InscatterFold`, format 1.9): per
+/// wavelength bin b the 3 × 3 kernel K_c,j,b (row c, the channel
+/// attenuated; column j, the channel of the far piece's in-scatter),
+/// K_c,j,b = f_c,b Σ_i B_i,b (M⁻¹)_i,j with f the fold's plain weights
+/// (colour matching integrated over the bin, nm), B_i the basis spectra
+/// E(λ)·exp(−k_i·(λ_ref/λ)⁴) ([`INSCATTER_FOLD_REDDENINGS`]; E the
+/// sun's top-of-atmosphere irradiance) and M_c,i = Σ_b f_c,b B_i,b. A far
+/// piece's channels S_j are reconstructed as the spectrum Σ_i a_i B_i
+/// whose channels they are, attenuated by the near air's transmittance t_b
+/// per bin and folded again: S'_c = Σ_j (Σ_b K_c,j,b t_b) S_j. Where t = 1
+/// the kernel sums to the identity, so the composition is unchanged.
+/// `None` when the basis does not determine three channels (M singular).
+pub fn inscatter_fold(atm: &Atmosphere, fold: &Fold) -> Option<Vec<f32>> {
+    let nw = atm.wavelengths.len();
+    let basis: Vec<[f64; 3]> = (0..nw)
+        .map(|w| {
+            let x = (INSCATTER_FOLD_REFERENCE_NM / atm.wavelengths.centers_nm[w]).powi(4);
+            INSCATTER_FOLD_REDDENINGS.map(|k| atm.sun_irradiance[w] * (-k * x).exp())
+        })
+        .collect();
+    let weight = |c: usize, w: usize| fold.matrix.get(c).map_or(0.0, |row| row[w]);
+    // M[c][i] = Σ_b f_c,b B_i,b, column-major for glam.
+    let m = glam::DMat3::from_cols_array_2d(&core::array::from_fn(|i| {
+        core::array::from_fn(|c| (0..nw).map(|w| weight(c, w) * basis[w][i]).sum())
+    }));
+    let det = m.determinant();
+    let scale = m.to_cols_array().iter().fold(0f64, |a, x| a.max(x.abs()));
+    if !(det.abs() > 1e-12 * scale.powi(3)) {
+        return None;
+    }
+    let inv = m.inverse();
+    let fields = skytables_formats::spec::INSCATTER_FOLD_FIELDS as usize;
+    let mut v = vec![0f32; nw * fields];
+    for w in 0..nw {
+        // Σ_i B_i,b (M⁻¹)_i,j: row vector b · M⁻¹.
+        let spectrum = inv.transpose() * glam::DVec3::from_array(basis[w]);
+        for c in 0..3 {
+            for j in 0..3 {
+                v[w * fields + 3 * c + j] = (weight(c, w) * spectrum[j]) as f32;
+            }
+        }
+    }
+    Some(v)
+}
+
 /// The column-fold section's values (`ColumnFold`, format 1.3): per
 /// wavelength bin b, the channels' sunlight weights w_c,b (each channel's
 /// summing to 1; the fold of [`precompute_segment_depth`]'s T_c) and each

@@ -1280,6 +1280,22 @@ fn fog_sections(c: &Shape<'_>, t: Tables) -> Vec<SectionData> {
             super::aerial::column_fold(atm, c.fold),
             "column_fold",
         ));
+        // Format 1.9: the far pieces' in-scatter seen through the near air
+        // bin by bin (a far piece's light is sunlight reddened on its way
+        // there, which the near air lets through better than the
+        // sunlight-weighted channel transmittance says).
+        if let Some(values) = super::aerial::inscatter_fold(atm, c.fold) {
+            sections.push(SectionData::table(
+                SectionKind::InscatterFold,
+                ChannelLayout::Fields,
+                skytables_formats::spec::INSCATTER_FOLD_FIELDS,
+                0,
+                false,
+                vec![fold_axis],
+                values,
+                "inscatter_fold",
+            ));
+        }
     }
     sections
 }
