@@ -30,7 +30,8 @@ type Slab = (Vec<Vec<f32>>, Vec<f32>);
 /// The most samples one chord of the aerial tables is marched on (a
 /// chord to distance node k takes k · substeps, the samples one ray to
 /// the fog distance had on its way there before 1.8, up to this).
-/// Measured on the default bake (2026-12-25) with the trapezoid in
+/// Measured before session 27, on samples quadratic in the distance, on
+/// the default bake (2026-12-25) with the trapezoid in
 /// metres, the fog horizon set (240 segments, all orders against its
 /// stored Monte Carlo), in-scatter Y median / p90 / worst and Z median;
 /// the 90 standard segments' Y median / p90 / worst (1 024-path Monte
@@ -50,7 +51,23 @@ type Slab = (Vec<Vec<f32>>, Vec<f32>);
 /// single scattering −1.0 to +2.0 %). Haze's aerial tables have three
 /// times the clear sky's nodes and each sample reads a field four times
 /// as large: there the stage costs seconds.
+///
+/// Since session 27 the samples follow the integrand
+/// ([`RayMarch::place_samples`]) instead of being quadratic in the
+/// distance. Against the same chords on 176 samples, `earth-hazy`'s 90
+/// standard segments (in-scatter Y median / p90 / worst): quadratic on 8
+/// 0.72 / 3.53 / 5.03 %, on 16 0.18 / 0.89 / 1.34 %; placed on 8 0.44 /
+/// 1.61 / 1.85 %, on 12 0.19 / 0.72 / 0.83 %. Against a 1 024-path Monte
+/// Carlo (its Y standard error 1.7 % by median): 2.86 / 6.11 / 9.2 % →
+/// 2.18 / 4.92 / 9.0 % on 8 placed samples (1.81 / 4.78 / 8.9 % on 12).
+/// In clear air the fog horizon set went 0.66 / 6.32 / 14.5 → 0.59 /
+/// 6.41 / 14.5 % (the 176-sample chords: 0.58 / 6.43 / 14.7 %), the 90
+/// standard segments 0.63 / 1.37 / 2.0 → 0.64 / 1.30 / 1.9 %.
 const CHORD_STEPS_MAX: u32 = 8;
+
+/// The uniform points on which a chord's samples are placed
+/// ([`RayMarch::place_samples`]).
+const CHORD_PLACEMENT_POINTS: usize = 32;
 
 /// Node counts of the aerial-perspective table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -256,6 +273,9 @@ struct RayScratch {
     tau: Vec<f64>,
     prev_tau: Vec<f64>,
     prev_tr: Vec<f64>,
+    /// The chord's sample distances from the camera, m
+    /// ([`RayMarch::place_samples`]).
+    samples: Vec<f64>,
 }
 
 impl RayScratch {
@@ -273,6 +293,7 @@ impl RayScratch {
             tau: vec![0.0f64; nw],
             prev_tau: vec![0.0f64; nw],
             prev_tr: vec![0.0f64; nw],
+            samples: Vec::with_capacity(CHORD_STEPS_MAX as usize + 1),
         }
     }
 }
@@ -391,11 +412,13 @@ impl RayMarch<'_> {
         }
     }
 
-    /// Marches the ray from the camera at `x` (field frame, m) along unit
-    /// `v` to the fog distance, the trapezoid over `substeps` samples per
-    /// distance node: at each node the in-scatter per metre (single per
-    /// scatterer without its phase, eq. 1's integrand; the field's orders
-    /// ≥ 2, eq. 6's source), folded to channels.
+    /// Marches the chord from the camera at `x` (field frame, m) along
+    /// unit `v` to the fog distance on `substeps` samples
+    /// ([`RayMarch::place_samples`]), each step weighed exactly for an
+    /// extinction constant over it: at its two ends (the march's two
+    /// distance nodes) the in-scatter per metre (single per scatterer
+    /// without its phase, eq. 1's integrand; the field's orders ≥ 2, eq.
+    /// 6's source), folded to channels.
     fn march_ray(&self, x: DVec3, v: DVec3, mut out: RayOut<'_, '_>, scratch: &mut RayScratch) {
         let (atm, sizes) = (self.atm, self.sizes);
         let (rg, k, nc) = (atm.planet_radius_m, atm.species.len(), self.fold.count());
@@ -409,10 +432,11 @@ impl RayMarch<'_> {
         // The previous sample's distance and densities (its integrands in
         // `prev_single`, `prev_ms`).
         let mut prev: Option<(f64, [f64; MAX_SPECIES])> = None;
+        debug_assert_eq!(nd, 2, "a chord has two distance nodes");
         let n_steps = (nd - 1) * sizes.substeps as usize;
+        self.place_samples(x, v, n_steps, &mut scratch.samples);
         for step in 0..=n_steps {
-            let u = step as f64 / n_steps as f64;
-            let t = self.fog_distance_m * u * u;
+            let t = scratch.samples[step];
             // Beyond the ground (no terrain lies there; a chord to a
             // node never goes there, a ray of files before 1.8 did) the
             // ray goes on through the air at the ground: the point is
@@ -455,6 +479,61 @@ impl RayMarch<'_> {
                 );
             }
         }
+    }
+
+    /// The distances (m from the camera at `x`, field frame, along unit
+    /// `v`) of a chord's `n + 1` samples to the fog distance, into `out`:
+    /// at equal steps of the integrand's main factors, the extinction
+    /// coefficient times the transmittance from the camera (at the middle
+    /// wavelength), plus a floor of their mean so no step grows past about
+    /// twice the uniform one; found on [`CHORD_PLACEMENT_POINTS`] uniform
+    /// points (densities only, no field reads). A chord down into haze
+    /// crowds its samples where the aerosol is dense and still lit by the
+    /// camera's view; a long grazing chord where its transmittance is
+    /// still high.
+    fn place_samples(&self, x: DVec3, v: DVec3, n: usize, out: &mut Vec<f64>) {
+        const FINE: usize = CHORD_PLACEMENT_POINTS;
+        out.clear();
+        let d = self.fog_distance_m;
+        let (atm, rg) = (self.atm, self.atm.planet_radius_m);
+        let (k, middle) = (atm.species.len(), atm.wavelengths.len() / 2);
+        let extinction = |t: f64| {
+            let y = x + v * t;
+            let ry = y.length();
+            let y = if ry < rg { y * (rg / ry) } else { y };
+            let rho = optics::densities_at(atm, y);
+            (0..k).map(|q| self.ext[q][middle] * rho[q]).sum::<f64>()
+        };
+        let step = d / FINE as f64;
+        let beta: [f64; FINE + 1] = core::array::from_fn(|i| extinction(step * i as f64));
+        let mut weight = beta;
+        let mut depth = 0.0;
+        for i in 1..=FINE {
+            depth += 0.5 * (beta[i - 1] + beta[i]) * step;
+            weight[i] = beta[i] * (-depth).exp();
+        }
+        let floor = weight.iter().sum::<f64>() / (FINE + 1) as f64;
+        let mut cumulative = [0f64; FINE + 1];
+        for i in 1..=FINE {
+            cumulative[i] = cumulative[i - 1] + 0.5 * (weight[i - 1] + weight[i]) + floor;
+        }
+        let total = cumulative[FINE];
+        let mut j = 0;
+        out.push(0.0);
+        for i in 1..n {
+            let want = total * i as f64 / n as f64;
+            while j + 1 < FINE && cumulative[j + 1] < want {
+                j += 1;
+            }
+            let span = cumulative[j + 1] - cumulative[j];
+            let f = if span > 0.0 {
+                ((want - cumulative[j]) / span).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            out.push(step * (j as f64 + f));
+        }
+        out.push(d);
     }
 
     /// The emissions J at `y` (field frame, m) toward the camera along
