@@ -66,8 +66,9 @@ type Slab = (Vec<Vec<f32>>, Vec<f32>);
 const CHORD_STEPS_MAX: u32 = 8;
 
 /// The uniform points on which a chord's samples are placed
-/// ([`RayMarch::place_samples`]).
-const CHORD_PLACEMENT_POINTS: usize = 32;
+/// ([`RayMarch::place_samples`]): 16 and 32 place them alike to the
+/// figures above (`earth-hazy`'s 90 segments and the fog horizon set).
+const CHORD_PLACEMENT_POINTS: usize = 16;
 
 /// Node counts of the aerial-perspective table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
