@@ -572,7 +572,65 @@ fn aerosol_loads_against_the_reference() {
                 (name.to_string(), day)
             }
         });
+        if name == "earth-hazy" {
+            hazy_fog_against_the_reference(&sky, &atm);
+        }
     }
+}
+
+/// `earth-hazy`'s fog on the 90 standard segments
+/// (`docs/data/fog-segments.csv`: cameras at 1 and 4 km, ground targets
+/// 5–100 km away toward, across and away from a sun 30°, 60° and 80° from
+/// the zenith) against `docs/data/fog-segments-earth-hazy-reference.jsonl`
+/// (`sky-bake probe-fog --atmosphere earth-hazy --batch
+/// docs/data/fog-segments.csv --samples 8192 --seed 1 --json`, 6 min on 2
+/// cores; its Y standard error 0.64 % by median, 1.7 % at worst: the
+/// 1 024-path reference's 1.7 % median could not judge a 2 % error).
+/// Measured 2026-12-25 (session 27, the chords' samples placed along the
+/// integrand), in-scatter Y median / p90 / worst 2.42 / 4.19 / −6.7 %, the
+/// largest |error| − 3 se 5.3 % (1 km to the ground 5 km away toward a sun
+/// 10° up); quadratic chord samples were 3.10 / 5.90 / −7.7 %. Bounds: each
+/// row within 6.5 % + 3 se, the median within 3 %.
+fn hazy_fog_against_the_reference(sky: &Sky<'_>, atm: &Atmosphere) {
+    let segments = include_str!("../../docs/data/fog-segments.csv");
+    let reference = include_str!("../../docs/data/fog-segments-earth-hazy-reference.jsonl");
+    let mut errors = Vec::new();
+    for (line, json) in segments.lines().skip(1).zip(reference.lines()) {
+        let (f, g) = common::fog_row(line);
+        let v: serde_json::Value = serde_json::from_str(json).unwrap();
+        assert_eq!(v["geometry"]["distance_m"].as_f64(), Some(f[1]), "{line}");
+        assert_eq!(v["geometry"]["azimuth_deg"].as_f64(), Some(f[2]), "{line}");
+        let (c, t, s) = g.vectors(atm);
+        let (inscatter, transmittance) = sky.fog_xyz(c.as_vec3(), t.as_vec3(), s.as_vec3());
+        assert!(ok(inscatter) && ok(transmittance), "{line}");
+        let want = v["xyz"][1].as_f64().unwrap();
+        let se = v["xyz_std_error"][1].as_f64().unwrap() / want;
+        let e = inscatter.y as f64 / want - 1.0;
+        eprintln!(
+            "earth-hazy fog {line}: in-scatter {:+.2} % (reference ± {:.2} %)",
+            100.0 * e,
+            100.0 * se
+        );
+        assert_within("earth-hazy fog", line, e, 0.065, se);
+        errors.push(e.abs());
+    }
+    assert_eq!(
+        errors.len(),
+        segments.lines().count() - 1,
+        "every segment has a reference"
+    );
+    let s = skytables_bake::tools::accuracy::stats(errors);
+    eprintln!(
+        "earth-hazy fog: median {:.2} %, p99 {:.2} %, worst {:.2} %",
+        100.0 * s.median,
+        100.0 * s.p99,
+        100.0 * s.max
+    );
+    assert!(
+        s.median <= 0.03,
+        "earth-hazy fog: median {:.2} %",
+        100.0 * s.median
+    );
 }
 
 /// `earth-hazy`'s tables order by order against the reference's per-order
