@@ -16,7 +16,14 @@ fn main() {
     let mapped = MappedSky::open(&path).expect("open the file");
     let sky = mapped.sky();
     let p = Vec3::new(0.0, 0.0, sky.planet_radius_m() + 2.0);
-    let sun = Vec3::new(0.0, 0.64, 0.77).normalize();
+    // PROFILE_SUN_DEG: the sun's elevation, degrees (default about 50°).
+    let sun = match std::env::var("PROFILE_SUN_DEG")
+        .ok()
+        .and_then(|v| v.parse::<f32>().ok())
+    {
+        Some(e) => Vec3::new(0.0, e.to_radians().cos(), e.to_radians().sin()),
+        None => Vec3::new(0.0, 0.64, 0.77).normalize(),
+    };
     let mut state = 0x1234_5678_9abc_def1u64;
     let mut next = move || {
         state ^= state << 13;

@@ -61,8 +61,14 @@ pub(crate) struct FogFrame {
     /// upper sun node's weight, for the multiple table's geometric blend
     /// in the sun axis ([`dusk_value`]); negative otherwise.
     pub dusk_sun_weight: f32,
+    /// Below [`SHADOW_BAND_TOP_SUN_COS`](crate::load::SHADOW_BAND_TOP_SUN_COS) (the sun interval's upper node
+    /// under it) the upper sun node's weight, for the single tables'
+    /// square-root blend in the sun axis ([`shadow_value`]); negative
+    /// otherwise.
+    pub shadow_sun_weight: f32,
     /// The aerial tables' radius corners at the lower and at the upper sun
-    /// node (the multiple table's two slabs at dusk, [`dusk_value`]).
+    /// node (the multiple table's two slabs at dusk, [`dusk_value`], and
+    /// the single tables' in the shadow band, [`shadow_value`]).
     pub dusk: [Corners<2>; 2],
     /// Segment geometry: radius at least the ground's, ρ² = r² − R², the
     /// camera's altitude within the table.
@@ -96,6 +102,16 @@ pub(crate) trait FogRows: Copy {
     /// The multiple table's row at `at` at dusk, once per sun node (each
     /// interpolated over the radius alone; [`dusk_value`]).
     fn dusk_rows(&self, f: &FogFrame, table: &Table5<'_>, at: usize) -> (Row6, Row6);
+    /// Single table `plane`'s (1, 2, …) rows at `at` at the lower and the
+    /// upper sun node, in the shadow band ([`shadow_value`]).
+    fn slab_rows(
+        &self,
+        f: &FogFrame,
+        table: &Table5<'_>,
+        plane: usize,
+        block: usize,
+        at: usize,
+    ) -> (Row6, Row6);
 }
 
 /// The tables, through the frame's corners.
@@ -110,6 +126,17 @@ impl FogRows for FromTables {
             first_stage(table.data, lo, at),
             first_stage(table.data, hi, at),
         )
+    }
+    #[inline(always)]
+    fn slab_rows(
+        &self,
+        f: &FogFrame,
+        t: &Table5<'_>,
+        _: usize,
+        _: usize,
+        at: usize,
+    ) -> (Row6, Row6) {
+        self.dusk_rows(f, t, at)
     }
     #[inline(always)]
     fn aerial(&self, f: &FogFrame, table: &Table5<'_>, _: usize, _: usize, at: usize) -> Row6 {
@@ -128,6 +155,9 @@ pub(crate) struct FromPlanes<'p> {
     aerial: &'p [f32],
     /// The multiple table's upper sun slab at dusk.
     dusk: &'p [f32],
+    /// The single tables' upper sun slabs in the shadow band, one block
+    /// each (their planes hold the lower slabs there).
+    upper: &'p [f32],
     segment: &'p [f32],
 }
 
@@ -136,6 +166,21 @@ impl FogRows for FromPlanes<'_> {
     fn dusk_rows(&self, _: &FogFrame, _: &Table5<'_>, at: usize) -> (Row6, Row6) {
         // Plane 0 holds the lower sun node's slab at dusk, `dusk` the upper.
         (Row6::clamped(self.aerial, at), Row6::clamped(self.dusk, at))
+    }
+    #[inline(always)]
+    fn slab_rows(
+        &self,
+        _: &FogFrame,
+        _: &Table5<'_>,
+        plane: usize,
+        block: usize,
+        at: usize,
+    ) -> (Row6, Row6) {
+        let upper = (plane.max(1) - 1) * block + at;
+        (
+            Row6::clamped(self.aerial, plane * block + at),
+            Row6::clamped(self.upper, upper),
+        )
     }
     #[inline(always)]
     fn aerial(&self, _: &FogFrame, _: &Table5<'_>, plane: usize, block: usize, at: usize) -> Row6 {
@@ -184,6 +229,11 @@ impl Sky<'_> {
         } else {
             -1.0
         };
+        let shadow_sun_weight = if (i0 + 1) as f32 <= t.k.shadow_band_x {
+            g0[1]
+        } else {
+            -1.0
+        };
         // The segment table's radius corners.
         let t = &self.segment_depth;
         let a = &t.axes;
@@ -205,6 +255,7 @@ impl Sky<'_> {
             aerial,
             segment,
             dusk_sun_weight,
+            shadow_sun_weight,
             dusk,
             seg_r,
             seg_rho2,
@@ -442,11 +493,15 @@ impl Sky<'_> {
         } else {
             aerial_value(&self.aerial_multiple, f, rows, 0, block, &target_rows)
         };
-        for (k, (table, code, g)) in self.aerial_single.iter().flatten().enumerate() {
-            let p = phase_value(*code, *g, nu);
-            let v = aerial_value(table, f, rows, k + 1, block, &target_rows);
-            for ch in 0..3 {
-                per_m[ch] += p * v[ch];
+        if f.shadow_sun_weight >= 0.0 {
+            self.singles_in_shadow(f, rows, (block, nu), &target_rows, &mut per_m);
+        } else {
+            for (k, (table, code, g)) in self.aerial_single.iter().flatten().enumerate() {
+                let p = phase_value(*code, *g, nu);
+                let v = aerial_value(table, f, rows, k + 1, block, &target_rows);
+                for ch in 0..3 {
+                    per_m[ch] += p * v[ch];
+                }
             }
         }
         let inscatter = Vec3::from_array(per_m.map(|x| {
@@ -457,6 +512,29 @@ impl Sky<'_> {
             inscatter,
             self.segment_transmittance(f, rows, seg_u, full_d),
         )
+    }
+
+    /// The single tables' part of [`Sky::fog_piece`] in the shadow band
+    /// ([`shadow_value`] per table, times its phase function of `nu`),
+    /// added to `per_m`: cold and not inlined, so the day's loop is the
+    /// code it was before the band existed.
+    #[cold]
+    #[inline(never)]
+    fn singles_in_shadow<R: FogRows>(
+        &self,
+        f: &FogFrame,
+        rows: R,
+        (block, nu): (usize, f32),
+        target_rows: &([usize; 4], [f32; 4], f32),
+        per_m: &mut [f32; 3],
+    ) {
+        for (k, (table, code, g)) in self.aerial_single.iter().flatten().enumerate() {
+            let p = phase_value(*code, *g, nu);
+            let v = shadow_value(table, f, rows, (k + 1, block), target_rows);
+            for ch in 0..3 {
+                per_m[ch] += p * v[ch];
+            }
+        }
     }
 
     /// The end altitude (m) of the segment of `d` m from the frame's
@@ -622,6 +700,39 @@ fn dusk_value<R: FogRows>(
     geometric(a, b, f.dusk_sun_weight)
 }
 
+/// [`aerial_value`] of a single table in the shadow band (the sun
+/// interval below [`SHADOW_BAND_TOP_SUN_COS`](crate::load::SHADOW_BAND_TOP_SUN_COS)): each sun node's slab
+/// interpolated linearly over the radius and the target's axes, then the
+/// two combined by their square roots with the upper node's weight
+/// ([`root_mean`]). Read from the cold [`Sky::singles_in_shadow`].
+#[inline(always)]
+fn shadow_value<R: FogRows>(
+    table: &Table5<'_>,
+    f: &FogFrame,
+    rows: R,
+    (plane, block): (usize, usize),
+    (rows_at, weights, last): &([usize; 4], [f32; 4], f32),
+) -> [f32; 3] {
+    let (mut lo, mut hi) = (Row6::ZERO, Row6::ZERO);
+    for k in 0..4 {
+        let (a, b) = rows.slab_rows(f, table, plane, block, rows_at[k]);
+        lo.add_scaled(weights[k], a);
+        hi.add_scaled(weights[k], b);
+    }
+    let at = |r: Row6| r.lo + Vec4::splat(*last) * (r.hi.yzww() - r.lo);
+    xyz(root_mean(at(lo), at(hi), f.shadow_sun_weight))
+}
+
+/// ((1 − w)·√a + w·√b)² per lane, negative values read as 0: between a
+/// lit sun node and a darker one, a blend between the linear chord (too
+/// bright where the light falls off steeply) and the geometric one (0 at
+/// a dark node).
+#[inline(always)]
+pub(crate) fn root_mean(a: Vec4, b: Vec4, w: f32) -> Vec4 {
+    let r = a.max(Vec4::ZERO).sqrt() * (1.0 - w) + b.max(Vec4::ZERO).sqrt() * w;
+    r * r
+}
+
 /// a^(1 − w) b^w per channel (lanes 0–2), linear where either is not
 /// positive.
 #[inline(always)]
@@ -677,9 +788,10 @@ pub(crate) fn fill_fog_planes(sky: &Sky<'_>, frame: &FogFrame, planes: &mut [f32
         .chain(sky.aerial_single.iter().flatten().map(|s| &s.0));
     let mut chunks = planes.chunks_mut(block);
     let dusk = frame.dusk_sun_weight >= 0.0;
+    let shadow = frame.shadow_sun_weight >= 0.0;
     let [lo, hi] = &frame.dusk;
     for (i, (t, plane)) in tables.zip(&mut chunks).enumerate() {
-        if i == 0 && dusk {
+        if (i == 0 && dusk) || (i > 0 && shadow) {
             first_stage_block(t.data, lo, block, plane);
         } else {
             first_stage_block(t.data, &frame.aerial, block, plane);
@@ -693,7 +805,23 @@ pub(crate) fn fill_fog_planes(sky: &Sky<'_>, frame: &FogFrame, planes: &mut [f32
             plane.fill(0.0);
         }
     }
-    if let Some(segment) = planes.get_mut(at + block..) {
+    let singles = sky.fog_aerial_planes() - 1;
+    let at = at + block;
+    if let Some(upper) = planes.get_mut(at..at + singles * block) {
+        for (t, plane) in sky
+            .aerial_single
+            .iter()
+            .flatten()
+            .zip(upper.chunks_mut(block))
+        {
+            if shadow {
+                first_stage_block(t.0.data, hi, block, plane);
+            } else {
+                plane.fill(0.0);
+            }
+        }
+    }
+    if let Some(segment) = planes.get_mut(at + singles * block..) {
         let seg = segment.len();
         first_stage_block(sky.segment_depth.data, &frame.segment, seg, segment);
     }
@@ -701,11 +829,13 @@ pub(crate) fn fill_fog_planes(sky: &Sky<'_>, frame: &FogFrame, planes: &mut [f32
 
 /// How many floats [`FogView::new`] needs for `sky`'s tables: one
 /// (view, azimuth, distance) block per aerial table, one more for the
-/// multiple table's second sun node at dusk, and one (end, distance)
-/// plane of the segment table.
+/// multiple table's second sun node at dusk and one more per single table
+/// for its second sun node in the shadow band (the sun below 6° above
+/// the horizon),
+/// and one (end, distance) plane of the segment table.
 pub fn fog_view_len(sky: &Sky<'_>) -> usize {
     let a = &sky.segment_depth.axes;
-    (sky.fog_aerial_planes() + 1) * aerial_block(&sky.aerial_multiple)
+    (2 * sky.fog_aerial_planes()) * aerial_block(&sky.aerial_multiple)
         + 3 * (a[1].count * a[2].count) as usize
 }
 
@@ -713,7 +843,7 @@ pub fn fog_view_len(sky: &Sky<'_>) -> usize {
 /// tables' camera stage done once, so each terrain point costs the
 /// second stage only. Answers are identical to [`Sky::fog`]. Holds no
 /// allocation: the planes live in a caller's buffer of [`fog_view_len`]
-/// floats (16 128 for the default tables).
+/// floats (20 736 for the default tables).
 #[derive(Debug)]
 pub struct FogView<'a, 'b> {
     sky: Sky<'a>,
@@ -747,13 +877,16 @@ impl<'a, 'b> FogView<'a, 'b> {
         let planes: &'b [f32] = buffer;
         let block = aerial_block(&sky.aerial_multiple);
         let at = sky.fog_aerial_planes() * block;
+        let singles = (sky.fog_aerial_planes() - 1) * block;
         view.rows = planes.split_at_checked(at).and_then(|(aerial, rest)| {
-            rest.split_at_checked(block)
-                .map(|(dusk, segment)| FromPlanes {
-                    aerial,
-                    dusk,
-                    segment,
-                })
+            let (dusk, rest) = rest.split_at_checked(block)?;
+            let (upper, segment) = rest.split_at_checked(singles)?;
+            Some(FromPlanes {
+                aerial,
+                dusk,
+                upper,
+                segment,
+            })
         });
         view
     }

@@ -7,7 +7,9 @@
 //! the single call's order of operations. Answers are the single call's
 //! to rounding and the fast 2^x (test `fog_lut_matches_single_calls`).
 
-use crate::fog::{FogFrame, FromTables, PIECE_SLACK, aerial_block, fill_fog_planes, geometric};
+use crate::fog::{
+    FogFrame, FromTables, PIECE_SLACK, aerial_block, fill_fog_planes, geometric, root_mean,
+};
 use crate::load::{MAX_SCATTERERS, Sky};
 use crate::simd::{Row6, exp2_fast4, lower_node, padded, phase4, positive_finite, view_cosines4};
 use crate::view::LANES;
@@ -112,8 +114,9 @@ impl<'a, 'b> FogLut<'a, 'b> {
         let block = aerial_block(&sky.aerial_multiple);
         fill_fog_planes(sky, &frame, &mut buffer[..need]);
         // The aerial blocks, then the multiple table's second sun slab
-        // (dusk), then the segment plane.
-        let (aerial, segment) = buffer[..need].split_at_mut(block * (tables + 1));
+        // (dusk), the single tables' second sun slabs (the shadow band),
+        // then the segment plane.
+        let (aerial, segment) = buffer[..need].split_at_mut(block * 2 * tables);
         // Log tables as base-2 logarithms (the reads' 2^x).
         for (log, plane) in log.iter().zip(aerial.chunks_exact_mut(block)) {
             if *log {
@@ -350,6 +353,7 @@ impl<'a, 'b> FogLut<'a, 'b> {
         let [sp, sm] = c.steps;
         let nd = self.k.segment_n[1] as usize;
         let dusk = self.frame.dusk_sun_weight >= 0.0;
+        let shadow = self.frame.shadow_sun_weight >= 0.0;
         for (l, o) in out.iter_mut().enumerate() {
             if c.valid & (1 << l) == 0 {
                 continue;
@@ -358,7 +362,10 @@ impl<'a, 'b> FogLut<'a, 'b> {
             let at = c.aerial[l];
             let rows = [at, at + sp, at + sm, at + sm + sp];
             let mut per_metre = Vec4::ZERO;
-            for t in 0..self.tables {
+            // In the shadow band the single tables are read in
+            // `shadow_correction` instead.
+            let tables = if shadow { 1 } else { self.tables };
+            for t in 0..tables {
                 let v = self.plane(&rows, w, t * self.k.block, c.distance[l], last_a);
                 let v = if self.log[t] { exp2_fast4(v) } else { v };
                 let p = if t == 0 { 1.0 } else { c.phase[t - 1][l] };
@@ -366,6 +373,9 @@ impl<'a, 'b> FogLut<'a, 'b> {
             }
             if dusk {
                 per_metre += self.dusk_correction(&rows, w, c.distance[l], last_a);
+            }
+            if shadow {
+                per_metre += self.shadow_correction(&rows, w, c, l, last_a);
             }
             let [d, da, dt, d0, d1] = c.d.map(|x| x[l]);
             let inscatter = positive_finite(per_metre * da).xyz();
@@ -427,6 +437,33 @@ impl<'a, 'b> FogLut<'a, 'b> {
         let (lo, hi) = (plane(0), plane(self.tables * self.k.block));
         let both = Vec3::from_array(geometric(lo, hi, self.frame.dusk_sun_weight)).extend(0.0);
         both - Vec4::new(lo.x, lo.y, lo.z, 0.0)
+    }
+
+    /// In the shadow band, the single tables' part (phase applied): each
+    /// one's two sun slabs combined by their square roots, as `Sky::fog`
+    /// does ([`FogLut::read`]'s loop reads the multiple table alone
+    /// there): a cold path, as [`FogLut::dusk_correction`].
+    #[cold]
+    #[inline(never)]
+    fn shadow_correction(
+        &self,
+        rows: &[usize; 4],
+        w: [f32; 4],
+        c: &Cells,
+        l: usize,
+        last: usize,
+    ) -> Vec4 {
+        let plane = |base: usize| self.plane(rows, w, base, c.distance[l], last);
+        let upper = (self.tables + 1) * self.k.block;
+        let mut sum = Vec4::ZERO;
+        for t in 1..self.tables {
+            let (lo, hi) = (
+                plane(t * self.k.block),
+                plane(upper + (t - 1) * self.k.block),
+            );
+            sum += root_mean(lo, hi, self.frame.shadow_sun_weight) * c.phase[t - 1][l];
+        }
+        Vec4::new(sum.x, sum.y, sum.z, 0.0)
     }
 }
 

@@ -150,6 +150,19 @@ pub(crate) struct Table5<'a> {
     pub k: AxisConsts,
 }
 
+/// The sun zenith cosine (cos 84°: the sun 6° above the horizon) below
+/// which the single aerial tables' two sun slabs combine by their square
+/// roots (`fog.rs` `shadow_value`): every sun interval whose upper node lies
+/// below it. There the planet's shadow
+/// crosses the tables' chords, and a chord's single scattering falls by
+/// half every 0.2° of the sun while the nodes are about 0.9° apart: from
+/// 188 m toward a sun 1.1° below over 100 km the linear chord between
+/// nodes is +11 %, the geometric one −22 %, the square roots' within
+/// 0.5 % (the quadrature, `probe-fog --method single`). Above it (day)
+/// the tables are read linearly as before; at a node both agree, so the
+/// band's edge has no seam.
+pub(crate) const SHADOW_BAND_TOP_SUN_COS: f64 = 0.104_528_463_267_653_47;
+
 /// Constants of a table's sun and radius axes, computed once at open (in
 /// f64) so a query only multiplies.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -165,6 +178,12 @@ pub(crate) struct AxisConsts {
     /// single sky tables, which share one sun axis, have this mapping.)
     /// The sun axis' node coordinate of the horizon (μ_s = 0; mapping 4).
     pub sun_horizon_x: f32,
+    /// The aerial tables' sun axis' node coordinate of the sun
+    /// at [`SHADOW_BAND_TOP_SUN_COS`] (6° above the horizon): sun
+    /// intervals below it combine the single tables' two sun slabs by
+    /// their square roots (`fog.rs` `shadow_value`); −∞ (no band) when the
+    /// single tables are log-encoded.
+    pub shadow_band_x: f32,
     /// Nodes added in the top interval of the sun axis
     /// ([`AxisMapping::SunCosineZenith`](skytables_formats::layout::AxisMapping::SunCosineZenith):
     /// [`mapping::ZENITH_SUN_NODES`]; 0 for Bruneton's axis).
@@ -237,6 +256,7 @@ pub(crate) fn axis_consts(planet: f64, top: f64, mu_s_min: f64, r_max: f64) -> A
         radius_inv_h: if h_r > 0.0 { (1.0 / h_r) as f32 } else { 0.0 },
         sun_horizon: false,
         sun_horizon_x: 0.0,
+        shadow_band_x: 0.0,
         sun_zenith_extra: 0,
         sun_top_a: 0.0,
         azimuth: NO_AZIMUTH,
@@ -290,6 +310,7 @@ const NO_CONSTS: AxisConsts = AxisConsts {
     radius_inv_h: 0.0,
     sun_horizon: false,
     sun_horizon_x: 0.0,
+    shadow_band_x: 0.0,
     sun_zenith_extra: 0,
     sun_top_a: 0.0,
     azimuth: NO_AZIMUTH,
@@ -965,10 +986,25 @@ impl<'a> Found<'a> {
                 aerial_axes[0].lo,
                 0.0,
             ) as f32,
+            shadow_band_x: mapping::sun_coord(
+                aerial_axes[0].count,
+                planet,
+                top,
+                aerial_axes[0].lo,
+                SHADOW_BAND_TOP_SUN_COS,
+            ) as f32,
             ..axis_consts(planet, top, aerial_axes[0].lo, aerial_axes[1].hi)
         };
+        // Log-encoded single tables (f16 files) interpolate geometrically
+        // already: no shadow band for them.
+        let singles_linear = self.aerial_single.iter().flatten().all(|s| !s.0.log);
         let k = AxisConsts {
             azimuth: AzimuthConsts::of(&aerial_axes[3]),
+            shadow_band_x: if singles_linear {
+                k.shadow_band_x
+            } else {
+                f32::NEG_INFINITY
+            },
             ..k
         };
         aerial_multiple.k = k;

@@ -813,7 +813,10 @@ fn long_grazing_fog_segments_against_the_quadrature() {
 /// 11.8 % and 13.1 %, bounds 2.5, 4.5, 15 and 17 % (were 4, 12, 25 and
 /// 30 %). Session 27, the far pieces' in-scatter attenuated bin by bin
 /// (format 1.9, the in-scatter fold): 1.4 %, 1.7 %, 7.3 % and 10.8 %,
-/// bounds 2.5, 3, 10 and 14 %.
+/// bounds 2.5, 3, 10 and 14 %; then the chords' samples placed along the
+/// integrand and the single tables' sun nodes blended by their square
+/// roots across the shadow edge: 1.4 %, 1.7 %, 3.1 % and 10.9 %, the low
+/// sun's bound 10 → 5 %.
 /// The transmittance against the reference's direct integration: within
 /// 100 km 1.1 % at worst; beyond, from the pieces' column densities folded
 /// per spectral bin (format 1.3; the product of the pieces' channel
@@ -871,7 +874,7 @@ fn fog_to_the_horizon_against_the_reference() {
         let (case, bound) = match (f[3], far) {
             (z, false) if z <= 80.0 => ("clear day, to 100 km", 0.025),
             (z, true) if z <= 80.0 => ("clear day, beyond 100 km", 0.03),
-            (z, _) if z <= 92.0 => ("sun 5° up to 2° down", 0.10),
+            (z, _) if z <= 92.0 => ("sun 5° up to 2° down", 0.05),
             _ => ("dusk, sun 4°-6° down", 0.14),
         };
         eprintln!(
