@@ -1264,38 +1264,45 @@ fn fog_sections(c: &Shape<'_>, t: Tables) -> Vec<SectionData> {
             segment_columns,
             "segment_columns",
         ));
-        let fold_axis = Axis {
-            count: atm.wavelengths.len() as u32,
-            mapping: AxisMapping::Index,
-            lo: 0.0,
-            hi: (atm.wavelengths.len() - 1) as f64,
-        };
+        sections.extend(fold_sections(atm, c.fold));
+    }
+    sections
+}
+
+/// A colour file's column fold and in-scatter fold (formats 1.3 and 1.9),
+/// one node per bake wavelength bin: how the segment columns fold to the
+/// channels' transmittance, and how they attenuate a far piece's
+/// in-scatter bin by bin (a far piece's light is sunlight reddened on its
+/// way there, which the near air lets through better than the
+/// sunlight-weighted channel transmittance says).
+fn fold_sections(atm: &Atmosphere, fold: &Fold) -> Vec<SectionData> {
+    let fold_axis = Axis {
+        count: atm.wavelengths.len() as u32,
+        mapping: AxisMapping::Index,
+        lo: 0.0,
+        hi: (atm.wavelengths.len() - 1) as f64,
+    };
+    let mut sections = vec![SectionData::table(
+        SectionKind::ColumnFold,
+        ChannelLayout::Fields,
+        skytables_formats::spec::COLUMN_FOLD_FIELDS,
+        0,
+        false,
+        vec![fold_axis],
+        super::aerial::column_fold(atm, fold),
+        "column_fold",
+    )];
+    if let Some(values) = super::aerial::inscatter_fold(atm, fold) {
         sections.push(SectionData::table(
-            SectionKind::ColumnFold,
+            SectionKind::InscatterFold,
             ChannelLayout::Fields,
-            skytables_formats::spec::COLUMN_FOLD_FIELDS,
+            skytables_formats::spec::INSCATTER_FOLD_FIELDS,
             0,
             false,
             vec![fold_axis],
-            super::aerial::column_fold(atm, c.fold),
-            "column_fold",
+            values,
+            "inscatter_fold",
         ));
-        // Format 1.9: the far pieces' in-scatter seen through the near air
-        // bin by bin (a far piece's light is sunlight reddened on its way
-        // there, which the near air lets through better than the
-        // sunlight-weighted channel transmittance says).
-        if let Some(values) = super::aerial::inscatter_fold(atm, c.fold) {
-            sections.push(SectionData::table(
-                SectionKind::InscatterFold,
-                ChannelLayout::Fields,
-                skytables_formats::spec::INSCATTER_FOLD_FIELDS,
-                0,
-                false,
-                vec![fold_axis],
-                values,
-                "inscatter_fold",
-            ));
-        }
     }
     sections
 }
