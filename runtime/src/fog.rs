@@ -99,11 +99,9 @@ pub(crate) trait FogRows: Copy {
     ) -> Row6;
     /// The segment table's row at `at` within its (end, distance) plane.
     fn segment(&self, f: &FogFrame, table: &Table3<'_>, at: usize) -> Row6;
-    /// The multiple table's row at `at` at dusk, once per sun node (each
-    /// interpolated over the radius alone; [`dusk_value`]).
-    fn dusk_rows(&self, f: &FogFrame, table: &Table5<'_>, at: usize) -> (Row6, Row6);
-    /// Single table `plane`'s (1, 2, …) rows at `at` at the lower and the
-    /// upper sun node, in the shadow band ([`shadow_value`]).
+    /// Aerial table `plane`'s rows at `at` at the lower and the upper sun
+    /// node (each interpolated over the radius alone; [`two_slabs`]: the
+    /// multiple table at dusk, the single tables in the shadow band).
     fn slab_rows(
         &self,
         f: &FogFrame,
@@ -120,23 +118,19 @@ pub(crate) struct FromTables;
 
 impl FogRows for FromTables {
     #[inline(always)]
-    fn dusk_rows(&self, f: &FogFrame, table: &Table5<'_>, at: usize) -> (Row6, Row6) {
+    fn slab_rows(
+        &self,
+        f: &FogFrame,
+        table: &Table5<'_>,
+        _: usize,
+        _: usize,
+        at: usize,
+    ) -> (Row6, Row6) {
         let [lo, hi] = &f.dusk;
         (
             first_stage(table.data, lo, at),
             first_stage(table.data, hi, at),
         )
-    }
-    #[inline(always)]
-    fn slab_rows(
-        &self,
-        f: &FogFrame,
-        t: &Table5<'_>,
-        _: usize,
-        _: usize,
-        at: usize,
-    ) -> (Row6, Row6) {
-        self.dusk_rows(f, t, at)
     }
     #[inline(always)]
     fn aerial(&self, f: &FogFrame, table: &Table5<'_>, _: usize, _: usize, at: usize) -> Row6 {
@@ -153,20 +147,14 @@ impl FogRows for FromTables {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct FromPlanes<'p> {
     aerial: &'p [f32],
-    /// The multiple table's upper sun slab at dusk.
-    dusk: &'p [f32],
-    /// The single tables' upper sun slabs in the shadow band, one block
-    /// each (their planes hold the lower slabs there).
+    /// Each aerial table's upper sun slab, one block each in the order of
+    /// `aerial` (the multiple table's at dusk, the single tables' in the
+    /// shadow band; there `aerial` holds the lower slabs).
     upper: &'p [f32],
     segment: &'p [f32],
 }
 
 impl FogRows for FromPlanes<'_> {
-    #[inline(always)]
-    fn dusk_rows(&self, _: &FogFrame, _: &Table5<'_>, at: usize) -> (Row6, Row6) {
-        // Plane 0 holds the lower sun node's slab at dusk, `dusk` the upper.
-        (Row6::clamped(self.aerial, at), Row6::clamped(self.dusk, at))
-    }
     #[inline(always)]
     fn slab_rows(
         &self,
@@ -176,10 +164,10 @@ impl FogRows for FromPlanes<'_> {
         block: usize,
         at: usize,
     ) -> (Row6, Row6) {
-        let upper = (plane.max(1) - 1) * block + at;
+        let at = plane * block + at;
         (
-            Row6::clamped(self.aerial, plane * block + at),
-            Row6::clamped(self.upper, upper),
+            Row6::clamped(self.aerial, at),
+            Row6::clamped(self.upper, at),
         )
     }
     #[inline(always)]
@@ -489,7 +477,7 @@ impl Sky<'_> {
         let block = aerial_block(&self.aerial_multiple);
         let target_rows = (rows_at, weights, last);
         let mut per_m = if f.dusk_sun_weight >= 0.0 {
-            dusk_value(&self.aerial_multiple, f, rows, &target_rows)
+            dusk_value(&self.aerial_multiple, f, rows, (block, &target_rows))
         } else {
             aerial_value(&self.aerial_multiple, f, rows, 0, block, &target_rows)
         };
@@ -687,17 +675,32 @@ fn dusk_value<R: FogRows>(
     table: &Table5<'_>,
     f: &FogFrame,
     rows: R,
-    (rows_at, weights, last): &([usize; 4], [f32; 4], f32),
+    (block, target_rows): (usize, &([usize; 4], [f32; 4], f32)),
 ) -> [f32; 3] {
+    let (a, b) = two_slabs(table, f, rows, (0, block), target_rows);
+    geometric(a, b, f.dusk_sun_weight)
+}
+
+/// Aerial table `plane`'s value (still encoded, per metre) at a target's
+/// rows at the lower and at the upper sun node: each slab interpolated
+/// linearly over the radius and the target's axes ([`dusk_value`],
+/// [`shadow_value`]).
+#[inline(always)]
+fn two_slabs<R: FogRows>(
+    table: &Table5<'_>,
+    f: &FogFrame,
+    rows: R,
+    (plane, block): (usize, usize),
+    (rows_at, weights, last): &([usize; 4], [f32; 4], f32),
+) -> (Vec4, Vec4) {
     let (mut lo, mut hi) = (Row6::ZERO, Row6::ZERO);
     for k in 0..4 {
-        let (a, b) = rows.dusk_rows(f, table, rows_at[k]);
+        let (a, b) = rows.slab_rows(f, table, plane, block, rows_at[k]);
         lo.add_scaled(weights[k], a);
         hi.add_scaled(weights[k], b);
     }
     let at = |r: Row6| r.lo + Vec4::splat(*last) * (r.hi.yzww() - r.lo);
-    let (a, b) = (at(lo), at(hi));
-    geometric(a, b, f.dusk_sun_weight)
+    (at(lo), at(hi))
 }
 
 /// [`aerial_value`] of a single table in the shadow band (the sun
@@ -710,17 +713,11 @@ fn shadow_value<R: FogRows>(
     table: &Table5<'_>,
     f: &FogFrame,
     rows: R,
-    (plane, block): (usize, usize),
-    (rows_at, weights, last): &([usize; 4], [f32; 4], f32),
+    slab: (usize, usize),
+    target_rows: &([usize; 4], [f32; 4], f32),
 ) -> [f32; 3] {
-    let (mut lo, mut hi) = (Row6::ZERO, Row6::ZERO);
-    for k in 0..4 {
-        let (a, b) = rows.slab_rows(f, table, plane, block, rows_at[k]);
-        lo.add_scaled(weights[k], a);
-        hi.add_scaled(weights[k], b);
-    }
-    let at = |r: Row6| r.lo + Vec4::splat(*last) * (r.hi.yzww() - r.lo);
-    xyz(root_mean(at(lo), at(hi), f.shadow_sun_weight))
+    let (a, b) = two_slabs(table, f, rows, slab, target_rows);
+    xyz(root_mean(a, b, f.shadow_sun_weight))
 }
 
 /// ((1 − w)·√a + w·√b)² per lane, negative values read as 0: between a
@@ -786,45 +783,29 @@ pub(crate) fn fill_fog_planes(sky: &Sky<'_>, frame: &FogFrame, planes: &mut [f32
     let block = aerial_block(&sky.aerial_multiple);
     let tables = core::iter::once(&sky.aerial_multiple)
         .chain(sky.aerial_single.iter().flatten().map(|s| &s.0));
-    let mut chunks = planes.chunks_mut(block);
-    let dusk = frame.dusk_sun_weight >= 0.0;
-    let shadow = frame.shadow_sun_weight >= 0.0;
+    let n = sky.fog_aerial_planes();
+    let (aerial, rest) = planes.split_at_mut((n * block).min(planes.len()));
+    let (upper, segment) = rest.split_at_mut((n * block).min(rest.len()));
     let [lo, hi] = &frame.dusk;
-    for (i, (t, plane)) in tables.zip(&mut chunks).enumerate() {
-        if (i == 0 && dusk) || (i > 0 && shadow) {
+    let slabs = tables.zip(aerial.chunks_mut(block).zip(upper.chunks_mut(block)));
+    for (i, (t, (plane, upper))) in slabs.enumerate() {
+        // Two sun slabs for the multiple table at dusk and the single
+        // tables in the shadow band (`two_slabs`).
+        let two = if i == 0 {
+            frame.dusk_sun_weight >= 0.0
+        } else {
+            frame.shadow_sun_weight >= 0.0
+        };
+        if two {
             first_stage_block(t.data, lo, block, plane);
+            first_stage_block(t.data, hi, block, upper);
         } else {
             first_stage_block(t.data, &frame.aerial, block, plane);
+            upper.fill(0.0);
         }
     }
-    let at = block * sky.fog_aerial_planes();
-    if let Some(plane) = planes.get_mut(at..at + block) {
-        if dusk {
-            first_stage_block(sky.aerial_multiple.data, hi, block, plane);
-        } else {
-            plane.fill(0.0);
-        }
-    }
-    let singles = sky.fog_aerial_planes() - 1;
-    let at = at + block;
-    if let Some(upper) = planes.get_mut(at..at + singles * block) {
-        for (t, plane) in sky
-            .aerial_single
-            .iter()
-            .flatten()
-            .zip(upper.chunks_mut(block))
-        {
-            if shadow {
-                first_stage_block(t.0.data, hi, block, plane);
-            } else {
-                plane.fill(0.0);
-            }
-        }
-    }
-    if let Some(segment) = planes.get_mut(at + singles * block..) {
-        let seg = segment.len();
-        first_stage_block(sky.segment_depth.data, &frame.segment, seg, segment);
-    }
+    let seg = segment.len();
+    first_stage_block(sky.segment_depth.data, &frame.segment, seg, segment);
 }
 
 /// How many floats [`FogView::new`] needs for `sky`'s tables: one
@@ -877,13 +858,10 @@ impl<'a, 'b> FogView<'a, 'b> {
         let planes: &'b [f32] = buffer;
         let block = aerial_block(&sky.aerial_multiple);
         let at = sky.fog_aerial_planes() * block;
-        let singles = (sky.fog_aerial_planes() - 1) * block;
         view.rows = planes.split_at_checked(at).and_then(|(aerial, rest)| {
-            let (dusk, rest) = rest.split_at_checked(block)?;
-            let (upper, segment) = rest.split_at_checked(singles)?;
+            let (upper, segment) = rest.split_at_checked(at)?;
             Some(FromPlanes {
                 aerial,
-                dusk,
                 upper,
                 segment,
             })

@@ -426,6 +426,24 @@ impl<'a, 'b> FogLut<'a, 'b> {
         acc.lo + Vec4::splat(distance) * (acc.hi.yzww() - acc.lo)
     }
 
+    /// Aerial plane `t`'s lower and upper sun slabs at a target (the upper
+    /// slabs follow the planes, one block each: `fill_fog_planes`).
+    #[inline(always)]
+    fn slabs(
+        &self,
+        rows: &[usize; 4],
+        w: [f32; 4],
+        t: usize,
+        distance: f32,
+        last: usize,
+    ) -> (Vec4, Vec4) {
+        let block = self.k.block;
+        (
+            self.plane(rows, w, t * block, distance, last),
+            self.plane(rows, w, (self.tables + t) * block, distance, last),
+        )
+    }
+
     /// At dusk, what the multiple table's two sun slabs combined
     /// geometrically (as `Sky::fog` does) add to the lower slab, which
     /// [`FogLut::read`]'s loop read as plane 0: a cold path, so that the
@@ -433,8 +451,7 @@ impl<'a, 'b> FogLut<'a, 'b> {
     #[cold]
     #[inline(never)]
     fn dusk_correction(&self, rows: &[usize; 4], w: [f32; 4], distance: f32, last: usize) -> Vec4 {
-        let plane = |base: usize| self.plane(rows, w, base, distance, last);
-        let (lo, hi) = (plane(0), plane(self.tables * self.k.block));
+        let (lo, hi) = self.slabs(rows, w, 0, distance, last);
         let both = Vec3::from_array(geometric(lo, hi, self.frame.dusk_sun_weight)).extend(0.0);
         both - Vec4::new(lo.x, lo.y, lo.z, 0.0)
     }
@@ -453,14 +470,9 @@ impl<'a, 'b> FogLut<'a, 'b> {
         l: usize,
         last: usize,
     ) -> Vec4 {
-        let plane = |base: usize| self.plane(rows, w, base, c.distance[l], last);
-        let upper = (self.tables + 1) * self.k.block;
         let mut sum = Vec4::ZERO;
         for t in 1..self.tables {
-            let (lo, hi) = (
-                plane(t * self.k.block),
-                plane(upper + (t - 1) * self.k.block),
-            );
+            let (lo, hi) = self.slabs(rows, w, t, c.distance[l], last);
             sum += root_mean(lo, hi, self.frame.shadow_sun_weight) * c.phase[t - 1][l];
         }
         Vec4::new(sum.x, sum.y, sum.z, 0.0)
