@@ -417,7 +417,12 @@ pub(crate) fn bake_summary(
     }
     text.push_str("; seconds by order:");
     for (i, s) in baked.order_seconds.iter().enumerate() {
-        text.push_str(&format!(" {}: {s:.3}", i + 1));
+        // One entry more than the orders: the Krylov remainder's march.
+        if i == baked.order_shares.len() {
+            text.push_str(&format!(" remainder: {s:.3}"));
+        } else {
+            text.push_str(&format!(" {}: {s:.3}", i + 1));
+        }
     }
     if let Some(note) = truncated_note {
         text.push_str(&format!("\n{note}"));
@@ -453,6 +458,13 @@ pub(crate) fn check_convergence(
         (Convergence::Extrapolated { order, tail_share }, _) => Ok(Some(format!(
             "orders after {order} added as their geometric tail ({:.3} % of the total in its \
              largest colour channel; the orders before predicted it to the tolerance {} %)",
+            100.0 * tail_share,
+            100.0 * settings.scene.tolerance
+        ))),
+        (Convergence::Accelerated { order, tail_share }, _) => Ok(Some(format!(
+            "orders after {order} summed in the Krylov space of orders 3 to {order} and marched \
+             once more ({:.3} % of the total in its largest colour channel; two fits agreed on \
+             the total to the tolerance {} %)",
             100.0 * tail_share,
             100.0 * settings.scene.tolerance
         ))),

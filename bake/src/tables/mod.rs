@@ -7,6 +7,7 @@ pub mod bake;
 pub mod derived;
 pub mod eval;
 pub mod fold;
+pub mod krylov;
 pub mod ms;
 pub mod rmu;
 pub mod shadow;

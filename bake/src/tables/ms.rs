@@ -32,6 +32,7 @@
 //! Orders repeat until the newest adds less than the tolerance of the
 //! running total, or a fixed count.
 
+use super::krylov;
 use super::shadow::ShadowTable;
 use super::sky::ray_nodes;
 use crate::physics::atmosphere::{Atmosphere, MAX_SPECIES};
@@ -325,10 +326,12 @@ pub struct MsField {
     /// Share of each order (1, 2, …) in the total G, by luminance.
     pub order_shares: Vec<f64>,
     /// Share of the orders after the last computed one, added as its
-    /// geometric tail ([`Convergence::Extrapolated`]), by luminance; 0
-    /// when the orders were summed to the tolerance.
+    /// geometric tail ([`Convergence::Extrapolated`]) or as the Krylov
+    /// remainder ([`Convergence::Accelerated`]), by luminance; 0 when the
+    /// orders were summed to the tolerance.
     pub extrapolated_share: f64,
-    /// Seconds spent on each order (its lines and the next order's source).
+    /// Seconds spent on each order (its lines and the next order's
+    /// source), then on the Krylov remainder's march when there is one.
     pub order_seconds: Vec<f64>,
     /// How the orders ended.
     pub convergence: Convergence,
@@ -421,6 +424,16 @@ pub enum Convergence {
         /// channel where it is largest.
         tail_share: f64,
     },
+    /// After order `order` the orders' sum was extrapolated in the Krylov
+    /// space of the late orders' states ([`Summation::Accelerated`]) and
+    /// the remainder marched once more and added.
+    Accelerated {
+        /// The last order computed as an order.
+        order: u32,
+        /// The remainder's share of the total before it was added, in the
+        /// CIE channel where it is largest.
+        tail_share: f64,
+    },
     /// Order `order` carried at least as much light as the order before
     /// it: the discretisation gains energy and the field is wrong.
     Growing {
@@ -435,7 +448,9 @@ impl Convergence {
     pub fn converged(&self) -> bool {
         matches!(
             self,
-            Convergence::Converged | Convergence::Extrapolated { .. }
+            Convergence::Converged
+                | Convergence::Extrapolated { .. }
+                | Convergence::Accelerated { .. }
         )
     }
 }
@@ -2047,25 +2062,34 @@ impl ColourTails {
             };
             self.predicted[w] = tails[w];
         }
-        let share = |values: &[f64]| {
-            self.fold
-                .iter()
-                .map(|f| {
-                    let total: f64 = f.iter().zip(&self.running).map(|(a, b)| a * b).sum();
-                    let part: f64 = f
-                        .iter()
-                        .zip(values)
-                        .map(|(a, b)| if *a > 0.0 { a * b } else { 0.0 })
-                        .sum();
-                    if total > 0.0 { part / total } else { 0.0 }
-                })
-                .fold(0.0f64, f64::max)
-        };
         TailEstimate {
-            remaining: share(&tails),
-            misprediction: share(&missed),
+            remaining: self.share(&tails),
+            misprediction: self.share(&missed),
             factors,
         }
+    }
+
+    /// The light of every order so far, per wavelength.
+    fn running(&self) -> &[f64] {
+        &self.running
+    }
+
+    /// `values` (per wavelength) as a share of the total so far, folded to
+    /// CIE X, Y and Z (the colour matching functions' positive lobes): the
+    /// largest of the three.
+    fn share(&self, values: &[f64]) -> f64 {
+        self.fold
+            .iter()
+            .map(|f| {
+                let total: f64 = f.iter().zip(&self.running).map(|(a, b)| a * b).sum();
+                let part: f64 = f
+                    .iter()
+                    .zip(values)
+                    .map(|(a, b)| if *a > 0.0 { a * b } else { 0.0 })
+                    .sum();
+                if total > 0.0 { part / total } else { 0.0 }
+            })
+            .fold(0.0f64, f64::max)
     }
 }
 
@@ -2452,15 +2476,16 @@ fn march_node(ctx: &OrderPass<'_>, node: usize, own: &mut Vec<LineTrace>) -> Vec
 
 /// Computes the field, order by order, up to `sizes.max_order`. `tolerance`:
 /// stop when the orders left out would add less than this fraction of the
-/// running total in each of CIE X, Y and Z (`ColourTails`); the outcome
-/// is `MsField::convergence`.
+/// running total in each of CIE X, Y and Z (`ColourTails`), the orders
+/// left out added as a geometric tail or a Krylov remainder
+/// ([`Summation::Accelerated`]); the outcome is `MsField::convergence`.
 pub fn precompute_multiple(
     atm: &Atmosphere,
     shadow: &ShadowTable,
     sizes: MsSizes,
     tolerance: f64,
 ) -> MsField {
-    precompute_multiple_summed(atm, shadow, sizes, tolerance, Summation::ExtrapolateTail)
+    precompute_multiple_summed(atm, shadow, sizes, tolerance, Summation::Accelerated)
 }
 
 /// How [`precompute_multiple_summed`] ends the series of orders.
@@ -2475,6 +2500,16 @@ pub enum Summation {
     /// Measured: the default bake stops at 5 orders instead of 7 and
     /// `earth-hazy` at 8 instead of 12 (docs/performance.md).
     ExtrapolateTail,
+    /// As `ExtrapolateTail` where the geometric tail qualifies first;
+    /// else, from order 3 on, the orders' sum extrapolated in the Krylov
+    /// space of their states ([`crate::tables::krylov`]): once two
+    /// successive fits agree on the total to the tolerance and what the
+    /// orders marched leave out is at most
+    /// [`krylov::REMAINDER_SHARE_MAX`], that remainder is marched once more
+    /// and added ([`Convergence::Accelerated`]). Measured: aerosol optical
+    /// depth 2 stops after 10 orders instead of 16 (docs/performance.md
+    /// "Session 28"); the default bake is unchanged (the tail after 5).
+    Accelerated,
 }
 
 /// The slabs `keep` of `v` along an axis of `total` nodes, `v` laid out
@@ -2771,37 +2806,31 @@ pub fn precompute_multiple_summed(
     // Ground irradiance of the previous order, per sun node at r = R
     // (order 0: the direct sun).
     let mut prev_ground_irradiance = direct_ground_irradiance(atm, shadow, &coef, &field);
-    // The inputs.traces of each node's own field_lines.lines (the cap's and the cell
-    // centres': they turn with the sun), made in the first order that
-    // marches them and read by the later ones.
-    let mut own_traces: Vec<Vec<LineTrace>> = (0..n_nodes).map(|_| Vec::new()).collect();
-    let mut own_traces_late: Vec<Vec<LineTrace>> = (0..n_nodes).map(|_| Vec::new()).collect();
+    let early = (&sun_axis, sizes.lines_per_direction);
+    let mut marcher = Marcher::new((atm, shadow), &inputs, &field_lines, &coef, early);
+    // Accelerated: the geometric tail where it qualifies, else the Krylov
+    // remainder where that does.
+    let krylov_on = summation == Summation::Accelerated;
+    let geometric = if krylov_on {
+        Summation::ExtrapolateTail
+    } else {
+        summation
+    };
+    let per_node = (sizes.source_mu * sizes.source_azimuth) as usize * field.nw_stride;
+    let mut late = krylov::LateSeries::new(per_node);
     for order in 1..=sizes.max_order.max(1) {
         let t_order = std::time::Instant::now();
-        let ground_radiance = |g: DVec3, out: &mut [f64]| {
-            lambert_ground(atm, &coef, &sun_axis, &prev_ground_irradiance, g, out)
-        };
-        let pass = OrderPass::new(
-            (atm, shadow, &field, &coef),
-            &inputs,
-            &field_lines,
-            order,
-            &ground_radiance,
-        );
-        let (late, order_lpd) = (pass.late, pass.lines_per_direction);
-        let caches = if late {
-            &mut own_traces_late
-        } else {
-            &mut own_traces
-        };
-        let results: Vec<Vec<f64>> = caches
-            .par_iter_mut()
-            .enumerate()
-            .map(|(node, own)| march_node(&pass, node, own))
-            .collect();
-        let ending = (summation, order, tolerance);
-        let taken = series.take(&mut field, cells, &results, ending, order_lpd > 1);
+        if krylov_on && order == LATE_FIRST_ORDER {
+            late.push_state(&field.source_current, &prev_ground_irradiance);
+        }
+        let results = marcher.order(&field, order, &prev_ground_irradiance);
+        let uniform_lines = marcher.lines_per_direction(order) > 1;
+        let ending = (geometric, order, tolerance);
+        let taken = series.take(&mut field, cells, &results, ending, uniform_lines);
         prev_ground_irradiance = taken.ground_irradiance;
+        if krylov_on && order >= LATE_FIRST_ORDER {
+            late.push_light(series.order_light());
+        }
         let end = series_end(
             &field.order_shares,
             order,
@@ -2821,7 +2850,7 @@ pub fn precompute_multiple_summed(
             field.order_seconds.push(t_order.elapsed().as_secs_f64());
             break;
         }
-        let order_kernels = inputs.kernels.per_node(late);
+        let order_kernels = inputs.kernels.per_node(order >= LATE_FIRST_ORDER);
         set_next_source(
             &mut field,
             atm,
@@ -2831,12 +2860,148 @@ pub fn precompute_multiple_summed(
             &order_kernels,
         );
         field.order_seconds.push(t_order.elapsed().as_secs_f64());
+        if krylov_on && order >= LATE_FIRST_ORDER {
+            late.push_state(&field.source_current, &prev_ground_irradiance);
+            let share = |v: &[f64]| series.tails.share(v);
+            let ends = (tolerance, krylov::REMAINDER_SHARE_MAX);
+            if let Some((rest, tail_share)) =
+                late.remainder_if_converged(series.tails.running(), share, ends)
+            {
+                let t_rest = std::time::Instant::now();
+                add_remainder(&mut field, &mut series, &mut marcher, rest, order + 1);
+                field.convergence = Convergence::Accelerated { order, tail_share };
+                field.order_seconds.push(t_rest.elapsed().as_secs_f64());
+                break;
+            }
+        }
     }
     field.ln_level_ms = field.ln_levels(&field.source_ms);
     let total = series.running.max(1e-300);
     field.order_shares.iter_mut().for_each(|s| *s /= total);
     field.extrapolated_share /= total;
     field
+}
+
+/// The first order of the late lines ([`OrderPass::new`]): from it on the
+/// orders follow one linear map ([`krylov`]).
+const LATE_FIRST_ORDER: u32 = 3;
+
+/// Marches the Krylov remainder `rest` ([`krylov::LateSeries`]) once, as
+/// order `order`'s pass, and adds what it gives to the field: its source
+/// stands in for the newest order's in the field's sum of orders ≥ 2 (that
+/// source is one of the states it combines), and its march's radiance,
+/// irradiance and luminance join the sums; its luminance is
+/// `field.extrapolated_share`, not an order's share.
+fn add_remainder(
+    field: &mut MsField,
+    series: &mut Series,
+    marcher: &mut Marcher<'_>,
+    rest: krylov::Remainder,
+    order: u32,
+) {
+    for ((t, r), c) in field
+        .source_ms
+        .iter_mut()
+        .zip(&rest.source)
+        .zip(&field.source_current)
+    {
+        *t += r - c;
+    }
+    field.ln_level_current = field.ln_levels(&rest.source);
+    field.source_current = rest.source;
+    let results = marcher.order(field, order, &rest.ground);
+    let uniform_lines = marcher.lines_per_direction(order) > 1;
+    let before = series.running;
+    let cells = &marcher.field_lines.cells;
+    let ending = (Summation::EveryOrder, order, 0.0);
+    series.take(field, cells, &results, ending, uniform_lines);
+    field.order_shares.pop();
+    field.extrapolated_share = series.running - before;
+}
+
+/// An order's march: what every order reads besides the field and the
+/// previous order's ground, and each node's own lines' traces (the cap's
+/// and the cell centres': they turn with the sun), made in the first order
+/// that marches them and read by the later ones.
+struct Marcher<'a> {
+    atm: &'a Atmosphere,
+    shadow: &'a ShadowTable,
+    inputs: &'a OrderInputs,
+    field_lines: &'a FieldLines,
+    coef: &'a Coefficients,
+    sun_axis: &'a FieldSunAxis,
+    /// Lines per cell of the first two orders' set.
+    early_lpd: u32,
+    own_traces: Vec<Vec<LineTrace>>,
+    own_traces_late: Vec<Vec<LineTrace>>,
+}
+
+impl<'a> Marcher<'a> {
+    fn new(
+        (atm, shadow): (&'a Atmosphere, &'a ShadowTable),
+        inputs: &'a OrderInputs,
+        field_lines: &'a FieldLines,
+        coef: &'a Coefficients,
+        (sun_axis, early_lpd): (&'a FieldSunAxis, u32),
+    ) -> Self {
+        Marcher {
+            atm,
+            shadow,
+            inputs,
+            field_lines,
+            coef,
+            sun_axis,
+            early_lpd,
+            own_traces: Vec::new(),
+            own_traces_late: Vec::new(),
+        }
+    }
+
+    /// Lines per cell in order `order`'s set (more than 1: uniform lines).
+    fn lines_per_direction(&self, order: u32) -> u32 {
+        if order >= LATE_FIRST_ORDER {
+            self.field_lines.late_lpd
+        } else {
+            self.early_lpd
+        }
+    }
+
+    /// Marches every node's lines for order `order` from the field's
+    /// current source and the Lambert ground lit by `ground_irradiance`
+    /// (`[sun][w]`, W m⁻² nm⁻¹ per unit sun). Returns [`march_node`]'s
+    /// results per node.
+    fn order(
+        &mut self,
+        field: &MsField,
+        order: u32,
+        ground_irradiance: &[Vec<f64>],
+    ) -> Vec<Vec<f64>> {
+        let (atm, coef, sun_axis) = (self.atm, self.coef, self.sun_axis);
+        let ground_radiance = |g: DVec3, out: &mut [f64]| {
+            lambert_ground(atm, coef, sun_axis, ground_irradiance, g, out)
+        };
+        let pass = OrderPass::new(
+            (atm, self.shadow, field, coef),
+            self.inputs,
+            self.field_lines,
+            order,
+            &ground_radiance,
+        );
+        let n_nodes = (field.sizes.sun * field.sizes.radius) as usize;
+        let caches = if pass.late {
+            &mut self.own_traces_late
+        } else {
+            &mut self.own_traces
+        };
+        if caches.len() != n_nodes {
+            *caches = (0..n_nodes).map(|_| Vec::new()).collect();
+        }
+        caches
+            .par_iter_mut()
+            .enumerate()
+            .map(|(node, own)| march_node(&pass, node, own))
+            .collect()
+    }
 }
 
 /// The series' running sums across orders: the colour tails that judge
@@ -2877,6 +3042,15 @@ impl Series {
             y_fold: crate::physics::spectrum::ColourFold::new(&atm.wavelengths).weights[1].clone(),
             running: 0.0,
         }
+    }
+
+    /// The newest order's light per wavelength: its line radiances summed
+    /// over nodes and lines.
+    fn order_light(&self) -> Vec<f64> {
+        let nw = self.y_fold.len();
+        (0..nw)
+            .map(|w| self.g_order.chunks(nw).map(|g| g[w]).sum())
+            .collect()
     }
 
     /// Takes one order's node results (`results`, [`march_node`]'s) into
@@ -4291,6 +4465,95 @@ mod energy {
                  to the tolerance ({summed_off:.3e})"
             );
         }
+    }
+
+    /// The Krylov remainder stands in for the orders it leaves out, node
+    /// by node, in the atmosphere whose orders shrink slowest (aerosol
+    /// optical depth 2, each late order about 0.7 of the one before): it
+    /// stops well before the geometric tail may be added, and against the
+    /// same field summed to 1e-6 each node's luminance of orders ≥ 2 is
+    /// closer than summing every order to the tolerance puts it (measured:
+    /// 10 orders against 15 with the tail and 23 summed; worst node 0.15 %
+    /// against 0.22 % summed, 12.6 % for the 10 orders alone).
+    #[test]
+    fn the_krylov_remainder_stands_in_for_the_orders_not_computed() {
+        let atm = Atmosphere::load("../docs/data/aerosol-od2.toml")
+            .unwrap()
+            .resampled(5);
+        let shadow = ShadowTable::build(&atm, 257, 257);
+        let sizes = MsSizes {
+            radius: 8,
+            sun: 10,
+            zenith_sun: 0,
+            max_order: 40,
+            ..crate::tables::bake::Resolution::default()
+                .for_aerosol(&atm)
+                .ms
+        };
+        let tolerance = 1e-3;
+        let run = |summation: Summation, max_order: u32, tolerance: f64| {
+            let sizes = MsSizes { max_order, ..sizes };
+            precompute_multiple_summed(&atm, &shadow, sizes, tolerance, summation)
+        };
+        let krylov = run(Summation::Accelerated, 40, tolerance);
+        let Convergence::Accelerated { order, .. } = krylov.convergence else {
+            panic!("no Krylov remainder: {:?}", krylov.convergence);
+        };
+        let tail = run(Summation::ExtrapolateTail, 40, tolerance);
+        assert!(
+            (order as usize) + 1 < tail.order_shares.len(),
+            "the remainder after {order} orders saves nothing against the tail after {}",
+            tail.order_shares.len()
+        );
+        let all = run(Summation::EveryOrder, 40, 1e-6);
+        let summed = run(Summation::EveryOrder, 40, tolerance);
+        let truncated = run(Summation::EveryOrder, order, 0.0);
+        let first = run(Summation::EveryOrder, 1, 0.0);
+        let (nw, m) = (atm.wavelengths.len(), krylov.directions[0].len());
+        let y = crate::physics::spectrum::ColourFold::new(&atm.wavelengths).weights[1].clone();
+        let multiple_luminance = |f: &MsField, node: usize| -> f64 {
+            let range = node * m * nw..(node + 1) * m * nw;
+            f.g_total[range.clone()]
+                .chunks(nw)
+                .zip(first.g_total[range].chunks(nw))
+                .map(|(g, o)| (0..nw).map(|w| (g[w] - o[w]) * y[w]).sum::<f64>())
+                .sum()
+        };
+        // Nodes with the sun above the tables' lowest default sun, as in
+        // the geometric tail's test.
+        let lowest_sun = -(10f64.to_radians().sin());
+        let worst = |f: &MsField| {
+            let mut worst = 0.0f64;
+            for i in (0..sizes.sun).filter(|&i| f.mu_s(i) >= lowest_sun) {
+                for j in 0..sizes.radius {
+                    let node = (i * sizes.radius + j) as usize;
+                    let (a, b) = (multiple_luminance(f, node), multiple_luminance(&all, node));
+                    worst = worst.max((a / b - 1.0).abs());
+                }
+            }
+            worst
+        };
+        let (with_rest, without, summed_off) = (worst(&krylov), worst(&truncated), worst(&summed));
+        eprintln!(
+            "{order} orders + remainder against all {}: a node's multiple part off by \
+             {:.3} % at worst, {:.3} % without the remainder, {:.3} % with every order to \
+             the tolerance ({} orders); the tail stops after {}",
+            all.order_shares.len(),
+            100.0 * with_rest,
+            100.0 * without,
+            100.0 * summed_off,
+            summed.order_shares.len(),
+            tail.order_shares.len()
+        );
+        assert!(
+            with_rest < 0.1 * without,
+            "the remainder recovers too little"
+        );
+        assert!(
+            with_rest < summed_off,
+            "the remainder ({with_rest:.3e}) is further off than summing every order to the \
+             tolerance ({summed_off:.3e})"
+        );
     }
 
     /// Every order carries less light than the one before it (from order 2
