@@ -412,6 +412,7 @@ impl Resolution {
                 radius: 12,
                 sun: 20,
                 zenith_sun: 0,
+                split_twilight_sun: false,
                 split_radius: 0,
                 source_mu: 8,
                 source_azimuth: 4,
@@ -568,6 +569,8 @@ fn default_field_sizes() -> MsSizes {
         // (docs/accuracy.md, sessions 9 and 10).
         sun: 38,
         zenith_sun: 0,
+        // Measured: see [`crate::tables::ms::TWILIGHT_SPLIT_ELEVATION_DEG`].
+        split_twilight_sun: true,
         split_radius: 0,
         source_mu: 16,
         source_azimuth: 8,

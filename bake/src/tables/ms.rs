@@ -197,6 +197,10 @@ pub struct MsSizes {
     /// is computed on every node and its sources read on every node; the
     /// file's field sections keep Bruneton's ([`MsField::on_file_nodes`]).
     pub zenith_sun: u32,
+    /// Whether the field (never the file) halves its sun intervals from
+    /// [`TWILIGHT_SPLIT_ELEVATION_DEG`] below the horizon to the horizon
+    /// (`FieldSunAxis::with_twilight_split`).
+    pub split_twilight_sun: bool,
     /// Radius intervals at the bottom of the field's axis (uniform in ρ =
     /// √(r² − R²)) split at their ρ midpoint: a node added inside each
     /// ([`MsField::on_file_nodes`] drops them before the file's field
@@ -249,6 +253,17 @@ pub const IRRADIANCE_SH_COUNT: usize = (IRRADIANCE_SH_DEGREE + 1) * (IRRADIANCE_
 /// Lowest sun zenith cosine of the field grid (the sun 37° below the
 /// horizon); the field is taken as 0 further into the night.
 pub const MS_MU_S_MIN: f64 = -0.6;
+
+/// How far below the horizon (degrees) the field's sun intervals are
+/// halved ([`MsSizes::split_twilight_sun`]). At dusk the light scattered
+/// more than once near the ground falls about twice per degree of the
+/// sun's depression, and between Bruneton's nodes there (0.7–1.4° apart)
+/// a linear chord was too bright midway. Measured (docs/where-methods-fail.md
+/// "Fog at dusk: the field's sun nodes", session 28): the fog horizon
+/// set's 36 dusk rows 6.42 / 13.3 / +14.5 % → 3.18 / 4.94 / −10.7 %
+/// (median / p90 / worst), the sky 6–12° below worst 11.2 → 9.4 %; 9
+/// nodes added to the default's 38.
+pub const TWILIGHT_SPLIT_ELEVATION_DEG: f64 = 10.0;
 
 /// Below this sun zenith cosine (the sun 8.0° below the horizon) at both
 /// sun nodes of an interval, the field's sources are interpolated in the
@@ -2587,6 +2602,10 @@ struct FieldSunAxis {
     /// Bruneton's fraction where its top interval begins
     /// ([`mapping::sun_top_fraction`]).
     a_top: f64,
+    /// The intervals `split.0..split.1` of the axis above (Bruneton's with
+    /// the nodes added at the top) are each halved at their coordinate's
+    /// midpoint ([`MsSizes::split_twilight_sun`]).
+    split: (u32, u32),
 }
 
 impl FieldSunAxis {
@@ -2601,14 +2620,78 @@ impl FieldSunAxis {
             shell,
             inv_big_a,
             a_top: mapping::sun_top_fraction(inv_big_a, file),
+            split: (0, 0),
         }
     }
 
-    /// Sun zenith cosine of node `i` ([`mapping::sun_zenith_value`]).
-    fn value(&self, i: u32) -> f64 {
+    /// The same axis with its intervals between the sun
+    /// [`TWILIGHT_SPLIT_ELEVATION_DEG`] below the horizon and the horizon
+    /// halved.
+    fn with_twilight_split(self) -> Self {
+        let low = -TWILIGHT_SPLIT_ELEVATION_DEG.to_radians().sin();
+        let n = self.file + self.extra;
+        let first = (0..n).find(|&p| self.unsplit_value(p as f64) >= low);
+        let last = (0..n).rev().find(|&p| self.unsplit_value(p as f64) <= 0.0);
+        match (first, last) {
+            (Some(a), Some(b)) if b > a => FieldSunAxis {
+                split: (a, b),
+                ..self
+            },
+            _ => self,
+        }
+    }
+
+    /// Nodes the split adds.
+    fn added(&self) -> u32 {
+        self.split.1 - self.split.0
+    }
+
+    /// Every node: the file's, those added at the top and in twilight.
+    fn count(&self) -> u32 {
+        self.file + self.extra + self.added()
+    }
+
+    /// The nodes that are Bruneton's (the file's field sections'), in
+    /// order: all but those added in twilight and at the top, then the
+    /// zenith.
+    fn file_nodes(&self) -> Vec<usize> {
+        let (a, b) = self.split;
+        let of = |p: u32| {
+            (if p < a {
+                p
+            } else if p <= b {
+                a + 2 * (p - a)
+            } else {
+                p + (b - a)
+            }) as usize
+        };
+        (0..self.file - 1)
+            .map(of)
+            .chain([self.count() as usize - 1])
+            .collect()
+    }
+
+    /// Sun zenith cosine at coordinate `x` of the axis before the split.
+    fn unsplit_value(&self, x: f64) -> f64 {
         let (planet, top) = self.radii;
         let n = self.file + self.extra;
-        mapping::sun_zenith_value(n, self.extra, planet, top, MS_MU_S_MIN, i as f64)
+        mapping::sun_zenith_value(n, self.extra, planet, top, MS_MU_S_MIN, x)
+    }
+
+    /// Sun zenith cosine of node `i` ([`mapping::sun_zenith_value`], the
+    /// split intervals' midpoints in its coordinate).
+    fn value(&self, i: u32) -> f64 {
+        let (a, b) = self.split;
+        let i = i as f64;
+        let (a, b) = (a as f64, b as f64);
+        let x = if i < a {
+            i
+        } else if i <= a + 2.0 * (b - a) {
+            a + 0.5 * (i - a)
+        } else {
+            i - (b - a)
+        };
+        self.unsplit_value(x)
     }
 
     /// Node coordinate of sun zenith cosine `mu_s`
@@ -2617,7 +2700,16 @@ impl FieldSunAxis {
     fn coord(&self, mu_s: f64) -> f64 {
         let a = mapping::sun_fraction(&self.shell, self.radii.0, mu_s);
         let n = self.file + self.extra;
-        mapping::sun_zenith_coord_from_fraction(a, self.inv_big_a, self.a_top, n, self.extra)
+        let x =
+            mapping::sun_zenith_coord_from_fraction(a, self.inv_big_a, self.a_top, n, self.extra);
+        let (a, b) = (self.split.0 as f64, self.split.1 as f64);
+        if x < a {
+            x
+        } else if x < b {
+            a + 2.0 * (x - a)
+        } else {
+            x + (b - a)
+        }
     }
 }
 
@@ -2637,7 +2729,7 @@ fn lambert_ground(
 ) {
     let mu_s = g.z / g.length();
     let cs = sun_axis.coord(mu_s);
-    let sun_nodes = sun_axis.file + sun_axis.extra;
+    let sun_nodes = sun_axis.count();
     let i = (cs as usize).min(sun_nodes as usize - 2);
     let f = cs - i as f64;
     for (w, o) in out.iter_mut().enumerate().take(atm.wavelengths.len()) {
@@ -3251,12 +3343,12 @@ impl MsField {
 
     fn on_file_sun_nodes(mut self) -> Self {
         let total = self.sizes.sun as usize;
-        let file = self.sun_axis.file as usize;
-        if file == total {
+        // The nodes kept: Bruneton's (all but those added at the top and
+        // in twilight).
+        let keep = self.sun_axis.file_nodes();
+        if keep.len() == total {
             return self;
         }
-        // The nodes kept: all but the top one of Bruneton's, then the zenith.
-        let keep: Vec<usize> = (0..file - 1).chain([total - 1]).collect();
         let pick = |v: &[f32], outer: usize| kept_slabs(v, outer, total, &keep);
         let pick64 = |v: &[f64], outer: usize| kept_slabs(v, outer, total, &keep);
         let radius = self.sizes.radius as usize;
@@ -3268,8 +3360,11 @@ impl MsField {
         self.ln_level_ms = pick(&self.ln_level_ms, radius);
         self.source_current = Vec::new();
         self.ln_level_current = Vec::new();
-        self.directions = keep.iter().map(|&i| self.directions[i].clone()).collect();
-        self.solid_angles = keep.iter().map(|&i| self.solid_angles[i].clone()).collect();
+        // The cells are set once the field is computed (`set_cells`).
+        if !self.directions.is_empty() {
+            self.directions = keep.iter().map(|&i| self.directions[i].clone()).collect();
+            self.solid_angles = keep.iter().map(|&i| self.solid_angles[i].clone()).collect();
+        }
         self.sun_node_mu_s = keep.iter().map(|&i| self.sun_node_mu_s[i]).collect();
         self.sun_node_zenith = keep.iter().map(|&i| self.sun_node_zenith[i]).collect();
         self.sizes.sun = self.sun_axis.file;
@@ -3313,13 +3408,18 @@ impl MsField {
             sizes.zenith_sun,
             (atm.planet_radius_m, atm.top_radius_m),
         );
+        let sun_axis = if sizes.split_twilight_sun {
+            sun_axis.with_twilight_split()
+        } else {
+            sun_axis
+        };
         let radius_axis = FieldRadiusAxis::new(
             sizes.radius,
             sizes.split_radius.min(sizes.radius.saturating_sub(1)),
             (atm.planet_radius_m, atm.top_radius_m),
         );
         let sizes = MsSizes {
-            sun: sizes.sun + sizes.zenith_sun,
+            sun: sun_axis.count(),
             radius: sizes.radius + radius_axis.split,
             ..sizes
         };
@@ -3896,8 +3996,11 @@ mod tests {
             }
         };
         for split_radius in [0, 4] {
+            // The sun axis as the file's (its twilight split is the
+            // twilight test's).
             let sizes = MsSizes {
                 split_radius,
+                split_twilight_sun: false,
                 ..crate::tables::bake::Resolution::default().ms
             };
             let mut field = MsField::empty(&atm, sizes);
@@ -4022,6 +4125,51 @@ mod tests {
     /// With the sun at the zenith the local frame is still orthonormal
     /// (a rounding residue of the horizontal part used to become the sun
     /// axis, along up).
+    /// The twilight split halves each sun interval from 10° below the
+    /// horizon to the horizon (in the axis' coordinate), keeps every node
+    /// of the axis before it, and maps a sun to its node coordinate and
+    /// back; the file's nodes are the axis' before the split.
+    #[test]
+    fn the_twilight_split_halves_the_sun_intervals_below_the_horizon() {
+        let radii = (6_360e3, 6_420e3);
+        let plain = FieldSunAxis::new(38, 5, radii);
+        let split = plain.with_twilight_split();
+        let added = split.added();
+        let elevation = |mu: f64| mu.asin().to_degrees();
+        assert!(added >= 4, "{added} nodes added");
+        let (a, b) = split.split;
+        assert!(elevation(plain.value(a)) >= -TWILIGHT_SPLIT_ELEVATION_DEG);
+        assert!(elevation(plain.value(a - 1)) < -TWILIGHT_SPLIT_ELEVATION_DEG);
+        assert!(plain.value(b) <= 0.0 && plain.value(b + 1) > 0.0);
+        assert_eq!(split.count(), 38 + 5 + added);
+        // Every node of the axis before the split is one of the split's,
+        // and the added ones sit at their interval's coordinate midpoint.
+        for p in 0..plain.count() {
+            let i = if p < a {
+                p
+            } else if p <= b {
+                a + 2 * (p - a)
+            } else {
+                p + added
+            };
+            assert_eq!(split.value(i), plain.value(p), "node {p}");
+        }
+        for k in a..b {
+            let mid = plain.unsplit_value(k as f64 + 0.5);
+            assert_eq!(split.value(a + 2 * (k - a) + 1), mid);
+        }
+        for i in 0..split.count() {
+            let back = split.coord(split.value(i));
+            assert!((back - i as f64).abs() < 1e-6, "node {i}: {back}");
+        }
+        let file = split.file_nodes();
+        let file_values: Vec<f64> = file.iter().map(|&i| split.value(i as u32)).collect();
+        let brunetons: Vec<usize> = plain.file_nodes();
+        let expected: Vec<f64> = brunetons.iter().map(|&i| plain.value(i as u32)).collect();
+        assert_eq!(file_values, expected);
+        assert_eq!(file.len(), 38);
+    }
+
     #[test]
     fn the_local_frame_holds_at_the_zenith_sun() {
         for r in [6_360_000.0, 6_408_588.046999406, 6_460_000.0] {
@@ -4041,6 +4189,7 @@ mod tests {
             radius: 8,
             sun: 9,
             zenith_sun: 0,
+            split_twilight_sun: false,
             split_radius: 0,
             source_mu: 8,
             source_azimuth: 4,
@@ -4371,26 +4520,63 @@ mod energy {
         assert!(worst < bound, "energy off by {worst:.3e} > {bound:.3e}");
     }
 
+    /// A small field's inputs for the series tests: the atmosphere
+    /// `name` at 5 wavelengths, its shadow table, and 8 radii × 10 suns
+    /// with the rest of the sizes fitted to its aerosol.
+    fn series_inputs(name: &str) -> (Atmosphere, ShadowTable, MsSizes) {
+        let atm = Atmosphere::load(name).unwrap().resampled(5);
+        let shadow = ShadowTable::build(&atm, 257, 257);
+        let sizes = MsSizes {
+            radius: 8,
+            sun: 10,
+            zenith_sun: 0,
+            ..crate::tables::bake::Resolution::default()
+                .for_aerosol(&atm)
+                .ms
+        };
+        (atm, shadow, sizes)
+    }
+
+    /// The worst node's |f / all − 1| in the luminance (ȳ per wavelength:
+    /// `y`) of its orders ≥ 2 (its radiance less `first`'s, order 1, which
+    /// neither a tail nor a remainder touches), at the nodes with the sun
+    /// above the tables' lowest default sun (10° below the horizon; the
+    /// field reaches 37° below for far points along high viewers' rays,
+    /// where the light is 1e-10 of the day's). The fields share their
+    /// sizes, which count the nodes the field adds.
+    fn worst_multiple_deviation(f: &MsField, all: &MsField, first: &MsField, y: &[f64]) -> f64 {
+        let (nw, m, s) = (f.nw, f.directions[0].len(), f.sizes);
+        let multiple_luminance = |g: &MsField, node: usize| -> f64 {
+            let range = node * m * nw..(node + 1) * m * nw;
+            g.g_total[range.clone()]
+                .chunks(nw)
+                .zip(first.g_total[range].chunks(nw))
+                .map(|(g, o)| (0..nw).map(|w| (g[w] - o[w]) * y[w]).sum::<f64>())
+                .sum()
+        };
+        let lowest_sun = -(10f64.to_radians().sin());
+        let mut worst = 0.0f64;
+        for i in (0..s.sun).filter(|&i| f.mu_s(i) >= lowest_sun) {
+            for j in 0..s.radius {
+                let node = (i * s.radius + j) as usize;
+                let (a, b) = (multiple_luminance(f, node), multiple_luminance(all, node));
+                worst = worst.max((a / b - 1.0).abs());
+            }
+        }
+        worst
+    }
+
     /// The geometric tail added for the orders not computed stands in for
     /// them, node by node: against the same field summed to a tolerance a
     /// thousand times finer, the luminance of each node's orders ≥ 2 is
-    /// off by much less than without the tail (measured: 0.14 and 0.05 of
-    /// it) and by about as much as when every order is summed to the
-    /// tolerance, the rule before the tail (measured: 1.3 and 1.0 times
-    /// it), in a clear and a hazy atmosphere.
+    /// off by much less than without the tail (measured in session 28,
+    /// every node counted: 0.054 and 0.015 of it) and by no more than when
+    /// every order is summed to the tolerance, the rule before the tail
+    /// (0.54 and 0.29 times it), in a clear and a hazy atmosphere.
     #[test]
     fn the_extrapolated_tail_stands_in_for_the_orders_not_computed() {
         for name in ["earth", "earth-hazy"] {
-            let atm = Atmosphere::load(name).unwrap().resampled(5);
-            let shadow = ShadowTable::build(&atm, 257, 257);
-            let sizes = MsSizes {
-                radius: 8,
-                sun: 10,
-                zenith_sun: 0,
-                ..crate::tables::bake::Resolution::default()
-                    .for_aerosol(&atm)
-                    .ms
-            };
+            let (atm, shadow, sizes) = series_inputs(name);
             let tolerance = 1e-3;
             let tail = precompute_multiple(&atm, &shadow, sizes, tolerance);
             let Convergence::Extrapolated { order, tail_share } = tail.convergence else {
@@ -4408,39 +4594,9 @@ mod energy {
             let truncated = every(order, 0.0);
             let all = every(sizes.max_order, tolerance * 1e-3);
             assert!(matches!(all.convergence, Convergence::Converged));
-            let nw = atm.wavelengths.len();
-            let m = tail.directions[0].len();
-            // Per node, the luminance of orders ≥ 2 (g_total less order 1,
-            // which the tail does not touch) against all orders', at the
-            // nodes with the sun above the tables' lowest default sun
-            // (10° below the horizon; the field reaches 37° below for far
-            // points along high viewers' rays, where the light is 1e-10
-            // of the day's).
             let first = every(1, 0.0);
             let y = crate::physics::spectrum::ColourFold::new(&atm.wavelengths).weights[1].clone();
-            let lowest_sun = -(10f64.to_radians().sin());
-            let multiple_luminance = |f: &MsField, node: usize| -> f64 {
-                let range = node * m * nw..(node + 1) * m * nw;
-                f.g_total[range.clone()]
-                    .chunks(nw)
-                    .zip(first.g_total[range].chunks(nw))
-                    .map(|(g, o)| (0..nw).map(|w| (g[w] - o[w]) * y[w]).sum::<f64>())
-                    .sum()
-            };
-            let deviation = |f: &MsField| {
-                let mut worst = 0.0f64;
-                for i in 0..sizes.sun {
-                    if f.mu_s(i) < lowest_sun {
-                        continue;
-                    }
-                    for j in 0..sizes.radius {
-                        let node = (i * sizes.radius + j) as usize;
-                        let (a, b) = (multiple_luminance(f, node), multiple_luminance(&all, node));
-                        worst = worst.max((a / b - 1.0).abs());
-                    }
-                }
-                worst
-            };
+            let deviation = |f: &MsField| worst_multiple_deviation(f, &all, &first, &y);
             let (with_tail, without) = (deviation(&tail), deviation(&truncated));
             let summed = every(sizes.max_order, tolerance);
             let summed_off = deviation(&summed);
@@ -4473,23 +4629,11 @@ mod energy {
     /// stops well before the geometric tail may be added, and against the
     /// same field summed to 1e-6 each node's luminance of orders ≥ 2 is
     /// closer than summing every order to the tolerance puts it (measured:
-    /// 10 orders against 15 with the tail and 23 summed; worst node 0.15 %
-    /// against 0.22 % summed, 12.6 % for the 10 orders alone).
+    /// 10 orders against 15 with the tail and 23 summed; worst node 0.11 %
+    /// against 0.14 % summed, 9.8 % for the 10 orders alone).
     #[test]
     fn the_krylov_remainder_stands_in_for_the_orders_not_computed() {
-        let atm = Atmosphere::load("../docs/data/aerosol-od2.toml")
-            .unwrap()
-            .resampled(5);
-        let shadow = ShadowTable::build(&atm, 257, 257);
-        let sizes = MsSizes {
-            radius: 8,
-            sun: 10,
-            zenith_sun: 0,
-            max_order: 40,
-            ..crate::tables::bake::Resolution::default()
-                .for_aerosol(&atm)
-                .ms
-        };
+        let (atm, shadow, sizes) = series_inputs("../docs/data/aerosol-od2.toml");
         let tolerance = 1e-3;
         let run = |summation: Summation, max_order: u32, tolerance: f64| {
             let sizes = MsSizes { max_order, ..sizes };
@@ -4509,30 +4653,8 @@ mod energy {
         let summed = run(Summation::EveryOrder, 40, tolerance);
         let truncated = run(Summation::EveryOrder, order, 0.0);
         let first = run(Summation::EveryOrder, 1, 0.0);
-        let (nw, m) = (atm.wavelengths.len(), krylov.directions[0].len());
         let y = crate::physics::spectrum::ColourFold::new(&atm.wavelengths).weights[1].clone();
-        let multiple_luminance = |f: &MsField, node: usize| -> f64 {
-            let range = node * m * nw..(node + 1) * m * nw;
-            f.g_total[range.clone()]
-                .chunks(nw)
-                .zip(first.g_total[range].chunks(nw))
-                .map(|(g, o)| (0..nw).map(|w| (g[w] - o[w]) * y[w]).sum::<f64>())
-                .sum()
-        };
-        // Nodes with the sun above the tables' lowest default sun, as in
-        // the geometric tail's test.
-        let lowest_sun = -(10f64.to_radians().sin());
-        let worst = |f: &MsField| {
-            let mut worst = 0.0f64;
-            for i in (0..sizes.sun).filter(|&i| f.mu_s(i) >= lowest_sun) {
-                for j in 0..sizes.radius {
-                    let node = (i * sizes.radius + j) as usize;
-                    let (a, b) = (multiple_luminance(f, node), multiple_luminance(&all, node));
-                    worst = worst.max((a / b - 1.0).abs());
-                }
-            }
-            worst
-        };
+        let worst = |f: &MsField| worst_multiple_deviation(f, &all, &first, &y);
         let (with_rest, without, summed_off) = (worst(&krylov), worst(&truncated), worst(&summed));
         eprintln!(
             "{order} orders + remainder against all {}: a node's multiple part off by \
@@ -4629,6 +4751,7 @@ mod consistency {
             radius: 8,
             sun: 9,
             zenith_sun: 0,
+            split_twilight_sun: false,
             split_radius: 0,
             source_mu: 8,
             source_azimuth: 4,
