@@ -229,8 +229,6 @@ impl<'a, 'b> FogLut<'a, 'b> {
         // azimuth (linear in cos φ), distance (quadratic from 0).
         let [nm, np, nd] = k.aerial_n.map(|n| n as f32);
         let da = d.min(Vec4::splat(k.aerial_d_max));
-        let lanes = |v: Vec4| wide::f32x4::new(v.to_array());
-        let vec4 = |v: wide::f32x4| Vec4::from_array(v.to_array());
         let rg = self.sky.planet_radius_m;
         let e2 = (Vec4::splat(f.seg_rho2) + d * (d + mu * (2.0 * f.seg_r))).max(zero);
         let h_end = e2 / ((e2 + Vec4::splat(rg * rg)).sqrt() + rg);
@@ -239,33 +237,7 @@ impl<'a, 'b> FogLut<'a, 'b> {
         // camera's altitude and the distance axis' end).
         let seg_dt = d.min(Vec4::splat(k.segment_d_max));
         let seg_u = end_fraction4(h_end, seg_dt, (f.seg_h.max(0.0), k.camera_rho), rg);
-        let xm = if k.aerial_end {
-            let u = if f.end_shared {
-                seg_u
-            } else {
-                end_fraction4(h_end, da, (k.aerial_h, k.aerial_rho), rg)
-            };
-            end_node4(u, k.aerial_n[0])
-        } else {
-            vec4(mapping::x4::cosine_quadratic_coord(
-                k.aerial_n[0],
-                lanes(mu),
-            ))
-        };
-        // The azimuth: uniform in cos φ, or about a core
-        // ([`mapping::azimuth_core_coord`], four wide).
-        let az = &self.sky.aerial_multiple.k.azimuth;
-        let xp = if az.cored {
-            let s2 = ((one - cos_phi) * 0.5).clamp(zero, one);
-            ((s2 + Vec4::splat(az.core_sq)).sqrt() - Vec4::splat(az.core)) * az.scale
-        } else {
-            vec4(mapping::x4::cos_phi_coord(lanes(cos_phi), k.aerial_n[1]))
-        };
-        let xd = vec4(mapping::x4::distance_quadratic_coord(
-            lanes(da),
-            k.aerial_d_max,
-            k.aerial_n[2],
-        ));
+        let [xm, xp, xd] = self.aerial_coords(mu, cos_phi, da, (h_end, seg_u));
         let (im, ip, id) = (
             lower_node(xm, Vec4::splat(nm - 1.0)),
             lower_node(xp, Vec4::splat(np - 1.0)),
@@ -307,6 +279,54 @@ impl<'a, 'b> FogLut<'a, 'b> {
             ],
             per_metre: seg.per_metre,
         }
+    }
+
+    /// Four targets' coordinates on the aerial tables' zenith (or segment
+    /// end), azimuth and distance axes, from the view's zenith cosine
+    /// `mu`, its cosine of azimuth from the sun's, the distance read `da`
+    /// (m, capped at the table's), and where each segment ends (`h_end`, m
+    /// above the ground, and `seg_u`, the segment table's end fraction).
+    #[inline(always)]
+    fn aerial_coords(
+        &self,
+        mu: Vec4,
+        cos_phi: Vec4,
+        da: Vec4,
+        (h_end, seg_u): (Vec4, Vec4),
+    ) -> [Vec4; 3] {
+        let (f, k) = (&self.frame, &self.k);
+        let (one, zero) = (Vec4::ONE, Vec4::ZERO);
+        let lanes = |v: Vec4| wide::f32x4::new(v.to_array());
+        let vec4 = |v: wide::f32x4| Vec4::from_array(v.to_array());
+        let rg = self.sky.planet_radius_m;
+        let xm = if k.aerial_end {
+            let u = if f.end_shared {
+                seg_u
+            } else {
+                end_fraction4(h_end, da, (k.aerial_h, k.aerial_rho), rg)
+            };
+            end_node4(u, k.aerial_n[0])
+        } else {
+            vec4(mapping::x4::cosine_quadratic_coord(
+                k.aerial_n[0],
+                lanes(mu),
+            ))
+        };
+        // The azimuth: uniform in cos φ, or about a core
+        // ([`mapping::azimuth_core_coord`], four wide).
+        let az = &self.sky.aerial_multiple.k.azimuth;
+        let xp = if az.cored {
+            let s2 = ((one - cos_phi) * 0.5).clamp(zero, one);
+            ((s2 + Vec4::splat(az.core_sq)).sqrt() - Vec4::splat(az.core)) * az.scale
+        } else {
+            vec4(mapping::x4::cos_phi_coord(lanes(cos_phi), k.aerial_n[1]))
+        };
+        let xd = vec4(mapping::x4::distance_quadratic_coord(
+            lanes(da),
+            k.aerial_d_max,
+            k.aerial_n[2],
+        ));
+        [xm, xp, xd]
     }
 
     /// Four segments' cells in the segment table (lengths `d`, m, ending
